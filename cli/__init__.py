@@ -1,0 +1,1 @@
+"""The ``stewart-pin`` command line (installed as :mod:`stewart_pin.cli`)."""

@@ -1,0 +1,25 @@
+"""Exceptions of stewart-pin.
+
+Every error a user can cause by bad input derives from :class:`StewartPinError`;
+the command line prints its message on one line of stderr and exits non-zero.
+"""
+
+
+class StewartPinError(Exception):
+    """Base class of the errors that name a bad input."""
+
+
+class ParameterError(StewartPinError, ValueError):
+    """A parameter set holds a value that makes no physical sense."""
+
+
+class ModelError(StewartPinError):
+    """A URDF or closure sidecar file cannot be turned into a closed-chain model."""
+
+
+class KinematicsError(StewartPinError):
+    """A pose or leg-length vector is out of reach, or a solver did not converge."""
+
+
+class SimulationError(StewartPinError):
+    """A simulation left the valid state space (stroke, closure, finite values)."""

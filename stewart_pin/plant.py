@@ -1,0 +1,216 @@
+r"""The plant: constrained forward dynamics of the closed chain by Pinocchio, integrated in time.
+
+State and integrator. The closed chain has six degrees of freedom, so the state is the
+tip pose and twist ``y = [x; x_dot]`` (12 numbers, :mod:`stewart_pin.kinematics` for the
+coordinates). Each evaluation of the right-hand side
+
+1. rebuilds every tree joint's position and velocity from ``(x, x_dot)`` by the
+   closed-form inverse kinematics (so the configuration is on the closures to rounding:
+   the projection onto the constraint manifold *is* the stabilization, no Baumgarte term);
+2. calls ``pin.constraintDynamics`` on the full tree with the six loop closures
+   (``M qdd + nle - tau = Jc^T lambda``, ``Jc qdd = -gamma``) with the leg forces on the
+   prismatic joints and the tip wrench as the free flyer's generalized force;
+3. reads the tip acceleration from the free flyer's and turns ``w`` into
+   ``d theta/dt`` (:func:`~stewart_pin.kinematics.rotation_vector_rate`).
+
+The ODE ``y_dot = f(y, tau, Fe)`` is integrated by the classic fourth-order Runge-Kutta
+method with a fixed step (default 1 ms) and inputs held over the step (zero-order hold).
+After every step the closure residual is measured on Pinocchio's forward kinematics of
+the tree (independently of the inverse kinematics that built it) and the run stops with a
+reason if it exceeds ``drift_bound``, if a leg leaves its stroke, if a universal joint
+leaves its limits or if the state is no longer finite.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import KinematicsError, SimulationError
+from .kinematics import Kinematics, rotation_vector_rate, skew
+from .model import StewartModel, closure_residuals
+
+DEFAULT_DT = 1e-3
+"""Default integration step (s): one step per sample of the 1 kHz controller."""
+DRIFT_BOUND = 1e-9
+"""Default largest closure residual (m) before a run stops."""
+
+
+@dataclass
+class PlantOutput:
+    """What the plant exposes at one instant (world axes, SI units)."""
+
+    x: np.ndarray  # tip pose [p; theta]
+    xd: np.ndarray  # tip twist [v; w]
+    l: np.ndarray  # leg lengths
+    ld: np.ndarray  # leg rates
+    closure_forces: np.ndarray  # 18 multipliers: force on each leg's upper end, 3 per leg
+    closure_residual: float  # worst closure gap (m) on Pinocchio's forward kinematics
+
+
+@dataclass
+class PlantRun:
+    """A simulated run of the plant alone: time series, final status and its reason."""
+
+    t: np.ndarray
+    x: np.ndarray
+    xd: np.ndarray
+    status: str = "ok"
+    reason: str = ""
+    max_closure_residual: float = 0.0
+    extras: dict = field(default_factory=dict)
+
+
+class PlantStop(SimulationError):
+    """The state left the valid region; ``status`` is a short keyword, the message a reason."""
+
+    def __init__(self, status: str, reason: str):
+        super().__init__(reason)
+        self.status = status
+
+
+class Plant:
+    """Closed-chain forward dynamics of a loaded model (the *actual* parameters).
+
+    Parameters
+    ----------
+    sm : StewartModel
+        The model the plant simulates.
+    dt : float
+        Integration step (s).
+    drift_bound : float
+        Largest accepted closure residual (m).
+    """
+
+    def __init__(self, sm: StewartModel, dt: float = DEFAULT_DT, drift_bound: float = DRIFT_BOUND):
+        if not dt > 0.0:
+            raise SimulationError(f"integration step must be positive, got {dt}")
+        self.sm = sm
+        self.model = sm.model
+        self.data = sm.model.createData()
+        self.cdatas = [c.createData() for c in sm.constraints]
+        pin.initConstraintDynamics(self.model, self.data, sm.constraints, self.cdatas)
+        self.prox = pin.ProximalSettings(1e-12, 0.0, 1)  # mu = 0: an exact KKT solve
+        self.kin = Kinematics(sm)
+        self.dt = dt
+        self.drift_bound = drift_bound
+        self.iv_legs = sm.actuated_v
+        self.iv_ff = self.kin.iv_ff
+        self._fk_data = sm.model.createData()
+
+    # --- one evaluation -------------------------------------------------------------------
+    def generalized_forces(self, x: np.ndarray, tau: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+        """Tree generalized forces: leg forces on the prismatic joints, the tip wrench
+        ``[f; m]`` (world axes, at the tip) on the free flyer (body axes, at its origin)."""
+        gen = np.zeros(self.model.nv)
+        gen[self.iv_legs] = tau
+        if wrench is not None:
+            _, R_j = self.kin.platform_pose(x)
+            f_l = R_j.T @ wrench[:3]
+            gen[self.iv_ff:self.iv_ff + 3] = f_l
+            gen[self.iv_ff + 3:self.iv_ff + 6] = skew(self.kin.r_tip) @ f_l + R_j.T @ wrench[3:6]
+        return gen
+
+    def joint_accelerations(self, q, v, gen) -> np.ndarray:
+        """``pin.constraintDynamics`` on the tree with the loop closures."""
+        return pin.constraintDynamics(self.model, self.data, q, v, gen, self.sm.constraints,
+                                      self.cdatas, self.prox)
+
+    def tip_acceleration(self, x, xd, tau, wrench=None) -> np.ndarray:
+        """``x_dd = [dv/dt; dw/dt]`` of the tip under leg forces ``tau`` and tip wrench."""
+        motion = self.kin.motion(x, xd)
+        a = self.joint_accelerations(motion.q, motion.v, self.generalized_forces(x, tau, wrench))
+        return self._tip_from_joint_acc(x, xd, a)
+
+    def _tip_from_joint_acc(self, x, xd, a) -> np.ndarray:
+        _, R_j = self.kin.platform_pose(x)
+        w = xd[3:6]
+        a_lin, alpha_l = a[self.iv_ff:self.iv_ff + 3], a[self.iv_ff + 3:self.iv_ff + 6]
+        w_l = R_j.T @ w
+        r = self.kin.r_tip
+        v_l = R_j.T @ xd[:3] - skew(w_l) @ r  # platform-origin velocity, body axes
+        # classical acceleration of the tip point, body axes, then world
+        acc_l = a_lin + skew(w_l) @ v_l + skew(alpha_l) @ r + skew(w_l) @ (skew(w_l) @ r)
+        return np.r_[R_j @ acc_l, R_j @ alpha_l]
+
+    def derivative(self, y: np.ndarray, tau: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
+        """``y_dot = f(y, tau, Fe)`` for the state ``y = [x; x_dot]``."""
+        x, xd = y[:6], y[6:]
+        xdd = self.tip_acceleration(x, xd, tau, wrench)
+        return np.r_[xd[:3], rotation_vector_rate(x[3:6], xd[3:6]), xdd]
+
+    def step(self, y: np.ndarray, tau: np.ndarray, wrench=None, dt: float | None = None) -> np.ndarray:
+        """One classic Runge-Kutta 4 step with ``tau`` and ``wrench`` held constant.
+
+        ``wrench`` is a constant 6-vector, ``None``, or a callable ``wrench(y)`` of the
+        state (an environment), evaluated at every stage.
+        """
+        h = self.dt if dt is None else dt
+        f = (lambda s: self.derivative(s, tau, wrench(s))) if callable(wrench) else \
+            (lambda s: self.derivative(s, tau, wrench))
+        k1 = f(y)
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    # --- checks and outputs ---------------------------------------------------------------
+    def check(self, y: np.ndarray) -> float:
+        """Raise :class:`PlantStop` if ``y`` is invalid; return the worst closure residual."""
+        if not np.all(np.isfinite(y)):
+            raise PlantStop("diverged", "state is no longer finite")
+        q = self.kin.inverse(y[:6]).q
+        try:
+            self.kin.check_reach(q[self.kin.iq[:, 2]] + self.kin.s, q[self.kin.iq[:, 0]],
+                                 q[self.kin.iq[:, 1]])
+        except KinematicsError as err:
+            raise PlantStop("out_of_reach", str(err)) from None
+        residual = float(closure_residuals(self.sm, q, self._fk_data).max())
+        if not residual <= self.drift_bound:
+            raise PlantStop("closure_drift", f"closure residual {residual:.3e} m exceeds the "
+                                             f"bound {self.drift_bound:.1e} m")
+        return residual
+
+    def outputs(self, y: np.ndarray, tau: np.ndarray, wrench=None) -> PlantOutput:
+        """Outputs at state ``y``: x, x_dot, l, l_dot and the closure forces under ``tau``."""
+        x, xd = y[:6], y[6:]
+        motion = self.kin.motion(x, xd)
+        self.joint_accelerations(motion.q, motion.v, self.generalized_forces(x, tau, wrench))
+        J = self.kin.jacobian(x)
+        return PlantOutput(x.copy(), xd.copy(), self.kin.leg_lengths(x), J @ xd,
+                           np.array(self.data.lambda_c).copy(),
+                           float(closure_residuals(self.sm, motion.q, self._fk_data).max()))
+
+    def simulate(self, y0: np.ndarray, duration: float,
+                 tau: np.ndarray | Callable[[float, np.ndarray], np.ndarray],
+                 wrench=None) -> PlantRun:
+        """Integrate from ``y0`` for ``duration`` s under leg forces ``tau`` (a vector, or a
+        callable ``tau(t, y)`` sampled once per step) and a tip ``wrench``.
+
+        Stops early, with ``status`` and ``reason`` set, if the state leaves the valid
+        region; the samples computed until then are kept.
+        """
+        n = int(round(duration / self.dt))
+        t = np.arange(n + 1) * self.dt
+        ys = np.full((n + 1, 12), np.nan)
+        ys[0] = y = np.asarray(y0, float)
+        run = PlantRun(t, ys[:, :6], ys[:, 6:])
+        try:
+            run.max_closure_residual = self.check(y)
+            for i in range(n):
+                u = tau(t[i], y) if callable(tau) else tau
+                y = self.step(y, u, wrench)
+                run.max_closure_residual = max(run.max_closure_residual, self.check(y))
+                ys[i + 1] = y
+        except PlantStop as stop:
+            run.status, run.reason = stop.status, f"t = {t[i + 1]:.4f} s: {stop}"
+            ys[i + 1] = y
+        return run
+
+
+def rest_state(x: np.ndarray) -> np.ndarray:
+    """The state at rest at pose ``x``: ``[x; 0]``."""
+    return np.r_[np.asarray(x, float), np.zeros(6)]
