@@ -84,6 +84,7 @@ class JointMotion:
     q: np.ndarray
     v: np.ndarray | None = None
     a: np.ndarray | None = None
+    platform_rotation: np.ndarray | None = None  # world rotation of the platform joint frame
 
 
 class Kinematics:
@@ -129,7 +130,7 @@ class Kinematics:
     # --- positions ---------------------------------------------------------------------
     def platform_pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World position and rotation of the platform joint frame for tip pose ``x``."""
-        R_j = exp3(x[3:6]) @ self.R0 @ self.R_tip.T
+        R_j = exp3(x[3:6]) @ self.R_ff0  # exp(theta) R0 R_tip^T, and R0 = R_ff0 R_tip
         return np.asarray(x[:3], float) - R_j @ self.r_tip, R_j
 
     def _legs(self, x):
@@ -145,7 +146,7 @@ class Kinematics:
     def _configuration(self, p_j, R_j, d, length) -> np.ndarray:
         q = np.zeros(self.nq)
         q[self.iq[:, 0]] = np.arctan2(-d[1], d[2])
-        q[self.iq[:, 1]] = np.arcsin(np.clip(d[0] / length, -1.0, 1.0))
+        q[self.iq[:, 1]] = np.arctan2(d[0], np.sqrt(d[1] ** 2 + d[2] ** 2))
         q[self.iq[:, 2]] = length - self.s
         q[self.iq_ff:self.iq_ff + 3] = self.R_ff0.T @ (p_j - self.t_ff0)
         q[self.iq_ff + 3:self.iq_ff + 7] = pin.Quaternion(self.R_ff0.T @ R_j).coeffs()
@@ -166,17 +167,20 @@ class Kinematics:
     def check_reach(self, lengths, q1=None, q2=None) -> None:
         """Raise :class:`KinematicsError` naming the first leg out of stroke or limits."""
         names = [g.name.split("_")[0] for g in self.sm.legs]
-        for k, l in enumerate(lengths):
-            lo, hi = self.stroke[k]
-            if not lo <= l <= hi:
-                raise KinematicsError(f"{names[k]}: length {l:.4f} m is outside its stroke "
-                                      f"[{lo:.3f}, {hi:.3f}] m")
+        bad = (lengths < self.stroke[:, 0]) | (lengths > self.stroke[:, 1])
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise KinematicsError(f"{names[k]}: length {lengths[k]:.4f} m is outside its stroke "
+                                  f"[{self.stroke[k, 0]:.3f}, {self.stroke[k, 1]:.3f}] m")
         for angles, label, col in ((q1, "first", 0), (q2, "second", 1)):
-            for k, ang in enumerate(() if angles is None else angles):
-                lo, hi = self.universal_limits[k, col]
-                if not lo <= ang <= hi:
-                    raise KinematicsError(f"{names[k]}: {label} universal angle {ang:.3f} rad "
-                                          f"is outside its limits [{lo:.3f}, {hi:.3f}] rad")
+            if angles is None:
+                continue
+            lo, hi = self.universal_limits[:, col, 0], self.universal_limits[:, col, 1]
+            bad = (angles < lo) | (angles > hi)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise KinematicsError(f"{names[k]}: {label} universal angle {angles[k]:.3f} rad "
+                                      f"is outside its limits [{lo[k]:.3f}, {hi[k]:.3f}] rad")
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Leg Jacobian ``J`` with ``l_dot = J x_dot``: rows ``[u_k, r_k x u_k]``."""
@@ -216,7 +220,7 @@ class Kinematics:
         vel[self.iv_ff:self.iv_ff + 3] = v_l
         vel[self.iv_ff + 3:self.iv_ff + 6] = w_l
         if xdd is None:
-            return JointMotion(q, vel)
+            return JointMotion(q, vel, None, R_j)
 
         acc_lin, alpha = np.asarray(xdd[:3], float), np.asarray(xdd[3:6], float)
         Sa = skew(alpha)
@@ -236,7 +240,7 @@ class Kinematics:
         a_j = acc_lin - (Sa + Sw @ Sw) @ r_tw
         acc[self.iv_ff:self.iv_ff + 3] = R_j.T @ a_j - skew(w_l) @ v_l
         acc[self.iv_ff + 3:self.iv_ff + 6] = R_j.T @ alpha
-        return JointMotion(q, vel, acc)
+        return JointMotion(q, vel, acc, R_j)
 
     def velocity_map(self, x: np.ndarray) -> np.ndarray:
         """The matrix ``G`` (nv x 6) with ``v = G x_dot`` for every tree joint velocity."""

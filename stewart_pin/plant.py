@@ -100,18 +100,20 @@ class Plant:
         self.iv_legs = sm.actuated_v
         self.iv_ff = self.kin.iv_ff
         self._fk_data = sm.model.createData()
+        self._S_tip = skew(self.kin.r_tip)
+        self._tip_offset = bool(np.any(self.kin.r_tip != 0.0))
 
     # --- one evaluation -------------------------------------------------------------------
-    def generalized_forces(self, x: np.ndarray, tau: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    def generalized_forces(self, R_j: np.ndarray, tau: np.ndarray, wrench) -> np.ndarray:
         """Tree generalized forces: leg forces on the prismatic joints, the tip wrench
-        ``[f; m]`` (world axes, at the tip) on the free flyer (body axes, at its origin)."""
+        ``[f; m]`` (world axes, at the tip) on the free flyer (body axes, at its origin).
+        ``R_j`` is the platform joint frame's world rotation."""
         gen = np.zeros(self.model.nv)
         gen[self.iv_legs] = tau
         if wrench is not None:
-            _, R_j = self.kin.platform_pose(x)
             f_l = R_j.T @ wrench[:3]
             gen[self.iv_ff:self.iv_ff + 3] = f_l
-            gen[self.iv_ff + 3:self.iv_ff + 6] = skew(self.kin.r_tip) @ f_l + R_j.T @ wrench[3:6]
+            gen[self.iv_ff + 3:self.iv_ff + 6] = self._S_tip @ f_l + R_j.T @ wrench[3:6]
         return gen
 
     def joint_accelerations(self, q, v, gen) -> np.ndarray:
@@ -122,25 +124,23 @@ class Plant:
     def tip_acceleration(self, x, xd, tau, wrench=None) -> np.ndarray:
         """``x_dd = [dv/dt; dw/dt]`` of the tip under leg forces ``tau`` and tip wrench."""
         motion = self.kin.motion(x, xd)
-        a = self.joint_accelerations(motion.q, motion.v, self.generalized_forces(x, tau, wrench))
-        return self._tip_from_joint_acc(x, xd, a)
-
-    def _tip_from_joint_acc(self, x, xd, a) -> np.ndarray:
-        _, R_j = self.kin.platform_pose(x)
-        w = xd[3:6]
+        R_j = motion.platform_rotation
+        a = self.joint_accelerations(motion.q, motion.v, self.generalized_forces(R_j, tau, wrench))
         a_lin, alpha_l = a[self.iv_ff:self.iv_ff + 3], a[self.iv_ff + 3:self.iv_ff + 6]
-        w_l = R_j.T @ w
-        r = self.kin.r_tip
-        v_l = R_j.T @ xd[:3] - skew(w_l) @ r  # platform-origin velocity, body axes
-        # classical acceleration of the tip point, body axes, then world
-        acc_l = a_lin + skew(w_l) @ v_l + skew(alpha_l) @ r + skew(w_l) @ (skew(w_l) @ r)
-        return np.r_[R_j @ acc_l, R_j @ alpha_l]
+        v_l = motion.v[self.iv_ff:self.iv_ff + 3]  # platform origin velocity, body axes
+        w_l = motion.v[self.iv_ff + 3:self.iv_ff + 6]
+        # classical acceleration of the platform origin, then of the tip point (body axes)
+        acc_l = a_lin + skew(w_l) @ v_l
+        if self._tip_offset:
+            r = self.kin.r_tip
+            acc_l = acc_l + skew(alpha_l) @ r + skew(w_l) @ (skew(w_l) @ r)
+        return np.concatenate([R_j @ acc_l, R_j @ alpha_l])
 
     def derivative(self, y: np.ndarray, tau: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
         """``y_dot = f(y, tau, Fe)`` for the state ``y = [x; x_dot]``."""
         x, xd = y[:6], y[6:]
         xdd = self.tip_acceleration(x, xd, tau, wrench)
-        return np.r_[xd[:3], rotation_vector_rate(x[3:6], xd[3:6]), xdd]
+        return np.concatenate([xd[:3], rotation_vector_rate(x[3:6], xd[3:6]), xdd])
 
     def step(self, y: np.ndarray, tau: np.ndarray, wrench=None, dt: float | None = None) -> np.ndarray:
         """One classic Runge-Kutta 4 step with ``tau`` and ``wrench`` held constant.
@@ -178,7 +178,8 @@ class Plant:
         """Outputs at state ``y``: x, x_dot, l, l_dot and the closure forces under ``tau``."""
         x, xd = y[:6], y[6:]
         motion = self.kin.motion(x, xd)
-        self.joint_accelerations(motion.q, motion.v, self.generalized_forces(x, tau, wrench))
+        self.joint_accelerations(motion.q, motion.v,
+                                 self.generalized_forces(motion.platform_rotation, tau, wrench))
         J = self.kin.jacobian(x)
         return PlantOutput(x.copy(), xd.copy(), self.kin.leg_lengths(x), J @ xd,
                            np.array(self.data.lambda_c).copy(),
@@ -198,16 +199,16 @@ class Plant:
         ys = np.full((n + 1, 12), np.nan)
         ys[0] = y = np.asarray(y0, float)
         run = PlantRun(t, ys[:, :6], ys[:, 6:])
+        i = 0
         try:
             run.max_closure_residual = self.check(y)
-            for i in range(n):
-                u = tau(t[i], y) if callable(tau) else tau
+            for i in range(1, n + 1):
+                u = tau(t[i - 1], y) if callable(tau) else tau
                 y = self.step(y, u, wrench)
+                ys[i] = y
                 run.max_closure_residual = max(run.max_closure_residual, self.check(y))
-                ys[i + 1] = y
         except PlantStop as stop:
-            run.status, run.reason = stop.status, f"t = {t[i + 1]:.4f} s: {stop}"
-            ys[i + 1] = y
+            run.status, run.reason = stop.status, f"t = {t[i]:.4f} s: {stop}"
         return run
 
 

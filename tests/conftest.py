@@ -1,0 +1,10 @@
+import numpy as np
+import pytest
+
+from stewart_pin.model import load_model
+
+
+@pytest.fixture(scope="session")
+def sm():
+    """The committed description, loaded once."""
+    return load_model()
