@@ -23,3 +23,7 @@ class KinematicsError(StewartPinError):
 
 class SimulationError(StewartPinError):
     """A simulation left the valid state space (stroke, closure, finite values)."""
+
+
+class StudyError(StewartPinError):
+    """A study file has an unknown key, a wrong type or a value out of range."""

@@ -1,0 +1,69 @@
+"""The environment the tip touches: the paper's 6-axis spring-damper, and a unilateral surface.
+
+Both give the wrench ``Fe`` the environment exerts on the tip, in world axes at the tip,
+``Fe = -Ke (x - xe) - Be x_dot``, with ``x`` the tip pose (rotation vector for the angular
+part) and ``x_dot`` the tip twist.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _diag6(value, name: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, float), (6,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        raise ValueError(f"{name} must be finite and non-negative")
+    return arr
+
+
+@dataclass(frozen=True)
+class SpringDamper:
+    """Six-axis spring-damper at ``xe`` (the paper's environment, Section 4).
+
+    ``Fe = -Ke (x - xe) - Be x_dot`` with diagonal ``Ke`` [N/m; N m/rad] and ``Be``
+    [N s/m; N m s/rad]; the paper's values are ``Ke = 1e5``, ``Be = 50`` per axis. It acts in
+    all six axes and in both directions (it pulls as well as pushes).
+    """
+
+    Ke: np.ndarray
+    Be: np.ndarray
+    xe: np.ndarray
+
+    @classmethod
+    def make(cls, Ke=1e5, Be=50.0, xe=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)) -> "SpringDamper":
+        return cls(_diag6(Ke, "Ke"), _diag6(Be, "Be"), np.asarray(xe, float))
+
+    def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
+        """``Fe`` on the tip, world axes."""
+        return -self.Ke * (x - self.xe) - self.Be * xd
+
+
+@dataclass(frozen=True)
+class UnilateralSurface:
+    """A flat surface normal to z at height ``xe[2]``, acting only along z and only in contact.
+
+    ``side = "above"``: the surface is above the tip and can only push it down
+    (``Fe_z = min(0, -Ke (z - z_e) - Be z_dot)``); ``side = "below"``: it can only push it up
+    (``Fe_z = max(0, ...)``). The other five components are zero. The damping term cannot
+    make the surface pull (the force is clipped, so contact ends when it would).
+    """
+
+    Ke: float
+    Be: float
+    xe: np.ndarray
+    side: str = "above"
+
+    @classmethod
+    def make(cls, Ke=1e5, Be=50.0, xe=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0), side="above"):
+        if side not in ("above", "below"):
+            raise ValueError("side must be 'above' or 'below'")
+        return cls(float(np.asarray(Ke, float).flat[2]), float(np.asarray(Be, float).flat[2]),
+                   np.asarray(xe, float), side)
+
+    def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
+        fz = -self.Ke * (x[2] - self.xe[2]) - self.Be * xd[2]
+        fz = min(0.0, fz) if self.side == "above" else max(0.0, fz)
+        return np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])

@@ -1,0 +1,181 @@
+"""Closed-loop simulation: the plant with the actual parameters, a controller with its own.
+
+A :class:`Case` is one run: a law, the parameter set the controller computes with, the
+environment, the desired wrench, the duration and the rates. :func:`run_case` builds the
+plant (always the loaded, actual model), the controller (from ``apply_parameters`` of the
+case's estimates, or the actual model for ``"exact"``), and the sensors, then steps:
+
+* at each control sample ``t_k`` (default 1 kHz) the sensors read the true ``l``,
+  ``l_dot``, ``Fe`` (and ``x``, ``x_dot`` for Eq. 9), the law computes ``tau_k``;
+* the plant integrates over the sample period with ``tau_k`` held (zero-order hold), the
+  environment's wrench evaluated at every Runge-Kutta stage. ``control_rate=None`` is the
+  continuous mode: the law is evaluated at every integrator step.
+
+The time series (one row per sample, :data:`COLUMNS`) holds the state, the leg forces, the
+contact wrench, the stiffness diagonal the law used (``Kx`` for Eq. 9 and Eq. 10,
+``Kx_hat`` for Eq. 13), and the impedance error: the residual of Eq. 4 in world axes,
+``Mx x_dd + Bx x_dot + Kx (x - x0) - (Fe - Fd)``, from the plant's true acceleration (zero
+when the impedance model is followed). A run that leaves the valid region (non-finite
+state, a leg out of its stroke, closure drift, a near-singular Jacobian, a controller that
+fails) ends with a status and a reason; the rows computed until then are kept.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .control import (
+    Eq9NonlinearLaw,
+    Eq10LinearLaw,
+    Eq13VaryingStiffnessLaw,
+    ImpedanceModel,
+    VaryingStiffnessGains,
+    diag6,
+)
+from .dynamics import TaskSpaceDynamics
+from .environment import SpringDamper, UnilateralSurface
+from .errors import StewartPinError
+from .kinematics import Kinematics
+from .model import StewartModel, apply_parameters
+from .parameters import StewartParameters
+from .plant import Plant, PlantStop, rest_state
+from .sensing import SensorNoise, Sensors
+
+LAWS = ("eq9", "eq10", "eq13")
+SINGULAR_CONDITION = 1e6
+"""A leg Jacobian with a larger condition number stops the run as singular."""
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" for a in ("x", "y", "z")]
+           + [f"l{k}" for k in range(1, 7)] + [f"ld{k}" for k in range(1, 7)]
+           + [f"tau{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AXES]
+           + [f"Kx_{a}" for a in AXES] + [f"imp_err_{a}" for a in AXES])
+"""Columns of a case's time series (SI units; rotations as rotation vectors)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One closed-loop run. ``params=None`` means the controller knows the exact model."""
+
+    name: str
+    law: str
+    impedance: ImpedanceModel
+    environment: SpringDamper | UnilateralSurface
+    Fd: np.ndarray
+    duration: float
+    params_name: str = "exact"
+    params: StewartParameters | None = None
+    dt: float = 1e-3
+    control_rate: float | None = 1000.0
+    gains: VaryingStiffnessGains | None = None
+    noise: SensorNoise = field(default_factory=SensorNoise)
+    seed: int = 0
+    x_start: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.law not in LAWS:
+            raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
+        if self.law == "eq13" and self.gains is None:
+            raise StewartPinError(f"case {self.name}: Eq. 13 needs Gp and GI")
+        if not self.duration > 0 or not self.dt > 0:
+            raise StewartPinError(f"case {self.name}: duration and dt must be positive")
+
+
+@dataclass
+class CaseResult:
+    """The outcome of one case: time series, status (``ok`` or why it stopped), timing."""
+
+    case: Case
+    data: pd.DataFrame
+    status: str = "ok"
+    reason: str = ""
+    wall_time_s: float = 0.0
+
+
+def samples_per_period(case: Case) -> int:
+    """Integrator steps per control sample (1 in continuous mode)."""
+    if case.control_rate is None:
+        return 1
+    ratio = 1.0 / (case.control_rate * case.dt)
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise StewartPinError(f"case {case.name}: the control period 1/{case.control_rate:g} s "
+                              f"is not a whole number of integrator steps of {case.dt:g} s")
+    return n
+
+
+def build_controller(case: Case, sm: StewartModel):
+    """The case's law, computed with the case's parameter set (not the plant's)."""
+    believed = sm if case.params is None else apply_parameters(sm, case.params)
+    dyn = TaskSpaceDynamics(believed)
+    x0 = dyn.kin.x0
+    if case.law == "eq9":
+        return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
+    lin = dyn.linearize(x0)
+    l0 = dyn.kin.leg_lengths(x0)
+    if case.law == "eq10":
+        return Eq10LinearLaw(lin, case.impedance, case.Fd, l0)
+    period = case.dt * samples_per_period(case)
+    return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, period)
+
+
+def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None) -> CaseResult:
+    """Simulate one case on the actual model ``sm``; never raises for a diverging run.
+
+    ``progress``, if given, is called with the number of samples done since its last call.
+    """
+    started = time.perf_counter()
+    per = samples_per_period(case)
+    plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
+    kin = plant.kin
+    controller = build_controller(case, sm)
+    sensors = Sensors(case.noise, case.seed, with_pose=controller.needs_pose)
+    env = case.environment
+    x0 = kin.x0
+    Fd = diag6(case.Fd)
+    imp = case.impedance
+    n = int(round(case.duration / (case.dt * per)))
+    rows = np.full((n + 1, len(COLUMNS)), np.nan)
+    y = rest_state(x0 if case.x_start is None else case.x_start)
+    wants_true_acc = getattr(controller, "vs", None) is not None and controller.vs.acceleration == "true"
+    ldd_true = np.zeros(6)  # the platform starts at rest
+    status, reason, k = "ok", "", 0
+    wrench_of = lambda s: env.wrench(s[:6], s[6:])  # noqa: E731
+    try:
+        for k in range(n + 1):
+            t = k * per * case.dt
+            x, xd = y[:6], y[6:]
+            Fe = env.wrench(x, xd)
+            J = kin.jacobian(x)
+            if np.linalg.cond(J) > SINGULAR_CONDITION:
+                raise PlantStop("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")
+            l, ld = kin.leg_lengths(x), J @ xd
+            try:
+                tau = controller(sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
+            except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
+                raise PlantStop("controller_failed", f"controller: {err}") from None
+            if not np.all(np.isfinite(tau)):
+                raise PlantStop("diverged", "leg forces are no longer finite")
+            xdd = plant.tip_acceleration(x, xd, tau, Fe)
+            rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, controller.stiffness,
+                                      imp.residual(x - x0, xd, xdd, Fe - Fd)])
+            if k == n:
+                break
+            for j in range(per):
+                y = plant.step(y, tau, wrench_of)
+                plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
+            if wants_true_acc:
+                xn, xdn = y[:6], y[6:]
+                acc = plant.tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn))
+                ldd_true = kin.motion(xn, xdn, acc).a[plant.iv_legs]
+            if progress is not None:
+                progress(1)
+    except PlantStop as stop:
+        status, reason = stop.status, f"t = {k * per * case.dt:.4f} s: {stop}"
+    filled = rows[~np.isnan(rows[:, 0])]
+    return CaseResult(case, pd.DataFrame(filled, columns=COLUMNS), status, reason,
+                      time.perf_counter() - started)
