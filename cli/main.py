@@ -1,2 +1,98 @@
-def main():
-    pass
+"""The ``stewart-pin`` command line: one parser, one subcommand group per module.
+
+Each group lives in its own module of this package and exposes
+``register(subparsers)``, which adds its parser(s) and sets ``func`` (a callable
+taking the parsed arguments and returning an exit code) on every leaf command. To add a
+group, write ``cli/NAME.py`` and add ``"NAME"`` to :data:`COMMAND_MODULES`.
+
+Errors. Bad input (any :class:`~stewart_pin.errors.StewartPinError`, or an ``OSError`` on
+a file) is reported as one line ``stewart-pin: error: <message>`` on stderr with exit
+code 1; argparse usage errors exit with code 2; no traceback is shown for bad input.
+
+Subcommand modules import their heavy dependencies (Pinocchio, Matplotlib) inside their
+handlers, so ``--help`` and ``--version`` stay fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+PROG = "stewart-pin"
+
+COMMAND_MODULES: tuple[str, ...] = ("model",)
+"""Subcommand groups, each a module of this package with a ``register`` function."""
+
+EXIT_OK = 0
+EXIT_ERROR = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+def _version() -> str:
+    from stewart_pin import __version__
+
+    return __version__
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand group of :data:`COMMAND_MODULES`."""
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Gough-Stewart platform simulator on a Pinocchio closed-chain model "
+                    "(impedance control with a varying stiffness matrix).",
+        epilog=f"Run '{PROG} COMMAND --help' for the options of a command.",
+    )
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
+    sub = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND",
+                                required=True)
+    package = __package__ or "stewart_pin.cli"
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{package}.{name}").register(sub)
+    return parser
+
+
+def error_message(err: BaseException) -> str:
+    """The one-line message of an error (an ``OSError`` names its file)."""
+    if isinstance(err, OSError) and err.strerror:
+        where = err.filename if err.filename is not None else None
+        message = f"{where}: {err.strerror}" if where is not None else err.strerror
+    else:
+        message = str(err) or type(err).__name__
+    return " ".join(line.strip() for line in message.splitlines() if line.strip())
+
+
+def report_error(err: BaseException) -> int:
+    """Print ``stewart-pin: error: <message>`` on stderr; return exit code 1."""
+    print(f"{PROG}: error: {error_message(err)}", file=sys.stderr)
+    return EXIT_ERROR
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    from stewart_pin.errors import StewartPinError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, --version (0) or a usage error (2)
+        return stop.code if isinstance(stop.code, int) else EXIT_USAGE
+    try:
+        code = args.func(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # output piped into a program that stopped reading
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (StewartPinError, OSError) as err:
+        return report_error(err)
+    return EXIT_OK if code is None else int(code)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -136,7 +136,7 @@ class Kinematics:
     def _legs(self, x):
         p_j, R_j = self.platform_pose(x)
         c = R_j @ self.bT + p_j[:, None]  # platform anchors, world (3 x 6)
-        d = (self.RuT3 * (c - self.aT)[None]).sum(axis=1)  # leg vectors, universal axes
+        d = np.einsum("ijk,jk->ik", self.RuT3, c - self.aT)  # leg vectors, universal axes
         return p_j, R_j, c, d, np.sqrt((d * d).sum(axis=0))
 
     def leg_lengths(self, x: np.ndarray) -> np.ndarray:
@@ -205,7 +205,7 @@ class Kinematics:
         v, w = np.asarray(xd[:3], float), np.asarray(xd[3:6], float)
         r = c - p[:, None]
         Sw = skew(w)
-        ddot = (self.RuT3 * (v[:, None] + Sw @ r)[None]).sum(axis=1)
+        ddot = np.einsum("ijk,jk->ik", self.RuT3, v[:, None] + Sw @ r)
         h2 = d[1] ** 2 + d[2] ** 2  # (l cos q2)^2
         h = np.sqrt(h2)
         l2 = length**2
@@ -224,7 +224,7 @@ class Kinematics:
 
         acc_lin, alpha = np.asarray(xdd[:3], float), np.asarray(xdd[3:6], float)
         Sa = skew(alpha)
-        dddot = (self.RuT3 * (acc_lin[:, None] + (Sa + Sw @ Sw) @ r)[None]).sum(axis=1)
+        dddot = np.einsum("ijk,jk->ik", self.RuT3, acc_lin[:, None] + (Sa + Sw @ Sw) @ r)
         cq1, sq1 = d[2] / h, -d[1] / h
         zeros = np.zeros_like(h)
         w_leg = np.array([qd[0], qd[1] * cq1, qd[1] * sq1])
@@ -259,7 +259,7 @@ class Kinematics:
         g = np.array([y2 * h / l2 + y3 * d[0] / length,
                       -y1 * d[2] / h2 - y2 * d[0] * d[1] / (h * l2) + y3 * d[1] / length,
                       y1 * d[1] / h2 - y2 * d[0] * d[2] / (h * l2) + y3 * d[2] / length])
-        f = (self.Ru3 * g[None]).sum(axis=1)  # world force at each platform anchor
+        f = np.einsum("ijk,jk->ik", self.Ru3, g)  # world force at each platform anchor
         r = c - np.asarray(x[:3], float)[:, None]
         f_ff = R_j @ y[self.iv_ff:self.iv_ff + 3]
         r_tw = R_j @ self.r_tip

@@ -15,7 +15,11 @@ without writing any file.
 
 from __future__ import annotations
 
-import copy
+import contextlib
+import os
+import re
+import sys
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -123,11 +127,86 @@ def _check_urdf_file(path: Path) -> None:
         inertia = inertial.find("inertia")
         if inertia is None:
             raise ModelError(f"{path}: link {name}: <inertial> has no <inertia>")
+        values = {}
         for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
             try:
-                float(inertia.get(key))
+                values[key] = float(inertia.get(key))
             except (TypeError, ValueError):
                 raise ModelError(f"{path}: link {name}: inertia {key} is not a number") from None
+        _check_inertia(path, name, values)
+
+
+@contextlib.contextmanager
+def _native_stderr():
+    """Collect what native libraries write to file descriptor 2 meanwhile (a list of one str).
+
+    Pinocchio's URDF parser (urdfdom) prints its diagnostics there, several lines each,
+    before Pinocchio raises; :func:`load_model` folds them into its one error line.
+    """
+    captured: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    passing = False  # an exception goes through: show what was collected
+    try:
+        with tempfile.TemporaryFile() as tmp:
+            os.dup2(tmp.fileno(), 2)
+            try:
+                yield captured
+            except BaseException:
+                passing = True
+                raise
+            finally:
+                sys.stderr.flush()
+                os.dup2(saved, 2)
+                tmp.seek(0)
+                captured.append(tmp.read().decode(errors="replace"))
+                if passing:
+                    sys.stderr.write(captured[0])
+    finally:
+        os.close(saved)
+
+
+def _parser_diagnostics(text: str) -> str:
+    """urdfdom's ``Error: ...`` lines, first sentence of each, joined on one line."""
+    found = []
+    for line in text.splitlines():
+        match = re.match(r"\s*Error:\s*(.*\S)", line)
+        if match:
+            sentence = re.split(r"(?<=\.)\s", match.group(1), maxsplit=1)[0]
+            if sentence not in found:
+                found.append(sentence)
+    return "; ".join(found)
+
+
+def _build_tree(urdf_path: Path) -> pin.Model:
+    """``pin.buildModelFromUrdf``, its parser's diagnostics folded into the error."""
+    failure = None
+    with _native_stderr() as captured:
+        try:
+            model = pin.buildModelFromUrdf(str(urdf_path))
+        except (RuntimeError, ValueError) as err:
+            failure = str(err).strip().splitlines()[0] if str(err).strip() else "parse error"
+    if failure is None:
+        sys.stderr.write(captured[0])  # warnings of a model that loaded: not ours to hide
+        return model
+    detail = _parser_diagnostics(captured[0])
+    raise ModelError(f"{urdf_path}: Pinocchio cannot read it ({failure})"
+                     + (f": {detail}" if detail else ""))
+
+
+def _check_inertia(path: Path, link: str, v: dict) -> None:
+    """A rotational inertia must be symmetric positive semi-definite with principal
+    moments that satisfy the triangle inequality (``I1 + I2 >= I3``)."""
+    inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]],
+                        [v["ixz"], v["iyz"], v["izz"]]])
+    moments = np.linalg.eigvalsh(inertia) if np.all(np.isfinite(inertia)) else np.array([np.nan] * 3)
+    scale = max(1e-12, float(np.abs(moments).max()) if np.all(np.isfinite(moments)) else 1.0)
+    if not np.all(np.isfinite(moments)) or moments[0] < -1e-12 * scale:
+        raise ModelError(f"{path}: link {link}: inertia is not positive semi-definite "
+                         f"(principal moments {np.array2string(moments, precision=4)})")
+    if moments[0] + moments[1] < moments[2] - 1e-9 * scale:
+        raise ModelError(f"{path}: link {link}: inertia violates the triangle inequality "
+                         f"(principal moments {np.array2string(moments, precision=4)})")
 
 
 def _read_sidecar(path: Path) -> dict:
@@ -171,7 +250,7 @@ def _leg_structure(model: pin.Model, name: str, f_leg: int, f_plat: int, where: 
             or not _is_z_translation(model.jointPlacements[pris])
             or not _is_z_translation(model.frames[f_leg].placement)):
         raise ModelError(
-            f"{where}: closure {name}: the leg-side frame must end a chain base -> revolute x "
+            f"{where}: the leg-side frame must end a chain base -> revolute x "
             "-> revolute y (same origin) -> prismatic z (6-UPS leg), found "
             f"{' -> '.join(k.replace('JointModel', '') for k in kinds)}")
     return Leg(name, u1, u2, pris, f_leg, f_plat)
@@ -181,9 +260,9 @@ def closure_residuals(sm: StewartModel, q: np.ndarray, data: pin.Data | None = N
     """Distance (m) between the two frames of each closure at configuration ``q``."""
     data = data if data is not None else sm.model.createData()
     pin.framesForwardKinematics(sm.model, data, q)
-    return np.array([np.linalg.norm(data.oMf[leg.frame_leg].translation
-                                    - data.oMf[leg.frame_platform].translation)
-                     for leg in sm.legs])
+    gap = np.array([data.oMf[leg.frame_leg].translation - data.oMf[leg.frame_platform].translation
+                    for leg in sm.legs])
+    return np.sqrt((gap * gap).sum(axis=1))
 
 
 def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | None = None,
@@ -209,10 +288,7 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
     sidecar_path = Path(sidecar_path) if sidecar_path is not None else sidecar_path_for(urdf_path)
     _check_urdf_file(urdf_path)
     side = _read_sidecar(sidecar_path)
-    try:
-        model = pin.buildModelFromUrdf(str(urdf_path))
-    except (RuntimeError, ValueError) as err:
-        raise ModelError(f"{urdf_path}: Pinocchio cannot read it ({err})") from None
+    model = _build_tree(urdf_path)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
     tip = _frame_id(model, side.get("tip_frame", TIP_FRAME), f"{sidecar_path}: tip_frame")
     legs, constraints, names = [], [], []

@@ -15,10 +15,11 @@ coordinates). Each evaluation of the right-hand side
 
 The ODE ``y_dot = f(y, tau, Fe)`` is integrated by the classic fourth-order Runge-Kutta
 method with a fixed step (default 1 ms) and inputs held over the step (zero-order hold).
-After every step the closure residual is measured on Pinocchio's forward kinematics of
-the tree (independently of the inverse kinematics that built it) and the run stops with a
-reason if it exceeds ``drift_bound``, if a leg leaves its stroke, if a universal joint
-leaves its limits or if the state is no longer finite.
+After every step the run stops with a reason if the state is no longer finite, if a leg
+leaves its stroke or a universal joint its limits; every ``closure_check_every`` steps
+(default 10) and at the last step, the closure residual is measured on Pinocchio's forward
+kinematics of the tree (independently of the inverse kinematics that built the
+configuration) and the run stops if it exceeds ``drift_bound``.
 """
 
 from __future__ import annotations
@@ -83,9 +84,12 @@ class Plant:
         Integration step (s).
     drift_bound : float
         Largest accepted closure residual (m).
+    closure_check_every : int
+        Steps between two measurements of the closure residual.
     """
 
-    def __init__(self, sm: StewartModel, dt: float = DEFAULT_DT, drift_bound: float = DRIFT_BOUND):
+    def __init__(self, sm: StewartModel, dt: float = DEFAULT_DT, drift_bound: float = DRIFT_BOUND,
+                 closure_check_every: int = 10):
         if not dt > 0.0:
             raise SimulationError(f"integration step must be positive, got {dt}")
         self.sm = sm
@@ -97,6 +101,7 @@ class Plant:
         self.kin = Kinematics(sm)
         self.dt = dt
         self.drift_bound = drift_bound
+        self.closure_check_every = closure_check_every
         self.iv_legs = sm.actuated_v
         self.iv_ff = self.kin.iv_ff
         self._fk_data = sm.model.createData()
@@ -158,16 +163,19 @@ class Plant:
         return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     # --- checks and outputs ---------------------------------------------------------------
-    def check(self, y: np.ndarray) -> float:
-        """Raise :class:`PlantStop` if ``y`` is invalid; return the worst closure residual."""
+    def check(self, y: np.ndarray, closures: bool = True) -> float:
+        """Raise :class:`PlantStop` if ``y`` is invalid; return the worst closure residual
+        (measured only if ``closures``, else 0)."""
         if not np.all(np.isfinite(y)):
             raise PlantStop("diverged", "state is no longer finite")
         q = self.kin.inverse(y[:6]).q
+        iq = self.kin.iq
         try:
-            self.kin.check_reach(q[self.kin.iq[:, 2]] + self.kin.s, q[self.kin.iq[:, 0]],
-                                 q[self.kin.iq[:, 1]])
+            self.kin.check_reach(q[iq[:, 2]] + self.kin.s, q[iq[:, 0]], q[iq[:, 1]])
         except KinematicsError as err:
             raise PlantStop("out_of_reach", str(err)) from None
+        if not closures:
+            return 0.0
         residual = float(closure_residuals(self.sm, q, self._fk_data).max())
         if not residual <= self.drift_bound:
             raise PlantStop("closure_drift", f"closure residual {residual:.3e} m exceeds the "
@@ -206,7 +214,8 @@ class Plant:
                 u = tau(t[i - 1], y) if callable(tau) else tau
                 y = self.step(y, u, wrench)
                 ys[i] = y
-                run.max_closure_residual = max(run.max_closure_residual, self.check(y))
+                closures = i % self.closure_check_every == 0 or i == n
+                run.max_closure_residual = max(run.max_closure_residual, self.check(y, closures))
         except PlantStop as stop:
             run.status, run.reason = stop.status, f"t = {t[i]:.4f} s: {stop}"
         return run
