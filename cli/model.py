@@ -103,6 +103,7 @@ class CheckReport:
     leg_names: list
     tau0: object  # numpy array (6,)
     condition: float
+    crosscheck: object = None  # stewart_pin.crosscheck.CrossCheckReport
 
     @property
     def mobility(self) -> int:
@@ -124,6 +125,7 @@ def check_report(sm) -> CheckReport:
     import numpy as np
     import pinocchio as pin
 
+    from stewart_pin.crosscheck import compare_parsers
     from stewart_pin.dynamics import TaskSpaceDynamics
     from stewart_pin.kinematics import Kinematics, condition_number
     from stewart_pin.model import closure_residuals
@@ -149,7 +151,8 @@ def check_report(sm) -> CheckReport:
         closure_rows=Jc.shape[0], rank=rank, bodies=bodies, total_mass=sm.total_mass(),
         worst_residual=float(residuals[worst]), worst_closure=sm.closure_names[worst],
         x0=kin.x0, leg_names=[leg.name.split("_")[0] for leg in sm.legs], tau0=tau0,
-        condition=condition_number(kin.jacobian(kin.x0)))
+        condition=condition_number(kin.jacobian(kin.x0)),
+        crosscheck=compare_parsers(sm.urdf_path, n_configurations=10))
 
 
 def _g(value: float) -> str:
@@ -191,6 +194,17 @@ def format_report(r: CheckReport) -> str:
         "Leg Jacobian J at the nominal pose",
         f"  {'condition number':<{w}}{r.condition:.4f}",
     ]
+    if r.crosscheck is not None:
+        c = r.crosscheck
+        lines += [
+            "",
+            f"Second parser (yourdfpy) against Pinocchio, {c.n_configurations} random configurations",
+            f"  {'links, moving joints':<{w}}{c.n_links}, {c.n_joints}",
+            f"  {'max link position difference':<{w}}{c.max_position_error:.3e} m",
+            f"  {'max link rotation difference':<{w}}{c.max_rotation_error:.3e} rad",
+            f"  {'max mass difference':<{w}}{c.max_mass_error:.3e} kg",
+            f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'}",
+        ]
     return "\n".join(lines)
 
 
@@ -200,6 +214,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     sm = load(args.urdf, args.sidecar)
     report = check_report(sm)
     print(format_report(report))
+    if report.crosscheck is not None and not report.crosscheck.ok():
+        raise ModelError(f"{sm.urdf_path}: Pinocchio and yourdfpy disagree on the tree "
+                         f"(link {report.crosscheck.worst_link})")
     if report.mobility != EXPECTED_MOBILITY:
         raise ModelError(f"{sm.urdf_path}: mobility is {report.mobility}, expected "
                          f"{EXPECTED_MOBILITY} (constraint Jacobian rank {report.rank} "
