@@ -45,6 +45,9 @@ class SpringDamper:
 class UnilateralSurface:
     """A flat surface normal to z at height ``xe[2]``, acting only along z and only in contact.
 
+    ``Ke`` and ``Be`` may be given per axis (as for :class:`SpringDamper`); only the z
+    values are used.
+
     ``side = "above"``: the surface is above the tip and can only push it down
     (``Fe_z = min(0, -Ke (z - z_e) - Be z_dot)``); ``side = "below"``: it can only push it up
     (``Fe_z = max(0, ...)``). The other five components are zero. The damping term cannot
@@ -60,8 +63,7 @@ class UnilateralSurface:
     def make(cls, Ke=1e5, Be=50.0, xe=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0), side="above"):
         if side not in ("above", "below"):
             raise ValueError("side must be 'above' or 'below'")
-        return cls(float(np.asarray(Ke, float).flat[2]), float(np.asarray(Be, float).flat[2]),
-                   np.asarray(xe, float), side)
+        return cls(float(_diag6(Ke, "Ke")[2]), float(_diag6(Be, "Be")[2]), np.asarray(xe, float), side)
 
     def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
         fz = -self.Ke * (x[2] - self.xe[2]) - self.Be * xd[2]

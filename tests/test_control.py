@@ -1,0 +1,183 @@
+"""The three impedance laws in closed loop on the plant (issue: control laws and Section 4).
+
+Independent references: the impedance model (Eq. 4) with the environment, integrated by
+scipy; its steady state in closed form; a halved integrator step.
+"""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from stewart_pin.control import (
+    Eq10LinearLaw,
+    Eq13VaryingStiffnessLaw,
+    ImpedanceModel,
+    VaryingStiffnessGains,
+    diag6,
+)
+from stewart_pin.dynamics import TaskSpaceDynamics
+from stewart_pin.environment import SpringDamper, UnilateralSurface
+from stewart_pin.parameters import table1_estimates
+from stewart_pin.sensing import LegMeasurement, PoseMeasurement, Sensors
+from stewart_pin.simulation import Case, run_case
+
+IMP = ImpedanceModel.make(50.0, 1000.0, 5000.0)
+ENV = SpringDamper.make(1e5, 50.0)
+UP = np.array([0, 0, -500.0, 0, 0, 0])  # the tip pushes up against an environment above
+DOWN = -UP  # the tip presses down
+GAINS_UP = VaryingStiffnessGains(diag6(100 / 500), diag6(1000 / 500), "filtered", 100.0)
+EST = table1_estimates()
+
+
+def case(name, law, Fd=UP, params=None, **kw):
+    return Case(name, law, IMP, ENV, Fd, kw.pop("duration", 1.0),
+                params_name="table1" if params is not None else "exact", params=params, **kw)
+
+
+@pytest.fixture(scope="module")
+def paper(sm):
+    """The four cases of Section 4, pushing up (studies/paper.toml)."""
+    return {r.case.name: r for r in (
+        run_case(case("reference", "eq9"), sm),
+        run_case(case("eq9", "eq9", params=EST), sm),
+        run_case(case("eq10", "eq10", params=EST), sm),
+        run_case(case("eq13", "eq13", params=EST, gains=GAINS_UP), sm))}
+
+
+def impedance_model_z(Fd_z, t):
+    """Eq. 4 with the environment along z, from rest: Mx z'' + (Bx+Be) z' + (Kx+Ke) z = -Fd_z."""
+    sol = solve_ivp(lambda _, s: [s[1], (-Fd_z - 1050.0 * s[1] - 105000.0 * s[0]) / 50.0],
+                    (0.0, t[-1]), [0.0, 0.0], rtol=1e-12, atol=1e-15, dense_output=True)
+    dz, vz = sol.sol(t)
+    return dz, -1e5 * dz - 50.0 * vz
+
+
+@pytest.mark.parametrize("Fd", [UP, DOWN], ids=["push_up", "press_down"])
+def test_eq9_exact_follows_the_impedance_model(sm, Fd):
+    # continuous mode (the law at every integrator step) with a small step: the
+    # sample-and-hold error is first order in the step (5.8 N at 1 ms, 0.58 N at 0.1 ms)
+    r = run_case(case("ref", "eq9", Fd=Fd, duration=0.25, dt=1e-4, control_rate=None), sm)
+    assert r.status == "ok", r.reason
+    dz, Fe_z = impedance_model_z(Fd[2], r.data.t.values)
+    assert np.abs(r.data.z.values - 0.5 - dz).max() <= 1e-4
+    assert np.abs(r.data.Fe_z.values - Fe_z).max() <= 1.0
+    assert np.abs(r.data[["x", "y", "rx", "ry", "rz"]].values).max() < 1e-12
+
+
+@pytest.mark.parametrize("Fd", [UP, DOWN], ids=["push_up", "press_down"])
+def test_eq9_exact_steady_state(sm, Fd):
+    r = run_case(case("ref", "eq9", Fd=Fd), sm)
+    end = r.data.iloc[-1]
+    dz_expected = -Fd[2] / (5000.0 + 1e5)  # dx = -(Kx + Ke)^-1 Fd
+    assert abs(abs(dz_expected) - 4.762e-3) < 5e-7
+    assert end.z - 0.5 == pytest.approx(dz_expected, abs=1e-7)
+    assert end.Fe_z == pytest.approx(1e5 * -dz_expected, abs=0.01)
+    assert abs(abs(end.Fe_z) - 476.2) < 0.05
+    assert np.linalg.norm(end[[f"imp_err_{a}" for a in ("x", "y", "z", "rx", "ry", "rz")]]) < 1e-6
+
+
+def test_eq10_exact_stays_close_to_eq9_exact(sm, paper):
+    """Eq. 10 is exact to first order only. Stated bound, over the paper run: its contact
+    force within 1.5 % of |Fd| (7.5 N; measured 5.7 N at the 7 mm peak deflection) and its
+    tip within 0.1 mm of Eq. 9 exact; in steady state within 0.6 % (3 N; measured 2.65 N)."""
+    ref = paper["reference"].data
+    lin = run_case(case("eq10x", "eq10"), sm).data
+    assert np.abs(lin.Fe_z - ref.Fe_z).max() <= 7.5
+    assert np.abs(lin.z - ref.z).max() <= 1e-4
+    assert abs(lin.Fe_z.iloc[-1] - ref.Fe_z.iloc[-1]) <= 3.0
+
+
+def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
+    err = {name: np.linalg.norm(r.data.iloc[-1][[c for c in r.data.columns if c.startswith("imp_err")]])
+           for name, r in paper.items()}
+    assert all(r.status == "ok" for r in paper.values())
+    assert err["eq13"] <= 2.0  # N: the steady impedance error left by Eq. 13 with the estimates
+    # Eq. 9 and Eq. 10 with the estimates leave the uncompensated weight, amplified (~345 N)
+    assert err["eq9"] >= 300.0 and err["eq10"] >= 300.0
+    assert abs(paper["eq13"].data.Fe_z.iloc[-1] - paper["reference"].data.Fe_z.iloc[-1]) <= 2.0
+    # the paper's account of Fig. 6: the stiffness goes large and negative
+    assert paper["eq13"].data.Kx_z.min() < -5000.0
+
+
+def test_press_down_needs_negative_gains(sm):
+    """Pressing down, Eq. 12 with positive gains makes the error worse; negative ones
+    compensate (READING.md, Section 4)."""
+    neg = VaryingStiffnessGains(diag6(-0.2), diag6(-2.0), "filtered", 100.0)
+    pos = VaryingStiffnessGains(diag6(0.2), diag6(2.0), "filtered", 100.0)
+    good = run_case(case("neg", "eq13", Fd=DOWN, params=EST, gains=neg), sm)
+    bad = run_case(case("pos", "eq13", Fd=DOWN, params=EST, gains=pos), sm)
+    final = lambda r: np.linalg.norm(r.data.iloc[-1][[c for c in r.data.columns if c.startswith("imp_err")]])  # noqa: E731
+    assert good.status == "ok" and final(good) < 5.0
+    assert bad.status != "ok" or final(bad) > 10 * final(good)
+
+
+def test_halving_the_integrator_step_changes_little(sm, paper):
+    for name, r in paper.items():
+        c = r.case
+        fine = run_case(Case(c.name, c.law, c.impedance, c.environment, c.Fd, c.duration,
+                             c.params_name, c.params, dt=c.dt / 2, control_rate=c.control_rate,
+                             gains=c.gains), sm).data
+        coarse = r.data
+        assert np.array_equal(fine.t.values, coarse.t.values)  # both sampled at 1 kHz
+        assert np.abs(fine.Fe_z.values - coarse.Fe_z.values).max() <= 0.1, name
+
+
+def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):
+    m = LegMeasurement(0.0, np.full(6, 0.65), np.zeros(6), np.zeros(6))
+    with pytest.raises(AttributeError):
+        m.x  # noqa: B018
+    with pytest.raises((AttributeError, TypeError)):
+        object.__setattr__(m, "x", np.zeros(6))  # slots: no pose can be attached
+    dyn = TaskSpaceDynamics(sm)
+    lin = dyn.linearize()
+    l0 = dyn.kin.leg_lengths(dyn.kin.x0)
+    for law in (Eq10LinearLaw(lin, IMP, UP, l0), Eq13VaryingStiffnessLaw(lin, IMP, UP, l0, GAINS_UP, 1e-3)):
+        assert law.needs_pose is False
+        assert np.all(np.isfinite(law(m)))  # runs on leg signals alone
+    # in closed loop, the linear laws are handed nothing but LegMeasurement
+    seen = []
+    original = Sensors.measure
+
+    def spy(self, *args):
+        out = original(self, *args)
+        seen.append(type(out))
+        return out
+
+    monkeypatch.setattr(Sensors, "measure", spy)
+    for law in ("eq10", "eq13"):
+        seen.clear()
+        run_case(case(law, law, params=EST, gains=GAINS_UP, duration=0.02), sm)
+        assert seen and set(seen) == {LegMeasurement}
+    seen.clear()
+    run_case(case("eq9", "eq9", duration=0.02), sm)
+    assert set(seen) == {PoseMeasurement}
+
+
+def test_true_acceleration_option_and_noise_are_reproducible(sm):
+    g = VaryingStiffnessGains(diag6(0.2), diag6(2.0), "true", 100.0)
+    from stewart_pin.sensing import SensorNoise
+    noise = SensorNoise(l=1e-6, ld=1e-5, Fe=0.5)
+    a = run_case(case("t", "eq13", params=EST, gains=g, duration=0.3, noise=noise, seed=7), sm)
+    b = run_case(case("t", "eq13", params=EST, gains=g, duration=0.3, noise=noise, seed=7), sm)
+    c = run_case(case("t", "eq13", params=EST, gains=g, duration=0.3, noise=noise, seed=8), sm)
+    assert a.status == "ok"
+    assert a.data.equals(b.data)
+    assert not a.data.equals(c.data)
+
+
+def test_unilateral_surface_acts_only_in_contact():
+    above = UnilateralSurface.make(1e5, 50.0, side="above")
+    x0 = np.r_[0, 0, 0.5, 0, 0, 0]
+    assert above.wrench(x0 + [0, 0, 0.001, 0, 0, 0], np.zeros(6))[2] == pytest.approx(-100.0)
+    assert above.wrench(x0 - [0, 0, 0.001, 0, 0, 0], np.zeros(6))[2] == 0.0
+    below = UnilateralSurface.make(1e5, 50.0, side="below")
+    assert below.wrench(x0 - [0, 0, 0.001, 0, 0, 0], np.zeros(6))[2] == pytest.approx(100.0)
+    assert np.count_nonzero(below.wrench(x0 - [0.1, 0.1, 0.001, 0.1, 0.1, 0.1], np.zeros(6))) == 1
+
+
+def test_a_diverging_run_ends_with_a_status_not_an_exception(sm):
+    wild = VaryingStiffnessGains(diag6(2.0), diag6(10.0), "filtered", 100.0)  # far too large
+    r = run_case(case("wild", "eq13", params=EST, gains=wild), sm)
+    assert r.status in ("out_of_reach", "diverged", "singular", "controller_failed")
+    assert r.reason.startswith("t = ")
+    assert len(r.data) > 1 and np.all(np.isfinite(r.data.values))  # rows until then kept
