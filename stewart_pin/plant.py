@@ -147,16 +147,18 @@ class Plant:
         xdd = self.tip_acceleration(x, xd, tau, wrench)
         return np.concatenate([xd[:3], rotation_vector_rate(x[3:6], xd[3:6]), xdd])
 
-    def step(self, y: np.ndarray, tau: np.ndarray, wrench=None, dt: float | None = None) -> np.ndarray:
+    def step(self, y: np.ndarray, tau: np.ndarray, wrench=None, dt: float | None = None,
+             k1: np.ndarray | None = None) -> np.ndarray:
         """One classic Runge-Kutta 4 step with ``tau`` and ``wrench`` held constant.
 
         ``wrench`` is a constant 6-vector, ``None``, or a callable ``wrench(y)`` of the
-        state (an environment), evaluated at every stage.
+        state (an environment), evaluated at every stage. ``k1``, if given, is the
+        derivative at ``y`` already computed by the caller (it is not computed again).
         """
         h = self.dt if dt is None else dt
         f = (lambda s: self.derivative(s, tau, wrench(s))) if callable(wrench) else \
             (lambda s: self.derivative(s, tau, wrench))
-        k1 = f(y)
+        k1 = f(y) if k1 is None else k1
         k2 = f(y + 0.5 * h * k1)
         k3 = f(y + 0.5 * h * k2)
         k4 = f(y + h * k3)

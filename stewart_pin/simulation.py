@@ -160,13 +160,13 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
                 raise PlantStop("controller_failed", f"controller: {err}") from None
             if not np.all(np.isfinite(tau)):
                 raise PlantStop("diverged", "leg forces are no longer finite")
-            xdd = plant.tip_acceleration(x, xd, tau, Fe)
+            k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
             rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, controller.stiffness,
-                                      imp.residual(x - x0, xd, xdd, Fe - Fd)])
+                                      imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
             if k == n:
                 break
             for j in range(per):
-                y = plant.step(y, tau, wrench_of)
+                y = plant.step(y, tau, wrench_of, k1=k1 if j == 0 else None)
                 plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
             if wants_true_acc:
                 xn, xdn = y[:6], y[6:]

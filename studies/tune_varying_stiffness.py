@@ -1,0 +1,73 @@
+"""Tuning study for the gains Gp and GI of Eq. 12 (the varying-stiffness law, Eq. 13).
+
+The paper gives no values; it says only that Gp works well inversely proportional to the
+desired force and that GI removes the steady-state impedance error. This study searches,
+for both push directions and both signs, the products ``Gp |Fd|`` and ``GI |Fd|`` on a
+grid, running Eq. 13 with the Table 1 estimates against the exact-model reference (Eq. 9)
+of the same push, 1 s, 1 kHz, and ranks the settled runs by the RMS difference of the
+contact force to the reference.
+
+Run: ``python studies/tune_varying_stiffness.py --out DIR`` (about two minutes on two
+cores); it writes ``DIR/tuning.csv`` and prints the best gains for each direction.
+
+What it found (and what ``studies/paper*.toml`` use): pushing up (Fd_z = -500 N), positive
+gains compensate, best near ``Gp |Fd| = 100``, ``GI |Fd| = 1000`` (Gp = 0.2 /N,
+GI = 2 /(N s)); pressing down (Fd_z = +500 N), the same magnitudes with negative signs.
+Beyond about ``Gp |Fd| = 200`` the loop sampled at 1 kHz chatters and then diverges.
+"""
+
+import argparse
+import itertools
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from stewart_pin.control import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.environment import SpringDamper
+from stewart_pin.metrics import metrics_table
+from stewart_pin.model import load_model
+from stewart_pin.parameters import table1_estimates
+from stewart_pin.simulation import Case, run_case
+
+GP_TIMES_FD = (-200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0)
+GI_TIMES_FD = (-1000.0, -500.0, 0.0, 500.0, 1000.0)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("tuning-out"), help="output folder")
+    parser.add_argument("--duration", type=float, default=1.0, help="seconds per run")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    sm = load_model()
+    imp, env, est = ImpedanceModel.make(), SpringDamper.make(), table1_estimates()
+    rows = []
+    for direction, Fd_z in (("push_up", -500.0), ("press_down", 500.0)):
+        Fd = np.array([0, 0, Fd_z, 0, 0, 0])
+        reference = run_case(Case("reference", "eq9", imp, env, Fd, args.duration), sm)
+        for cp, ci in itertools.product(GP_TIMES_FD, GI_TIMES_FD):
+            gains = VaryingStiffnessGains(diag6(cp / abs(Fd_z)), diag6(ci / abs(Fd_z)), "filtered", 100.0)
+            name = f"{direction} Gp|Fd|={cp:g} GI|Fd|={ci:g}"
+            result = run_case(Case(name, "eq13", imp, env, Fd, args.duration, "table1", est,
+                                   gains=gains), sm)
+            m = metrics_table([reference, result], "reference").iloc[1].to_dict()
+            rows.append({"direction": direction, "Fd_z_N": Fd_z, "gp_times_fd": cp,
+                         "gi_times_fd": ci, **m})
+            print(f"{name:40s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
+                  f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
+    table = pd.DataFrame(rows)
+    table.to_csv(args.out / "tuning.csv", index=False)
+    settled = table[(table.status == "ok") & (table.ss_impedance_error < 5.0)]
+    for direction, group in settled.groupby("direction"):
+        best = group.sort_values("rms_force_diff_to_reference_N").iloc[0]
+        print(f"{direction}: best gp_times_fd = {best.gp_times_fd:g}, gi_times_fd = {best.gi_times_fd:g} "
+              f"(rms force difference to the reference {best.rms_force_diff_to_reference_N:.1f} N, "
+              f"steady impedance error {best.ss_impedance_error:.2f} N)")
+    print(f"wrote {args.out / 'tuning.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
