@@ -90,10 +90,10 @@ class StewartModel:
 def shipped_path(folder: str, name: str) -> Path:
     """A file of the repository's top-level ``folder`` (``urdf``, ``studies``) as installed.
 
-    An install maps those folders into the package (``stewart_pin/urdf``, ...); an
+    An install maps those folders into the package (``stewart_pin/_data/urdf``, ...); an
     editable install leaves them at the top of the checkout.
     """
-    installed = Path(str(resources.files("stewart_pin"))) / folder / name
+    installed = Path(str(resources.files("stewart_pin"))) / "_data" / folder / name
     return installed if installed.exists() else Path(__file__).resolve().parents[1] / folder / name
 
 

@@ -1,5 +1,9 @@
 """Helpers shared by the tests."""
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 
 
@@ -8,3 +12,23 @@ def random_poses(n, seed=0, pos=0.04, rot=0.1):
     rng = np.random.default_rng(seed)
     x0 = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
     return x0 + np.c_[rng.uniform(-pos, pos, (n, 3)), rng.uniform(-rot, rot, (n, 3))]
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``python -m stewart_pin.cli.main ARGS`` in ``cwd`` (outside the checkout, so the
+    installed package is the one imported), text output captured."""
+    return subprocess.run([sys.executable, "-m", "stewart_pin.cli.main", *map(str, args)],
+                          cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess, *names: str) -> str:
+    """Exit 1, one stderr line ``stewart-pin: error: ...`` naming every ``names``, no traceback."""
+    assert proc.returncode == 1, (proc.returncode, proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    line = lines[0]
+    assert line.startswith("stewart-pin: error: "), line
+    for name in names:
+        assert name in line, (name, line)
+    return line

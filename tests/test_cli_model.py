@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from helpers import assert_one_line_error, run
 from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.geometry import anchors
 from stewart_pin.model import load_model
@@ -27,26 +28,6 @@ REPO = Path(__file__).resolve().parents[1]
 COMMITTED_URDF = REPO / "urdf" / "stewart.urdf"
 COMMITTED_SIDECAR = REPO / "urdf" / "stewart.closures.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-
-
-def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    """``python -m stewart_pin.cli.main ARGS`` in ``cwd`` (outside the checkout, so the
-    installed package is the one imported), text output captured."""
-    return subprocess.run([sys.executable, "-m", "stewart_pin.cli.main", *map(str, args)],
-                          cwd=cwd, capture_output=True, text=True, timeout=300)
-
-
-def assert_one_line_error(proc: subprocess.CompletedProcess, *names: str) -> str:
-    """Exit 1, one stderr line ``stewart-pin: error: ...`` naming every ``names``, no traceback."""
-    assert proc.returncode == 1, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
-    line = lines[0]
-    assert line.startswith("stewart-pin: error: "), line
-    for name in names:
-        assert name in line, (name, line)
-    return line
 
 
 @pytest.fixture

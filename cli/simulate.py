@@ -1,0 +1,108 @@
+"""``stewart-pin simulate STUDY.toml`` and ``stewart-pin paper``: closed-loop studies.
+
+Both run every case of a study file (:mod:`stewart_pin.studies`) and write into the output
+folder: ``timeseries.csv`` (all cases, a ``case`` column), ``metrics.csv`` (one row per
+case), ``fig3_motion.png``, ``fig4_force.png``, ``fig5_leg_force.png``,
+``fig6_stiffness.png``, ``claims.md`` and ``study.json`` (every setting the run used,
+defaults included). ``--out`` defaults to ``./stewart-pin-out/STUDY_NAME``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_OUT = Path("stewart-pin-out")
+
+
+def register(sub) -> None:
+    sim = sub.add_parser("simulate", help="run a closed-loop study file",
+                         description="Run every case of a study file (TOML) in closed loop on the "
+                                     "Pinocchio plant and write tables, figures and the claims report.")
+    sim.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
+    _common(sim)
+    sim.set_defaults(func=cmd_simulate)
+    paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (studies/paper.toml)",
+                           description="Run the shipped study studies/paper.toml: the four cases of "
+                                       "the paper's Section 4 and the claims (a)-(f).")
+    paper.add_argument("--press-down", action="store_true",
+                       help="run studies/paper_press_down.toml instead (the tip presses down)")
+    _common(paper)
+    paper.set_defaults(func=cmd_paper)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from stewart_pin.studies import load_study
+
+    return run_study(load_study(args.study), args.out, args.quiet)
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from stewart_pin.studies import load_study, study_path
+
+    return run_study(load_study(study_path("paper_press_down" if args.press_down else "paper")),
+                     args.out, args.quiet)
+
+
+class _Progress:
+    """A tqdm bar on a terminal; one line per finished case otherwise."""
+
+    def __init__(self, total: int, quiet: bool):
+        self.quiet = quiet
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="sample", unit_scale=True, file=sys.stderr,
+                            dynamic_ncols=True)
+
+    def case(self, name: str) -> None:
+        if self.bar is not None:
+            self.bar.set_description(name)
+
+    def update(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def done(self, result) -> None:
+        if self.bar is None and not self.quiet:
+            print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
+                  file=sys.stderr)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_study(study, out: Path | None, quiet: bool) -> int:
+    """Run all cases of ``study``, write the outputs, print a summary; return 0."""
+    from stewart_pin.model import load_model
+    from stewart_pin.report import write_study_report
+    from stewart_pin.simulation import run_case, samples_per_period
+
+    out = out if out is not None else DEFAULT_OUT / study.name
+    started = time.perf_counter()
+    sm = load_model()
+    total = sum(int(round(c.duration / (c.dt * samples_per_period(c)))) for c in study.cases)
+    progress = _Progress(total, quiet)
+    results = []
+    try:
+        for case in study.cases:
+            progress.case(case.name)
+            result = run_case(case, sm, progress=progress.update)
+            results.append(result)
+            progress.done(result)
+    finally:
+        progress.close()
+    summary = write_study_report(study, results, out)
+    print(summary)
+    print(f"\n{len(results)} cases in {time.perf_counter() - started:.1f} s; outputs in {out}/")
+    return 0

@@ -1,0 +1,622 @@
+"""Study files: a set of closed-loop cases described in TOML.
+
+A study file (read with the standard library's :mod:`tomllib`) holds every number the runs
+of a study use; whatever it leaves out takes the default listed below, and nothing else.
+:func:`load_study` reads a file, :func:`parse_study` an already parsed ``dict``, and
+:func:`study_path` finds a study shipped with the package (``study_path("paper")``).
+The result is a :class:`Study`: fully resolved :class:`~stewart_pin.simulation.Case`
+objects plus, in :attr:`Study.resolved`, every value used (defaults filled in,
+JSON-serialisable) for provenance.
+
+Any mistake -- an unknown section or key, a wrong type, a value out of range, a
+reference to something that is not there -- raises :class:`~stewart_pin.errors.StudyError`
+with one line naming the file and the key, e.g.
+``studies/x.toml: [impedance] Mx must be a positive number or 6 positive numbers, got -1``.
+
+Types
+-----
+*number*: a TOML integer or float, finite (``true``/``false`` are not numbers, nor is
+``nan`` or ``inf``). *6-vector*: an array of exactly 6 numbers, in the order
+``[x, y, z, rx, ry, rz]`` (world axes; m, rad or N, N m). *diagonal*: a number (the same
+on all six axes) or a 6-vector (one per axis). Units are SI; for a diagonal, the first
+unit is the one of the three translations, the second of the three rotations.
+
+Sections and keys
+-----------------
+``[study]`` (required)
+    ``name``          str, non-empty, required.
+    ``description``   str; default ``""``.
+    ``duration``      number, s, > 0; default ``1.0``. Must be a whole number of control
+                      periods.
+    ``dt``            number, s, > 0; default ``0.001``. Integrator step (fixed-step
+                      Runge-Kutta).
+    ``control_rate``  number, Hz, > 0, or the string ``"continuous"`` (the law evaluated
+                      at every integrator step); default ``1000.0``. The control period
+                      ``1 / control_rate`` must be a whole number of ``dt`` steps.
+    ``reference``     str: the name of the case the others are compared with; default
+                      the first case with ``law = "eq9"`` and ``params = "exact"``
+                      (``None`` if there is none).
+
+``[impedance]`` -- the desired impedance of Eq. 4, ``Mx dx_dd + Bx dx_d + Kx dx = dFe``
+    ``Mx``  diagonal, > 0, kg; kg m^2 (N m s^2); default ``50``.
+    ``Bx``  diagonal, > 0, N s/m; N m s; default ``1000``.
+    ``Kx``  diagonal, > 0, N/m; N m; default ``5000`` (also ``Kx0`` of Eq. 12).
+
+``[environment]``
+    ``kind``      ``"spring_damper"`` (the paper's six-axis spring-damper, acts in both
+                  directions) or ``"unilateral"`` (a surface normal to z that only
+                  pushes); default ``"spring_damper"``.
+    ``Ke``        diagonal, > 0, N/m; N m; default ``1e5``. ``"unilateral"`` uses the z
+                  component only.
+    ``Be``        diagonal, >= 0, N s/m; N m s; default ``50``. ``"unilateral"`` uses the
+                  z component only.
+    ``location``  6-vector, m; rad: the rest pose ``xe`` of the environment; default the
+                  nominal pose ``x0 = [0, 0, 0.5, 0, 0, 0]``.
+    ``side``      ``"above"`` (the surface is above the tip, pushes it down) or
+                  ``"below"``; ``"unilateral"`` only (an error with ``"spring_damper"``);
+                  default ``"above"``.
+
+``[task]`` (required)
+    ``Fd``     6-vector, N; N m, required: the desired wrench of the environment *on the
+               tip* (``Fd_z < 0``: the tip pushes up against an environment above it).
+    ``start``  6-vector, m; rad: the tip pose at ``t = 0`` (at rest); default ``x0``.
+
+``[varying_stiffness]`` -- the gains of Eq. 12 and how Eq. 11 gets ``dl_dd``; used by
+``eq13`` cases only. There are no default gains: every ``eq13`` case needs a
+proportional and an integral gain, from here or from its own keys.
+    ``gp_times_fd``  diagonal, any sign, 1/m (N / (N m)): ``Gp = gp_times_fd / |Fd|``
+                     with ``|Fd|`` the norm of the force part ``Fd[0:3]`` of the case's
+                     ``Fd`` (the paper: Gp works well inversely proportional to Fd).
+                     ``|Fd| = 0`` is an error.
+    ``gi_times_fd``  diagonal, any sign, 1/(m s): ``GI = gi_times_fd / |Fd|``.
+    ``Gp``           diagonal, any sign, 1/N: the proportional gain itself; exclusive with
+                     ``gp_times_fd`` (both in one table is an error).
+    ``GI``           diagonal, any sign, 1/(N s); exclusive with ``gi_times_fd``.
+    ``acceleration`` ``"filtered"`` (a filtered derivative of the measured leg rates) or
+                     ``"true"`` (the simulator's leg accelerations); default
+                     ``"filtered"``.
+    ``cutoff_hz``    number, Hz, > 0: cut-off of the derivative filter; default ``100``.
+
+``[sensing]`` -- zero-mean Gaussian measurement noise, standard deviations
+    ``noise_l``   number, m, >= 0; default ``0`` (leg lengths).
+    ``noise_ld``  number, m/s, >= 0; default ``0`` (leg rates).
+    ``noise_Fe``  number, N and N m, >= 0; default ``0`` (contact wrench).
+    ``noise_x``   number, m and rad, >= 0; default ``0`` (tip pose; Eq. 9 only).
+    ``noise_xd``  number, m/s and rad/s, >= 0; default ``0`` (tip twist; Eq. 9 only).
+    ``seed``      integer >= 0; default ``0``: seed of the noise generator.
+
+``[estimates.NAME]`` -- a named parameter set the controller computes with, any number of
+them. Each key is a field of :class:`~stewart_pin.parameters.StewartParameters` by its
+name, applied as ``ACTUAL.replace(**fields)`` (every other field keeps its actual value):
+a number for a float field (kg, m, ...), an array of the field's shape for a tuple field
+(``base_anchor_angles_deg``, ``platform_anchor_angles_deg``: 6 numbers, deg;
+``platform_com_offset``: 3 numbers, m; ``base_anchor_offsets``,
+``platform_anchor_offsets``: 6 arrays of 3 numbers, m). The ranges are those of
+:class:`~stewart_pin.parameters.StewartParameters` (masses, lengths, scales > 0, ...).
+The name ``exact`` is reserved: it means the actual parameters (the plant's own).
+
+``[[case]]`` -- one closed-loop run, at least one, in file order (counted from 1 in
+messages)
+    ``name``    str, non-empty, unique, required.
+    ``law``     ``"eq9"`` | ``"eq10"`` | ``"eq13"``, required.
+    ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
+    ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
+                other groups are extra experiments).
+    Overrides of the file-level values, for this case only: ``Fd`` (6-vector),
+    ``duration``, ``control_rate`` (as in ``[study]``), and, for ``eq13`` cases only,
+    ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz`` (as
+    in ``[varying_stiffness]``). A case's ``Gp`` or ``gp_times_fd`` replaces the
+    section's proportional gain (whichever way the section gave it), likewise ``GI`` /
+    ``gi_times_fd``; ``*_times_fd`` is divided by the case's own ``|Fd|``.
+
+:attr:`Study.resolved` has one entry per section (``study``, ``impedance``,
+``environment``, ``task``, ``varying_stiffness``, ``sensing``, ``estimates``) with the
+values after defaults, diagonals as 6 lists, and ``cases``: one self-contained record per
+case (law, params, group, Fd, duration, dt, control_rate, x_start, impedance,
+environment, gains, noise, seed). ``estimates`` records, per set, the fields the file
+changes (every other field is that of ``ACTUAL``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .control import ImpedanceModel, VaryingStiffnessGains
+from .environment import SpringDamper, UnilateralSurface
+from .errors import ParameterError, StewartPinError, StudyError
+from .model import shipped_path
+from .parameters import ACTUAL, StewartParameters
+from .sensing import SensorNoise
+from .simulation import LAWS, Case, samples_per_period
+
+X0 = tuple(float(v) for v in ACTUAL.x0)
+"""The nominal tip pose ``[0, 0, 0.5, 0, 0, 0]`` (m, rad), default start and location."""
+
+DEFAULT_GROUP = "main"
+EXACT = "exact"
+CONTINUOUS = "continuous"
+
+STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference")
+IMPEDANCE_DEFAULTS = {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0}
+ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
+ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
+SIDES = ("above", "below")
+TASK_KEYS = ("Fd", "start")
+GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz")
+ACCELERATIONS = ("filtered", "true")
+NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
+SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
+CASE_KEYS = ("name", "law", "params", "group", "Fd", "duration", "control_rate") + GAIN_KEYS
+SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+            "estimates", "case")
+
+DEFAULTS = {
+    "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0},
+    "impedance": dict(IMPEDANCE_DEFAULTS),
+    "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "location": list(X0),
+                    "side": "above"},
+    "task": {"start": list(X0)},
+    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0},
+    "sensing": {**{k: 0.0 for k in NOISE_KEYS}, "seed": 0},
+    "case": {"group": DEFAULT_GROUP},
+}
+"""Every default of the study format (the module docstring is the reference)."""
+
+_PARAM_DEFAULTS = {f.name: getattr(ACTUAL, f.name) for f in dataclasses.fields(StewartParameters)}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A loaded study: its resolved cases, their groups, the reference, and provenance."""
+
+    name: str
+    description: str
+    path: Path | None
+    cases: tuple[Case, ...]
+    groups: dict[str, str]
+    reference: str | None
+    resolved: dict
+
+    def case(self, name: str) -> Case:
+        """The case called ``name`` (``KeyError`` if there is none)."""
+        for case in self.cases:
+            if case.name == name:
+                return case
+        raise KeyError(name)
+
+    def in_group(self, group: str = DEFAULT_GROUP) -> tuple[Case, ...]:
+        """The cases of one group, in file order."""
+        return tuple(c for c in self.cases if self.groups[c.name] == group)
+
+
+def study_path(name: str) -> Path:
+    """The study file shipped with the package, by name: ``study_path("paper")``."""
+    return shipped_path("studies", f"{name}.toml")
+
+
+def load_study(path) -> Study:
+    """Read and resolve a study file; every problem is a one-line :class:`StudyError`."""
+    path = Path(path)
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise StudyError(f"{source}: study file not found") from None
+    except OSError as err:
+        raise StudyError(f"{source}: cannot read the study file ({err.strerror or err})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise StudyError(f"{source}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise StudyError(_one_line(f"{source}: malformed TOML: {err}")) from None
+    return _Parser(source).study(data, path)
+
+
+def parse_study(data: dict, source: str = "<study>") -> Study:
+    """Resolve an already parsed study (the ``dict`` ``tomllib`` gives); ``path`` is None."""
+    return _Parser(source).study(data, None)
+
+
+# --- helpers -----------------------------------------------------------------------------
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _show(value) -> str:
+    """A value as the message shows it: TOML-like, short."""
+    if isinstance(value, str):
+        text = repr(value)
+    else:
+        try:
+            text = json.dumps(value, default=str)
+        except (TypeError, ValueError):
+            text = repr(value)
+    text = _one_line(text)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _is_number(value) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _in_range(value: float, rng: str) -> bool:
+    return {"positive": value > 0.0, "non-negative": value >= 0.0, "any": True}[rng]
+
+
+def _a(rng: str) -> str:
+    return {"positive": "a positive number", "non-negative": "a non-negative number",
+            "any": "a number"}[rng]
+
+
+def _numbers(rng: str) -> str:
+    return {"positive": "6 positive numbers", "non-negative": "6 non-negative numbers",
+            "any": "6 numbers"}[rng]
+
+
+def _list(arr) -> list[float]:
+    return [float(v) for v in np.asarray(arr, float).ravel()]
+
+
+class _Parser:
+    """Validation with messages that name the source file, the section and the key."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, text: str):
+        raise StudyError(_one_line(f"{self.source}: {where} {text}"))
+
+    # --- tables and keys ---
+
+    def table(self, data: dict, key: str, required: bool = False) -> dict:
+        value = data.get(key)
+        if value is None:
+            if required:
+                self.fail(f"[{key}]", "section is required")
+            return {}
+        if not isinstance(value, dict):
+            self.fail(f"[{key}]", f"must be a table (a [{key}] section), got {_show(value)}")
+        return value
+
+    def check_keys(self, table: dict, known, where: str) -> None:
+        for key in table:
+            if key not in known:
+                hint = difflib.get_close_matches(key, list(known), n=1)
+                hint = f" (did you mean {hint[0]!r}?)" if hint else ""
+                self.fail(f"{where}:", f"unknown key {key!r}{hint}; known keys: {', '.join(known)}")
+
+    # --- values ---
+
+    def number(self, table: dict, key: str, where: str, default=None, rng: str = "positive",
+               unit: str = "") -> float:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return float(default)
+        value = table[key]
+        if not _is_number(value) or not _in_range(float(value), rng):
+            unit = f" ({unit})" if unit else ""
+            self.fail(where, f"{key} must be {_a(rng)}{unit}, got {_show(value)}")
+        return float(value)
+
+    def diagonal(self, table: dict, key: str, where: str, default=None,
+                 rng: str = "positive") -> np.ndarray:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return np.broadcast_to(np.asarray(default, float), (6,)).copy()
+        value = table[key]
+        ok = (_is_number(value) and _in_range(float(value), rng)) or (
+            isinstance(value, list) and len(value) == 6
+            and all(_is_number(v) and _in_range(float(v), rng) for v in value))
+        if not ok:
+            self.fail(where, f"{key} must be {_a(rng)} or {_numbers(rng)}, got {_show(value)}")
+        return np.broadcast_to(np.asarray(value, float), (6,)).copy()
+
+    def vector6(self, table: dict, key: str, where: str, default=None) -> np.ndarray:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required (6 numbers)")
+            return np.array(default, float)
+        value = table[key]
+        if not (isinstance(value, list) and len(value) == 6 and all(_is_number(v) for v in value)):
+            self.fail(where, f"{key} must be 6 numbers, got {_show(value)}")
+        return np.array(value, float)
+
+    def string(self, table: dict, key: str, where: str, default=None, choices=None) -> str:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return default
+        value = table[key]
+        if choices is not None:
+            if value not in choices:
+                options = " | ".join(repr(c) for c in choices)
+                self.fail(where, f"{key} must be one of {options}, got {_show(value)}")
+        elif not isinstance(value, str) or not value.strip():
+            self.fail(where, f"{key} must be a non-empty string, got {_show(value)}")
+        return value
+
+    def rate(self, table: dict, key: str, where: str, default) -> float | None:
+        value = table.get(key, default)
+        if value == CONTINUOUS and isinstance(value, str):
+            return None
+        if not _is_number(value) or not value > 0:
+            self.fail(where, f"{key} must be a positive number (Hz) or \"{CONTINUOUS}\", "
+                             f"got {_show(value)}")
+        return float(value)
+
+    # --- sections ---
+
+    def study(self, data: dict, path: Path | None) -> Study:
+        if not isinstance(data, dict):
+            raise StudyError(f"{self.source}: a study must be a table, got {_show(data)}")
+        for key, value in data.items():
+            if key not in SECTIONS:
+                hint = difflib.get_close_matches(key, list(SECTIONS), n=1)
+                hint = f" (did you mean [{hint[0]}]?)" if hint else ""
+                what = f"unknown section [{key}]" if isinstance(value, dict) else \
+                    f"unknown top-level key {key!r}"
+                raise StudyError(f"{self.source}: {what}{hint}; known sections: "
+                                 f"{', '.join('[[case]]' if s == 'case' else f'[{s}]' for s in SECTIONS)}")
+
+        st = self.table(data, "study", required=True)
+        self.check_keys(st, STUDY_KEYS, "[study]")
+        d = DEFAULTS["study"]
+        name = self.string(st, "name", "[study]")
+        description = st.get("description", d["description"])
+        if not isinstance(description, str):
+            self.fail("[study]", f"description must be a string, got {_show(description)}")
+        duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
+        dt = self.number(st, "dt", "[study]", d["dt"], unit="s")
+        control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
+        reference = self.string(st, "reference", "[study]") if "reference" in st else None
+
+        imp_t = self.table(data, "impedance")
+        self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
+        imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
+        impedance = ImpedanceModel.make(**imp)
+
+        environment, env_resolved = self.environment(self.table(data, "environment"))
+
+        task = self.table(data, "task", required=True)
+        self.check_keys(task, TASK_KEYS, "[task]")
+        Fd = self.vector6(task, "Fd", "[task]")
+        x_start = self.vector6(task, "start", "[task]", DEFAULTS["task"]["start"])
+
+        vs_t = self.table(data, "varying_stiffness")
+        self.check_keys(vs_t, GAIN_KEYS, "[varying_stiffness]")
+        vs = self.gain_table(vs_t, "[varying_stiffness]")
+        vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
+        vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
+
+        noise, seed = self.sensing(self.table(data, "sensing"))
+        estimates, est_resolved = self.estimates(self.table(data, "estimates"))
+
+        cases_raw = data.get("case")
+        if cases_raw is None or cases_raw == []:
+            raise StudyError(f"{self.source}: no [[case]] given (a study needs at least one case)")
+        if not isinstance(cases_raw, list) or not all(isinstance(c, dict) for c in cases_raw):
+            raise StudyError(f"{self.source}: [[case]] must be an array of tables "
+                             f"(write each case under [[case]]), got {_show(cases_raw)}")
+
+        common = dict(impedance=impedance, environment=environment, env_resolved=env_resolved,
+                      Fd=Fd, duration=duration, dt=dt, control_rate=control_rate,
+                      x_start=x_start, vs=vs, noise=noise, seed=seed, estimates=estimates)
+        cases, groups, case_resolved = [], {}, []
+        for i, table in enumerate(cases_raw, start=1):
+            case, group, res = self.case(i, table, **common)
+            if case.name in groups:
+                self.fail(f"[[case]] {i} ({case.name}):", f"name {case.name!r} is used by an "
+                          "earlier case; case names must be unique")
+            cases.append(case)
+            groups[case.name] = group
+            case_resolved.append(res)
+
+        if reference is not None and reference not in groups:
+            hint = difflib.get_close_matches(reference, list(groups), n=1)
+            hint = f" (did you mean {hint[0]!r}?)" if hint else ""
+            self.fail("[study]", f"reference {reference!r} names no case{hint}")
+        if reference is None:
+            reference = next((c.name for c in cases if c.law == "eq9" and c.params_name == EXACT),
+                             None)
+
+        resolved = {
+            "source": self.source,
+            "study": {"name": name, "description": description, "duration": duration, "dt": dt,
+                      "control_rate": CONTINUOUS if control_rate is None else control_rate,
+                      "reference": reference},
+            "impedance": {k: _list(v) for k, v in imp.items()},
+            "environment": env_resolved,
+            "task": {"Fd": _list(Fd), "start": _list(x_start)},
+            "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
+                                  for k, v in vs.items()},
+            "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
+            "estimates": est_resolved,
+            "cases": case_resolved,
+        }
+        return Study(name, description, path, tuple(cases), groups, reference, resolved)
+
+    def environment(self, t: dict):
+        where = "[environment]"
+        self.check_keys(t, ENVIRONMENT_KEYS, where)
+        d = DEFAULTS["environment"]
+        kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
+        Ke = self.diagonal(t, "Ke", where, d["Ke"], "positive")
+        Be = self.diagonal(t, "Be", where, d["Be"], "non-negative")
+        xe = self.vector6(t, "location", where, d["location"])
+        if kind == "spring_damper":
+            if "side" in t:
+                self.fail(where, "side applies only to kind = \"unilateral\"")
+            env = SpringDamper.make(Ke, Be, xe)
+            return env, {"kind": kind, "Ke": _list(Ke), "Be": _list(Be), "location": _list(xe)}
+        side = self.string(t, "side", where, d["side"], SIDES)
+        env = UnilateralSurface.make(Ke, Be, xe, side)
+        return env, {"kind": kind, "Ke": env.Ke, "Be": env.Be, "location": _list(xe), "side": side}
+
+    def gain_table(self, t: dict, where: str) -> dict:
+        """The gain keys of a table (the section or a case), validated; only those given."""
+        out = {}
+        for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
+            if direct in t and scaled in t:
+                self.fail(where, f"{direct} and {scaled} are exclusive: give {direct} directly "
+                                 f"or {scaled} (divided by |Fd|), not both")
+            for key in (direct, scaled):
+                if key in t:
+                    out[key] = self.diagonal(t, key, where, rng="any")
+        if "acceleration" in t:
+            out["acceleration"] = self.string(t, "acceleration", where, choices=ACCELERATIONS)
+        if "cutoff_hz" in t:
+            out["cutoff_hz"] = self.number(t, "cutoff_hz", where, unit="Hz")
+        return out
+
+    def sensing(self, t: dict):
+        where = "[sensing]"
+        self.check_keys(t, SENSING_KEYS, where)
+        levels = {field: self.number(t, key, where, 0.0, "non-negative")
+                  for key, field in NOISE_KEYS.items()}
+        seed = t.get("seed", DEFAULTS["sensing"]["seed"])
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            self.fail(where, f"seed must be an integer >= 0, got {_show(seed)}")
+        return SensorNoise(**levels), int(seed)
+
+    def estimates(self, t: dict):
+        sets: dict[str, StewartParameters | None] = {EXACT: None}
+        resolved = {}
+        for name, fields in t.items():
+            where = f"[estimates.{name}]"
+            if name == EXACT:
+                self.fail(where, f"the name {EXACT!r} is reserved for the actual parameters")
+            if not isinstance(fields, dict):
+                self.fail("[estimates]", f"{name} must be a table [estimates.{name}] of "
+                          f"parameter fields, got {_show(fields)}")
+            self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
+            changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
+            try:
+                params = ACTUAL.replace(**changes)
+            except ParameterError as err:
+                self.fail(where, str(err))
+            sets[name] = params
+            resolved[name] = {key: (json.loads(json.dumps(v)) if isinstance(v, tuple) else v)
+                              for key, v in changes.items()}
+        return sets, resolved
+
+    def parameter(self, value, key: str, where: str):
+        default = _PARAM_DEFAULTS[key]
+        if not isinstance(default, tuple):
+            if not _is_number(value):
+                self.fail(where, f"{key} must be a number, got {_show(value)}")
+            return float(value)
+        shape = np.shape(default)
+
+        def nested(v, shp):
+            if not shp:
+                if not _is_number(v):
+                    raise ValueError
+                return float(v)
+            if not isinstance(v, list) or len(v) != shp[0]:
+                raise ValueError
+            return tuple(nested(e, shp[1:]) for e in v)
+
+        try:
+            return nested(value, shape)
+        except ValueError:
+            dims = " x ".join(str(n) for n in shape)
+            self.fail(where, f"{key} must be an array of {dims} numbers, got {_show(value)}")
+
+    # --- cases ---
+
+    def case(self, i: int, t: dict, *, impedance, environment, env_resolved, Fd, duration, dt,
+             control_rate, x_start, vs, noise, seed, estimates):
+        label = f"[[case]] {i}"
+        if isinstance(t.get("name"), str) and t["name"].strip():
+            label = f"[[case]] {i} ({t['name']})"
+        self.check_keys(t, CASE_KEYS, f"{label}")
+        name = self.string(t, "name", label)
+        law = self.string(t, "law", label, choices=LAWS)
+        params_name = self.string(t, "params", label)
+        if params_name not in estimates:
+            known = ", ".join(estimates)
+            self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
+                             f"(known: {known})")
+        group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        Fd = self.vector6(t, "Fd", label, Fd)
+        duration_given = "duration" in t or "control_rate" in t
+        duration = self.number(t, "duration", label, duration, unit="s")
+        control_rate = self.rate(t, "control_rate", label, control_rate) \
+            if "control_rate" in t else control_rate
+
+        own = self.gain_table(t, label)
+        gains, gains_resolved = None, None
+        if law != "eq13":
+            if own:
+                self.fail(label, f"{next(iter(own))} applies only to eq13 cases (law is {law!r})")
+        else:
+            gains, gains_resolved = self.gains(label, own, vs, Fd)
+
+        try:
+            case = Case(name=name, law=law, impedance=impedance, environment=environment,
+                        Fd=Fd, duration=duration, params_name=params_name,
+                        params=estimates[params_name], dt=dt, control_rate=control_rate,
+                        gains=gains, noise=noise, seed=seed, x_start=x_start)
+        except StewartPinError as err:
+            self.fail(label, str(err))
+        try:
+            per = samples_per_period(case)
+        except StewartPinError:
+            where = label if "control_rate" in t else "[study]"
+            self.fail(where, f"control_rate: the control period 1/{control_rate:g} s is "
+                             f"not a whole number of integrator steps dt = {dt:g} s")
+        period = per * dt
+        ratio = duration / period
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            where = label if duration_given else "[study]"
+            self.fail(where, f"duration {duration:g} s is not a whole number of control "
+                             f"periods of {period:g} s")
+        resolved = {
+            "name": name, "law": law, "params": params_name, "group": group,
+            "Fd": _list(Fd), "duration": duration, "dt": dt,
+            "control_rate": CONTINUOUS if control_rate is None else control_rate,
+            "x_start": _list(x_start),
+            "impedance": {"Mx": _list(impedance.Mx), "Bx": _list(impedance.Bx),
+                          "Kx": _list(impedance.Kx)},
+            "environment": env_resolved,
+            "gains": gains_resolved,
+            "noise": {k: getattr(noise, f) for k, f in NOISE_KEYS.items()}, "seed": seed,
+        }
+        return case, group, resolved
+
+    def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
+        force = float(np.linalg.norm(Fd[:3]))
+        out, record = {}, {}
+        for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
+            source = own if (direct in own or scaled in own) else vs
+            if direct in source:
+                out[direct] = source[direct]
+                record[scaled] = None
+            elif scaled in source:
+                if force == 0.0:
+                    self.fail(label, f"{scaled} needs a non-zero desired force |Fd[0:3]| "
+                                     f"(Fd = {_show(_list(Fd))})")
+                out[direct] = source[scaled] / force
+                record[scaled] = _list(source[scaled])
+            else:
+                self.fail(label, f"eq13 needs {direct}: give {direct} or {scaled} in "
+                                 f"[varying_stiffness] or in the case")
+        acceleration = own.get("acceleration", vs["acceleration"])
+        cutoff = own.get("cutoff_hz", vs["cutoff_hz"])
+        gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff)
+        record = {"Gp": _list(out["Gp"]), "GI": _list(out["GI"]), **record,
+                  "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff}
+        return gains, record

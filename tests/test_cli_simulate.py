@@ -1,0 +1,106 @@
+"""``stewart-pin simulate`` and ``stewart-pin paper`` through a subprocess."""
+
+import struct
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from helpers import assert_one_line_error, run
+from stewart_pin.studies import study_path
+
+SHORT = """
+[study]
+name = "short"
+duration = 0.05
+
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[varying_stiffness]
+gp_times_fd = 100.0
+gi_times_fd = 1000.0
+
+[estimates.table1]
+platform_mass = 10.0
+upper_leg_mass = 1.5
+lower_leg_mass = 5.0
+
+[[case]]
+name = "reference"
+law = "eq9"
+params = "exact"
+
+[[case]]
+name = "eq13"
+law = "eq13"
+params = "table1"
+"""
+
+OUTPUTS = ("timeseries.csv", "metrics.csv", "fig3_motion.png", "fig4_force.png",
+           "fig5_leg_force.png", "fig6_stiffness.png", "claims.md", "study.json")
+
+
+def test_simulate_writes_every_output(tmp_path):
+    study = tmp_path / "short.toml"
+    study.write_text(SHORT)
+    out = tmp_path / "out"
+    proc = run("simulate", study, "--out", out, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    for name in OUTPUTS:
+        assert (out / name).stat().st_size > 0, name
+    assert (out / "fig4_force.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    ts = pd.read_csv(out / "timeseries.csv")
+    assert list(ts.case.unique()) == ["reference", "eq13"]
+    assert len(ts) == 2 * 51  # 0.05 s at 1 kHz, both ends
+    metrics = pd.read_csv(out / "metrics.csv")
+    for column in ("case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
+                   "settling_time_s", "final_z_m", "ss_impedance_error", "peak_leg_force_N",
+                   "rms_force_diff_to_reference_N"):
+        assert column in metrics.columns
+    # the table holds what the time series says
+    ref = ts[ts.case == "reference"]
+    row = metrics.set_index("case").loc["reference"]
+    assert row.final_force_z_N == pytest.approx(ref.Fe_z.iloc[-1])
+    assert row.peak_leg_force_N == pytest.approx(ref[[f"tau{k}" for k in range(1, 7)]].abs().max().max())
+    assert "reference" in proc.stdout and str(out) in proc.stdout  # summary and where
+
+
+def test_results_are_the_same_every_time(tmp_path):
+    study = tmp_path / "short.toml"
+    study.write_text(SHORT)
+    run("simulate", study, "--out", tmp_path / "a", "--quiet", cwd=tmp_path)
+    run("simulate", study, "--out", tmp_path / "b", "--quiet", cwd=tmp_path)
+    assert (tmp_path / "a" / "timeseries.csv").read_bytes() == (tmp_path / "b" / "timeseries.csv").read_bytes()
+
+
+def test_default_output_folder_is_under_the_current_directory(tmp_path):
+    study = tmp_path / "short.toml"
+    study.write_text(SHORT)
+    proc = run("simulate", study, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "stewart-pin-out" / "short" / "metrics.csv").exists()
+
+
+@pytest.mark.parametrize("edit, names", [
+    (lambda s: s.replace('duration = 0.05', 'duration = 0.05\nspeed = 2'), ["speed"]),
+    (lambda s: s.replace('duration = 0.05', 'duration = "long"'), ["duration"]),
+    (lambda s: s.replace('duration = 0.05', 'duration = -1.0'), ["duration"]),
+    (lambda s: s.replace('law = "eq13"', 'law = "eq14"'), ["law"]),
+    (lambda s: s.replace('platform_mass = 10.0', 'platform_mass = -10.0'), ["table1"]),
+], ids=["unknown_key", "wrong_type", "negative_duration", "unknown_law", "negative_mass"])
+def test_bad_study_file(tmp_path, edit, names):
+    study = tmp_path / "bad.toml"
+    study.write_text(edit(SHORT))
+    proc = run("simulate", study, "--out", tmp_path / "out", cwd=tmp_path)
+    assert_one_line_error(proc, str(study), *names)
+    assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_missing_study_file(tmp_path):
+    assert_one_line_error(run("simulate", tmp_path / "nope.toml", cwd=tmp_path), "nope.toml")
+
+
+def test_shipped_studies_are_found():
+    assert study_path("paper").is_file() and study_path("paper_press_down").is_file()
