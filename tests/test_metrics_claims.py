@@ -1,0 +1,381 @@
+"""metrics, plots and claims on synthetic CaseResults (hand-made time series, no simulation)."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stewart_pin import claims as C
+from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
+from stewart_pin.control import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.environment import SpringDamper, UnilateralSurface
+from stewart_pin.metrics import (
+    METRIC_COLUMNS,
+    case_metrics,
+    impedance_model_response,
+    metrics_table,
+)
+from stewart_pin.plots import fig3_motion, fig4_force, fig5_leg_force, fig6_stiffness
+from stewart_pin.simulation import COLUMNS, Case, CaseResult
+
+IMP = ImpedanceModel.make()
+ENV = SpringDamper.make()
+FD = np.array([0, 0, -500.0, 0, 0, 0])
+GAINS = VaryingStiffnessGains(diag6(0.2), diag6(2.0))
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def make_result(name, law="eq9", params="exact", t=None, status="ok", Fd=FD, wall=0.5, **cols):
+    """A CaseResult whose time series is zeros except z = 0.5, Kx_* = 5000 and ``cols``."""
+    t = np.linspace(0.0, 1.0, 1001) if t is None else np.asarray(t, float)
+    d = pd.DataFrame(np.zeros((t.size, len(COLUMNS))), columns=COLUMNS)
+    d["t"] = t
+    d["z"] = 0.5
+    for a in ("x", "y", "z", "rx", "ry", "rz"):
+        d[f"Kx_{a}"] = 5000.0
+    for k, v in cols.items():
+        d[k] = v
+    case = Case(name, law, IMP, ENV, Fd, max(float(t[-1]), 1e-3) if t.size else 1.0,
+                params_name=params, gains=GAINS if law == "eq13" else None)
+    return CaseResult(case, d, status, "" if status == "ok" else "t = 0.5 s: test stop", wall)
+
+
+def closed_form(t, Mx, Bx, Kx, Ke, Be, Fd_z):
+    """Underdamped oscillator M dz'' + B dz' + K dz = -Fd_z from rest, and Fe_z."""
+    M, B, K = Mx, Bx + Be, Kx + Ke
+    wn = math.sqrt(K / M)
+    zeta = B / (2.0 * math.sqrt(K * M))
+    assert zeta < 1.0
+    wd = wn * math.sqrt(1.0 - zeta ** 2)
+    zinf = -Fd_z / K
+    e = np.exp(-zeta * wn * t)
+    dz = zinf * (1.0 - e * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t)))
+    dzd = zinf * wn ** 2 / wd * e * np.sin(wd * t)
+    return dz, -Ke * dz - Be * dzd
+
+
+# ---------------------------------------------------------------- impedance model
+
+
+def test_impedance_model_response_matches_closed_form():
+    t = np.linspace(0.0, 1.0, 1001)
+    p = impedance_model_response(IMP, ENV, FD, t)
+    assert list(p.columns) == ["t", "dz", "Fe_z"]
+    dz, fe = closed_form(t, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
+    np.testing.assert_allclose(p["dz"], dz, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(p["Fe_z"], fe, rtol=0, atol=1e-5)
+    assert p["Fe_z"].iloc[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_impedance_model_response_final_value_and_other_inputs():
+    t = np.linspace(0.0, 3.0, 3001)
+    p = impedance_model_response(IMP, ENV, FD, t)
+    expected = 1e5 / (5000.0 + 1e5) * -500.0  # Ke / (Kx + Ke) Fd_z
+    assert abs(expected) == pytest.approx(476.19, abs=0.005)
+    assert p["Fe_z"].iloc[-1] == pytest.approx(expected, abs=1e-3)
+    assert p["dz"].iloc[-1] == pytest.approx(500.0 / 105000.0, rel=1e-6)
+    # a scalar Fd_z, a unilateral surface and a time vector not starting at 0
+    t2 = np.linspace(0.25, 0.75, 51)
+    p2 = impedance_model_response(IMP, UnilateralSurface.make(), -500.0, t2)
+    _, fe2 = closed_form(t2, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
+    np.testing.assert_allclose(p2["Fe_z"], fe2, atol=1e-5)
+    # unequal steps
+    t3 = np.array([0.0, 0.01, 0.013, 0.05, 0.2, 0.21, 0.6])
+    _, fe3 = closed_form(t3, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
+    np.testing.assert_allclose(impedance_model_response(IMP, ENV, FD, t3)["Fe_z"], fe3, atol=1e-5)
+    with pytest.raises(ValueError):
+        impedance_model_response(IMP, ENV, FD, [0.2, 0.1])
+
+
+# ---------------------------------------------------------------- metrics
+
+
+def test_metrics_first_order_step_known_values():
+    tau_c, F, dt = 0.1, -480.0, 1e-3
+    t = np.arange(0.0, 2.0 + dt / 2, dt)
+    fz = F * (1.0 - np.exp(-t / tau_c))
+    tau3 = 100.0 + 50.0 * np.sin(2 * np.pi * t)  # peak 150 at t = 0.25
+    tau5 = np.where(np.isclose(t, 0.7), -170.0, 0.0)  # the largest magnitude, negative
+    kz = np.where((t >= 0.2 - 1e-9) & (t < 0.5 - 1e-9), -95000.0, 5000.0)
+    imp_x = np.zeros_like(t); imp_x[-1] = 3.0
+    imp_rz = np.zeros_like(t); imp_rz[-1] = 4.0
+    r = make_result("eq13", "eq13", "table1", t=t, Fe_z=fz, z=0.5 + 0.004 * (1 - np.exp(-t)),
+                    tau3=tau3, tau5=tau5, Kx_z=kz, imp_err_x=imp_x, imp_err_rz=imp_rz, wall=1.25)
+    ref = make_result("reference", t=t, Fe_z=fz - 7.5)  # constant offset: rms = 7.5
+    m = case_metrics(r, ref)
+    assert list(m) == list(METRIC_COLUMNS)
+    assert (m["case"], m["law"], m["params"], m["status"]) == ("eq13", "eq13", "table1", "ok")
+    assert m["final_force_z_N"] == pytest.approx(F * (1 - math.exp(-20.0)))
+    assert m["force_overshoot_pct"] == 0.0  # monotone
+    ts = tau_c * math.log(1.0 / 0.02)  # exp(-t/tau) = 2 %
+    assert ts < m["settling_time_s"] <= ts + dt + 1e-12
+    assert m["final_z_m"] == pytest.approx(0.5 + 0.004 * (1 - math.exp(-2.0)))
+    assert m["ss_impedance_error"] == pytest.approx(5.0)
+    assert m["peak_leg_force_N"] == pytest.approx(170.0)
+    assert m["rms_force_diff_to_reference_N"] == pytest.approx(7.5)
+    assert m["min_stiffness_z"] == -95000.0
+    assert m["time_stiffness_negative_s"] == pytest.approx(0.3)
+    assert m["wall_time_s"] == 1.25
+    assert m["t_end_s"] == pytest.approx(2.0)
+    # no reference, or the reference itself: NaN
+    assert math.isnan(case_metrics(r)["rms_force_diff_to_reference_N"])
+    assert math.isnan(case_metrics(ref, ref)["rms_force_diff_to_reference_N"])
+
+
+def test_metrics_second_order_overshoot_and_settling():
+    a, wd, F, dt = 8.0, 40.0, -476.0, 1e-4
+    t = np.arange(0.0, 3.0 + dt / 2, dt)
+    fz = F * (1.0 - np.exp(-a * t) * (np.cos(wd * t) + a / wd * np.sin(wd * t)))
+    m = case_metrics(make_result("r", t=t, Fe_z=fz))
+    assert m["force_overshoot_pct"] == pytest.approx(100 * math.exp(-a * math.pi / wd), rel=1e-4)
+    # settling: the envelope sqrt(1 + (a/wd)^2) e^{-a t} bounds the error; the last exit
+    # from the 2 % band happens before the envelope reaches 2 %
+    t_env = math.log(math.sqrt(1 + (a / wd) ** 2) / 0.02) / a
+    assert t_env - math.pi / wd < m["settling_time_s"] <= t_env + dt
+
+
+def test_rms_over_common_samples_only():
+    t = np.linspace(0.0, 1.0, 1001)
+    case_f = np.where(t < 0.5, 10.0, 0.0)
+    ref = make_result("reference", t=t[:400], Fe_z=np.zeros(400))  # shares t <= 0.399
+    r = make_result("eq9", params="table1", t=t, Fe_z=case_f)
+    assert case_metrics(r, ref)["rms_force_diff_to_reference_N"] == pytest.approx(10.0)
+    # half the common samples differ by 10: rms = 10 / sqrt(2)
+    ref2 = make_result("reference", t=t, Fe_z=np.zeros_like(t))
+    r2 = make_result("eq9", params="table1", t=t[:-1], Fe_z=np.where(t[:-1] < 0.5, 10.0, 0.0))
+    assert case_metrics(r2, ref2)["rms_force_diff_to_reference_N"] == pytest.approx(10 / math.sqrt(2))
+    # no shared samples: NaN
+    r3 = make_result("eq9", params="table1", t=t + 0.0005)
+    assert math.isnan(case_metrics(r3, ref2)["rms_force_diff_to_reference_N"])
+
+
+def test_diverged_run_still_gets_a_row():
+    t = np.linspace(0.0, 0.5, 501)
+    r = make_result("eq10", "eq10", "table1", t=t, status="diverged", Fe_z=-100.0 * t,
+                    tau2=np.linspace(0, 1e4, 501))
+    ref = make_result("reference", Fe_z=-100.0 * np.linspace(0, 1, 1001))
+    empty = CaseResult(r.case, pd.DataFrame(columns=COLUMNS), "singular", "t = 0 s: x", 0.1)
+    tab = metrics_table([ref, r, empty], "reference")
+    assert list(tab.columns) == list(METRIC_COLUMNS)
+    assert len(tab) == 3
+    row = tab.iloc[1]
+    assert row["status"] == "diverged" and "test stop" in row["reason"]
+    assert math.isnan(row["settling_time_s"])
+    assert row["final_force_z_N"] == pytest.approx(-50.0)
+    assert row["peak_leg_force_N"] == pytest.approx(1e4)
+    assert row["rms_force_diff_to_reference_N"] == pytest.approx(0.0, abs=1e-9)
+    assert math.isnan(tab.iloc[0]["rms_force_diff_to_reference_N"])  # the reference itself
+    assert tab.iloc[2]["status"] == "singular" and math.isnan(tab.iloc[2]["final_force_z_N"])
+    # by mapping, and with no reference at all
+    tab2 = metrics_table({"reference": ref, "eq10": r}, None)
+    assert tab2["rms_force_diff_to_reference_N"].isna().all()
+
+
+# ---------------------------------------------------------------- claims
+
+
+def base_metrics():
+    """A metrics table where claims (a), (b), (c), (e) are all supported."""
+    rows = [
+        dict(case="reference", law="eq9", params="exact", final_force_z_N=-476.19,
+             force_overshoot_pct=46.0, settling_time_s=0.36, ss_impedance_error=0.0,
+             rms_force_diff_to_reference_N=float("nan"), min_stiffness_z=5000.0),
+        dict(case="eq9", law="eq9", params="table1", final_force_z_N=-147.0,
+             force_overshoot_pct=50.0, settling_time_s=0.6, ss_impedance_error=300.0,
+             rms_force_diff_to_reference_N=300.0, min_stiffness_z=5000.0),
+        dict(case="eq10", law="eq10", params="table1", final_force_z_N=-148.0,
+             force_overshoot_pct=52.0, settling_time_s=0.6, ss_impedance_error=310.0,
+             rms_force_diff_to_reference_N=310.0, min_stiffness_z=5000.0),
+        dict(case="eq13", law="eq13", params="table1", final_force_z_N=-476.0,
+             force_overshoot_pct=5.0, settling_time_s=0.3, ss_impedance_error=1.0,
+             rms_force_diff_to_reference_N=40.0, min_stiffness_z=-20000.0),
+    ]
+    m = pd.DataFrame(rows)
+    m["status"], m["reason"] = "ok", ""
+    return m
+
+
+def eq13_series(early_peak=300.0, t_peak=0.05, kmin=-20000.0):
+    """eq13's time series for (d): leg force 100 N except a peak, Kx_z negative on [0, 0.4)."""
+    t = np.linspace(0.0, 1.0, 1001)
+    tau1 = np.full_like(t, 100.0)
+    tau1[np.argmin(np.abs(t - t_peak))] = early_peak
+    kz = np.where(t < 0.4 - 1e-9, kmin, 5000.0)
+    return make_result("eq13", "eq13", "table1", t=t, tau1=tau1, Kx_z=kz)
+
+
+def set_(m, case, **vals):
+    m = m.copy()
+    for k, v in vals.items():
+        m.loc[m["case"] == case, k] = v
+    return m
+
+
+def verdicts(m, results=None, groups=None):
+    results = {"eq13": eq13_series()} if results is None else results
+    return {c.label: c.verdict for c in evaluate_claims(m, results, groups or {}, -500.0)}
+
+
+def test_claims_all_supported_on_base_and_f_not_tested():
+    cl = evaluate_claims(base_metrics(), {"eq13": eq13_series()}, {}, -500.0)
+    assert [c.label for c in cl] == list("abcdef")
+    assert [c.verdict for c in cl] == ["supported"] * 5 + ["not tested"]
+    for c in cl:
+        assert c.text == C.CLAIM_TEXTS[c.label] and c.criterion
+    d = cl[3].figures
+    assert d["ratio early peak / final"] == pytest.approx(3.0)
+    assert d["ratio min Kx_z / Kx0_z"] == pytest.approx(-4.0)
+    assert d["time with Kx_z < 0 [s]"] == pytest.approx(0.4)
+    assert "main run: rms diff eq13 to ref / |Fd| [%]" in cl[5].figures
+
+
+def test_claim_a_thresholds():
+    m = base_metrics()
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=49.9))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=50.1))["a"] == "partly supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 4.9))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 5.1))["a"] == "not supported"
+    assert verdicts(set_(m, "eq13", status="diverged"))["a"] == "not supported"
+
+
+def test_claim_b_thresholds():
+    m = base_metrics()
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=301.0))["b"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error=299.0))["b"] == "supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error=301.0))["b"] == "partly supported"
+    both = set_(m, "eq13", ss_impedance_error=301.0, rms_force_diff_to_reference_N=301.0)
+    assert verdicts(both)["b"] == "not supported"
+    # eq9 diverging counts as worse
+    assert verdicts(set_(both, "eq9", status="diverged"))["b"] == "supported"
+
+
+def test_claim_c_thresholds():
+    m = base_metrics()
+    assert verdicts(set_(m, "eq13", force_overshoot_pct=50.0))["c"] == "supported"  # tie
+    assert verdicts(set_(m, "eq13", force_overshoot_pct=50.1))["c"] == "partly supported"
+    worse = set_(m, "eq13", force_overshoot_pct=60.0, settling_time_s=0.7,
+                 rms_force_diff_to_reference_N=305.0)
+    assert verdicts(worse)["c"] == "not supported"
+    assert verdicts(set_(worse, "eq9", status="diverged", settling_time_s=float("nan")))["c"] \
+        == "partly supported"  # eq13 now beats eq10 on rms (305 < 310) and eq9 on all
+    assert verdicts(set_(m, "eq13", status="diverged"))["c"] == "not supported"
+
+
+def test_claim_d_thresholds():
+    m = base_metrics()
+    assert verdicts(m, {"eq13": eq13_series(early_peak=151.0)})["d"] == "supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0)})["d"] == "partly supported"
+    # a peak after the first 10 % does not count
+    assert verdicts(m, {"eq13": eq13_series(t_peak=0.2)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(kmin=-4999.0)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-5001.0)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-4999.0)})["d"] == "not supported"
+    assert verdicts(m, {})["d"] == "not tested"
+
+
+def test_claim_e_thresholds():
+    m = base_metrics()
+    assert verdicts(set_(m, "eq13", ss_impedance_error=15.0))["e"] == "supported"  # 5 % of 300
+    assert verdicts(set_(m, "eq13", ss_impedance_error=15.1))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error=150.0))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error=150.1))["e"] == "not supported"
+    assert verdicts(set_(m, "eq13", status="diverged"))["e"] == "not supported"
+    # a missing case makes the claim untested
+    assert verdicts(m[m["case"] != "eq13"], {})["e"] == "not tested"
+
+
+def claim_f_results(d250=(5.0, 10.0), d1000=(20.0, 40.0)):
+    """References and eq13 runs at 250 N and 1000 N offset by known constants (scaled, fixed)."""
+    t = np.linspace(0.0, 1.0, 501)
+    out = {}
+    for F, (ds, dfx) in ((250, d250), (1000, d1000)):
+        base = -F * (1 - np.exp(-t / 0.05))
+        Fd = np.array([0, 0, -float(F), 0, 0, 0])
+        out[f"reference_{F}"] = make_result(f"reference_{F}", t=t, Fd=Fd, Fe_z=base)
+        out[f"eq13_{F}_scaled"] = make_result(f"eq13_{F}_scaled", "eq13", "table1", t=t, Fd=Fd,
+                                              Fe_z=base + ds)
+        out[f"eq13_{F}_fixed"] = make_result(f"eq13_{F}_fixed", "eq13", "table1", t=t, Fd=Fd,
+                                             Fe_z=base - dfx)
+    return out
+
+
+def test_claim_f_thresholds():
+    m = base_metrics()
+
+    def f_of(res, groups=None):
+        res = dict(res, eq13=eq13_series())
+        g = groups if groups is not None else {n: "claim_f" for n in res if n != "eq13"}
+        cl = evaluate_claims(m, res, g, -500.0)[5]
+        return cl
+
+    cl = f_of(claim_f_results())
+    assert cl.verdict == "supported"
+    assert cl.figures["Fd 250 N: rms diff / |Fd|, scaled Gp [%]"] == pytest.approx(2.0)
+    assert cl.figures["Fd 1000 N: rms diff / |Fd|, fixed Gp [%]"] == pytest.approx(4.0)
+    assert f_of(claim_f_results(d250=(10.0, 10.0))).verdict == "supported"  # equal counts
+    assert f_of(claim_f_results(d250=(10.1, 10.0))).verdict == "partly supported"
+    assert f_of(claim_f_results(d250=(11.0, 10.0), d1000=(41.0, 40.0))).verdict == "not supported"
+    res = claim_f_results()
+    res["eq13_1000_fixed"] = replace(res["eq13_1000_fixed"], status="diverged")
+    res["eq13_250_scaled"] = replace(res["eq13_250_scaled"], status="diverged")
+    assert f_of(res).verdict == "partly supported"
+    res = claim_f_results()
+    del res["eq13_250_fixed"]
+    assert f_of(res).verdict == "not tested"
+    assert f_of(claim_f_results(), groups={}).verdict == "not tested"
+
+
+def test_claim_dataclass_and_markdown():
+    with pytest.raises(ValueError):
+        Claim("a", "x", {}, "rule", "probably")
+    cl = evaluate_claims(base_metrics(), {"eq13": eq13_series()}, {}, -500.0)
+    md = claims_markdown(cl, "Claims, synthetic run")
+    assert md.startswith("# Claims, synthetic run\n")
+    assert "metrics.csv" in md and "computed" in md
+    for lab in "abcdef":
+        assert f"## ({lab}) " in md
+    assert md.count("Verdict: **supported**") == 5
+    assert "Verdict: **not tested**" in md
+    assert "\\|Fd\\|" in md  # pipes escaped in the table cells
+    assert "| figure | value |" in md
+
+
+# ---------------------------------------------------------------- plots
+
+
+def synthetic_cases():
+    t = np.linspace(0.0, 1.0, 1001)
+    out = []
+    for k, (name, law, params) in enumerate([("reference", "eq9", "exact"), ("eq9", "eq9", "table1"),
+                                             ("eq10", "eq10", "table1"), ("eq13", "eq13", "table1")]):
+        fz = -476.0 * (1 - np.exp(-t / (0.05 + 0.02 * k)) * np.cos(20 * t))
+        kz = -1e5 * np.exp(-t / 0.3) + 2000.0 if law == "eq13" else np.full_like(t, 5000.0)
+        cols = dict(Fe_z=fz, z=0.5 - fz / 1e5, tau1=150 + 50 * np.exp(-t / 0.1) * np.sin(30 * t),
+                    Kx_z=kz)
+        if law == "eq13":
+            cols.update({f"Kx_{a}": kz * (1 + 0.1 * j) for j, a in enumerate(("x", "y", "rx", "ry", "rz"))})
+        out.append(make_result(name, law, params, t=t, **cols))
+    return out
+
+
+def check_png(path):
+    data = open(path, "rb").read()
+    assert data[:8] == PNG
+    assert len(data) > 10_000
+
+
+def test_plots_write_pngs(tmp_path):
+    rs = synthetic_cases()
+    pred = impedance_model_response(IMP, ENV, FD, rs[0].data["t"])
+    out = [fig3_motion(rs, tmp_path / "fig3.png"),
+           fig4_force(rs, pred, -500.0, tmp_path / "fig4.png"),
+           fig5_leg_force(rs[3], tmp_path / "fig5.png", leg=1, holding=140.0, reference=rs[0]),
+           fig6_stiffness(rs[3], tmp_path / "sub" / "fig6.png"),
+           fig6_stiffness(rs[0], tmp_path / "fig6_linear.png")]
+    assert [p.name for p in out] == ["fig3.png", "fig4.png", "fig5.png", "fig6.png", "fig6_linear.png"]
+    for p in out:
+        check_png(p)
+    with pytest.raises(ValueError):
+        fig5_leg_force(rs[3], tmp_path / "bad.png", leg=7)
