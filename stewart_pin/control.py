@@ -223,6 +223,14 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         return (self.Ml @ ldd + self.Bl @ m.ld + self.Kl @ (m.l - self.l0)
                 - self.JinvT @ (m.Fe - self.Fd))
 
+    def output(self, m: LegMeasurement, ldd: np.ndarray, integral: np.ndarray):
+        """The law as a function: ``(tau, e, Kx_hat)`` for leg accelerations ``ldd`` and the
+        integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). No state changes."""
+        e = self.impedance_error(m, ldd)
+        Kx_hat = self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)  # Eq. 12
+        g = self.gains
+        return self._tau(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat  # Eq. 13, 14
+
     def __call__(self, m: LegMeasurement, ldd_true=None) -> np.ndarray:
         if self.vs.acceleration == "true":
             if ldd_true is None:
@@ -230,9 +238,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
             ldd = np.asarray(ldd_true, float)
         else:
             ldd = self.leg_acceleration(m.ld)
-        e = self.impedance_error(m, ldd)
-        self.integral = self.integral + e * self.T
-        self.error = e
-        self.stiffness = self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * self.integral)  # Eq. 12
-        g = self.gains
-        return self._tau(m, stiffness_gain(g.P, g.Kf, g.J_inv, self.stiffness))  # Eq. 13, 14
+        integral = self.integral + self.impedance_error(m, ldd) * self.T
+        tau, self.error, self.stiffness = self.output(m, ldd, integral)
+        self.integral = integral
+        return tau

@@ -108,10 +108,17 @@ class TaskSpaceDynamics:
         """``tau0 = D(x)^-1 C(x, 0)``: the leg forces that hold the platform still at ``x``."""
         return np.linalg.solve(self.D(x), self.bias(x, np.zeros(6)))
 
-    def linearize(self, x0: np.ndarray | None = None, h: float = FD_STEP) -> Linearization:
-        """The terms of Eq. 3 at ``x0`` (default: the nominal pose), by central differences."""
+    def linearize(self, x0: np.ndarray | None = None, h: float = FD_STEP,
+                  tau: np.ndarray | None = None) -> Linearization:
+        """The terms of Eq. 3 at ``x0`` (default: the nominal pose), by central differences.
+
+        The operating point is at rest; its leg forces are ``tau`` if given (e.g. a
+        closed-loop equilibrium in contact, where ``D tau + Fe = C``), else the holding
+        forces ``tau0``. ``Gbar`` depends on them through ``d(D tau)/dx``. Pose
+        perturbations are left ones, ``R = exp(dtheta) R0`` (:func:`perturb_pose`).
+        """
         x0 = self.kin.x0 if x0 is None else np.asarray(x0, float)
-        tau0 = self.holding_forces(x0)
+        tau0 = self.holding_forces(x0) if tau is None else np.asarray(tau, float)
         zero = np.zeros(6)
         Gbar = np.empty((6, 6))
         Cbar = np.empty((6, 6))
