@@ -53,6 +53,9 @@ from .simulation import Case, build_controller, samples_per_period
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
 FD_STEP = 1e-6
+FEEDBACK_THRESHOLD = 1e-6
+"""An integral whose feedback is below this fraction of the largest one does not feed back
+(a deflection under a millionth of the largest: the equilibrium is found to ~1e-11 m)."""
 
 AX = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -222,7 +225,8 @@ class ClosedLoop:
         A = np.column_stack(cols)
         common = np.linalg.lstsq(A @ np.ones((6, 1)), need - base, rcond=None)[0][0]
         z = np.full(6, common)
-        return z + np.linalg.lstsq(A, need - base - A @ z, rcond=None)[0]
+        # axes with (numerically) no deflection have ~zero columns: cut them (rcond)
+        return z + np.linalg.lstsq(A, need - base - A @ z, rcond=1e-8)[0]
 
     # --- the linear loop ---------------------------------------------------------------
     def _plant_ss(self, X, tau, Fe) -> ct.StateSpace:
@@ -291,7 +295,7 @@ class ClosedLoop:
         """
         norms = np.linalg.norm(KI[:, self.iz], axis=0)
         scale = norms.max() if len(norms) else 0.0
-        return self.iz[norms > 1e-9 * scale] if scale > 0 else self.iz[:0]
+        return self.iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else self.iz[:0]
 
     def _controller_ss(self, X, tau, period: float | None) -> ct.StateSpace:
         meas = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX] + [f"l{k}" for k in range(1, 7)]

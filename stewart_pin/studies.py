@@ -156,7 +156,11 @@ NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x"
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
 CASE_KEYS = ("name", "law", "params", "group", "Fd", "duration", "control_rate") + GAIN_KEYS
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
-            "estimates", "case")
+            "estimates", "case", "stability", "montecarlo")
+EXTENSION_SECTIONS = ("stability", "montecarlo")
+"""Sections kept raw in :attr:`Study.extensions` for the command that reads them
+(``stewart-pin stability``, ``stewart-pin montecarlo``), which validates them; the
+other commands ignore them."""
 
 DEFAULTS = {
     "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0},
@@ -184,6 +188,7 @@ class Study:
     groups: dict[str, str]
     reference: str | None
     resolved: dict
+    extensions: dict = dataclasses.field(default_factory=dict)
 
     def case(self, name: str) -> Case:
         """The case called ``name`` (``KeyError`` if there is none)."""
@@ -446,7 +451,11 @@ class _Parser:
             "estimates": est_resolved,
             "cases": case_resolved,
         }
-        return Study(name, description, path, tuple(cases), groups, reference, resolved)
+        extensions = {k: data[k] for k in EXTENSION_SECTIONS if k in data}
+        for key, value in extensions.items():
+            if not isinstance(value, dict):
+                raise StudyError(f"{self.source}: [{key}] must be a table, got {_show(value)}")
+        return Study(name, description, path, tuple(cases), groups, reference, resolved, extensions)
 
     def environment(self, t: dict):
         where = "[environment]"
