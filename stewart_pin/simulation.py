@@ -123,10 +123,14 @@ def build_controller(case: Case, sm: StewartModel):
     return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, period)
 
 
-def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None) -> CaseResult:
+def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
+             y0: np.ndarray | None = None, integral0: np.ndarray | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
+    ``y0`` (``[x; x_dot]``) and ``integral0`` (Eq. 13's integral of the impedance error)
+    start the run elsewhere than at rest at ``x_start`` with a zero integral (used to start
+    near an equilibrium in the stability checks).
     """
     started = time.perf_counter()
     per = samples_per_period(case)
@@ -140,7 +144,9 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     imp = case.impedance
     n = int(round(case.duration / (case.dt * per)))
     rows = np.full((n + 1, len(COLUMNS)), np.nan)
-    y = rest_state(x0 if case.x_start is None else case.x_start)
+    y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
+    if integral0 is not None:
+        controller.integral = np.array(integral0, float)
     wants_true_acc = getattr(controller, "vs", None) is not None and controller.vs.acceleration == "true"
     ldd_true = np.zeros(6)  # the platform starts at rest
     status, reason, k = "ok", "", 0

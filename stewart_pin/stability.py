@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .control import Eq9NonlinearLaw, Eq10LinearLaw, Eq13VaryingStiffnessLaw
+from .control import Eq10LinearLaw, Eq13VaryingStiffnessLaw, stiffness_gain
 from .dynamics import TaskSpaceDynamics, perturb_pose
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
@@ -53,6 +53,8 @@ from .simulation import Case, build_controller, samples_per_period
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
 FD_STEP = 1e-6
+EQUILIBRIUM_TOLERANCE = 1e-6
+"""Largest state derivative accepted at an equilibrium (m/s^2, rad/s^2, N)."""
 FEEDBACK_THRESHOLD = 1e-6
 """An integral whose feedback is below this fraction of the largest one does not feed back
 (a deflection under a millionth of the largest: the equilibrium is found to ~1e-11 m)."""
@@ -100,17 +102,19 @@ def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     discrete-time poles are reported as ``log(z) / T``."""
     poles = np.asarray(ct.poles(sys), complex)
     if sys.isdtime(strict=True):
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
             poles = np.log(poles.astype(complex)) / sys.dt
     if len(poles) == 0:
         empty = np.zeros(0)
         return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous",
                                 poles, empty, empty, -np.inf, np.inf, True)
-    wn, zeta, _ = ct.damp(sys, doprint=False)
+    with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: a pure delay, s = -inf
+        wn, zeta, _ = ct.damp(sys, doprint=False)
     max_real = float(np.max(poles.real))
+    zeta = np.asarray(zeta, float)
     return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous", poles,
-                            np.asarray(wn), np.asarray(zeta), max_real,
-                            float(np.min(zeta)) if len(zeta) else np.inf,
+                            np.asarray(wn), zeta, max_real,
+                            float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
                             bool(np.all(np.isfinite(poles)) and max_real < -STABLE_MARGIN))
 
 
@@ -187,45 +191,61 @@ class ClosedLoop:
                         name=f"closed loop {self.case.name}")
 
     def equilibrium(self) -> np.ndarray:
-        """The loop's equilibrium in contact (``control.find_operating_point``)."""
-        x_guess = self.kin.x0.copy()
+        """The loop's equilibrium in contact.
+
+        Eq. 9, Eq. 10, and Eq. 13 with an axis without integral gain:
+        ``control.find_operating_point`` on :meth:`io_system` from the ideal steady state
+        of Eq. 4 (Levenberg-Marquardt for Eq. 13, whose Jacobian may be singular). Eq. 13 with an integral gain on every axis: the
+        impedance error does not depend on the integral, so the pose solves ``e(x) = 0``
+        alone; the plant's statics are then affine in ``Kx_hat`` and give it by least
+        squares; an axis without deflection (where ``Kx_hat_i`` moves nothing) gets the
+        value the other axes share, as in a run from rest where the legs share the error.
+        """
         imp, Fd = self.case.impedance, self.case.Fd
         Ke = getattr(self.env, "Ke", 0.0)
-        x_guess[:] = self.env.xe - Fd / (imp.Kx + Ke)  # the ideal steady state of Eq. 4
-        X0 = np.zeros(self.nx)
-        X0[:6] = x_guess
-        if self.eq13 and len(self.iz):
-            X0[12:12 + len(self.iz)] = self._integral_guess(x_guess)[self.iz]
-        # Levenberg-Marquardt: at a symmetric equilibrium some integrals do not feed back
-        # (their stiffness axis has no deflection) and the Jacobian is singular there;
-        # LM leaves those at the guess, where every integral is the same (as in a run)
-        op = ct.find_operating_point(self.io_system(), X0, [], return_result=True,
-                                     root_method="lm", root_kwargs={"options": {"xtol": 1e-15, "ftol": 1e-15}})
-        X = np.asarray(op.states, float)
-        residual = np.abs(self.rhs(0.0, X)).max()
-        if not op.result.success and residual > 1e-6 or not np.isfinite(residual):
+        X = np.zeros(self.nx)
+        X[:6] = self.env.xe - Fd / (imp.Kx + Ke)  # the ideal steady state of Eq. 4
+        if self.eq13 and len(self.iz) == 6:
+            X[:6] = self._zero_error_pose(X[:6])
+            X[12:18] = self._integral_at(X[:6])
+        else:
+            if self.eq13 and len(self.iz):
+                X[12:12 + len(self.iz)] = self._integral_at(X[:6])[self.iz]
+            # Levenberg-Marquardt where some integrals may not feed back (singular Jacobian)
+            options = ({"root_method": "lm", "root_kwargs": {"options": {"xtol": 1e-15, "ftol": 1e-15}}}
+                       if self.eq13 else {"root_kwargs": {"options": {"xtol": 1e-14}}})
+            op = ct.find_operating_point(self.io_system(), X, [], return_result=True, **options)
+            X = np.asarray(op.states, float)
+        residual = float(np.abs(self.rhs(0.0, X)).max())
+        if not residual <= EQUILIBRIUM_TOLERANCE:
             raise StewartPinError(f"case {self.case.name}: no equilibrium found "
                                   f"(residual {residual:.3g} of the state derivative)")
         return X
 
-    def _integral_guess(self, x) -> np.ndarray:
-        """The integral that makes the plant rest at ``x``: the same value on every axis
-        (as a run from rest reaches when the legs share the error), then the least
-        change per axis (least squares, minimum norm) that solves the statics."""
+    def _zero_error_pose(self, x_guess) -> np.ndarray:
+        """The pose at rest where Eq. 11's impedance error vanishes (Newton on ``e(x)``)."""
+        from scipy.optimize import root
+
+        def error(x):
+            v0 = np.zeros(6)
+            m = self._measure(x, v0, self.env.wrench(x, v0))
+            return self.law.impedance_error(m, np.zeros(6))
+
+        sol = root(error, x_guess, method="hybr", options={"xtol": 1e-14})
+        return np.asarray(sol.x, float)
+
+    def _integral_at(self, x) -> np.ndarray:
+        """The integral that makes the plant rest at ``x`` (``e = 0`` there): ``tau`` is
+        affine in it; least squares with the same value on every axis first, then the
+        least change per axis, cutting axes without deflection (``rcond``)."""
         law, v0 = self.law, np.zeros(6)
         Fe = self.env.wrench(x, v0)
         m = self._measure(x, v0, Fe)
         need = self.dyn.holding_forces(x) - np.linalg.solve(self.dyn.D(x), Fe)  # tau with a = 0
-        base, _, _ = law.output(m, np.zeros(6), np.zeros(6))
-        cols = []
-        for k in range(6):  # tau is affine in the integral
-            dz = np.zeros(6)
-            dz[k] = 1.0
-            cols.append(law.output(m, np.zeros(6), dz)[0] - base)
-        A = np.column_stack(cols)
+        base = law.output(m, np.zeros(6), np.zeros(6))[0]
+        A = np.column_stack([law.output(m, np.zeros(6), unit)[0] - base for unit in np.eye(6)])
         common = np.linalg.lstsq(A @ np.ones((6, 1)), need - base, rcond=None)[0][0]
         z = np.full(6, common)
-        # axes with (numerically) no deflection have ~zero columns: cut them (rcond)
         return z + np.linalg.lstsq(A, need - base - A @ z, rcond=1e-8)[0]
 
     # --- the linear loop ---------------------------------------------------------------
@@ -271,21 +291,18 @@ class ClosedLoop:
                 D[:, col] = (tp - tm) / (2 * h * scale)
         return D
 
-    def _eq13_terms(self, X, tau):
+    def _eq13_terms(self, X):
+        """Gain-independent pieces of Eq. 13's linearization at the equilibrium ``X``:
+        ``Kp_hat*`` (Eq. 14 at ``Kx_hat*``) and ``TK = d tau / d Kx_hat = -Kf diag(J^-1 dl*)``."""
         law, g = self.law, self.law.gains
-        x = X[:6]
+        x, v0 = X[:6], np.zeros(6)
         dl = self.kin.leg_lengths(x) - law.l0
-        _, v0 = x, np.zeros(6)
-        z = self._split(X)[2]
         Fe = self.env.wrench(x, v0)
-        _, _, Kx_hat = law.output(LegMeasurement(0.0, law.l0 + dl, v0, Fe), np.zeros(6), z)
-        from .control import stiffness_gain
-        Kp_hat = stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)
-        TK = -g.Kf @ np.diag(g.J_inv @ dl)  # d tau / d Kx_hat
-        Kx0 = self.case.impedance.Kx
-        return Kp_hat, TK @ np.diag(Kx0 * law.vs.Gp), TK @ np.diag(Kx0 * law.vs.GI)
+        _, _, Kx_hat = law.output(LegMeasurement(0.0, law.l0 + dl, v0, Fe), np.zeros(6),
+                                  self._split(X)[2])
+        return stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat), -g.Kf @ np.diag(g.J_inv @ dl)
 
-    def feedback_integrals(self, KI: np.ndarray) -> np.ndarray:
+    def feedback_integrals(self, KI: np.ndarray, GI: np.ndarray | None = None) -> np.ndarray:
         """Axes whose integral feeds back at the equilibrium (``KI``: d tau / d z, 6 x 6).
 
         ``Kx_hat_i`` multiplies the deflection ``(J^-1 dl*)_i``; on an axis without
@@ -293,11 +310,14 @@ class ClosedLoop:
         that no other state sees (its value settles as the error decays). Such integrals
         are held at their equilibrium value and left out of the linear loop.
         """
-        norms = np.linalg.norm(KI[:, self.iz], axis=0)
+        iz = self.iz if GI is None else np.flatnonzero(GI != 0.0)
+        norms = np.linalg.norm(KI[:, iz], axis=0)
         scale = norms.max() if len(norms) else 0.0
-        return self.iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else self.iz[:0]
+        return iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else iz[:0]
 
-    def _controller_ss(self, X, tau, period: float | None) -> ct.StateSpace:
+    def _controller_ss(self, X, tau, period: float | None, terms=None, gains=None) -> ct.StateSpace:
+        """The linear controller; for Eq. 13, ``terms`` (:meth:`_eq13_terms`) and ``gains``
+        ``(Gp, GI)`` may be given to sweep the gains about one equilibrium."""
         meas = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX] + [f"l{k}" for k in range(1, 7)]
                 + [f"ld{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AX])
         outs = [f"tau{k}" for k in range(1, 7)]
@@ -306,8 +326,11 @@ class ClosedLoop:
             return ct.ss([], [], [], self._static_gain(X), inputs=meas, outputs=outs, dt=dt,
                          name="controller")
         law, g = self.law, self.law.gains
-        Kp_hat, KG, KI = self._eq13_terms(X, tau)
-        iz = self.feedback_integrals(KI)
+        Kp_hat, TK = self._eq13_terms(X) if terms is None else terms
+        Gp, GI = (law.vs.Gp, law.vs.GI) if gains is None else gains
+        Kx0 = self.case.impedance.Kx
+        KG, KI = TK @ np.diag(Kx0 * Gp), TK @ np.diag(Kx0 * GI)
+        iz = self.feedback_integrals(KI, GI)
         KI = KI[:, iz]
         nz = len(iz)
         Sl, Sld, SF = np.zeros((6, 30)), np.zeros((6, 30)), np.zeros((6, 30))
@@ -360,3 +383,205 @@ class ClosedLoop:
 def linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
     """The stability verdict of a case's loop as simulated (discrete if sampled)."""
     return ClosedLoop(case, sm).linearize().verdict()
+
+
+def _sampled_period(case: Case) -> float | None:
+    return None if case.control_rate is None else case.dt * samples_per_period(case)
+
+
+class GainSweep:
+    """Linear verdicts of one Eq. 13 case for many gains ``(Gp, GI)``, fast.
+
+    With an integral gain on every axis the equilibrium does not depend on the gains (the
+    impedance error is zero there and ``Kx_hat*`` solves the statics), so the plant's
+    linearization (continuous and sampled) and the gain-independent pieces of the law are
+    computed once; each gain pair then costs two ``control.feedback`` closures and their
+    poles. ``ClosedLoop.linearize`` (``control.interconnect``) gives the same poles.
+    """
+
+    def __init__(self, loop: ClosedLoop):
+        if not loop.eq13 or np.any(loop.law.vs.GI == 0.0):
+            raise StewartPinError(f"case {loop.case.name}: a gain sweep needs Eq. 13 with an "
+                                  "integral gain on every axis")
+        self.loop = loop
+        self.X = loop.equilibrium()
+        self.tau, Fe, _ = loop.control(self.X)
+        self.plant = loop._plant_ss(self.X, self.tau, Fe)
+        self.period = _sampled_period(loop.case)
+        self.plant_d = (ct.sample_system(self.plant, self.period, method="zoh")
+                        if self.period is not None else None)
+        self.terms = loop._eq13_terms(self.X)
+
+    def verdicts(self, Gp, GI) -> tuple[StabilityVerdict, StabilityVerdict | None]:
+        """Continuous verdict and, if sampled, the discrete one, for gains ``Gp``, ``GI``."""
+        gains = (np.broadcast_to(np.asarray(Gp, float), (6,)), np.broadcast_to(np.asarray(GI, float), (6,)))
+        cont = verdict(ct.feedback(self.plant, self.loop._controller_ss(
+            self.X, self.tau, None, self.terms, gains), sign=1))
+        if self.plant_d is None:
+            return cont, None
+        disc = verdict(ct.feedback(self.plant_d, self.loop._controller_ss(
+            self.X, self.tau, self.period, self.terms, gains), sign=1))
+        return cont, disc
+
+
+def stability_row(case: Case, cont: StabilityVerdict, disc: StabilityVerdict | None) -> dict:
+    """One row of ``stability.csv``: the loop as simulated, and its continuous version."""
+    main = disc if disc is not None else cont
+    return {"case": case.name, "law": case.law, "params": case.params_name, "model": main.model,
+            "max_real_pole": main.max_real_pole, "min_damping_ratio": main.min_damping_ratio,
+            "stable": main.stable, "max_real_pole_continuous": cont.max_real_pole,
+            "min_damping_ratio_continuous": cont.min_damping_ratio,
+            "stable_continuous": cont.stable}
+
+
+def pole_rows(case: Case, v: StabilityVerdict) -> list[dict]:
+    """Every pole of a verdict, one row each (``poles.csv``)."""
+    return [{"case": case.name, "model": v.model, "real": float(p.real), "imag": float(p.imag),
+             "wn": float(w), "zeta": float(z)} for p, w, z in
+            zip(sorted(v.poles, key=lambda p: (p.real, p.imag)), *_wz(v))]
+
+
+def _wz(v: StabilityVerdict):
+    order = np.lexsort((v.poles.imag, v.poles.real))
+    wn = np.abs(v.poles)[order]
+    zeta = np.where(wn > 0, -v.poles.real[order] / np.where(wn > 0, wn, 1.0), -np.sign(v.poles.real[order]))
+    return wn, zeta
+
+
+def stability_tables(cases, sm: StewartModel):
+    """``(stability, poles)`` DataFrames for every case; a case without equilibrium or
+    linear model gets a row with ``stable = False`` and the reason."""
+    import pandas as pd
+
+    rows, poles = [], []
+    for case in cases:
+        try:
+            cont, disc = ClosedLoop(case, sm).linearize().verdicts()
+        except StewartPinError as err:
+            rows.append({"case": case.name, "law": case.law, "params": case.params_name,
+                         "model": "none", "max_real_pole": np.nan, "min_damping_ratio": np.nan,
+                         "stable": False, "reason": str(err)})
+            continue
+        rows.append({**stability_row(case, cont, disc), "reason": ""})
+        poles += pole_rows(case, cont) + (pole_rows(case, disc) if disc is not None else [])
+    return pd.DataFrame(rows), pd.DataFrame(poles)
+
+
+def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_times_fd,
+                  gi_times_fd, progress=None):
+    """The stability map of an Eq. 13 case over estimate ratios and gains.
+
+    Each grid point is the case with the controller's platform mass ``= ratio x actual``
+    and both leg masses ``= leg ratio x actual`` (the rest of its parameter set as in the
+    case), and ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``. Returns a DataFrame,
+    one row per point: the ratios and gains, the verdict of the loop as simulated
+    (discrete if sampled) and of the continuous loop, and ``reason`` when a point has no
+    equilibrium. ``progress(n)`` is called after each estimate with its number of points.
+    """
+    import dataclasses
+
+    import pandas as pd
+
+    from .control import VaryingStiffnessGains
+    from .parameters import ACTUAL
+
+    if case.law != "eq13":
+        raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    base = case.params if case.params is not None else ACTUAL
+    gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]
+    rows = []
+    for pr in platform_ratios:
+        for lr in leg_ratios:
+            params = base.replace(platform_mass=ACTUAL.platform_mass * pr,
+                                  upper_leg_mass=ACTUAL.upper_leg_mass * lr,
+                                  lower_leg_mass=ACTUAL.lower_leg_mass * lr)
+            point = {"platform_mass_ratio": pr, "leg_mass_ratio": lr}
+            nonzero = [g for g in gains if g[1] != 0.0]
+            sweep, reason = None, ""
+            try:
+                gp0, gi0 = nonzero[0] if nonzero else gains[0]
+                vs = VaryingStiffnessGains(np.full(6, gp0 / Fd_norm), np.full(6, gi0 / Fd_norm),
+                                           case.gains.acceleration, case.gains.cutoff_hz)
+                sweep = GainSweep(ClosedLoop(dataclasses.replace(
+                    case, params=params, params_name=f"ratios {pr:g} {lr:g}", gains=vs), sm))
+            except StewartPinError as err:
+                reason = str(err)
+            for gp, gi in gains:
+                row = {**point, "gp_times_fd": gp, "gi_times_fd": gi, "Gp": gp / Fd_norm,
+                       "GI": gi / Fd_norm}
+                try:
+                    if sweep is None or gi == 0.0:
+                        vs = VaryingStiffnessGains(np.full(6, gp / Fd_norm), np.full(6, gi / Fd_norm),
+                                                   case.gains.acceleration, case.gains.cutoff_hz)
+                        if sweep is None and gi != 0.0:
+                            raise StewartPinError(reason)
+                        loop = ClosedLoop(dataclasses.replace(case, params=params, gains=vs), sm)
+                        cont, disc = loop.linearize().verdicts()
+                    else:
+                        cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
+                    r = stability_row(case, cont, disc)
+                    row.update({k: r[k] for k in ("model", "max_real_pole", "min_damping_ratio",
+                                                  "stable", "max_real_pole_continuous",
+                                                  "stable_continuous")}, reason="")
+                except StewartPinError as err:
+                    row.update(model="none", max_real_pole=np.nan, min_damping_ratio=np.nan,
+                               stable=False, max_real_pole_continuous=np.nan,
+                               stable_continuous=False, reason=str(err))
+                rows.append(row)
+            if progress is not None:
+                progress(len(gains))
+    return pd.DataFrame(rows)
+
+
+SETTLED_MOTION = 1e-4
+"""A run has settled when its tip moves less than this (m) over its last 10 %."""
+
+
+def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
+    """Run the case (the nonlinear closed loop from its start) and say whether it settled:
+    ended ok and the tip moved less than :data:`SETTLED_MOTION` over the last 10 %."""
+    from .simulation import run_case
+
+    r = run_case(case, sm)
+    if r.status != "ok":
+        return False, r.reason
+    tail = r.data.iloc[int(0.9 * len(r.data)):]
+    motion = float(np.abs(tail[["x", "y", "z", "rx", "ry", "rz"]].values - tail[["x", "y", "z", "rx", "ry", "rz"]].values[-1]).max())
+    if motion >= SETTLED_MOTION:
+        return False, f"still moving: {motion:.2e} m over the last 10 % of the run"
+    return True, ""
+
+
+def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
+                  duration: float | None = None, progress=None):
+    """Simulate ``n`` points of a stability map (drawn without replacement, seeded) and
+    compare: linear verdict ``stable`` against the simulation ``settled``."""
+    import dataclasses
+
+    from .control import VaryingStiffnessGains
+    from .parameters import ACTUAL
+
+    rng = np.random.default_rng(seed)
+    picks = np.sort(rng.choice(len(grid), size=min(n, len(grid)), replace=False))
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    base = case.params if case.params is not None else ACTUAL
+    out = grid.iloc[picks].copy()
+    settled, why = [], []
+    for _, row in out.iterrows():
+        params = base.replace(platform_mass=ACTUAL.platform_mass * row.platform_mass_ratio,
+                              upper_leg_mass=ACTUAL.upper_leg_mass * row.leg_mass_ratio,
+                              lower_leg_mass=ACTUAL.lower_leg_mass * row.leg_mass_ratio)
+        vs = VaryingStiffnessGains(np.full(6, row.gp_times_fd / Fd_norm), np.full(6, row.gi_times_fd / Fd_norm),
+                                   case.gains.acceleration, case.gains.cutoff_hz)
+        c = dataclasses.replace(case, params=params, params_name="map point", gains=vs,
+                                duration=case.duration if duration is None else duration)
+        ok, reason = simulated_outcome(c, sm)
+        settled.append(ok)
+        why.append(reason)
+        if progress is not None:
+            progress(1)
+    out["simulation_settled"] = settled
+    out["simulation_reason"] = why
+    out["agree"] = out["stable"].astype(bool) == out["simulation_settled"]
+    return out
