@@ -1,0 +1,167 @@
+"""Stability of the linearized closed loop, held against independent results and simulation."""
+
+import dataclasses
+
+import control as ct
+import numpy as np
+import pytest
+from scipy.signal import find_peaks
+
+from stewart_pin.control import VaryingStiffnessGains
+from stewart_pin.dynamics import perturb_pose
+from stewart_pin.parameters import ACTUAL
+from stewart_pin.simulation import run_case
+from stewart_pin.stability import ClosedLoop, GainSweep, linear_verdict, stability_tables
+from stewart_pin.studies import load_study, study_path
+
+AXES = ["x", "y", "z", "rx", "ry", "rz"]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_study(study_path("paper"))
+
+
+def gains(gp_times_fd, gi_times_fd):
+    return VaryingStiffnessGains(np.full(6, gp_times_fd / 500), np.full(6, gi_times_fd / 500),
+                                 "filtered", 100.0)
+
+
+def test_eq9_exact_poles_are_those_of_the_impedance_model(sm, paper):
+    loop = ClosedLoop(paper.case("reference"), sm).linearize()
+    poles = np.sort_complex(ct.poles(loop.continuous))
+    # det(Mx s^2 + (Bx + Be) s + (Kx + Ke)) = 0, per axis 50 s^2 + 1050 s + 105000
+    per_axis = np.roots([50.0, 1000.0 + 50.0, 5000.0 + 1e5])
+    assert np.allclose(per_axis, np.roots([1.0, 21.0, 2100.0]))
+    assert len(poles) == 12
+    for root in per_axis:  # each root six times (one per axis); repeated roots scatter ~1e-8
+        near = np.abs(poles - root) <= 1e-6 * abs(root)
+        assert near.sum() == 6, (root, poles)
+    assert isinstance(loop.continuous, ct.StateSpace)
+
+
+def _fd_jacobian(loop, X, h=1e-7):
+    cols = []
+    for k in range(len(X)):
+        e = np.zeros(len(X))
+        e[k] = h * max(1.0, abs(X[k]))
+        cols.append((loop.rhs(0.0, X + e) - loop.rhs(0.0, X - e)) / (2 * e[k]))
+    return np.column_stack(cols)
+
+
+@pytest.mark.parametrize("name", ["reference", "eq9", "eq10", "eq13"])
+def test_linearization_agrees_with_finite_differences_of_the_closed_loop(sm, paper, name):
+    loop = ClosedLoop(paper.case(name), sm)
+    X = loop.equilibrium()
+    assert np.abs(loop.rhs(0.0, X)).max() < 1e-6  # it is an equilibrium
+    lin = loop.linearize(X)
+    names = list(loop.io_system().state_labels)
+    keep = [names.index(label.split("_", 1)[1]) for label in lin.continuous.state_labels]
+    A_fd = _fd_jacobian(loop, X)[np.ix_(keep, keep)]
+    assert np.abs(A_fd - lin.continuous.A).max() <= 1e-7 * np.abs(A_fd).max()
+    if name == "eq13":  # about its equilibrium: the integral holds a large negative stiffness
+        _, _, e = loop.control(X)
+        assert np.abs(e).max() < 1e-6
+
+
+def test_gain_sweep_matches_the_interconnected_loop(sm, paper):
+    case = paper.case("eq13")
+    sweep = GainSweep(ClosedLoop(case, sm))
+    for gp, gi in ((50.0, 500.0), (200.0, 1500.0)):
+        direct = ClosedLoop(dataclasses.replace(case, gains=gains(gp, gi)), sm).linearize().verdicts()
+        fast = sweep.verdicts(gp / 500, gi / 500)
+        for a, b in zip(direct, fast):
+            T = 1.0 if a.model == "continuous" else 1e-3
+            # compare in the z-plane for the sampled loop (log of z ~ 1e-16 is noise)
+            za, zb = (np.sort_complex(np.exp(v.poles * T)) if a.model == "discrete" else
+                      np.sort_complex(v.poles) for v in (a, b))
+            assert np.allclose(za, zb, rtol=1e-8, atol=1e-9)
+
+
+def _start_along_slowest_mode(loop, lin, eps):
+    """Plant state and integral of the equilibrium moved along the discrete loop's slowest mode."""
+    w, V = np.linalg.eig(lin.discrete.A)
+    j = np.argmax(np.abs(w))
+    v = V[:, j] * np.exp(-1j * np.angle(V[np.argmax(np.abs(V[:12, j])), j]))
+    v = v.real / np.abs(v.real[:12]).max()
+    X = lin.equilibrium
+    y0 = X[:12].copy()
+    y0[:6] = perturb_pose(X[:6], eps * v[:6])
+    y0[6:12] += eps * v[6:12]
+    z = np.zeros(6)
+    z[loop.iz] = X[12:12 + len(loop.iz)]
+    for k, label in enumerate(lin.discrete.state_labels):
+        if "_z_" in label:
+            z[AXES.index(label.split("_z_")[1])] += eps * v[k]
+    return y0, z, np.log(w[j]) / lin.period
+
+
+def _deviation(result, X):
+    d = result.data
+    return d.t.values, np.linalg.norm(d[AXES].values - X[:6], axis=1)
+
+
+def test_stable_case_decays_at_the_slowest_pole_rate(sm, paper):
+    case = paper.case("eq13")  # Table 1 estimates, the paper's gains
+    loop = ClosedLoop(case, sm)
+    lin = loop.linearize()
+    v = lin.verdict()
+    assert v.stable and v.model == "discrete"
+    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-4)
+    assert slowest.real == pytest.approx(v.max_real_pole)
+    r = run_case(dataclasses.replace(case, duration=1.0), sm, y0=y0, integral0=z0)
+    t, dev = _deviation(r, lin.equilibrium)
+    assert r.status == "ok" and dev[-1] < 1e-2 * dev[0]  # the simulation settles too
+    peaks, _ = find_peaks(dev)  # the slowest mode is oscillatory: fit its envelope
+    peaks = peaks[t[peaks] >= 0.2]
+    rate = np.polyfit(t[peaks], np.log(dev[peaks]), 1)[0]
+    assert rate == pytest.approx(slowest.real, rel=0.10)
+
+
+def test_unstable_case_grows_at_the_slowest_pole_rate(sm, paper):
+    # a gross underestimate (platform 6 kg for 20, legs half their mass): unstable
+    est = ACTUAL.replace(platform_mass=6.0, upper_leg_mass=1.0, lower_leg_mass=3.0)
+    case = dataclasses.replace(paper.case("eq13"), params=est, params_name="gross", gains=gains(100, 1000))
+    loop = ClosedLoop(case, sm)
+    lin = loop.linearize()
+    v = lin.verdict()
+    assert not v.stable and v.max_real_pole > 5.0
+    assert linear_verdict(case, sm).stable is False
+    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-7)
+    r = run_case(dataclasses.replace(case, duration=0.5), sm, y0=y0, integral0=z0)
+    t, dev = _deviation(r, lin.equilibrium)
+    assert dev.max() > 100 * dev[0]  # the simulation leaves the equilibrium
+    window = (t >= 0.1) & (t <= 0.35)  # exponential phase, deviation still small
+    rate = np.polyfit(t[window], np.log(dev[window]), 1)[0]
+    assert rate == pytest.approx(slowest.real, rel=0.10)
+
+
+def test_sampling_makes_a_continuously_stable_loop_unstable(sm, paper):
+    """A large Gp: the stiffness of Eq. 12 acts on an error a sample old and flips sign
+    every sample. The continuous-time analysis misses it; the sampled one does not."""
+    case = dataclasses.replace(paper.case("eq13"), params=None, params_name="exact",
+                               gains=gains(1000.0, 0.0))
+    loop = ClosedLoop(case, sm)
+    lin = loop.linearize()
+    cont, disc = lin.verdicts()
+    assert cont.stable and not disc.stable
+    worst = disc.poles[np.argmax(disc.poles.real)]
+    assert abs(worst.imag) == pytest.approx(np.pi / lin.period)  # z < 0: flips every sample
+    X = lin.equilibrium
+    y0 = X[:12].copy()
+    y0[2] += 1e-7
+    r = run_case(dataclasses.replace(case, duration=0.1), sm, y0=y0)
+    t, dev = _deviation(r, X)
+    assert r.status != "ok" or dev.max() > 1e3 * dev[0]  # the simulation diverges
+    k = r.data.Kx_z.values - r.data.Kx_z.values[0]
+    early = k[1:8]  # while the deviation is still small (it grows ~4.6 x per sample)
+    assert np.all(np.sign(early[1:]) != np.sign(early[:-1]))  # the stiffness flips every sample
+
+
+def test_stability_table_rows(sm, paper):
+    table, poles = stability_tables(paper.in_group("main"), sm)
+    assert list(table.case) == ["reference", "eq9", "eq10", "eq13"]
+    assert table.stable.all()
+    assert set(poles.case) == set(table.case)
+    ref = poles[(poles.case == "reference") & (poles.model == "continuous")]
+    assert np.allclose(np.sort(ref.real.values), -10.5, atol=1e-6)
