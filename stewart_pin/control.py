@@ -223,10 +223,11 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         return (self.Ml @ ldd + self.Bl @ m.ld + self.Kl @ (m.l - self.l0)
                 - self.JinvT @ (m.Fe - self.Fd))
 
-    def output(self, m: LegMeasurement, ldd: np.ndarray, integral: np.ndarray):
+    def output(self, m: LegMeasurement, ldd: np.ndarray, integral: np.ndarray, e=None):
         """The law as a function: ``(tau, e, Kx_hat)`` for leg accelerations ``ldd`` and the
-        integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). No state changes."""
-        e = self.impedance_error(m, ldd)
+        integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). No state changes.
+        ``e``, if given, is Eq. 11's error for ``(m, ldd)`` already computed."""
+        e = self.impedance_error(m, ldd) if e is None else e
         Kx_hat = self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)  # Eq. 12
         g = self.gains
         return self._tau(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat  # Eq. 13, 14
@@ -238,7 +239,8 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
             ldd = np.asarray(ldd_true, float)
         else:
             ldd = self.leg_acceleration(m.ld)
-        integral = self.integral + self.impedance_error(m, ldd) * self.T
-        tau, self.error, self.stiffness = self.output(m, ldd, integral)
+        e = self.impedance_error(m, ldd)
+        integral = self.integral + e * self.T
+        tau, self.error, self.stiffness = self.output(m, ldd, integral, e)
         self.integral = integral
         return tau
