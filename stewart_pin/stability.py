@@ -99,7 +99,8 @@ class LinearLoop:
 
 def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     """Poles, natural frequencies and damping ratios of ``sys`` (``control.damp``);
-    discrete-time poles are reported as ``log(z) / T``."""
+    discrete-time poles are reported as ``log(z) / T`` (a pole at ``z = 0``, a pure delay,
+    is ``-inf``: stable)."""
     poles = np.asarray(ct.poles(sys), complex)
     if sys.isdtime(strict=True):
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -115,7 +116,7 @@ def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous", poles,
                             np.asarray(wn), zeta, max_real,
                             float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
-                            bool(np.all(np.isfinite(poles)) and max_real < -STABLE_MARGIN))
+                            bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
 
 
 class ClosedLoop:
@@ -457,7 +458,7 @@ def stability_tables(cases, sm: StewartModel):
     for case in cases:
         try:
             cont, disc = ClosedLoop(case, sm).linearize().verdicts()
-        except StewartPinError as err:
+        except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
             rows.append({"case": case.name, "law": case.law, "params": case.params_name,
                          "model": "none", "max_real_pole": np.nan, "min_damping_ratio": np.nan,
                          "stable": False, "reason": str(err)})
@@ -516,7 +517,8 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
                                                    case.gains.acceleration, case.gains.cutoff_hz)
                         if sweep is None and gi != 0.0:
                             raise StewartPinError(reason)
-                        loop = ClosedLoop(dataclasses.replace(case, params=params, gains=vs), sm)
+                        loop = ClosedLoop(dataclasses.replace(case, params=params, gains=vs,
+                                                              params_name=f"ratios {pr:g} {lr:g}"), sm)
                         cont, disc = loop.linearize().verdicts()
                     else:
                         cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
@@ -535,7 +537,8 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
 
 
 SETTLED_MOTION = 1e-4
-"""A run has settled when its tip moves less than this (m) over its last 10 %."""
+"""A run has settled when its tip moves less than this (m, and rad for the rotation) over
+its last 10 %."""
 
 
 def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
@@ -549,7 +552,7 @@ def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
     tail = r.data.iloc[int(0.9 * len(r.data)):]
     motion = float(np.abs(tail[["x", "y", "z", "rx", "ry", "rz"]].values - tail[["x", "y", "z", "rx", "ry", "rz"]].values[-1]).max())
     if motion >= SETTLED_MOTION:
-        return False, f"still moving: {motion:.2e} m over the last 10 % of the run"
+        return False, f"still moving: {motion:.2e} (m or rad) over the last 10 % of the run"
     return True, ""
 
 

@@ -64,11 +64,11 @@ Sections and keys
 ``[varying_stiffness]`` -- the gains of Eq. 12 and how Eq. 11 gets ``dl_dd``; used by
 ``eq13`` cases only. There are no default gains: every ``eq13`` case needs a
 proportional and an integral gain, from here or from its own keys.
-    ``gp_times_fd``  diagonal, any sign, 1/m (N / (N m)): ``Gp = gp_times_fd / |Fd|``
+    ``gp_times_fd``  diagonal, any sign, no unit (Gp in 1/N: Eq. 11's error is a leg force): ``Gp = gp_times_fd / |Fd|``
                      with ``|Fd|`` the norm of the force part ``Fd[0:3]`` of the case's
                      ``Fd`` (the paper: Gp works well inversely proportional to Fd).
                      ``|Fd| = 0`` is an error.
-    ``gi_times_fd``  diagonal, any sign, 1/(m s): ``GI = gi_times_fd / |Fd|``.
+    ``gi_times_fd``  diagonal, any sign, 1/s (GI in 1/(N s)): ``GI = gi_times_fd / |Fd|``.
     ``Gp``           diagonal, any sign, 1/N: the proportional gain itself; exclusive with
                      ``gp_times_fd`` (both in one table is an error).
     ``GI``           diagonal, any sign, 1/(N s); exclusive with ``gi_times_fd``.

@@ -1,0 +1,106 @@
+"""``stewart-pin stability`` through a subprocess."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from helpers import assert_one_line_error, run
+from stewart_pin.studies import study_path
+
+TINY = """
+[study]
+name = "tiny"
+duration = 0.2
+
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[varying_stiffness]
+gp_times_fd = 100.0
+gi_times_fd = 1000.0
+
+[estimates.table1]
+platform_mass = 10.0
+upper_leg_mass = 1.5
+lower_leg_mass = 5.0
+
+[[case]]
+name = "reference"
+law = "eq9"
+params = "exact"
+
+[[case]]
+name = "eq13"
+law = "eq13"
+params = "table1"
+
+[stability]
+case = "eq13"
+platform_mass_ratio = [0.5, 1.0]
+leg_mass_ratio = { start = 0.8125, stop = 1.0, num = 2 }
+gp_times_fd = [-100.0, 100.0]
+gi_times_fd = [500.0, 1000.0]
+simulate = 2
+sim_duration = 0.2
+"""
+
+
+def test_paper_study_tables_and_report(tmp_path):
+    out = tmp_path / "out"
+    proc = run("stability", study_path("paper"), "--out", out, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("stability.csv", "poles.csv", "report.md"):
+        assert (out / name).stat().st_size > 0, name
+    assert not (out / "stability_map.png").exists()  # no [stability] section: no map
+    table = pd.read_csv(out / "stability.csv", keep_default_na=False)
+    for column in ("case", "law", "params", "max_real_pole", "min_damping_ratio", "stable"):
+        assert column in table.columns
+    ref = table.set_index("case").loc["reference"]
+    assert str(ref.stable) == "True" and float(ref.max_real_pole) < 0
+    # Eq. 9 with the exact model makes the loop Eq. 4 with the environment on every axis:
+    # Mx s^2 + (Bx + Be) s + (Kx + Ke) = 50 s^2 + 1050 s + 105000
+    poles = pd.read_csv(out / "poles.csv")
+    ref_poles = poles[(poles.case == "reference") & (poles.model == "continuous")]
+    s = ref_poles.real.to_numpy() + 1j * ref_poles.imag.to_numpy()
+    roots = np.roots([50.0, 1050.0, 105000.0])
+    assert len(s) == 12
+    for p in s:
+        assert np.min(np.abs(roots - p) / np.abs(roots)) < 1e-6, p
+    report = (out / "report.md").read_text()
+    assert "paper" in report and "log(z)" in report and "| reference |" in report
+    assert "reference" in proc.stdout and str(out) in proc.stdout
+
+
+def test_sweep_writes_map_and_agreement(tmp_path):
+    study = tmp_path / "tiny.toml"
+    study.write_text(TINY)
+    proc = run("stability", study, cwd=tmp_path)  # default output folder, progress lines
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "stewart-pin-out" / "tiny-stability"
+    grid = pd.read_csv(out / "stability_map.csv")
+    assert len(grid) == 16
+    assert sorted(grid.leg_mass_ratio.unique()) == [0.8125, 1.0]
+    assert grid.Gp.abs().max() == pytest.approx(100.0 / 500.0)
+    agreement = pd.read_csv(out / "map_agreement.csv")
+    assert len(agreement) == 2
+    for column in ("stable", "simulation_settled", "agree", "simulation_reason"):
+        assert column in agreement.columns
+    assert (out / "stability_map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (out / "report.md").read_text()
+    assert "16 points" in report and f"{int(agreement.agree.sum())} of 2 points agree" in report
+    assert "stability map" in proc.stderr  # progress lines when stderr is not a terminal
+
+
+@pytest.mark.parametrize("edit, names", [
+    (lambda s: s.replace("simulate = 2", "simulations = 2"), ["[stability]", "simulations"]),
+    (lambda s: s.replace("[0.5, 1.0]", "[-0.5, 1.0]"), ["[stability] platform_mass_ratio"]),
+    (lambda s: s.replace('case = "eq13"', 'case = "reference"'), ["[stability] case", "eq9"]),
+    (lambda s: s.replace("simulate = 2", 'simulate = "two"'), ["[stability] simulate"]),
+    (lambda s: s.replace("num = 2 }", "num = 2.5 }"), ["[stability] leg_mass_ratio", "num"]),
+], ids=["unknown_key", "negative_ratio", "not_eq13", "wrong_type", "bad_grid_table"])
+def test_bad_stability_settings(tmp_path, edit, names):
+    study = tmp_path / "bad.toml"
+    study.write_text(edit(TINY))
+    proc = run("stability", study, "--out", tmp_path / "out", cwd=tmp_path)
+    assert_one_line_error(proc, str(study), *names)
+    assert not (tmp_path / "out").exists()  # nothing ran
