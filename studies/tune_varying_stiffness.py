@@ -4,16 +4,20 @@ The paper gives no values; it says only that Gp works well inversely proportiona
 desired force and that GI removes the steady-state impedance error. This study searches,
 for both push directions and both signs, the products ``Gp |Fd|`` and ``GI |Fd|`` on a
 grid, running Eq. 13 with the Table 1 estimates against the exact-model reference (Eq. 9)
-of the same push, 1 s, 1 kHz, and ranks the settled runs by the RMS difference of the
-contact force to the reference.
+of the same push, 1 s, 1 kHz, and ranks the settled runs (ended ok, steady impedance
+error below 5 N) by the RMS difference of the contact force to the reference; "with
+margin" keeps only gains that still settle with Gp doubled.
 
 Run: ``python studies/tune_varying_stiffness.py --out DIR`` (about two minutes on two
 cores); it writes ``DIR/tuning.csv`` and prints the best gains for each direction.
 
-What it found (and what ``studies/paper*.toml`` use): pushing up (Fd_z = -500 N), positive
-gains compensate, best near ``Gp |Fd| = 100``, ``GI |Fd| = 1000`` (Gp = 0.2 /N,
-GI = 2 /(N s)); pressing down (Fd_z = +500 N), the same magnitudes with negative signs.
-Beyond about ``Gp |Fd| = 200`` the loop sampled at 1 kHz chatters and then diverges.
+What it found (run on this machine, 2026-12-12; ``studies/paper*.toml`` use the "with
+margin" gains): pushing up (Fd_z = -500 N) only positive gains compensate; the RMS
+difference keeps falling as the gains grow (80.3 N at ``Gp |Fd| = 400``,
+``GI |Fd| = 2000``, the grid's edge) until the sampled loop stops settling; with margin,
+``Gp |Fd| = 200``, ``GI |Fd| = 2000`` (93.7 N; Gp = 0.4 /N, GI = 4 /(N s) at 500 N).
+Pressing down (Fd_z = +500 N) only negative gains compensate: with margin
+``Gp |Fd| = -200``, ``GI |Fd| = -2000`` (33.0 N).
 """
 
 import argparse
@@ -31,8 +35,10 @@ from stewart_pin.model import load_model
 from stewart_pin.parameters import table1_estimates
 from stewart_pin.simulation import Case, run_case
 
-GP_TIMES_FD = (-200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0)
-GI_TIMES_FD = (-1000.0, -500.0, 0.0, 500.0, 1000.0)
+GP_TIMES_FD = (-400.0, -200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0, 400.0)
+GI_TIMES_FD = (-2000.0, -1000.0, -500.0, 0.0, 500.0, 1000.0, 2000.0)
+SETTLED_ERROR = 5.0
+"""A run has settled when it ends ok with a steady impedance error below this (N)."""
 
 
 def main(argv=None) -> int:
@@ -58,13 +64,22 @@ def main(argv=None) -> int:
             print(f"{name:40s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
                   f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
     table = pd.DataFrame(rows)
+    table["settled"] = (table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
+    # a margin: the gains must still settle with Gp doubled (the 1 kHz loop's edge is sharp)
+    key = {(r.direction, r.gp_times_fd, r.gi_times_fd): r.settled for r in table.itertuples()}
+    table["settles_with_twice_gp"] = [key.get((r.direction, 2 * r.gp_times_fd, r.gi_times_fd), False)
+                                      for r in table.itertuples()]
     table.to_csv(args.out / "tuning.csv", index=False)
-    settled = table[(table.status == "ok") & (table.ss_impedance_error < 5.0)]
-    for direction, group in settled.groupby("direction"):
-        best = group.sort_values("rms_force_diff_to_reference_N").iloc[0]
-        print(f"{direction}: best gp_times_fd = {best.gp_times_fd:g}, gi_times_fd = {best.gi_times_fd:g} "
-              f"(rms force difference to the reference {best.rms_force_diff_to_reference_N:.1f} N, "
-              f"steady impedance error {best.ss_impedance_error:.2f} N)")
+    for direction, group in table[table.settled].groupby("direction"):
+        for label, rows in (("best", group), ("best with margin", group[group.settles_with_twice_gp])):
+            if rows.empty:
+                print(f"{direction}: no {label} gains")
+                continue
+            best = rows.sort_values("rms_force_diff_to_reference_N").iloc[0]
+            print(f"{direction}: {label}: gp_times_fd = {best.gp_times_fd:g}, gi_times_fd = "
+                  f"{best.gi_times_fd:g} (rms force difference to the reference "
+                  f"{best.rms_force_diff_to_reference_N:.1f} N, steady impedance error "
+                  f"{best.ss_impedance_error:.2f} N)")
     print(f"wrote {args.out / 'tuning.csv'}")
     return 0
 

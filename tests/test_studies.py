@@ -84,16 +84,16 @@ def test_paper_values(paper):
     assert isinstance(table1, StewartParameters)
     assert (table1.platform_mass, table1.upper_leg_mass, table1.lower_leg_mass) == (10.0, 1.5, 5.0)
     assert table1.base_radius == ACTUAL.base_radius and table1.tip_height == ACTUAL.tip_height
-    # Gp = gp_times_fd / |Fd| = 100 / 500, GI = 1000 / 500
+    # Gp = gp_times_fd / |Fd| = 200 / 500, GI = 2000 / 500
     assert isinstance(eq13.gains, VaryingStiffnessGains)
-    np.testing.assert_allclose(eq13.gains.Gp, np.full(6, 0.2), rtol=1e-15)
-    np.testing.assert_allclose(eq13.gains.GI, np.full(6, 2.0), rtol=1e-15)
+    np.testing.assert_allclose(eq13.gains.Gp, np.full(6, 0.4), rtol=1e-15)
+    np.testing.assert_allclose(eq13.gains.GI, np.full(6, 4.0), rtol=1e-15)
     assert eq13.gains.acceleration == "filtered" and eq13.gains.cutoff_hz == 100.0
 
 
 def test_paper_claim_f_gains(paper):
-    expected = {"eq13_250_scaled": (-250, 0.4, 4.0), "eq13_1000_scaled": (-1000, 0.1, 1.0),
-                "eq13_250_fixed": (-250, 0.2, 2.0), "eq13_1000_fixed": (-1000, 0.2, 2.0)}
+    expected = {"eq13_250_scaled": (-250, 0.8, 8.0), "eq13_1000_scaled": (-1000, 0.2, 2.0),
+                "eq13_250_fixed": (-250, 0.4, 4.0), "eq13_1000_fixed": (-1000, 0.4, 4.0)}
     for name, (fz, gp, gi) in expected.items():
         case = paper.case(name)
         np.testing.assert_array_equal(case.Fd, [0, 0, fz, 0, 0, 0])
@@ -109,12 +109,12 @@ def test_paper_resolved_is_json_and_complete(paper):
     assert r["impedance"]["Kx"] == [5000.0] * 6
     assert r["environment"]["kind"] == "spring_damper" and r["environment"]["Ke"] == [1e5] * 6
     assert r["task"] == {"Fd": [0, 0, -500, 0, 0, 0], "start": X0}
-    assert r["varying_stiffness"]["gp_times_fd"] == [100.0] * 6
+    assert r["varying_stiffness"]["gp_times_fd"] == [200.0] * 6
     assert r["estimates"] == {"table1": {"platform_mass": 10.0, "upper_leg_mass": 1.5,
                                          "lower_leg_mass": 5.0}}
     assert [c["name"] for c in r["cases"]] == [c.name for c in paper.cases]
     eq13 = r["cases"][3]
-    assert eq13["gains"]["Gp"] == [0.2] * 6 and eq13["gains"]["Fd_norm"] == 500.0
+    assert eq13["gains"]["Gp"] == [0.4] * 6 and eq13["gains"]["Fd_norm"] == 500.0
     assert r["cases"][0]["gains"] is None and r["cases"][0]["params"] == "exact"
 
 
@@ -124,8 +124,8 @@ def test_press_down(press_down):
     for case in press_down.cases:
         np.testing.assert_array_equal(case.Fd, [0, 0, 500, 0, 0, 0])
     eq13 = press_down.case("eq13")
-    np.testing.assert_allclose(eq13.gains.Gp, np.full(6, -0.2), rtol=1e-15)
-    np.testing.assert_allclose(eq13.gains.GI, np.full(6, -2.0), rtol=1e-15)
+    np.testing.assert_allclose(eq13.gains.Gp, np.full(6, -0.4), rtol=1e-15)
+    np.testing.assert_allclose(eq13.gains.GI, np.full(6, -4.0), rtol=1e-15)
     assert press_down.case("eq9").params.platform_mass == 10.0
 
 
