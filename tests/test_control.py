@@ -20,6 +20,7 @@ from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.parameters import table1_estimates
 from stewart_pin.sensing import LegMeasurement, PoseMeasurement, Sensors
 from stewart_pin.simulation import Case, run_case
+from stewart_pin.studies import load_study, study_path
 
 IMP = ImpedanceModel.make(50.0, 1000.0, 5000.0)
 ENV = SpringDamper.make(1e5, 50.0)
@@ -36,12 +37,9 @@ def case(name, law, Fd=UP, params=None, **kw):
 
 @pytest.fixture(scope="module")
 def paper(sm):
-    """The four cases of Section 4, pushing up (studies/paper.toml)."""
-    return {r.case.name: r for r in (
-        run_case(case("reference", "eq9"), sm),
-        run_case(case("eq9", "eq9", params=EST), sm),
-        run_case(case("eq10", "eq10", params=EST), sm),
-        run_case(case("eq13", "eq13", params=EST, gains=GAINS_UP), sm))}
+    """The four cases of Section 4, pushing up, as studies/paper.toml gives them."""
+    study = load_study(study_path("paper"))
+    return {c.name: run_case(c, sm) for c in study.in_group("main")}
 
 
 def impedance_model_z(Fd_z, t):
