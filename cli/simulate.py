@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_OUT = Path("stewart-pin-out")
+from .progress import DEFAULT_OUT, Progress
 
 
 def register(sub) -> None:
@@ -52,36 +52,6 @@ def cmd_paper(args: argparse.Namespace) -> int:
                      args.out, args.quiet)
 
 
-class _Progress:
-    """A tqdm bar on a terminal; one line per finished case otherwise."""
-
-    def __init__(self, total: int, quiet: bool):
-        self.quiet = quiet
-        self.bar = None
-        if not quiet and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="sample", unit_scale=True, file=sys.stderr,
-                            dynamic_ncols=True)
-
-    def case(self, name: str) -> None:
-        if self.bar is not None:
-            self.bar.set_description(name)
-
-    def update(self, n: int) -> None:
-        if self.bar is not None:
-            self.bar.update(n)
-
-    def done(self, result) -> None:
-        if self.bar is None and not self.quiet:
-            print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
-                  file=sys.stderr)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def run_study(study, out: Path | None, quiet: bool) -> int:
     """Run all cases of ``study``, write the outputs, print a summary; return 0."""
     from stewart_pin.model import load_model
@@ -92,14 +62,17 @@ def run_study(study, out: Path | None, quiet: bool) -> int:
     started = time.perf_counter()
     sm = load_model()
     total = sum(int(round(c.duration / (c.dt * samples_per_period(c)))) for c in study.cases)
-    progress = _Progress(total, quiet)
+    progress = Progress(quiet)
+    progress.stage("simulate", total, "sample")
     results = []
     try:
         for case in study.cases:
-            progress.case(case.name)
+            progress.describe(case.name)
             result = run_case(case, sm, progress=progress.update)
             results.append(result)
-            progress.done(result)
+            if not quiet and not progress.tty:
+                print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
+                      file=sys.stderr)
     finally:
         progress.close()
     summary = write_study_report(study, results, out)

@@ -11,11 +11,10 @@ gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_ma
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
-DEFAULT_OUT = Path("stewart-pin-out")
+from .progress import DEFAULT_OUT, Progress
 
 STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
           "simulate": ("simulate", "run")}
@@ -36,52 +35,12 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_stability)
 
 
-class _Progress:
-    """A tqdm bar per stage on a terminal; otherwise a line every ~10 % of a stage."""
+class _Progress(Progress):
+    """:class:`Progress` with the report's stage keys shown by name and unit."""
 
-    def __init__(self, quiet: bool):
-        self.quiet = quiet
-        self.tty = sys.stderr.isatty()
-        self.bar = None
-        self.name, self.unit = "", ""
-        self.total = self.done = self.next_line = 0
-        self.started = 0.0
-
-    def stage(self, name: str, total: int) -> None:
-        self.close()
-        self.name, self.unit = STAGES.get(name, (name, "item"))
-        self.total, self.done = int(total), 0
-        self.started = time.perf_counter()
-        self.next_line = max(1, self.total // 10)
-        if self.quiet or self.total == 0:
-            return
-        if self.tty:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=self.total, unit=self.unit, desc=self.name, file=sys.stderr,
-                            dynamic_ncols=True)
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if self.quiet:
-            return
-        if self.bar is not None:
-            self.bar.update(n)
-            return
-        if self.name == "linearize" or self.done < self.next_line:
-            return
-        step = max(1, self.total // 10)
-        while self.next_line <= self.done:
-            self.next_line += step
-        elapsed = time.perf_counter() - self.started
-        print(f"{self.name}: {self.done}/{self.total} {self.unit}s "
-              f"({100.0 * self.done / max(self.total, 1):.0f} %, {elapsed:.1f} s)",
-              file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
+    def stage(self, name: str, total: int, unit: str | None = None) -> None:
+        label, unit = STAGES.get(name, (name, "item"))
+        super().stage(label, total, unit)
 
 
 def cmd_stability(args: argparse.Namespace) -> int:

@@ -1,0 +1,69 @@
+"""Progress on long runs: a tqdm bar (rate, ETA) on a terminal, quiet lines otherwise.
+
+Shared by every long command (``simulate``, ``paper``, ``stability``, ``montecarlo``).
+Not on a terminal (a pipe, a log file, CI), a run prints a line when each tenth of a stage
+is done; ``--quiet`` prints nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_OUT = Path("stewart-pin-out")
+"""Parent of the default output folders (under the current directory)."""
+
+
+class Progress:
+    """Progress of one stage at a time: :meth:`stage` starts one, :meth:`update` counts."""
+
+    def __init__(self, quiet: bool = False, stream=None):
+        self.quiet = quiet
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = self.stream.isatty()
+        self.bar = None
+        self.name, self.unit = "", "item"
+        self.total = self.done = self.next_line = 0
+        self.started = 0.0
+
+    def stage(self, name: str, total: int, unit: str = "item") -> None:
+        """Start a stage of ``total`` units (closing the previous one)."""
+        self.close()
+        self.name, self.unit = name, unit
+        self.total, self.done = int(total), 0
+        self.started = time.perf_counter()
+        self.next_line = max(1, self.total // 10)
+        if self.quiet or self.total == 0 or not self.tty:
+            return
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=self.total, unit=unit, desc=name, file=self.stream,
+                        dynamic_ncols=True, unit_scale=self.total > 10000)
+
+    def describe(self, text: str) -> None:
+        """Name what is running now (shown on the bar)."""
+        if self.bar is not None:
+            self.bar.set_description(text)
+
+    def update(self, n: int = 1) -> None:
+        """``n`` more units done."""
+        self.done += n
+        if self.quiet:
+            return
+        if self.bar is not None:
+            self.bar.update(n)
+            return
+        if self.done < self.next_line:
+            return
+        while self.next_line <= self.done:
+            self.next_line += max(1, self.total // 10)
+        elapsed = time.perf_counter() - self.started
+        print(f"{self.name}: {self.done}/{self.total} {self.unit}s "
+              f"({100.0 * self.done / max(self.total, 1):.0f} %, {elapsed:.1f} s)",
+              file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
