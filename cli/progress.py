@@ -24,22 +24,30 @@ class Progress:
         self.tty = self.stream.isatty()
         self.bar = None
         self.name, self.unit = "", "item"
-        self.total = self.done = self.next_line = 0
+        self.total = self.done = self.first = self.next_line = 0
         self.started = 0.0
 
-    def stage(self, name: str, total: int, unit: str = "item") -> None:
-        """Start a stage of ``total`` units (closing the previous one)."""
+    def stage(self, name: str, total: int, unit: str = "item", initial: int = 0) -> None:
+        """Start a stage of ``total`` units, ``initial`` of them already done (a resumed
+        run), closing the previous stage."""
         self.close()
         self.name, self.unit = name, unit
-        self.total, self.done = int(total), 0
+        self.total, self.done, self.first = int(total), int(initial), int(initial)
         self.started = time.perf_counter()
-        self.next_line = max(1, self.total // 10)
-        if self.quiet or self.total == 0 or not self.tty:
+        step = max(1, self.total // 10)
+        self.next_line = (self.done // step + 1) * step
+        if self.quiet or self.total == 0:
+            return
+        if not self.tty:
+            if initial:
+                print(f"{name}: {initial}/{self.total} {unit}s already done, resuming",
+                      file=self.stream, flush=True)
             return
         from tqdm import tqdm
 
-        self.bar = tqdm(total=self.total, unit=unit, desc=name, file=self.stream,
-                        dynamic_ncols=True, unit_scale=self.total > 10000)
+        self.bar = tqdm(total=self.total, initial=self.done, unit=unit, desc=name,
+                        file=self.stream, dynamic_ncols=True, unit_scale=self.total > 10000,
+                        smoothing=0.1)
 
     def describe(self, text: str) -> None:
         """Name what is running now (shown on the bar)."""
@@ -54,14 +62,16 @@ class Progress:
         if self.bar is not None:
             self.bar.update(n)
             return
-        if self.done < self.next_line:
+        if self.done < self.next_line and self.done != self.total:
             return
         while self.next_line <= self.done:
             self.next_line += max(1, self.total // 10)
         elapsed = time.perf_counter() - self.started
+        rate = (self.done - self.first) / elapsed if elapsed > 0 else float("nan")
+        eta = (self.total - self.done) / rate if rate > 0 else float("nan")
         print(f"{self.name}: {self.done}/{self.total} {self.unit}s "
-              f"({100.0 * self.done / max(self.total, 1):.0f} %, {elapsed:.1f} s)",
-              file=self.stream, flush=True)
+              f"({100.0 * self.done / max(self.total, 1):.0f} %), {elapsed:.1f} s, "
+              f"{rate:.3g} {self.unit}s/s, ETA {eta:.0f} s", file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.bar is not None:

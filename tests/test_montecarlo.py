@@ -1,0 +1,482 @@
+"""Monte Carlo studies: streams, sampling, determinism across backends, resume after
+SIGKILL, failure isolation, outputs, and every bad study file through the command line.
+
+The studies are tiny (a few trials of 0.05-0.1 s) so that the whole file runs in about a
+minute on two cores.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from helpers import assert_one_line_error, run
+from stewart_pin.cli.main import main as cli_main
+from stewart_pin.errors import StudyError
+from stewart_pin.montecarlo import (
+    ERROR_NAMES,
+    RUN_OK,
+    SUMMARY_METRICS,
+    error_columns,
+    load_montecarlo,
+    parse_montecarlo,
+    run_montecarlo,
+    sample_trial,
+    trial_columns,
+    trial_seed_sequence,
+)
+from stewart_pin.parameters import ACTUAL
+from stewart_pin.studies import load_study, study_path
+
+REPO = Path(__file__).resolve().parents[1]
+
+COMMON = """
+[study]
+name = "{name}"
+duration = {duration}
+dt = 0.001
+
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[varying_stiffness]
+gp_times_fd = {gp}
+gi_times_fd = 1000.0
+"""
+
+TINY = COMMON + """
+[montecarlo]
+trials = {trials}
+seed = 11
+laws = {laws}
+chunk_size = {chunk}
+
+[montecarlo.errors.platform_mass]
+distribution = "uniform"
+low = -0.5
+high = 0.5
+
+[montecarlo.errors.lower_leg_mass]
+distribution = "normal"
+std = 0.1
+truncate = 3.0
+
+[montecarlo.errors.upper_leg_inertia]
+distribution = "lognormal"
+sigma = 0.2
+"""
+
+
+def tiny(tmp_path: Path, name="tiny", trials=5, duration=0.05, laws='["eq9", "eq10", "eq13"]',
+         chunk=2, gp=100.0) -> Path:
+    path = tmp_path / f"{name}.toml"
+    path.write_text(TINY.format(name=name, trials=trials, duration=duration, laws=laws,
+                                chunk=chunk, gp=gp))
+    return path
+
+
+def rows(out: Path) -> pd.DataFrame:
+    """``trials.parquet`` without the one column that differs between runs (wall time)."""
+    return pd.read_parquet(out / "trials.parquet").drop(columns="wall_time_s")
+
+
+# --- streams and sampling (no simulation) ----------------------------------------------------
+
+def test_trial_stream_is_the_ith_spawned_child():
+    children = np.random.SeedSequence(1234).spawn(7)
+    for i, child in enumerate(children):
+        mine = trial_seed_sequence(1234, i)
+        assert mine.spawn_key == child.spawn_key == (i,)
+        assert np.array_equal(mine.generate_state(8), child.generate_state(8))
+
+
+SAMPLING = COMMON.format(name="sampling", duration=0.05, gp=100.0) + """
+[montecarlo]
+trials = 300
+seed = 3
+
+[montecarlo.errors.platform_mass]
+distribution = "uniform"
+low = -0.4
+high = 0.2
+
+[montecarlo.errors.upper_leg_mass]
+distribution = "normal"
+mean = 0.1
+std = 0.2
+truncate = 2.0
+
+[montecarlo.errors.lower_leg_mass]
+distribution = "fixed"
+value = -0.25
+
+[montecarlo.errors.platform_inertia]
+distribution = "lognormal"
+sigma = 0.3
+
+[montecarlo.errors.platform_com]
+distribution = "normal"
+std = 0.01
+
+[montecarlo.errors.base_anchors]
+distribution = "uniform"
+low = -0.002
+high = 0.002
+
+[montecarlo.errors.noise_Fe]
+distribution = "fixed"
+value = 0.5
+
+[montecarlo.errors.noise_l]
+distribution = "lognormal"
+sigma = 0.5
+mu = -11.0
+"""
+
+
+def test_sampling_follows_the_distributions_and_applies_the_errors():
+    study = parse_montecarlo(tomllib.loads(SAMPLING), "sampling.toml")
+    draws = [sample_trial(study, i) for i in range(study.trials)]
+    cols = pd.DataFrame([d.columns() for d in draws])
+    assert list(cols.columns) == error_columns()
+    pm = cols["err_platform_mass"]
+    assert pm.between(-0.4, 0.2).all() and pm.std() > 0.1
+    ul = cols["err_upper_leg_mass"]
+    assert ul.between(0.1 - 2 * 0.2, 0.1 + 2 * 0.2).all() and abs(ul.mean() - 0.1) < 0.05
+    assert (cols["err_lower_leg_mass"] == -0.25).all()
+    assert (cols["err_platform_inertia"] > -1).all() and cols["err_platform_inertia"].std() > 0.1
+    assert cols[["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]].std().between(0.007, 0.013).all()
+    anchors = cols[[f"err_base_anchor{k}_{c}" for k in range(1, 7) for c in "xyz"]]
+    assert anchors.abs().max().max() <= 0.002 and anchors.std().min() > 0.0005
+    assert (cols[[f"err_platform_anchor{k}_{c}" for k in range(1, 7) for c in "xyz"]] == 0).all().all()
+    assert (cols["err_upper_leg_com"] == 0).all()  # not listed: exact
+    assert (cols["noise_Fe"] == 0.5).all() and (cols["noise_ld"] == 0).all()
+    assert (cols["noise_l"] > 0).all()
+    d = draws[0]
+    assert d.params.platform_mass == pytest.approx(ACTUAL.platform_mass * (1 + cols["err_platform_mass"][0]))
+    assert d.params.lower_leg_mass == pytest.approx(ACTUAL.lower_leg_mass * 0.75)
+    assert d.params.platform_inertia_scale == pytest.approx(1 + cols["err_platform_inertia"][0])
+    assert d.params.upper_leg_inertia_scale == 1.0
+    assert np.allclose(d.params.base_anchor_offsets, anchors.iloc[0].to_numpy().reshape(6, 3))
+    assert np.allclose(d.params.platform_com_offset, cols.loc[0, ["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]])
+    assert d.noise.Fe == 0.5 and d.noise.l == cols["noise_l"][0]
+    assert len({dr.seed for dr in draws}) == len(draws)  # one noise seed per trial
+    # a trial's draws depend on the master seed and its id only; adding an error to the
+    # file leaves the other parameters' draws unchanged
+    again = sample_trial(study, 17)
+    assert again.columns() == draws[17].columns() and again.seed == draws[17].seed
+    data = tomllib.loads(SAMPLING)
+    data["montecarlo"]["errors"]["upper_leg_com"] = {"distribution": "normal", "std": 0.01}
+    more = parse_montecarlo(data, "more.toml")
+    changed = sample_trial(more, 17).columns()
+    assert changed["err_upper_leg_com"] != 0.0
+    assert {k: v for k, v in changed.items() if k != "err_upper_leg_com"} == \
+        {k: v for k, v in draws[17].columns().items() if k != "err_upper_leg_com"}
+
+
+def test_the_shipped_studies_load():
+    mass = load_montecarlo(study_path("mass_errors"))
+    assert mass.trials == 1000 and mass.laws == ("eq9", "eq10", "eq13")
+    assert set(mass.errors) == {"platform_mass", "upper_leg_mass", "lower_leg_mass"}
+    full = load_montecarlo(REPO / "studies" / "full_errors.toml", trials=20)
+    assert full.trials == 20 and full.trials_in_file == 1000 and full.trials_override == 20
+    assert {"platform_inertia", "platform_com", "upper_leg_com", "base_anchors",
+            "platform_anchors"} <= set(full.errors)
+    # the closed-loop settings are those of the paper's study
+    paper_eq13 = load_study(study_path("paper")).case("eq13")
+    mine = mass.cases["eq13"]
+    assert np.allclose(mine.gains.Gp, paper_eq13.gains.Gp) and np.allclose(mine.Fd, paper_eq13.Fd)
+    assert mine.duration == paper_eq13.duration and mine.dt == paper_eq13.dt
+
+
+# --- determinism across backends --------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory):
+    """A tiny study run with one worker (in this process): its folder and study file."""
+    tmp = tmp_path_factory.mktemp("mc1")
+    study = tiny(tmp)
+    run_montecarlo(load_montecarlo(study), tmp / "out", workers=1)
+    return tmp / "out", study
+
+
+def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worker, tmp_path):
+    out1, study_file = one_worker
+    study = load_montecarlo(study_file)
+    run_montecarlo(study, tmp_path / "w2", workers=2)
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        run_montecarlo(study, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    reference = rows(out1)
+    assert len(reference) == 5 * 3 and (reference.status == "ok").all()
+    pd.testing.assert_frame_equal(rows(tmp_path / "w2"), reference)
+    pd.testing.assert_frame_equal(rows(tmp_path / "dask"), reference)
+
+
+def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
+    out, _ = one_worker
+    for name in ("manifest.json", "trials.parquet", "trials.csv", "summary.csv", "envelope.csv",
+                 "boxplots.png", "force_envelope.png"):
+        assert (out / name).stat().st_size > 0, name
+    for name in ("boxplots.png", "force_envelope.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = pd.read_parquet(out / "trials.parquet")
+    assert list(table.columns) == trial_columns()
+    assert list(zip(table.trial, table.law)) == [(i, law) for i in range(5) for law in ("eq9", "eq10", "eq13")]
+    assert table.groupby("trial").seed.nunique().eq(1).all() and table.seed.nunique() == 5
+    assert table.linear_stable.all() and (table.max_real_pole < 0).all()
+    csv = pd.read_csv(out / "trials.csv")
+    assert list(csv.columns) == trial_columns() and len(csv) == len(table)
+    assert np.allclose(csv.final_force_z_N, table.final_force_z_N)
+    # the parameters of every trial are in its rows, the same for every law
+    assert table.groupby("trial")[error_columns()].nunique().eq(1).all().all()
+    summary = pd.read_csv(out / "summary.csv")
+    assert set(summary.law) == {"eq9", "eq10", "eq13"}
+    assert set(summary.metric) == set(SUMMARY_METRICS)
+    row = summary.set_index(["law", "metric"]).loc[("eq13", "final_force_z_N")]
+    values = table[table.law == "eq13"].final_force_z_N.to_numpy()
+    assert row.n == 5 and row.trials == 5 and row.share_ok == 1.0
+    assert row.p50 == pytest.approx(np.percentile(values, 50))
+    assert row.p5 == pytest.approx(np.percentile(values, 5))
+    assert row["mean"] == pytest.approx(values.mean())
+    assert row["std"] == pytest.approx(values.std(ddof=1))
+    assert row.share_settled == pytest.approx(table[table.law == "eq13"].settled.mean())
+    envelope = pd.read_csv(out / "envelope.csv")
+    e13 = envelope[envelope.law == "eq13"]
+    assert len(e13) == 11 and e13.t.iloc[-1] == pytest.approx(0.05)  # every 5 ms over 0.05 s
+    assert (e13.p5 <= e13.p50).all() and (e13.p50 <= e13.p95).all() and (e13.n == 5).all()
+
+
+# --- resume -----------------------------------------------------------------------------------
+
+def test_a_run_killed_with_sigkill_resumes_without_duplicates(tmp_path):
+    study = tiny(tmp_path, name="killme", trials=100, duration=0.1, laws='["eq10"]', chunk=1)
+    n = 14
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "stewart_pin.cli.main", "montecarlo",
+                             str(study), "--out", str(out), "--trials", str(n), "--workers", "1"],
+                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    chunks = out / "chunks"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if chunks.is_dir() and any(p.suffix == ".parquet" for p in chunks.iterdir()):
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    stored = sorted(p.name for p in chunks.glob("chunk-*.parquet"))
+    assert 1 <= len(stored) < n
+    assert not (out / "trials.parquet").exists()
+
+    resumed = run("montecarlo", study, "--out", out, "--resume", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "already done" in resumed.stdout
+    assert "montecarlo: " in resumed.stderr and "trials/s" in resumed.stderr  # quiet lines, no bar
+    after = sorted(p.name for p in chunks.glob("chunk-*.parquet"))
+    assert after[:len(stored)] == stored  # nothing rewritten
+    done_before = sum(len(pd.read_parquet(chunks / s)) for s in stored)
+    assert len(after) == len(stored) + (n - done_before)  # chunk_size 1: one per new trial
+
+    resumed_rows = rows(out)
+    assert len(resumed_rows) == n and not resumed_rows.duplicated(["trial", "law"]).any()
+    assert list(resumed_rows.trial) == list(range(n))
+    run_montecarlo(load_montecarlo(study, trials=n), tmp_path / "straight", workers=1)
+    pd.testing.assert_frame_equal(resumed_rows, rows(tmp_path / "straight"))
+
+
+def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_path, capsys):
+    study = tiny(tmp_path, trials=1, laws='["eq10"]')
+    out = tmp_path / "out"
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    # the same folder again without --resume
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--resume" in err and str(out) in err
+    # --resume with a changed study file
+    other = tiny(tmp_path, name="other", trials=1, laws='["eq10"]', duration=0.06)
+    assert cli_main(["montecarlo", str(other), "--out", str(out), "--resume", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("stewart-pin: error: ") and err.count("\n") == 1
+    assert "different study file" in err and "refusing to resume" in err
+    # --resume of a folder that holds no study
+    assert cli_main(["montecarlo", str(study), "--out", str(tmp_path / "new"), "--resume"]) == 1
+    assert "nothing to resume" in capsys.readouterr().err
+    # resuming a finished study runs nothing and keeps the rows
+    before = rows(out)
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--resume", "--quiet"]) == 0
+    assert "0 trials run, 1 already done" in capsys.readouterr().out
+    pd.testing.assert_frame_equal(rows(out), before)
+
+
+# --- failure isolation ------------------------------------------------------------------------
+
+def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
+    import stewart_pin.simulation as simulation
+    from stewart_pin.control import VaryingStiffnessGains
+
+    real = simulation.run_case
+
+    def forced(case, sm, *args, **kwargs):
+        if case.name == "trial1-eq13":  # ten times the gain: gp_times_fd = 1000 diverges
+            g = case.gains
+            case = dataclasses.replace(case, gains=VaryingStiffnessGains(
+                g.Gp * 10.0, g.GI, g.acceleration, g.cutoff_hz))
+        if case.name == "trial3-eq10":
+            raise RuntimeError("forced failure for the test")
+        return real(case, sm, *args, **kwargs)
+
+    monkeypatch.setattr(simulation, "run_case", forced)
+    study = tiny(tmp_path, trials=5, duration=0.1, laws='["eq10", "eq13"]')
+    result = run_montecarlo(load_montecarlo(study), tmp_path / "out", workers=1)
+    table = result.table.set_index(["trial", "law"])
+    diverged = table.loc[(1, "eq13")]
+    assert diverged.status not in RUN_OK and diverged.reason.startswith("t = ")
+    assert "outside its stroke" in diverged.reason or "finite" in diverged.reason
+    assert not diverged.settled and np.isnan(diverged.settling_time_s)
+    raised = table.loc[(3, "eq10")]
+    assert raised.status == "error" and "RuntimeError: forced failure for the test" in raised.reason
+    assert np.isnan(raised.final_force_z_N)
+    others = table.drop(index=[(1, "eq13"), (3, "eq10")])
+    assert len(others) == 8 and (others.status == "ok").all()
+    assert table.loc[(3, "eq13")].status == "ok"  # the same trial's other law ran
+    summary = result.summary.set_index(["law", "metric"])
+    assert summary.loc[("eq13", "final_force_z_N")].n == 4
+    assert summary.loc[("eq13", "final_force_z_N")].share_ok == pytest.approx(0.8)
+
+
+# --- bad study files through the command line -------------------------------------------------
+
+GOOD_MC = """
+[montecarlo]
+trials = 3
+seed = 1
+
+[montecarlo.errors.platform_mass]
+distribution = "uniform"
+low = -0.5
+high = 0.5
+"""
+
+BAD = {
+    "unknown_key": ('[montecarlo]\ntrials = 3\ntrails = 4\n', ["[montecarlo]", "'trails'"]),
+    "unknown_parameter": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mas]\n'
+                          'distribution = "fixed"\nvalue = 0.1\n', ["platform_mas", "platform_mass"]),
+    "unknown_distribution_key": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mass]\n'
+                                 'distribution = "uniform"\nlow = -0.1\nhigh = 0.1\nstd = 1\n',
+                                 ["[montecarlo.errors.platform_mass]", "'std'"]),
+    "unknown_distribution": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mass]\n'
+                             'distribution = "gaussian"\n', ["[montecarlo.errors.platform_mass]", "distribution"]),
+    "trials_wrong_type": ('[montecarlo]\ntrials = "10"\n', ["[montecarlo]", "trials"]),
+    "trials_float": ('[montecarlo]\ntrials = 10.0\n', ["[montecarlo]", "trials"]),
+    "trials_zero": ('[montecarlo]\ntrials = 0\n', ["[montecarlo]", "trials", "> 0"]),
+    "trials_negative": ('[montecarlo]\ntrials = -5\n', ["[montecarlo]", "trials"]),
+    "trials_missing": ('[montecarlo]\nseed = 1\n', ["[montecarlo]", "trials is required"]),
+    "seed_negative": ('[montecarlo]\ntrials = 3\nseed = -1\n', ["[montecarlo]", "seed"]),
+    "laws_wrong": ('[montecarlo]\ntrials = 3\nlaws = ["eq9", "eq11"]\n', ["[montecarlo]", "laws"]),
+    "laws_string": ('[montecarlo]\ntrials = 3\nlaws = "eq9"\n', ["[montecarlo]", "laws"]),
+    "chunk_zero": ('[montecarlo]\ntrials = 3\nchunk_size = 0\n', ["[montecarlo]", "chunk_size"]),
+    "low_wrong_type": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mass]\n'
+                       'distribution = "uniform"\nlow = "a"\nhigh = 0.1\n',
+                       ["[montecarlo.errors.platform_mass]", "low"]),
+    "mass_uniform_low": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mass]\n'
+                         'distribution = "uniform"\nlow = -1.0\nhigh = 0.1\n',
+                         ["[montecarlo.errors.platform_mass] low must be > -1",
+                          "a mass cannot be non-positive"]),
+    "mass_fixed": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.upper_leg_mass]\n'
+                   'distribution = "fixed"\nvalue = -1.5\n',
+                   ["[montecarlo.errors.upper_leg_mass] value must be > -1", "mass"]),
+    "mass_normal_no_truncate": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.lower_leg_mass]\n'
+                                'distribution = "normal"\nstd = 0.1\n',
+                                ["[montecarlo.errors.lower_leg_mass]", "truncate is required"]),
+    "mass_normal_wide": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.lower_leg_mass]\n'
+                         'distribution = "normal"\nstd = 0.4\ntruncate = 3\n',
+                         ["[montecarlo.errors.lower_leg_mass]", "truncate", "too wide"]),
+    "inertia_uniform_low": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_inertia]\n'
+                            'distribution = "uniform"\nlow = -2\nhigh = 0\n',
+                            ["[montecarlo.errors.platform_inertia] low must be > -1",
+                             "an inertia cannot be non-positive"]),
+    "noise_negative": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.noise_Fe]\n'
+                       'distribution = "fixed"\nvalue = -0.1\n',
+                       ["[montecarlo.errors.noise_Fe]", "noise"]),
+    "offset_lognormal": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.base_anchors]\n'
+                         'distribution = "lognormal"\nsigma = 0.1\n',
+                         ["[montecarlo.errors.base_anchors]", "lognormal"]),
+    "uniform_reversed": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_com]\n'
+                         'distribution = "uniform"\nlow = 0.1\nhigh = -0.1\n',
+                         ["[montecarlo.errors.platform_com]", "low must be below high"]),
+    "no_montecarlo": ('', ["[montecarlo]", "required"]),
+    "case_given": (GOOD_MC + '[[case]]\nname = "a"\nlaw = "eq9"\nparams = "exact"\n',
+                   ["[[case]]", "Monte Carlo"]),
+    "sensing_seed": (GOOD_MC + '[sensing]\nseed = 4\n', ["[sensing]", "seed"]),
+    "noise_twice": (GOOD_MC + '[sensing]\nnoise_l = 1e-6\n[montecarlo.errors.noise_l]\n'
+                    'distribution = "fixed"\nvalue = 1e-6\n', ["noise_l", "[sensing]"]),
+    "shared_section_checked": (GOOD_MC + '[impedance]\nMx = -1\n', ["[impedance]", "Mx"]),
+    "study_reference": (GOOD_MC, ["[study]", "'reference'"]),
+}
+STUDY_HEAD = """
+[study]
+name = "bad"
+duration = 0.05
+{extra}
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[varying_stiffness]
+gp_times_fd = 100.0
+gi_times_fd = 1000.0
+"""
+
+
+def _bad_file(tmp_path: Path, key: str) -> Path:
+    body, _ = BAD[key]
+    extra = 'reference = "eq9"\n' if key == "study_reference" else ""
+    path = tmp_path / f"{key}.toml"
+    path.write_text(STUDY_HEAD.format(extra=extra) + body)
+    return path
+
+
+@pytest.mark.parametrize("key", sorted(BAD))
+def test_each_bad_study_file_is_one_error_line_from_the_cli(key, tmp_path, capsys):
+    path = _bad_file(tmp_path, key)
+    out = tmp_path / "out"
+    assert cli_main(["montecarlo", str(path), "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"stewart-pin: error: {path}: "), captured.err
+    for name in BAD[key][1]:
+        assert name in lines[0], (name, lines[0])
+    assert "Traceback" not in captured.err
+    assert not out.exists()  # nothing ran, nothing was written
+    with pytest.raises(StudyError):
+        load_montecarlo(path)
+
+
+@pytest.mark.parametrize("key", ["trials_zero", "mass_uniform_low", "mass_normal_no_truncate",
+                                 "unknown_key"])
+def test_bad_study_files_through_the_installed_command(key, tmp_path):
+    path = _bad_file(tmp_path, key)
+    proc = run("montecarlo", path, "--out", tmp_path / "out", cwd=tmp_path)
+    assert_one_line_error(proc, str(path), *BAD[key][1])
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_error_name_is_documented_and_has_columns():
+    import stewart_pin.montecarlo as mc
+
+    for name in ERROR_NAMES:
+        assert f"``{name}``" in mc.__doc__, name
+    assert len(error_columns()) == len(set(error_columns())) == 6 + 3 + 2 + 36 + 3
