@@ -161,7 +161,6 @@ import re
 import signal
 import threading
 import time
-import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -177,7 +176,7 @@ from .metrics import METRIC_COLUMNS, case_metrics
 from .parameters import ACTUAL, N_LEGS, StewartParameters
 from .sensing import SensorNoise
 from .simulation import LAWS, Case, CaseResult, samples_per_period
-from .studies import NOISE_KEYS, STUDY_KEYS, _is_number, _one_line, _show, parse_study
+from .studies import NOISE_KEYS, STUDY_KEYS, _is_number, _one_line, _show, parse_study, read_toml
 
 FORMAT = "stewart-pin-montecarlo/1"
 """Format tag of ``manifest.json``."""
@@ -374,18 +373,7 @@ def load_montecarlo(path, trials: int | None = None) -> MonteCarloStudy:
     """
     path = Path(path)
     source = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise StudyError(f"{source}: study file not found") from None
-    except OSError as err:
-        raise StudyError(f"{source}: cannot read the study file ({err.strerror or err})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as err:
-        raise StudyError(f"{source}: not UTF-8 text ({err.reason} at byte {err.start})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise StudyError(_one_line(f"{source}: malformed TOML: {err}")) from None
+    data, raw = read_toml(path)
     return _parse(data, source, path, hashlib.sha256(raw).hexdigest(), trials)
 
 

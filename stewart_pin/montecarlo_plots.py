@@ -24,10 +24,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .plots import save_figure  # noqa: E402
+
 RUN_OK = ("ok", "verdict_failed")
 """Statuses of a run that ended ok (as :data:`stewart_pin.montecarlo.RUN_OK`)."""
 
-DPI = 150
 LAW_LABEL = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
 BOX_METRICS = (
@@ -38,15 +39,6 @@ BOX_METRICS = (
     ("peak_leg_force_N", "peak leg force [N]"),
     ("rms_force_diff_to_reference_N", "RMS force difference to reference [N]"),
 )
-
-
-def _save(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
 
 
 def boxplots(table: pd.DataFrame, laws: Iterable[str], path, title: str = "") -> Path:
@@ -72,7 +64,7 @@ def boxplots(table: pd.DataFrame, laws: Iterable[str], path, title: str = "") ->
         ax.grid(True, axis="y", alpha=0.3)
     n = int(table["trial"].nunique()) if len(table) else 0
     fig.suptitle(f"Monte Carlo {title}: {n} trials (boxes p25-p75, whiskers p5-p95)".strip())
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=None,
@@ -100,4 +92,4 @@ def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=
         ax.legend(fontsize=8, loc="best")
     axes[0][0].set_ylabel("contact force Fe_z [N]")
     fig.suptitle(f"Monte Carlo {title}: contact-force envelope".strip())
-    return _save(fig, path)
+    return save_figure(fig, path)

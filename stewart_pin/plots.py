@@ -48,7 +48,8 @@ def _label(result) -> str:
     return text
 
 
-def _save(fig, path) -> Path:
+def save_figure(fig, path) -> Path:
+    """Save a figure at the project's resolution, close it, return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -80,7 +81,7 @@ def fig3_motion(results: Iterable | Mapping, path, z0: float | None = None) -> P
     ax.set_ylabel("tip z - z0 [mm]")
     ax.grid(True, alpha=0.4)
     ax.legend(loc="best", fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float, path) -> Path:
@@ -98,7 +99,7 @@ def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float, path) ->
     ax.set_ylabel("contact force Fe_z [N]")
     ax.grid(True, alpha=0.4)
     ax.legend(loc="best", fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig5_leg_force(result, path, leg: int = 1, holding: float | None = None,
@@ -126,7 +127,7 @@ def fig5_leg_force(result, path, leg: int = 1, holding: float | None = None,
     ax.set_ylabel(f"leg force tau{int(leg)} [N]")
     ax.grid(True, alpha=0.4)
     ax.legend(loc="best", fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig6_stiffness(result, path) -> Path:
@@ -158,4 +159,4 @@ def fig6_stiffness(result, path) -> Path:
     ax.set_ylabel("stiffness [N/m; N m/rad]")
     ax.grid(True, alpha=0.4, which="both")
     ax.legend(loc="best", fontsize="small", ncol=2)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -39,7 +39,6 @@ from .control import (
 from .dynamics import TaskSpaceDynamics
 from .environment import SpringDamper, UnilateralSurface
 from .errors import StewartPinError
-from .kinematics import Kinematics
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state

@@ -207,8 +207,9 @@ def study_path(name: str) -> Path:
     return shipped_path("studies", f"{name}.toml")
 
 
-def load_study(path) -> Study:
-    """Read and resolve a study file; every problem is a one-line :class:`StudyError`."""
+def read_toml(path) -> tuple[dict, bytes]:
+    """A study file's table and its bytes; a missing, unreadable or malformed file is a
+    one-line :class:`StudyError` naming it."""
     path = Path(path)
     source = str(path)
     try:
@@ -223,7 +224,13 @@ def load_study(path) -> Study:
         raise StudyError(f"{source}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     except tomllib.TOMLDecodeError as err:
         raise StudyError(_one_line(f"{source}: malformed TOML: {err}")) from None
-    return _Parser(source).study(data, path)
+    return data, raw
+
+
+def load_study(path) -> Study:
+    """Read and resolve a study file; every problem is a one-line :class:`StudyError`."""
+    data, _ = read_toml(path)
+    return _Parser(str(path)).study(data, Path(path))
 
 
 def parse_study(data: dict, source: str = "<study>") -> Study:

@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from stewart_pin.model import load_model

@@ -1,9 +1,6 @@
 """``stewart-pin simulate`` and ``stewart-pin paper`` through a subprocess."""
 
-import struct
-from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
