@@ -41,7 +41,8 @@ def test_study_path_finds_the_shipped_files():
     for name in ("paper", "paper_press_down"):
         path = study_path(name)
         assert path.is_file() and path.name == f"{name}.toml"
-        assert path.resolve() == (REPO / "studies" / f"{name}.toml").resolve()
+        # installed: a copy inside the package; editable: the checkout's file itself
+        assert path.read_bytes() == (REPO / "studies" / f"{name}.toml").read_bytes()
 
 
 def test_paper_cases_groups_and_reference(paper):
