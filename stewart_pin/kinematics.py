@@ -126,6 +126,7 @@ class Kinematics:
         hi = m.upperPositionLimit[self.iq]
         self.stroke = np.c_[self.s + lo[:, 2], self.s + hi[:, 2]]
         self.universal_limits = np.stack([lo[:, :2], hi[:, :2]], axis=-1)  # leg, axis, lo/hi
+        self._legs_key, self._legs_value = None, None
 
     # --- positions ---------------------------------------------------------------------
     def platform_pose(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -134,10 +135,17 @@ class Kinematics:
         return np.asarray(x[:3], float) - R_j @ self.r_tip, R_j
 
     def _legs(self, x):
+        """Platform pose, anchors ``c`` (world), leg vectors ``d`` (universal axes) and
+        lengths at ``x``; the last result is kept, as a sample evaluates several quantities
+        at the same pose (the arrays returned are read-only by contract)."""
+        key = np.asarray(x, float).tobytes()
+        if key == self._legs_key:
+            return self._legs_value
         p_j, R_j = self.platform_pose(x)
         c = R_j @ self.bT + p_j[:, None]  # platform anchors, world (3 x 6)
         d = np.einsum("ijk,jk->ik", self.RuT3, c - self.aT)  # leg vectors, universal axes
-        return p_j, R_j, c, d, np.sqrt((d * d).sum(axis=0))
+        self._legs_key, self._legs_value = key, (p_j, R_j, c, d, np.sqrt((d * d).sum(axis=0)))
+        return self._legs_value
 
     def leg_lengths(self, x: np.ndarray) -> np.ndarray:
         """Leg lengths ``l`` (universal centre to spherical centre) at tip pose ``x``."""
