@@ -44,10 +44,10 @@ class Clock:
         self.t0 = time.perf_counter()
         self.done: list[float] = []
 
-    def start(self, total, done):
+    def stage(self, name, total, unit="item", initial=0):
         pass
 
-    def advance(self, n):
+    def update(self, n=1):
         self.done.extend([time.perf_counter() - self.t0] * n)
 
     def close(self):
