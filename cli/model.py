@@ -52,6 +52,19 @@ def register(subparsers) -> None:
     _add_model_files(check)
     check.set_defaults(func=cmd_check)
 
+    cross = sub.add_parser(
+        "crosscheck", help="compare Pinocchio's and yourdfpy's reading of a URDF",
+        description="Read a URDF with Pinocchio and with yourdfpy and compare their links, "
+                    "joints, masses and the forward kinematics of every link at random "
+                    "configurations. --robot takes a robot of example-robot-data (written "
+                    "by others). Exit 1 if they disagree.")
+    which = cross.add_mutually_exclusive_group()
+    which.add_argument("--urdf", type=Path, help="URDF file (default: the committed stewart.urdf)")
+    which.add_argument("--robot", help="a robot of example-robot-data: ur5 or panda")
+    cross.add_argument("--configurations", type=int, default=20, metavar="N",
+                       help="random configurations to compare (default 20)")
+    cross.set_defaults(func=cmd_crosscheck)
+
     urdf = sub.add_parser(
         "urdf", help="write the URDF and its closure sidecar from the default parameters",
         description="Write the URDF of the default parameters (the paper's actual "
@@ -220,6 +233,30 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise ModelError(f"{sm.urdf_path}: mobility is {report.mobility}, expected "
                          f"{EXPECTED_MOBILITY} (constraint Jacobian rank {report.rank} "
                          f"of {report.closure_rows} rows, nv {report.nv})")
+    return 0
+
+
+# --- model crosscheck ------------------------------------------------------------------
+def cmd_crosscheck(args: argparse.Namespace) -> int:
+    from stewart_pin.crosscheck import compare_parsers, example_robot_urdf
+    from stewart_pin.errors import ModelError
+    from stewart_pin.model import default_urdf_path
+
+    if args.configurations < 1:
+        raise ModelError(f"--configurations must be at least 1, got {args.configurations}")
+    path = (example_robot_urdf(args.robot) if args.robot else
+            args.urdf if args.urdf is not None else default_urdf_path())
+    c = compare_parsers(path, n_configurations=args.configurations)
+    w = 30
+    print("\n".join([
+        f"Pinocchio and yourdfpy on {path}, {c.n_configurations} random configurations",
+        f"  {'links, moving joints':<{w}}{c.n_links}, {c.n_joints}",
+        f"  {'max link position difference':<{w}}{c.max_position_error:.3e} m",
+        f"  {'max link rotation difference':<{w}}{c.max_rotation_error:.3e} rad",
+        f"  {'max mass difference':<{w}}{c.max_mass_error:.3e} kg",
+        f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'} (worst link {c.worst_link})"]))
+    if not c.ok():
+        raise ModelError(f"{path}: Pinocchio and yourdfpy disagree (link {c.worst_link})")
     return 0
 
 

@@ -43,6 +43,34 @@ import yourdfpy
 
 from .errors import ModelError
 
+EXAMPLE_ROBOTS = {
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+}
+"""Robots of ``example-robot-data`` (written by others) that the cross-check is run on."""
+
+
+def example_robot_urdf(name: str) -> Path:
+    """The URDF of an ``example-robot-data`` robot (:data:`EXAMPLE_ROBOTS`, or a path
+    relative to its ``robots/`` folder).
+
+    Since example-robot-data 4.4 its Python loaders live in another distribution, so the
+    file is found in this distribution's file list.
+    """
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    relative = EXAMPLE_ROBOTS.get(name, name)
+    try:
+        dist = distribution("example-robot-data")
+    except PackageNotFoundError:
+        raise ModelError("example-robot-data is not installed") from None
+    matches = [f for f in dist.files or () if str(f).endswith(f"robots/{relative}")]
+    if len(matches) != 1:
+        raise ModelError(f"example-robot-data has no robot {name!r} "
+                         f"(known: {', '.join(sorted(EXAMPLE_ROBOTS))})")
+    return Path(dist.locate_file(matches[0]))
+
+
 MASS_TOLERANCE = 1e-9
 """Largest difference (kg) between the two parsers' mass of a link."""
 

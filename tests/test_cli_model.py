@@ -317,3 +317,10 @@ def test_pose_out_of_reach(tmp_path):
 def test_unwritable_output(tmp_path):
     out = tmp_path / "no_such_folder" / "stewart.urdf"
     assert_one_line_error(run("model", "urdf", "--out", out, cwd=tmp_path), str(out))
+
+
+def test_crosscheck_on_a_robot_written_by_others(tmp_path):
+    proc = run("model", "crosscheck", "--robot", "ur5", "--configurations", "5", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "ur5_robot.urdf" in proc.stdout and "yes" in proc.stdout.splitlines()[-1]
+    assert_one_line_error(run("model", "crosscheck", "--robot", "nao", cwd=tmp_path), "nao")

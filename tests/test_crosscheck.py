@@ -1,30 +1,17 @@
 """Pinocchio and yourdfpy must read the same robot from the same URDF file."""
 
 import xml.etree.ElementTree as ET
-from importlib.metadata import distribution
 from pathlib import Path
 
 import pinocchio as pin
 import pytest
 import yourdfpy
 
-from stewart_pin.crosscheck import compare_models, compare_parsers
+from stewart_pin.crosscheck import compare_models, compare_parsers, example_robot_urdf
 from stewart_pin.errors import ModelError
 from stewart_pin.model import default_urdf_path
 
 TOL = 1e-9
-
-
-def example_robot_data_urdf(relative: str) -> Path:
-    """A URDF file shipped by the installed ``example-robot-data`` distribution.
-
-    Since example-robot-data 4.4 the Python loaders (``example_robot_data.robots_loader``)
-    live in another distribution, so the file is found in this one's file list.
-    """
-    dist = distribution("example-robot-data")
-    matches = [f for f in dist.files if str(f).endswith(f"robots/{relative}")]
-    assert len(matches) == 1, relative
-    return Path(dist.locate_file(matches[0]))
 
 
 def xml_counts(urdf: Path) -> tuple[int, int, float]:
@@ -63,11 +50,10 @@ def test_stewart_urdf_parsers_agree():
     assert pin.computeTotalMass(pin.buildModelFromUrdf(str(urdf))) == pytest.approx(68.0, abs=TOL)
 
 
-@pytest.mark.parametrize("relative", ["ur_description/urdf/ur5_robot.urdf",
-                                      "panda_description/urdf/panda.urdf"],
-                         ids=["ur5", "panda"])
-def test_example_robot_data_parsers_agree(relative):
-    urdf = example_robot_data_urdf(relative)
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_example_robot_data_parsers_agree(robot):
+    urdf = example_robot_urdf(robot)
+    assert urdf.is_file() and urdf.suffix == ".urdf"
     report = compare_parsers(urdf, n_configurations=20)
     n_links, n_joints, _ = xml_counts(urdf)
 
