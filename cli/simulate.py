@@ -4,7 +4,8 @@ Both run every case of a study file (:mod:`stewart_pin.studies`) and write into 
 folder: ``timeseries.csv`` (all cases, a ``case`` column), ``metrics.csv`` (one row per
 case), ``fig3_motion.png``, ``fig4_force.png``, ``fig5_leg_force.png``,
 ``fig6_stiffness.png``, ``claims.md`` and ``study.json`` (every setting the run used,
-defaults included). ``--out`` defaults to ``./stewart-pin-out/STUDY_NAME``.
+defaults included). ``--out`` defaults to ``./stewart-pin-out/STUDY_NAME``. Interrupted
+(Ctrl-C), a run writes the outputs of the cases it finished before it stops.
 """
 
 from __future__ import annotations
@@ -73,6 +74,13 @@ def run_study(study, out: Path | None, quiet: bool) -> int:
             if not quiet and not progress.tty:
                 print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
                       file=sys.stderr)
+    except KeyboardInterrupt:  # keep what finished: the report of the cases done
+        progress.close()
+        if results:
+            write_study_report(study, results, out)
+            print(f"stewart-pin: interrupted; the {len(results)} finished cases are written to "
+                  f"{out}/", file=sys.stderr)
+        raise
     finally:
         progress.close()
     summary = write_study_report(study, results, out)

@@ -32,3 +32,34 @@ def assert_one_line_error(proc: subprocess.CompletedProcess, *names: str) -> str
     for name in names:
         assert name in line, (name, line)
     return line
+
+
+def two_case_study(name: str, duration: float) -> str:
+    """A small study file: the exact-model reference and Eq. 13 with the Table 1 estimates."""
+    return f"""
+[study]
+name = "{name}"
+duration = {duration}
+
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[varying_stiffness]
+gp_times_fd = 100.0
+gi_times_fd = 1000.0
+
+[estimates.table1]
+platform_mass = 10.0
+upper_leg_mass = 1.5
+lower_leg_mass = 5.0
+
+[[case]]
+name = "reference"
+law = "eq9"
+params = "exact"
+
+[[case]]
+name = "eq13"
+law = "eq13"
+params = "table1"
+"""

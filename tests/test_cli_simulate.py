@@ -4,36 +4,10 @@
 import pandas as pd
 import pytest
 
-from helpers import assert_one_line_error, run
+from helpers import assert_one_line_error, run, two_case_study
 from stewart_pin.studies import study_path
 
-SHORT = """
-[study]
-name = "short"
-duration = 0.05
-
-[task]
-Fd = [0, 0, -500, 0, 0, 0]
-
-[varying_stiffness]
-gp_times_fd = 100.0
-gi_times_fd = 1000.0
-
-[estimates.table1]
-platform_mass = 10.0
-upper_leg_mass = 1.5
-lower_leg_mass = 5.0
-
-[[case]]
-name = "reference"
-law = "eq9"
-params = "exact"
-
-[[case]]
-name = "eq13"
-law = "eq13"
-params = "table1"
-"""
+SHORT = two_case_study("short", 0.05)
 
 OUTPUTS = ("timeseries.csv", "metrics.csv", "fig3_motion.png", "fig4_force.png",
            "fig5_leg_force.png", "fig6_stiffness.png", "claims.md", "study.json")
@@ -101,3 +75,25 @@ def test_missing_study_file(tmp_path):
 
 def test_shipped_studies_are_found():
     assert study_path("paper").is_file() and study_path("paper_press_down").is_file()
+
+
+def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    study = tmp_path / "long.toml"
+    study.write_text(SHORT.replace("duration = 0.05", "duration = 2.0"))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "stewart_pin.cli.main", "simulate", study,
+                             "--out", out], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    line = proc.stderr.readline()  # progress lines, then "case reference: ok (...)"
+    while line and not line.startswith("case "):
+        line = proc.stderr.readline()
+    assert line.startswith("case reference: ok"), line
+    proc.send_signal(signal.SIGINT)
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 130
+    assert "Traceback" not in err and "interrupted" in err
+    metrics = pd.read_csv(out / "metrics.csv")
+    assert list(metrics.case) == ["reference"]

@@ -4,36 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from helpers import assert_one_line_error, run
+from helpers import assert_one_line_error, run, two_case_study
 from stewart_pin.studies import study_path
 
-TINY = """
-[study]
-name = "tiny"
-duration = 0.2
-
-[task]
-Fd = [0, 0, -500, 0, 0, 0]
-
-[varying_stiffness]
-gp_times_fd = 100.0
-gi_times_fd = 1000.0
-
-[estimates.table1]
-platform_mass = 10.0
-upper_leg_mass = 1.5
-lower_leg_mass = 5.0
-
-[[case]]
-name = "reference"
-law = "eq9"
-params = "exact"
-
-[[case]]
-name = "eq13"
-law = "eq13"
-params = "table1"
-
+TINY = two_case_study("tiny", 0.2) + """
 [stability]
 case = "eq13"
 platform_mass_ratio = [0.5, 1.0]
