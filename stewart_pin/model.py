@@ -77,11 +77,6 @@ class StewartModel:
         """Velocity indices of the six prismatic joints (where leg forces enter)."""
         return np.array([self.model.idx_vs[leg.prismatic] for leg in self.legs])
 
-    def body_masses(self) -> dict[str, float]:
-        """Mass of each body of the tree, by the name of the joint that carries it."""
-        return {self.model.names[j]: float(self.model.inertias[j].mass)
-                for j in range(1, self.model.njoints)}
-
     def total_mass(self) -> float:
         """Sum of all body masses (kg)."""
         return float(sum(i.mass for i in self.model.inertias))

@@ -24,7 +24,7 @@ configuration) and the run stops if it exceeds ``drift_bound``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -62,7 +62,6 @@ class PlantRun:
     status: str = "ok"
     reason: str = ""
     max_closure_residual: float = 0.0
-    extras: dict = field(default_factory=dict)
 
 
 class PlantStop(SimulationError):
