@@ -151,13 +151,18 @@ class Kinematics:
         """Leg lengths ``l`` (universal centre to spherical centre) at tip pose ``x``."""
         return self._legs(x)[4]
 
-    def _configuration(self, p_j, R_j, d, length) -> np.ndarray:
+    def _configuration(self, x, p_j, d, length) -> np.ndarray:
         q = np.zeros(self.nq)
         q[self.iq[:, 0]] = np.arctan2(-d[1], d[2])
         q[self.iq[:, 1]] = np.arctan2(d[0], np.sqrt(d[1] ** 2 + d[2] ** 2))
         q[self.iq[:, 2]] = length - self.s
         q[self.iq_ff:self.iq_ff + 3] = self.R_ff0.T @ (p_j - self.t_ff0)
-        q[self.iq_ff + 3:self.iq_ff + 7] = pin.Quaternion(self.R_ff0.T @ R_j).coeffs()
+        # free-flyer rotation R_ff0^T R_j = exp(R_ff0^T theta): its quaternion in closed form
+        phi = self.R_ff0.T @ np.asarray(x[3:6], float)
+        angle = np.sqrt(phi @ phi)
+        half = np.sin(0.5 * angle) / angle if angle > 1e-8 else 0.5 - angle**2 / 48.0
+        q[self.iq_ff + 3:self.iq_ff + 6] = half * phi
+        q[self.iq_ff + 6] = np.cos(0.5 * angle)
         return q
 
     def inverse(self, x: np.ndarray, check: bool = False) -> JointMotion:
@@ -167,7 +172,7 @@ class Kinematics:
         universal joint its limits (the pose is out of reach).
         """
         p_j, R_j, c, d, length = self._legs(x)
-        q = self._configuration(p_j, R_j, d, length)
+        q = self._configuration(x, p_j, d, length)
         if check:
             self.check_reach(length, q[self.iq[:, 0]], q[self.iq[:, 1]])
         return JointMotion(q)
@@ -208,7 +213,7 @@ class Kinematics:
         with ``w_l = q1d e_x + q2d y'`` the leg's angular velocity.
         """
         p_j, R_j, c, d, length = self._legs(x)
-        q = self._configuration(p_j, R_j, d, length)
+        q = self._configuration(x, p_j, d, length)
         p = np.asarray(x[:3], float)
         v, w = np.asarray(xd[:3], float), np.asarray(xd[3:6], float)
         r = c - p[:, None]
