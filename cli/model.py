@@ -207,17 +207,19 @@ def format_report(r: CheckReport) -> str:
         f"  {'condition number':<{w}}{r.condition:.4f}",
     ]
     if r.crosscheck is not None:
-        c = r.crosscheck
-        lines += [
-            "",
-            f"Second parser (yourdfpy) against Pinocchio, {c.n_configurations} random configurations",
+        lines += ["", *crosscheck_lines(r.crosscheck, "Second parser (yourdfpy) against Pinocchio")]
+    return "\n".join(lines)
+
+
+def crosscheck_lines(c, title: str) -> list[str]:
+    """Aligned text of a :class:`~stewart_pin.crosscheck.CrossCheckReport`."""
+    w = 30
+    return [f"{title}, {c.n_configurations} random configurations",
             f"  {'links, moving joints':<{w}}{c.n_links}, {c.n_joints}",
             f"  {'max link position difference':<{w}}{c.max_position_error:.3e} m",
             f"  {'max link rotation difference':<{w}}{c.max_rotation_error:.3e} rad",
             f"  {'max mass difference':<{w}}{c.max_mass_error:.3e} kg",
-            f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'}",
-        ]
-    return "\n".join(lines)
+            f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'} (worst link {c.worst_link})"]
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -247,14 +249,7 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     path = (example_robot_urdf(args.robot) if args.robot else
             args.urdf if args.urdf is not None else default_urdf_path())
     c = compare_parsers(path, n_configurations=args.configurations)
-    w = 30
-    print("\n".join([
-        f"Pinocchio and yourdfpy on {path}, {c.n_configurations} random configurations",
-        f"  {'links, moving joints':<{w}}{c.n_links}, {c.n_joints}",
-        f"  {'max link position difference':<{w}}{c.max_position_error:.3e} m",
-        f"  {'max link rotation difference':<{w}}{c.max_rotation_error:.3e} rad",
-        f"  {'max mass difference':<{w}}{c.max_mass_error:.3e} kg",
-        f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'} (worst link {c.worst_link})"]))
+    print("\n".join(crosscheck_lines(c, f"Pinocchio and yourdfpy on {path}")))
     if not c.ok():
         raise ModelError(f"{path}: Pinocchio and yourdfpy disagree (link {c.worst_link})")
     return 0

@@ -468,6 +468,27 @@ def stability_tables(cases, sm: StewartModel):
     return pd.DataFrame(rows), pd.DataFrame(poles)
 
 
+def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times_fd: float,
+                   gi_times_fd: float) -> Case:
+    """The Eq. 13 case at one point of a stability map: the controller's platform mass
+    ``= platform_ratio x actual`` and both leg masses ``= leg_ratio x actual`` (the rest of
+    its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``."""
+    import dataclasses
+
+    from .control import VaryingStiffnessGains
+    from .parameters import ACTUAL
+
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    base = case.params if case.params is not None else ACTUAL
+    params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
+                          upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
+                          lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)
+    gains = VaryingStiffnessGains(np.full(6, gp_times_fd / Fd_norm), np.full(6, gi_times_fd / Fd_norm),
+                                  case.gains.acceleration, case.gains.cutoff_hz)
+    return dataclasses.replace(case, params=params, gains=gains,
+                               params_name=f"ratios {platform_ratio:g} {leg_ratio:g}")
+
+
 def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_times_fd,
                   gi_times_fd, progress=None):
     """The stability map of an Eq. 13 case over estimate ratios and gains.
@@ -479,47 +500,30 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
     (discrete if sampled) and of the continuous loop, and ``reason`` when a point has no
     equilibrium. ``progress(n)`` is called after each estimate with its number of points.
     """
-    import dataclasses
-
     import pandas as pd
-
-    from .control import VaryingStiffnessGains
-    from .parameters import ACTUAL
 
     if case.law != "eq13":
         raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
-    base = case.params if case.params is not None else ACTUAL
     gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]
     rows = []
     for pr in platform_ratios:
         for lr in leg_ratios:
-            params = base.replace(platform_mass=ACTUAL.platform_mass * pr,
-                                  upper_leg_mass=ACTUAL.upper_leg_mass * lr,
-                                  lower_leg_mass=ACTUAL.lower_leg_mass * lr)
             point = {"platform_mass_ratio": pr, "leg_mass_ratio": lr}
             nonzero = [g for g in gains if g[1] != 0.0]
             sweep, reason = None, ""
             try:
-                gp0, gi0 = nonzero[0] if nonzero else gains[0]
-                vs = VaryingStiffnessGains(np.full(6, gp0 / Fd_norm), np.full(6, gi0 / Fd_norm),
-                                           case.gains.acceleration, case.gains.cutoff_hz)
-                sweep = GainSweep(ClosedLoop(dataclasses.replace(
-                    case, params=params, params_name=f"ratios {pr:g} {lr:g}", gains=vs), sm))
+                sweep = GainSweep(ClosedLoop(map_point_case(case, pr, lr, *(nonzero or gains)[0]), sm))
             except StewartPinError as err:
                 reason = str(err)
             for gp, gi in gains:
                 row = {**point, "gp_times_fd": gp, "gi_times_fd": gi, "Gp": gp / Fd_norm,
                        "GI": gi / Fd_norm}
                 try:
+                    if sweep is None and gi != 0.0:
+                        raise StewartPinError(reason)
                     if sweep is None or gi == 0.0:
-                        vs = VaryingStiffnessGains(np.full(6, gp / Fd_norm), np.full(6, gi / Fd_norm),
-                                                   case.gains.acceleration, case.gains.cutoff_hz)
-                        if sweep is None and gi != 0.0:
-                            raise StewartPinError(reason)
-                        loop = ClosedLoop(dataclasses.replace(case, params=params, gains=vs,
-                                                              params_name=f"ratios {pr:g} {lr:g}"), sm)
-                        cont, disc = loop.linearize().verdicts()
+                        cont, disc = ClosedLoop(map_point_case(case, pr, lr, gp, gi), sm).linearize().verdicts()
                     else:
                         cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
                     r = stability_row(case, cont, disc)
@@ -562,23 +566,14 @@ def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
     compare: linear verdict ``stable`` against the simulation ``settled``."""
     import dataclasses
 
-    from .control import VaryingStiffnessGains
-    from .parameters import ACTUAL
-
     rng = np.random.default_rng(seed)
     picks = np.sort(rng.choice(len(grid), size=min(n, len(grid)), replace=False))
-    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
-    base = case.params if case.params is not None else ACTUAL
     out = grid.iloc[picks].copy()
     settled, why = [], []
     for _, row in out.iterrows():
-        params = base.replace(platform_mass=ACTUAL.platform_mass * row.platform_mass_ratio,
-                              upper_leg_mass=ACTUAL.upper_leg_mass * row.leg_mass_ratio,
-                              lower_leg_mass=ACTUAL.lower_leg_mass * row.leg_mass_ratio)
-        vs = VaryingStiffnessGains(np.full(6, row.gp_times_fd / Fd_norm), np.full(6, row.gi_times_fd / Fd_norm),
-                                   case.gains.acceleration, case.gains.cutoff_hz)
-        c = dataclasses.replace(case, params=params, params_name="map point", gains=vs,
-                                duration=case.duration if duration is None else duration)
+        c = map_point_case(case, row.platform_mass_ratio, row.leg_mass_ratio, row.gp_times_fd,
+                           row.gi_times_fd)
+        c = dataclasses.replace(c, duration=case.duration if duration is None else duration)
         ok, reason = simulated_outcome(c, sm)
         settled.append(ok)
         why.append(reason)
