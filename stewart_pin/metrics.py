@@ -94,7 +94,7 @@ def impedance_model_response(imp, env, Fd, t) -> pd.DataFrame:
     ``forced_response`` with the constant input ``-Fd_z``). It settles at
     ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``.
 
-    ``imp``: an :class:`~stewart_pin.control.ImpedanceModel` (z entries used); ``env``: a
+    ``imp``: an :class:`~stewart_pin.laws.ImpedanceModel` (z entries used); ``env``: a
     :class:`~stewart_pin.environment.SpringDamper` or a
     :class:`~stewart_pin.environment.UnilateralSurface` (then the contact is assumed to hold
     throughout); ``Fd``: the desired wrench (6 numbers) or its z component; ``t``: increasing

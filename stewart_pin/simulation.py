@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .control import (
+from .laws import (
     Eq9NonlinearLaw,
     Eq10LinearLaw,
     Eq13VaryingStiffnessLaw,

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .control import Eq10LinearLaw, Eq13VaryingStiffnessLaw, stiffness_gain
+from .laws import Eq10LinearLaw, Eq13VaryingStiffnessLaw, stiffness_gain
 from .dynamics import TaskSpaceDynamics, perturb_pose
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
@@ -475,7 +475,7 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``."""
     import dataclasses
 
-    from .control import VaryingStiffnessGains
+    from .laws import VaryingStiffnessGains
     from .parameters import ACTUAL
 
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))

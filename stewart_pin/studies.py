@@ -129,7 +129,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .control import ImpedanceModel, VaryingStiffnessGains
+from .laws import ImpedanceModel, VaryingStiffnessGains
 from .environment import SpringDamper, UnilateralSurface
 from .errors import ParameterError, StewartPinError, StudyError
 from .model import shipped_path

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from stewart_pin.control import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.environment import SpringDamper
 from stewart_pin.metrics import metrics_table
 from stewart_pin.model import load_model

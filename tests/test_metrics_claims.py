@@ -9,7 +9,7 @@ import pytest
 
 from stewart_pin import claims as C
 from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
-from stewart_pin.control import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.metrics import (
     METRIC_COLUMNS,

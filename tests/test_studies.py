@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stewart_pin.control import ImpedanceModel, VaryingStiffnessGains
+from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.parameters import ACTUAL, StewartParameters

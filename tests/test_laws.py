@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from stewart_pin.control import (
+from stewart_pin.laws import (
     Eq10LinearLaw,
     Eq13VaryingStiffnessLaw,
     ImpedanceModel,
