@@ -2,14 +2,30 @@
 
 Both give the wrench ``Fe`` the environment exerts on the tip, in world axes at the tip,
 ``Fe = -Ke (x - xe) - Be x_dot``, with ``x`` the tip pose (rotation vector for the angular
-part) and ``x_dot`` the tip twist.
+part) and ``x_dot`` the tip twist, and its linear form ``dFe = -K dx - B dx_dot``
+(:meth:`linearize`, 6 x 6 matrices), which the stability analysis uses.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
+
+
+class Environment(Protocol):
+    """What the simulation and the stability analysis ask of an environment."""
+
+    xe: np.ndarray  # its rest pose (the contact point for the paper's spring)
+
+    def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
+        """The wrench on the tip (world axes) at tip pose ``x`` and twist ``xd``."""
+        ...
+
+    def linearize(self, x: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, B)``, 6 x 6, with ``dFe = -K dx - B dx_dot`` about ``(x, xd)``."""
+        ...
 
 
 def _diag6(value, name: str) -> np.ndarray:
@@ -40,6 +56,10 @@ class SpringDamper:
         """``Fe`` on the tip, world axes."""
         return -self.Ke * (x - self.xe) - self.Be * xd
 
+    def linearize(self, x: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, B)`` with ``dFe = -K dx - B dx_dot`` (exact: the spring is linear)."""
+        return np.diag(self.Ke), np.diag(self.Be)
+
 
 @dataclass(frozen=True)
 class UnilateralSurface:
@@ -69,3 +89,10 @@ class UnilateralSurface:
         fz = -self.Ke * (x[2] - self.xe[2]) - self.Be * xd[2]
         fz = min(0.0, fz) if self.side == "above" else max(0.0, fz)
         return np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
+
+    def linearize(self, x: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, B)`` with ``dFe = -K dx - B dx_dot`` in contact: the z spring-damper alone
+        (the surface is taken to stay in contact, as at an equilibrium pressing on it)."""
+        K, B = np.zeros((6, 6)), np.zeros((6, 6))
+        K[2, 2], B[2, 2] = self.Ke, self.Be
+        return K, B

@@ -1,15 +1,31 @@
-r"""The paper's three impedance control laws (Eq. 9, Eq. 10, Eq. 13 with Eq. 11, 12, 14).
+r"""The paper's impedance control laws (Eq. 9, Eq. 10, Eq. 13 with Eq. 11, 12, 14), one class each.
 
-Every law is a small class: built once from the parameter set the controller believes in
-(its own :class:`~stewart_pin.dynamics.TaskSpaceDynamics` or
-:class:`~stewart_pin.dynamics.Linearization`, never the plant's), then called once per
-control sample with a measurement, it returns the six leg forces ``tau`` (N, positive
-extends the leg).
+Every law is built once from the parameter set the controller believes in (its own
+:class:`~stewart_pin.dynamics.TaskSpaceDynamics` or
+:class:`~stewart_pin.dynamics.Linearization`, never the plant's) and then used only
+through the interface :class:`Law`:
+
+* its state is a value (``initial_state()``; a frozen dataclass, never changed in place);
+* ``step(state, m) -> (state, tau)`` is the law as the simulator samples it: a pure
+  function of the state and one measurement, returning the six leg forces ``tau`` (N,
+  positive extends the leg) and the next state;
+* ``linearize(op, T)`` is its own linear form about an :class:`OperatingPoint`, a
+  ``control.StateSpace`` from the 30 measured signals :data:`MEASUREMENT_SIGNALS` to
+  ``tau`` (continuous for ``T = None``, else sampled at ``T`` exactly as ``step`` runs);
+* ``continuous(s, m)`` is its continuous-time form (the state ``s`` a vector named
+  ``continuous_state_names``), which the stability analysis uses to find the closed
+  loop's equilibrium, with ``rest_state`` (a first guess of ``s`` at rest) and
+  ``sampled_state`` (the sampled state equal to ``s``).
+
+A new law is one new class with these members; the simulation
+(:mod:`stewart_pin.simulation`) and the stability analysis (:mod:`stewart_pin.stability`)
+use nothing else.
 
 The desired impedance (Eq. 4) is ``Mx dx_dd + Bx dx_d + Kx dx = dFe`` with ``dx = x - x0``
 and ``dFe = Fe - Fd``; ``Fe`` is the environment's wrench on the tip, ``Fd`` the desired
-one. In steady state ``Kx dx = Fe - Fd``; with the paper's spring environment
-``Fe = -Ke dx``, so ``dx = -(Kx + Ke)^-1 Fd`` and the contact force settles at
+one (:class:`ImpedanceModel` holds Eq. 4 in its three uses: the residual, the steady
+pose, the response along z). In steady state ``Kx dx = Fe - Fd``; with the paper's spring
+environment ``Fe = -Ke dx``, so ``dx = -(Kx + Ke)^-1 Fd`` and the contact force settles at
 ``Ke (Kx + Ke)^-1 Fd``, not at ``Fd``.
 
 Eq. 9 needs the tip pose and twist; the two linear laws receive only
@@ -18,13 +34,32 @@ Eq. 9 needs the tip pose and twist; the two linear laws receive only
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
+import control as ct
 import numpy as np
+import pandas as pd
 import scipy.signal
 
-from .dynamics import Linearization, TaskSpaceDynamics
+from .dynamics import Linearization, TaskSpaceDynamics, perturb_pose
+from .errors import StewartPinError
 from .sensing import LegMeasurement, PoseMeasurement
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+"""Names of the six task-space axes (positions, then rotation-vector components)."""
+LEGS = tuple(range(1, 7))
+MEASUREMENT_SIGNALS = ([f"x_{a}" for a in AXES] + [f"v_{a}" for a in AXES]
+                       + [f"l{k}" for k in LEGS] + [f"ld{k}" for k in LEGS] + [f"Fe_{a}" for a in AXES])
+"""Inputs of every law's linear form: pose, twist, leg lengths, leg rates, contact wrench."""
+TAU_SIGNALS = [f"tau{k}" for k in LEGS]
+"""Outputs of every law's linear form: the six leg forces."""
+FD_STEP = 1e-6
+"""Central-difference step of the linear form of Eq. 9 (m, rad, m/s; 1e3 times it in N)."""
+FEEDBACK_THRESHOLD = 1e-6
+"""An integral of Eq. 13 whose feedback is below this fraction of the largest one does not
+feed back (a deflection under a millionth of the largest)."""
 
 
 def diag6(value, name: str = "value") -> np.ndarray:
@@ -33,6 +68,14 @@ def diag6(value, name: str = "value") -> np.ndarray:
     if arr.shape not in ((), (6,)):
         raise ValueError(f"{name} must be a number or 6 numbers")
     return np.broadcast_to(arr, (6,)).copy()
+
+
+def _z(value) -> float:
+    """The z entry of a 6-vector, or the value itself for a scalar."""
+    arr = np.atleast_1d(np.asarray(value, float)).ravel()
+    if arr.size not in (1, 6):
+        raise ValueError("expected a number or 6 numbers")
+    return float(arr[2] if arr.size == 6 else arr[0])
 
 
 @dataclass(frozen=True)
@@ -49,11 +92,149 @@ class ImpedanceModel:
         return cls(diag6(Mx, "Mx"), diag6(Bx, "Bx"), diag6(Kx, "Kx"))
 
     def residual(self, dx, dxd, dxdd, dFe) -> np.ndarray:
-        """``Mx dx_dd + Bx dx_d + Kx dx - dFe``: zero when Eq. 4 is followed exactly."""
+        """Eq. 4's residual ``Mx dx_dd + Bx dx_d + Kx dx - dFe``: zero when it is followed."""
         return self.Mx * dxdd + self.Bx * dxd + self.Kx * dx - dFe
 
+    def steady_pose(self, x0, Fd, Ke, xe) -> np.ndarray:
+        """The pose at rest where Eq. 4 holds against a spring ``Fe = -Ke (x - xe)``:
+        ``Kx (x - x0) = -Ke (x - xe) - Fd``, solved per axis (``Ke`` diagonal, 6 values)."""
+        Ke = diag6(Ke, "Ke")
+        return (self.Kx * np.asarray(x0, float) + Ke * np.asarray(xe, float) - diag6(Fd, "Fd")) / (self.Kx + Ke)
 
-class Eq9NonlinearLaw:
+    def response_z(self, Ke, Be, Fd, t) -> pd.DataFrame:
+        r"""Eq. 4 along z against a spring-damper ``(Ke, Be)`` from rest (Fig. 4's prediction).
+
+        With ``dz = z - z0`` and ``Fe_z = -Ke dz - Be dz'``:
+
+        .. math:: M_x \ddot{dz} + (B_x + B_e)\dot{dz} + (K_x + K_e) dz = -F_{d,z}
+
+        from rest at ``dz = 0`` at ``t = 0`` (the force step is applied at ``t = 0``),
+        solved with python-control (``forced_response``, constant input ``-Fd_z``). It
+        settles at ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``. ``Ke``,
+        ``Be``, ``Fd``: z values or 6-vectors; ``t``: increasing sample times ``>= 0``
+        (equal steps are fastest; unequal ones are taken one interval at a time).
+        Returns a DataFrame with columns ``t``, ``dz`` (m), ``Fe_z`` (N).
+        """
+        t = np.asarray(t, float).ravel()
+        if t.size == 0:
+            return pd.DataFrame({"t": t, "dz": t, "Fe_z": t})
+        if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
+            raise ValueError("t must be increasing and non-negative")
+        Mx, Bx, Kx, ke, be = _z(self.Mx), _z(self.Bx), _z(self.Kx), _z(Ke), _z(Be)
+        C = np.array([[1.0, 0.0], [-ke, -be]])
+        sys = ct.ss([[0.0, 1.0], [-(Kx + ke) / Mx, -(Bx + be) / Mx]], [[0.0], [1.0 / Mx]], C,
+                    [[0.0], [0.0]])
+        u = -_z(Fd)
+
+        def segment(T, s0):
+            r = ct.forced_response(sys, T=T, U=np.full(len(T), u), X0=s0, return_x=True)
+            return np.asarray(r.outputs).reshape(2, -1), np.asarray(r.states).reshape(2, -1)
+
+        s0 = np.zeros(2)
+        if t[0] > 0.0:  # the state at t[0], from rest at t = 0
+            s0 = segment([0.0, t[0]], s0)[1][:, -1]
+        if t.size == 1:
+            y = (C @ s0)[:, None]
+        elif np.allclose(np.diff(t), (t[-1] - t[0]) / (t.size - 1)):
+            y = segment(t, s0)[0]
+        else:  # forced_response needs equal steps: one interval at a time
+            y = np.empty((2, t.size))
+            y[:, 0] = C @ s0
+            for i in range(1, t.size):
+                yi, si = segment([t[i - 1], t[i]], s0)
+                y[:, i], s0 = yi[:, -1], si[:, -1]
+        return pd.DataFrame({"t": t, "dz": y[0], "Fe_z": y[1]})
+
+
+Measurement = LegMeasurement | PoseMeasurement
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Where a law is linearized: the closed loop at rest at one of its equilibria.
+
+    ``m`` holds the true signals there (pose ``x``, zero twist, leg lengths ``l``, zero leg
+    rates, contact wrench ``Fe``), ``state`` the law's sampled state there.
+    """
+
+    m: PoseMeasurement
+    state: Any
+
+
+class Law(Protocol):
+    """The interface every control law implements (see the module docstring)."""
+
+    equation: str
+    needs_pose: bool
+    needs_true_acceleration: bool
+    continuous_state_names: tuple[str, ...]
+
+    def initial_state(self) -> Any: ...
+
+    def step(self, state: Any, m: Measurement, ldd_true: np.ndarray | None = None) -> tuple[Any, np.ndarray]: ...
+
+    def stiffness(self, state: Any) -> np.ndarray: ...
+
+    def continuous(self, s: np.ndarray, m: Measurement) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def rest_state(self, m: Measurement, tau: np.ndarray) -> np.ndarray: ...
+
+    def equilibrium_error(self, m: Measurement) -> np.ndarray | None: ...
+
+    def sampled_state(self, s: np.ndarray, m: Measurement) -> Any: ...
+
+    def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace: ...
+
+
+@dataclass(frozen=True)
+class ConstantStiffness:
+    """The state of a law without memory: only the stiffness diagonal it uses (``Kx``)."""
+
+    stiffness: np.ndarray
+
+
+class _StaticLaw:
+    """What the memoryless laws (Eq. 9, Eq. 10) share: no state beyond ``Kx``."""
+
+    needs_true_acceleration = False
+    continuous_state_names: tuple[str, ...] = ()
+    imp: ImpedanceModel
+
+    def initial_state(self) -> ConstantStiffness:
+        return ConstantStiffness(self.imp.Kx.copy())
+
+    def stiffness(self, state: ConstantStiffness) -> np.ndarray:
+        return state.stiffness
+
+    def output(self, m) -> np.ndarray:
+        raise NotImplementedError
+
+    def step(self, state, m, ldd_true=None):
+        return state, self.output(m)
+
+    def continuous(self, s, m):
+        return self.output(m), np.zeros(0)
+
+    def rest_state(self, m, tau) -> np.ndarray:
+        return np.zeros(0)
+
+    def equilibrium_error(self, m) -> None:
+        return None
+
+    def sampled_state(self, s, m) -> ConstantStiffness:
+        return self.initial_state()
+
+    def gain(self, op: OperatingPoint) -> np.ndarray:
+        """``d tau / d(measured signals)`` at ``op``: 6 x 30."""
+        raise NotImplementedError
+
+    def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """A static gain: ``tau = gain(op) y`` (continuous, or sampled at ``T``)."""
+        return ct.ss([], [], [], self.gain(op), inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS,
+                     dt=0 if T is None else T, name="controller")
+
+
+class Eq9NonlinearLaw(_StaticLaw):
     r"""Impedance control on the nonlinear dynamics, tip pose measured (Eq. 9).
 
     .. math:: \tau = D(x)^{-1}\big(M(x) M_x^{-1}(dF_e - B_x \dot x - K_x dx)
@@ -62,7 +243,9 @@ class Eq9NonlinearLaw:
     ``M``, ``C``, ``D`` are those of the controller's parameter set; with exact parameters
     the closed loop (Eq. 1) is exactly the impedance model (Eq. 4) -- the paper's
     reference. Computed as one closed-chain inverse dynamics pass
-    (:meth:`TaskSpaceDynamics.leg_forces` with the desired tip acceleration).
+    (:meth:`TaskSpaceDynamics.leg_forces` with the desired tip acceleration). Its linear
+    form is a central difference of the law in the pose (left perturbations), twist and
+    wrench.
     """
 
     needs_pose = True
@@ -72,15 +255,26 @@ class Eq9NonlinearLaw:
         self.dyn, self.imp = dyn, impedance
         self.Fd = diag6(Fd, "Fd")
         self.x0 = dyn.kin.x0 if x0 is None else np.asarray(x0, float)
-        self.stiffness = impedance.Kx.copy()
 
-    def reset(self) -> None:
-        pass
-
-    def __call__(self, m: PoseMeasurement, ldd_true=None) -> np.ndarray:
+    def output(self, m: PoseMeasurement) -> np.ndarray:
         dx = m.x - self.x0
         xdd = (m.Fe - self.Fd - self.imp.Bx * m.xd - self.imp.Kx * dx) / self.imp.Mx
         return self.dyn.leg_forces(m.x, m.xd, xdd, m.Fe)
+
+    def gain(self, op: OperatingPoint) -> np.ndarray:
+        x, v, Fe = op.m.x, op.m.xd, op.m.Fe
+        zero = np.zeros(6)
+        G = np.zeros((6, 30))
+        h = FD_STEP
+        for k, e in enumerate(np.eye(6) * h):
+            for col, scale, plus, minus in (
+                    (k, 1.0, (perturb_pose(x, e), v, Fe), (perturb_pose(x, -e), v, Fe)),
+                    (6 + k, 1.0, (x, v + e, Fe), (x, v - e, Fe)),
+                    (24 + k, 1e3, (x, v, Fe + e * 1e3), (x, v, Fe - e * 1e3))):
+                tp = self.output(PoseMeasurement(0.0, zero, zero, plus[2], plus[0], plus[1]))
+                tm = self.output(PoseMeasurement(0.0, zero, zero, minus[2], minus[0], minus[1]))
+                G[:, col] = (tp - tm) / (2 * h * scale)
+        return G
 
 
 @dataclass(frozen=True)
@@ -119,14 +313,14 @@ def stiffness_gain(P: np.ndarray, Kf: np.ndarray, J_inv: np.ndarray, Kx: np.ndar
     return P - Kf @ (Kx[:, None] * J_inv)
 
 
-class Eq10LinearLaw:
+class Eq10LinearLaw(_StaticLaw):
     r"""Impedance control on the linearized dynamics, leg-space measurements only (Eq. 10).
 
     .. math:: \tau = K_v\, d\dot l + K_p\, dl + K_f\, dF_e - \bar D^{-1} F_e + \tau_0
 
     with ``dl = l - l0``, ``dl_dot = l_dot`` and the gains of :class:`LinearGains`, all
     precomputed at ``x0`` from the controller's parameter set. Substituted into Eq. 3 it
-    gives Eq. 4 to first order.
+    gives Eq. 4 to first order. Its linear form is exact: ``Kp dl + Kv dld + (Kf - Dbar^-1) dFe``.
     """
 
     needs_pose = False
@@ -137,22 +331,30 @@ class Eq10LinearLaw:
         self.gains = LinearGains.from_linearization(lin, impedance)
         self.Fd = diag6(Fd, "Fd")
         self.l0 = np.asarray(l0, float)
-        self.stiffness = impedance.Kx.copy()
 
-    def reset(self) -> None:
-        pass
-
-    def _tau(self, m: LegMeasurement, Kp: np.ndarray) -> np.ndarray:
+    def leg_forces(self, m: LegMeasurement, Kp: np.ndarray) -> np.ndarray:
+        """Eq. 10 with the position gain ``Kp`` (Eq. 13 passes Eq. 14's ``Kp_hat``)."""
         g = self.gains
         return g.Kv @ m.ld + Kp @ (m.l - self.l0) + g.Kf @ (m.Fe - self.Fd) - g.Dbar_inv @ m.Fe + g.tau0
 
-    def __call__(self, m: LegMeasurement, ldd_true=None) -> np.ndarray:
-        return self._tau(m, self.gains.Kp)
+    def output(self, m: LegMeasurement) -> np.ndarray:
+        return self.leg_forces(m, self.gains.Kp)
+
+    def gain(self, op: OperatingPoint) -> np.ndarray:
+        return self.static_gain(self.gains.Kp)
+
+    def static_gain(self, Kp: np.ndarray) -> np.ndarray:
+        """``d tau / dy`` of Eq. 10 with position gain ``Kp``: 6 x 30."""
+        g = self.gains
+        G = np.zeros((6, 30))
+        G[:, 12:18], G[:, 18:24], G[:, 24:30] = Kp, g.Kv, g.Kf - g.Dbar_inv
+        return G
 
 
 @dataclass(frozen=True)
 class VaryingStiffnessGains:
-    """``Gp``, ``GI`` of Eq. 12 (per axis) and how Eq. 11 gets the leg accelerations.
+    """``Gp``, ``GI`` of Eq. 12 (a number, the same on every axis, or six) and how Eq. 11
+    gets the leg accelerations.
 
     ``acceleration = "filtered"``: a filtered derivative of the measured leg rates,
     ``H(s) = wc s / (s + wc)`` with ``wc = 2 pi cutoff_hz``, discretized by Tustin's rule at
@@ -164,6 +366,25 @@ class VaryingStiffnessGains:
     GI: np.ndarray
     acceleration: str = "filtered"
     cutoff_hz: float = 100.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "Gp", diag6(self.Gp, "Gp"))
+        object.__setattr__(self, "GI", diag6(self.GI, "GI"))
+        if self.acceleration not in ("filtered", "true"):
+            raise ValueError("acceleration must be 'filtered' or 'true'")
+
+
+@dataclass(frozen=True)
+class VaryingStiffnessState:
+    """The state of Eq. 13 after a sample: the integral of Eq. 12, the sample's error and
+    stiffness, and the derivative filter's memory (``ld_prev`` is ``None`` before the
+    first sample: the filter then starts from the current rate)."""
+
+    integral: np.ndarray
+    error: np.ndarray
+    stiffness: np.ndarray
+    ld_prev: np.ndarray | None = None
+    ldd_prev: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
 class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
@@ -182,6 +403,14 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
     and the law (Eq. 13) is Eq. 10 with ``Kp`` replaced by Eq. 14's
     ``Kp_hat = Dbar^-1 (Gbar - Mbar Mx^-1 Kx_hat) J^-1``. The integral is a rectangle
     rule at the control period ``T``; the error of the current sample enters both terms.
+
+    Continuous form (for equilibria): ``ldd = wc (ld - r)``, ``r_dot = wc (ld - r)``,
+    ``z_dot = e`` on the axes with an integral gain. Linear form about an equilibrium
+    ``(dl*, Kx_hat*)``: Eq. 10 with ``Kp_hat*`` plus ``-Kf diag(J^-1 dl*) dKx_hat`` with
+    ``dKx_hat = Kx0 (Gp de + GI dz)``: the term that linearizing about ``x0`` with zero error
+    would miss. An integral whose feedback vanishes at the equilibrium (an axis without
+    deflection, :data:`FEEDBACK_THRESHOLD`) is a pole at 0 (z = 1) that no other state sees;
+    it is held at its value and left out of the linear form.
     """
 
     equation = "Eq. 13"
@@ -189,8 +418,6 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
     def __init__(self, lin: Linearization, impedance: ImpedanceModel, Fd, l0,
                  gains: VaryingStiffnessGains, T: float):
         super().__init__(lin, impedance, Fd, l0)
-        if gains.acceleration not in ("filtered", "true"):
-            raise ValueError("acceleration must be 'filtered' or 'true'")
         self.vs = gains
         self.T = T
         JinvT = self.gains.J_inv.T
@@ -199,48 +426,173 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         self.Bl = JinvT @ np.diag(impedance.Bx) @ Jinv  # Eq. 8b
         self.Kl = JinvT @ np.diag(impedance.Kx) @ Jinv  # Eq. 8c
         self.JinvT = JinvT
-        wc = 2.0 * np.pi * gains.cutoff_hz
-        b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=1.0 / T)
-        self._b, self._a = b / a[0], a / a[0]
-        self.reset()
+        self.wc = 2.0 * np.pi * gains.cutoff_hz
+        b, a = scipy.signal.bilinear([self.wc, 0.0], [1.0, self.wc], fs=1.0 / T)
+        self.filter_b, self.filter_a = b / a[0], a / a[0]
 
-    def reset(self) -> None:
-        self.integral = np.zeros(6)
-        self.error = np.zeros(6)
-        self.stiffness = self.imp.Kx.copy()
-        self._ld_prev = None
-        self._ldd_prev = np.zeros(6)
+    @property
+    def needs_true_acceleration(self) -> bool:  # type: ignore[override]
+        return self.vs.acceleration == "true"
 
-    def leg_acceleration(self, ld: np.ndarray) -> np.ndarray:
+    @property
+    def integrated_axes(self) -> np.ndarray:
+        """The axes with an integral gain (``GI != 0``): the integrals of the continuous form."""
+        return np.flatnonzero(self.vs.GI != 0.0)
+
+    @property
+    def continuous_state_names(self) -> tuple[str, ...]:  # type: ignore[override]
+        return tuple([f"z_{AXES[i]}" for i in self.integrated_axes] + [f"r{k}" for k in LEGS])
+
+    def with_gains(self, Gp, GI) -> "Eq13VaryingStiffnessLaw":
+        """The same law with other gains ``Gp``, ``GI`` (the constant matrices are shared)."""
+        other = copy.copy(self)
+        other.vs = VaryingStiffnessGains(Gp, GI, self.vs.acceleration, self.vs.cutoff_hz)
+        return other
+
+    def initial_state(self) -> VaryingStiffnessState:
+        return VaryingStiffnessState(np.zeros(6), np.zeros(6), self.imp.Kx.copy())
+
+    def stiffness(self, state: VaryingStiffnessState) -> np.ndarray:  # type: ignore[override]
+        return state.stiffness
+
+    def filtered_acceleration(self, state: VaryingStiffnessState, ld: np.ndarray) -> np.ndarray:
         """Filtered derivative of the measured leg rates (one Tustin step)."""
-        prev = ld if self._ld_prev is None else self._ld_prev
-        ldd = self._b[0] * ld + self._b[1] * prev - self._a[1] * self._ldd_prev
-        self._ld_prev, self._ldd_prev = ld.copy(), ldd
-        return ldd
+        prev = ld if state.ld_prev is None else state.ld_prev
+        b, a = self.filter_b, self.filter_a
+        return b[0] * ld + b[1] * prev - a[1] * state.ldd_prev
 
     def impedance_error(self, m: LegMeasurement, ldd: np.ndarray) -> np.ndarray:
         """Eq. 11: ``e = Ml dl_dd + Bl dl_d + Kl dl - J^-T dFe`` (leg space, N)."""
         return (self.Ml @ ldd + self.Bl @ m.ld + self.Kl @ (m.l - self.l0)
                 - self.JinvT @ (m.Fe - self.Fd))
 
-    def output(self, m: LegMeasurement, ldd: np.ndarray, integral: np.ndarray, e=None):
-        """The law as a function: ``(tau, e, Kx_hat)`` for leg accelerations ``ldd`` and the
-        integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). No state changes.
-        ``e``, if given, is Eq. 11's error for ``(m, ldd)`` already computed."""
-        e = self.impedance_error(m, ldd) if e is None else e
-        Kx_hat = self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)  # Eq. 12
-        g = self.gains
-        return self._tau(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat  # Eq. 13, 14
+    def varying_stiffness(self, e: np.ndarray, integral: np.ndarray) -> np.ndarray:
+        """Eq. 12: ``Kx_hat = Kx0 (1 + Gp e + GI int e)``, leg errors scaling world axes."""
+        return self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)
 
-    def __call__(self, m: LegMeasurement, ldd_true=None) -> np.ndarray:
+    def output(self, m: LegMeasurement, ldd: np.ndarray | None = None,  # type: ignore[override]
+               integral: np.ndarray | None = None, e=None):
+        """The law as a function: ``(tau, e, Kx_hat)`` for leg accelerations ``ldd`` and the
+        integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). ``e``, if given,
+        is Eq. 11's error for ``(m, ldd)`` already computed."""
+        ldd = np.zeros(6) if ldd is None else ldd
+        integral = np.zeros(6) if integral is None else integral
+        e = self.impedance_error(m, ldd) if e is None else e
+        Kx_hat = self.varying_stiffness(e, integral)
+        g = self.gains
+        return self.leg_forces(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat
+
+    def step(self, state: VaryingStiffnessState, m: LegMeasurement, ldd_true=None):
+        """One sample of Eq. 13: filter (or the simulator's ``ldd_true``), Eq. 11, the
+        integral (rectangle rule, current sample included), Eq. 12, Eq. 14, Eq. 10."""
+        ldd_filtered = self.filtered_acceleration(state, m.ld)
         if self.vs.acceleration == "true":
             if ldd_true is None:
                 raise ValueError("Eq. 13 with acceleration = 'true' needs the simulator's value")
             ldd = np.asarray(ldd_true, float)
         else:
-            ldd = self.leg_acceleration(m.ld)
+            ldd = ldd_filtered
         e = self.impedance_error(m, ldd)
-        integral = self.integral + e * self.T
-        tau, self.error, self.stiffness = self.output(m, ldd, integral, e)
-        self.integral = integral
-        return tau
+        integral = state.integral + e * self.T
+        tau, e, Kx_hat = self.output(m, ldd, integral, e)
+        return VaryingStiffnessState(integral, e, Kx_hat, m.ld.copy(), ldd_filtered), tau
+
+    # --- continuous form: the nonlinear loop's equilibrium ------------------------------
+    def _split(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        iz = self.integrated_axes
+        z = np.zeros(6)
+        z[iz] = s[:len(iz)]
+        return z, s[len(iz):]
+
+    def continuous(self, s, m):
+        """``(tau, s_dot)`` with ``ldd = wc (ld - r)``, ``z_dot = e``, ``r_dot = ldd``."""
+        z, r = self._split(s)
+        ldd = self.wc * (m.ld - r)
+        tau, e, _ = self.output(m, ldd, z)
+        return tau, np.concatenate([e[self.integrated_axes], ldd])
+
+    def equilibrium_error(self, m) -> np.ndarray | None:
+        """With an integral on every axis, an equilibrium has ``e = 0`` (Eq. 11 at rest):
+        that fixes the pose whatever the gains."""
+        if len(self.integrated_axes) < 6:
+            return None
+        return self.impedance_error(m, np.zeros(6))
+
+    def rest_state(self, m, tau) -> np.ndarray:
+        """The continuous state at rest whose leg forces are ``tau``: ``tau`` is affine in
+        the integral; least squares with the same value on every axis first, then the least
+        change per axis, cutting axes without deflection (``rcond``); ``r = ld``."""
+        zero = np.zeros(6)
+        base = self.output(m, zero, zero)[0]
+        A = np.column_stack([self.output(m, zero, unit)[0] - base for unit in np.eye(6)])
+        common = np.linalg.lstsq(A @ np.ones((6, 1)), tau - base, rcond=None)[0][0]
+        z = np.full(6, common)
+        z = z + np.linalg.lstsq(A, tau - base - A @ z, rcond=1e-8)[0]
+        return np.concatenate([z[self.integrated_axes], m.ld])
+
+    def sampled_state(self, s, m) -> VaryingStiffnessState:
+        z, r = self._split(s)
+        ldd = self.wc * (m.ld - r)
+        _, e, Kx_hat = self.output(m, ldd, z)
+        return VaryingStiffnessState(z, e, Kx_hat, np.array(m.ld, float), ldd)
+
+    # --- linear form --------------------------------------------------------------------
+    def feedback_integrals(self, KI: np.ndarray) -> np.ndarray:
+        """Axes whose integral feeds back at the operating point (``KI = d tau / d z``)."""
+        iz = self.integrated_axes
+        norms = np.linalg.norm(KI[:, iz], axis=0)
+        scale = norms.max() if len(norms) else 0.0
+        return iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else iz[:0]
+
+    def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """Eq. 13 about ``op`` (its stiffness ``Kx_hat*`` and deflection ``dl*``):
+        continuous (states ``z``, ``r``) or, for ``T``, as :meth:`step` runs it (states
+        ``z_{k-1}``, ``ld_{k-1}``, ``ldd_{k-1}``)."""
+        g = self.gains
+        Kp_hat = stiffness_gain(g.P, g.Kf, g.J_inv, op.state.stiffness)
+        TK = -g.Kf @ np.diag(g.J_inv @ (op.m.l - self.l0))  # d tau / d Kx_hat
+        Kx0 = self.imp.Kx
+        KG, KI = TK @ np.diag(Kx0 * self.vs.Gp), TK @ np.diag(Kx0 * self.vs.GI)
+        iz = self.feedback_integrals(KI)
+        KI = KI[:, iz]
+        Sl, Sld, SF = (np.eye(30)[12:18], np.eye(30)[18:24], np.eye(30)[24:30])
+        E_y = self.Bl @ Sld + self.Kl @ Sl - self.JinvT @ SF  # de/dy without the ldd term
+        T_y = self.static_gain(Kp_hat)  # dtau/dy at fixed Kx_hat
+        Pz = np.eye(6)[iz]
+        zs = [f"z_{AXES[i]}" for i in iz]
+        if T is None:
+            return self._continuous_ss(E_y, T_y, KG, KI, Pz, Sld, zs)
+        return self._sampled_ss(T, E_y, T_y, KG, KI, Pz, Sld, zs)
+
+    def _continuous_ss(self, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
+        wc, nz = self.wc, len(zs)
+        E_r = -wc * self.Ml
+        E_y = E_y + wc * self.Ml @ Sld
+        A = np.block([[np.zeros((nz, nz)), Pz @ E_r], [np.zeros((6, nz)), -wc * np.eye(6)]])
+        B = np.vstack([Pz @ E_y, wc * Sld])
+        return ct.ss(A, B, np.hstack([KI, KG @ E_r]), T_y + KG @ E_y, inputs=MEASUREMENT_SIGNALS,
+                     outputs=TAU_SIGNALS, states=zs + [f"r{k}" for k in LEGS], name="controller")
+
+    def _sampled_ss(self, T, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
+        nz = len(zs)
+        b0, b1, a1 = self.filter_b[0], self.filter_b[1], self.filter_a[1]
+        # ldd_k = b0 ld_k + b1 ld_{k-1} - a1 ldd_{k-1}
+        L_y, L_p, L_q = b0 * Sld, b1 * np.eye(6), -a1 * np.eye(6)
+        e_y, e_p, e_q = E_y + self.Ml @ L_y, self.Ml @ L_p, self.Ml @ L_q
+        # z_k = z_{k-1} + T e_k (integrated axes); tau_k = T_y y + KG e_k + KI z_k
+        A = np.block([[np.eye(nz), T * Pz @ e_p, T * Pz @ e_q],
+                      [np.zeros((6, nz)), np.zeros((6, 6)), np.zeros((6, 6))],
+                      [np.zeros((6, nz)), L_p, L_q]])
+        B = np.vstack([T * Pz @ e_y, Sld, L_y])
+        C = np.hstack([KI, KG @ e_p + T * KI @ Pz @ e_p, KG @ e_q + T * KI @ Pz @ e_q])
+        D = T_y + KG @ e_y + T * KI @ Pz @ e_y
+        names = zs + [f"ldp{k}" for k in LEGS] + [f"lddp{k}" for k in LEGS]
+        return ct.ss(A, B, C, D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS, states=names,
+                     dt=T, name="controller")
+
+
+def refuse_true_acceleration(law: Law, case_name: str) -> None:
+    """Raise if ``law`` reads the simulator's accelerations: such a law has no linear form."""
+    if law.needs_true_acceleration:
+        raise StewartPinError(f"case {case_name}: the stability analysis needs acceleration = "
+                              "'filtered' (the simulator's 'true' value has no linear model)")

@@ -1,8 +1,8 @@
 r"""Figures of merit of the simulated cases, and the ideal impedance model's prediction.
 
-:func:`impedance_model_response` is what Eq. 4 predicts along ``z`` when the tip follows
+:func:`impedance_model_prediction` is what Eq. 4 predicts along ``z`` when the tip follows
 the impedance model exactly against the spring-damper environment (the "impedance-model
-prediction" of Fig. 4). :func:`case_metrics` reduces one :class:`~stewart_pin.simulation.CaseResult`
+prediction" of Fig. 4, computed by :meth:`~stewart_pin.laws.ImpedanceModel.response_z`). :func:`case_metrics` reduces one :class:`~stewart_pin.simulation.CaseResult`
 to a row of numbers and :func:`metrics_table` does it for a set of cases, the RMS force
 difference taken against one of them (the reference).
 
@@ -72,71 +72,13 @@ _IMP_ERR = [f"imp_err_{a}" for a in ("x", "y", "z", "rx", "ry", "rz")]
 _TAU = [f"tau{k}" for k in range(1, 7)]
 
 
-def _z_component(value) -> float:
-    """The z entry of a 6-vector, or the value itself for a scalar."""
-    arr = np.atleast_1d(np.asarray(value, float)).ravel()
-    if arr.size == 6:
-        return float(arr[2])
-    if arr.size == 1:
-        return float(arr[0])
-    raise ValueError("expected a number or 6 numbers")
-
-
-def impedance_model_response(imp, env, Fd, t) -> pd.DataFrame:
-    r"""The ideal impedance model (Eq. 4) against the spring-damper environment, along z.
-
-    With ``dz = z - z0`` and ``Fe_z = -Ke dz - Be dz'``, Eq. 4 along z reads
-
-    .. math:: M_x \ddot{dz} + (B_x + B_e)\dot{dz} + (K_x + K_e) dz = -F_{d,z}
-
-    from rest at ``dz = 0`` at ``t = 0`` (the force step is applied at ``t = 0``). Solved
-    with python-control (state space ``[dz, dz']``, outputs ``dz`` and ``Fe_z``,
-    ``forced_response`` with the constant input ``-Fd_z``). It settles at
-    ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``.
-
-    ``imp``: an :class:`~stewart_pin.laws.ImpedanceModel` (z entries used); ``env``: a
-    :class:`~stewart_pin.environment.SpringDamper` or a
-    :class:`~stewart_pin.environment.UnilateralSurface` (then the contact is assumed to hold
-    throughout); ``Fd``: the desired wrench (6 numbers) or its z component; ``t``: increasing
-    sample times, ``t >= 0`` (s), equally spaced for speed (any increasing ``t`` works,
-    unequal steps one interval at a time). Returns a DataFrame with columns ``t``, ``dz`` (m),
-    ``Fe_z`` (N).
-    """
-    import control as ct
-
-    t = np.asarray(t, float).ravel()
-    if t.size == 0:
-        return pd.DataFrame({"t": t, "dz": t, "Fe_z": t})
-    if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
-        raise ValueError("t must be increasing and non-negative")
-    Mx, Bx, Kx = _z_component(imp.Mx), _z_component(imp.Bx), _z_component(imp.Kx)
-    Ke, Be = _z_component(env.Ke), _z_component(env.Be)
-    Fd_z = _z_component(Fd)
-    A = [[0.0, 1.0], [-(Kx + Ke) / Mx, -(Bx + Be) / Mx]]
-    B = [[0.0], [1.0 / Mx]]
-    C = [[1.0, 0.0], [-Ke, -Be]]
-    D = [[0.0], [0.0]]
-    sys = ct.ss(A, B, C, D)
-    u = -Fd_z
-
-    def segment(T, x0):
-        r = ct.forced_response(sys, T=T, U=np.full(len(T), u), X0=x0, return_x=True)
-        return np.asarray(r.outputs).reshape(2, -1), np.asarray(r.states).reshape(2, -1)
-
-    x0 = np.zeros(2)
-    if t[0] > 0.0:  # the state at t[0], from rest at t = 0
-        x0 = segment([0.0, t[0]], x0)[1][:, -1]
-    if t.size == 1:
-        y = (np.asarray(C) @ x0)[:, None]
-    elif np.allclose(np.diff(t), (t[-1] - t[0]) / (t.size - 1)):
-        y = segment(t, x0)[0]
-    else:  # forced_response needs equal steps: one interval at a time
-        y = np.empty((2, t.size))
-        y[:, 0] = np.asarray(C) @ x0
-        for i in range(1, t.size):
-            yi, xi = segment([t[i - 1], t[i]], x0)
-            y[:, i], x0 = yi[:, -1], xi[:, -1]
-    return pd.DataFrame({"t": t, "dz": y[0], "Fe_z": y[1]})
+def impedance_model_prediction(case, t) -> pd.DataFrame:
+    """What Eq. 4 predicts along z for ``case`` (Fig. 4's impedance-model line): the
+    case's impedance against its environment's z spring-damper
+    (:meth:`~stewart_pin.laws.ImpedanceModel.response_z`), contact assumed throughout."""
+    env = case.environment
+    K, B = env.linearize(env.xe, np.zeros(6))
+    return case.impedance.response_z(K[2, 2], B[2, 2], case.Fd, t)
 
 
 def _time_key(t) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 * :func:`fig3_motion`: tip ``z - z0`` (mm) against time, every case given;
 * :func:`fig4_force`: the contact force ``Fe_z`` of every case, the desired ``Fd_z`` and
-  the ideal impedance model's prediction (:func:`stewart_pin.metrics.impedance_model_response`);
+  the ideal impedance model's prediction (:func:`stewart_pin.metrics.impedance_model_prediction`);
 * :func:`fig5_leg_force`: one leg's force under Eq. 13;
 * :func:`fig6_stiffness`: the varying stiffness diagonal ``Kx_hat`` of Eq. 12.
 

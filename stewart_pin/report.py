@@ -18,7 +18,7 @@ import numpy as np
 from . import claims as claims_mod
 from . import plots
 from .export import timeseries_table, write_csv, write_json, write_text
-from .metrics import impedance_model_response, metrics_table
+from .metrics import impedance_model_prediction, metrics_table
 from .model import default_urdf_path
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
@@ -47,7 +47,7 @@ def write_study_report(study, results, out: str | Path) -> str:
     lead = by_name.get(reference, main[0])
     Fd_z = float(lead.case.Fd[2])
     t = np.asarray(lead.data["t"].values if len(lead.data) else [0.0])
-    prediction = impedance_model_response(lead.case.impedance, lead.case.environment, lead.case.Fd, t)
+    prediction = impedance_model_prediction(lead.case, t)
     plots.fig3_motion(main, out / "fig3_motion.png")
     plots.fig4_force(main, prediction, Fd_z, out / "fig4_force.png")
     notes = []

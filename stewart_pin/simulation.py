@@ -29,15 +29,17 @@ import numpy as np
 import pandas as pd
 
 from .laws import (
+    AXES,
     Eq9NonlinearLaw,
     Eq10LinearLaw,
     Eq13VaryingStiffnessLaw,
     ImpedanceModel,
+    Law,
     VaryingStiffnessGains,
     diag6,
 )
 from .dynamics import TaskSpaceDynamics
-from .environment import SpringDamper, UnilateralSurface
+from .environment import Environment
 from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
@@ -48,7 +50,6 @@ LAWS = ("eq9", "eq10", "eq13")
 SINGULAR_CONDITION = 1e6
 """A leg Jacobian with a larger condition number stops the run as singular."""
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" for a in ("x", "y", "z")]
            + [f"l{k}" for k in range(1, 7)] + [f"ld{k}" for k in range(1, 7)]
            + [f"tau{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AXES]
@@ -63,7 +64,7 @@ class Case:
     name: str
     law: str
     impedance: ImpedanceModel
-    environment: SpringDamper | UnilateralSurface
+    environment: Environment
     Fd: np.ndarray
     duration: float
     params_name: str = "exact"
@@ -74,6 +75,12 @@ class Case:
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 0
     x_start: np.ndarray | None = None
+
+    @property
+    def period(self) -> float:
+        """The control period (s): the sample time of the law, one integrator step in
+        continuous mode (``control_rate = None``)."""
+        return self.dt * samples_per_period(self)
 
     def __post_init__(self):
         if self.law not in LAWS:
@@ -107,7 +114,7 @@ def samples_per_period(case: Case) -> int:
     return n
 
 
-def build_controller(case: Case, sm: StewartModel):
+def build_controller(case: Case, sm: StewartModel) -> Law:
     """The case's law, computed with the case's parameter set (not the plant's)."""
     believed = sm if case.params is None else apply_parameters(sm, case.params)
     dyn = TaskSpaceDynamics(believed)
@@ -118,25 +125,27 @@ def build_controller(case: Case, sm: StewartModel):
     l0 = dyn.kin.leg_lengths(x0)
     if case.law == "eq10":
         return Eq10LinearLaw(lin, case.impedance, case.Fd, l0)
-    period = case.dt * samples_per_period(case)
-    return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, period)
+    assert case.gains is not None  # checked by Case
+    return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, case.period)
 
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, integral0: np.ndarray | None = None) -> CaseResult:
+             y0: np.ndarray | None = None, state0=None) -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
-    ``y0`` (``[x; x_dot]``) and ``integral0`` (Eq. 13's integral of the impedance error)
-    start the run elsewhere than at rest at ``x_start`` with a zero integral (used to start
-    near an equilibrium in the stability checks).
+    ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's with
+    an integral of the impedance error) start the run elsewhere than at rest at
+    ``x_start`` with the law's initial state (used to start near an equilibrium in the
+    stability checks).
     """
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
     kin = plant.kin
-    controller = build_controller(case, sm)
-    sensors = Sensors(case.noise, case.seed, with_pose=controller.needs_pose)
+    law = build_controller(case, sm)
+    state = law.initial_state() if state0 is None else state0
+    sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose)
     env = case.environment
     x0 = kin.x0
     Fd = diag6(case.Fd)
@@ -144,9 +153,6 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     n = int(round(case.duration / (case.dt * per)))
     rows = np.full((n + 1, len(COLUMNS)), np.nan)
     y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
-    if integral0 is not None:
-        controller.integral = np.array(integral0, float)
-    wants_true_acc = getattr(controller, "vs", None) is not None and controller.vs.acceleration == "true"
     ldd_true = np.zeros(6)  # the platform starts at rest
     status, reason, k = "ok", "", 0
     wrench_of = lambda s: env.wrench(s[:6], s[6:])  # noqa: E731
@@ -160,20 +166,20 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
                 raise PlantStop("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")
             l, ld = kin.leg_lengths(x), J @ xd
             try:
-                tau = controller(sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
+                state, tau = law.step(state, sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
             except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
                 raise PlantStop("controller_failed", f"controller: {err}") from None
             if not np.all(np.isfinite(tau)):
                 raise PlantStop("diverged", "leg forces are no longer finite")
             k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
-            rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, controller.stiffness,
+            rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
                                       imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
             if k == n:
                 break
             for j in range(per):
                 y = plant.step(y, tau, wrench_of, k1=k1 if j == 0 else None)
                 plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
-            if wants_true_acc:
+            if law.needs_true_acceleration:
                 xn, xdn = y[:6], y[6:]
                 acc = plant.tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn))
                 ldd_true = kin.motion(xn, xdn, acc).a[plant.iv_legs]

@@ -41,25 +41,29 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .laws import Eq10LinearLaw, Eq13VaryingStiffnessLaw, stiffness_gain
-from .dynamics import TaskSpaceDynamics, perturb_pose
+from scipy.optimize import root
+
+from .dynamics import TaskSpaceDynamics
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
+from .laws import (
+    AXES as AX,
+    MEASUREMENT_SIGNALS,
+    TAU_SIGNALS,
+    Eq13VaryingStiffnessLaw,
+    Law,
+    OperatingPoint,
+    refuse_true_acceleration,
+)
 from .model import StewartModel
 from .plant import Plant
-from .sensing import LegMeasurement, PoseMeasurement
-from .simulation import Case, build_controller, samples_per_period
+from .sensing import PoseMeasurement
+from .simulation import Case, build_controller
 
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
-FD_STEP = 1e-6
 EQUILIBRIUM_TOLERANCE = 1e-6
 """Largest state derivative accepted at an equilibrium (m/s^2, rad/s^2, N)."""
-FEEDBACK_THRESHOLD = 1e-6
-"""An integral whose feedback is below this fraction of the largest one does not feed back
-(a deflection under a millionth of the largest: the equilibrium is found to ~1e-11 m)."""
-
-AX = ("x", "y", "z", "rx", "ry", "rz")
 
 
 @dataclass(frozen=True)
@@ -122,99 +126,86 @@ def verdict(sys: ct.StateSpace) -> StabilityVerdict:
 class ClosedLoop:
     """The nonlinear closed loop of a case, its equilibrium and its linearization.
 
+    The loop is law-agnostic: it uses only the :class:`~stewart_pin.laws.Law` interface
+    (the continuous form for the equilibrium, ``linearize`` for the controller block) and
+    the environment's ``wrench`` and ``linearize``.
+
     Parameters
     ----------
     case : Case
         The case (law, controller parameters, environment, desired wrench, rates).
     sm : StewartModel
         The actual model (the plant).
-    controller : optional
-        A controller already built for ``case`` (:func:`build_controller`).
+    controller : Law, optional
+        A law already built for ``case`` (:func:`build_controller`).
     """
 
-    def __init__(self, case: Case, sm: StewartModel, controller=None):
+    def __init__(self, case: Case, sm: StewartModel, controller: Law | None = None):
         self.case = case
         self.law = controller if controller is not None else build_controller(case, sm)
-        if isinstance(self.law, Eq13VaryingStiffnessLaw) and self.law.vs.acceleration != "filtered":
-            raise StewartPinError(f"case {case.name}: the stability analysis needs "
-                                  "acceleration = 'filtered' (the simulator's 'true' value has no linear model)")
+        refuse_true_acceleration(self.law, case.name)
         self.plant = Plant(sm, dt=case.dt)
         self.dyn = TaskSpaceDynamics(sm)
         self.kin = self.plant.kin
         self.env = case.environment
-        self.eq13 = isinstance(self.law, Eq13VaryingStiffnessLaw)
-        # integral states only where the integral gain acts (elsewhere z never enters tau)
-        self.iz = np.flatnonzero(self.law.vs.GI != 0.0) if self.eq13 else np.zeros(0, int)
-        self.nx = 12 + (len(self.iz) + 6 if self.eq13 else 0)
-        self.wc = 2 * np.pi * self.law.vs.cutoff_hz if self.eq13 else None
+        self.state_names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX]
+                            + list(self.law.continuous_state_names))
+        self.nx = len(self.state_names)
 
     # --- the nonlinear loop ------------------------------------------------------------
-    def _measure(self, x, v, Fe):
-        l, ld = self.kin.leg_lengths(x), self.kin.jacobian(x) @ v
-        if self.law.needs_pose:
-            return PoseMeasurement(0.0, l, ld, Fe, x, v)
-        return LegMeasurement(0.0, l, ld, Fe)
+    def measure(self, x, v, Fe) -> PoseMeasurement:
+        """The true signals at ``(x, v)`` (a pose measurement; the linear laws read only
+        its leg part)."""
+        return PoseMeasurement(0.0, self.kin.leg_lengths(x), self.kin.jacobian(x) @ v, Fe, x, v)
 
-    def _split(self, X):
+    def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(tau, Fe, s_dot)`` of the continuous-time law at state ``X``."""
         x, v = X[:6], X[6:12]
-        z = np.zeros(6)
-        if self.eq13:
-            z[self.iz] = X[12:12 + len(self.iz)]
-            return x, v, z, X[12 + len(self.iz):]
-        return x, v, z, None
-
-    def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """``(tau, Fe, e)`` of the continuous-time law at state ``X``."""
-        x, v, z, r = self._split(X)
         Fe = self.env.wrench(x, v)
-        m = self._measure(x, v, Fe)
-        if not self.eq13:
-            return self.law(m), Fe, None
-        tau, e, _ = self.law.output(m, self.wc * (m.ld - r), z)
-        return tau, Fe, e
+        tau, s_dot = self.law.continuous(X[12:], self.measure(x, v, Fe))
+        return tau, Fe, s_dot
 
     def rhs(self, t, X, u=None, params=None) -> np.ndarray:
         """The closed loop's state derivative (continuous-time law)."""
-        x, v, z, r = self._split(X)
-        tau, Fe, e = self.control(X)
-        parts = [v[:3], rotation_vector_rate(x[3:6], v[3:6]),
-                 self.plant.tip_acceleration(x, v, tau, Fe)]
-        if self.eq13:
-            ld = self.kin.jacobian(x) @ v
-            parts += [e[self.iz], self.wc * (ld - r)]
-        return np.concatenate(parts)
+        x, v = X[:6], X[6:12]
+        tau, Fe, s_dot = self.control(X)
+        return np.concatenate([v[:3], rotation_vector_rate(x[3:6], v[3:6]),
+                               self.plant.tip_acceleration(x, v, tau, Fe), s_dot])
 
     def io_system(self) -> ct.NonlinearIOSystem:
         """The nonlinear closed loop as a python-control system (no inputs)."""
-        names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX] + [f"z_{AX[i]}" for i in self.iz]
-                 + ([f"r{k}" for k in range(1, 7)] if self.eq13 else []))
-        return ct.nlsys(self.rhs, None, inputs=0, outputs=names, states=names,
+        return ct.nlsys(self.rhs, None, inputs=0, outputs=self.state_names, states=self.state_names,
                         name=f"closed loop {self.case.name}")
+
+    def holding_forces(self, x) -> np.ndarray:
+        """The leg forces that hold the plant at rest at ``x`` against the environment."""
+        Fe = self.env.wrench(x, np.zeros(6))
+        return self.dyn.holding_forces(x) - np.linalg.solve(self.dyn.D(x), Fe)
 
     def equilibrium(self) -> np.ndarray:
         """The loop's equilibrium in contact.
 
-        Eq. 9, Eq. 10, and Eq. 13 with an axis without integral gain:
-        ``control.find_operating_point`` on :meth:`io_system` from the ideal steady state
-        of Eq. 4 (Levenberg-Marquardt for Eq. 13, whose Jacobian may be singular). Eq. 13 with an integral gain on every axis: the
-        impedance error does not depend on the integral, so the pose solves ``e(x) = 0``
-        alone; the plant's statics are then affine in ``Kx_hat`` and give it by least
-        squares; an axis without deflection (where ``Kx_hat_i`` moves nothing) gets the
-        value the other axes share, as in a run from rest where the legs share the error.
+        The guess is the ideal steady state of Eq. 4 against the environment's spring
+        (:meth:`ImpedanceModel.steady_pose`). A law whose equilibrium fixes the pose by
+        itself (:meth:`Law.equilibrium_error`, Eq. 13 with an integral gain on every
+        axis: ``e(x) = 0``) gets that pose by Newton's method and its state by
+        :meth:`Law.rest_state` (the plant's statics, affine in the integral). Otherwise
+        ``control.find_operating_point`` on :meth:`io_system` from the guess
+        (Levenberg-Marquardt for a law with states, whose Jacobian may be singular).
         """
-        imp, Fd = self.case.impedance, self.case.Fd
-        Ke = getattr(self.env, "Ke", 0.0)
+        v0 = np.zeros(6)
+        K, _ = self.env.linearize(self.env.xe, v0)
         X = np.zeros(self.nx)
-        X[:6] = self.env.xe - Fd / (imp.Kx + Ke)  # the ideal steady state of Eq. 4
-        if self.eq13 and len(self.iz) == 6:
+        X[:6] = self.case.impedance.steady_pose(self.env.xe, self.case.Fd, np.diag(K), self.env.xe)
+        has_states = self.nx > 12
+        if self.law.equilibrium_error(self.measure(X[:6], v0, self.env.wrench(X[:6], v0))) is not None:
             X[:6] = self._zero_error_pose(X[:6])
-            X[12:18] = self._integral_at(X[:6])
+            X[12:] = self._rest_state(X[:6])
         else:
-            if self.eq13 and len(self.iz):
-                X[12:12 + len(self.iz)] = self._integral_at(X[:6])[self.iz]
-            # Levenberg-Marquardt where some integrals may not feed back (singular Jacobian)
+            if has_states:
+                X[12:] = self._rest_state(X[:6])
             options = ({"root_method": "lm", "root_kwargs": {"options": {"xtol": 1e-15, "ftol": 1e-15}}}
-                       if self.eq13 else {"root_kwargs": {"options": {"xtol": 1e-14}}})
+                       if has_states else {"root_kwargs": {"options": {"xtol": 1e-14}}})
             op = ct.find_operating_point(self.io_system(), X, [], return_result=True, **options)
             X = np.asarray(op.states, float)
         residual = float(np.abs(self.rhs(0.0, X)).max())
@@ -224,159 +215,54 @@ class ClosedLoop:
         return X
 
     def _zero_error_pose(self, x_guess) -> np.ndarray:
-        """The pose at rest where Eq. 11's impedance error vanishes (Newton on ``e(x)``)."""
-        from scipy.optimize import root
+        """The pose at rest where the law's equilibrium error vanishes (Newton)."""
+        v0 = np.zeros(6)
 
         def error(x):
-            v0 = np.zeros(6)
-            m = self._measure(x, v0, self.env.wrench(x, v0))
-            return self.law.impedance_error(m, np.zeros(6))
+            return self.law.equilibrium_error(self.measure(x, v0, self.env.wrench(x, v0)))
 
         sol = root(error, x_guess, method="hybr", options={"xtol": 1e-14})
         return np.asarray(sol.x, float)
 
-    def _integral_at(self, x) -> np.ndarray:
-        """The integral that makes the plant rest at ``x`` (``e = 0`` there): ``tau`` is
-        affine in it; least squares with the same value on every axis first, then the
-        least change per axis, cutting axes without deflection (``rcond``)."""
-        law, v0 = self.law, np.zeros(6)
-        Fe = self.env.wrench(x, v0)
-        m = self._measure(x, v0, Fe)
-        need = self.dyn.holding_forces(x) - np.linalg.solve(self.dyn.D(x), Fe)  # tau with a = 0
-        base = law.output(m, np.zeros(6), np.zeros(6))[0]
-        A = np.column_stack([law.output(m, np.zeros(6), unit)[0] - base for unit in np.eye(6)])
-        common = np.linalg.lstsq(A @ np.ones((6, 1)), need - base, rcond=None)[0][0]
-        z = np.full(6, common)
-        return z + np.linalg.lstsq(A, need - base - A @ z, rcond=1e-8)[0]
+    def _rest_state(self, x) -> np.ndarray:
+        v0 = np.zeros(6)
+        return self.law.rest_state(self.measure(x, v0, self.env.wrench(x, v0)), self.holding_forces(x))
 
     # --- the linear loop ---------------------------------------------------------------
-    def _plant_ss(self, X, tau, Fe) -> ct.StateSpace:
+    def plant_ss(self, X, tau) -> ct.StateSpace:
+        """The plant with the environment, linearized at rest at ``X`` under ``tau``:
+        outputs :data:`~stewart_pin.laws.MEASUREMENT_SIGNALS`, inputs the leg forces."""
         x = X[:6]
         lin = self.dyn.linearize(x, tau=tau)
         Minv = np.linalg.inv(lin.Mbar)
-        Ke = np.diag(np.broadcast_to(getattr(self.env, "Ke", 0.0), (6,)))
-        Be = np.diag(np.broadcast_to(getattr(self.env, "Be", 0.0), (6,)))
-        if hasattr(self.env, "side"):  # unilateral surface: z only
-            Ke, Be = np.diag([0, 0, self.env.Ke, 0, 0, 0]), np.diag([0, 0, self.env.Be, 0, 0, 0])
+        Ke, Be = self.env.linearize(x, np.zeros(6))
         Z, I = np.zeros((6, 6)), np.eye(6)
         A = np.block([[Z, I], [-Minv @ (lin.Gbar + Ke), -Minv @ (lin.Cbar + Be)]])
         B = np.vstack([Z, Minv @ lin.Dbar])
         J = self.kin.jacobian(x)
         C = np.vstack([np.hstack([I, Z]), np.hstack([Z, I]), np.hstack([J, Z]), np.hstack([Z, J]),
                        np.hstack([-Ke, -Be])])
-        outputs = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX] + [f"l{k}" for k in range(1, 7)]
-                   + [f"ld{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AX])
-        return ct.ss(A, B, C, np.zeros((30, 6)), inputs=[f"tau{k}" for k in range(1, 7)],
-                     outputs=outputs, states=[f"x_{a}" for a in AX] + [f"v_{a}" for a in AX],
-                     name="plant")
+        return ct.ss(A, B, C, np.zeros((30, 6)), inputs=TAU_SIGNALS, outputs=MEASUREMENT_SIGNALS,
+                     states=[f"x_{a}" for a in AX] + [f"v_{a}" for a in AX], name="plant")
 
-    def _static_gain(self, X) -> np.ndarray:
-        """d tau / d(measurement) for Eq. 9 (x, x_dot, Fe) or Eq. 10 (l, ld, Fe): 6 x 30."""
-        D = np.zeros((6, 30))
-        if isinstance(self.law, Eq10LinearLaw) and not self.eq13:
-            g = self.law.gains
-            D[:, 18:24], D[:, 24:30], D[:, 12:18] = g.Kv, g.Kf - g.Dbar_inv, g.Kp
-            return D
+    def operating_point(self, X) -> OperatingPoint:
+        """The law's operating point at the equilibrium ``X``."""
         x, v = X[:6], X[6:12]
-        Fe = self.env.wrench(x, v)
-        h = FD_STEP
-        for k in range(6):
-            e = np.zeros(6)
-            e[k] = h
-            for col, (plus, minus) in ((k, ((perturb_pose(x, e), v, Fe), (perturb_pose(x, -e), v, Fe))),
-                                       (6 + k, ((x, v + e, Fe), (x, v - e, Fe))),
-                                       (24 + k, ((x, v, Fe + e * 1e3), (x, v, Fe - e * 1e3)))):
-                scale = 1e3 if col >= 24 else 1.0
-                tp = self.law(PoseMeasurement(0.0, np.zeros(6), np.zeros(6), plus[2], plus[0], plus[1]))
-                tm = self.law(PoseMeasurement(0.0, np.zeros(6), np.zeros(6), minus[2], minus[0], minus[1]))
-                D[:, col] = (tp - tm) / (2 * h * scale)
-        return D
-
-    def _eq13_terms(self, X):
-        """Gain-independent pieces of Eq. 13's linearization at the equilibrium ``X``:
-        ``Kp_hat*`` (Eq. 14 at ``Kx_hat*``) and ``TK = d tau / d Kx_hat = -Kf diag(J^-1 dl*)``."""
-        law, g = self.law, self.law.gains
-        x, v0 = X[:6], np.zeros(6)
-        dl = self.kin.leg_lengths(x) - law.l0
-        Fe = self.env.wrench(x, v0)
-        _, _, Kx_hat = law.output(LegMeasurement(0.0, law.l0 + dl, v0, Fe), np.zeros(6),
-                                  self._split(X)[2])
-        return stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat), -g.Kf @ np.diag(g.J_inv @ dl)
-
-    def feedback_integrals(self, KI: np.ndarray, GI: np.ndarray | None = None) -> np.ndarray:
-        """Axes whose integral feeds back at the equilibrium (``KI``: d tau / d z, 6 x 6).
-
-        ``Kx_hat_i`` multiplies the deflection ``(J^-1 dl*)_i``; on an axis without
-        deflection its integral moves nothing: in the linear loop it would be a pole at 0
-        that no other state sees (its value settles as the error decays). Such integrals
-        are held at their equilibrium value and left out of the linear loop.
-        """
-        iz = self.iz if GI is None else np.flatnonzero(GI != 0.0)
-        norms = np.linalg.norm(KI[:, iz], axis=0)
-        scale = norms.max() if len(norms) else 0.0
-        return iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else iz[:0]
-
-    def _controller_ss(self, X, tau, period: float | None, terms=None, gains=None) -> ct.StateSpace:
-        """The linear controller; for Eq. 13, ``terms`` (:meth:`_eq13_terms`) and ``gains``
-        ``(Gp, GI)`` may be given to sweep the gains about one equilibrium."""
-        meas = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX] + [f"l{k}" for k in range(1, 7)]
-                + [f"ld{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AX])
-        outs = [f"tau{k}" for k in range(1, 7)]
-        dt = 0 if period is None else period
-        if not self.eq13:
-            return ct.ss([], [], [], self._static_gain(X), inputs=meas, outputs=outs, dt=dt,
-                         name="controller")
-        law, g = self.law, self.law.gains
-        Kp_hat, TK = self._eq13_terms(X) if terms is None else terms
-        Gp, GI = (law.vs.Gp, law.vs.GI) if gains is None else gains
-        Kx0 = self.case.impedance.Kx
-        KG, KI = TK @ np.diag(Kx0 * Gp), TK @ np.diag(Kx0 * GI)
-        iz = self.feedback_integrals(KI, GI)
-        KI = KI[:, iz]
-        nz = len(iz)
-        Sl, Sld, SF = np.zeros((6, 30)), np.zeros((6, 30)), np.zeros((6, 30))
-        Sl[:, 12:18], Sld[:, 18:24], SF[:, 24:30] = np.eye(6), np.eye(6), np.eye(6)
-        E_y = law.Bl @ Sld + law.Kl @ Sl - law.JinvT @ SF  # de/dy without the ldd term
-        T_y = Kp_hat @ Sl + g.Kv @ Sld + (g.Kf - g.Dbar_inv) @ SF  # dtau/dy at fixed Kx_hat
-        Pz = np.eye(6)[iz]  # picks the integrated axes that feed back
-        if period is None:  # continuous: ldd = wc (ld - r), z_dot = e, r_dot = wc (ld - r)
-            wc = self.wc
-            E_r = -wc * law.Ml
-            E_y = E_y + wc * law.Ml @ Sld
-            A = np.block([[np.zeros((nz, nz)), Pz @ E_r], [np.zeros((6, nz)), -wc * np.eye(6)]])
-            B = np.vstack([Pz @ E_y, wc * Sld])
-            C = np.hstack([KI, KG @ E_r])
-            D = T_y + KG @ E_y
-            names = [f"z_{AX[i]}" for i in iz] + [f"r{k}" for k in range(1, 7)]
-            return ct.ss(A, B, C, D, inputs=meas, outputs=outs, states=names, name="controller")
-        # discrete, as the simulator runs it: states [z_{k-1}, ld_{k-1}, ldd_{k-1}]
-        b0, b1, a1 = law._b[0], law._b[1], law._a[1]
-        T = period
-        # ldd_k = b0 ld_k + b1 ld_{k-1} - a1 ldd_{k-1}
-        L_y, L_p, L_q = b0 * Sld, b1 * np.eye(6), -a1 * np.eye(6)
-        e_y, e_p, e_q = E_y + law.Ml @ L_y, law.Ml @ L_p, law.Ml @ L_q
-        # z_k = z_{k-1} + T e_k (integrated axes); tau_k = T_y y + KG e_k + KI z_k
-        A = np.block([[np.eye(nz), T * Pz @ e_p, T * Pz @ e_q],
-                      [np.zeros((6, nz)), np.zeros((6, 6)), np.zeros((6, 6))],
-                      [np.zeros((6, nz)), L_p, L_q]])
-        B = np.vstack([T * Pz @ e_y, Sld, L_y])
-        C = np.hstack([KI, KG @ e_p + T * KI @ Pz @ e_p, KG @ e_q + T * KI @ Pz @ e_q])
-        D = T_y + KG @ e_y + T * KI @ Pz @ e_y
-        names = ([f"z_{AX[i]}" for i in iz] + [f"ldp{k}" for k in range(1, 7)]
-                 + [f"lddp{k}" for k in range(1, 7)])
-        return ct.ss(A, B, C, D, inputs=meas, outputs=outs, states=names, dt=T, name="controller")
+        m = self.measure(x, v, self.env.wrench(x, v))
+        return OperatingPoint(m, self.law.sampled_state(X[12:], m))
 
     def linearize(self, X: np.ndarray | None = None) -> LinearLoop:
         """The linear closed loop about the equilibrium (found if ``X`` is not given)."""
         X = self.equilibrium() if X is None else X
-        tau, Fe, _ = self.control(X)
-        plant = self._plant_ss(X, tau, Fe)
-        period = None if self.case.control_rate is None else self.case.dt * samples_per_period(self.case)
+        tau, _, _ = self.control(X)
+        plant = self.plant_ss(X, tau)
+        op = self.operating_point(X)
+        period = sampled_period(self.case)
         loops = []
         for T in (None, period) if period is not None else (None,):
             p = plant if T is None else ct.sample_system(plant, T, method="zoh", name="plant")
-            c = self._controller_ss(X, tau, T)
-            loops.append(ct.interconnect([p, c], inplist=[], outlist=list(p.output_labels),
+            loops.append(ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
+                                         outlist=list(p.output_labels),
                                          name=f"{self.case.name} closed loop"))
         return LinearLoop(self.case, X, tau, loops[0], loops[1] if len(loops) > 1 else None, period)
 
@@ -386,8 +272,9 @@ def linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
     return ClosedLoop(case, sm).linearize().verdict()
 
 
-def _sampled_period(case: Case) -> float | None:
-    return None if case.control_rate is None else case.dt * samples_per_period(case)
+def sampled_period(case: Case) -> float | None:
+    """The control period of a sampled case, ``None`` in continuous mode."""
+    return None if case.control_rate is None else case.period
 
 
 class GainSweep:
@@ -395,33 +282,33 @@ class GainSweep:
 
     With an integral gain on every axis the equilibrium does not depend on the gains (the
     impedance error is zero there and ``Kx_hat*`` solves the statics), so the plant's
-    linearization (continuous and sampled) and the gain-independent pieces of the law are
-    computed once; each gain pair then costs two ``control.feedback`` closures and their
-    poles. ``ClosedLoop.linearize`` (``control.interconnect``) gives the same poles.
+    linearization (continuous and sampled) and the operating point are computed once; each
+    gain pair then costs the law's linear form with those gains
+    (:meth:`Eq13VaryingStiffnessLaw.with_gains`), two ``control.feedback`` closures and
+    their poles. ``ClosedLoop.linearize`` (``control.interconnect``) gives the same poles.
     """
 
     def __init__(self, loop: ClosedLoop):
-        if not loop.eq13 or np.any(loop.law.vs.GI == 0.0):
+        law = loop.law
+        if not isinstance(law, Eq13VaryingStiffnessLaw) or len(law.integrated_axes) < 6:
             raise StewartPinError(f"case {loop.case.name}: a gain sweep needs Eq. 13 with an "
                                   "integral gain on every axis")
-        self.loop = loop
-        self.X = loop.equilibrium()
-        self.tau, Fe, _ = loop.control(self.X)
-        self.plant = loop._plant_ss(self.X, self.tau, Fe)
-        self.period = _sampled_period(loop.case)
+        self.loop, self.law = loop, law
+        X = loop.equilibrium()
+        self.tau, _, _ = loop.control(X)
+        self.op = loop.operating_point(X)
+        self.plant = loop.plant_ss(X, self.tau)
+        self.period = sampled_period(loop.case)
         self.plant_d = (ct.sample_system(self.plant, self.period, method="zoh")
                         if self.period is not None else None)
-        self.terms = loop._eq13_terms(self.X)
 
     def verdicts(self, Gp, GI) -> tuple[StabilityVerdict, StabilityVerdict | None]:
         """Continuous verdict and, if sampled, the discrete one, for gains ``Gp``, ``GI``."""
-        gains = (np.broadcast_to(np.asarray(Gp, float), (6,)), np.broadcast_to(np.asarray(GI, float), (6,)))
-        cont = verdict(ct.feedback(self.plant, self.loop._controller_ss(
-            self.X, self.tau, None, self.terms, gains), sign=1))
+        law = self.law.with_gains(Gp, GI)
+        cont = verdict(ct.feedback(self.plant, law.linearize(self.op, None), sign=1))
         if self.plant_d is None:
             return cont, None
-        disc = verdict(ct.feedback(self.plant_d, self.loop._controller_ss(
-            self.X, self.tau, self.period, self.terms, gains), sign=1))
+        disc = verdict(ct.feedback(self.plant_d, law.linearize(self.op, self.period), sign=1))
         return cont, disc
 
 

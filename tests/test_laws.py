@@ -131,7 +131,7 @@ def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):
     l0 = dyn.kin.leg_lengths(dyn.kin.x0)
     for law in (Eq10LinearLaw(lin, IMP, UP, l0), Eq13VaryingStiffnessLaw(lin, IMP, UP, l0, GAINS_UP, 1e-3)):
         assert law.needs_pose is False
-        assert np.all(np.isfinite(law(m)))  # runs on leg signals alone
+        assert np.all(np.isfinite(law.step(law.initial_state(), m)[1]))  # runs on leg signals alone
     # in closed loop, the linear laws are handed nothing but LegMeasurement
     seen = []
     original = Sensors.measure

@@ -14,7 +14,6 @@ from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.metrics import (
     METRIC_COLUMNS,
     case_metrics,
-    impedance_model_response,
     metrics_table,
 )
 from stewart_pin.plots import fig3_motion, fig4_force, fig5_leg_force, fig6_stiffness
@@ -59,9 +58,9 @@ def closed_form(t, Mx, Bx, Kx, Ke, Be, Fd_z):
 # ---------------------------------------------------------------- impedance model
 
 
-def test_impedance_model_response_matches_closed_form():
+def test_impedance_model_response_z_matches_closed_form():
     t = np.linspace(0.0, 1.0, 1001)
-    p = impedance_model_response(IMP, ENV, FD, t)
+    p = IMP.response_z(ENV.Ke, ENV.Be, FD, t)
     assert list(p.columns) == ["t", "dz", "Fe_z"]
     dz, fe = closed_form(t, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
     np.testing.assert_allclose(p["dz"], dz, rtol=0, atol=1e-9)
@@ -69,24 +68,24 @@ def test_impedance_model_response_matches_closed_form():
     assert p["Fe_z"].iloc[0] == pytest.approx(0.0, abs=1e-12)
 
 
-def test_impedance_model_response_final_value_and_other_inputs():
+def test_impedance_model_response_z_final_value_and_other_inputs():
     t = np.linspace(0.0, 3.0, 3001)
-    p = impedance_model_response(IMP, ENV, FD, t)
+    p = IMP.response_z(ENV.Ke, ENV.Be, FD, t)
     expected = 1e5 / (5000.0 + 1e5) * -500.0  # Ke / (Kx + Ke) Fd_z
     assert abs(expected) == pytest.approx(476.19, abs=0.005)
     assert p["Fe_z"].iloc[-1] == pytest.approx(expected, abs=1e-3)
     assert p["dz"].iloc[-1] == pytest.approx(500.0 / 105000.0, rel=1e-6)
     # a scalar Fd_z, a unilateral surface and a time vector not starting at 0
     t2 = np.linspace(0.25, 0.75, 51)
-    p2 = impedance_model_response(IMP, UnilateralSurface.make(), -500.0, t2)
+    p2 = IMP.response_z(UnilateralSurface.make().Ke, UnilateralSurface.make().Be, -500.0, t2)
     _, fe2 = closed_form(t2, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
     np.testing.assert_allclose(p2["Fe_z"], fe2, atol=1e-5)
     # unequal steps
     t3 = np.array([0.0, 0.01, 0.013, 0.05, 0.2, 0.21, 0.6])
     _, fe3 = closed_form(t3, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
-    np.testing.assert_allclose(impedance_model_response(IMP, ENV, FD, t3)["Fe_z"], fe3, atol=1e-5)
+    np.testing.assert_allclose(IMP.response_z(ENV.Ke, ENV.Be, FD, t3)["Fe_z"], fe3, atol=1e-5)
     with pytest.raises(ValueError):
-        impedance_model_response(IMP, ENV, FD, [0.2, 0.1])
+        IMP.response_z(ENV.Ke, ENV.Be, FD, [0.2, 0.1])
 
 
 # ---------------------------------------------------------------- metrics
@@ -368,7 +367,7 @@ def check_png(path):
 
 def test_plots_write_pngs(tmp_path):
     rs = synthetic_cases()
-    pred = impedance_model_response(IMP, ENV, FD, rs[0].data["t"])
+    pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data["t"])
     out = [fig3_motion(rs, tmp_path / "fig3.png"),
            fig4_force(rs, pred, -500.0, tmp_path / "fig4.png"),
            fig5_leg_force(rs[3], tmp_path / "fig5.png", leg=1, holding=140.0, reference=rs[0]),

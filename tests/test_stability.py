@@ -89,11 +89,13 @@ def _start_along_slowest_mode(loop, lin, eps):
     y0[:6] = perturb_pose(X[:6], eps * v[:6])
     y0[6:12] += eps * v[6:12]
     z = np.zeros(6)
-    z[loop.iz] = X[12:12 + len(loop.iz)]
+    iz = loop.law.integrated_axes
+    z[iz] = X[12:12 + len(iz)]
     for k, label in enumerate(lin.discrete.state_labels):
         if "_z_" in label:
             z[AXES.index(label.split("_z_")[1])] += eps * v[k]
-    return y0, z, np.log(w[j]) / lin.period
+    start = dataclasses.replace(loop.law.initial_state(), integral=z)
+    return y0, start, np.log(w[j]) / lin.period
 
 
 def _deviation(result, X):
@@ -109,7 +111,7 @@ def test_stable_case_decays_at_the_slowest_pole_rate(sm, paper):
     assert v.stable and v.model == "discrete"
     y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-4)
     assert slowest.real == pytest.approx(v.max_real_pole)
-    r = run_case(dataclasses.replace(case, duration=1.0), sm, y0=y0, integral0=z0)
+    r = run_case(dataclasses.replace(case, duration=1.0), sm, y0=y0, state0=z0)
     t, dev = _deviation(r, lin.equilibrium)
     assert r.status == "ok" and dev[-1] < 1e-2 * dev[0]  # the simulation settles too
     peaks, _ = find_peaks(dev)  # the slowest mode is oscillatory: fit its envelope
@@ -128,7 +130,7 @@ def test_unstable_case_grows_at_the_slowest_pole_rate(sm, paper):
     assert not v.stable and v.max_real_pole > 5.0
     assert linear_verdict(case, sm).stable is False
     y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-7)
-    r = run_case(dataclasses.replace(case, duration=0.5), sm, y0=y0, integral0=z0)
+    r = run_case(dataclasses.replace(case, duration=0.5), sm, y0=y0, state0=z0)
     t, dev = _deviation(r, lin.equilibrium)
     assert dev.max() > 100 * dev[0]  # the simulation leaves the equilibrium
     window = (t >= 0.1) & (t <= 0.35)  # exponential phase, deviation still small
