@@ -338,6 +338,23 @@ def normalized_rms_to_reference(result, reference) -> float:
     return rms_force_difference(result.data, reference.data) / fd if fd > 0 else float("nan")
 
 
+def claim_f_points(results: Mapping) -> list[dict]:
+    """Claim (f)'s figures per force of :data:`F_FORCES` present in ``results``: ``Fd_abs``,
+    ``variant`` (``"scaled"``, ``"fixed"``), ``rms_pct`` (the normalized RMS difference to
+    ``reference_F`` in %, NaN where the Eq. 13 run did not end ok) and ``status``."""
+    points = []
+    for F in F_FORCES:
+        ref = results.get(f"reference_{F}")
+        for variant in ("scaled", "fixed"):
+            run = results.get(f"eq13_{F}_{variant}")
+            if ref is None or run is None:
+                continue
+            value = 100 * normalized_rms_to_reference(run, ref) if run.status == "ok" else float("nan")
+            points.append({"Fd_abs": float(F), "variant": variant, "rms_pct": value,
+                           "status": run.status})
+    return points
+
+
 def _claim_f(c, results: Mapping, groups: Mapping[str, str], Fd) -> Claim:
     crit = ("From the claim_f group (Fd_z = -250 N and -1000 N): for each force, the RMS Fe_z "
             "difference to that force's reference over |Fd|, for eq13 with Gp scaled as "

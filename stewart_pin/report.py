@@ -3,9 +3,10 @@
 :func:`write_study_report` is the last step of the data flow (results -> metrics ->
 tables and plots). Into the output folder it writes ``timeseries.csv``, ``metrics.csv``,
 ``fig3_motion.png`` (tip z of every main case), ``fig4_force.png`` (Fe_z of every main case,
-Fd and the impedance-model prediction), ``fig5_leg_force.png`` (leg 1 under Eq. 13),
-``fig6_stiffness.png`` (the varying stiffness of Eq. 13), ``claims.md`` and ``study.json``,
-every file atomically. Figures 5 and 6 need an Eq. 13 case in the main group; without one
+Fd, the steady force of Eq. 4 and the impedance-model response), ``fig5_leg_force.png``
+(the six legs under Eq. 13), ``fig6_stiffness.png`` (the varying stiffness of Eq. 13),
+``fig_claim_f.png`` (when the study has the claim (f) cases), ``claims.md`` and
+``study.json``, every file atomically. Figures 5 and 6 need an Eq. 13 case in the main group; without one
 they are not drawn (the summary says so).
 """
 
@@ -18,6 +19,7 @@ import numpy as np
 from . import claims as claims_mod
 from . import plots
 from .export import timeseries_table, write_csv, write_json, write_text
+from .plots import save_figure
 from .metrics import impedance_model_prediction, metrics_table
 from .model import default_urdf_path
 
@@ -48,16 +50,20 @@ def write_study_report(study, results, out: str | Path) -> str:
     Fd_z = float(lead.case.Fd[2])
     t = np.asarray(lead.data["t"].values if len(lead.data) else [0.0])
     prediction = impedance_model_prediction(lead.case, t)
-    plots.fig3_motion(main, out / "fig3_motion.png")
-    plots.fig4_force(main, prediction, Fd_z, out / "fig4_force.png")
+    save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
+    save_figure(plots.fig4_force(main, prediction, Fd_z, plots.steady_contact_force(lead.case)),
+                out / "fig4_force.png")
     notes = []
     eq13 = next((r for r in main if r.case.law == "eq13"), None)
     if eq13 is not None and len(eq13.data):
-        plots.fig5_leg_force(eq13, out / "fig5_leg_force.png", leg=1,
-                             reference=by_name.get(reference))
-        plots.fig6_stiffness(eq13, out / "fig6_stiffness.png")
+        save_figure(plots.fig5_leg_force(eq13, reference=by_name.get(reference)),
+                    out / "fig5_leg_force.png")
+        save_figure(plots.fig6_stiffness(eq13), out / "fig6_stiffness.png")
     else:
         notes.append("no Eq. 13 case in the main group: fig5 and fig6 not drawn")
+    points = claims_mod.claim_f_points(by_name)
+    if points:
+        save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
 
     if Fd_z != 0.0:
         found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)

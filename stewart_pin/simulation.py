@@ -46,7 +46,18 @@ from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
 from .sensing import SensorNoise, Sensors
 
-LAWS = ("eq9", "eq10", "eq13")
+LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
+"""The laws a case may name, and how tables and figures label them."""
+LAWS = tuple(LAW_LABELS)
+STATUSES = {
+    "ok": "the run reached its duration",
+    "diverged": "the state or the leg forces are no longer finite",
+    "out_of_reach": "a leg left its stroke or a universal joint its limits",
+    "closure_drift": "the closure residual exceeded the plant's bound",
+    "singular": "the leg Jacobian became near-singular",
+    "controller_failed": "the law raised an error",
+}
+"""How a run ends (``CaseResult.status``), with what each status means."""
 SINGULAR_CONDITION = 1e6
 """A leg Jacobian with a larger condition number stops the run as singular."""
 

@@ -16,7 +16,15 @@ from stewart_pin.metrics import (
     case_metrics,
     metrics_table,
 )
-from stewart_pin.plots import fig3_motion, fig4_force, fig5_leg_force, fig6_stiffness
+from stewart_pin.plots import (
+    fig3_motion,
+    fig4_force,
+    fig5_leg_force,
+    fig6_stiffness,
+    fig_claim_f,
+    save_figure,
+    steady_contact_force,
+)
 from stewart_pin.simulation import COLUMNS, Case, CaseResult
 
 IMP = ImpedanceModel.make()
@@ -368,13 +376,73 @@ def check_png(path):
 def test_plots_write_pngs(tmp_path):
     rs = synthetic_cases()
     pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data["t"])
-    out = [fig3_motion(rs, tmp_path / "fig3.png"),
-           fig4_force(rs, pred, -500.0, tmp_path / "fig4.png"),
-           fig5_leg_force(rs[3], tmp_path / "fig5.png", leg=1, holding=140.0, reference=rs[0]),
-           fig6_stiffness(rs[3], tmp_path / "sub" / "fig6.png"),
-           fig6_stiffness(rs[0], tmp_path / "fig6_linear.png")]
-    assert [p.name for p in out] == ["fig3.png", "fig4.png", "fig5.png", "fig6.png", "fig6_linear.png"]
+    figs = [fig3_motion(rs), fig4_force(rs, pred, -500.0, -476.19), fig5_leg_force(rs[3], holding=140.0,
+            reference=rs[0]), fig6_stiffness(rs[3]), fig6_stiffness(rs[0]),
+            fig_claim_f([{"Fd_abs": 250.0, "variant": "scaled", "rms_pct": 3.0},
+                         {"Fd_abs": 250.0, "variant": "fixed", "rms_pct": float("nan")}])]
+    names = ["fig3.png", "fig4.png", "fig5.png", "fig6.png", "sub/fig6_linear.png", "figf.png"]
+    out = [save_figure(f, tmp_path / n) for f, n in zip(figs, names)]
     for p in out:
         check_png(p)
+    assert not list(tmp_path.rglob("*.tmp"))  # saved atomically, no temporary left
     with pytest.raises(ValueError):
-        fig5_leg_force(rs[3], tmp_path / "bad.png", leg=7)
+        fig5_leg_force(rs[3], legs=[7])
+
+
+def _legend(ax) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_coinciding_curves_are_told_apart_and_drawn_into_a_given_axes():
+    from matplotlib.figure import Figure
+
+    rs = synthetic_cases()
+    twin = make_result("twin", "eq10", "table1", t=rs[1].data["t"], Fe_z=rs[1].data["Fe_z"],
+                       z=rs[1].data["z"])
+    fig = Figure()
+    ax = fig.add_subplot()
+    assert fig4_force([rs[1], twin, rs[2]], None, -500.0, ax=ax) is fig
+    labels = _legend(ax)
+    assert any("twin" in t and "coincides with eq9" in t for t in labels)
+    assert not any("eq10 (" in t and "coincides" in t for t in labels)  # rs[2] differs
+    styles = {(ln.get_linestyle(), ln.get_marker()) for ln in ax.get_lines()[:3]}
+    assert len(styles) == 3  # each case its own line style or marker
+
+
+def test_fig4_draws_the_steady_force_of_eq4_and_fig5_all_six_legs():
+    rs = synthetic_cases()
+    case = rs[0].case
+    expected = 1e5 / (5000.0 + 1e5) * -500.0  # Ke (Kx + Ke)^-1 Fd_z, by hand
+    assert steady_contact_force(case) == pytest.approx(expected, rel=1e-12)
+    ax = fig4_force(rs, None, -500.0, steady_contact_force(case)).axes[0]
+    assert any(np.allclose(ln.get_ydata(), expected) for ln in ax.get_lines())
+    legs = make_result("six", "eq13", "table1", **{f"tau{k}": np.full(1001, 100.0 + k) for k in range(1, 7)})
+    ax5 = fig5_leg_force(legs).axes[0]
+    assert sum(t.startswith("leg ") for t in _legend(ax5)) == 6
+    assert ax5.get_ylim()[0] == 0.0  # leg forces positive: the axis starts at 0
+
+
+def test_fig6_has_two_linear_panels_and_marks_the_sign_change():
+    t = np.linspace(0.0, 1.0, 1001)
+    kz = 5000.0 - 1e5 * np.exp(-t / 0.1)  # negative, then positive from t = 0.1 ln(20)
+    fig = fig6_stiffness(make_result("eq13", "eq13", "table1", t=t, Kx_z=kz))
+    top, zoom = fig.axes[:2]
+    assert top.get_yscale() == "linear" and zoom.get_yscale() == "linear"
+    marks = [ln.get_xdata()[0] for ln in top.get_lines() if ln.get_linestyle() == ":"]
+    assert len(marks) == 1 and marks[0] == pytest.approx(0.1 * np.log(20.0), abs=1e-4)
+    assert top.get_ylim()[0] <= kz.min()  # the whole negative excursion is on the top panel
+
+
+def test_importing_the_library_leaves_the_users_backend_alone():
+    """A notebook's backend (here ``svg``, set as a user would) survives importing the
+    library; forcing Agg at import used to break inline plots."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import matplotlib, stewart_pin, stewart_pin.plots, stewart_pin.report; "
+            "import matplotlib.pyplot as plt; b = matplotlib.get_backend(); "
+            "assert b == 'svg', b")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "MPLBACKEND": "svg"})
+    assert proc.returncode == 0, proc.stderr
