@@ -7,7 +7,8 @@ group, write ``cli/NAME.py`` and add ``"NAME"`` to :data:`COMMAND_MODULES`.
 
 Errors. Bad input (any :class:`~stewart_pin.errors.StewartPinError`, or an ``OSError`` on
 a file) is reported as one line ``stewart-pin: error: <message>`` on stderr with exit
-code 1; argparse usage errors exit with code 2; no traceback is shown for bad input.
+code 1; argparse usage errors exit with code 2; no traceback is shown for bad input. A
+study that ran to its end but some of whose cases failed exits with code 3; Ctrl-C, 130.
 
 Subcommand modules import their heavy dependencies (Pinocchio, Matplotlib) inside their
 handlers, so ``--help`` and ``--version`` stay fast.
@@ -28,6 +29,8 @@ COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stabilit
 EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_USAGE = 2
+EXIT_CASES_FAILED = 3
+"""The run finished and wrote its outputs, but a case (not marked ``may_fail``) failed."""
 EXIT_INTERRUPTED = 130
 
 

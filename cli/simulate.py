@@ -3,16 +3,19 @@
 Both run every case of a study file (:mod:`stewart_pin.studies`) and write into the output
 folder: ``timeseries.csv`` (all cases, a ``case`` column), ``metrics.csv`` (one row per
 case), ``fig3_motion.png``, ``fig4_force.png``, ``fig5_leg_force.png``,
-``fig6_stiffness.png``, ``claims.md`` and ``study.json`` (every setting the run used,
-defaults included). ``--out`` defaults to ``./stewart-pin-out/STUDY_NAME``. Interrupted
-(Ctrl-C), a run writes the outputs of the cases it finished before it stops.
+``fig6_stiffness.png``, ``fig_claim_f.png``, ``claims.md`` and ``study.json`` (every
+setting the run used, defaults included, the model, the versions). ``--out`` defaults to
+``./stewart-pin-out/STUDY_NAME``. The folder is checked before the first case and written
+whole at the end (:class:`~stewart_pin.export.OutputFolder`). Interrupted (Ctrl-C), a run
+writes the outputs of the cases it finished, marked as interrupted, before it stops.
+Exit codes: 0 every case ended ok; 1 bad input; 2 usage; 3 the run finished but a case
+(not marked ``may_fail`` in the study) did not end ok; 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 from .progress import DEFAULT_OUT, Progress
@@ -43,47 +46,60 @@ def _common(p: argparse.ArgumentParser) -> None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study
 
-    return run_study(load_study(args.study), args.out, args.quiet)
+    return run_and_report(load_study(args.study), args.out, args.quiet)
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study, study_path
 
-    return run_study(load_study(study_path("paper_press_down" if args.press_down else "paper")),
-                     args.out, args.quiet)
+    return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper")),
+                          args.out, args.quiet)
 
 
-def run_study(study, out: Path | None, quiet: bool) -> int:
-    """Run all cases of ``study``, write the outputs, print a summary; return 0."""
+def run_and_report(study, out: Path | None, quiet: bool) -> int:
+    """Check the output folder, run every case, write the outputs whole, print a summary.
+
+    Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
+    when the run finished but a case not marked ``may_fail`` did not.
+    """
+    from stewart_pin.export import OutputFolder, safe_name
     from stewart_pin.model import load_model
     from stewart_pin.report import write_study_report
-    from stewart_pin.simulation import run_case, samples_per_period
+    from stewart_pin.run import StudyInterrupted, run_study, total_samples
 
-    out = out if out is not None else DEFAULT_OUT / study.name
-    started = time.perf_counter()
-    sm = load_model()
-    total = sum(int(round(c.duration / (c.dt * samples_per_period(c)))) for c in study.cases)
+    from .main import EXIT_CASES_FAILED
+
+    out = out if out is not None else DEFAULT_OUT / safe_name(study.name, "study name")
+    folder = OutputFolder(out)  # checked before the first case: a bad path costs nothing
     progress = Progress(quiet)
-    progress.stage("simulate", total, "sample")
-    results = []
+    progress.stage("simulate", total_samples(study.cases), "sample")
+
+    def finished(result) -> None:
+        if not quiet and not progress.tty:
+            print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
+                  file=sys.stderr)
+
     try:
-        for case in study.cases:
-            progress.describe(case.name)
-            result = run_case(case, sm, progress=progress.update)
-            results.append(result)
-            if not quiet and not progress.tty:
-                print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
-                      file=sys.stderr)
-    except KeyboardInterrupt:  # keep what finished: the report of the cases done
+        run = run_study(study, load_model(), progress=progress.update, on_case=finished)
+    except StudyInterrupted as stop:  # keep what finished, marked as interrupted
         progress.close()
-        if results:
-            write_study_report(study, results, out)
-            print(f"stewart-pin: interrupted; the {len(results)} finished cases are written to "
-                  f"{out}/", file=sys.stderr)
+        write_study_report(stop.run, folder.path)
+        folder.commit()
+        print(f"stewart-pin: interrupted; the {len(stop.run.results)} finished cases are "
+              f"written to {out}/ (marked interrupted in study.json and claims.md)", file=sys.stderr)
+        raise
+    except BaseException:
+        folder.discard()
         raise
     finally:
         progress.close()
-    summary = write_study_report(study, results, out)
+    summary = write_study_report(run, folder.path)
+    folder.commit()
     print(summary)
-    print(f"\n{len(results)} cases in {time.perf_counter() - started:.1f} s; outputs in {out}/")
+    failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]
+    print(f"\n{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
+    if failed:
+        print(f"stewart-pin: {len(failed)} case(s) did not end ok: {', '.join(failed)}",
+              file=sys.stderr)
+        return EXIT_CASES_FAILED
     return 0

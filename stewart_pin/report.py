@@ -12,19 +12,22 @@ they are not drawn (the summary says so).
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
 
 from . import claims as claims_mod
 from . import plots
-from .export import timeseries_table, write_csv, write_json, write_text
+from .export import write_csv, write_json, write_text
+from .metrics import impedance_model_prediction
 from .plots import save_figure
-from .metrics import impedance_model_prediction, metrics_table
-from .model import default_urdf_path
+from .run import StudyRun, relative_path
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
                    "settling_time_s", "ss_impedance_error", "rms_force_diff_to_reference_N"]
+INTERRUPTED_NOTE = ("**This run was interrupted**: only the cases listed in metrics.csv "
+                    "finished; the claims below are judged on those alone.")
 
 
 def _main_cases(study, results):
@@ -32,27 +35,37 @@ def _main_cases(study, results):
     return main or list(results)
 
 
-def write_study_report(study, results, out: str | Path) -> str:
-    """Write every output of ``study``'s ``results`` into ``out``; return a summary table."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    by_name = {r.case.name: r for r in results}
-    reference = study.reference if study.reference in by_name else None
-    metrics = metrics_table(results, reference)
-    metrics.insert(3, "group", [study.groups.get(n, "main") for n in metrics["case"]])
-    write_csv(out / "timeseries.csv", timeseries_table(results))
-    write_csv(out / "metrics.csv", metrics)
-    write_json(out / "study.json", {"study": study.resolved, "source": str(study.path),
-                                    "model": str(default_urdf_path())})
+def _sha256(path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except (OSError, TypeError):
+        return None
 
-    main = _main_cases(study, results)
+
+def provenance(run: StudyRun) -> dict:
+    """``study.json``: every setting, the model really used, versions, how the run ended."""
+    study, sm = run.study, run.model
+    return {"study": study.resolved, "source": relative_path(study.path),
+            "model": {"urdf": relative_path(sm.urdf_path), "urdf_sha256": _sha256(sm.urdf_path),
+                      "sidecar": relative_path(sm.sidecar_path),
+                      "sidecar_sha256": _sha256(sm.sidecar_path)},
+            "versions": run.versions, "interrupted": run.interrupted,
+            "cases_finished": [r.case.name for r in run.results],
+            "cases_planned": [c.name for c in study.cases],
+            "wall_time_s": round(run.wall_time_s, 3)}
+
+
+def write_figures(run: StudyRun, out: Path) -> list[str]:
+    """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
+    study, by_name = run.study, {r.case.name: r for r in run.results}
+    reference = study.reference if study.reference in by_name else None
+    main = _main_cases(study, run.results)
     lead = by_name.get(reference, main[0])
-    Fd_z = float(lead.case.Fd[2])
     t = np.asarray(lead.data["t"].values if len(lead.data) else [0.0])
     prediction = impedance_model_prediction(lead.case, t)
     save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
-    save_figure(plots.fig4_force(main, prediction, Fd_z, plots.steady_contact_force(lead.case)),
-                out / "fig4_force.png")
+    save_figure(plots.fig4_force(main, prediction, float(lead.case.Fd[2]),
+                                 plots.steady_contact_force(lead.case)), out / "fig4_force.png")
     notes = []
     eq13 = next((r for r in main if r.case.law == "eq13"), None)
     if eq13 is not None and len(eq13.data):
@@ -64,11 +77,34 @@ def write_study_report(study, results, out: str | Path) -> str:
     points = claims_mod.claim_f_points(by_name)
     if points:
         save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
+    return notes
 
+
+def write_study_report(run: StudyRun, out: str | Path) -> str:
+    """Write every output of a study run into the folder ``out``; return a summary text.
+
+    ``out`` is written as it is (the command line gives the hidden folder of an
+    :class:`~stewart_pin.export.OutputFolder`, swapped in whole afterwards).
+    """
+    out = Path(out)
+    if not run.results:
+        write_json(out / "study.json", provenance(run))
+        return "no case finished"
+    study, by_name = run.study, {r.case.name: r for r in run.results}
+    metrics = run.metrics
+    write_csv(out / "timeseries.csv", run.timeseries)
+    write_csv(out / "metrics.csv", metrics)
+    write_json(out / "study.json", provenance(run))
+    notes = write_figures(run, out)
+    lead = by_name.get(study.reference, _main_cases(study, run.results)[0])
+    Fd_z = float(lead.case.Fd[2])
     if Fd_z != 0.0:
         found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)
-        write_text(out / "claims.md", claims_mod.claims_markdown(
-            found, f"Claims of the paper, measured: study {study.name}"))
+        text = claims_mod.claims_markdown(found, f"Claims of the paper, measured: study {study.name}")
+        if run.interrupted:
+            head, rest = text.split("\n", 1)
+            text = f"{head}\n\n{INTERRUPTED_NOTE}\n{rest}"
+        write_text(out / "claims.md", text)
         verdicts = "  ".join(f"({c.label}) {c.verdict}" for c in found)
     else:
         verdicts = "Fd_z = 0: claims not evaluated"

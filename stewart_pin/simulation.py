@@ -70,7 +70,11 @@ COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" fo
 
 @dataclass(frozen=True)
 class Case:
-    """One closed-loop run. ``params=None`` means the controller knows the exact model."""
+    """One closed-loop run. ``params=None`` means the controller knows the exact model.
+
+    ``group`` names the set of cases it belongs to in its study (``"main"``: the paper's
+    figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
+    reported, but does not make the command's exit code 3)."""
 
     name: str
     law: str
@@ -86,6 +90,8 @@ class Case:
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 0
     x_start: np.ndarray | None = None
+    group: str = "main"
+    may_fail: bool = False
 
     @property
     def period(self) -> float:

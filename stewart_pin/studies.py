@@ -102,6 +102,9 @@ messages)
     ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
     ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
                 other groups are extra experiments).
+    ``may_fail`` bool; default ``false``: the case is expected to leave the valid region
+                (its failure is reported in the tables, but the command's exit code stays
+                0 instead of 3).
     Overrides of the file-level values, for this case only: ``Fd`` (6-vector),
     ``duration``, ``control_rate`` (as in ``[study]``), and, for ``eq13`` cases only,
     ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz`` (as
@@ -154,7 +157,7 @@ GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_h
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
-CASE_KEYS = ("name", "law", "params", "group", "Fd", "duration", "control_rate") + GAIN_KEYS
+CASE_KEYS = ("name", "law", "params", "group", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
@@ -567,6 +570,9 @@ class _Parser:
             self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        may_fail = t.get("may_fail", False)
+        if not isinstance(may_fail, bool):
+            self.fail(label, f"may_fail must be true or false, got {_show(may_fail)}")
         Fd = self.vector6(t, "Fd", label, Fd)
         duration_given = "duration" in t or "control_rate" in t
         duration = self.number(t, "duration", label, duration, unit="s")
@@ -585,7 +591,8 @@ class _Parser:
             case = Case(name=name, law=law, impedance=impedance, environment=environment,
                         Fd=Fd, duration=duration, params_name=params_name,
                         params=estimates[params_name], dt=dt, control_rate=control_rate,
-                        gains=gains, noise=noise, seed=seed, x_start=x_start)
+                        gains=gains, noise=noise, seed=seed, x_start=x_start, group=group,
+                        may_fail=may_fail)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -601,7 +608,7 @@ class _Parser:
             self.fail(where, f"duration {duration:g} s is not a whole number of control "
                              f"periods of {period:g} s")
         resolved = {
-            "name": name, "law": law, "params": params_name, "group": group,
+            "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
             "x_start": _list(x_start),

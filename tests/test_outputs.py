@@ -1,0 +1,108 @@
+"""Output folders (issue 11, item 1): checked before the first case, written whole, never
+mixed with an older run, nothing left by a failed start, unsafe names refused; exit codes."""
+
+import json
+import os
+
+import pytest
+
+from helpers import assert_one_line_error, run, two_case_study
+from stewart_pin.export import OutputError, OutputFolder, safe_name
+
+SHORT = two_case_study("short", 0.05)
+
+
+def _study(tmp_path, text=SHORT, name="short.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_bad_output_path_fails_before_the_first_case(tmp_path):
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a folder")
+    for out in (blocker, blocker / "sub", tmp_path / ("x" * 300)):
+        proc = run("simulate", _study(tmp_path), "--out", out, cwd=tmp_path)
+        line = assert_one_line_error(proc, str(out)[:40])
+        assert "case " not in proc.stderr  # no case ran (each finished case prints a line)
+        assert "folder" in line
+    assert blocker.read_text() == "not a folder"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["short.toml", "taken"]  # nothing left
+
+
+def test_a_rerun_replaces_the_old_folder_whole(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "fig_from_an_older_run.png").write_bytes(b"old")
+    proc = run("simulate", _study(tmp_path), "--out", out, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    names = {p.name for p in out.iterdir()}
+    assert "fig_from_an_older_run.png" not in names and "metrics.csv" in names
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".sp-")]  # no leftovers
+    provenance = json.loads((out / "study.json").read_text())
+    assert provenance["interrupted"] is False and provenance["source"] == "short.toml"
+    assert set(provenance["versions"]) >= {"stewart_pin", "pinocchio", "numpy", "control", "python"}
+
+
+def test_an_unsafe_study_name_is_refused(tmp_path):
+    study = _study(tmp_path, SHORT.replace('name = "short"', 'name = "../../escape"'))
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    proc = run("simulate", study, cwd=work)
+    assert_one_line_error(proc, "../../escape")
+    assert not (tmp_path / "escape").exists() and not list(work.iterdir())
+    for bad in ("../x", "a/b", ".hidden", "", "-x"):
+        with pytest.raises(OutputError):
+            safe_name(bad)
+    assert safe_name("paper_press-down.v2") == "paper_press-down.v2"
+
+
+def test_output_folder_commit_and_discard(tmp_path):
+    folder = OutputFolder(tmp_path / "new" / "deeper" / "out")
+    (folder.path / "a.txt").write_text("1")
+    assert not (tmp_path / "new" / "deeper" / "out").exists()  # nothing visible until commit
+    folder.commit()
+    assert (tmp_path / "new" / "deeper" / "out" / "a.txt").read_text() == "1"
+    failed = OutputFolder(tmp_path / "other" / "out")
+    failed.discard()
+    assert not (tmp_path / "other").exists()  # the parents it made are gone too
+
+
+def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatch):
+    """Ctrl-C during the second case: the first case's outputs are written, marked."""
+    from stewart_pin import run as run_module
+    from stewart_pin.cli.simulate import run_and_report
+    from stewart_pin.studies import load_study
+
+    real = run_module.run_case
+    calls = []
+
+    def interrupt_second(case, sm, progress=None):
+        calls.append(case.name)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(case, sm, progress=progress)
+
+    monkeypatch.setattr(run_module, "run_case", interrupt_second)
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_and_report(load_study(_study(tmp_path)), out, quiet=True)
+    provenance = json.loads((out / "study.json").read_text())
+    assert provenance["interrupted"] is True
+    assert provenance["cases_finished"] == ["reference"]
+    assert provenance["cases_planned"] == ["reference", "eq13"]
+    assert "interrupted" in (out / "claims.md").read_text().split("\n\n")[1]
+
+
+def test_exit_code_3_when_a_case_fails_and_0_when_it_may(tmp_path):
+    wild = SHORT.replace("gp_times_fd = 100.0", "gp_times_fd = 5000.0").replace(
+        "duration = 0.05", "duration = 0.3")
+    proc = run("simulate", _study(tmp_path, wild), "--out", tmp_path / "o1", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    assert "eq13" in proc.stderr.splitlines()[-1] and "Traceback" not in proc.stderr
+    assert (tmp_path / "o1" / "metrics.csv").is_file()  # the outputs are written all the same
+    allowed = wild.replace('name = "eq13"\nlaw = "eq13"', 'name = "eq13"\nmay_fail = true\nlaw = "eq13"')
+    proc = run("simulate", _study(tmp_path, allowed, "allowed.toml"), "--out", tmp_path / "o2",
+               "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert os.path.isfile(tmp_path / "o2" / "metrics.csv")
