@@ -34,7 +34,8 @@ def register(sub) -> None:
         description="Run a Monte Carlo study file (TOML with a [montecarlo] section): every "
                     "trial draws the controller's estimates from the file's error "
                     "distributions and runs every law with them. Finished trials are stored "
-                    "as they come; --resume continues a stopped study.")
+                    "as they come; --resume continues a stopped study.",
+        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
     p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/mass_errors.toml")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--trials", type=_positive_int, default=None,

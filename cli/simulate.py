@@ -21,13 +21,15 @@ from .progress import DEFAULT_OUT, Progress
 def register(sub) -> None:
     sim = sub.add_parser("simulate", help="run a closed-loop study file",
                          description="Run every case of a study file (TOML) in closed loop on the "
-                                     "Pinocchio plant and write tables, figures and the claims report.")
+                                     "Pinocchio plant and write tables, figures and the claims report.",
+                         epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
     sim.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
     _common(sim)
     sim.set_defaults(func=cmd_simulate)
     paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (studies/paper.toml)",
                            description="Run the shipped study studies/paper.toml: the four cases of "
-                                       "the paper's Section 4 and the claims (a)-(f).")
+                                       "the paper's Section 4 and the claims (a)-(f).",
+                           epilog="The paper restated: docs/paper.md; study files: docs/study-files.md")
     paper.add_argument("--press-down", action="store_true",
                        help="run studies/paper_press_down.toml instead (the tip presses down)")
     _common(paper)

@@ -27,7 +27,8 @@ def register(sub) -> None:
                     "equilibrium in contact and write its poles and verdict (stable when every "
                     "pole's real part is < 0). With a [stability] section in the file, also "
                     "sweep one Eq. 13 case over mass estimates and gains (a stability map) and "
-                    "check some points by simulation.")
+                    "check some points by simulation.",
+        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
     p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/stability_map.toml")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")

@@ -1,8 +1,11 @@
-"""The ``stewart-pin model`` commands, run as a user runs them (in a subprocess).
+"""The ``stewart-pin model`` commands, run as a user runs them.
 
-Every figure ``model check`` prints is held against an independent computation here;
-every bad input must give a non-zero exit, exactly one line on stderr naming the file or
-element, and no traceback.
+In a subprocess where the exit code and stderr are the behaviour, in-process
+(:func:`stewart_pin.cli.main.main`) where a subprocess adds nothing. Every figure ``model
+check`` prints is held against an independent computation here; every bad input must give
+a non-zero exit, exactly one line on stderr naming the file or element, and no traceback;
+``model urdf`` and ``model plot`` print the files they really wrote and never replace a
+file that is not their own previous output without ``--force``.
 """
 
 from __future__ import annotations
@@ -324,3 +327,119 @@ def test_crosscheck_on_a_robot_written_by_others(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "ur5_robot.urdf" in proc.stdout and "yes" in proc.stdout.splitlines()[-1]
     assert_one_line_error(run("model", "crosscheck", "--robot", "nao", cwd=tmp_path), "nao")
+
+
+# --- the model check in the library --------------------------------------------------------
+def test_check_report_is_what_the_command_prints(check_output):
+    from stewart_pin.model_check import check_report, format_check_report
+
+    report = check_report(load_model())
+    assert format_check_report(report) + "\n" == check_output
+    assert report.mobility == 6 and report.rank == 18
+    report.check()  # sound: no error
+
+
+def test_check_report_refuses_a_wrong_mobility():
+    import dataclasses
+
+    from stewart_pin.errors import ModelError
+    from stewart_pin.model_check import check_report
+
+    # the chain with one spherical closure left out: 15 rows of rank 15, mobility 24 - 15 = 9
+    sm = load_model()
+    five = dataclasses.replace(sm, constraints=list(sm.constraints)[:5])
+    report = check_report(five, n_configurations=2)
+    assert (report.closure_rows, report.rank, report.mobility) == (15, 15, 9)
+    with pytest.raises(ModelError, match="mobility is 9, expected 6"):
+        report.check()
+
+
+# --- model plot / model urdf: what is written, and never over a stranger's file --------------
+def _main(capsys, *args) -> tuple[int, str, str]:
+    from stewart_pin.cli.main import main
+
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _printed_path(stdout: str, label: str) -> Path:
+    match = re.search(rf"^{label}\s+(.+)$", stdout, re.MULTILINE)
+    assert match, stdout
+    return Path(match.group(1))
+
+
+def test_plot_without_extension_prints_the_file_it_writes(tmp_path, capsys):
+    code, out, _ = _main(capsys, "model", "plot", "--out", tmp_path / "drawing")
+    assert code == 0
+    written = _printed_path(out, "plot")
+    assert sorted(tmp_path.iterdir()) == [written] == [tmp_path / "drawing.png"]
+    assert written.read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize("name", ["again.png", "again.svg", "again.pdf"])
+def test_plot_replaces_its_own_previous_output(tmp_path, capsys, name):
+    out = tmp_path / name
+    assert _main(capsys, "model", "plot", "--out", out)[0] == 0
+    first = out.stat().st_mtime_ns
+    code, stdout, err = _main(capsys, "model", "plot", "--out", out, "--pose", "0", "0", "0.52",
+                              "0", "0", "0.1")
+    assert code == 0, err
+    assert _printed_path(stdout, "plot") == out and out.stat().st_mtime_ns >= first
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]  # no temporary left
+
+
+def test_plot_refuses_a_strangers_file(tmp_path):
+    notes = tmp_path / "notes.png"
+    notes.write_text("my notes, not a drawing\n")
+    line = assert_one_line_error(run("model", "plot", "--out", notes, cwd=tmp_path), str(notes))
+    assert "--force" in line
+    assert notes.read_text() == "my notes, not a drawing\n"
+    proc = run("model", "plot", "--out", notes, "--force", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert notes.read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_plot_in_a_format_without_a_mark_needs_force_to_replace(tmp_path, capsys):
+    out = tmp_path / "drawing.jpg"
+    assert _main(capsys, "model", "plot", "--out", out)[0] == 0
+    assert out.read_bytes()[:2] == b"\xff\xd8"  # JPEG
+    code, _, err = _main(capsys, "model", "plot", "--out", out)
+    assert code == 1 and "--force" in err and len(err.splitlines()) == 1
+    assert _main(capsys, "model", "plot", "--out", out, "--force")[0] == 0
+
+
+def test_plot_unknown_extension(tmp_path, capsys):
+    code, _, err = _main(capsys, "model", "plot", "--out", tmp_path / "drawing.xyz")
+    assert code == 1 and "unknown image format 'xyz'" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_urdf_replaces_its_own_previous_output(model_copy, tmp_path, capsys):
+    # the committed description (a previous output) in place: replaced without --force
+    code, out, err = _main(capsys, "model", "urdf", "--out", model_copy)
+    assert code == 0, err
+    assert _printed_path(out, "URDF") == model_copy
+    assert _printed_path(out, "sidecar") == model_copy.with_name("stewart.closures.yaml")
+    assert model_copy.read_bytes() == COMMITTED_URDF.read_bytes()
+
+
+def test_urdf_refuses_a_strangers_file(tmp_path):
+    mine = tmp_path / "mine.urdf"
+    mine.write_text('<?xml version="1.0"?>\n<robot name="mine"/>\n')
+    line = assert_one_line_error(run("model", "urdf", "--out", mine, cwd=tmp_path), str(mine))
+    assert "--force" in line
+    assert mine.read_text().endswith('<robot name="mine"/>\n')
+    assert not (tmp_path / "mine.closures.yaml").exists()
+    proc = run("model", "urdf", "--out", mine, "--force", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert mine.read_bytes() == COMMITTED_URDF.read_bytes()
+
+
+def test_urdf_refuses_a_strangers_sidecar_and_writes_nothing(tmp_path, capsys):
+    sidecar = tmp_path / "new.closures.yaml"
+    sidecar.write_text("closures: []\n")
+    code, _, err = _main(capsys, "model", "urdf", "--out", tmp_path / "new.urdf")
+    assert code == 1 and str(sidecar) in err and len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.closures.yaml"]
+    assert sidecar.read_text() == "closures: []\n"

@@ -1,0 +1,370 @@
+"""The documentation against the code it describes.
+
+* ``docs/study-files.md`` against the three study-file parsers: every key the page lists
+  is accepted and every key a parser accepts is listed, section by section. The parsers'
+  known keys are read from their own one-line error for an unknown key (``...; known
+  keys: a, b, c``), so the test does not depend on how the parsers store them; the
+  simple defaults the page quotes are held against the resolved values of a parsed
+  minimal study.
+* ``docs/paper.md`` defines every equation number the library cites.
+* The commands' ``--help`` names the reference page; the repository's documents point
+  inside the repository.
+* ``studies/stability_map.toml``: the numbers its comments quote are its own values and
+  what the linear analysis gives.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import StudyError
+from stewart_pin.montecarlo import parse_montecarlo
+from stewart_pin.stability_report import parse_stability_settings
+from stewart_pin.studies import parse_study
+
+REPO = Path(__file__).resolve().parents[1]
+DOCS = REPO / "docs"
+STUDY_FILES = (DOCS / "study-files.md").read_text()
+PAPER = (DOCS / "paper.md").read_text()
+UNKNOWN = "zz_not_a_key"
+
+MINIMAL = {
+    "study": {"name": "minimal"},
+    "task": {"Fd": [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]},
+    "varying_stiffness": {"gp_times_fd": 200.0, "gi_times_fd": 2000.0},
+    "estimates": {"table1": {"platform_mass": 10.0}},
+    "case": [{"name": "reference", "law": "eq9", "params": "exact"},
+             {"name": "eq13", "law": "eq13", "params": "table1"}],
+}
+MINIMAL_MC = {
+    "study": {"name": "minimal_mc"},
+    "task": {"Fd": [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]},
+    "varying_stiffness": {"gp_times_fd": 200.0, "gi_times_fd": 2000.0},
+    "montecarlo": {"trials": 2},
+}
+
+
+HEADER_ROW = re.compile(r"^\| (---|key|NAME|`distribution`) ")
+"""The header and rule rows of the page's tables."""
+
+
+# --- reading the page -----------------------------------------------------------------------
+def page_tables() -> dict[str, list[list[str]]]:
+    """The rows of the tables under each heading whose title starts with a backticked
+    section (``### `[study]` ...``), by that section; cells without their backticks."""
+    tables: dict[str, list[list[str]]] = {}
+    current = None
+    for line in STUDY_FILES.splitlines():
+        heading = re.match(r"^#{2,4} .*?`(\[\[?[\w.]+\]?\])`", line)
+        if heading:
+            current = heading.group(1)
+            tables.setdefault(current, [])
+        elif line.startswith("#"):
+            current = None
+        elif current and line.startswith("| ") and not HEADER_ROW.match(line):
+            cells = re.split(r"(?<!\\)\|", line.strip()[1:-1])  # "\|" is a | in a cell
+            tables[current].append([c.strip() for c in cells])
+    return tables
+
+
+def page_keys(section: str, column: int = 0) -> set[str]:
+    return {re.fullmatch(r"`([^`]+)`", row[column]).group(1) for row in page_tables()[section]}
+
+
+def test_every_table_row_has_the_columns_of_its_header():
+    for name, text in (("study-files.md", STUDY_FILES), ("paper.md", PAPER)):
+        header = None
+        for line in text.splitlines():
+            if not line.startswith("|"):
+                header = None
+                continue
+            cells = len(re.split(r"(?<!\\)\|", line.strip()[1:-1]))
+            header = cells if header is None else header
+            assert cells == header, (name, line)
+
+
+# --- what the parsers accept ------------------------------------------------------------------
+def known_from_error(call, pattern: str = r"known keys: (.+)$") -> list[str]:
+    with pytest.raises(StudyError) as err:
+        call()
+    match = re.search(pattern, str(err.value))
+    assert match, str(err.value)
+    return [k.strip() for k in match.group(1).split(",")]
+
+
+def study_known(section: str) -> list[str]:
+    data = copy.deepcopy(MINIMAL)
+    if section == "case":
+        data["case"][1][UNKNOWN] = 1
+    elif section == "estimates":
+        data["estimates"]["table1"][UNKNOWN] = 1
+    else:
+        data.setdefault(section, {})[UNKNOWN] = 1
+    return known_from_error(lambda: parse_study(data))
+
+
+def mc_known(section: str) -> list[str]:
+    data = copy.deepcopy(MINIMAL_MC)
+    data.setdefault(section, {})[UNKNOWN] = 1
+    return known_from_error(lambda: parse_montecarlo(data))
+
+
+CLOSED_LOOP = {"[study]": "study", "[impedance]": "impedance", "[environment]": "environment",
+               "[task]": "task", "[varying_stiffness]": "varying_stiffness",
+               "[sensing]": "sensing", "[estimates.NAME]": "estimates", "[[case]]": "case"}
+
+
+@pytest.mark.parametrize("heading, section", CLOSED_LOOP.items())
+def test_closed_loop_keys_are_the_parsers(heading, section):
+    assert page_keys(heading) == set(study_known(section))
+
+
+def test_closed_loop_sections_are_the_parsers():
+    data = {**copy.deepcopy(MINIMAL), UNKNOWN: {}}
+    known = known_from_error(lambda: parse_study(data), r"known sections: (.+)$")
+    documented = {h.replace(".NAME", "") for h in CLOSED_LOOP} | {"[stability]", "[montecarlo]"}
+    assert set(known) == documented
+    for section in known:  # each one has its own heading or a paragraph of the page
+        assert f"`{section}`" in STUDY_FILES
+
+
+def test_stability_keys_are_the_parsers():
+    study = parse_study(copy.deepcopy(MINIMAL))
+    known = known_from_error(lambda: parse_stability_settings({UNKNOWN: 1}, study, "x"))
+    assert page_keys("[stability]") == set(known)
+    grid = known_from_error(
+        lambda: parse_stability_settings({"gp_times_fd": {"start": 0, "stop": 1, "num": 2,
+                                                          UNKNOWN: 1}}, study, "x"),
+        r"a grid table has (.+)$")
+    assert set(grid) == {"start", "stop", "num"}
+    assert "exactly the keys `start`, `stop`, `num`" in STUDY_FILES
+
+
+def test_montecarlo_keys_are_the_parsers():
+    assert page_keys("[montecarlo]") == set(mc_known("montecarlo"))
+    # [study] as in a closed-loop study, without reference; [sensing] without seed
+    assert set(mc_known("study")) == page_keys("[study]") - {"reference"}
+    data = copy.deepcopy(MINIMAL_MC)
+    data["sensing"] = {"seed": 1}
+    with pytest.raises(StudyError, match=r"\[sensing\] seed"):
+        parse_montecarlo(data)
+    assert "`[study]` has no `reference` key" in STUDY_FILES
+    assert "`[sensing]` has no `seed` key" in STUDY_FILES
+    data = {**copy.deepcopy(MINIMAL_MC), UNKNOWN: {}}
+    sections = known_from_error(lambda: parse_montecarlo(data), r"known sections: (.+)$")
+    for section in sections:
+        assert f"`{section}`" in STUDY_FILES
+
+
+def test_montecarlo_error_parameters_are_the_parsers():
+    data = copy.deepcopy(MINIMAL_MC)
+    data["montecarlo"]["errors"] = {UNKNOWN: {"distribution": "fixed", "value": 0.0}}
+    known = known_from_error(lambda: parse_montecarlo(data), r"; known: (.+)$")
+    names = {row[0].strip("`") for row in page_tables()["[montecarlo.errors.NAME]"]
+             if not row[0].startswith('`"')}
+    assert names == set(known)
+
+
+def test_montecarlo_distributions_are_the_parsers():
+    rows = [r for r in page_tables()["[montecarlo.errors.NAME]"] if r[0].startswith('`"')]
+    documented: dict[str, set[str]] = {}
+    for row in rows:
+        documented.setdefault(row[0].strip('`"'), set()).add(row[1].strip("`"))
+    data = copy.deepcopy(MINIMAL_MC)
+    data["montecarlo"]["errors"] = {"platform_com": {"distribution": UNKNOWN}}
+    kinds = known_from_error(lambda: parse_montecarlo(data),
+                             r"distribution must be one of (.+), got")
+    kinds = [k.strip(" '") for k in kinds[0].split("|")]
+    assert set(documented) == set(kinds)
+    for kind in kinds:
+        data["montecarlo"]["errors"] = {"platform_com": {"distribution": kind, UNKNOWN: 1}}
+        keys = known_from_error(lambda: parse_montecarlo(data))
+        assert set(keys) - {"distribution"} == documented[kind], kind
+
+
+# --- the defaults the page quotes ----------------------------------------------------------------
+def _literal(cell: str):
+    """The value of a default cell that is one TOML literal in backticks, else None."""
+    match = re.fullmatch(r"`([^`]+)`", cell)
+    if not match:
+        return None
+    try:
+        return tomllib.loads(f"v = {match.group(1)}")["v"]
+    except tomllib.TOMLDecodeError:
+        return None
+
+
+def _same(documented, used) -> bool:
+    if isinstance(documented, dict):  # a grid table {start, stop, num}
+        return np.allclose(np.linspace(documented["start"], documented["stop"],
+                                       documented["num"]), used)
+    if isinstance(used, list) and not isinstance(documented, list):
+        return all(v == documented for v in used)  # a diagonal given as one number
+    return documented == used
+
+
+@pytest.mark.parametrize("heading, section", [(h, s) for h, s in CLOSED_LOOP.items()
+                                              if s not in ("estimates", "case")])
+def test_closed_loop_defaults(heading, section):
+    resolved = parse_study(copy.deepcopy(MINIMAL)).resolved[section]
+    checked = 0
+    for key, _type, _unit, default, *_ in page_tables()[heading]:
+        value = _literal(default)
+        if value is not None and key.strip("`") in resolved:
+            assert _same(value, resolved[key.strip("`")]), (key, default)
+            checked += 1
+    assert checked >= 1 or section == "task"
+
+
+def test_estimate_defaults_are_the_actual_parameters():
+    from stewart_pin.parameters import ACTUAL
+
+    for key, _type, _unit, default, *_ in page_tables()["[estimates.NAME]"]:
+        value = _literal(default)
+        if value is not None:
+            assert np.allclose(value, getattr(ACTUAL, key.strip("`"))), key
+
+
+def test_stability_and_montecarlo_defaults():
+    study = parse_study(copy.deepcopy(MINIMAL))
+    resolved = parse_stability_settings({}, study, "x").resolved()
+    for key, _type, _unit, default, *_ in page_tables()["[stability]"]:
+        value = _literal(default)
+        if value is not None:
+            assert _same(value, resolved[key.strip("`")]), key
+    mc = parse_montecarlo(copy.deepcopy(MINIMAL_MC)).resolved["montecarlo"]
+    for key, _type, _unit, default, *_ in page_tables()["[montecarlo]"]:
+        value = _literal(default)
+        if value is not None:
+            assert _same(value, mc[key.strip("`")]), key
+
+
+# --- the paper page ------------------------------------------------------------------------------
+def test_paper_page_defines_every_equation_the_library_cites():
+    defined = {int(n) for n in re.findall(r"\(Eq\. (\d+)[a-c]?\)", PAPER)}
+    assert defined == set(range(1, 15))
+    cited = set()
+    for path in [*(REPO / "stewart_pin").glob("*.py"), *(REPO / "cli").glob("*.py")]:
+        cited |= {int(n) for n in re.findall(r"\bEq\. ?(\d+)", path.read_text())}
+    assert cited and cited <= defined, sorted(cited - defined)
+    for claim in "abcdef":
+        assert f"**({claim})**" in PAPER
+
+
+def test_paper_page_table1_is_the_parameters():
+    from stewart_pin.parameters import ACTUAL, table1_estimates
+
+    est = table1_estimates()
+    rows = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in
+            re.finditer(r"^\| (.+?) \| ([\d.]+) (?:m|kg) \| ([\d.]+) (?:m|kg) \|$", PAPER,
+                        re.MULTILINE)}
+    assert rows == {
+        "radius of the base": (ACTUAL.base_radius, est.base_radius),
+        "radius of the platform": (ACTUAL.platform_radius, est.platform_radius),
+        "mass of the platform": (ACTUAL.platform_mass, est.platform_mass),
+        "mass of an upper leg": (ACTUAL.upper_leg_mass, est.upper_leg_mass),
+        "mass of a lower leg": (ACTUAL.lower_leg_mass, est.lower_leg_mass),
+    }
+
+
+# --- where the documents point --------------------------------------------------------------------
+@pytest.mark.parametrize("command", ["simulate", "paper", "stability", "montecarlo"])
+def test_help_names_the_study_file_reference(command, capsys):
+    from stewart_pin.cli.main import main
+
+    assert main([command, "--help"]) == 0
+    assert "docs/study-files.md" in capsys.readouterr().out
+
+
+OWN_DOCUMENTS = [REPO / "README.md", *DOCS.glob("*.md"), *(REPO / "studies").glob("*.toml"),
+                 *(REPO / "cli").glob("*.py")]
+"""The documents this test holds to point inside the repository (the library's docstrings
+are to join them)."""
+
+
+@pytest.mark.parametrize("path", OWN_DOCUMENTS, ids=lambda p: p.relative_to(REPO).as_posix())
+def test_documents_point_inside_the_repository(path):
+    text = path.read_text()
+    for outside in ("READING.md", "/work/", "shared/paper", "shared/notes"):
+        assert outside not in text, outside
+    for link in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text):
+        if re.match(r"^[a-z]+://", link):
+            continue
+        target = (path.parent / link).resolve()
+        if target.name == "limits.md" and not target.exists():
+            continue  # docs/limits.md is written on another branch (the limits of a study)
+        assert target.exists(), link
+
+
+# --- studies/stability_map.toml: its comments are true -------------------------------------------
+MAP_FILE = REPO / "studies" / "stability_map.toml"
+
+
+def _comment(marker: str) -> str:
+    """The comment of the last line that starts with ``marker`` (the [stability] section
+    comes last)."""
+    line = [line for line in MAP_FILE.read_text().splitlines() if line.startswith(marker)][-1]
+    return line.split("#", 1)[1]
+
+
+def test_stability_map_comments_quote_its_values():
+    data = tomllib.loads(MAP_FILE.read_text())
+    study = parse_study(data)
+    settings = parse_stability_settings(data["stability"], study, str(MAP_FILE))
+    vs, est, fd = data["varying_stiffness"], data["estimates"]["table1"], 500.0
+    assert np.linalg.norm(data["task"]["Fd"][:3]) == fd
+    # [varying_stiffness]: "Gp = 200/500 = 0.4 1/N, GI = 2000/500 = 4.0 1/(N s)"
+    quoted = re.search(r"Gp = ([\d.]+)/500 = ([\d.]+) 1/N, GI = ([\d.]+)/500 = ([\d.]+) 1/\(N s\)",
+                       _comment("[varying_stiffness]"))
+    assert quoted, _comment("[varying_stiffness]")
+    gp_fd, gp, gi_fd, gi = (float(v) for v in quoted.groups())
+    assert (gp_fd, gi_fd) == (vs["gp_times_fd"], vs["gi_times_fd"])
+    assert (gp, gi) == (gp_fd / fd, gi_fd / fd)
+    # the grids hold the case's own point
+    assert est["platform_mass"] / 20.0 == 0.5 in settings.platform_mass_ratio
+    legs = (est["upper_leg_mass"] + est["lower_leg_mass"]) / (2.0 + 6.0)
+    assert legs == 0.8125 in settings.leg_mass_ratio
+    assert vs["gp_times_fd"] in settings.gp_times_fd and vs["gi_times_fd"] in settings.gi_times_fd
+    # the grids the comments spell out
+    for key in ("platform_mass_ratio", "gp_times_fd", "gi_times_fd"):
+        quoted = [v.strip() for v in _comment(f"{key} =").split(",") if v.strip() != "..."]
+        values = [float(v) for v in quoted]
+        grid = getattr(settings, key)
+        assert values[0] == grid[0] and values[-1] == grid[-1] and set(values) <= set(grid), key
+        if "..." in _comment(f"{key} ="):
+            assert values[1] == pytest.approx(grid[1]), key
+    # the description's "10 x 10 x 10 x 10 points), 20 of them also simulated"
+    shape = re.search(r"\((\d+) x (\d+) x (\d+) x (\d+) points\), (\d+) of them",
+                      data["study"]["description"]).groups()
+    assert tuple(int(v) for v in shape[:4]) == settings.grid_shape
+    assert int(shape[4]) == settings.simulated
+
+
+def test_stability_map_comment_on_the_stable_band(sm):
+    """The comment names the grid's Gp |Fd| values that are linearly stable at the case's
+    own estimates and GI |Fd|; the linear analysis of those points must say the same."""
+    from stewart_pin.stability import stability_map
+
+    data = tomllib.loads(MAP_FILE.read_text())
+    study = parse_study(data)
+    settings = parse_stability_settings(data["stability"], study, str(MAP_FILE))
+    match = re.search(r"stable from Gp \|Fd\| = (-?\d+) to (-?\d+)",
+                      MAP_FILE.read_text().replace("\n#", ""))
+    assert match, "the comment on the stable band"
+    low, high = (float(v) for v in match.groups())
+    grid = stability_map(study.case(settings.case), sm, [0.5], [0.8125], settings.gp_times_fd,
+                         [data["varying_stiffness"]["gi_times_fd"]])
+    stable = sorted(grid.loc[grid["stable"].astype(bool), "gp_times_fd"])
+    assert (stable[0], stable[-1]) == (low, high)
+    assert stable == [g for g in settings.gp_times_fd if low <= g <= high]  # one band
+
+
+def test_studies_comments_name_the_format_page():
+    for path in (REPO / "studies").glob("*.toml"):
+        assert "docs/study-files.md" in path.read_text(), path.name
