@@ -250,7 +250,7 @@ def test_paper_page_defines_every_equation_the_library_cites():
     defined = {int(n) for n in re.findall(r"\(Eq\. (\d+)[a-c]?\)", PAPER)}
     assert defined == set(range(1, 15))
     cited = set()
-    for path in [*(REPO / "stewart_pin").glob("*.py"), *(REPO / "cli").glob("*.py")]:
+    for path in [*(REPO / "stewart_pin").rglob("*.py"), *(REPO / "cli").rglob("*.py")]:
         cited |= {int(n) for n in re.findall(r"\bEq\. ?(\d+)", path.read_text())}
     assert cited and cited <= defined, sorted(cited - defined)
     for claim in "abcdef":
