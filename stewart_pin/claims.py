@@ -89,7 +89,7 @@ CLAIM_TEXTS = {
     "e": "[Eq. 13 is] robust to errors in platform and leg masses.",
     "f": "Performance depends on Gp, good when Gp is inversely proportional to Fd.",
 }
-"""The claims as READING.md states them ("What the figures show, and what the paper claims")."""
+"""The claims as docs/paper.md states them (section "What the paper claims (a)-(f)")."""
 
 CLAIM_TITLES = {
     "a": "Eq. 13 with errors is close to the reference",

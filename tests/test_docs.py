@@ -283,9 +283,9 @@ def test_help_names_the_study_file_reference(command, capsys):
 
 
 OWN_DOCUMENTS = [REPO / "README.md", *DOCS.glob("*.md"), *(REPO / "studies").glob("*.toml"),
-                 *(REPO / "cli").glob("*.py")]
-"""The documents this test holds to point inside the repository (the library's docstrings
-are to join them)."""
+                 *(REPO / "cli").glob("*.py"), *(REPO / "stewart_pin").glob("*.py"),
+                 *(REPO / "examples").glob("*.py")]
+"""The documents and sources this test holds to point inside the repository."""
 
 
 @pytest.mark.parametrize("path", OWN_DOCUMENTS, ids=lambda p: p.relative_to(REPO).as_posix())

@@ -99,7 +99,7 @@ def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
 
 def test_press_down_needs_negative_gains(sm):
     """Pressing down, Eq. 12 with positive gains makes the error worse; negative ones
-    compensate (READING.md, Section 4)."""
+    compensate (docs/paper.md, Section 4)."""
     neg = VaryingStiffnessGains(diag6(-0.2), diag6(-2.0), "filtered", 100.0)
     pos = VaryingStiffnessGains(diag6(0.2), diag6(2.0), "filtered", 100.0)
     good = run_case(case("neg", "eq13", Fd=DOWN, params=EST, gains=neg), sm)
