@@ -39,7 +39,7 @@ from .laws import (
     diag6,
 )
 from .dynamics import TaskSpaceDynamics
-from .environment import Environment
+from .environment import Environment, SpringDamper
 from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
@@ -99,7 +99,45 @@ class Case:
         continuous mode (``control_rate = None``)."""
         return self.dt * samples_per_period(self)
 
+    @classmethod
+    def make(cls, law: str, Fd, duration: float = 1.0, *, name: str | None = None,
+             impedance: ImpedanceModel | None = None, environment: Environment | None = None,
+             params: StewartParameters | None = None, params_name: str | None = None,
+             gains=None, **options) -> "Case":
+        """A case from plain numbers, the paper's settings by default.
+
+        Parameters
+        ----------
+        law : {"eq9", "eq10", "eq13"}
+            The control law.
+        Fd : sequence of 6 floats
+            The desired wrench (the environment's wrench on the tip, N and N m).
+        duration : float
+            Simulated time (s).
+        impedance, environment : optional
+            Default ``ImpedanceModel.make()`` (Mx 50, Bx 1000, Kx 5000) and
+            ``SpringDamper.make()`` (Ke 1e5, Be 50).
+        params : StewartParameters, optional
+            What the controller believes (default: the exact model).
+        gains : VaryingStiffnessGains or (Gp, GI), optional
+            Eq. 13's gains; each a number (every axis) or six.
+        **options
+            Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
+            ``x_start``, ``group``, ``may_fail``).
+        """
+        if gains is not None and not isinstance(gains, VaryingStiffnessGains):
+            gains = VaryingStiffnessGains(*gains)
+        return cls(name or law, law, impedance or ImpedanceModel.make(),
+                   environment or SpringDamper.make(), Fd, duration,
+                   params_name or ("exact" if params is None else "estimates"), params,
+                   gains=gains, **options)
+
     def __post_init__(self):
+        object.__setattr__(self, "Fd", np.array(self.Fd, float))
+        if self.Fd.shape != (6,):
+            raise StewartPinError(f"case {self.name}: Fd must be 6 numbers")
+        if self.x_start is not None:
+            object.__setattr__(self, "x_start", np.array(self.x_start, float))
         if self.law not in LAWS:
             raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
         if self.law == "eq13" and self.gains is None:

@@ -267,6 +267,12 @@ class ClosedLoop:
         return LinearLoop(self.case, X, tau, loops[0], loops[1] if len(loops) > 1 else None, period)
 
 
+def linearize(case: Case, sm: StewartModel) -> LinearLoop:
+    """The linear closed loop of ``case`` on the actual model ``sm`` about its equilibrium:
+    ``.continuous`` and, when sampled, ``.discrete`` are ``control.StateSpace`` systems."""
+    return ClosedLoop(case, sm).linearize()
+
+
 def linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
     """The stability verdict of a case's loop as simulated (discrete if sampled)."""
     return ClosedLoop(case, sm).linearize().verdict()
