@@ -249,7 +249,8 @@ ERROR_NAMES = tuple(ERROR_PARAMETERS)
 
 TRIAL_COLUMNS = (("trial", "law", "seed", "status", "reason", "settled")
                  + tuple(c for c in METRIC_COLUMNS
-                         if c not in ("case", "law", "params", "status", "reason"))
+                         if c not in ("case", "law", "params", "group", "status", "reason",
+                                      "settled", "reference_case"))
                  + ("linear_stable", "max_real_pole"))
 """The first columns of the trials table (then :func:`error_columns`)."""
 

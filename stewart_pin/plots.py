@@ -24,6 +24,7 @@ which coincide.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -73,7 +74,9 @@ def _axes(ax, n: int = 1, sharex: bool = True):
 
 def save_figure(fig: Figure, path) -> Path:
     """Save ``fig`` at the project's resolution (PNG, atomically); return the path."""
-    fig.tight_layout()
+    with warnings.catch_warnings():  # extreme values: the layout is kept as it is
+        warnings.filterwarnings("ignore", "Tight layout not applied", UserWarning)
+        fig.tight_layout()
     return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 
 

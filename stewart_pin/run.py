@@ -49,12 +49,7 @@ class StudyRun:
     @property
     def metrics(self) -> pd.DataFrame:
         """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), with its group."""
-        groups = getattr(self.study, "groups", {})
-        reference = getattr(self.study, "reference", None)
-        names = {r.case.name for r in self.results}
-        table = metrics_table(self.results, reference if reference in names else None)
-        table.insert(3, "group", [groups.get(n, "main") for n in table["case"]])
-        return table
+        return metrics_table(self.results, getattr(self.study, "reference", None))
 
     @property
     def timeseries(self) -> pd.DataFrame:

@@ -74,7 +74,8 @@ class Case:
 
     ``group`` names the set of cases it belongs to in its study (``"main"``: the paper's
     figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
-    reported, but does not make the command's exit code 3)."""
+    reported, but does not make the command's exit code 3); ``reference`` names the case its
+    RMS force difference is taken against (default: the study's reference)."""
 
     name: str
     law: str
@@ -92,6 +93,7 @@ class Case:
     x_start: np.ndarray | None = None
     group: str = "main"
     may_fail: bool = False
+    reference: str | None = None
 
     @property
     def period(self) -> float:
@@ -194,6 +196,13 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     ``x_start`` with the law's initial state (used to start near an equilibrium in the
     stability checks).
     """
+    # overflow is detected (non-finite values end the run as diverged), not warned about
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _simulate(case, sm, plant, progress, y0, state0)
+
+
+def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0) -> CaseResult:
+    """The sample loop of :func:`run_case`."""
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
@@ -227,8 +236,11 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             if not np.all(np.isfinite(tau)):
                 raise PlantStop("diverged", "leg forces are no longer finite")
             k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
-            rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
-                                      imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            row = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
+                                  imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            if not np.all(np.isfinite(row)):
+                raise PlantStop("diverged", "a logged value is no longer finite")
+            rows[k] = row
             if k == n:
                 break
             for j in range(per):

@@ -102,6 +102,8 @@ messages)
     ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
     ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
                 other groups are extra experiments).
+    ``reference`` str: the case this one's RMS force difference is taken against; default
+                the study's ``reference``. Must name a case of the study.
     ``may_fail`` bool; default ``false``: the case is expected to leave the valid region
                 (its failure is reported in the tables, but the command's exit code stays
                 0 instead of 3).
@@ -157,7 +159,7 @@ GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_h
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
-CASE_KEYS = ("name", "law", "params", "group", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
+CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
@@ -439,6 +441,11 @@ class _Parser:
             groups[case.name] = group
             case_resolved.append(res)
 
+        for case in cases:
+            if case.reference is not None and case.reference not in groups:
+                hint = difflib.get_close_matches(case.reference, list(groups), n=1)
+                hint = f" (did you mean {hint[0]!r}?)" if hint else ""
+                self.fail(f"[[case]] ({case.name}):", f"reference {case.reference!r} names no case{hint}")
         if reference is not None and reference not in groups:
             hint = difflib.get_close_matches(reference, list(groups), n=1)
             hint = f" (did you mean {hint[0]!r}?)" if hint else ""
@@ -570,6 +577,7 @@ class _Parser:
             self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        own_reference = self.string(t, "reference", label) if "reference" in t else None
         may_fail = t.get("may_fail", False)
         if not isinstance(may_fail, bool):
             self.fail(label, f"may_fail must be true or false, got {_show(may_fail)}")
@@ -592,7 +600,7 @@ class _Parser:
                         Fd=Fd, duration=duration, params_name=params_name,
                         params=estimates[params_name], dt=dt, control_rate=control_rate,
                         gains=gains, noise=noise, seed=seed, x_start=x_start, group=group,
-                        may_fail=may_fail)
+                        may_fail=may_fail, reference=own_reference)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -609,6 +617,7 @@ class _Parser:
                              f"periods of {period:g} s")
         resolved = {
             "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
+            "reference": own_reference,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
             "x_start": _list(x_start),

@@ -15,6 +15,7 @@ from stewart_pin.metrics import (
     METRIC_COLUMNS,
     case_metrics,
     metrics_table,
+    settle_hold,
 )
 from stewart_pin.plots import (
     fig3_motion,
@@ -158,7 +159,7 @@ def test_rms_over_common_samples_only():
     assert math.isnan(case_metrics(r3, ref2)["rms_force_diff_to_reference_N"])
 
 
-def test_diverged_run_still_gets_a_row():
+def test_a_failed_run_has_empty_normal_columns_and_its_failure_figures():
     t = np.linspace(0.0, 0.5, 501)
     r = make_result("eq10", "eq10", "table1", t=t, status="diverged", Fe_z=-100.0 * t,
                     tau2=np.linspace(0, 1e4, 501))
@@ -169,15 +170,49 @@ def test_diverged_run_still_gets_a_row():
     assert len(tab) == 3
     row = tab.iloc[1]
     assert row["status"] == "diverged" and "test stop" in row["reason"]
-    assert math.isnan(row["settling_time_s"])
-    assert row["final_force_z_N"] == pytest.approx(-50.0)
-    assert row["peak_leg_force_N"] == pytest.approx(1e4)
-    assert row["rms_force_diff_to_reference_N"] == pytest.approx(0.0, abs=1e-9)
-    assert math.isnan(tab.iloc[0]["rms_force_diff_to_reference_N"])  # the reference itself
+    for column in ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
+                   "ss_impedance_error", "peak_leg_force_N", "rms_force_diff_to_reference_N",
+                   "min_stiffness_z", "time_stiffness_negative_s"):
+        assert math.isnan(row[column]), column  # a failed run's figures mean nothing there
+    assert not row["settled"]
+    assert row["failed_at_s"] == pytest.approx(0.5)
+    assert row["force_z_at_failure_N"] == pytest.approx(-50.0)
+    assert row["peak_leg_force_before_failure_N"] == pytest.approx(1e4)
+    assert row["reference_case"] == "reference"
+    ok = tab.iloc[0]
+    assert math.isnan(ok["failed_at_s"]) and ok["reference_case"] == ""  # the reference itself
+    assert math.isnan(ok["rms_force_diff_to_reference_N"])
     assert tab.iloc[2]["status"] == "singular" and math.isnan(tab.iloc[2]["final_force_z_N"])
     # by mapping, and with no reference at all
     tab2 = metrics_table({"reference": ref, "eq10": r}, None)
     assert tab2["rms_force_diff_to_reference_N"].isna().all()
+
+
+def test_each_case_is_compared_with_its_own_reference():
+    t = np.linspace(0.0, 1.0, 1001)
+    main_ref = make_result("reference", Fe_z=np.full(1001, -476.0))
+    ref_250 = make_result("reference_250", Fe_z=np.full(1001, -238.0))
+    own = make_result("eq13_250", "eq13", "table1", t=t, Fe_z=np.full(1001, -240.0))
+    own = CaseResult(replace(own.case, reference="reference_250"), own.data, "ok", "", 0.1)
+    tab = metrics_table([main_ref, ref_250, own], "reference").set_index("case")
+    assert tab.loc["eq13_250", "reference_case"] == "reference_250"
+    assert tab.loc["eq13_250", "rms_force_diff_to_reference_N"] == pytest.approx(2.0)
+    assert tab.loc["reference_250", "reference_case"] == "reference"
+
+
+def test_settled_needs_the_band_held_for_a_fifth_of_the_run_and_a_tenth_of_a_second():
+    dt = 1e-3
+    t = np.arange(0.0, 1.0 + dt / 2, dt)
+    step = -500.0 * (1.0 - np.exp(-t / 0.02))  # in the 2 % band from t = 0.02 ln 50 = 0.078 s
+    m = case_metrics(make_result("fast", t=t, Fe_z=step))
+    assert m["settled"] and m["settling_time_s"] == pytest.approx(0.02 * math.log(50), abs=dt)
+    slow = -500.0 * (1.0 - np.exp(-t / 0.25))  # in the band of its last value from ~0.82 s
+    m = case_metrics(make_result("slow", t=t, Fe_z=slow))
+    assert not m["settled"] and math.isnan(m["settling_time_s"])  # held < 20 % of the run
+    short = np.arange(0.0, 0.05 + dt / 2, dt)  # 50 ms: shorter than the 0.1 s minimum hold
+    m = case_metrics(make_result("short", t=short, Fe_z=np.full(short.size, -476.0)))
+    assert not m["settled"] and math.isnan(m["settling_time_s"])
+    assert settle_hold(t) == pytest.approx(0.2) and settle_hold(short) == pytest.approx(0.1)
 
 
 # ---------------------------------------------------------------- claims
