@@ -29,6 +29,7 @@ from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
 from .simulation import Case, CaseResult, run_case, samples_per_period
+from .stability import stability_tables
 
 
 @dataclass
@@ -45,11 +46,26 @@ class StudyRun:
     wall_time_s: float = 0.0
     interrupted: bool = False
     versions: dict = field(default_factory=dict)
+    linear: pd.DataFrame | None = None
 
     @property
     def metrics(self) -> pd.DataFrame:
-        """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), with its group."""
-        return metrics_table(self.results, getattr(self.study, "reference", None))
+        """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), then the linear
+        verdict of its loop (:data:`LINEAR_COLUMNS`) when :func:`run_study` computed it.
+
+        ``linear_stable`` is empty where the loop has no linear model (Eq. 13 with the
+        simulator's true accelerations) or no equilibrium; a case whose linear loop is
+        unstable is never ``settled`` (a short run of a slowly growing loop can look
+        settled), whatever its time series shows.
+        """
+        table = metrics_table(self.results, getattr(self.study, "reference", None))
+        if self.linear is None:
+            return table
+        table = table.merge(self.linear, on="case", how="left")
+        unstable = table["linear_stable"].eq(False).to_numpy()
+        table.loc[unstable, "settled"] = False
+        table.loc[unstable, "settling_time_s"] = float("nan")
+        return table
 
     @property
     def timeseries(self) -> pd.DataFrame:
@@ -91,8 +107,24 @@ def versions() -> dict:
             "pandas": pd.__version__, "python": platform.python_version()}
 
 
+LINEAR_COLUMNS = ("linear_stable", "max_real_pole", "linear_reason")
+"""What the metrics table adds from the stability analysis of each case's loop."""
+
+
+def linear_verdicts(cases, sm: StewartModel) -> pd.DataFrame:
+    """Per case: whether its linearized loop (as simulated: sampled if sampled) is stable,
+    its largest real part of a pole (1/s), and why there is no verdict where there is none."""
+    table, _ = stability_tables(cases, sm)
+    known = table["model"] != "none"
+    stable = pd.array([bool(s) if k else pd.NA for s, k in zip(table["stable"], known)], dtype="boolean")
+    return pd.DataFrame({"case": table["case"], "linear_stable": stable,
+                         "max_real_pole": table["max_real_pole"].where(known),
+                         "linear_reason": table.get("reason", pd.Series([""] * len(table))).fillna("")})
+
+
 def run_study(study, sm: StewartModel, progress: Callable[[int], None] | None = None,
-              on_case: Callable[[CaseResult], None] | None = None) -> StudyRun:
+              on_case: Callable[[CaseResult], None] | None = None,
+              linear: bool = True) -> StudyRun:
     """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.
 
     Parameters
@@ -105,6 +137,9 @@ def run_study(study, sm: StewartModel, progress: Callable[[int], None] | None = 
         Called with the number of control samples done since its last call.
     on_case : callable, optional
         Called with each case's result as soon as it is finished.
+    linear : bool
+        Also find each case's equilibrium and the linear verdict of its loop
+        (:func:`linear_verdicts`, a fraction of a second per case), shown beside the metrics.
 
     Returns
     -------
@@ -124,6 +159,8 @@ def run_study(study, sm: StewartModel, progress: Callable[[int], None] | None = 
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
         raise StudyInterrupted(run) from None
+    if linear:
+        run.linear = linear_verdicts(study.cases, sm)
     run.wall_time_s = time.perf_counter() - started
     return run
 

@@ -1,0 +1,36 @@
+"""Running a study in the library: tables beside the linear verdict of each loop."""
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+import stewart_pin as sp
+from stewart_pin.metrics import case_metrics
+from stewart_pin.run import linear_verdicts
+
+
+def test_an_unstable_loop_is_never_reported_settled(sm):
+    """Issue 9's asymmetric wrench: Eq. 13 (literal Eq. 12) with the Table 1 estimates has a
+    pole at about +0.9 1/s, slow enough that a 1 s run looks settled by its time series."""
+    case = sp.Case.make("eq13", Fd=[40, -25, -500, 10, -6, 4], duration=1.0,
+                        params=sp.table1_estimates(), gains=(0.4, 4.0), name="asym")
+    study = dataclasses.make_dataclass("S", [("cases", tuple), ("reference", object)])((case,), None)
+    run = sp.run_study(study, sm)
+    row = run.metrics.iloc[0]
+    assert row["status"] == "ok"
+    assert case_metrics(run.results[0])["settled"]  # the time series alone says settled ...
+    assert row["linear_stable"] == False and 0.5 < row["max_real_pole"] < 2.0  # noqa: E712
+    assert not row["settled"] and np.isnan(row["settling_time_s"])  # ... the table does not
+
+
+def test_a_loop_without_linear_model_has_an_empty_verdict(sm):
+    true_acc = sp.Case.make("eq13", Fd=[0, 0, -500, 0, 0, 0], duration=0.05,
+                            params=sp.table1_estimates(),
+                            gains=sp.VaryingStiffnessGains(0.4, 4.0, "true"), name="true_acc")
+    exact = sp.Case.make("eq9", Fd=[0, 0, -500, 0, 0, 0], duration=0.05, name="ref")
+    table = linear_verdicts([true_acc, exact], sm).set_index("case")
+    assert pd.isna(table.loc["true_acc", "linear_stable"])
+    assert "filtered" in table.loc["true_acc", "linear_reason"]
+    assert table.loc["ref", "linear_stable"] == True  # noqa: E712
+    assert table.loc["ref", "max_real_pole"] < 0
