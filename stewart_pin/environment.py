@@ -17,7 +17,10 @@ import numpy as np
 class Environment(Protocol):
     """What the simulation and the stability analysis ask of an environment."""
 
-    xe: np.ndarray  # its rest pose (the contact point for the paper's spring)
+    @property
+    def xe(self) -> np.ndarray:
+        """Its rest pose (the contact point, for the paper's spring)."""
+        ...
 
     def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
         """The wrench on the tip (world axes) at tip pose ``x`` and twist ``xd``."""

@@ -104,7 +104,7 @@ class OutputFolder:
                 break
 
 
-def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
+def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
     """Call ``write(tmp_path)`` then rename ``tmp_path`` to ``path``; return ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

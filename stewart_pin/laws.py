@@ -162,26 +162,34 @@ class OperatingPoint:
 
 
 class Law(Protocol):
-    """The interface every control law implements (see the module docstring)."""
+    """The interface every control law implements (see the module docstring).
+
+    ``m`` is a :class:`~stewart_pin.sensing.LegMeasurement` for a law with
+    ``needs_pose = False``, a :class:`~stewart_pin.sensing.PoseMeasurement` otherwise.
+    """
 
     equation: str
     needs_pose: bool
-    needs_true_acceleration: bool
-    continuous_state_names: tuple[str, ...]
+
+    @property
+    def needs_true_acceleration(self) -> bool: ...
+
+    @property
+    def continuous_state_names(self) -> tuple[str, ...]: ...
 
     def initial_state(self) -> Any: ...
 
-    def step(self, state: Any, m: Measurement, ldd_true: np.ndarray | None = None) -> tuple[Any, np.ndarray]: ...
+    def step(self, state: Any, m: Any, ldd_true: np.ndarray | None = None) -> tuple[Any, np.ndarray]: ...
 
     def stiffness(self, state: Any) -> np.ndarray: ...
 
-    def continuous(self, s: np.ndarray, m: Measurement) -> tuple[np.ndarray, np.ndarray]: ...
+    def continuous(self, s: np.ndarray, m: Any) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def rest_state(self, m: Measurement, tau: np.ndarray) -> np.ndarray: ...
+    def rest_state(self, m: Any, tau: np.ndarray) -> np.ndarray: ...
 
-    def equilibrium_error(self, m: Measurement) -> np.ndarray | None: ...
+    def equilibrium_error(self, m: Any) -> np.ndarray | None: ...
 
-    def sampled_state(self, s: np.ndarray, m: Measurement) -> Any: ...
+    def sampled_state(self, s: np.ndarray, m: Any) -> Any: ...
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace: ...
 
@@ -196,14 +204,20 @@ class ConstantStiffness:
 class _StaticLaw:
     """What the memoryless laws (Eq. 9, Eq. 10) share: no state beyond ``Kx``."""
 
-    needs_true_acceleration = False
-    continuous_state_names: tuple[str, ...] = ()
     imp: ImpedanceModel
 
-    def initial_state(self) -> ConstantStiffness:
+    @property
+    def needs_true_acceleration(self) -> bool:
+        return False
+
+    @property
+    def continuous_state_names(self) -> tuple[str, ...]:
+        return ()
+
+    def initial_state(self) -> Any:
         return ConstantStiffness(self.imp.Kx.copy())
 
-    def stiffness(self, state: ConstantStiffness) -> np.ndarray:
+    def stiffness(self, state: Any) -> np.ndarray:
         return state.stiffness
 
     def output(self, m) -> np.ndarray:
@@ -218,10 +232,10 @@ class _StaticLaw:
     def rest_state(self, m, tau) -> np.ndarray:
         return np.zeros(0)
 
-    def equilibrium_error(self, m) -> None:
+    def equilibrium_error(self, m) -> np.ndarray | None:
         return None
 
-    def sampled_state(self, s, m) -> ConstantStiffness:
+    def sampled_state(self, s, m) -> Any:
         return self.initial_state()
 
     def gain(self, op: OperatingPoint) -> np.ndarray:
@@ -431,7 +445,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         self.filter_b, self.filter_a = b / a[0], a / a[0]
 
     @property
-    def needs_true_acceleration(self) -> bool:  # type: ignore[override]
+    def needs_true_acceleration(self) -> bool:
         return self.vs.acceleration == "true"
 
     @property
@@ -440,7 +454,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         return np.flatnonzero(self.vs.GI != 0.0)
 
     @property
-    def continuous_state_names(self) -> tuple[str, ...]:  # type: ignore[override]
+    def continuous_state_names(self) -> tuple[str, ...]:
         return tuple([f"z_{AXES[i]}" for i in self.integrated_axes] + [f"r{k}" for k in LEGS])
 
     def with_gains(self, Gp, GI) -> "Eq13VaryingStiffnessLaw":
@@ -451,9 +465,6 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
 
     def initial_state(self) -> VaryingStiffnessState:
         return VaryingStiffnessState(np.zeros(6), np.zeros(6), self.imp.Kx.copy())
-
-    def stiffness(self, state: VaryingStiffnessState) -> np.ndarray:  # type: ignore[override]
-        return state.stiffness
 
     def filtered_acceleration(self, state: VaryingStiffnessState, ld: np.ndarray) -> np.ndarray:
         """Filtered derivative of the measured leg rates (one Tustin step)."""

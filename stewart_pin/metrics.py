@@ -181,7 +181,7 @@ def case_metrics(result, reference=None) -> dict:
     case = result.case
     d = result.data
     nan = float("nan")
-    row = {k: nan for k in METRIC_COLUMNS}
+    row: dict[str, object] = {k: nan for k in METRIC_COLUMNS}
     row.update(case=case.name, law=case.law, params=case.params_name, group=case.group,
                status=result.status, reason=result.reason, settled=False,
                reference_case="" if reference is None or reference is result else reference.case.name,

@@ -66,8 +66,7 @@ def _axes(ax, n: int = 1, sharex: bool = True):
     """``(fig, [axes])``: the given axes, or a new Figure with ``n`` stacked panels."""
     if ax is None:
         fig = Figure(figsize=(FIGSIZE[0], FIGSIZE[1] * (1.0 if n == 1 else 0.75 * n)))
-        axes = fig.subplots(n, 1, sharex=sharex, squeeze=False)[:, 0]
-        return fig, list(axes)
+        return fig, list(fig.subplots(n, 1, sharex=sharex, squeeze=False)[:, 0])
     axes = list(ax) if isinstance(ax, Sequence) or isinstance(ax, np.ndarray) else [ax]
     return axes[0].figure, axes
 

@@ -23,6 +23,7 @@ from .export import write_csv, write_json, write_text
 from .metrics import impedance_model_prediction
 from .plots import save_figure
 from .run import StudyRun, relative_path
+from .simulation import CaseResult
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
                    "settling_time_s", "ss_impedance_error", "rms_force_diff_to_reference_N"]
@@ -55,12 +56,19 @@ def provenance(run: StudyRun) -> dict:
             "wall_time_s": round(run.wall_time_s, 3)}
 
 
+def _lead(run: StudyRun) -> tuple[CaseResult, CaseResult | None]:
+    """The case the figures and claims are about (the study's reference if it ran, else
+    the first main case), and the reference's result (None if it did not run)."""
+    by_name = {r.case.name: r for r in run.results}
+    reference = by_name.get(run.study.reference or "")
+    return (reference or _main_cases(run.study, run.results)[0]), reference
+
+
 def write_figures(run: StudyRun, out: Path) -> list[str]:
     """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
-    study, by_name = run.study, {r.case.name: r for r in run.results}
-    reference = study.reference if study.reference in by_name else None
-    main = _main_cases(study, run.results)
-    lead = by_name.get(reference, main[0])
+    by_name = {r.case.name: r for r in run.results}
+    main = _main_cases(run.study, run.results)
+    lead, reference = _lead(run)
     t = np.asarray(lead.data["t"].values if len(lead.data) else [0.0])
     prediction = impedance_model_prediction(lead.case, t)
     save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
@@ -69,7 +77,7 @@ def write_figures(run: StudyRun, out: Path) -> list[str]:
     notes = []
     eq13 = next((r for r in main if r.case.law == "eq13"), None)
     if eq13 is not None and len(eq13.data):
-        save_figure(plots.fig5_leg_force(eq13, reference=by_name.get(reference)),
+        save_figure(plots.fig5_leg_force(eq13, reference=reference),
                     out / "fig5_leg_force.png")
         save_figure(plots.fig6_stiffness(eq13), out / "fig6_stiffness.png")
     else:
@@ -96,8 +104,7 @@ def write_study_report(run: StudyRun, out: str | Path) -> str:
     write_csv(out / "metrics.csv", metrics)
     write_json(out / "study.json", provenance(run))
     notes = write_figures(run, out)
-    lead = by_name.get(study.reference, _main_cases(study, run.results)[0])
-    Fd_z = float(lead.case.Fd[2])
+    Fd_z = float(_lead(run)[0].case.Fd[2])
     if Fd_z != 0.0:
         found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)
         text = claims_mod.claims_markdown(found, f"Claims of the paper, measured: study {study.name}")

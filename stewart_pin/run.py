@@ -21,7 +21,7 @@ import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import TYPE_CHECKING, Callable, Iterable
 
 import pandas as pd
 
@@ -30,6 +30,9 @@ from .metrics import metrics_table
 from .model import StewartModel
 from .simulation import Case, CaseResult, run_case, samples_per_period
 from .stability import stability_tables
+
+if TYPE_CHECKING:
+    from .studies import Study
 
 
 @dataclass
@@ -40,7 +43,7 @@ class StudyRun:
     hold the cases finished).
     """
 
-    study: object
+    study: Study
     model: StewartModel
     results: list[CaseResult]
     wall_time_s: float = 0.0
@@ -122,7 +125,7 @@ def linear_verdicts(cases, sm: StewartModel) -> pd.DataFrame:
                          "linear_reason": table.get("reason", pd.Series([""] * len(table))).fillna("")})
 
 
-def run_study(study, sm: StewartModel, progress: Callable[[int], None] | None = None,
+def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | None = None,
               on_case: Callable[[CaseResult], None] | None = None,
               linear: bool = True) -> StudyRun:
     """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.

@@ -371,6 +371,8 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     from .laws import VaryingStiffnessGains
     from .parameters import ACTUAL
 
+    if case.gains is None:
+        raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
     base = case.params if case.params is not None else ACTUAL
     params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,

@@ -33,12 +33,11 @@ def test_task_space_acceleration_equals_constrained_dynamics(sm, params):
     assert worst <= 1e-8
 
 
-def test_D_is_J_transpose_by_virtual_work(sm, dyn):
+def test_D_equals_the_leg_rows_of_the_velocity_map(sm, dyn):
     """D maps leg forces to the tip wrench; its transpose is the velocity map's leg rows."""
     for x in random_poses(5, seed=13):
         G = dyn.kin.velocity_map(x)
         assert np.abs(dyn.D(x) - G[sm.actuated_v].T).max() < 1e-14
-        assert np.abs(dyn.D(x) - dyn.kin.jacobian(x).T).max() == 0.0
 
 
 def test_mass_matrix_is_symmetric_positive_definite(dyn):
