@@ -21,6 +21,17 @@ def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           cwd=cwd, capture_output=True, text=True, timeout=300)
 
 
+def run_in_process(capsys, *args: str) -> subprocess.CompletedProcess:
+    """The command line called in this process (``main(ARGS)``), as a CompletedProcess:
+    for error paths where a subprocess adds nothing but its start-up time."""
+    from stewart_pin.cli.main import main
+
+    capsys.readouterr()
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(list(args), code, out, err)
+
+
 def assert_one_line_error(proc: subprocess.CompletedProcess, *names: str) -> str:
     """Exit 1, one stderr line ``stewart-pin: error: ...`` naming every ``names``, no traceback."""
     assert proc.returncode == 1, (proc.returncode, proc.stdout, proc.stderr)

@@ -4,7 +4,7 @@
 import pandas as pd
 import pytest
 
-from helpers import assert_one_line_error, run, two_case_study
+from helpers import assert_one_line_error, run, run_in_process, two_case_study
 from stewart_pin.studies import study_path
 
 SHORT = two_case_study("short", 0.05)
@@ -61,16 +61,16 @@ def test_default_output_folder_is_under_the_current_directory(tmp_path):
     (lambda s: s.replace('law = "eq13"', 'law = "eq14"'), ["law"]),
     (lambda s: s.replace('platform_mass = 10.0', 'platform_mass = -10.0'), ["table1"]),
 ], ids=["unknown_key", "wrong_type", "negative_duration", "unknown_law", "negative_mass"])
-def test_bad_study_file(tmp_path, edit, names):
+def test_bad_study_file(tmp_path, capsys, edit, names):
     study = tmp_path / "bad.toml"
     study.write_text(edit(SHORT))
-    proc = run("simulate", study, "--out", tmp_path / "out", cwd=tmp_path)
+    proc = run_in_process(capsys, "simulate", study, "--out", tmp_path / "out")
     assert_one_line_error(proc, str(study), *names)
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
-def test_missing_study_file(tmp_path):
-    assert_one_line_error(run("simulate", tmp_path / "nope.toml", cwd=tmp_path), "nope.toml")
+def test_missing_study_file(tmp_path, capsys):
+    assert_one_line_error(run_in_process(capsys, "simulate", tmp_path / "nope.toml"), "nope.toml")
 
 
 def test_shipped_studies_are_found():
