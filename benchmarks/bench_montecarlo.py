@@ -17,8 +17,14 @@ Prints, for ``studies/mass_errors.toml`` (three laws, 1 s simulated per law and 
    CPU-bound processes at that moment (a shared or throttled machine gives less than
    100 %; the runner cannot do better than that).
 
-Run: ``python benchmarks/bench_montecarlo.py [--trials N] [--full]`` (``--trials``: the
-trials of the 1-worker run, the 2-worker run does twice as many; default 6).
+5. one BLAS thread per worker process: the median time of a trial in 2 local worker
+   processes with the BLAS / OpenMP threads the machine gives by default and with one
+   thread each (what the runner sets, ``executors.SINGLE_THREAD_ENV``), measured inside
+   the workers (the model loaded before the clock starts), and their ratio.
+
+Run: ``python benchmarks/bench_montecarlo.py [--trials N] [--full] [--blas-only]``
+(``--trials``: the trials of the 1-worker run, the 2-worker run does twice as many;
+default 6; ``--blas-only``: part 5 only).
 """
 
 from __future__ import annotations
@@ -29,7 +35,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from stewart_pin.montecarlo import default_workers, load_montecarlo, run_montecarlo
+import numpy as np
+
+from stewart_pin.montecarlo import (ModelFiles, ProcessExecutor, TrialRunner, compute_reference,
+                                    default_workers, load_montecarlo, run_montecarlo)
 from stewart_pin.studies import study_path
 
 GOAL_EFFICIENCY = 0.85
@@ -77,6 +86,38 @@ def machine_efficiency(n: int = 6_000_000) -> float:
     return one / two
 
 
+class Timed:
+    """A trial function that returns its own duration (s), measured in the worker, after
+    the worker has loaded its model."""
+
+    def __init__(self, runner: TrialRunner):
+        self.runner = runner
+
+    def __call__(self, trial: int) -> float:
+        self.runner.model()
+        t0 = time.perf_counter()
+        self.runner(trial)
+        return time.perf_counter() - t0
+
+
+def blas_threads(path, trials: int) -> None:
+    """Part 5: a trial's time with the default BLAS threads and with one per worker."""
+    from stewart_pin.model import load_model
+
+    sm = load_model()
+    study = load_montecarlo(path, trials=trials)
+    runner = TrialRunner(study.with_reference(compute_reference(study, sm)), sm,
+                         ModelFiles.of(sm))
+    medians = {}
+    for label, env in (("default BLAS threads", {}), ("one BLAS thread", None)):
+        times = list(ProcessExecutor(2, env=env).map(Timed(runner), range(trials)))
+        medians[label] = float(np.median(times))
+        print(f"2 workers, {label:20s}: median trial {medians[label]:.3f} s "
+              f"(min {min(times):.3f}, max {max(times):.3f}, {trials} trials)")
+    ratio = medians["default BLAS threads"] / medians["one BLAS thread"]
+    print(f"trial time default / one BLAS thread: {ratio:.2f}")
+
+
 def measure(study, workers: int, folder: Path):
     clock = Clock()
     run = run_montecarlo(study, folder, workers=workers, progress=clock)
@@ -95,9 +136,14 @@ def main():
                         help="trials of the 1-worker run (the 2-worker run does twice as many)")
     parser.add_argument("--full", action="store_true",
                         help=f"also run the {FULL_TRIALS}-trial study for real (about 20 min)")
+    parser.add_argument("--blas-only", action="store_true",
+                        help="only part 5: the trial time with default and one BLAS thread")
     args = parser.parse_args()
 
     path = study_path("mass_errors")
+    if args.blas_only:
+        blas_threads(path, 2 * args.trials)
+        return
     cores = default_workers()
     tmp = Path(tempfile.mkdtemp(prefix="bench-mc-"))
     try:
@@ -144,6 +190,7 @@ def main():
             print(f"  at this rate {FULL_TRIALS} trials fit in 5 min only with a simulated "
                   f"duration of about {fit * 1.0:.2f} s (the study's is 1.0 s), or on "
                   f"about {2 / fit:.0f} cores")
+        blas_threads(path, 2 * args.trials)
         if args.full:
             t0 = time.perf_counter()
             run = run_montecarlo(load_montecarlo(path, trials=FULL_TRIALS), tmp / "full",

@@ -5,8 +5,11 @@ on local worker processes (``--workers N``, default all cores) or on an existing
 distributed cluster (``--scheduler ADDRESS``), storing the finished trials in chunks as
 they come, and writes ``trials.parquet``, ``trials.csv``, ``summary.csv``,
 ``envelope.csv``, ``boxplots.png`` and ``force_envelope.png`` into ``DIR``. ``--resume``
-continues a study that was stopped; ``--trials N`` overrides the file's trial count. The
-format of the study file and of the outputs: :mod:`stewart_pin.montecarlo`.
+continues a study that was stopped (``--resume --trials N`` with fewer trials than are
+already stored is refused); ``--trials N`` overrides the file's trial count. After the
+first trials it prints its cost estimate (time per trial, estimated total) on stderr. The
+format of the study file and of the outputs: :mod:`stewart_pin.montecarlo`; the size
+limits: ``docs/limits.md``.
 """
 
 from __future__ import annotations
@@ -28,13 +31,25 @@ def _positive_int(text: str) -> int:
     return value
 
 
+class _Progress(Progress):
+    """:class:`Progress` that also prints the runner's notes (the cost estimate)."""
+
+    def note(self, text: str) -> None:
+        if not self.quiet:
+            if self.bar is not None:
+                self.bar.write(text, file=self.stream)
+            else:
+                print(text, file=self.stream, flush=True)
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "montecarlo", help="run a Monte Carlo parameter-error study",
         description="Run a Monte Carlo study file (TOML with a [montecarlo] section): every "
                     "trial draws the controller's estimates from the file's error "
                     "distributions and runs every law with them. Finished trials are stored "
-                    "as they come; --resume continues a stopped study.")
+                    "as they come; --resume continues a stopped study. Size limits: "
+                    "docs/limits.md.")
     p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/mass_errors.toml")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--trials", type=_positive_int, default=None,
@@ -51,15 +66,22 @@ def register(sub) -> None:
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
-    from stewart_pin.montecarlo import load_montecarlo, run_montecarlo, summary_text
+    from stewart_pin.model import load_model
+    from stewart_pin.montecarlo import (check_scheduler_address, load_montecarlo,
+                                        run_montecarlo, summary_text)
 
     study = load_montecarlo(args.study, trials=args.trials)
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)  # at once, before the model loads
+    sm = load_model()
     try:
-        run = run_montecarlo(study, args.out, workers=args.workers, scheduler=args.scheduler,
-                             resume=args.resume, progress=Progress(args.quiet))
+        run = run_montecarlo(study, args.out, model=sm, workers=args.workers,
+                             scheduler=args.scheduler, resume=args.resume,
+                             progress=_Progress(args.quiet))
     except KeyboardInterrupt:
-        print(f"stewart-pin: the finished trials are saved in {args.out}/chunks; "
-              f"continue with --resume", file=sys.stderr)
+        if any((args.out / "chunks").glob("chunk-*.parquet")):
+            print(f"stewart-pin: the finished trials are saved in {args.out}/chunks; "
+                  f"continue with --resume", file=sys.stderr)
         raise
     print(summary_text(run, study.laws))
     what = f"{run.ran} trials run"

@@ -4,7 +4,7 @@ Linearizes the closed loop of every case of a study file (python-control) and wr
 ``stability.csv``, ``poles.csv`` and ``report.md`` into the output folder; with a
 ``[stability]`` section in the file it also sweeps one Eq. 13 case over mass estimates and
 gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
-(:mod:`stewart_pin.stability_report`). ``--out`` defaults to
+(:mod:`stewart_pin.stability_report`; the ``[stability]`` keys: :mod:`stewart_pin.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
 ``./stewart-pin-out/STUDY_NAME-stability``.
 """
 
@@ -45,7 +45,8 @@ class _Progress(Progress):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study
-    from stewart_pin.stability_report import parse_stability_settings, write_stability_report
+    from stewart_pin.stability_report import write_stability_report
+    from stewart_pin.stability_settings import parse_stability_settings
 
     started = time.perf_counter()
     study = load_study(args.study)

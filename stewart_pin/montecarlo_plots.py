@@ -1,36 +1,38 @@
-"""Figures of a Monte Carlo study (matplotlib, Agg backend, PNG at 150 dpi).
+"""Figures of a Monte Carlo study (matplotlib, PNG at 150 dpi).
 
 * :func:`boxplots`: the main metrics (:data:`BOX_METRICS`) per law, one panel per metric,
   one box per law over the trials that ended ok (whiskers at p5 and p95, the points beyond
-  drawn), the number of trials under each law's name;
+  drawn), the number of trials under each law's name; a law with fewer than
+  :data:`FEW_TRIALS` values also has every value drawn as a point over its box (a box of
+  five values hides that there are five);
 * :func:`force_envelope`: per law, the p5-p95 band and the median of the contact force
   ``Fe_z`` over time (over the ok trials, from ``envelope.csv``), with the reference (Eq. 9,
   exact parameters) and the desired ``Fd_z``.
 
 Forces are the environment's wrench on the tip (the simulator's sign convention). Each
-function writes the file (creating its folder) and returns its path.
+function writes the file atomically (creating its folder) and returns its path. The
+figures are made with Matplotlib's object interface (no pyplot, no backend switched), so
+importing this module leaves a notebook's backend alone.
 """
 
 from __future__ import annotations
 
-import matplotlib
+from pathlib import Path
+from typing import Iterable
 
-matplotlib.use("Agg")
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-from pathlib import Path  # noqa: E402
-from typing import Iterable  # noqa: E402
+from .export import atomic_write
+from .montecarlo.trial import RUN_OK
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from .plots import save_figure  # noqa: E402
-
-RUN_OK = ("ok", "verdict_failed")
-"""Statuses of a run that ended ok (as :data:`stewart_pin.montecarlo.RUN_OK`)."""
 
 LAW_LABEL = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
+DPI = 150
+FEW_TRIALS = 20
+"""Below this many values of a law, a box plot also draws every value as a point."""
 BOX_METRICS = (
     ("final_force_z_N", "final contact force Fe_z [N]"),
     ("force_overshoot_pct", "force overshoot [%]"),
@@ -43,8 +45,15 @@ BOX_METRICS = (
 
 def boxplots(table: pd.DataFrame, laws: Iterable[str], path, title: str = "") -> Path:
     """Box plots of :data:`BOX_METRICS` per law (ok trials only) into ``path``."""
+    return _save(boxplot_figure(table, laws, title), path)
+
+
+def boxplot_figure(table: pd.DataFrame, laws: Iterable[str], title: str = "") -> Figure:
+    """The figure of :func:`boxplots`; the points of a law with few values are the line
+    with ``gid = "trial-points"`` of its panel."""
     laws = list(laws)
-    fig, axes = plt.subplots(2, 3, figsize=(13.0, 7.5))
+    fig = Figure(figsize=(13.0, 7.5))
+    axes = fig.subplots(2, 3)
     for ax, (metric, label) in zip(axes.ravel(), BOX_METRICS):
         data, names = [], []
         for law in laws:
@@ -59,20 +68,42 @@ def boxplots(table: pd.DataFrame, laws: Iterable[str], path, title: str = "") ->
         for patch, law in zip(box["boxes"], laws):
             patch.set_facecolor(LAW_COLOR.get(law, "tab:gray"))
             patch.set_alpha(0.5)
+        _few_points(ax, data, laws, box)
         ax.set_xticks(range(1, len(laws) + 1), names)
         ax.set_title(label, fontsize=10)
         ax.grid(True, axis="y", alpha=0.3)
     n = int(table["trial"].nunique()) if len(table) else 0
-    fig.suptitle(f"Monte Carlo {title}: {n} trials (boxes p25-p75, whiskers p5-p95)".strip())
-    return save_figure(fig, path)
+    counts = [int(((table["law"] == law) & table["status"].isin(RUN_OK)).sum()) for law in laws]
+    few = (f"; points: every trial of a law with fewer than {FEW_TRIALS}"
+           if any(0 < c < FEW_TRIALS for c in counts) else "")
+    fig.suptitle(f"Monte Carlo {title}: {n} trials (boxes p25-p75, whiskers p5-p95{few})".strip())
+    return fig
+
+
+def _few_points(ax, data: list[np.ndarray], laws, box: dict) -> None:
+    """Every value of a law with fewer than :data:`FEW_TRIALS`, spread a little sideways
+    (its fliers hidden: they are among the points)."""
+    for k, (values, law) in enumerate(zip(data, laws), start=1):
+        values = values[np.isfinite(values)]
+        if 0 < values.size < FEW_TRIALS:
+            box["fliers"][k - 1].set_visible(False)
+            spread = np.linspace(-0.12, 0.12, values.size) if values.size > 1 else np.zeros(1)
+            ax.plot(k + spread, values, "o", color=LAW_COLOR.get(law, "tab:gray"),
+                    markeredgecolor="black", markersize=4, zorder=3, linestyle="none",
+                    gid="trial-points")
+
+
+def _save(fig: Figure, path) -> Path:
+    fig.tight_layout()
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 
 
 def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=None,
                    Fd_z: float | None = None, title: str = "") -> Path:
     """The Fe_z envelope (p5-p95 band, median) per law, one panel per law, shared axes."""
     laws = list(laws)
-    fig, axes = plt.subplots(1, len(laws), figsize=(4.8 * len(laws), 4.5), sharey=True,
-                             squeeze=False)
+    fig = Figure(figsize=(4.8 * len(laws), 4.5))
+    axes = fig.subplots(1, len(laws), sharey=True, squeeze=False)
     for ax, law in zip(axes[0], laws):
         e = envelope[envelope["law"] == law]
         color = LAW_COLOR.get(law, "tab:gray")
@@ -92,4 +123,4 @@ def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=
         ax.legend(fontsize=8, loc="best")
     axes[0][0].set_ylabel("contact force Fe_z [N]")
     fig.suptitle(f"Monte Carlo {title}: contact-force envelope".strip())
-    return save_figure(fig, path)
+    return _save(fig, path)

@@ -120,9 +120,7 @@ changes (every other field is that of ``ACTUAL``).
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import json
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -132,10 +130,12 @@ import numpy as np
 from .laws import ImpedanceModel, VaryingStiffnessGains
 from .environment import SpringDamper, UnilateralSurface
 from .errors import ParameterError, StewartPinError, StudyError
+from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from .model import shipped_path
 from .parameters import ACTUAL, StewartParameters
 from .sensing import SensorNoise
 from .simulation import LAWS, Case, samples_per_period
+from .validation import at_most, check_keys, did_you_mean, fail, is_number, one_line, show
 
 X0 = tuple(float(v) for v in ACTUAL.x0)
 """The nominal tip pose ``[0, 0, 0.5, 0, 0, 0]`` (m, rad), default start and location."""
@@ -202,6 +202,30 @@ class Study:
         return tuple(c for c in self.cases if self.groups[c.name] == group)
 
 
+@dataclass(frozen=True)
+class Settings:
+    """The file-level closed-loop sections of a study, resolved: what every case starts from
+    (``[study]``, ``[impedance]``, ``[environment]``, ``[task]``, ``[varying_stiffness]``,
+    ``[sensing]``). ``resolved``: their values after defaults, as :attr:`Study.resolved`."""
+
+    source: str
+    name: str
+    description: str
+    duration: float
+    dt: float
+    control_rate: float | None
+    reference: str | None
+    impedance: ImpedanceModel
+    environment: object
+    env_resolved: dict
+    Fd: np.ndarray
+    x_start: np.ndarray
+    vs: dict
+    noise: SensorNoise
+    seed: int
+    resolved: dict
+
+
 def study_path(name: str) -> Path:
     """The study file shipped with the package, by name: ``study_path("paper")``."""
     return shipped_path("studies", f"{name}.toml")
@@ -223,7 +247,7 @@ def read_toml(path) -> tuple[dict, bytes]:
     except UnicodeDecodeError as err:
         raise StudyError(f"{source}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     except tomllib.TOMLDecodeError as err:
-        raise StudyError(_one_line(f"{source}: malformed TOML: {err}")) from None
+        raise StudyError(one_line(f"{source}: malformed TOML: {err}")) from None
     return data, raw
 
 
@@ -238,29 +262,24 @@ def parse_study(data: dict, source: str = "<study>") -> Study:
     return _Parser(source).study(data, None)
 
 
+def parse_settings(data: dict, source: str = "<study>", study_keys=STUDY_KEYS) -> Settings:
+    """Validate the file-level closed-loop sections of a parsed study file (no
+    ``[estimates]``, no ``[[case]]``): for a reader with sections of its own, such as a
+    Monte Carlo study. ``study_keys``: the keys ``[study]`` may have."""
+    if not isinstance(data, dict):
+        raise StudyError(f"{source}: a study must be a table, got {show(data)}")
+    return _Parser(source).settings(data, study_keys)
+
+
+def settings_case(settings: Settings, name: str, law: str, label: str,
+                  params_name: str = EXACT, params: StewartParameters | None = None):
+    """The case of law ``law`` with the file-level settings only; returns ``(case,
+    resolved record)``. A problem of the case itself is one :class:`StudyError` line
+    naming ``label`` (e.g. ``"[montecarlo] laws (eq13):"``), of its timing ``[study]``."""
+    return _Parser(settings.source).make_case(settings, label, name, law, params_name, params)
+
+
 # --- helpers -----------------------------------------------------------------------------
-
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
-
-
-def _show(value) -> str:
-    """A value as the message shows it: TOML-like, short."""
-    if isinstance(value, str):
-        text = repr(value)
-    else:
-        try:
-            text = json.dumps(value, default=str)
-        except (TypeError, ValueError):
-            text = repr(value)
-    text = _one_line(text)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
-def _is_number(value) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
-
 
 def _in_range(value: float, rng: str) -> bool:
     return {"positive": value > 0.0, "non-negative": value >= 0.0, "any": True}[rng]
@@ -287,7 +306,7 @@ class _Parser:
         self.source = source
 
     def fail(self, where: str, text: str):
-        raise StudyError(_one_line(f"{self.source}: {where} {text}"))
+        fail(self.source, where, text)
 
     # --- tables and keys ---
 
@@ -298,15 +317,11 @@ class _Parser:
                 self.fail(f"[{key}]", "section is required")
             return {}
         if not isinstance(value, dict):
-            self.fail(f"[{key}]", f"must be a table (a [{key}] section), got {_show(value)}")
+            self.fail(f"[{key}]", f"must be a table (a [{key}] section), got {show(value)}")
         return value
 
     def check_keys(self, table: dict, known, where: str) -> None:
-        for key in table:
-            if key not in known:
-                hint = difflib.get_close_matches(key, list(known), n=1)
-                hint = f" (did you mean {hint[0]!r}?)" if hint else ""
-                self.fail(f"{where}:", f"unknown key {key!r}{hint}; known keys: {', '.join(known)}")
+        check_keys(self.source, table, known, where)
 
     # --- values ---
 
@@ -317,9 +332,9 @@ class _Parser:
                 self.fail(where, f"{key} is required")
             return float(default)
         value = table[key]
-        if not _is_number(value) or not _in_range(float(value), rng):
+        if not is_number(value) or not _in_range(float(value), rng):
             unit = f" ({unit})" if unit else ""
-            self.fail(where, f"{key} must be {_a(rng)}{unit}, got {_show(value)}")
+            self.fail(where, f"{key} must be {_a(rng)}{unit}, got {show(value)}")
         return float(value)
 
     def diagonal(self, table: dict, key: str, where: str, default=None,
@@ -329,11 +344,11 @@ class _Parser:
                 self.fail(where, f"{key} is required")
             return np.broadcast_to(np.asarray(default, float), (6,)).copy()
         value = table[key]
-        ok = (_is_number(value) and _in_range(float(value), rng)) or (
+        ok = (is_number(value) and _in_range(float(value), rng)) or (
             isinstance(value, list) and len(value) == 6
-            and all(_is_number(v) and _in_range(float(v), rng) for v in value))
+            and all(is_number(v) and _in_range(float(v), rng) for v in value))
         if not ok:
-            self.fail(where, f"{key} must be {_a(rng)} or {_numbers(rng)}, got {_show(value)}")
+            self.fail(where, f"{key} must be {_a(rng)} or {_numbers(rng)}, got {show(value)}")
         return np.broadcast_to(np.asarray(value, float), (6,)).copy()
 
     def vector6(self, table: dict, key: str, where: str, default=None) -> np.ndarray:
@@ -342,8 +357,8 @@ class _Parser:
                 self.fail(where, f"{key} is required (6 numbers)")
             return np.array(default, float)
         value = table[key]
-        if not (isinstance(value, list) and len(value) == 6 and all(_is_number(v) for v in value)):
-            self.fail(where, f"{key} must be 6 numbers, got {_show(value)}")
+        if not (isinstance(value, list) and len(value) == 6 and all(is_number(v) for v in value)):
+            self.fail(where, f"{key} must be 6 numbers, got {show(value)}")
         return np.array(value, float)
 
     def string(self, table: dict, key: str, where: str, default=None, choices=None) -> str:
@@ -355,80 +370,43 @@ class _Parser:
         if choices is not None:
             if value not in choices:
                 options = " | ".join(repr(c) for c in choices)
-                self.fail(where, f"{key} must be one of {options}, got {_show(value)}")
+                self.fail(where, f"{key} must be one of {options}, got {show(value)}")
         elif not isinstance(value, str) or not value.strip():
-            self.fail(where, f"{key} must be a non-empty string, got {_show(value)}")
+            self.fail(where, f"{key} must be a non-empty string, got {show(value)}")
         return value
 
     def rate(self, table: dict, key: str, where: str, default) -> float | None:
         value = table.get(key, default)
         if value == CONTINUOUS and isinstance(value, str):
             return None
-        if not _is_number(value) or not value > 0:
+        if not is_number(value) or not value > 0:
             self.fail(where, f"{key} must be a positive number (Hz) or \"{CONTINUOUS}\", "
-                             f"got {_show(value)}")
+                             f"got {show(value)}")
         return float(value)
 
     # --- sections ---
 
     def study(self, data: dict, path: Path | None) -> Study:
         if not isinstance(data, dict):
-            raise StudyError(f"{self.source}: a study must be a table, got {_show(data)}")
+            raise StudyError(f"{self.source}: a study must be a table, got {show(data)}")
         for key, value in data.items():
             if key not in SECTIONS:
-                hint = difflib.get_close_matches(key, list(SECTIONS), n=1)
-                hint = f" (did you mean [{hint[0]}]?)" if hint else ""
+                hint = did_you_mean(key, SECTIONS, "[{}]")
                 what = f"unknown section [{key}]" if isinstance(value, dict) else \
                     f"unknown top-level key {key!r}"
                 raise StudyError(f"{self.source}: {what}{hint}; known sections: "
                                  f"{', '.join('[[case]]' if s == 'case' else f'[{s}]' for s in SECTIONS)}")
-
-        st = self.table(data, "study", required=True)
-        self.check_keys(st, STUDY_KEYS, "[study]")
-        d = DEFAULTS["study"]
-        name = self.string(st, "name", "[study]")
-        description = st.get("description", d["description"])
-        if not isinstance(description, str):
-            self.fail("[study]", f"description must be a string, got {_show(description)}")
-        duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
-        dt = self.number(st, "dt", "[study]", d["dt"], unit="s")
-        control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
-        reference = self.string(st, "reference", "[study]") if "reference" in st else None
-
-        imp_t = self.table(data, "impedance")
-        self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
-        imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
-        impedance = ImpedanceModel.make(**imp)
-
-        environment, env_resolved = self.environment(self.table(data, "environment"))
-
-        task = self.table(data, "task", required=True)
-        self.check_keys(task, TASK_KEYS, "[task]")
-        Fd = self.vector6(task, "Fd", "[task]")
-        x_start = self.vector6(task, "start", "[task]", DEFAULTS["task"]["start"])
-
-        vs_t = self.table(data, "varying_stiffness")
-        self.check_keys(vs_t, GAIN_KEYS, "[varying_stiffness]")
-        vs = self.gain_table(vs_t, "[varying_stiffness]")
-        vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
-        vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
-
-        noise, seed = self.sensing(self.table(data, "sensing"))
+        settings = self.settings(data, STUDY_KEYS)
         estimates, est_resolved = self.estimates(self.table(data, "estimates"))
-
         cases_raw = data.get("case")
         if cases_raw is None or cases_raw == []:
             raise StudyError(f"{self.source}: no [[case]] given (a study needs at least one case)")
         if not isinstance(cases_raw, list) or not all(isinstance(c, dict) for c in cases_raw):
             raise StudyError(f"{self.source}: [[case]] must be an array of tables "
-                             f"(write each case under [[case]]), got {_show(cases_raw)}")
-
-        common = dict(impedance=impedance, environment=environment, env_resolved=env_resolved,
-                      Fd=Fd, duration=duration, dt=dt, control_rate=control_rate,
-                      x_start=x_start, vs=vs, noise=noise, seed=seed, estimates=estimates)
+                             f"(write each case under [[case]]), got {show(cases_raw)}")
         cases, groups, case_resolved = [], {}, []
         for i, table in enumerate(cases_raw, start=1):
-            case, group, res = self.case(i, table, **common)
+            case, group, res = self.case(i, table, settings, estimates)
             if case.name in groups:
                 self.fail(f"[[case]] {i} ({case.name}):", f"name {case.name!r} is used by an "
                           "earlier case; case names must be unique")
@@ -436,16 +414,54 @@ class _Parser:
             groups[case.name] = group
             case_resolved.append(res)
 
+        reference = settings.reference
         if reference is not None and reference not in groups:
-            hint = difflib.get_close_matches(reference, list(groups), n=1)
-            hint = f" (did you mean {hint[0]!r}?)" if hint else ""
-            self.fail("[study]", f"reference {reference!r} names no case{hint}")
+            self.fail("[study]", f"reference {reference!r} names no case"
+                                 f"{did_you_mean(reference, groups)}")
         if reference is None:
             reference = next((c.name for c in cases if c.law == "eq9" and c.params_name == EXACT),
                              None)
+        resolved = {"source": self.source, **settings.resolved,
+                    "estimates": est_resolved, "cases": case_resolved}
+        resolved["study"] = {**resolved["study"], "reference": reference}
+        extensions = {k: data[k] for k in EXTENSION_SECTIONS if k in data}
+        for key, value in extensions.items():
+            if not isinstance(value, dict):
+                raise StudyError(f"{self.source}: [{key}] must be a table, got {show(value)}")
+        return Study(settings.name, settings.description, path, tuple(cases), groups, reference,
+                     resolved, extensions)
 
+    def settings(self, data: dict, study_keys) -> Settings:
+        """The file-level sections ``[study]``, ``[impedance]``, ``[environment]``,
+        ``[task]``, ``[varying_stiffness]`` and ``[sensing]``."""
+        st = self.table(data, "study", required=True)
+        self.check_keys(st, study_keys, "[study]")
+        d = DEFAULTS["study"]
+        name = self.string(st, "name", "[study]")
+        description = st.get("description", d["description"])
+        if not isinstance(description, str):
+            self.fail("[study]", f"description must be a string, got {show(description)}")
+        duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
+        dt = self.number(st, "dt", "[study]", d["dt"], unit="s")
+        self.within_limits("[study]", duration, dt)
+        control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
+        reference = self.string(st, "reference", "[study]") if "reference" in st else None
+
+        imp_t = self.table(data, "impedance")
+        self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
+        imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
+        environment, env_resolved = self.environment(self.table(data, "environment"))
+        task = self.table(data, "task", required=True)
+        self.check_keys(task, TASK_KEYS, "[task]")
+        Fd = self.vector6(task, "Fd", "[task]")
+        x_start = self.vector6(task, "start", "[task]", DEFAULTS["task"]["start"])
+        vs_t = self.table(data, "varying_stiffness")
+        self.check_keys(vs_t, GAIN_KEYS, "[varying_stiffness]")
+        vs = self.gain_table(vs_t, "[varying_stiffness]")
+        vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
+        vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
+        noise, seed = self.sensing(self.table(data, "sensing"))
         resolved = {
-            "source": self.source,
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
                       "reference": reference},
@@ -455,14 +471,20 @@ class _Parser:
             "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
-            "estimates": est_resolved,
-            "cases": case_resolved,
         }
-        extensions = {k: data[k] for k in EXTENSION_SECTIONS if k in data}
-        for key, value in extensions.items():
-            if not isinstance(value, dict):
-                raise StudyError(f"{self.source}: [{key}] must be a table, got {_show(value)}")
-        return Study(name, description, path, tuple(cases), groups, reference, resolved, extensions)
+        return Settings(self.source, name, description, duration, dt, control_rate, reference,
+                        ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
+                        noise, seed, resolved)
+
+    def within_limits(self, where: str, duration: float, dt: float | None) -> None:
+        """The size limits of :mod:`stewart_pin.limits` on a run's duration and step."""
+        at_most(self.source, where, "duration", duration, MAX_DURATION_S, "MAX_DURATION_S", "s")
+        if dt is not None:
+            if dt < MIN_DT_S:
+                self.fail(where, f"dt = {dt:.6g} s is below the limit of {MIN_DT_S:g} s "
+                                 "(stewart_pin.limits.MIN_DT_S, see docs/limits.md)")
+            at_most(self.source, where, "duration / dt", duration / dt, MAX_STEPS_PER_RUN,
+                    "MAX_STEPS_PER_RUN", "integrator steps")
 
     def environment(self, t: dict):
         where = "[environment]"
@@ -504,7 +526,7 @@ class _Parser:
                   for key, field in NOISE_KEYS.items()}
         seed = t.get("seed", DEFAULTS["sensing"]["seed"])
         if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-            self.fail(where, f"seed must be an integer >= 0, got {_show(seed)}")
+            self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
         return SensorNoise(**levels), int(seed)
 
     def estimates(self, t: dict):
@@ -516,7 +538,7 @@ class _Parser:
                 self.fail(where, f"the name {EXACT!r} is reserved for the actual parameters")
             if not isinstance(fields, dict):
                 self.fail("[estimates]", f"{name} must be a table [estimates.{name}] of "
-                          f"parameter fields, got {_show(fields)}")
+                          f"parameter fields, got {show(fields)}")
             self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
             changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
             try:
@@ -531,14 +553,14 @@ class _Parser:
     def parameter(self, value, key: str, where: str):
         default = _PARAM_DEFAULTS[key]
         if not isinstance(default, tuple):
-            if not _is_number(value):
-                self.fail(where, f"{key} must be a number, got {_show(value)}")
+            if not is_number(value):
+                self.fail(where, f"{key} must be a number, got {show(value)}")
             return float(value)
         shape = np.shape(default)
 
         def nested(v, shp):
             if not shp:
-                if not _is_number(v):
+                if not is_number(v):
                     raise ValueError
                 return float(v)
             if not isinstance(v, list) or len(v) != shp[0]:
@@ -549,12 +571,11 @@ class _Parser:
             return nested(value, shape)
         except ValueError:
             dims = " x ".join(str(n) for n in shape)
-            self.fail(where, f"{key} must be an array of {dims} numbers, got {_show(value)}")
+            self.fail(where, f"{key} must be an array of {dims} numbers, got {show(value)}")
 
     # --- cases ---
 
-    def case(self, i: int, t: dict, *, impedance, environment, env_resolved, Fd, duration, dt,
-             control_rate, x_start, vs, noise, seed, estimates):
+    def case(self, i: int, t: dict, settings: Settings, estimates: dict):
         label = f"[[case]] {i}"
         if isinstance(t.get("name"), str) and t["name"].strip():
             label = f"[[case]] {i} ({t['name']})"
@@ -567,51 +588,65 @@ class _Parser:
             self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
-        Fd = self.vector6(t, "Fd", label, Fd)
-        duration_given = "duration" in t or "control_rate" in t
-        duration = self.number(t, "duration", label, duration, unit="s")
-        control_rate = self.rate(t, "control_rate", label, control_rate) \
-            if "control_rate" in t else control_rate
-
+        Fd = self.vector6(t, "Fd", label, settings.Fd)
+        duration = self.number(t, "duration", label, settings.duration, unit="s")
+        if "duration" in t:
+            self.within_limits(label, duration, settings.dt)
+        control_rate = self.rate(t, "control_rate", label, settings.control_rate) \
+            if "control_rate" in t else settings.control_rate
         own = self.gain_table(t, label)
-        gains, gains_resolved = None, None
-        if law != "eq13":
-            if own:
-                self.fail(label, f"{next(iter(own))} applies only to eq13 cases (law is {law!r})")
-        else:
-            gains, gains_resolved = self.gains(label, own, vs, Fd)
+        if law != "eq13" and own:
+            self.fail(label, f"{next(iter(own))} applies only to eq13 cases (law is {law!r})")
+        rate_where = label if "control_rate" in t else "[study]"
+        duration_where = label if ("duration" in t or "control_rate" in t) else "[study]"
+        case, resolved = self.make_case(settings, label, name, law, params_name,
+                                        estimates[params_name], Fd=Fd, duration=duration,
+                                        control_rate=control_rate, own_gains=own,
+                                        rate_where=rate_where, duration_where=duration_where)
+        return case, group, {**resolved, "group": group}
 
+    def make_case(self, settings: Settings, label: str, name: str, law: str, params_name: str,
+                  params, *, Fd=None, duration=None, control_rate=None, own_gains=None,
+                  rate_where: str = "[study]", duration_where: str = "[study]"):
+        """A :class:`Case` from the settings (and a case's own overrides); messages about
+        the case itself name ``label``, about its timing ``rate_where`` / ``duration_where``."""
+        Fd = settings.Fd if Fd is None else Fd
+        duration = settings.duration if duration is None else duration
+        dt = settings.dt
+        gains, gains_resolved = None, None
+        if law == "eq13":
+            gains, gains_resolved = self.gains(label, own_gains or {}, settings.vs, Fd)
         try:
-            case = Case(name=name, law=law, impedance=impedance, environment=environment,
-                        Fd=Fd, duration=duration, params_name=params_name,
-                        params=estimates[params_name], dt=dt, control_rate=control_rate,
-                        gains=gains, noise=noise, seed=seed, x_start=x_start)
+            case = Case(name=name, law=law, impedance=settings.impedance,
+                        environment=settings.environment, Fd=Fd, duration=duration,
+                        params_name=params_name, params=params, dt=dt,
+                        control_rate=control_rate, gains=gains, noise=settings.noise,
+                        seed=settings.seed, x_start=settings.x_start)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
             per = samples_per_period(case)
         except StewartPinError:
-            where = label if "control_rate" in t else "[study]"
-            self.fail(where, f"control_rate: the control period 1/{control_rate:g} s is "
-                             f"not a whole number of integrator steps dt = {dt:g} s")
+            self.fail(rate_where, f"control_rate: the control period 1/{control_rate:g} s is "
+                                  f"not a whole number of integrator steps dt = {dt:g} s")
         period = per * dt
         ratio = duration / period
         if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            where = label if duration_given else "[study]"
-            self.fail(where, f"duration {duration:g} s is not a whole number of control "
-                             f"periods of {period:g} s")
+            self.fail(duration_where, f"duration {duration:g} s is not a whole number of "
+                                      f"control periods of {period:g} s")
+        imp = settings.impedance
         resolved = {
-            "name": name, "law": law, "params": params_name, "group": group,
+            "name": name, "law": law, "params": params_name, "group": DEFAULT_GROUP,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
-            "x_start": _list(x_start),
-            "impedance": {"Mx": _list(impedance.Mx), "Bx": _list(impedance.Bx),
-                          "Kx": _list(impedance.Kx)},
-            "environment": env_resolved,
+            "x_start": _list(settings.x_start),
+            "impedance": {"Mx": _list(imp.Mx), "Bx": _list(imp.Bx), "Kx": _list(imp.Kx)},
+            "environment": settings.env_resolved,
             "gains": gains_resolved,
-            "noise": {k: getattr(noise, f) for k, f in NOISE_KEYS.items()}, "seed": seed,
+            "noise": {k: getattr(settings.noise, f) for k, f in NOISE_KEYS.items()},
+            "seed": settings.seed,
         }
-        return case, group, resolved
+        return case, resolved
 
     def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
         force = float(np.linalg.norm(Fd[:3]))
@@ -624,7 +659,7 @@ class _Parser:
             elif scaled in source:
                 if force == 0.0:
                     self.fail(label, f"{scaled} needs a non-zero desired force |Fd[0:3]| "
-                                     f"(Fd = {_show(_list(Fd))})")
+                                     f"(Fd = {show(_list(Fd))})")
                 out[direct] = source[scaled] / force
                 record[scaled] = _list(source[scaled])
             else:

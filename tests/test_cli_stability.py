@@ -42,6 +42,8 @@ def test_paper_study_tables_and_report(tmp_path):
         assert np.min(np.abs(roots - p) / np.abs(roots)) < 1e-6, p
     report = (out / "report.md").read_text()
     assert "paper" in report and "log(z)" in report and "| reference |" in report
+    # the reduced loop is said in the report itself, not only in a docstring
+    assert "**Reduced loop.**" in report and "left out of the linearized loop" in report
     assert "reference" in proc.stdout and str(out) in proc.stdout
 
 
@@ -71,7 +73,19 @@ def test_sweep_writes_map_and_agreement(tmp_path):
     (lambda s: s.replace('case = "eq13"', 'case = "reference"'), ["[stability] case", "eq9"]),
     (lambda s: s.replace("simulate = 2", 'simulate = "two"'), ["[stability] simulate"]),
     (lambda s: s.replace("num = 2 }", "num = 2.5 }"), ["[stability] leg_mass_ratio", "num"]),
-], ids=["unknown_key", "negative_ratio", "not_eq13", "wrong_type", "bad_grid_table"])
+    # size limits (stewart_pin.limits), refused before the grid is made or anything runs
+    (lambda s: s.replace("num = 2 }", "num = 10000000000 }"),
+     ["[stability] leg_mass_ratio num = 10000000000 is above the limit of 1000000",
+      "MAX_MAP_POINTS"]),
+    (lambda s: s.replace("[0.5, 1.0]", "{ start = 0.5, stop = 1.0, num = 1000 }")
+     .replace("[-100.0, 100.0]", "{ start = -100, stop = 100, num = 1000 }"),
+     ["[stability] the map's points", "= 4000000 is above the limit of 1000000"]),
+    (lambda s: s.replace("simulate = 2", "simulate = 1000000"),
+     ["[stability] simulate = 1000000 is above the limit of 10000", "MAX_SIMULATED_POINTS"]),
+    (lambda s: s.replace("sim_duration = 0.2", "sim_duration = 1e9"),
+     ["[stability] sim_duration = 1e+09 s is above the limit", "MAX_DURATION_S"]),
+], ids=["unknown_key", "negative_ratio", "not_eq13", "wrong_type", "bad_grid_table",
+        "grid_num_limit", "map_points_limit", "simulate_limit", "sim_duration_limit"])
 def test_bad_stability_settings(tmp_path, edit, names):
     study = tmp_path / "bad.toml"
     study.write_text(edit(TINY))

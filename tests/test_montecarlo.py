@@ -216,9 +216,16 @@ def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worke
     run_montecarlo(study, tmp_path / "w2", workers=2)
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster:
-        run_montecarlo(study, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    import warnings
+
+    # no fixed port: the dashboard off and the scheduler's HTTP server on a free port
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                          dashboard_address=None,
+                          scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}) as cluster:
+            run_montecarlo(study, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert not [w for w in caught if "already in use" in str(w.message)]
     reference = rows(out1)
     assert len(reference) == 5 * 3 and (reference.status == "ok").all()
     pd.testing.assert_frame_equal(rows(tmp_path / "w2"), reference)
@@ -480,3 +487,291 @@ def test_every_error_name_is_documented_and_has_columns():
     for name in ERROR_NAMES:
         assert f"``{name}``" in mc.__doc__, name
     assert len(error_columns()) == len(set(error_columns())) == 6 + 3 + 2 + 36 + 3
+
+
+# --- hard edges: limits, laziness, checksums, the lock, failed starts, Dask addresses -------
+
+LIMITS = {
+    "trials": ("trials = 5", "trials = 1000000",
+               ["[montecarlo] trials = 1000000 is above the limit of 100000", "MAX_TRIALS"]),
+    "chunk_size": ("chunk_size = 2", "chunk_size = 1000000",
+                   ["[montecarlo] chunk_size = 1000000", "MAX_CHUNK_SIZE"]),
+    "duration": ("duration = 0.05", "duration = 1e9",
+                 ["[study] duration = 1e+09 s is above the limit of 1000 s", "MAX_DURATION_S"]),
+    "dt": ("dt = 0.001", "dt = 1e-300", ["[study] dt = 1e-300 s is below the limit", "MIN_DT_S"]),
+    "steps": ("dt = 0.001", "dt = 1e-6",  # with duration = 50 s: 5e7 steps
+              ["[study] duration / dt = 5e+07 integrator steps is above the limit of 1000000",
+               "MAX_STEPS_PER_RUN"]),
+}
+
+
+@pytest.mark.parametrize("key", sorted(LIMITS))
+def test_a_study_above_a_size_limit_is_refused_before_it_starts(key, tmp_path, capsys):
+    old, new, names = LIMITS[key]
+    path = tiny(tmp_path)
+    text = path.read_text()
+    assert old in text
+    if key == "steps":
+        text = text.replace("duration = 0.05", "duration = 50.0")
+    path.write_text(text.replace(old, new))
+    out = tmp_path / "out"
+    assert cli_main(["montecarlo", str(path), "--out", str(out)]) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"stewart-pin: error: {path}: "), lines
+    for name in names:
+        assert name in lines[0], (name, lines[0])
+    assert not out.exists()
+
+
+def test_trials_option_above_the_limit_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli_main(["montecarlo", str(tiny(tmp_path)), "--out", str(out),
+                     "--trials", "1000000"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--trials 1000000 is above the limit of 100000" in err
+    assert not out.exists()
+
+
+def test_every_limit_is_documented_with_its_value():
+    import stewart_pin.limits as limits
+
+    doc = (REPO / "docs" / "limits.md").read_text()
+    names = [n for n in dir(limits) if n.isupper()]
+    assert len(names) == 7
+    for name in names:
+        value = getattr(limits, name)
+        row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}` |"))
+        shown = row.split("|")[2].strip().split()[0]
+        assert float(shown) == value, (name, shown, value)
+
+
+def _cheap_trial(trial: int) -> dict:
+    """A stand-in for a trial that costs nothing: one row of a law that did not run."""
+    from stewart_pin.montecarlo.trial import complete_row
+
+    return {"trial": trial, "rows": [complete_row({"trial": trial, "law": "eq10",
+                                                   "status": "error", "reason": "cheap"})]}
+
+
+class _StopAfter:
+    """An executor that runs ``n`` items in this process, then stops the run (as Ctrl-C
+    would), recording the type of what it was given."""
+
+    slots = window = 1
+
+    def __init__(self, n: int):
+        self.n, self.given = n, None
+
+    def map(self, fn, items):
+        self.given = type(items)
+        for k, item in enumerate(items):
+            if k == self.n:
+                raise KeyboardInterrupt
+            yield fn(item)
+
+    def close(self):
+        pass
+
+
+def test_memory_does_not_grow_with_the_number_of_trials(tmp_path):
+    """The trials are generated lazily and stored chunk by chunk: 10 times more trials
+    take no more memory at their peak (their rows, kept after their chunk is written,
+    would take megabytes), and starting a study of the largest size allowed builds no list
+    of its trials (100000 numbers would take 3.6 MB)."""
+    import tracemalloc
+
+    from stewart_pin.limits import MAX_TRIALS
+    from stewart_pin.montecarlo import SerialExecutor, Store, execute_trials
+
+    study = load_montecarlo(tiny(tmp_path, laws='["eq10"]', chunk=50))
+
+    def peak(n, executor, name):
+        store = Store(tmp_path / name)
+        store.chunks.mkdir(parents=True)
+        tracemalloc.start()
+        try:
+            ran = execute_trials(store, dataclasses.replace(study, trials=n), _cheap_trial,
+                                 executor, set(), None)
+        except KeyboardInterrupt:
+            ran = None
+        top = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        return top, ran, store
+
+    small, ran, _ = peak(200, SerialExecutor(), "small")
+    large, ran, store = peak(2000, SerialExecutor(), "large")
+    assert ran == 2000 and len(store.chunk_files()) == 40
+    assert store.stored_trials() == set(range(2000))
+    assert large < small + 2_000_000, (small, large)
+    spy = _StopAfter(10)
+    started, ran, store = peak(MAX_TRIALS, spy, "huge")
+    assert ran is None and store.stored_trials() == set(range(10))  # flushed when stopped
+    assert spy.given not in (list, tuple, set, range) and started < 2_000_000, started
+
+
+def test_executors_consume_their_items_lazily_and_workers_have_one_blas_thread():
+    import itertools
+
+    from stewart_pin.montecarlo import ProcessExecutor, SerialExecutor
+
+    first = list(itertools.islice(SerialExecutor().map(abs, itertools.count(-5)), 3))
+    assert first == [5, 4, 3]  # an endless iterable: only what is asked for is taken
+    before = os.environ.get("OPENBLAS_NUM_THREADS")
+    pool = ProcessExecutor(2)
+    assert sorted(pool.map(abs, range(-6, 0))) == [1, 2, 3, 4, 5, 6]
+    assert set(pool.map(os.getenv, ["OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"])) == {"1"}
+    assert os.environ.get("OPENBLAS_NUM_THREADS") == before  # the parent's is left alone
+    lazy = ProcessExecutor(2).map(abs, itertools.count(-100))
+    assert len(list(itertools.islice(lazy, 10))) == 10
+    lazy.close()  # stops the pool
+
+
+@pytest.fixture
+def stored(tmp_path, capsys):
+    """A finished 4-trial study (one chunk per trial), run through the command line; its
+    stderr is in ``stored.err``."""
+    study = tiny(tmp_path, trials=4, laws='["eq10"]', chunk=1)
+    out = tmp_path / "out"
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--workers", "1"]) == 0
+    return study, out, capsys.readouterr().err
+
+
+def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(stored, capsys):
+    import hashlib
+    import json
+
+    study, out, err = stored
+    estimate = [line for line in err.splitlines() if "cost estimate" in line]
+    assert len(estimate) == 1 and "after 2 trials" in estimate[0], err
+    assert "s per trial" in estimate[0] and "in all for the 4 trials to run" in estimate[0]
+    chunks = sorted((out / "chunks").glob("chunk-*.parquet"))
+    assert len(chunks) == 4
+    for chunk in chunks:
+        recorded = Path(f"{chunk}.sha256").read_text().split()
+        assert recorded == [hashlib.sha256(chunk.read_bytes()).hexdigest(), chunk.name]
+    manifest = json.loads((out / "manifest.json").read_text())
+    from stewart_pin.model import default_urdf_path
+
+    assert manifest["model"]["urdf_sha256"] == \
+        hashlib.sha256(default_urdf_path().read_bytes()).hexdigest()
+    before = rows(out)
+    # change a number of one chunk; the file still parses
+    victim = chunks[1]
+    df = pd.read_parquet(victim)
+    df["final_force_z_N"] = df["final_force_z_N"] + 1.0
+    df.to_parquet(victim, index=False)
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--resume", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and str(victim) in lines[0] and "set aside" in lines[0], lines
+    assert "1 trials run, 3 already done" in captured.out
+    assert (out / "chunks" / "set-aside" / victim.name).exists()  # renamed, not deleted
+    pd.testing.assert_frame_equal(rows(out), before)  # the trial ran again, same rows
+
+
+def test_resume_with_fewer_trials_than_stored_is_refused(stored, capsys):
+    study, out, _ = stored
+    names = sorted(p.name for p in (out / "chunks").iterdir())
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--resume", "--trials", "2"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "already holds 4 trials" in err and "--trials 2" in err
+    assert sorted(p.name for p in (out / "chunks").iterdir()) == names
+
+
+def test_a_second_run_on_a_locked_folder_fails_at_once(stored, capsys):
+    from stewart_pin.montecarlo import Store
+
+    study, out, _ = stored
+    with Store(out).lock():  # as a run in progress holds it
+        started = time.perf_counter()
+        assert cli_main(["montecarlo", str(study), "--out", str(out), "--resume",
+                         "--trials", "6"]) == 1
+        elapsed = time.perf_counter() - started
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "another stewart-pin montecarlo run is using" in err
+    assert elapsed < 30  # it did not wait for the lock (nor run the 2 trials left)
+    assert len(list((out / "chunks").glob("chunk-*.parquet"))) == 4
+
+
+def test_resume_refuses_a_folder_made_with_another_model(stored, capsys):
+    import json
+
+    study, out, _ = stored
+    manifest = json.loads((out / "manifest.json").read_text())
+    manifest["model"]["urdf_sha256"] = "0" * 64
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    assert cli_main(["montecarlo", str(study), "--out", str(out), "--resume", "--quiet"]) == 1
+    assert "made with another model" in capsys.readouterr().err
+
+
+def test_a_failed_start_leaves_no_folder_and_a_bare_manifest_does_not_block(tmp_path,
+                                                                           monkeypatch):
+    import stewart_pin.montecarlo.runner as runner
+    from stewart_pin.errors import SimulationError
+
+    study = load_montecarlo(tiny(tmp_path, trials=1, laws='["eq10"]'))
+    out = tmp_path / "new" / "out"
+
+    def failing(*args, **kwargs):
+        raise SimulationError("the reference failed")
+
+    monkeypatch.setattr(runner, "compute_reference", failing)
+    with pytest.raises(SimulationError):
+        run_montecarlo(study, out, workers=1)
+    assert not out.exists()
+    monkeypatch.undo()
+    # a start killed before its first chunk: a manifest and no chunk
+    out.mkdir(parents=True)
+    (out / "manifest.json").write_text("{}")
+    result = run_montecarlo(study, out, workers=1)
+    assert result.ran == 1 and len(result.table) == 1
+
+
+@pytest.mark.parametrize("address", ["tcp://::bad::", "foo://host:1", "tcp://127.0.0.1:x",
+                                     "inproc://x"])
+def test_a_malformed_scheduler_address_is_one_line_at_once(address, tmp_path):
+    study = tiny(tmp_path, trials=1, laws='["eq10"]')
+    started = time.perf_counter()
+    proc = run("montecarlo", study, "--out", tmp_path / "out", "--scheduler", address,
+               cwd=tmp_path)
+    assert_one_line_error(proc, "--scheduler", address, "not a Dask scheduler address")
+    assert time.perf_counter() - started < 60  # no connection tried (its timeout is 10 s)
+    assert not (tmp_path / "out").exists()
+
+
+def test_box_plots_draw_the_points_of_a_law_with_few_trials():
+    from stewart_pin.montecarlo_plots import BOX_METRICS, FEW_TRIALS, boxplot_figure
+
+    rng = np.random.default_rng(0)
+
+    def table(n_eq9, n_eq13):
+        recs = [{"trial": i, "law": law, "status": "ok",
+                 **{m: float(rng.normal()) for m, _ in BOX_METRICS}}
+                for law, n in (("eq9", n_eq9), ("eq13", n_eq13)) for i in range(n)]
+        return pd.DataFrame(recs)
+
+    t = table(5, FEW_TRIALS + 5)
+    fig = boxplot_figure(t, ["eq9", "eq13"])
+    for ax, (metric, _) in zip(fig.axes, BOX_METRICS):
+        points = [line for line in ax.get_lines() if line.get_gid() == "trial-points"]
+        assert len(points) == 1  # eq9 only: eq13 has enough trials for its box
+        x, y = points[0].get_data()
+        assert np.all(np.abs(np.asarray(x) - 1) < 0.5)  # over the first box
+        assert sorted(y) == sorted(t[t.law == "eq9"][metric])
+
+
+def test_building_the_tables_checks_the_chunks_too(stored):
+    from stewart_pin.montecarlo import Store, build_outputs
+
+    study, out, _ = stored
+    victim = sorted((out / "chunks").glob("chunk-*.parquet"))[2]
+    df = pd.read_parquet(victim)
+    df["peak_leg_force_N"] = 0.0
+    df.to_parquet(victim, index=False)
+    lines: list[str] = []
+    _, table, summary = build_outputs(Store(out, notify=lines.append), load_montecarlo(study))
+    assert len(lines) == 2, lines
+    assert str(victim) in lines[0] and "does not match its checksum" in lines[0]
+    assert "1 of 4 trials are not stored" in lines[1] and "--resume" in lines[1]
+    assert sorted(table.trial) == [0, 1, 3] and (table.peak_leg_force_N > 0).all()
+    assert summary.set_index(["law", "metric"]).loc[("eq10", "final_force_z_N")].n == 3

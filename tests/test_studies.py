@@ -303,6 +303,17 @@ BAD = {
                                        r"\[\[case\]\] 1 \(reference\) control_rate"),
     "bad control_rate string": (_replace("duration = 1.0", 'duration = 1.0\ncontrol_rate = "fast"'),
                                 r"\[study\] control_rate must be a positive number \(Hz\) or \"continuous\""),
+    "absurd duration": (_replace("duration = 1.0", "duration = 1e9"),
+                        r"\[study\] duration = 1e\+09 s is above the limit of 1000 s "
+                        r"\(stewart_pin.limits.MAX_DURATION_S"),
+    "absurd dt": (_replace("duration = 1.0", "duration = 1.0\ndt = 1e-300"),
+                  r"\[study\] dt = 1e-300 s is below the limit of 1e-06 s"),
+    "too many steps": (_replace("duration = 1.0", "duration = 100.0\ndt = 1e-5"),
+                       r"\[study\] duration / dt = 1e\+07 integrator steps is above the limit"
+                       r" of 1000000 integrator steps \(stewart_pin.limits.MAX_STEPS_PER_RUN"),
+    "absurd case duration": (_replace('params = "exact"', 'params = "exact"\nduration = 5000.0'),
+                             r"\[\[case\]\] 1 \(reference\) duration = 5000 s is above the "
+                             r"limit"),
     "duration not whole periods": (_replace("duration = 1.0", "duration = 1.0005"),
                                    r"\[study\] duration 1.0005 s is not a whole number of control"),
     "reference naming no case": (_replace('name = "bad"', 'name = "bad"\nreference = "ref"'),

@@ -1,0 +1,294 @@
+"""Reading a Monte Carlo study file: ``[montecarlo]``, its error tables, and the shared
+closed-loop sections (through :func:`stewart_pin.studies.parse_settings`).
+
+Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and the
+key (the messages are listed in :mod:`stewart_pin.montecarlo`); a study whose size is
+above a limit of :mod:`stewart_pin.limits` is refused here, before anything starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import StudyError
+from ..limits import MAX_CHUNK_SIZE, MAX_TRIALS
+from ..sensing import SensorNoise
+from ..simulation import LAWS, samples_per_period
+from ..studies import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
+from ..validation import (at_most, check_keys, did_you_mean, fail, integer, is_integer,
+                          is_number, show, table)
+from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
+
+SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+            "montecarlo")
+MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
+MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors")
+DEFAULT_CHUNK_SIZE = 10
+SERIES_STEP_S = 0.005
+"""Sampling step of the stored ``Fe_z`` series (the control period if that is longer)."""
+
+
+@dataclass(frozen=True)
+class MonteCarloStudy:
+    """A loaded Monte Carlo study: the law templates, the error distributions, provenance.
+
+    ``cases``: one template :class:`~stewart_pin.simulation.Case` per law (exact
+    parameters, the ``[sensing]`` noise); a trial replaces its name, parameters, noise and
+    seed. ``trials`` is the count to run (the file's, or the ``--trials`` override in
+    ``trials_override``). ``sha256``: of the study file's bytes.
+    """
+
+    name: str
+    description: str
+    path: Path | None
+    source: str
+    sha256: str
+    trials: int
+    trials_in_file: int
+    trials_override: int | None
+    seed: int
+    laws: tuple[str, ...]
+    chunk_size: int
+    errors: dict
+    cases: dict
+    noise: SensorNoise
+    resolved: dict
+    reference: pd.DataFrame | None = None
+
+    def with_reference(self, reference: pd.DataFrame | None) -> "MonteCarloStudy":
+        """The study with the reference run's ``t, Fe_z`` (see :mod:`.trial`)."""
+        return dataclasses.replace(self, reference=reference)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of every run, s."""
+        return next(iter(self.cases.values())).duration
+
+    @property
+    def series_every(self) -> int:
+        """Keep every ``series_every``-th control sample in the stored force series."""
+        case = next(iter(self.cases.values()))
+        period = case.dt * samples_per_period(case)
+        return max(1, int(round(SERIES_STEP_S / period)))
+
+    @property
+    def series_step(self) -> float:
+        """Time step of the stored force series, s."""
+        case = next(iter(self.cases.values()))
+        return case.dt * samples_per_period(case) * self.series_every
+
+
+def load_montecarlo(path, trials: int | None = None) -> MonteCarloStudy:
+    """Read and validate a Monte Carlo study file; ``trials`` overrides ``[montecarlo] trials``.
+
+    Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and
+    the key.
+    """
+    path = Path(path)
+    data, raw = read_toml(path)
+    return _parse(data, str(path), path, hashlib.sha256(raw).hexdigest(), trials)
+
+
+def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = None) -> MonteCarloStudy:
+    """Validate an already parsed study (the ``dict`` of ``tomllib``); its hash is that of
+    its canonical JSON."""
+    digest = hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+    return _parse(data, source, None, digest, trials)
+
+
+def _check_sections(data, source: str) -> None:
+    if not isinstance(data, dict):
+        raise StudyError(f"{source}: a study must be a table, got {show(data)}")
+    for key, value in data.items():
+        if key in SECTIONS:
+            continue
+        if key in ("estimates", "case"):
+            raise StudyError(f"{source}: a Monte Carlo study has no [estimates] or [[case]] "
+                             f"(found {'[[case]]' if key == 'case' else '[estimates]'}): the "
+                             "estimates are drawn from [montecarlo.errors.NAME], the cases "
+                             "are the [montecarlo] laws")
+        what = f"unknown section [{key}]" if isinstance(value, dict) else \
+            f"unknown top-level key {key!r}"
+        raise StudyError(f"{source}: {what}{did_you_mean(key, SECTIONS, '[{}]')}; known "
+                         f"sections: {', '.join(f'[{s}]' for s in SECTIONS)}")
+
+
+def _laws(source: str, mc: dict) -> tuple[str, ...]:
+    laws = mc.get("laws", list(LAWS))
+    if (not isinstance(laws, list) or not laws or not all(isinstance(v, str) for v in laws)
+            or any(v not in LAWS for v in laws)):
+        fail(source, "[montecarlo]", f"laws must be a non-empty array of "
+             f"{', '.join(repr(v) for v in LAWS)}, got {show(laws)}")
+    if len(set(laws)) != len(laws):
+        fail(source, "[montecarlo]", f"laws must not repeat a law, got {show(laws)}")
+    return tuple(laws)
+
+
+def check_trials_override(trials) -> None:
+    """``--trials``: an integer > 0, at most :data:`~stewart_pin.limits.MAX_TRIALS`."""
+    if trials is None:
+        return
+    if not (is_integer(trials) and trials > 0):
+        raise StudyError(f"--trials must be an integer > 0, got {trials!r}")
+    if trials > MAX_TRIALS:
+        raise StudyError(f"--trials {trials} is above the limit of {MAX_TRIALS} "
+                         "(stewart_pin.limits.MAX_TRIALS, see docs/limits.md)")
+
+
+def _errors(source: str, mc: dict) -> dict:
+    errors = {}
+    for name, t in table(source, mc, "errors", "[montecarlo.errors]").items():
+        where = f"[montecarlo.errors.{name}]"
+        if name not in ERROR_PARAMETERS:
+            fail(source, "[montecarlo.errors]:", f"unknown parameter {name!r}"
+                 f"{did_you_mean(name, ERROR_NAMES)}; known: {', '.join(ERROR_NAMES)}")
+        if not isinstance(t, dict):
+            fail(source, "[montecarlo.errors]", f"{name} must be a table {where} with a "
+                 f"distribution, got {show(t)}")
+        errors[name] = _distribution(source, where, t, ERROR_PARAMETERS[name])
+    return errors
+
+
+def _check_shared(source: str, data: dict, laws, errors: dict) -> None:
+    """What a Monte Carlo study asks of the shared sections beyond a normal study."""
+    st = table(source, data, "study", "[study]", required=True)
+    check_keys(source, st, MC_STUDY_KEYS, "[study]")
+    sensing = table(source, data, "sensing", "[sensing]")
+    if "seed" in sensing:
+        fail(source, "[sensing]", "seed is not used by a Monte Carlo study (each trial's "
+             "noise seed comes from its own stream of [montecarlo] seed)")
+    for key in NOISE_KEYS:
+        if key in sensing and key in errors:
+            fail(source, f"[montecarlo.errors.{key}]", f"{key} is also given in [sensing]; "
+                 "give it in one place")
+    vs = data.get("varying_stiffness")
+    if "eq13" in laws and vs is None:
+        fail(source, "[varying_stiffness]", "section is required: eq13 (one of the "
+             "[montecarlo] laws) needs Gp (or gp_times_fd) and GI (or gi_times_fd)")
+    if "eq13" in laws and isinstance(vs, dict):
+        for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
+            if direct not in vs and scaled not in vs:
+                fail(source, "[varying_stiffness]", f"eq13 (one of the [montecarlo] laws) "
+                     f"needs {direct}: give {direct} or {scaled}")
+
+
+def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -> MonteCarloStudy:
+    _check_sections(data, source)
+    mc = table(source, data, "montecarlo", "[montecarlo]", required=True)
+    check_keys(source, mc, MONTECARLO_KEYS, "[montecarlo]")
+    trials_in_file = integer(source, mc, "trials", "[montecarlo]", minimum=1)
+    at_most(source, "[montecarlo]", "trials", trials_in_file, MAX_TRIALS, "MAX_TRIALS")
+    seed = integer(source, mc, "seed", "[montecarlo]", default=0, minimum=0)
+    chunk_size = integer(source, mc, "chunk_size", "[montecarlo]", default=DEFAULT_CHUNK_SIZE,
+                         minimum=1)
+    at_most(source, "[montecarlo]", "chunk_size", chunk_size, MAX_CHUNK_SIZE, "MAX_CHUNK_SIZE")
+    laws = _laws(source, mc)
+    check_trials_override(trials_override)
+    errors = _errors(source, mc)
+    _check_shared(source, data, laws, errors)
+
+    settings = parse_settings(data, source, MC_STUDY_KEYS)
+    cases, laws_resolved = {}, {}
+    for law in laws:
+        case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):")
+        cases[law] = case
+        laws_resolved[law] = {k: v for k, v in record.items()
+                              if k not in ("name", "params", "group", "noise", "seed")}
+    resolved = dict(settings.resolved)
+    resolved["study"] = {k: v for k, v in resolved["study"].items() if k != "reference"}
+    resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
+    resolved["laws"] = laws_resolved
+    resolved["montecarlo"] = {"trials": trials_in_file, "seed": seed, "laws": list(laws),
+                              "chunk_size": chunk_size,
+                              "errors": {k: d.record() for k, d in errors.items()}}
+    trials = trials_override if trials_override is not None else trials_in_file
+    return MonteCarloStudy(
+        name=settings.name, description=settings.description, path=path, source=source,
+        sha256=sha256, trials=trials, trials_in_file=trials_in_file,
+        trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
+        errors=errors, cases=cases, noise=settings.noise, resolved=resolved)
+
+
+WHY_BOUNDED = {"mass": "a mass cannot be non-positive",
+               "inertia": "an inertia cannot be non-positive",
+               "noise": "a noise level cannot be negative"}
+"""Why the draws of a parameter kind are bounded below (the offsets are not)."""
+
+
+def _distribution(source: str, where: str, t: dict, param: ErrorParameter) -> Distribution:
+    """One ``[montecarlo.errors.NAME]`` table, validated for the parameter it draws."""
+    kind = t.get("distribution")
+    if kind is None:
+        fail(source, where, f"distribution is required (one of {', '.join(DISTRIBUTIONS)})")
+    if kind not in DISTRIBUTIONS:
+        fail(source, where, f"distribution must be one of "
+             f"{' | '.join(repr(k) for k in DISTRIBUTIONS)}, got {show(kind)}")
+    check_keys(source, t, ("distribution",) + DISTRIBUTIONS[kind], where)
+    if kind == "lognormal" and param.kind == "offset":
+        fail(source, where, "distribution \"lognormal\" applies to relative errors (masses, "
+             "inertias) and noise levels, not to offsets (m); use uniform, normal or fixed")
+    d, lo = _make_distribution(source, where, t, kind, param)
+    _check_lowest(source, where, t, d, lo, param)
+    return d
+
+
+def _dist_number(source: str, where: str, t: dict, kind: str, key: str, default=None,
+                 positive: bool = False) -> float:
+    if key not in t:
+        if default is None:
+            fail(source, where, f"{key} is required for a {kind} distribution")
+        return default
+    v = t[key]
+    if not (is_number(v) and (v > 0 or not positive)):
+        fail(source, where, f"{key} must be {'a positive number' if positive else 'a number'}, "
+                            f"got {show(v)}")
+    return float(v)
+
+
+def _make_distribution(source: str, where: str, t: dict, kind: str, param: ErrorParameter):
+    """The distribution and its lowest draw (None when unbounded below)."""
+    def number(key, default=None, positive=False):
+        return _dist_number(source, where, t, kind, key, default, positive)
+
+    if kind == "fixed":
+        d = Distribution(kind, value=number("value"))
+        return d, d.value
+    if kind == "uniform":
+        d = Distribution(kind, low=number("low"), high=number("high"))
+        if not d.low < d.high:
+            fail(source, where, f"low must be below high, got low = {d.low:g}, "
+                 f"high = {d.high:g} (use distribution = \"fixed\" for a constant)")
+        return d, d.low
+    if kind == "lognormal":
+        return Distribution(kind, sigma=number("sigma", positive=True), mu=number("mu", 0.0)), None
+    mean, std = number("mean", 0.0), number("std", positive=True)
+    truncate = number("truncate", positive=True) if "truncate" in t else None
+    why = WHY_BOUNDED.get(param.kind)
+    if why is not None and truncate is None:
+        cond = ("1 + mean - truncate*std > 0" if param.kind != "noise"
+                else "mean - truncate*std >= 0")
+        fail(source, where, f"truncate is required ({why}): draws beyond mean +/- "
+             f"truncate*std are redrawn, with {cond}")
+    d = Distribution(kind, mean=mean, std=std, truncate=truncate)
+    return d, (None if truncate is None else mean - truncate * std)
+
+
+def _check_lowest(source: str, where: str, t: dict, d: Distribution, lo, param) -> None:
+    """A mass or inertia stays positive (``1 + e > 0``), a noise level non-negative."""
+    why = WHY_BOUNDED.get(param.kind)
+    if why is None or lo is None:
+        return
+    bad, bound = (lo < 0.0, ">= 0") if param.kind == "noise" else (not 1.0 + lo > 0.0, "> -1")
+    if not bad:
+        return
+    if d.kind == "normal":
+        fail(source, where, f"truncate = {d.truncate:g} is too wide ({why}): "
+                            f"mean - truncate*std = {lo:g} must be {bound}")
+    key = {"fixed": "value", "uniform": "low"}[d.kind]
+    fail(source, where, f"{key} must be {bound} ({why}), got {show(t[key])}")

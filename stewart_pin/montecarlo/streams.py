@@ -1,0 +1,76 @@
+"""Seed streams: each trial draws everything from its own stream.
+
+Trial ``i`` draws from ``numpy.random.SeedSequence(seed, spawn_key=(i,))`` -- the ``i``-th
+child of ``SeedSequence(seed).spawn(n)`` for any ``n > i`` -- split again into one child
+per entry of :data:`~stewart_pin.montecarlo.registry.ERROR_NAMES` and one last child whose
+first 32-bit word is the trial's noise seed. A trial's draws depend on the master seed and
+``i`` only: not on the number of workers, the order of completion, nor on how many trials
+the study has.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parameters import ACTUAL, StewartParameters
+from ..sensing import SensorNoise
+from .parsing import MonteCarloStudy
+from .registry import ERROR_NAMES, ERROR_PARAMETERS
+
+
+def trial_seed_sequence(master_seed: int, trial: int) -> np.random.SeedSequence:
+    """The stream of trial ``trial``: ``SeedSequence(master_seed, spawn_key=(trial,))``,
+    the same as ``SeedSequence(master_seed).spawn(n)[trial]`` for any ``n > trial``."""
+    return np.random.SeedSequence(master_seed, spawn_key=(int(trial),))
+
+
+@dataclass(frozen=True)
+class TrialDraw:
+    """What trial ``trial`` draws: the estimates, the noise levels and seed, the columns."""
+
+    trial: int
+    params: StewartParameters
+    noise: SensorNoise
+    seed: int
+    values: dict
+
+    def columns(self) -> dict:
+        """The sampled values by trials-table column."""
+        out = {}
+        for name, p in ERROR_PARAMETERS.items():
+            flat = np.atleast_1d(self.values[name]).ravel()
+            out.update({c: float(v) for c, v in zip(p.columns, flat)})
+        return out
+
+
+def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
+    """Draw trial ``trial``'s estimates and noise (see the module docstring)."""
+    children = trial_seed_sequence(study.seed, trial).spawn(len(ERROR_NAMES) + 1)
+    values, changes = {}, {}
+    noise = {f: getattr(study.noise, f) for f in ("l", "ld", "Fe", "x", "xd")}
+    for child, (name, p) in zip(children, ERROR_PARAMETERS.items()):
+        dist = study.errors.get(name)
+        size = int(np.prod(p.shape)) if p.shape else 1
+        if dist is None:
+            drawn = np.full(size, noise[p.field] if p.kind == "noise" else 0.0)
+        else:
+            drawn = dist.sample(np.random.default_rng(child), size,
+                                lognormal_offset=0.0 if p.kind == "noise" else 1.0)
+        value = drawn.reshape(p.shape) if p.shape else float(drawn[0])
+        values[name] = value
+        if p.kind == "noise":
+            noise[p.field] = float(value)
+        elif dist is not None:
+            actual = getattr(ACTUAL, p.field)
+            if p.kind in ("mass", "inertia"):
+                changes[p.field] = float(actual * (1.0 + value))
+            elif p.shape == ():
+                changes[p.field] = float(actual + value)
+            else:
+                new = np.asarray(actual, float) + value
+                changes[p.field] = (tuple(float(v) for v in new) if new.ndim == 1
+                                    else tuple(tuple(float(v) for v in row) for row in new))
+    seed = int(children[-1].generate_state(1)[0])
+    return TrialDraw(trial, ACTUAL.replace(**changes), SensorNoise(**noise), seed, values)

@@ -1,0 +1,91 @@
+"""Summaries of the trials table: ``summary.csv``, ``envelope.csv`` and the terminal text."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Iterable
+
+import numpy as np
+import pandas as pd
+
+from .trial import RUN_OK, SERIES_COLUMN
+
+SUMMARY_METRICS = ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
+                   "ss_impedance_error", "peak_leg_force_N", "rms_force_diff_to_reference_N",
+                   "min_stiffness_z", "time_stiffness_negative_s", "max_real_pole",
+                   "wall_time_s")
+"""The metrics summarised per law in ``summary.csv``."""
+
+
+def summary_table(table: pd.DataFrame, laws: Iterable[str]) -> pd.DataFrame:
+    """``summary.csv``: per law and metric, the statistics (see the module docstring)."""
+    records = []
+    for law in laws:
+        d = table[table["law"] == law]
+        ok = d[d["status"].isin(RUN_OK)]
+        verdicts = d["linear_stable"].dropna()
+        n = len(d)
+        shares = {"trials": n,
+                  "share_ok": float((d["status"] == "ok").mean()) if n else math.nan,
+                  "share_settled": float(d["settled"].mean()) if n else math.nan,
+                  "share_linear_stable": float(verdicts.astype(bool).mean())
+                  if len(verdicts) else math.nan}
+        for metric in SUMMARY_METRICS:
+            source = d if metric == "max_real_pole" else ok
+            v = source[metric].to_numpy(float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                p5, p50, p95 = np.percentile(v, [5, 50, 95])
+                stats = {"n": int(v.size), "mean": float(v.mean()),
+                         "std": float(v.std(ddof=1)) if v.size > 1 else math.nan,
+                         "p5": float(p5), "p50": float(p50), "p95": float(p95)}
+            else:
+                stats = {"n": 0, **{k: math.nan for k in ("mean", "std", "p5", "p50", "p95")}}
+            records.append({"law": law, "metric": metric, **stats, **shares})
+    return pd.DataFrame(records, columns=["law", "metric", "n", "mean", "std", "p5", "p50",
+                                          "p95", "trials", "share_ok", "share_settled",
+                                          "share_linear_stable"])
+
+
+def envelope_table(table: pd.DataFrame, laws: Iterable[str], step: float,
+                   duration: float) -> pd.DataFrame:
+    """``envelope.csv``: per law and time, p5 / p50 / p95 of ``Fe_z`` over the ok trials."""
+    n_t = int(round(duration / step)) + 1
+    t = np.round(np.arange(n_t) * step, 9)
+    frames = []
+    for law in laws:
+        d = table[(table["law"] == law) & table["status"].isin(RUN_OK)]
+        block = np.full((len(d), n_t), np.nan)
+        for row, series in enumerate(d[SERIES_COLUMN]):
+            s = np.asarray(series, float)[:n_t]
+            block[row, :s.size] = s
+        counts = np.isfinite(block).sum(axis=0)
+        with warnings.catch_warnings():  # a time no trial reached: NaN, without a warning
+            warnings.simplefilter("ignore", RuntimeWarning)
+            p5, p50, p95 = (np.nanpercentile(block, [5, 50, 95], axis=0) if len(d)
+                            else np.full((3, n_t), np.nan))
+        frames.append(pd.DataFrame({"law": law, "t": t, "n": counts, "p5": p5, "p50": p50,
+                                    "p95": p95}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def summary_text(run, laws: Iterable[str]) -> str:
+    """A short per-law summary for the terminal (``run``: a
+    :class:`~stewart_pin.montecarlo.runner.MonteCarloRun`, or anything with its ``summary``)."""
+    s = run.summary.set_index(["law", "metric"])
+    lines = [f"{'law':<6} {'trials':>6} {'ok':>6} {'settled':>8} {'stable':>7}  "
+             f"{'final Fe_z [N] p50 (p5..p95)':<32} {'overshoot % p50':>15} "
+             f"{'settling s p50':>14}"]
+    for law in laws:
+        if (law, "final_force_z_N") not in s.index:
+            continue
+        f = s.loc[(law, "final_force_z_N")]
+        o = s.loc[(law, "force_overshoot_pct")]
+        st = s.loc[(law, "settling_time_s")]
+        stable = "" if not np.isfinite(f.share_linear_stable) else f"{100 * f.share_linear_stable:.0f}%"
+        lines.append(f"{law:<6} {int(f.trials):>6} {100 * f.share_ok:>5.0f}% "
+                     f"{100 * f.share_settled:>7.0f}% {stable:>7}  "
+                     f"{f.p50:>9.1f} ({f.p5:.1f}..{f.p95:.1f}){'':<4} {o.p50:>15.1f} "
+                     f"{st.p50:>14.3f}")
+    return "\n".join(lines)

@@ -1,0 +1,247 @@
+"""One trial: every law with the trial's drawn estimates, reduced to rows of the trials table.
+
+:func:`run_trial` never raises for a failed law: a law that diverges, raises, or whose
+linear verdict fails is a row with its status and reason. :class:`TrialRunner` is the
+picklable function a worker maps over trial numbers: it carries the study and the model's
+files (:class:`ModelFiles`), and loads that very model once per worker process.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+import pandas as pd
+
+from ..errors import StewartPinError
+from ..metrics import METRIC_COLUMNS, case_metrics
+from ..sensing import SensorNoise
+from ..simulation import LAWS, Case, CaseResult
+from ..validation import one_line
+from .parsing import MonteCarloStudy
+from .registry import error_columns
+from .streams import sample_trial
+
+SETTLED_FRACTION = 0.9
+"""``settled``: the run ended ok and ``settling_time_s <= SETTLED_FRACTION * t_end_s``."""
+RUN_OK = ("ok", "verdict_failed")
+"""Statuses of a simulation that ended ok (``verdict_failed``: only the linear verdict failed)."""
+
+TRIAL_COLUMNS = (("trial", "law", "seed", "status", "reason", "settled")
+                 + tuple(c for c in METRIC_COLUMNS
+                         if c not in ("case", "law", "params", "status", "reason"))
+                 + ("linear_stable", "max_real_pole"))
+"""The first columns of the trials table (then :func:`error_columns`)."""
+
+SERIES_COLUMN = "Fe_z_series"
+"""The stored contact-force series of a row (chunks only, not the tables)."""
+
+
+def trial_columns() -> list[str]:
+    """Every column of ``trials.parquet``, in order."""
+    return list(TRIAL_COLUMNS) + error_columns()
+
+
+# --- the model a trial runs on ---------------------------------------------------------
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True)
+class ModelFiles:
+    """The files of the model a study runs on (URDF and closure sidecar) and their sha256."""
+
+    urdf: str
+    urdf_sha256: str
+    sidecar: str
+    sidecar_sha256: str
+
+    @classmethod
+    def of(cls, sm) -> "ModelFiles | None":
+        """The files ``sm`` was loaded from (None for a model built without files)."""
+        urdf, sidecar = getattr(sm, "urdf_path", None), getattr(sm, "sidecar_path", None)
+        if urdf is None or sidecar is None:
+            return None
+        return cls(str(urdf), _sha256(urdf), str(sidecar), _sha256(sidecar))
+
+    def record(self) -> dict:
+        """As the manifest records it."""
+        return dataclasses.asdict(self)
+
+    def load(self):
+        """Load this model, after checking that its files are still those of the study."""
+        from ..model import load_model
+
+        for path, digest in ((self.urdf, self.urdf_sha256), (self.sidecar, self.sidecar_sha256)):
+            if _sha256(Path(path)) != digest:
+                raise StewartPinError(f"{path}: the model file changed since the study "
+                                      "started (its sha256 differs)")
+        return load_model(self.urdf, self.sidecar)
+
+
+_LOADED: dict = {}
+_LOADED_LOCK = threading.Lock()
+
+
+def _loaded(files: ModelFiles):
+    with _LOADED_LOCK:  # one load per process and model (a Dask worker may run threads)
+        if files not in _LOADED:
+            _LOADED[files] = files.load()
+        return _LOADED[files]
+
+
+class TrialRunner:
+    """``runner(trial) -> outcome``: :func:`run_trial` on the study's model.
+
+    In the process that made it, it uses the model given; pickled to a worker, it carries
+    the study and :class:`ModelFiles` only, and loads that model once per process.
+    """
+
+    def __init__(self, study: MonteCarloStudy, model, files: ModelFiles | None):
+        self.study, self.files, self._model = study, files, model
+
+    def __getstate__(self) -> dict:
+        if self.files is None:
+            raise StewartPinError("a model built without files (no urdf_path) can run the "
+                                  "trials only in this process (workers = 1)")
+        return {"study": self.study, "files": self.files}
+
+    def __setstate__(self, state: dict) -> None:
+        self.study, self.files, self._model = state["study"], state["files"], None
+
+    def model(self):
+        """The model this runner's trials run on."""
+        if self._model is None:
+            self._model = _loaded(self.files)
+        return self._model
+
+    def __call__(self, trial: int) -> dict:
+        return run_trial(self.study, trial, self.model())
+
+
+# --- the reference and one trial -------------------------------------------------------
+
+def reference_case(study: MonteCarloStudy) -> Case:
+    """Eq. 9 with the exact parameters, no noise, the study's settings."""
+    template = study.cases.get("eq9") or next(iter(study.cases.values()))
+    return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
+                               params=None, gains=None, noise=SensorNoise(), seed=0)
+
+
+def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:
+    """The reference's ``t`` and ``Fe_z`` on model ``sm`` (the RMS force difference is
+    taken against it)."""
+    from ..simulation import run_case
+
+    result = run_case(reference_case(study), sm)
+    return result.data[["t", "Fe_z"]].reset_index(drop=True)
+
+
+def error_text(err: BaseException) -> str:
+    """An exception as one short line: ``Type: message``."""
+    return one_line(f"{type(err).__name__}: {err}")[:500]
+
+
+def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) -> dict:
+    from ..simulation import run_case
+
+    row: dict = {"law": law}
+    case = None
+    try:
+        case = dataclasses.replace(study.cases[law], name=f"trial{trial}-{law}",
+                                   params_name=f"trial{trial}", params=draw.params,
+                                   noise=draw.noise, seed=draw.seed)
+        result = run_case(case, sm)
+        metrics = case_metrics(result, reference)
+        row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
+        row[SERIES_COLUMN] = result.data["Fe_z"].to_numpy(float)[::study.series_every].copy()
+    except Exception as err:
+        row.update({"status": "error", "reason": error_text(err)})
+    if case is not None:
+        try:
+            from ..stability import linear_verdict
+
+            verdict = linear_verdict(case, sm)
+            row["linear_stable"] = bool(verdict.stable)
+            row["max_real_pole"] = float(verdict.max_real_pole)
+        except Exception as err:
+            text = f"linear verdict: {error_text(err)}"
+            if row.get("status", "ok") == "ok":
+                row["status"], row["reason"] = "verdict_failed", text
+            else:
+                row["reason"] = f"{row.get('reason', '')}; {text}".lstrip("; ")
+    return row
+
+
+def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
+    """Run trial ``trial`` on model ``sm``: every law with its estimates; never raises for a
+    failed law.
+
+    Returns ``{"trial": trial, "rows": [one dict per law]}``; each row holds the columns
+    of :func:`trial_columns` and the force series (``Fe_z_series``).
+    """
+    base: dict = {"trial": int(trial)}
+    try:
+        draw = sample_trial(study, trial)
+        base["seed"] = draw.seed
+        base.update(draw.columns())
+    except Exception as err:  # a draw the parameter set rejects: every law fails
+        base.setdefault("seed", -1)
+        rows = [{**base, "law": law, "status": "error",
+                 "reason": f"sampling the estimates: {error_text(err)}"} for law in study.laws]
+        return {"trial": int(trial), "rows": [complete_row(r) for r in rows]}
+    reference = None
+    if study.reference is not None and len(study.reference):
+        reference = CaseResult(reference_case(study), study.reference)
+    rows = [complete_row({**base, **_law_row(study, trial, law, draw, sm, reference)})
+            for law in study.laws]
+    return {"trial": int(trial), "rows": rows}
+
+
+# --- the row schema --------------------------------------------------------------------
+
+def complete_row(row: dict) -> dict:
+    """A row with every column (NaN / None where nothing was computed) and ``settled``."""
+    nan = float("nan")
+    out = {c: row.get(c, nan) for c in trial_columns()}
+    out["seed"] = int(row.get("seed", -1))
+    out["status"] = str(row.get("status", "error"))
+    out["reason"] = str(row.get("reason", ""))
+    out["linear_stable"] = row.get("linear_stable")
+    out["max_real_pole"] = row.get("max_real_pole", nan)
+    t_end, ts = out["t_end_s"], out["settling_time_s"]
+    out["settled"] = bool(out["status"] in RUN_OK and np.isfinite(ts) and np.isfinite(t_end)
+                          and ts <= SETTLED_FRACTION * t_end)
+    series = row.get(SERIES_COLUMN)
+    out[SERIES_COLUMN] = np.asarray(series if series is not None else [], float)
+    return out
+
+
+def rows_frame(rows: Iterable[dict]) -> pd.DataFrame:
+    """Trial rows as a typed table, sorted by trial then law (in :data:`LAWS` order)."""
+    columns = trial_columns() + [SERIES_COLUMN]
+    return typed(pd.DataFrame(list(rows), columns=columns))
+
+
+def typed(df: pd.DataFrame) -> pd.DataFrame:
+    """The trials table with its column types, sorted by trial then law."""
+    df = df.copy()
+    df["trial"] = df["trial"].astype("int64")
+    df["seed"] = df["seed"].astype("int64")
+    df["law"] = df["law"].astype(str)
+    df["status"] = df["status"].astype(str)
+    df["reason"] = df["reason"].fillna("").astype(str)
+    df["settled"] = df["settled"].astype(bool)
+    df["linear_stable"] = df["linear_stable"].astype("boolean")
+    for c in trial_columns():
+        if c not in ("trial", "seed", "law", "status", "reason", "settled", "linear_stable"):
+            df[c] = df[c].astype("float64")
+    order = {law: k for k, law in enumerate(LAWS)}
+    df = df.assign(_law=df["law"].map(order)).sort_values(["trial", "_law"], kind="stable")
+    return df.drop(columns="_law").reset_index(drop=True)
