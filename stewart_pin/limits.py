@@ -16,7 +16,7 @@ MIN_DT_S = 1e-6
 
 MAX_STEPS_PER_RUN = 1_000_000
 """Most integrator steps of one run, ``duration / dt`` (the run's time series is held in
-memory: about 0.5 kB a step)."""
+memory: about 0.4 kB a sample)."""
 
 MAX_TRIALS = 100_000
 """Most Monte Carlo trials (``[montecarlo] trials``, ``--trials``)."""

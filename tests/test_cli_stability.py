@@ -92,3 +92,22 @@ def test_bad_stability_settings(tmp_path, edit, names):
     proc = run("stability", study, "--out", tmp_path / "out", cwd=tmp_path)
     assert_one_line_error(proc, str(study), *names)
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm):
+    """``analyse_stability`` writes nothing; ``report_markdown`` of its result is what
+    ``write_stability_report`` writes."""
+    from stewart_pin.stability_report import analyse_stability, report_markdown, write_stability_report
+    from stewart_pin.studies import parse_study
+    import tomllib
+
+    study = parse_study(tomllib.loads(TINY.replace("simulate = 2", "simulate = 1")), "tiny.toml")
+    monkeypatch.chdir(tmp_path)
+    result = analyse_stability(study, sm)
+    assert list(tmp_path.iterdir()) == []
+    assert list(result.table["case"]) == ["reference", "eq13"] and len(result.grid) == 16
+    assert len(result.agreement) == 1
+    write_stability_report(study, tmp_path / "out", sm)
+    assert (tmp_path / "out" / "report.md").read_text() == report_markdown(result)
+    written = pd.read_csv(tmp_path / "out" / "stability_map.csv")
+    assert np.allclose(written["max_real_pole"], result.grid["max_real_pole"])

@@ -137,8 +137,8 @@ def manifest(study: MonteCarloStudy, files: ModelFiles | None, created: str | No
     }
 
 
-def _check_resume(store: Store, study: MonteCarloStudy, files: ModelFiles | None):
-    """The study as resumed (its trial count) and the manifest's creation time."""
+def _check_resume(store: Store, study: MonteCarloStudy):
+    """The study as resumed (its trial count) and the folder's manifest."""
     m = store.read_manifest()
     if m.get("format") not in FORMATS_READ:
         raise StudyError(f"{store.manifest_path}: not a Monte Carlo study manifest "
@@ -148,6 +148,15 @@ def _check_resume(store: Store, study: MonteCarloStudy, files: ModelFiles | None
             f"{store.out}: made by a different study file (sha256 "
             f"{str(m.get('study_sha256'))[:12]}... of {m.get('study_file')}, "
             f"{study.source} has {study.sha256[:12]}...); refusing to resume")
+    if study.trials_override is None and isinstance(m.get("trials"), int):
+        # resuming without --trials: the count the study was started with
+        study = dataclasses.replace(study, trials=m["trials"],
+                                    trials_override=m.get("trials_override"))
+    return study, m
+
+
+def _check_model(store: Store, m: dict, files: ModelFiles | None) -> None:
+    """A resumed study runs on the model it was started with (sha256 of its files)."""
     was = m.get("model")
     if isinstance(was, dict) and files is not None and (
             was.get("urdf_sha256"), was.get("sidecar_sha256")) != (files.urdf_sha256,
@@ -155,11 +164,6 @@ def _check_resume(store: Store, study: MonteCarloStudy, files: ModelFiles | None
         raise StudyError(f"{store.out}: made with another model ({was.get('urdf')}, sha256 "
                          f"{str(was.get('urdf_sha256'))[:12]}...; now {files.urdf}, "
                          f"{files.urdf_sha256[:12]}...); refusing to resume")
-    if study.trials_override is None and isinstance(m.get("trials"), int):
-        # resuming without --trials: the count the study was started with
-        study = dataclasses.replace(study, trials=m["trials"],
-                                    trials_override=m.get("trials_override"))
-    return study, m.get("created")
 
 
 def _check_stored(store: Store, study: MonteCarloStudy) -> set[int]:
@@ -180,7 +184,12 @@ def _executor(workers: int | None, scheduler: str | None, files, todo: int):
             raise StewartPinError("--scheduler needs a model loaded from files")
         return DaskExecutor(dask_client(scheduler))
     n = min(workers or default_workers(), max(todo, 1))
-    return SerialExecutor() if n == 1 else ProcessExecutor(n)
+    if n == 1:
+        return SerialExecutor()
+    if files is None:
+        raise StewartPinError("a model built without files (no urdf_path) runs the trials "
+                              "only in this process: pass workers=1")
+    return ProcessExecutor(n)
 
 
 def run_montecarlo(study: MonteCarloStudy, out, *, model=None, workers: int | None = None,
@@ -223,16 +232,19 @@ def run_montecarlo(study: MonteCarloStudy, out, *, model=None, workers: int | No
 def _run_locked(store, study, model, workers, scheduler, resume, progress, started):
     from ..model import load_model
 
-    sm = model if model is not None else load_model()
-    files = ModelFiles.of(sm)
-    created = None
+    created, m = None, {}
     if resume:
-        study, created = _check_resume(store, study, files)
-        store.clean_temporaries()
-        store.verify()
+        study, m = _check_resume(store, study)
+        created = m.get("created")
     elif store.holds_study():
         raise StudyError(f"{store.out}: already holds a Monte Carlo study (manifest.json, "
                          "chunks/); pass --resume to continue it, or choose another --out")
+    sm = model if model is not None else load_model()
+    files = ModelFiles.of(sm)
+    _check_model(store, m, files)
+    if resume:
+        store.clean_temporaries()
+        store.verify()
     stored = _check_stored(store, study)
     executor = _executor(workers, scheduler, files, study.trials - len(stored))
     try:
