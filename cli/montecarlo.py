@@ -49,7 +49,8 @@ def register(sub) -> None:
                     "trial draws the controller's estimates from the file's error "
                     "distributions and runs every law with them. Finished trials are stored "
                     "as they come; --resume continues a stopped study. Size limits: "
-                    "docs/limits.md.")
+                    "docs/limits.md.",
+        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
     p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/mass_errors.toml")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--trials", type=_positive_int, default=None,

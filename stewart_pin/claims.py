@@ -89,7 +89,7 @@ CLAIM_TEXTS = {
     "e": "[Eq. 13 is] robust to errors in platform and leg masses.",
     "f": "Performance depends on Gp, good when Gp is inversely proportional to Fd.",
 }
-"""The claims as READING.md states them ("What the figures show, and what the paper claims")."""
+"""The claims as docs/paper.md states them (section "What the paper claims (a)-(f)")."""
 
 CLAIM_TITLES = {
     "a": "Eq. 13 with errors is close to the reference",
@@ -336,6 +336,23 @@ def normalized_rms_to_reference(result, reference) -> float:
         return float("nan")
     fd = abs(float(np.atleast_1d(reference.case.Fd)[2]))
     return rms_force_difference(result.data, reference.data) / fd if fd > 0 else float("nan")
+
+
+def claim_f_points(results: Mapping) -> list[dict]:
+    """Claim (f)'s figures per force of :data:`F_FORCES` present in ``results``: ``Fd_abs``,
+    ``variant`` (``"scaled"``, ``"fixed"``), ``rms_pct`` (the normalized RMS difference to
+    ``reference_F`` in %, NaN where the Eq. 13 run did not end ok) and ``status``."""
+    points = []
+    for F in F_FORCES:
+        ref = results.get(f"reference_{F}")
+        for variant in ("scaled", "fixed"):
+            run = results.get(f"eq13_{F}_{variant}")
+            if ref is None or run is None:
+                continue
+            value = 100 * normalized_rms_to_reference(run, ref) if run.status == "ok" else float("nan")
+            points.append({"Fd_abs": float(F), "variant": variant, "rms_pct": value,
+                           "status": run.status})
+    return points
 
 
 def _claim_f(c, results: Mapping, groups: Mapping[str, str], Fd) -> Claim:

@@ -267,7 +267,8 @@ def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
 # --- report.md and the terminal summary -----------------------------------------------
 
 def _analysed_lines(result: StabilityResult) -> list[str]:
-    from .stability import FEEDBACK_THRESHOLD, STABLE_MARGIN
+    from .laws import FEEDBACK_THRESHOLD
+    from .stability import STABLE_MARGIN
 
     return [
         "## What was analysed", "",

@@ -102,6 +102,9 @@ messages)
     ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
     ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
                 other groups are extra experiments).
+    ``may_fail`` bool; default ``false``: the case is expected to leave the valid region
+                (its failure is reported in the tables, but the command's exit code stays
+                0 instead of 3).
     Overrides of the file-level values, for this case only: ``Fd`` (6-vector),
     ``duration``, ``control_rate`` (as in ``[study]``), and, for ``eq13`` cases only,
     ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz`` (as
@@ -154,7 +157,7 @@ GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_h
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
-CASE_KEYS = ("name", "law", "params", "group", "Fd", "duration", "control_rate") + GAIN_KEYS
+CASE_KEYS = ("name", "law", "params", "group", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
@@ -588,6 +591,9 @@ class _Parser:
             self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        may_fail = t.get("may_fail", False)
+        if not isinstance(may_fail, bool):
+            self.fail(label, f"may_fail must be true or false, got {show(may_fail)}")
         Fd = self.vector6(t, "Fd", label, settings.Fd)
         duration = self.number(t, "duration", label, settings.duration, unit="s")
         if "duration" in t:
@@ -602,11 +608,13 @@ class _Parser:
         case, resolved = self.make_case(settings, label, name, law, params_name,
                                         estimates[params_name], Fd=Fd, duration=duration,
                                         control_rate=control_rate, own_gains=own,
+                                        group=group, may_fail=may_fail,
                                         rate_where=rate_where, duration_where=duration_where)
-        return case, group, {**resolved, "group": group}
+        return case, group, resolved
 
     def make_case(self, settings: Settings, label: str, name: str, law: str, params_name: str,
                   params, *, Fd=None, duration=None, control_rate=None, own_gains=None,
+                  group: str = DEFAULT_GROUP, may_fail: bool = False,
                   rate_where: str = "[study]", duration_where: str = "[study]"):
         """A :class:`Case` from the settings (and a case's own overrides); messages about
         the case itself name ``label``, about its timing ``rate_where`` / ``duration_where``."""
@@ -621,7 +629,8 @@ class _Parser:
                         environment=settings.environment, Fd=Fd, duration=duration,
                         params_name=params_name, params=params, dt=dt,
                         control_rate=control_rate, gains=gains, noise=settings.noise,
-                        seed=settings.seed, x_start=settings.x_start)
+                        seed=settings.seed, x_start=settings.x_start, group=group,
+                        may_fail=may_fail)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -636,7 +645,7 @@ class _Parser:
                                       f"control periods of {period:g} s")
         imp = settings.impedance
         resolved = {
-            "name": name, "law": law, "params": params_name, "group": DEFAULT_GROUP,
+            "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
             "x_start": _list(settings.x_start),

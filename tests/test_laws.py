@@ -99,7 +99,7 @@ def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
 
 def test_press_down_needs_negative_gains(sm):
     """Pressing down, Eq. 12 with positive gains makes the error worse; negative ones
-    compensate (READING.md, Section 4)."""
+    compensate (docs/paper.md, Section 4)."""
     neg = VaryingStiffnessGains(diag6(-0.2), diag6(-2.0), "filtered", 100.0)
     pos = VaryingStiffnessGains(diag6(0.2), diag6(2.0), "filtered", 100.0)
     good = run_case(case("neg", "eq13", Fd=DOWN, params=EST, gains=neg), sm)
@@ -131,7 +131,7 @@ def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):
     l0 = dyn.kin.leg_lengths(dyn.kin.x0)
     for law in (Eq10LinearLaw(lin, IMP, UP, l0), Eq13VaryingStiffnessLaw(lin, IMP, UP, l0, GAINS_UP, 1e-3)):
         assert law.needs_pose is False
-        assert np.all(np.isfinite(law(m)))  # runs on leg signals alone
+        assert np.all(np.isfinite(law.step(law.initial_state(), m)[1]))  # runs on leg signals alone
     # in closed loop, the linear laws are handed nothing but LegMeasurement
     seen = []
     original = Sensors.measure
