@@ -102,6 +102,8 @@ messages)
     ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
     ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
                 other groups are extra experiments).
+    ``reference`` str: the case this one's RMS force difference is taken against; default
+                the study's ``reference``. Must name a case of the study.
     ``may_fail`` bool; default ``false``: the case is expected to leave the valid region
                 (its failure is reported in the tables, but the command's exit code stays
                 0 instead of 3).
@@ -157,7 +159,7 @@ GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_h
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
-CASE_KEYS = ("name", "law", "params", "group", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
+CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
@@ -417,6 +419,10 @@ class _Parser:
             groups[case.name] = group
             case_resolved.append(res)
 
+        for case in cases:
+            if case.reference is not None and case.reference not in groups:
+                self.fail(f"[[case]] ({case.name}):", f"reference {case.reference!r} names no "
+                                                      f"case{did_you_mean(case.reference, groups)}")
         reference = settings.reference
         if reference is not None and reference not in groups:
             self.fail("[study]", f"reference {reference!r} names no case"
@@ -591,6 +597,7 @@ class _Parser:
             self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        own_reference = self.string(t, "reference", label) if "reference" in t else None
         may_fail = t.get("may_fail", False)
         if not isinstance(may_fail, bool):
             self.fail(label, f"may_fail must be true or false, got {show(may_fail)}")
@@ -609,13 +616,14 @@ class _Parser:
                                         estimates[params_name], Fd=Fd, duration=duration,
                                         control_rate=control_rate, own_gains=own,
                                         group=group, may_fail=may_fail,
-                                        rate_where=rate_where, duration_where=duration_where)
+                                        reference=own_reference, rate_where=rate_where,
+                                        duration_where=duration_where)
         return case, group, resolved
 
     def make_case(self, settings: Settings, label: str, name: str, law: str, params_name: str,
                   params, *, Fd=None, duration=None, control_rate=None, own_gains=None,
                   group: str = DEFAULT_GROUP, may_fail: bool = False,
-                  rate_where: str = "[study]", duration_where: str = "[study]"):
+                  reference: str | None = None, rate_where: str = "[study]", duration_where: str = "[study]"):
         """A :class:`Case` from the settings (and a case's own overrides); messages about
         the case itself name ``label``, about its timing ``rate_where`` / ``duration_where``."""
         Fd = settings.Fd if Fd is None else Fd
@@ -630,7 +638,7 @@ class _Parser:
                         params_name=params_name, params=params, dt=dt,
                         control_rate=control_rate, gains=gains, noise=settings.noise,
                         seed=settings.seed, x_start=settings.x_start, group=group,
-                        may_fail=may_fail)
+                        may_fail=may_fail, reference=reference)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -646,6 +654,7 @@ class _Parser:
         imp = settings.impedance
         resolved = {
             "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
+            "reference": reference,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
             "x_start": _list(settings.x_start),

@@ -199,7 +199,8 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
         case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):")
         cases[law] = case
         laws_resolved[law] = {k: v for k, v in record.items()
-                              if k not in ("name", "params", "group", "noise", "seed")}
+                              if k not in ("name", "params", "group", "may_fail", "reference",
+                                           "noise", "seed")}
     resolved = dict(settings.resolved)
     resolved["study"] = {k: v for k, v in resolved["study"].items() if k != "reference"}
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
