@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .progress import Progress
+from .progress import Progress, add_set_option
 
 
 def _positive_int(text: str) -> int:
@@ -63,6 +63,7 @@ def register(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue the study already in --out (same study file)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
     p.set_defaults(func=cmd_montecarlo)
 
 
@@ -71,7 +72,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.montecarlo import (check_scheduler_address, load_montecarlo,
                                         run_montecarlo, summary_text)
 
-    study = load_montecarlo(args.study, trials=args.trials)
+    study = load_montecarlo(args.study, trials=args.trials, overrides=args.overrides)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)  # at once, before the model loads
     sm = load_model()

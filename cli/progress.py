@@ -15,6 +15,16 @@ DEFAULT_OUT = Path("stewart-pin-out")
 """Parent of the default output folders (under the current directory)."""
 
 
+def add_set_option(parser) -> None:
+    """``--set SECTION.KEY=VALUE`` (repeatable): a study-file setting given on the command
+    line, validated exactly as in the file and recorded with the outputs."""
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE",
+                        help="override a study-file setting, e.g. --set "
+                             "varying_stiffness.gp_times_fd=300 or --set case.eq13.Gp=0.5 "
+                             "(repeatable; checked like the file)")
+
+
 class Progress:
     """Progress of one stage at a time: :meth:`stage` starts one, :meth:`update` counts."""
 

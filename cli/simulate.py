@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .progress import DEFAULT_OUT, Progress
+from .progress import DEFAULT_OUT, Progress, add_set_option
 
 
 def register(sub) -> None:
@@ -43,19 +43,20 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study
 
-    return run_and_report(load_study(args.study), args.out, args.quiet)
+    return run_and_report(load_study(args.study, args.overrides), args.out, args.quiet)
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study, study_path
 
-    return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper")),
-                          args.out, args.quiet)
+    return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper"),
+                                     args.overrides), args.out, args.quiet)
 
 
 def run_and_report(study, out: Path | None, quiet: bool) -> int:

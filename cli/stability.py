@@ -14,7 +14,7 @@ import argparse
 import time
 from pathlib import Path
 
-from .progress import DEFAULT_OUT, Progress
+from .progress import DEFAULT_OUT, Progress, add_set_option
 
 STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
           "simulate": ("simulate", "run")}
@@ -33,6 +33,7 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
     p.set_defaults(func=cmd_stability)
 
 
@@ -50,7 +51,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.stability_settings import parse_stability_settings
 
     started = time.perf_counter()
-    study = load_study(args.study)
+    study = load_study(args.study, args.overrides)
     # every setting checked before anything runs or is written
     settings = parse_stability_settings(study.extensions.get("stability"), study, str(args.study))
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"

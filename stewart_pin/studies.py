@@ -124,6 +124,8 @@ changes (every other field is that of ``ACTUAL``).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import dataclasses
 import json
 import tomllib
@@ -134,6 +136,7 @@ import numpy as np
 
 from .laws import ImpedanceModel, VaryingStiffnessGains
 from .environment import SpringDamper, UnilateralSurface
+from .overrides import apply_overrides
 from .errors import ParameterError, StewartPinError, StudyError
 from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from .model import shipped_path
@@ -256,10 +259,18 @@ def read_toml(path) -> tuple[dict, bytes]:
     return data, raw
 
 
-def load_study(path) -> Study:
-    """Read and resolve a study file; every problem is a one-line :class:`StudyError`."""
+def load_study(path, overrides: Sequence[str] = ()) -> Study:
+    """Read and resolve a study file; every problem is a one-line :class:`StudyError`.
+
+    ``overrides``: ``SECTION.KEY=VALUE`` settings applied to the file's table before it is
+    validated (:mod:`stewart_pin.overrides`, the command line's ``--set``); they are
+    recorded in :attr:`Study.resolved` under ``overrides``.
+    """
     data, _ = read_toml(path)
-    return _Parser(str(path)).study(data, Path(path))
+    study = _Parser(str(path)).study(apply_overrides(data, list(overrides)), Path(path))
+    if overrides:
+        study.resolved["overrides"] = list(overrides)
+    return study
 
 
 def parse_study(data: dict, source: str = "<study>") -> Study:

@@ -29,3 +29,28 @@ def test_malformed_settings_are_one_line_errors(bad, words):
     with pytest.raises(StudyError, match=None) as err:
         apply_overrides({"study": {"name": "x"}, "case": [{"name": "a"}]}, [bad])
     assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_set_on_the_command_line_is_validated_like_the_file_and_recorded(tmp_path, capsys):
+    import json
+
+    from helpers import assert_one_line_error, run_in_process, two_case_study
+
+    study = tmp_path / "short.toml"
+    study.write_text(two_case_study("short", 0.05))
+    out = tmp_path / "out"
+    proc = run_in_process(capsys, "simulate", study, "--out", out, "--quiet",
+                          "--set", "varying_stiffness.gp_times_fd=300", "--set", "case.eq13.GI=2.5")
+    assert proc.returncode == 0, proc.stderr
+    resolved = json.loads((out / "study.json").read_text())["study"]
+    assert resolved["overrides"] == ["varying_stiffness.gp_times_fd=300", "case.eq13.GI=2.5"]
+    eq13 = next(c for c in resolved["cases"] if c["name"] == "eq13")
+    assert eq13["gains"]["Gp"][0] == 300 / 500 and eq13["gains"]["GI"][0] == 2.5
+    # a wrong value is refused with the file's own message, before anything runs
+    bad = run_in_process(capsys, "simulate", study, "--out", tmp_path / "bad",
+                         "--set", "study.duration=-1")
+    assert_one_line_error(bad, "duration")
+    unknown = run_in_process(capsys, "simulate", study, "--out", tmp_path / "bad",
+                             "--set", "study.speed=2")
+    assert_one_line_error(unknown, "speed")
+    assert not (tmp_path / "bad").exists()

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..overrides import apply_overrides
 from ..errors import StudyError
 from ..limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from ..sensing import SensorNoise
@@ -84,15 +85,21 @@ class MonteCarloStudy:
         return case.dt * samples_per_period(case) * self.series_every
 
 
-def load_montecarlo(path, trials: int | None = None) -> MonteCarloStudy:
+def load_montecarlo(path, trials: int | None = None, overrides=()) -> MonteCarloStudy:
     """Read and validate a Monte Carlo study file; ``trials`` overrides ``[montecarlo] trials``.
 
-    Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and
-    the key.
+    ``overrides``: ``SECTION.KEY=VALUE`` settings (the command line's ``--set``) applied to
+    the file's table before validation; they enter the study's hash, so ``--resume``
+    refuses a folder made with other settings. Every problem is one
+    :class:`~stewart_pin.errors.StudyError` line naming the file and the key.
     """
     path = Path(path)
     data, raw = read_toml(path)
-    return _parse(data, str(path), path, hashlib.sha256(raw).hexdigest(), trials)
+    digest = hashlib.sha256(raw + (json.dumps(list(overrides)).encode() if overrides else b""))
+    study = _parse(apply_overrides(data, list(overrides)), str(path), path, digest.hexdigest(), trials)
+    if overrides:
+        study.resolved["overrides"] = list(overrides)
+    return study
 
 
 def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = None) -> MonteCarloStudy:
