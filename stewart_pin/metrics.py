@@ -67,6 +67,8 @@ from typing import Iterable, Mapping
 import numpy as np
 import pandas as pd
 
+from .laws import AXES
+
 SETTLING_BAND = 0.02
 """Relative band of the settling time (2 %)."""
 SETTLE_HOLD_FRACTION = 0.2
@@ -85,7 +87,7 @@ METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s
                   "wall_time_s")
 """Columns of :func:`metrics_table`, in order."""
 
-_IMP_ERR = [f"imp_err_{a}" for a in ("x", "y", "z", "rx", "ry", "rz")]
+_IMP_ERR = [f"imp_err_{a}" for a in AXES]
 _TAU = [f"tau{k}" for k in range(1, 7)]
 
 

@@ -26,9 +26,10 @@ from matplotlib.figure import Figure
 
 from .export import atomic_write
 from .montecarlo.trial import RUN_OK
+from .simulation import LAW_LABELS
 
 
-LAW_LABEL = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
+LAW_LABEL = LAW_LABELS
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
 DPI = 150
 FEW_TRIALS = 20

@@ -436,22 +436,25 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
 
 
 SETTLED_MOTION = 1e-4
-"""A run has settled when its tip moves less than this (m, and rad for the rotation) over
-its last 10 %."""
+"""A run has settled when its tip pose stays within this (m, and rad for the rotation) of
+its final value by the metrics' one rule (:func:`stewart_pin.metrics.settling`)."""
 
 
 def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
     """Run the case (the nonlinear closed loop from its start) and say whether it settled:
-    ended ok and the tip moved less than :data:`SETTLED_MOTION` over the last 10 %."""
+    ended ok and the tip pose held within :data:`SETTLED_MOTION` of its final value over
+    the last 20 % of the run (and 0.1 s)."""
+    from .metrics import settle_hold, settling
     from .simulation import run_case
 
     r = run_case(case, sm)
     if r.status != "ok":
         return False, r.reason
-    tail = r.data.iloc[int(0.9 * len(r.data)):]
-    motion = float(np.abs(tail[["x", "y", "z", "rx", "ry", "rz"]].values - tail[["x", "y", "z", "rx", "ry", "rz"]].values[-1]).max())
-    if motion >= SETTLED_MOTION:
-        return False, f"still moving: {motion:.2e} (m or rad) over the last 10 % of the run"
+    t = r.data["t"].to_numpy()
+    settled, _ = settling(t, r.data[list(AX)].to_numpy(), SETTLED_MOTION)
+    if not settled:
+        return False, (f"still moving: the tip pose left a {SETTLED_MOTION:g} band of its final "
+                       f"value during the last {settle_hold(t):g} s")
     return True, ""
 
 

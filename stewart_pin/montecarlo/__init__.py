@@ -137,9 +137,9 @@ Output folder
     the main metrics per law as box plots; the contact-force envelope (p5-p95 band and
     median over time) per law, with the reference.
 
-A trial has *settled* (column ``settled``) when its run ended ok and the contact force
-stayed within the 2 % band of the metrics' settling time over at least the last
-``1 - SETTLED_FRACTION`` of the run (``settling_time_s <= SETTLED_FRACTION t_end_s``).
+A trial has *settled* (column ``settled``) by the one rule of
+:func:`stewart_pin.metrics.settling` (the contact force held within its 2 % band over the
+last 20 % of the run and at least 0.1 s), and its linear loop is not unstable.
 ``wall_time_s`` is the only column that differs between two runs of the same study.
 
 ``run_montecarlo(..., resume=True)`` reads the chunks, skips the finished trials and runs
@@ -191,14 +191,14 @@ from .runner import (FLUSH_SECONDS, MonteCarloRun, build_outputs, execute_trials
 from .store import CHUNK_RE, FORMAT, Store
 from .streams import TrialDraw, sample_trial, trial_seed_sequence
 from .summaries import SUMMARY_METRICS, envelope_table, summary_table, summary_text
-from .trial import (RUN_OK, SERIES_COLUMN, SETTLED_FRACTION, TRIAL_COLUMNS, ModelFiles,
+from .trial import (RUN_OK, SERIES_COLUMN, TRIAL_COLUMNS, ModelFiles,
                     TrialRunner, compute_reference, reference_case, rows_frame, run_trial,
                     trial_columns)
 
 __all__ = [
     "CHUNK_RE", "COORDS", "DEFAULT_CHUNK_SIZE", "DISTRIBUTIONS", "ERROR_NAMES",
     "ERROR_PARAMETERS", "FLUSH_SECONDS", "FORMAT", "MC_STUDY_KEYS", "MONTECARLO_KEYS",
-    "RUN_OK", "SECTIONS", "SERIES_COLUMN", "SERIES_STEP_S", "SETTLED_FRACTION",
+    "RUN_OK", "SECTIONS", "SERIES_COLUMN", "SERIES_STEP_S",
     "SUMMARY_METRICS", "TRIAL_COLUMNS", "DaskExecutor", "Distribution", "ErrorParameter",
     "ModelFiles", "MonteCarloRun", "MonteCarloStudy", "ProcessExecutor", "SerialExecutor",
     "Store", "TrialDraw", "TrialRunner", "build_outputs", "check_scheduler_address",

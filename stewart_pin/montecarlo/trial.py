@@ -27,8 +27,6 @@ from .parsing import MonteCarloStudy
 from .registry import error_columns
 from .streams import sample_trial
 
-SETTLED_FRACTION = 0.9
-"""``settled``: the run ended ok and ``settling_time_s <= SETTLED_FRACTION * t_end_s``."""
 RUN_OK = ("ok", "verdict_failed")
 """Statuses of a simulation that ended ok (``verdict_failed``: only the linear verdict failed)."""
 
@@ -216,9 +214,9 @@ def complete_row(row: dict) -> dict:
     out["reason"] = str(row.get("reason", ""))
     out["linear_stable"] = row.get("linear_stable")
     out["max_real_pole"] = row.get("max_real_pole", nan)
-    t_end, ts = out["t_end_s"], out["settling_time_s"]
-    out["settled"] = bool(out["status"] in RUN_OK and np.isfinite(ts) and np.isfinite(t_end)
-                          and ts <= SETTLED_FRACTION * t_end)
+    # the metrics' one rule (stewart_pin.metrics.settling), and never with an unstable loop
+    out["settled"] = bool(out["status"] in RUN_OK and row.get("settled") is True
+                          and out["linear_stable"] is not False)
     series = row.get(SERIES_COLUMN)
     out[SERIES_COLUMN] = np.asarray(series if series is not None else [], float)
     return out
