@@ -94,8 +94,13 @@ class Plant:
         self.sm = sm
         self.model = sm.model
         self.data = sm.model.createData()
-        self.cdatas = [c.createData() for c in sm.constraints]
-        pin.initConstraintDynamics(self.model, self.data, sm.constraints, self.cdatas)
+        # C++ vectors built once: passing Python lists converts them on every call (40 us
+        # instead of 12 us per constraintDynamics call)
+        self.constraints = pin.StdVec_RigidConstraintModel(sm.constraints)
+        self.cdatas = pin.StdVec_RigidConstraintData()
+        for c in self.constraints:
+            self.cdatas.append(c.createData())
+        pin.initConstraintDynamics(self.model, self.data, self.constraints, self.cdatas)
         self.prox = pin.ProximalSettings(1e-12, 0.0, 1)  # mu = 0: an exact KKT solve
         self.kin = Kinematics(sm)
         self.dt = dt
@@ -122,7 +127,7 @@ class Plant:
 
     def joint_accelerations(self, q, v, gen) -> np.ndarray:
         """``pin.constraintDynamics`` on the tree with the loop closures."""
-        return pin.constraintDynamics(self.model, self.data, q, v, gen, self.sm.constraints,
+        return pin.constraintDynamics(self.model, self.data, q, v, gen, self.constraints,
                                       self.cdatas, self.prox)
 
     def tip_acceleration(self, x, xd, tau, wrench=None) -> np.ndarray:

@@ -123,14 +123,20 @@ def build_controller(case: Case, sm: StewartModel):
 
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, integral0: np.ndarray | None = None) -> CaseResult:
+             y0: np.ndarray | None = None, integral0: np.ndarray | None = None,
+             kernel: str = "python") -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
     ``y0`` (``[x; x_dot]``) and ``integral0`` (Eq. 13's integral of the impedance error)
     start the run elsewhere than at rest at ``x_start`` with a zero integral (used to start
-    near an equilibrium in the stability checks).
+    near an equilibrium in the stability checks). ``kernel`` other than ``"python"`` runs
+    the case compiled (:func:`stewart_pin.kernel.run_case_compiled`, same result).
     """
+    if kernel != "python":
+        from .kernel import run_case_compiled
+
+        return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, integral0=integral0)
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)

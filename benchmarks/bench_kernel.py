@@ -1,0 +1,78 @@
+"""Benchmark of the compiled kernels (issue 10).
+
+Prints, measured in the same run:
+1. one simulated second of the Eq. 13 closed loop (Table 1 estimates, 1 kHz control,
+   1 ms RK4 step) on each kernel, and the ratio to the Python kernel (goals: pinocchio
+   >= 15x, taskspace >= 30x);
+2. the batch call: the paper's ten cases on 1 and 2 threads (GIL released);
+3. where the time of ``stewart-pin paper`` goes: importing the CLI and its modules (a
+   fresh interpreter), loading the model and study, simulating the ten cases on each
+   kernel, writing the report and figures; and the command end to end (a subprocess, with
+   the default kernel) (goal <= 4 s).
+
+Run: ``python benchmarks/bench_kernel.py``.
+"""
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
+from stewart_pin.model import load_model
+from stewart_pin.report import write_study_report
+from stewart_pin.studies import load_study, study_path
+
+
+def best(fn, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def wall(cmd):
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    return time.perf_counter() - t0, proc.returncode
+
+
+def main():
+    sm = load_model()
+    study = load_study(study_path("paper"))
+    case = study.case("eq13")
+    times = {k: best(lambda k=k: run_case_compiled(case, sm, k)) for k in KERNELS}
+    for k in KERNELS:
+        goal = {"pinocchio": " (goal >= 15)", "taskspace": " (goal >= 30)"}.get(k, "")
+        print(f"Eq. 13, 1 simulated s, kernel {k:9s}: {times[k] * 1e3:7.1f} ms"
+              f"  ratio to python {times['python'] / times[k]:5.1f}x{goal}")
+
+    for threads in (1, 2):
+        t = best(lambda: run_cases_compiled(list(study.cases), sm, "pinocchio", threads), 2)
+        print(f"batch: the paper's {len(study.cases)} cases on {threads} thread(s), pinocchio: {t:.2f} s")
+
+    imports = min(wall([sys.executable, "-c", "import stewart_pin.cli.main, stewart_pin.report, "
+                        "stewart_pin.simulation, stewart_pin.plots"])[0] for _ in range(3))
+    print(f"stewart-pin paper, where the time goes: imports (fresh interpreter) {imports:.2f} s")
+    t0 = time.perf_counter()
+    load_model(), load_study(study_path("paper"))
+    print(f"  model and study loading {time.perf_counter() - t0:.2f} s")
+    results = {}
+    for k in KERNELS:
+        t0 = time.perf_counter()
+        results[k] = [run_case_compiled(c, sm, k) for c in study.cases]
+        print(f"  simulation of the {len(study.cases)} cases, kernel {k:9s} {time.perf_counter() - t0:.2f} s")
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        write_study_report(study, results["python"], Path(out))
+        report = time.perf_counter() - t0
+        print(f"  report (metrics, tables, figures) {report:.2f} s")
+        end, rc = wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
+    print(f"stewart-pin paper end to end (default kernel): {end:.1f} s (exit {rc}); goal <= 4 s")
+
+
+if __name__ == "__main__":
+    main()

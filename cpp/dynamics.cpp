@@ -1,0 +1,74 @@
+#include "dynamics.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody.hpp>
+
+namespace stewart {
+
+TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
+                                     std::shared_ptr<const pinocchio::Model> model)
+    : kin(spec), model_(std::move(model)), data_(std::make_unique<pinocchio::Data>(*model_)) {}
+
+TaskSpaceDynamics::~TaskSpaceDynamics() = default;
+
+Mat6 TaskSpaceDynamics::mass_matrix(const Vec6& x, const Legs& g) {
+  const VecX q = kin.configuration(x, g);
+  pinocchio::crba(*model_, *data_, q);
+  MatX& Mt = data_->M;
+  Mt.triangularView<Eigen::StrictlyLower>() = Mt.transpose().triangularView<Eigen::StrictlyLower>();
+  const MatX G = kin.velocity_map(x, g);
+  return G.transpose() * Mt * G;
+}
+
+Vec6 TaskSpaceDynamics::bias(const Vec6& x, const Vec6& xd, const Legs& g) {
+  return wrench_for_acceleration(x, xd, Vec6::Zero(), g);
+}
+
+Vec6 TaskSpaceDynamics::wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd,
+                                                const Legs& g) {
+  const Motion m = kin.motion(x, xd, &xdd, g);
+  const VecX& y = pinocchio::rnea(*model_, *data_, m.q, m.v, m.a);
+  return kin.velocity_map_transpose(x, g, y);
+}
+
+Vec6 TaskSpaceDynamics::leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe) {
+  const Legs g = kin.legs(x);
+  const Vec6 rhs = wrench_for_acceleration(x, xd, xdd, g) - Fe;
+  const Mat6 D = kin.jacobian(x, g).transpose();
+  return D.partialPivLu().solve(rhs);
+}
+
+Vec6 TaskSpaceDynamics::tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau,
+                                         const Vec6& Fe) {
+  const Legs g = kin.legs(x);
+  const Mat6 M = mass_matrix(x, g);
+  const Vec6 C = bias(x, xd, g);
+  const Vec6 rhs = kin.jacobian(x, g).transpose() * tau + Fe - C;
+  return M.llt().solve(rhs);
+}
+
+namespace {
+class TaskSpacePlant final : public Plant {
+ public:
+  TaskSpacePlant(const RobotSpec& spec, std::shared_ptr<const pinocchio::Model> model, double dt_,
+                 double bound)
+      : Plant(spec, model, dt_, bound), dyn_(spec.kin, model) {}
+  Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe) override {
+    return dyn_.tip_acceleration(x, xd, tau, Fe);
+  }
+
+ private:
+  TaskSpaceDynamics dyn_;
+};
+}  // namespace
+
+std::unique_ptr<Plant> make_taskspace_plant(const RobotSpec& spec,
+                                            std::shared_ptr<const pinocchio::Model> model,
+                                            double dt, double drift_bound) {
+  return std::make_unique<TaskSpacePlant>(spec, std::move(model), dt, drift_bound);
+}
+
+}  // namespace stewart

@@ -1,0 +1,41 @@
+// Task-space dynamics of the closed chain (twin of stewart_pin/dynamics.py), Eq. 1:
+// M(x) x_dd + C(x, x_d) = D(x) tau + Fe with M = G^T M_t G (CRBA), C = G^T rnea(q, v, gamma),
+// D = J^T; G = dq/dx from the closed-form kinematics.
+#pragma once
+
+#include <memory>
+
+#include "model.hpp"
+#include "plant.hpp"
+
+namespace stewart {
+
+class TaskSpaceDynamics {
+ public:
+  TaskSpaceDynamics(const KinematicsSpec& kin, std::shared_ptr<const pinocchio::Model> model);
+  ~TaskSpaceDynamics();
+  TaskSpaceDynamics(const TaskSpaceDynamics&) = delete;
+  TaskSpaceDynamics& operator=(const TaskSpaceDynamics&) = delete;
+
+  Mat6 mass_matrix(const Vec6& x, const Legs& g);
+  Vec6 bias(const Vec6& x, const Vec6& xd, const Legs& g);  // C(x, x_d)
+  // M x_dd + C in one inverse-dynamics pass
+  Vec6 wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Legs& g);
+  // tau = D^-1 (M x_dd + C - Fe)
+  Vec6 leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe);
+  // x_dd = M^-1 (D tau + Fe - C)
+  Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe);
+
+  const Kinematics kin;
+
+ private:
+  std::shared_ptr<const pinocchio::Model> model_;
+  std::unique_ptr<pinocchio::Data> data_;
+};
+
+// The plant on the task-space reduction (kernel "taskspace").
+std::unique_ptr<Plant> make_taskspace_plant(const RobotSpec& spec,
+                                            std::shared_ptr<const pinocchio::Model> model,
+                                            double dt, double drift_bound);
+
+}  // namespace stewart

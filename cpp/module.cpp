@@ -1,0 +1,106 @@
+// Python bindings of the compiled closed loop (stewart_pin._kernel); no logic here.
+// stewart_pin/kernel.py fills the spec objects from the Python model and laws.
+#include <nanobind/nanobind.h>
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include "simulation.hpp"
+
+namespace nb = nanobind;
+using namespace stewart;
+
+namespace {
+nb::tuple to_python(CaseOutput&& o) {
+  return nb::make_tuple(std::move(o.rows), o.k, o.stop.code, o.stop.residual, o.stop.lengths,
+                        o.stop.q1, o.stop.q2);
+}
+}  // namespace
+
+NB_MODULE(_kernel, m) {
+  m.doc() = "The compiled closed loop of stewart-pin (issue 10); use stewart_pin.kernel.";
+
+  nb::class_<KinematicsSpec>(m, "KinematicsSpec")
+      .def(nb::init<>())
+      .def_rw("nq", &KinematicsSpec::nq).def_rw("nv", &KinematicsSpec::nv)
+      .def_rw("aT", &KinematicsSpec::aT).def_rw("Ru", &KinematicsSpec::Ru)
+      .def_rw("s", &KinematicsSpec::s).def_rw("bT", &KinematicsSpec::bT)
+      .def_rw("iq", &KinematicsSpec::iq).def_rw("iv", &KinematicsSpec::iv)
+      .def_rw("iq_ff", &KinematicsSpec::iq_ff).def_rw("iv_ff", &KinematicsSpec::iv_ff)
+      .def_rw("R_ff0", &KinematicsSpec::R_ff0).def_rw("t_ff0", &KinematicsSpec::t_ff0)
+      .def_rw("r_tip", &KinematicsSpec::r_tip).def_rw("x0", &KinematicsSpec::x0)
+      .def_rw("stroke", &KinematicsSpec::stroke).def_rw("ulim", &KinematicsSpec::ulim);
+
+  nb::class_<ClosureSpec>(m, "ClosureSpec")
+      .def(nb::init<>())
+      .def_rw("joint1", &ClosureSpec::joint1).def_rw("joint2", &ClosureSpec::joint2)
+      .def_rw("placement1", &ClosureSpec::placement1).def_rw("placement2", &ClosureSpec::placement2);
+
+  nb::class_<RobotSpec>(m, "RobotSpec")
+      .def(nb::init<>())
+      .def_rw("model_text", &RobotSpec::model_text).def_rw("closures", &RobotSpec::closures)
+      .def_rw("frame_leg", &RobotSpec::frame_leg).def_rw("frame_platform", &RobotSpec::frame_platform)
+      .def_rw("kin", &RobotSpec::kin);
+
+  nb::class_<LawConstants>(m, "LawConstants")
+      .def(nb::init<>())
+      .def_rw("kind", &LawConstants::kind)
+      .def_rw("Mx", &LawConstants::Mx).def_rw("Bx", &LawConstants::Bx).def_rw("Kx", &LawConstants::Kx)
+      .def_rw("Fd", &LawConstants::Fd).def_rw("x0", &LawConstants::x0)
+      .def_rw("Kv", &LawConstants::Kv).def_rw("Kp", &LawConstants::Kp).def_rw("Kf", &LawConstants::Kf)
+      .def_rw("P", &LawConstants::P).def_rw("Dbar_inv", &LawConstants::Dbar_inv)
+      .def_rw("J_inv", &LawConstants::J_inv).def_rw("tau0", &LawConstants::tau0)
+      .def_rw("l0", &LawConstants::l0).def_rw("Ml", &LawConstants::Ml).def_rw("Bl", &LawConstants::Bl)
+      .def_rw("Kl", &LawConstants::Kl).def_rw("JinvT", &LawConstants::JinvT)
+      .def_rw("Gp", &LawConstants::Gp).def_rw("GI", &LawConstants::GI).def_rw("T", &LawConstants::T)
+      .def_rw("b0", &LawConstants::b0).def_rw("b1", &LawConstants::b1).def_rw("a1", &LawConstants::a1)
+      .def_rw("true_acceleration", &LawConstants::true_acceleration);
+
+  nb::class_<Environment>(m, "Environment")
+      .def(nb::init<>())
+      .def_rw("kind", &Environment::kind).def_rw("Ke", &Environment::Ke).def_rw("Be", &Environment::Be)
+      .def_rw("xe", &Environment::xe).def_rw("above", &Environment::above);
+
+  nb::class_<CaseSpec>(m, "CaseSpec")
+      .def(nb::init<>())
+      .def_rw("plant", &CaseSpec::plant).def_rw("believed", &CaseSpec::believed)
+      .def_rw("kernel", &CaseSpec::kernel).def_rw("dt", &CaseSpec::dt)
+      .def_rw("drift_bound", &CaseSpec::drift_bound).def_rw("per", &CaseSpec::per)
+      .def_rw("n", &CaseSpec::n).def_rw("closure_check_every", &CaseSpec::closure_check_every)
+      .def_rw("y0", &CaseSpec::y0).def_rw("integral0", &CaseSpec::integral0)
+      .def_rw("law", &CaseSpec::law).def_rw("env", &CaseSpec::env)
+      .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
+      .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
+
+  m.attr("COLUMNS") = kColumns;
+
+  m.def("run_case", [](const CaseSpec& spec) {
+    CaseOutput o;
+    {
+      nb::gil_scoped_release release;
+      o = run_case(spec);
+    }
+    return to_python(std::move(o));
+  }, nb::arg("spec"), "Run one case; returns (rows, k, stop code, residual, lengths, q1, q2).");
+
+  m.def("run_cases", [](const std::vector<CaseSpec>& specs, int threads) {
+    std::vector<CaseOutput> outs;
+    {
+      nb::gil_scoped_release release;
+      outs = run_cases(specs, threads);
+    }
+    nb::list result;
+    for (auto& o : outs) result.append(to_python(std::move(o)));
+    return result;
+  }, nb::arg("specs"), nb::arg("threads"), "Run many cases on threads, the GIL released.");
+
+  // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
+  m.def("tip_acceleration", [](const RobotSpec& robot, int kernel, const Vec6& x, const Vec6& xd,
+                               const Vec6& tau, const Vec6& Fe) {
+    auto model = load_model(robot.model_text);
+    auto plant = kernel == 0 ? make_constrained_plant(robot, model, 1e-3, 1e-9)
+                             : make_taskspace_plant(robot, model, 1e-3, 1e-9);
+    return Vec6(plant->tip_acceleration(x, xd, tau, Fe));
+  });
+}

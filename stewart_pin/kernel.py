@@ -1,0 +1,278 @@
+r"""The compiled closed loop (issue 10): one whole case in C++, Pinocchio still the physics.
+
+:func:`run_case_compiled` takes the same :class:`~stewart_pin.simulation.Case` as
+:func:`~stewart_pin.simulation.run_case` and returns the same
+:class:`~stewart_pin.simulation.CaseResult` (same columns, status strings and reason texts);
+:func:`run_cases_compiled` runs many cases on threads with the GIL released. Kernels
+(:data:`KERNELS`):
+
+``"python"``
+    :func:`~stewart_pin.simulation.run_case` itself, the reference (the oracle of the tests).
+``"pinocchio"``
+    the same loop in C++: closed-form inverse kinematics at every RK4 stage,
+    ``pinocchio::constraintDynamics`` (``mu = 0``, exact, the settings of
+    :class:`~stewart_pin.plant.Plant`), the environment at every stage, the plant's checks,
+    the singular check per sample, the law at the control rate (zero-order hold) or at every
+    step (continuous mode), Eq. 13's true leg accelerations.
+``"taskspace"``
+    the same, the plant's acceleration from the task-space reduction (Eq. 1)
+    ``M(x) x_dd = D(x) tau + Fe - C(x, x_d)`` with ``M = G^T M_t G`` (CRBA) and
+    ``C = G^T rnea(q, v, gamma)`` as :mod:`stewart_pin.dynamics` computes them.
+
+What crosses to C++ is constant: the model as ``pin.Model.saveToString()``, the closures as
+(joint, placement) pairs read from ``sm.constraints``, the arrays of
+:class:`~stewart_pin.kinematics.Kinematics`, and each law's constant matrices
+(:func:`law_constants`). Sensor noise is drawn here beforehand from the case's own seeded
+generator in exactly the order :class:`~stewart_pin.sensing.Sensors` draws it (per sample:
+``l``, ``l_dot``, ``Fe``, then ``x``, ``x_dot`` for Eq. 9, each only if its deviation is
+positive), so a noisy run sees the same noise. The reason texts are written here from what
+the kernel reports, with the plant's own formatting.
+
+The extension is linked against the ``pin`` wheel's ``libpinocchio_default.so`` without an
+RPATH: importing :mod:`pinocchio` first (below) loads that library, and the extension's
+dependency then resolves to it by its soname.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
+import scipy.signal
+
+from .environment import SpringDamper, UnilateralSurface
+from .errors import KinematicsError, StewartPinError
+from .kinematics import Kinematics
+from .laws import Eq9NonlinearLaw, Eq10LinearLaw, Eq13VaryingStiffnessLaw, diag6
+from .model import StewartModel
+from .plant import DRIFT_BOUND, rest_state
+from .simulation import (
+    COLUMNS,
+    SINGULAR_CONDITION,
+    Case,
+    CaseResult,
+    build_controller,
+    run_case,
+    samples_per_period,
+)
+
+KERNELS = ("python", "pinocchio", "taskspace")
+"""Kernel names: the Python reference, the compiled constraintDynamics loop, the compiled
+task-space loop."""
+CLOSURE_CHECK_EVERY = 10
+"""Steps between two closure-residual measurements (as :class:`~stewart_pin.plant.Plant`)."""
+PIN_VERSION = "4.1.0"
+"""The ``pin`` version the extension is built against (its library name has no version)."""
+
+
+def _extension():
+    """The compiled module, or a one-line error saying how to get it."""
+    if pin.__version__ != PIN_VERSION:
+        raise StewartPinError(f"the compiled kernel needs pin=={PIN_VERSION}, found {pin.__version__}")
+    try:
+        from . import _kernel
+    except ImportError as err:
+        raise StewartPinError(f"the compiled kernel is not available ({err}); reinstall stewart-pin "
+                              "with a C++ compiler (pip install .)") from None
+    return _kernel
+
+
+def _kernel_index(kernel: str) -> int:
+    if kernel not in KERNELS[1:]:
+        raise StewartPinError(f"unknown kernel {kernel!r} (one of {', '.join(KERNELS)})")
+    return KERNELS.index(kernel) - 1
+
+
+def robot_spec(sm: StewartModel):
+    """The constant data of a loaded model as the kernel takes it (``_kernel.RobotSpec``)."""
+    ext = _extension()
+    kin = Kinematics(sm)
+    ks = ext.KinematicsSpec()
+    ks.nq, ks.nv = kin.nq, kin.nv
+    ks.aT, ks.bT, ks.s = kin.aT, kin.bT, kin.s
+    ks.Ru = [np.ascontiguousarray(kin.Ru3[:, :, k]) for k in range(6)]
+    ks.iq = [[int(i) for i in row] for row in kin.iq]
+    ks.iv = [[int(i) for i in row] for row in kin.iv]
+    ks.iq_ff, ks.iv_ff = int(kin.iq_ff), int(kin.iv_ff)
+    ks.R_ff0, ks.t_ff0, ks.r_tip, ks.x0 = kin.R_ff0, kin.t_ff0, kin.r_tip, kin.x0
+    ks.stroke = kin.stroke
+    ks.ulim = kin.universal_limits.reshape(6, 4)  # q1 lo, q1 hi, q2 lo, q2 hi
+    closures = []
+    for cm in sm.constraints:
+        c = ext.ClosureSpec()
+        c.joint1, c.joint2 = int(cm.joint1_id), int(cm.joint2_id)
+        c.placement1, c.placement2 = cm.joint1_placement.homogeneous, cm.joint2_placement.homogeneous
+        closures.append(c)
+    spec = ext.RobotSpec()
+    spec.model_text = sm.model.saveToString()
+    spec.closures = closures
+    spec.frame_leg = [int(g.frame_leg) for g in sm.legs]
+    spec.frame_platform = [int(g.frame_platform) for g in sm.legs]
+    spec.kin = ks
+    return spec
+
+
+def law_constants(controller):
+    """The constant matrices of a law built by :func:`~stewart_pin.simulation.build_controller`.
+
+    Returns ``(constants, believed)``: a ``_kernel.LawConstants`` and, for Eq. 9, the
+    believed :class:`~stewart_pin.model.StewartModel` whose task-space dynamics the law
+    inverts (``None`` for the linear laws, whose model is in their gains). Eq. 10: ``Kv``,
+    ``Kp``, ``Kf``, ``Dbar^-1``, ``tau0``, ``l0``, ``Fd``; Eq. 13 adds ``P``, ``J^-1``,
+    Eq. 8's ``Ml``, ``Bl``, ``Kl``, ``J^-T``, Eq. 12's ``Gp``, ``GI``, the period ``T`` and
+    the Tustin coefficients of the filtered derivative ``H(s) = wc s / (s + wc)``.
+    """
+    c = _extension().LawConstants()
+    imp = controller.imp
+    c.Mx, c.Bx, c.Kx, c.Fd = imp.Mx, imp.Bx, imp.Kx, controller.Fd
+    if isinstance(controller, Eq9NonlinearLaw):
+        c.kind, c.x0 = 0, controller.x0
+        return c, controller.dyn.sm
+    if not isinstance(controller, Eq10LinearLaw):
+        raise StewartPinError(f"the compiled kernel has no twin of {type(controller).__name__}")
+    g = controller.gains
+    c.kind = 1
+    c.Kv, c.Kp, c.Kf, c.P = g.Kv, g.Kp, g.Kf, g.P
+    c.Dbar_inv, c.J_inv, c.tau0, c.l0 = g.Dbar_inv, g.J_inv, g.tau0, controller.l0
+    if isinstance(controller, Eq13VaryingStiffnessLaw):
+        vs = controller.vs
+        c.kind = 2
+        c.Ml, c.Bl, c.Kl, c.JinvT = controller.Ml, controller.Bl, controller.Kl, controller.JinvT
+        c.Gp, c.GI = diag6(vs.Gp, "Gp"), diag6(vs.GI, "GI")
+        c.T = float(controller.T)
+        wc = 2.0 * np.pi * vs.cutoff_hz  # the law's own discretization (laws.py), Tustin's rule
+        b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=1.0 / controller.T)
+        b, a = b / a[0], a / a[0]
+        c.b0, c.b1, c.a1 = float(b[0]), float(b[1]), float(a[1])
+        c.true_acceleration = vs.acceleration == "true"
+    return c, None
+
+
+def environment_spec(env):
+    """The environment as the kernel takes it (``_kernel.Environment``)."""
+    e = _extension().Environment()
+    if isinstance(env, SpringDamper):
+        e.kind, e.Ke, e.Be, e.xe = 0, env.Ke, env.Be, env.xe
+    elif isinstance(env, UnilateralSurface):
+        e.kind, e.xe, e.above = 1, env.xe, env.side == "above"
+        e.Ke, e.Be = np.full(6, env.Ke), np.full(6, env.Be)
+    else:
+        raise StewartPinError(f"the compiled kernel has no twin of {type(env).__name__}")
+    return e
+
+
+def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
+    """The measurement noise of samples ``0..n`` (rows: ``l, l_dot, Fe, x, x_dot``, 6 each).
+
+    Drawn in one call from ``default_rng(case.seed)``: the same numbers, in the same order,
+    as :class:`~stewart_pin.sensing.Sensors` draws sample by sample. Empty if noiseless.
+    """
+    stds = [case.noise.l, case.noise.ld, case.noise.Fe]
+    stds += [case.noise.x, case.noise.xd] if with_pose else [0.0, 0.0]
+    active = [k for k, s in enumerate(stds) if s > 0.0]
+    if not active:
+        return np.zeros((0, 30))
+    scale = np.repeat([stds[k] for k in active], 6)
+    draws = np.random.default_rng(case.seed).normal(0.0, np.broadcast_to(scale, (n + 1, scale.size)))
+    out = np.zeros((n + 1, 30))
+    for j, k in enumerate(active):
+        out[:, 6 * k:6 * k + 6] = draws[:, 6 * j:6 * j + 6]
+    return out
+
+
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, integral0=None, robots=None):
+    """The ``_kernel.CaseSpec`` of one case (``robots``: a cache of robot specs by model)."""
+    ext = _extension()
+    robots = {} if robots is None else robots
+
+    def robot(m):
+        if id(m) not in robots:
+            robots[id(m)] = (m, robot_spec(m))
+        return robots[id(m)][1]
+
+    per = samples_per_period(case)
+    n = int(round(case.duration / (case.dt * per)))
+    controller = build_controller(case, sm)
+    s = ext.CaseSpec()
+    s.kernel = _kernel_index(kernel)
+    s.plant = robot(sm)
+    s.law, believed = law_constants(controller)
+    if believed is not None:
+        s.believed = robot(believed)
+    s.env = environment_spec(case.environment)
+    s.dt, s.per, s.n = float(case.dt), int(per), int(n)
+    s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
+    x0 = Kinematics(sm).x0
+    s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
+    if integral0 is not None:
+        s.integral0 = np.asarray(integral0, float)
+    imp = case.impedance
+    s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
+    s.noise = noise_array(case, n, controller.needs_pose)
+    return s
+
+
+_STOPS = {1: ("diverged", "state is no longer finite"), 2: ("diverged", "leg forces are no longer finite"),
+          5: ("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")}
+
+
+def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
+    """The CaseResult of one kernel output (rows, k, stop code, residual, lengths, q1, q2)."""
+    rows, k, code, residual, lengths, q1, q2 = out
+    status, reason = "ok", ""
+    if code:
+        if code in _STOPS:
+            status, text = _STOPS[code]
+        elif code == 4:
+            status = "closure_drift"
+            text = f"closure residual {residual:.3e} m exceeds the bound {DRIFT_BOUND:.1e} m"
+        else:
+            status, text = "out_of_reach", "a leg left its stroke or a universal joint its limits"
+            try:
+                Kinematics(sm).check_reach(lengths, q1, q2)
+            except KinematicsError as err:
+                text = str(err)
+        reason = f"t = {k * samples_per_period(case) * case.dt:.4f} s: {text}"
+    return CaseResult(case, pd.DataFrame(rows, columns=COLUMNS), status, reason, wall)
+
+
+def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
+                      y0: np.ndarray | None = None, integral0: np.ndarray | None = None) -> CaseResult:
+    """:func:`~stewart_pin.simulation.run_case` on a kernel of :data:`KERNELS`.
+
+    Same arguments (``progress`` is called once, at the end, with the samples done), same
+    :class:`~stewart_pin.simulation.CaseResult`; never raises for a diverging run.
+    """
+    if kernel == "python":
+        return run_case(case, sm, progress=progress, y0=y0, integral0=integral0)
+    started = time.perf_counter()
+    out = _extension().run_case(case_spec(case, sm, kernel, y0, integral0))
+    if progress is not None:
+        progress(out[1])
+    return _result(case, sm, out, time.perf_counter() - started)
+
+
+def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinocchio",
+                       threads: int = 2) -> list[CaseResult]:
+    """Many cases on ``threads`` threads, the GIL released while they run.
+
+    Each case has its own Pinocchio ``Data`` and settings in C++; the results are in the
+    order of ``cases``, and each ``wall_time_s`` is the batch's wall time over its size.
+    """
+    started = time.perf_counter()
+    if kernel == "python":
+        return [run_case(c, sm) for c in cases]
+    robots: dict = {}
+    specs = [case_spec(c, sm, kernel, robots=robots) for c in cases]
+    outs = _extension().run_cases(specs, int(threads))
+    wall = (time.perf_counter() - started) / max(1, len(cases))
+    return [_result(c, sm, o, wall) for c, o in zip(cases, outs)]
+
+
+def tip_acceleration(sm: StewartModel, kernel: str, x, xd, tau, Fe) -> np.ndarray:
+    """The tip acceleration of a compiled kernel's plant at one state (for the tests)."""
+    return np.asarray(_extension().tip_acceleration(robot_spec(sm), _kernel_index(kernel),
+                                                    np.asarray(x, float), np.asarray(xd, float),
+                                                    np.asarray(tau, float), np.asarray(Fe, float)))
