@@ -5,6 +5,13 @@ namespace stewart {
 Law::Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed)
     : stiffness(c.Kx), c_(c), dyn_(std::move(believed)) {}
 
+void Law::start(const Vec6& integral0, bool has_prev, const Vec6& ld_prev, const Vec6& ldd_prev) {
+  integral = integral0;
+  has_prev_ = has_prev;
+  ld_prev_ = ld_prev;
+  ldd_prev_ = ldd_prev;
+}
+
 // Eq. 10: tau = Kv dl_dot + Kp dl + Kf dFe - Dbar^-1 Fe + tau0
 Vec6 Law::linear(const Measurement& m, const Mat6& Kp) const {
   return c_.Kv * m.ld + Kp * (m.l - c_.l0) + c_.Kf * (m.Fe - c_.Fd) - c_.Dbar_inv * m.Fe + c_.tau0;
@@ -19,16 +26,11 @@ Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
     return dyn_->leg_forces(m.x, m.xd, xdd, m.Fe);
   }
   if (c_.kind == LawConstants::eq10) return linear(m, c_.Kp);
-  Vec6 ldd;
-  if (c_.true_acceleration) {
-    ldd = ldd_true;
-  } else {  // one Tustin step of H(s) = wc s / (s + wc) on the measured leg rates
-    const Vec6 prev = has_prev_ ? ld_prev_ : m.ld;
-    ldd = c_.b0 * m.ld + c_.b1 * prev - c_.a1 * ldd_prev_;
-    ld_prev_ = m.ld;
-    ldd_prev_ = ldd;
-    has_prev_ = true;
-  }
+  // one Tustin step of H(s) = wc s / (s + wc) on the measured leg rates (its memory runs
+  // with the simulator's accelerations too, as in the Python law's state)
+  const Vec6 prev = has_prev_ ? ld_prev_ : m.ld;
+  const Vec6 ldd_filtered = c_.b0 * m.ld + c_.b1 * prev - c_.a1 * ldd_prev_;
+  const Vec6 ldd = c_.true_acceleration ? ldd_true : ldd_filtered;
   // Eq. 11: e = Ml dl_dd + Bl dl_d + Kl dl - J^-T dFe
   const Vec6 e = c_.Ml * ldd + c_.Bl * m.ld + c_.Kl * (m.l - c_.l0) - c_.JinvT * (m.Fe - c_.Fd);
   const Vec6 integral_new = integral + e * c_.T;
@@ -39,6 +41,9 @@ Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
   const Vec6 tau = linear(m, Kp_hat);
   stiffness = Kx_hat;
   integral = integral_new;
+  ld_prev_ = m.ld;
+  ldd_prev_ = ldd_filtered;
+  has_prev_ = true;
   return tau;
 }
 

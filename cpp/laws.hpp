@@ -36,6 +36,8 @@ class Law {
   Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed);
   // tau for the measurement; ldd_true: the simulator's leg accelerations (Eq. 13 "true")
   Vec6 operator()(const Measurement& m, const Vec6& ldd_true);
+  // start from a state of the Python twin (Eq. 13: integral, derivative filter memory)
+  void start(const Vec6& integral0, bool has_prev, const Vec6& ld_prev, const Vec6& ldd_prev);
   Vec6 stiffness;  // the stiffness diagonal used at the last sample (Kx, or Eq. 12's Kx_hat)
   Vec6 integral = Vec6::Zero();  // Eq. 12's integral of the impedance error
 

@@ -69,6 +69,8 @@ NB_MODULE(_kernel, m) {
       .def_rw("drift_bound", &CaseSpec::drift_bound).def_rw("per", &CaseSpec::per)
       .def_rw("n", &CaseSpec::n).def_rw("closure_check_every", &CaseSpec::closure_check_every)
       .def_rw("y0", &CaseSpec::y0).def_rw("integral0", &CaseSpec::integral0)
+      .def_rw("has_prev0", &CaseSpec::has_prev0).def_rw("ld_prev0", &CaseSpec::ld_prev0)
+      .def_rw("ldd_prev0", &CaseSpec::ldd_prev0)
       .def_rw("law", &CaseSpec::law).def_rw("env", &CaseSpec::env)
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
       .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);

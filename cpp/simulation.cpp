@@ -39,7 +39,7 @@ CaseOutput run_case(const CaseSpec& cs) {
   if (cs.law.kind == LawConstants::eq9)
     believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed.model_text));
   Law law(cs.law, std::move(believed));
-  law.integral = cs.integral0;
+  law.start(cs.integral0, cs.has_prev0, cs.ld_prev0, cs.ldd_prev0);
   const Kinematics& kin = plant->kin;
   const KinematicsSpec& ks = kin.spec();
   const bool noisy = cs.noise.rows() > 0;

@@ -20,7 +20,9 @@ struct CaseSpec {
   double dt = 1e-3, drift_bound = 1e-9;
   int per = 1, n = 0, closure_check_every = 10;
   Vec12 y0 = Vec12::Zero();
-  Vec6 integral0 = Vec6::Zero();
+  Vec6 integral0 = Vec6::Zero();  // Eq. 13's starting state: integral, filter memory
+  bool has_prev0 = false;
+  Vec6 ld_prev0 = Vec6::Zero(), ldd_prev0 = Vec6::Zero();
   LawConstants law;
   Environment env;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();  // Eq. 4

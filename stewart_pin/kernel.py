@@ -40,12 +40,11 @@ import time
 import numpy as np
 import pandas as pd
 import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
-import scipy.signal
 
 from .environment import SpringDamper, UnilateralSurface
 from .errors import KinematicsError, StewartPinError
 from .kinematics import Kinematics
-from .laws import Eq9NonlinearLaw, Eq10LinearLaw, Eq13VaryingStiffnessLaw, diag6
+from .laws import Eq9NonlinearLaw, Eq10LinearLaw, Eq13VaryingStiffnessLaw, VaryingStiffnessState, diag6
 from .model import StewartModel
 from .plant import DRIFT_BOUND, rest_state
 from .simulation import (
@@ -114,7 +113,7 @@ def robot_spec(sm: StewartModel):
     return spec
 
 
-def law_constants(controller):
+def law_constants(law):
     """The constant matrices of a law built by :func:`~stewart_pin.simulation.build_controller`.
 
     Returns ``(constants, believed)``: a ``_kernel.LawConstants`` and, for Eq. 9, the
@@ -122,32 +121,40 @@ def law_constants(controller):
     inverts (``None`` for the linear laws, whose model is in their gains). Eq. 10: ``Kv``,
     ``Kp``, ``Kf``, ``Dbar^-1``, ``tau0``, ``l0``, ``Fd``; Eq. 13 adds ``P``, ``J^-1``,
     Eq. 8's ``Ml``, ``Bl``, ``Kl``, ``J^-T``, Eq. 12's ``Gp``, ``GI``, the period ``T`` and
-    the Tustin coefficients of the filtered derivative ``H(s) = wc s / (s + wc)``.
+    the Tustin coefficients of its filtered derivative. Adding a law means a branch here,
+    its C++ twin in ``cpp/laws.cpp`` and its row in ``tests/test_kernel.py``.
     """
     c = _extension().LawConstants()
-    imp = controller.imp
-    c.Mx, c.Bx, c.Kx, c.Fd = imp.Mx, imp.Bx, imp.Kx, controller.Fd
-    if isinstance(controller, Eq9NonlinearLaw):
-        c.kind, c.x0 = 0, controller.x0
-        return c, controller.dyn.sm
-    if not isinstance(controller, Eq10LinearLaw):
-        raise StewartPinError(f"the compiled kernel has no twin of {type(controller).__name__}")
-    g = controller.gains
+    imp = law.imp
+    c.Mx, c.Bx, c.Kx, c.Fd = imp.Mx, imp.Bx, imp.Kx, law.Fd
+    if isinstance(law, Eq9NonlinearLaw):
+        c.kind, c.x0 = 0, law.x0
+        return c, law.dyn.sm
+    if not isinstance(law, Eq10LinearLaw):
+        raise StewartPinError(f"the compiled kernel has no twin of {type(law).__name__}")
+    g = law.gains
     c.kind = 1
     c.Kv, c.Kp, c.Kf, c.P = g.Kv, g.Kp, g.Kf, g.P
-    c.Dbar_inv, c.J_inv, c.tau0, c.l0 = g.Dbar_inv, g.J_inv, g.tau0, controller.l0
-    if isinstance(controller, Eq13VaryingStiffnessLaw):
-        vs = controller.vs
+    c.Dbar_inv, c.J_inv, c.tau0, c.l0 = g.Dbar_inv, g.J_inv, g.tau0, law.l0
+    if isinstance(law, Eq13VaryingStiffnessLaw):
         c.kind = 2
-        c.Ml, c.Bl, c.Kl, c.JinvT = controller.Ml, controller.Bl, controller.Kl, controller.JinvT
-        c.Gp, c.GI = diag6(vs.Gp, "Gp"), diag6(vs.GI, "GI")
-        c.T = float(controller.T)
-        wc = 2.0 * np.pi * vs.cutoff_hz  # the law's own discretization (laws.py), Tustin's rule
-        b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=1.0 / controller.T)
-        b, a = b / a[0], a / a[0]
-        c.b0, c.b1, c.a1 = float(b[0]), float(b[1]), float(a[1])
-        c.true_acceleration = vs.acceleration == "true"
+        c.Ml, c.Bl, c.Kl, c.JinvT = law.Ml, law.Bl, law.Kl, law.JinvT
+        c.Gp, c.GI = diag6(law.vs.Gp, "Gp"), diag6(law.vs.GI, "GI")
+        c.T = float(law.T)
+        c.b0, c.b1, c.a1 = float(law.filter_b[0]), float(law.filter_b[1]), float(law.filter_a[1])
+        c.true_acceleration = bool(law.needs_true_acceleration)
     return c, None
+
+
+def law_state(spec, state) -> None:
+    """Start the compiled law from a state of its Python twin (Eq. 13: the integral and
+    the derivative filter's memory; the memoryless laws have none)."""
+    if isinstance(state, VaryingStiffnessState):
+        spec.integral0 = np.asarray(state.integral, float)
+        spec.has_prev0 = state.ld_prev is not None
+        if state.ld_prev is not None:
+            spec.ld_prev0 = np.asarray(state.ld_prev, float)
+        spec.ldd_prev0 = np.asarray(state.ldd_prev, float)
 
 
 def environment_spec(env):
@@ -182,7 +189,7 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     return out
 
 
-def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, integral0=None, robots=None):
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, robots=None):
     """The ``_kernel.CaseSpec`` of one case (``robots``: a cache of robot specs by model)."""
     ext = _extension()
     robots = {} if robots is None else robots
@@ -194,11 +201,11 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, integral0=None
 
     per = samples_per_period(case)
     n = int(round(case.duration / (case.dt * per)))
-    controller = build_controller(case, sm)
+    law = build_controller(case, sm)
     s = ext.CaseSpec()
     s.kernel = _kernel_index(kernel)
     s.plant = robot(sm)
-    s.law, believed = law_constants(controller)
+    s.law, believed = law_constants(law)
     if believed is not None:
         s.believed = robot(believed)
     s.env = environment_spec(case.environment)
@@ -206,11 +213,11 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, integral0=None
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
     x0 = Kinematics(sm).x0
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
-    if integral0 is not None:
-        s.integral0 = np.asarray(integral0, float)
+    if state0 is not None:
+        law_state(s, state0)
     imp = case.impedance
     s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
-    s.noise = noise_array(case, n, controller.needs_pose)
+    s.noise = noise_array(case, n, law.needs_pose)
     return s
 
 
@@ -239,16 +246,16 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
-                      y0: np.ndarray | None = None, integral0: np.ndarray | None = None) -> CaseResult:
+                      y0: np.ndarray | None = None, state0=None) -> CaseResult:
     """:func:`~stewart_pin.simulation.run_case` on a kernel of :data:`KERNELS`.
 
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.CaseResult`; never raises for a diverging run.
     """
     if kernel == "python":
-        return run_case(case, sm, progress=progress, y0=y0, integral0=integral0)
+        return run_case(case, sm, progress=progress, y0=y0, state0=state0)
     started = time.perf_counter()
-    out = _extension().run_case(case_spec(case, sm, kernel, y0, integral0))
+    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0))
     if progress is not None:
         progress(out[1])
     return _result(case, sm, out, time.perf_counter() - started)

@@ -161,3 +161,23 @@ def test_run_case_dispatches_on_kernel(sm):
     case = _paper("eq13", 0.02)
     a, b = run_case(case, sm, kernel="taskspace"), run_case_compiled(case, sm, "taskspace")
     assert a.data.equals(b.data)
+
+
+@pytest.mark.parametrize("kernel", COMPILED)
+def test_start_from_a_law_state(sm, kernel):
+    """Started away from rest with a state of the Python law (Eq. 13: integral and filter
+    memory), as the stability checks start near an equilibrium."""
+    from stewart_pin.laws import VaryingStiffnessState
+    from stewart_pin.simulation import build_controller
+
+    case = _paper("eq13", 0.1)
+    law = build_controller(case, sm)
+    state = VaryingStiffnessState(np.full(6, 1e-3), np.zeros(6), law.imp.Kx.copy(),
+                                  np.full(6, 1e-3), np.full(6, 0.05))
+    y0 = np.r_[0.0, 0.0, 0.5005, 0.0, 0.0, 0.0, np.zeros(6)]
+    ref = run_case(case, sm, y0=y0, state0=state)
+    got = run_case_compiled(case, sm, kernel, y0=y0, state0=state)
+    fresh = run_case(case, sm, y0=y0)
+    assert disagreement(ref, fresh) > 1e-6  # the state matters
+    assert (got.status, len(got.data)) == (ref.status, len(ref.data))
+    assert disagreement(ref, got) <= FACTOR * PERTURBED["eq13"]
