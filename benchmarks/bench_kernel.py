@@ -2,8 +2,9 @@
 
 Prints, measured in the same run:
 1. one simulated second of the Eq. 13 closed loop (Table 1 estimates, 1 kHz control,
-   1 ms RK4 step) on each kernel, and the ratio to the Python kernel (goals: pinocchio
-   >= 15x, taskspace >= 30x);
+   1 ms RK4 step) on each kernel, the whole case (the law built in Python included), wall
+   and CPU time (the kernels run in turns, best of 5), and the ratio to the Python kernel
+   (goals: pinocchio >= 15x, taskspace >= 30x);
 2. the batch call: the paper's ten cases on 1 and 2 threads (GIL released);
 3. where the time of ``stewart-pin paper`` goes: importing the CLI and its modules (a
    fresh interpreter), loading the model and study, simulating the ten cases on each
@@ -22,6 +23,7 @@ from pathlib import Path
 from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
 from stewart_pin.model import load_model
 from stewart_pin.report import write_study_report
+from stewart_pin.simulation import build_controller
 from stewart_pin.studies import load_study, study_path
 
 
@@ -34,7 +36,20 @@ def best(fn, repeat=3):
     return min(times)
 
 
-def wall(cmd):
+def best_interleaved(fns, repeat=5):
+    """Best wall and CPU (process) time of each function, run in turns so that a change in
+    the machine's load falls on all of them alike."""
+    wall, cpu = {k: [] for k in fns}, {k: [] for k in fns}
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[k].append(time.perf_counter() - w0)
+            cpu[k].append(time.process_time() - c0)
+    return {k: min(v) for k, v in wall.items()}, {k: min(v) for k, v in cpu.items()}
+
+
+def run_wall(cmd):
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     return time.perf_counter() - t0, proc.returncode
@@ -44,17 +59,19 @@ def main():
     sm = load_model()
     study = load_study(study_path("paper"))
     case = study.case("eq13")
-    times = {k: best(lambda k=k: run_case_compiled(case, sm, k)) for k in KERNELS}
+    wall, cpu = best_interleaved({k: (lambda k=k: run_case_compiled(case, sm, k)) for k in KERNELS})
+    law = best(lambda: build_controller(case, sm), 5)
+    print(f"building the Eq. 13 law in Python (the same for every kernel): {law * 1e3:.1f} ms")
     for k in KERNELS:
         goal = {"pinocchio": " (goal >= 15)", "taskspace": " (goal >= 30)"}.get(k, "")
-        print(f"Eq. 13, 1 simulated s, kernel {k:9s}: {times[k] * 1e3:7.1f} ms"
-              f"  ratio to python {times['python'] / times[k]:5.1f}x{goal}")
+        print(f"Eq. 13, 1 simulated s, kernel {k:9s}: wall {wall[k] * 1e3:7.1f} ms, CPU {cpu[k] * 1e3:7.1f} ms"
+              f"  ratio to python: wall {wall['python'] / wall[k]:5.1f}x, CPU {cpu['python'] / cpu[k]:5.1f}x{goal}")
 
     for threads in (1, 2):
         t = best(lambda: run_cases_compiled(list(study.cases), sm, "pinocchio", threads), 2)
         print(f"batch: the paper's {len(study.cases)} cases on {threads} thread(s), pinocchio: {t:.2f} s")
 
-    imports = min(wall([sys.executable, "-c", "import stewart_pin.cli.main, stewart_pin.report, "
+    imports = min(run_wall([sys.executable, "-c", "import stewart_pin.cli.main, stewart_pin.report, "
                         "stewart_pin.simulation, stewart_pin.plots"])[0] for _ in range(3))
     print(f"stewart-pin paper, where the time goes: imports (fresh interpreter) {imports:.2f} s")
     t0 = time.perf_counter()
@@ -70,7 +87,7 @@ def main():
         write_study_report(study, results["python"], Path(out))
         report = time.perf_counter() - t0
         print(f"  report (metrics, tables, figures) {report:.2f} s")
-        end, rc = wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
+        end, rc = run_wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
     print(f"stewart-pin paper end to end (default kernel): {end:.1f} s (exit {rc}); goal <= 4 s")
 
 

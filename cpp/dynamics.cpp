@@ -20,7 +20,7 @@ Mat6 TaskSpaceDynamics::mass_matrix(const Vec6& x, const Legs& g) {
   MatX& Mt = data_->M;
   Mt.triangularView<Eigen::StrictlyLower>() = Mt.transpose().triangularView<Eigen::StrictlyLower>();
   const MatX G = kin.velocity_map(x, g);
-  return G.transpose() * Mt * G;
+  return G.transpose().lazyProduct(Mt.lazyProduct(G));
 }
 
 Vec6 TaskSpaceDynamics::bias(const Vec6& x, const Vec6& xd, const Legs& g) {
@@ -43,9 +43,17 @@ Vec6 TaskSpaceDynamics::leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xd
 
 Vec6 TaskSpaceDynamics::tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau,
                                          const Vec6& Fe) {
+  // one pass: q, v and gamma (the joint accelerations at x_dd = 0), M = G^T M_t G, C
   const Legs g = kin.legs(x);
-  const Mat6 M = mass_matrix(x, g);
-  const Vec6 C = bias(x, xd, g);
+  const Vec6 zero = Vec6::Zero();
+  const Motion m = kin.motion(x, xd, &zero, g);
+  pinocchio::crba(*model_, *data_, m.q);
+  MatX& Mt = data_->M;
+  Mt.triangularView<Eigen::StrictlyLower>() = Mt.transpose().triangularView<Eigen::StrictlyLower>();
+  const MatX G = kin.velocity_map(x, g);
+  const MatX MtG = Mt.lazyProduct(G);  // small: coefficient-based, no blocking workspace
+  const Mat6 M = G.transpose().lazyProduct(MtG);
+  const Vec6 C = kin.velocity_map_transpose(x, g, pinocchio::rnea(*model_, *data_, m.q, m.v, m.a));
   const Vec6 rhs = kin.jacobian(x, g).transpose() * tau + Fe - C;
   return M.llt().solve(rhs);
 }

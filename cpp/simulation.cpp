@@ -3,13 +3,21 @@
 #include <atomic>
 #include <thread>
 
+#include <cmath>
+
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 namespace stewart {
 
 namespace {
 
+// cond_2(J) > 1e6, as numpy's cond. The Frobenius condition number bounds it from above
+// (cond_2 <= |J|_F |J^-1|_F): well below the bound, the singular values are not needed.
 bool singular(const Mat6& J) {
+  const Eigen::PartialPivLU<Mat6> lu(J);
+  const double bound = J.norm() * lu.inverse().norm();
+  if (std::isfinite(bound) && bound < 0.5 * kSingularCondition) return false;
   const Vec6 sv = Eigen::JacobiSVD<Mat6>(J).singularValues();
   return sv[0] / sv[5] > kSingularCondition;
 }
