@@ -86,6 +86,10 @@ CaseOutput run_case(const CaseSpec& cs) {
     const Vec6 imp_err = (cs.Mx.array() * k1.tail<6>().array() + cs.Bx.array() * xd.array()
                           + cs.Kx.array() * (x - ks.x0).array() - (Fe - cs.Fd).array()).matrix();
     log_row(rows, k, t, y, l, ld, tau, Fe, law.stiffness, imp_err);
+    if (!rows.row(k).allFinite()) {  // the row is not kept
+      out.stop.code = kRowNotFinite;
+      break;
+    }
     if (k == cs.n) break;
     bool ok = true;
     for (int j = 0; j < cs.per && ok; ++j) {
@@ -101,7 +105,10 @@ CaseOutput run_case(const CaseSpec& cs) {
     }
   }
   out.k = k > cs.n ? cs.n : k;
-  const int filled = out.stop.code == Stop::none ? cs.n + 1 : (out.stop.code == Stop::singular || out.stop.code == Stop::tau_not_finite ? k : k + 1);
+  // a stop before the sample's row was logged keeps rows 0..k-1, a stop in its steps 0..k
+  const int code = out.stop.code;
+  const bool before_row = code == Stop::singular || code == Stop::tau_not_finite || code == kRowNotFinite;
+  const int filled = code == Stop::none ? cs.n + 1 : (before_row ? k : k + 1);
   out.rows = rows.topRows(filled);
   return out;
 }

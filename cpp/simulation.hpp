@@ -12,6 +12,7 @@ namespace stewart {
 
 constexpr int kColumns = 49;  // simulation.COLUMNS
 constexpr double kSingularCondition = 1e6;
+constexpr int kRowNotFinite = Stop::singular + 1;  // a stop code: a logged value is not finite
 
 struct CaseSpec {
   RobotSpec plant;     // the actual model

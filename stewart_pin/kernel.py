@@ -222,7 +222,8 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
 
 
 _STOPS = {1: ("diverged", "state is no longer finite"), 2: ("diverged", "leg forces are no longer finite"),
-          5: ("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")}
+          5: ("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}"),
+          6: ("diverged", "a logged value is no longer finite")}
 
 
 def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:

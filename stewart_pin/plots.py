@@ -24,6 +24,7 @@ which coincide.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -65,15 +66,16 @@ def _axes(ax, n: int = 1, sharex: bool = True):
     """``(fig, [axes])``: the given axes, or a new Figure with ``n`` stacked panels."""
     if ax is None:
         fig = Figure(figsize=(FIGSIZE[0], FIGSIZE[1] * (1.0 if n == 1 else 0.75 * n)))
-        axes = fig.subplots(n, 1, sharex=sharex, squeeze=False)[:, 0]
-        return fig, list(axes)
+        return fig, list(fig.subplots(n, 1, sharex=sharex, squeeze=False)[:, 0])
     axes = list(ax) if isinstance(ax, Sequence) or isinstance(ax, np.ndarray) else [ax]
     return axes[0].figure, axes
 
 
 def save_figure(fig: Figure, path) -> Path:
     """Save ``fig`` at the project's resolution (PNG, atomically); return the path."""
-    fig.tight_layout()
+    with warnings.catch_warnings():  # extreme values: the layout is kept as it is
+        warnings.filterwarnings("ignore", "Tight layout not applied", UserWarning)
+        fig.tight_layout()
     return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 
 

@@ -39,7 +39,7 @@ from .laws import (
     diag6,
 )
 from .dynamics import TaskSpaceDynamics
-from .environment import Environment
+from .environment import Environment, SpringDamper
 from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
@@ -70,7 +70,12 @@ COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" fo
 
 @dataclass(frozen=True)
 class Case:
-    """One closed-loop run. ``params=None`` means the controller knows the exact model."""
+    """One closed-loop run. ``params=None`` means the controller knows the exact model.
+
+    ``group`` names the set of cases it belongs to in its study (``"main"``: the paper's
+    figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
+    reported, but does not make the command's exit code 3); ``reference`` names the case its
+    RMS force difference is taken against (default: the study's reference)."""
 
     name: str
     law: str
@@ -86,6 +91,9 @@ class Case:
     noise: SensorNoise = field(default_factory=SensorNoise)
     seed: int = 0
     x_start: np.ndarray | None = None
+    group: str = "main"
+    may_fail: bool = False
+    reference: str | None = None
 
     @property
     def period(self) -> float:
@@ -93,7 +101,45 @@ class Case:
         continuous mode (``control_rate = None``)."""
         return self.dt * samples_per_period(self)
 
+    @classmethod
+    def make(cls, law: str, Fd, duration: float = 1.0, *, name: str | None = None,
+             impedance: ImpedanceModel | None = None, environment: Environment | None = None,
+             params: StewartParameters | None = None, params_name: str | None = None,
+             gains=None, **options) -> "Case":
+        """A case from plain numbers, the paper's settings by default.
+
+        Parameters
+        ----------
+        law : {"eq9", "eq10", "eq13"}
+            The control law.
+        Fd : sequence of 6 floats
+            The desired wrench (the environment's wrench on the tip, N and N m).
+        duration : float
+            Simulated time (s).
+        impedance, environment : optional
+            Default ``ImpedanceModel.make()`` (Mx 50, Bx 1000, Kx 5000) and
+            ``SpringDamper.make()`` (Ke 1e5, Be 50).
+        params : StewartParameters, optional
+            What the controller believes (default: the exact model).
+        gains : VaryingStiffnessGains or (Gp, GI), optional
+            Eq. 13's gains; each a number (every axis) or six.
+        **options
+            Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
+            ``x_start``, ``group``, ``may_fail``).
+        """
+        if gains is not None and not isinstance(gains, VaryingStiffnessGains):
+            gains = VaryingStiffnessGains(*gains)
+        return cls(name or law, law, impedance or ImpedanceModel.make(),
+                   environment or SpringDamper.make(), Fd, duration,
+                   params_name or ("exact" if params is None else "estimates"), params,
+                   gains=gains, **options)
+
     def __post_init__(self):
+        object.__setattr__(self, "Fd", np.array(self.Fd, float))
+        if self.Fd.shape != (6,):
+            raise StewartPinError(f"case {self.name}: Fd must be 6 numbers")
+        if self.x_start is not None:
+            object.__setattr__(self, "x_start", np.array(self.x_start, float))
         if self.law not in LAWS:
             raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
         if self.law == "eq13" and self.gains is None:
@@ -155,6 +201,13 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
         from .kernel import run_case_compiled
 
         return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
+    # overflow is detected (non-finite values end the run as diverged), not warned about
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _simulate(case, sm, plant, progress, y0, state0)
+
+
+def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0) -> CaseResult:
+    """The sample loop of :func:`run_case`."""
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
@@ -188,8 +241,11 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             if not np.all(np.isfinite(tau)):
                 raise PlantStop("diverged", "leg forces are no longer finite")
             k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
-            rows[k] = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
-                                      imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            row = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
+                                  imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            if not np.all(np.isfinite(row)):
+                raise PlantStop("diverged", "a logged value is no longer finite")
+            rows[k] = row
             if k == n:
                 break
             for j in range(per):

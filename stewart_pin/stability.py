@@ -267,6 +267,12 @@ class ClosedLoop:
         return LinearLoop(self.case, X, tau, loops[0], loops[1] if len(loops) > 1 else None, period)
 
 
+def linearize(case: Case, sm: StewartModel) -> LinearLoop:
+    """The linear closed loop of ``case`` on the actual model ``sm`` about its equilibrium:
+    ``.continuous`` and, when sampled, ``.discrete`` are ``control.StateSpace`` systems."""
+    return ClosedLoop(case, sm).linearize()
+
+
 def linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
     """The stability verdict of a case's loop as simulated (discrete if sampled)."""
     return ClosedLoop(case, sm).linearize().verdict()
@@ -365,6 +371,8 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     from .laws import VaryingStiffnessGains
     from .parameters import ACTUAL
 
+    if case.gains is None:
+        raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
     base = case.params if case.params is not None else ACTUAL
     params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,

@@ -1,0 +1,179 @@
+"""Running a closed-loop study: every case on one model, to DataFrames.
+
+:func:`run_study` runs the cases of a :class:`~stewart_pin.studies.Study` (or any list of
+:class:`~stewart_pin.simulation.Case`) on the model it is given and returns a
+:class:`StudyRun`: the per-case results, the metrics table (one row per case) and the time
+series of every case in one table, both pandas DataFrames. Interrupted (Ctrl-C), it raises
+:class:`StudyInterrupted`, which carries the run of the cases finished so far, so that no
+finished case is lost.
+
+Example (a notebook)::
+
+    import stewart_pin as sp
+    sm = sp.load_model()
+    run = sp.run_study(sp.load_study(sp.study_path("paper")), sm)
+    run.metrics[["case", "final_force_z_N", "settling_time_s"]]
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Iterable
+
+import pandas as pd
+
+from .export import timeseries_table
+from .metrics import metrics_table
+from .model import StewartModel
+from .simulation import Case, CaseResult, run_case, samples_per_period
+from .stability import stability_tables
+
+if TYPE_CHECKING:
+    from .studies import Study
+
+
+@dataclass
+class StudyRun:
+    """The outcome of a study run: results per case, and their tables.
+
+    ``interrupted`` is true when the run stopped before its last case (the tables then
+    hold the cases finished).
+    """
+
+    study: Study
+    model: StewartModel
+    results: list[CaseResult]
+    wall_time_s: float = 0.0
+    interrupted: bool = False
+    versions: dict = field(default_factory=dict)
+    linear: pd.DataFrame | None = None
+
+    @property
+    def metrics(self) -> pd.DataFrame:
+        """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), then the linear
+        verdict of its loop (:data:`LINEAR_COLUMNS`) when :func:`run_study` computed it.
+
+        ``linear_stable`` is empty where the loop has no linear model (Eq. 13 with the
+        simulator's true accelerations) or no equilibrium; a case whose linear loop is
+        unstable is never ``settled`` (a short run of a slowly growing loop can look
+        settled), whatever its time series shows.
+        """
+        table = metrics_table(self.results, getattr(self.study, "reference", None))
+        if self.linear is None:
+            return table
+        table = table.merge(self.linear, on="case", how="left")
+        unstable = table["linear_stable"].eq(False).to_numpy()
+        table.loc[unstable, "settled"] = False
+        table.loc[unstable, "settling_time_s"] = float("nan")
+        return table
+
+    @property
+    def timeseries(self) -> pd.DataFrame:
+        """The time series of every case in one table, a ``case`` column first."""
+        return timeseries_table(self.results)
+
+    def result(self, name: str) -> CaseResult:
+        """The result of the case called ``name``."""
+        for r in self.results:
+            if r.case.name == name:
+                return r
+        raise KeyError(name)
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_study`; ``run`` holds the cases finished before it."""
+
+    def __init__(self, run: StudyRun):
+        super().__init__(f"interrupted after {len(run.results)} cases")
+        self.run = run
+
+
+def total_samples(cases: Iterable[Case]) -> int:
+    """The number of control samples the cases will take (for a progress bar)."""
+    return sum(int(round(c.duration / (c.dt * samples_per_period(c)))) for c in cases)
+
+
+def versions() -> dict:
+    """Versions of what a result depends on: this project, Pinocchio, numpy,
+    python-control, pandas and Python."""
+    import control
+    import numpy
+    import pinocchio
+
+    from . import __version__
+
+    return {"stewart_pin": __version__, "pinocchio": pinocchio.__version__,
+            "numpy": numpy.__version__, "control": control.__version__,
+            "pandas": pd.__version__, "python": platform.python_version()}
+
+
+LINEAR_COLUMNS = ("linear_stable", "max_real_pole", "linear_reason")
+"""What the metrics table adds from the stability analysis of each case's loop."""
+
+
+def linear_verdicts(cases, sm: StewartModel) -> pd.DataFrame:
+    """Per case: whether its linearized loop (as simulated: sampled if sampled) is stable,
+    its largest real part of a pole (1/s), and why there is no verdict where there is none."""
+    table, _ = stability_tables(cases, sm)
+    known = table["model"] != "none"
+    stable = pd.array([bool(s) if k else pd.NA for s, k in zip(table["stable"], known)], dtype="boolean")
+    return pd.DataFrame({"case": table["case"], "linear_stable": stable,
+                         "max_real_pole": table["max_real_pole"].where(known),
+                         "linear_reason": table.get("reason", pd.Series([""] * len(table))).fillna("")})
+
+
+def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | None = None,
+              on_case: Callable[[CaseResult], None] | None = None,
+              linear: bool = True) -> StudyRun:
+    """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.
+
+    Parameters
+    ----------
+    study : Study
+        The study; its ``cases`` are run in order.
+    sm : StewartModel
+        The actual model (the plant); each controller derives its own from it.
+    progress : callable, optional
+        Called with the number of control samples done since its last call.
+    on_case : callable, optional
+        Called with each case's result as soon as it is finished.
+    linear : bool
+        Also find each case's equilibrium and the linear verdict of its loop
+        (:func:`linear_verdicts`, a fraction of a second per case), shown beside the metrics.
+
+    Returns
+    -------
+    StudyRun
+        Raises :class:`StudyInterrupted` (a ``KeyboardInterrupt``) on Ctrl-C, carrying the
+        run of the finished cases.
+    """
+    started = time.perf_counter()
+    run = StudyRun(study, sm, [], versions=versions())
+    try:
+        for case in study.cases:
+            result = run_case(case, sm, progress=progress)
+            run.results.append(result)
+            if on_case is not None:
+                on_case(result)
+    except KeyboardInterrupt:
+        run.interrupted = True
+        run.wall_time_s = time.perf_counter() - started
+        raise StudyInterrupted(run) from None
+    if linear:
+        run.linear = linear_verdicts(study.cases, sm)
+    run.wall_time_s = time.perf_counter() - started
+    return run
+
+
+def relative_path(path: Path | str | None) -> str | None:
+    """``path`` relative to the working folder when it is inside it, else absolute."""
+    if path is None:
+        return None
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
