@@ -4,7 +4,7 @@ Linearizes the closed loop of every case of a study file (python-control) and wr
 ``stability.csv``, ``poles.csv`` and ``report.md`` into the output folder; with a
 ``[stability]`` section in the file it also sweeps one Eq. 13 case over mass estimates and
 gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
-(:mod:`stewart_pin.stability_report`). ``--out`` defaults to
+(:mod:`stewart_pin.stability_report`; the ``[stability]`` keys: :mod:`stewart_pin.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
 ``./stewart-pin-out/STUDY_NAME-stability``.
 """
 
@@ -14,7 +14,7 @@ import argparse
 import time
 from pathlib import Path
 
-from .progress import DEFAULT_OUT, Progress
+from .progress import DEFAULT_OUT, Progress, add_set_option
 
 STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
           "simulate": ("simulate", "run")}
@@ -33,6 +33,7 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
     p.set_defaults(func=cmd_stability)
 
 
@@ -46,10 +47,11 @@ class _Progress(Progress):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.studies import load_study
-    from stewart_pin.stability_report import parse_stability_settings, write_stability_report
+    from stewart_pin.stability_report import write_stability_report
+    from stewart_pin.stability_settings import parse_stability_settings
 
     started = time.perf_counter()
-    study = load_study(args.study)
+    study = load_study(args.study, args.overrides)
     # every setting checked before anything runs or is written
     settings = parse_stability_settings(study.extensions.get("stability"), study, str(args.study))
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"

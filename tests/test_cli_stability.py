@@ -42,6 +42,8 @@ def test_paper_study_tables_and_report(tmp_path):
         assert np.min(np.abs(roots - p) / np.abs(roots)) < 1e-6, p
     report = (out / "report.md").read_text()
     assert "paper" in report and "log(z)" in report and "| reference |" in report
+    # the reduced loop is said in the report itself, not only in a docstring
+    assert "**Reduced loop.**" in report and "left out of the linearized loop" in report
     assert "reference" in proc.stdout and str(out) in proc.stdout
 
 
@@ -71,10 +73,41 @@ def test_sweep_writes_map_and_agreement(tmp_path):
     (lambda s: s.replace('case = "eq13"', 'case = "reference"'), ["[stability] case", "eq9"]),
     (lambda s: s.replace("simulate = 2", 'simulate = "two"'), ["[stability] simulate"]),
     (lambda s: s.replace("num = 2 }", "num = 2.5 }"), ["[stability] leg_mass_ratio", "num"]),
-], ids=["unknown_key", "negative_ratio", "not_eq13", "wrong_type", "bad_grid_table"])
+    # size limits (stewart_pin.limits), refused before the grid is made or anything runs
+    (lambda s: s.replace("num = 2 }", "num = 10000000000 }"),
+     ["[stability] leg_mass_ratio num = 10000000000 is above the limit of 1000000",
+      "MAX_MAP_POINTS"]),
+    (lambda s: s.replace("[0.5, 1.0]", "{ start = 0.5, stop = 1.0, num = 1000 }")
+     .replace("[-100.0, 100.0]", "{ start = -100, stop = 100, num = 1000 }"),
+     ["[stability] the map's points", "= 4000000 is above the limit of 1000000"]),
+    (lambda s: s.replace("simulate = 2", "simulate = 1000000"),
+     ["[stability] simulate = 1000000 is above the limit of 10000", "MAX_SIMULATED_POINTS"]),
+    (lambda s: s.replace("sim_duration = 0.2", "sim_duration = 1e9"),
+     ["[stability] sim_duration = 1e+09 s is above the limit", "MAX_DURATION_S"]),
+], ids=["unknown_key", "negative_ratio", "not_eq13", "wrong_type", "bad_grid_table",
+        "grid_num_limit", "map_points_limit", "simulate_limit", "sim_duration_limit"])
 def test_bad_stability_settings(tmp_path, edit, names):
     study = tmp_path / "bad.toml"
     study.write_text(edit(TINY))
     proc = run("stability", study, "--out", tmp_path / "out", cwd=tmp_path)
     assert_one_line_error(proc, str(study), *names)
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm):
+    """``analyse_stability`` writes nothing; ``report_markdown`` of its result is what
+    ``write_stability_report`` writes."""
+    from stewart_pin.stability_report import analyse_stability, report_markdown, write_stability_report
+    from stewart_pin.studies import parse_study
+    import tomllib
+
+    study = parse_study(tomllib.loads(TINY.replace("simulate = 2", "simulate = 1")), "tiny.toml")
+    monkeypatch.chdir(tmp_path)
+    result = analyse_stability(study, sm)
+    assert list(tmp_path.iterdir()) == []
+    assert list(result.table["case"]) == ["reference", "eq13"] and len(result.grid) == 16
+    assert len(result.agreement) == 1
+    write_stability_report(study, tmp_path / "out", sm)
+    assert (tmp_path / "out" / "report.md").read_text() == report_markdown(result)
+    written = pd.read_csv(tmp_path / "out" / "stability_map.csv")
+    assert np.allclose(written["max_real_pole"], result.grid["max_real_pole"])
