@@ -187,15 +187,20 @@ def build_controller(case: Case, sm: StewartModel) -> Law:
 
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None) -> CaseResult:
+             y0: np.ndarray | None = None, state0=None, kernel: str = "python") -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
     ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's with
     an integral of the impedance error) start the run elsewhere than at rest at
     ``x_start`` with the law's initial state (used to start near an equilibrium in the
-    stability checks).
+    stability checks). ``kernel`` other than ``"python"`` runs the case compiled
+    (:func:`stewart_pin.kernel.run_case_compiled`, same result).
     """
+    if kernel != "python":
+        from .kernel import run_case_compiled
+
+        return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
     # overflow is detected (non-finite values end the run as diverged), not warned about
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return _simulate(case, sm, plant, progress, y0, state0)
