@@ -49,6 +49,7 @@ from .model import StewartModel
 from .plant import DRIFT_BOUND, rest_state
 from .simulation import (
     COLUMNS,
+    KERNELS,
     SINGULAR_CONDITION,
     Case,
     CaseResult,
@@ -57,9 +58,6 @@ from .simulation import (
     samples_per_period,
 )
 
-KERNELS = ("python", "pinocchio", "taskspace")
-"""Kernel names: the Python reference, the compiled constraintDynamics loop, the compiled
-task-space loop."""
 CLOSURE_CHECK_EVERY = 10
 """Steps between two closure-residual measurements (as :class:`~stewart_pin.plant.Plant`)."""
 PIN_VERSION = "4.1.0"
@@ -254,7 +252,7 @@ def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", p
     :class:`~stewart_pin.simulation.CaseResult`; never raises for a diverging run.
     """
     if kernel == "python":
-        return run_case(case, sm, progress=progress, y0=y0, state0=state0)
+        return run_case(case, sm, progress=progress, y0=y0, state0=state0, kernel="python")
     started = time.perf_counter()
     out = _extension().run_case(case_spec(case, sm, kernel, y0, state0))
     if progress is not None:
@@ -271,7 +269,7 @@ def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinoc
     """
     started = time.perf_counter()
     if kernel == "python":
-        return [run_case(c, sm) for c in cases]
+        return [run_case(c, sm, kernel="python") for c in cases]
     robots: dict = {}
     specs = [case_spec(c, sm, kernel, robots=robots) for c in cases]
     outs = _extension().run_cases(specs, int(threads))

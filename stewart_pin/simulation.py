@@ -49,6 +49,12 @@ from .sensing import SensorNoise, Sensors
 LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
 """The laws a case may name, and how tables and figures label them."""
 LAWS = tuple(LAW_LABELS)
+KERNELS = ("python", "pinocchio", "taskspace")
+"""How a case is simulated: the Python reference, the compiled loop on
+``pinocchio::constraintDynamics``, or the compiled task-space loop (:mod:`stewart_pin.kernel`)."""
+DEFAULT_KERNEL = "pinocchio"
+"""The kernel a case runs on unless it says otherwise (the compiled constraintDynamics loop:
+the Python one's results to ~1e-12, many times faster)."""
 STATUSES = {
     "ok": "the run reached its duration",
     "diverged": "the state or the leg forces are no longer finite",
@@ -75,7 +81,8 @@ class Case:
     ``group`` names the set of cases it belongs to in its study (``"main"``: the paper's
     figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
     reported, but does not make the command's exit code 3); ``reference`` names the case its
-    RMS force difference is taken against (default: the study's reference)."""
+    RMS force difference is taken against (default: the study's reference); ``kernel``
+    which implementation simulates it (:data:`KERNELS`)."""
 
     name: str
     law: str
@@ -94,6 +101,7 @@ class Case:
     group: str = "main"
     may_fail: bool = False
     reference: str | None = None
+    kernel: str = DEFAULT_KERNEL
 
     @property
     def period(self) -> float:
@@ -140,6 +148,8 @@ class Case:
             raise StewartPinError(f"case {self.name}: Fd must be 6 numbers")
         if self.x_start is not None:
             object.__setattr__(self, "x_start", np.array(self.x_start, float))
+        if self.kernel not in KERNELS:
+            raise StewartPinError(f"case {self.name}: unknown kernel {self.kernel!r} (one of {', '.join(KERNELS)})")
         if self.law not in LAWS:
             raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
         if self.law == "eq13" and self.gains is None:
@@ -187,16 +197,18 @@ def build_controller(case: Case, sm: StewartModel) -> Law:
 
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None, kernel: str = "python") -> CaseResult:
+             y0: np.ndarray | None = None, state0=None, kernel: str | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
     ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's with
     an integral of the impedance error) start the run elsewhere than at rest at
     ``x_start`` with the law's initial state (used to start near an equilibrium in the
-    stability checks). ``kernel`` other than ``"python"`` runs the case compiled
-    (:func:`stewart_pin.kernel.run_case_compiled`, same result).
+    stability checks). ``kernel`` (default: the case's own, :attr:`Case.kernel`) other than
+    ``"python"`` runs the case compiled (:func:`stewart_pin.kernel.run_case_compiled`, the
+    same result to ~1e-12).
     """
+    kernel = case.kernel if kernel is None else kernel
     if kernel != "python":
         from .kernel import run_case_compiled
 

@@ -36,6 +36,11 @@ Sections and keys
     ``reference``     str: the name of the case the others are compared with; default
                       the first case with ``law = "eq9"`` and ``params = "exact"``
                       (``None`` if there is none).
+    ``kernel``        ``"pinocchio"`` (default: the compiled closed loop on
+                      ``pinocchio::constraintDynamics``) | ``"python"`` (the reference
+                      implementation, the oracle of the tests) | ``"taskspace"`` (compiled,
+                      the task-space reduction, for large sweeps); the results agree to
+                      about 1e-12 relative (``stewart_pin.kernel``), only the time differs.
 
 ``[impedance]`` -- the desired impedance of Eq. 4, ``Mx dx_dd + Bx dx_d + Kx dx = dFe``
     ``Mx``  diagonal, > 0, kg; kg m^2 (N m s^2); default ``50``.
@@ -142,7 +147,7 @@ from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from .model import shipped_path
 from .parameters import ACTUAL, StewartParameters
 from .sensing import SensorNoise
-from .simulation import LAWS, Case, samples_per_period
+from .simulation import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
 from .validation import at_most, check_keys, did_you_mean, fail, is_number, one_line, show
 
 X0 = tuple(float(v) for v in ACTUAL.x0)
@@ -152,7 +157,7 @@ DEFAULT_GROUP = "main"
 EXACT = "exact"
 CONTINUOUS = "continuous"
 
-STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference")
+STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel")
 IMPEDANCE_DEFAULTS = {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0}
 ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
@@ -171,7 +176,8 @@ EXTENSION_SECTIONS = ("stability", "montecarlo")
 other commands ignore them."""
 
 DEFAULTS = {
-    "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0},
+    "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0,
+              "kernel": DEFAULT_KERNEL},
     "impedance": dict(IMPEDANCE_DEFAULTS),
     "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "location": list(X0),
                     "side": "above"},
@@ -223,6 +229,7 @@ class Settings:
     dt: float
     control_rate: float | None
     reference: str | None
+    kernel: str
     impedance: ImpedanceModel
     environment: object
     env_resolved: dict
@@ -466,6 +473,7 @@ class _Parser:
         self.within_limits("[study]", duration, dt)
         control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
         reference = self.string(st, "reference", "[study]") if "reference" in st else None
+        kernel = self.string(st, "kernel", "[study]", d["kernel"], choices=KERNELS)
 
         imp_t = self.table(data, "impedance")
         self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
@@ -484,7 +492,7 @@ class _Parser:
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
-                      "reference": reference},
+                      "reference": reference, "kernel": kernel},
             "impedance": {k: _list(v) for k, v in imp.items()},
             "environment": env_resolved,
             "task": {"Fd": _list(Fd), "start": _list(x_start)},
@@ -492,7 +500,7 @@ class _Parser:
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
         }
-        return Settings(self.source, name, description, duration, dt, control_rate, reference,
+        return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
                         noise, seed, resolved)
 
@@ -649,7 +657,7 @@ class _Parser:
                         params_name=params_name, params=params, dt=dt,
                         control_rate=control_rate, gains=gains, noise=settings.noise,
                         seed=settings.seed, x_start=settings.x_start, group=group,
-                        may_fail=may_fail, reference=reference)
+                        may_fail=may_fail, reference=reference, kernel=settings.kernel)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:

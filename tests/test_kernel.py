@@ -94,7 +94,7 @@ _python_results = {}
 
 def python_result(label, sm):
     if label not in _python_results:
-        _python_results[label] = run_case(SCENARIOS[label], sm)
+        _python_results[label] = run_case(SCENARIOS[label], sm, kernel="python")
     return _python_results[label]
 
 
@@ -122,7 +122,7 @@ def test_noise_changes_the_run(sm):
 
 def test_python_kernel_name_is_run_case(sm):
     case = _paper("eq10", 0.02)
-    a, b = run_case(case, sm), run_case_compiled(case, sm, "python")
+    a, b = run_case(case, sm, kernel="python"), run_case_compiled(case, sm, "python")
     assert a.data.equals(b.data)
 
 
@@ -175,9 +175,9 @@ def test_start_from_a_law_state(sm, kernel):
     state = VaryingStiffnessState(np.full(6, 1e-3), np.zeros(6), law.imp.Kx.copy(),
                                   np.full(6, 1e-3), np.full(6, 0.05))
     y0 = np.r_[0.0, 0.0, 0.5005, 0.0, 0.0, 0.0, np.zeros(6)]
-    ref = run_case(case, sm, y0=y0, state0=state)
+    ref = run_case(case, sm, y0=y0, state0=state, kernel="python")
     got = run_case_compiled(case, sm, kernel, y0=y0, state0=state)
-    fresh = run_case(case, sm, y0=y0)
+    fresh = run_case(case, sm, y0=y0, kernel="python")
     assert disagreement(ref, fresh) > 1e-6  # the state matters
     assert (got.status, len(got.data)) == (ref.status, len(ref.data))
     assert disagreement(ref, got) <= FACTOR * PERTURBED["eq13"]

@@ -144,10 +144,10 @@ def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):
     monkeypatch.setattr(Sensors, "measure", spy)
     for law in ("eq10", "eq13"):
         seen.clear()
-        run_case(case(law, law, params=EST, gains=GAINS_UP, duration=0.02), sm)
+        run_case(case(law, law, params=EST, gains=GAINS_UP, duration=0.02), sm, kernel="python")
         assert seen and set(seen) == {LegMeasurement}
     seen.clear()
-    run_case(case("eq9", "eq9", duration=0.02), sm)
+    run_case(case("eq9", "eq9", duration=0.02), sm, kernel="python")
     assert set(seen) == {PoseMeasurement}
 
 
