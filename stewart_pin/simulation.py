@@ -39,6 +39,7 @@ from .laws import (
     diag6,
 )
 from .dynamics import TaskSpaceDynamics
+from .pose_estimation import Eq9ForwardKinematicsLaw
 from .environment import Environment
 from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
@@ -46,7 +47,7 @@ from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
 from .sensing import SensorNoise, Sensors
 
-LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
+LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}
 """The laws a case may name, and how tables and figures label them."""
 LAWS = tuple(LAW_LABELS)
 STATUSES = {
@@ -138,6 +139,8 @@ def build_controller(case: Case, sm: StewartModel) -> Law:
     x0 = dyn.kin.x0
     if case.law == "eq9":
         return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
+    if case.law == "eq9_fk":
+        return Eq9ForwardKinematicsLaw(dyn, case.impedance, case.Fd, x0)
     lin = dyn.linearize(x0)
     l0 = dyn.kin.leg_lengths(x0)
     if case.law == "eq10":

@@ -362,7 +362,6 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``."""
     import dataclasses
 
-    from .laws import VaryingStiffnessGains
     from .parameters import ACTUAL
 
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
@@ -370,8 +369,8 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
                           upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
                           lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)
-    gains = VaryingStiffnessGains(np.full(6, gp_times_fd / Fd_norm), np.full(6, gi_times_fd / Fd_norm),
-                                  case.gains.acceleration, case.gains.cutoff_hz)
+    gains = dataclasses.replace(case.gains, Gp=np.full(6, gp_times_fd / Fd_norm),
+                                GI=np.full(6, gi_times_fd / Fd_norm))
     return dataclasses.replace(case, params=params, gains=gains,
                                params_name=f"ratios {platform_ratio:g} {leg_ratio:g}")
 

@@ -76,6 +76,9 @@ proportional and an integral gain, from here or from its own keys.
                      ``"true"`` (the simulator's leg accelerations); default
                      ``"filtered"``.
     ``cutoff_hz``    number, Hz, > 0: cut-off of the derivative filter; default ``100``.
+    ``error_space``  ``"leg"`` (Eq. 12 literally: ``E = diag(e_1 .. e_6)``, the leg errors
+                     of Eq. 11 scaling the world axes of ``Kx``) or ``"task"`` (``E =
+                     diag(J^T e)``, the error in world axes); default ``"leg"``.
 
 ``[sensing]`` -- zero-mean Gaussian measurement noise, standard deviations
     ``noise_l``   number, m, >= 0; default ``0`` (leg lengths).
@@ -98,7 +101,8 @@ The name ``exact`` is reserved: it means the actual parameters (the plant's own)
 ``[[case]]`` -- one closed-loop run, at least one, in file order (counted from 1 in
 messages)
     ``name``    str, non-empty, unique, required.
-    ``law``     ``"eq9"`` | ``"eq10"`` | ``"eq13"``, required.
+    ``law``     ``"eq9"`` | ``"eq10"`` | ``"eq13"`` | ``"eq9_fk"`` (Eq. 9 on the pose
+                and twist estimated from the leg measurements), required.
     ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
     ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
                 other groups are extra experiments).
@@ -107,7 +111,8 @@ messages)
                 0 instead of 3).
     Overrides of the file-level values, for this case only: ``Fd`` (6-vector),
     ``duration``, ``control_rate`` (as in ``[study]``), and, for ``eq13`` cases only,
-    ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz`` (as
+    ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz``,
+    ``error_space`` (as
     in ``[varying_stiffness]``). A case's ``Gp`` or ``gp_times_fd`` replaces the
     section's proportional gain (whichever way the section gave it), likewise ``GI`` /
     ``gi_times_fd``; ``*_times_fd`` is divided by the case's own ``|Fd|``.
@@ -132,7 +137,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .laws import ImpedanceModel, VaryingStiffnessGains
+from .laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains
 from .environment import SpringDamper, UnilateralSurface
 from .errors import ParameterError, StewartPinError, StudyError
 from .model import shipped_path
@@ -153,7 +158,7 @@ ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
 SIDES = ("above", "below")
 TASK_KEYS = ("Fd", "start")
-GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz")
+GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space")
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
@@ -171,7 +176,7 @@ DEFAULTS = {
     "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "location": list(X0),
                     "side": "above"},
     "task": {"start": list(X0)},
-    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0},
+    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg"},
     "sensing": {**{k: 0.0 for k in NOISE_KEYS}, "seed": 0},
     "case": {"group": DEFAULT_GROUP},
 }
@@ -415,6 +420,7 @@ class _Parser:
         vs = self.gain_table(vs_t, "[varying_stiffness]")
         vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
         vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
+        vs.setdefault("error_space", DEFAULTS["varying_stiffness"]["error_space"])
 
         noise, seed = self.sensing(self.table(data, "sensing"))
         estimates, est_resolved = self.estimates(self.table(data, "estimates"))
@@ -498,6 +504,8 @@ class _Parser:
             out["acceleration"] = self.string(t, "acceleration", where, choices=ACCELERATIONS)
         if "cutoff_hz" in t:
             out["cutoff_hz"] = self.number(t, "cutoff_hz", where, unit="Hz")
+        if "error_space" in t:
+            out["error_space"] = self.string(t, "error_space", where, choices=ERROR_SPACES)
         return out
 
     def sensing(self, t: dict):
@@ -639,7 +647,9 @@ class _Parser:
                                  f"[varying_stiffness] or in the case")
         acceleration = own.get("acceleration", vs["acceleration"])
         cutoff = own.get("cutoff_hz", vs["cutoff_hz"])
-        gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff)
+        space = own.get("error_space", vs["error_space"])
+        gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff, space)
         record = {"Gp": _list(out["Gp"]), "GI": _list(out["GI"]), **record,
-                  "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff}
+                  "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff,
+                  "error_space": space}
         return gains, record

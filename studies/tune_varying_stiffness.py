@@ -2,8 +2,9 @@
 
 The paper gives no values; it says only that Gp works well inversely proportional to the
 desired force and that GI removes the steady-state impedance error. This study searches,
-for both push directions and both signs, the products ``Gp |Fd|`` and ``GI |Fd|`` on a
-grid, running Eq. 13 with the Table 1 estimates against the exact-model reference (Eq. 9)
+for every reading of Eq. 12 (``error_space``: leg, task, normalized, projected), both push
+directions (and, with ``--directions ... asymmetric``, issue 9's asymmetric wrench) and both signs, the
+products ``Gp |Fd|`` and ``GI |Fd|`` on a grid, running Eq. 13 with the Table 1 estimates against the exact-model reference (Eq. 9)
 of the same push, 1 s, 1 kHz, and ranks the settled runs (ended ok, steady impedance
 error below 5 N) by the RMS difference of the contact force to the reference; "with
 margin" keeps only gains that still settle with Gp doubled.
@@ -18,6 +19,22 @@ difference keeps falling as the gains grow (80.3 N at ``Gp |Fd| = 400``,
 ``Gp |Fd| = 200``, ``GI |Fd| = 2000`` (93.7 N; Gp = 0.4 /N, GI = 4 /(N s) at 500 N).
 Pressing down (Fd_z = +500 N) only negative gains compensate: with margin
 ``Gp |Fd| = -200``, ``GI |Fd| = -2000`` (33.0 N).
+
+Issue 9 (run 2026-12-16, ``--readings normalized --directions asymmetric``, the
+asymmetric wrench ``[40, -25, -500, 10, -6, 4]``): only positive gains settle (Gp |Fd| =
+50 or 100 with GI |Fd| in 0..2000, and 10 with 0 or 500); best 77.4 N at ``Gp |Fd| = 100``,
+``GI |Fd| = 500``, best with margin 91.6 N at ``50, 500``. But ``stewart-pin stability``
+(studies/asymmetric_wrench.toml) puts the edge of the linear loop between 70 and 100 (a
+pole at +20 1/s at 100/1000: the 1 s runs at 100 are "settled" only because 1 s is
+short), so the study files use ``Gp |Fd| = 30``, ``GI |Fd| = 300``, whose doubled gain is
+still linearly stable. The literal reading (``leg``) and ``task`` settle on that wrench
+for no gain sign: their loop needs ``Gp_i dx_i > 0`` on every axis, and ``Fd_x > 0``,
+``Fd_z < 0`` ask for opposite signs: of 96 gain pairs (``Gp |Fd|`` in +/-10 .. 400,
+``GI |Fd|`` in +/-100 .. 2000, the same on every axis; ``stability.GainSweep`` about the
+equilibrium) none gives a stable linear loop for ``leg`` or ``task``, 12 for
+``normalized`` (``Gp |Fd|`` 10 to 50). On the paper's pushes (Fd along z only), ``normalized`` and
+``projected`` are ``task`` on z alone with the sign of the push taken out (positive gains
+in both directions).
 """
 
 import argparse
@@ -28,7 +45,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.environment import SpringDamper
 from stewart_pin.metrics import metrics_table
 from stewart_pin.model import load_model
@@ -41,36 +58,57 @@ SETTLED_ERROR = 5.0
 """A run has settled when it ends ok with a steady impedance error below this (N)."""
 
 
+DIRECTIONS = {"push_up": [0, 0, -500.0, 0, 0, 0], "press_down": [0, 0, 500.0, 0, 0, 0],
+              "asymmetric": [40.0, -25.0, -500.0, 10.0, -6.0, 4.0]}
+"""The desired wrenches tuned for (N, N m): the paper's two pushes and issue 9's asymmetric one."""
+
+
+def tune(sm, imp, env, est, space, direction, Fd, duration) -> list[dict]:
+    """Every gain pair of the grid for one reading and one desired wrench."""
+    norm = float(np.linalg.norm(Fd[:3]))
+    reference = run_case(Case("reference", "eq9", imp, env, Fd, duration), sm)
+    rows = []
+    for cp, ci in itertools.product(GP_TIMES_FD, GI_TIMES_FD):
+        gains = VaryingStiffnessGains(diag6(cp / norm), diag6(ci / norm), "filtered", 100.0, space)
+        name = f"{space} {direction} Gp|Fd|={cp:g} GI|Fd|={ci:g}"
+        result = run_case(Case(name, "eq13", imp, env, Fd, duration, "table1", est, gains=gains), sm)
+        m = metrics_table([reference, result], "reference").iloc[1].to_dict()
+        rows.append({"error_space": space, "direction": direction, "Fd_z_N": Fd[2],
+                     "gp_times_fd": cp, "gi_times_fd": ci, **m})
+        print(f"{name:50s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
+              f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
+    return rows
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("tuning-out"), help="output folder")
     parser.add_argument("--duration", type=float, default=1.0, help="seconds per run")
+    parser.add_argument("--readings", nargs="+", default=list(ERROR_SPACES), choices=ERROR_SPACES,
+                        help="readings of Eq. 12 to tune (default: all)")
+    parser.add_argument("--directions", nargs="+", default=["push_up", "press_down"],
+                        choices=list(DIRECTIONS),
+                        help="desired wrenches (default the paper's two pushes; 'asymmetric' is "
+                             "[40, -25, -500, 10, -6, 4])")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     sm = load_model()
     imp, env, est = ImpedanceModel.make(), SpringDamper.make(), table1_estimates()
     rows = []
-    for direction, Fd_z in (("push_up", -500.0), ("press_down", 500.0)):
-        Fd = np.array([0, 0, Fd_z, 0, 0, 0])
-        reference = run_case(Case("reference", "eq9", imp, env, Fd, args.duration), sm)
-        for cp, ci in itertools.product(GP_TIMES_FD, GI_TIMES_FD):
-            gains = VaryingStiffnessGains(diag6(cp / abs(Fd_z)), diag6(ci / abs(Fd_z)), "filtered", 100.0)
-            name = f"{direction} Gp|Fd|={cp:g} GI|Fd|={ci:g}"
-            result = run_case(Case(name, "eq13", imp, env, Fd, args.duration, "table1", est,
-                                   gains=gains), sm)
-            m = metrics_table([reference, result], "reference").iloc[1].to_dict()
-            rows.append({"direction": direction, "Fd_z_N": Fd_z, "gp_times_fd": cp,
-                         "gi_times_fd": ci, **m})
-            print(f"{name:40s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
-                  f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
+    for space in args.readings:
+        for direction in args.directions:
+            Fd = DIRECTIONS[direction]
+            rows += tune(sm, imp, env, est, space, direction, np.array(Fd), args.duration)
     table = pd.DataFrame(rows)
     table["settled"] = (table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
     # a margin: the gains must still settle with Gp doubled (the 1 kHz loop's edge is sharp)
-    key = {(r.direction, r.gp_times_fd, r.gi_times_fd): r.settled for r in table.itertuples()}
-    table["settles_with_twice_gp"] = [key.get((r.direction, 2 * r.gp_times_fd, r.gi_times_fd), False)
-                                      for r in table.itertuples()]
+    key = {(r.error_space, r.direction, r.gp_times_fd, r.gi_times_fd): r.settled
+           for r in table.itertuples()}
+    table["settles_with_twice_gp"] = [key.get((r.error_space, r.direction, 2 * r.gp_times_fd,
+                                               r.gi_times_fd), False) for r in table.itertuples()]
     table.to_csv(args.out / "tuning.csv", index=False)
-    for direction, group in table[table.settled].groupby("direction"):
+    for (space, direction), group in table[table.settled].groupby(["error_space", "direction"]):
+        direction = f"{space} {direction}"
         for label, rows in (("best", group), ("best with margin", group[group.settles_with_twice_gp])):
             if rows.empty:
                 print(f"{direction}: no {label} gains")

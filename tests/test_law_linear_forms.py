@@ -27,7 +27,8 @@ def _pack(state) -> np.ndarray:
 
 def _unpack(s: np.ndarray, template):
     if isinstance(template, VaryingStiffnessState):
-        return dataclasses.replace(template, integral=s[:6], ld_prev=s[6:12], ldd_prev=s[12:18])
+        r = len(template.integral)  # 6, or 1 for error_space = "projected"
+        return dataclasses.replace(template, integral=s[:r], ld_prev=s[r:r + 6], ldd_prev=s[r + 6:r + 12])
     return template
 
 
@@ -61,9 +62,20 @@ def _fd_jacobian(F, w0, h=1e-5):
 
 
 @pytest.mark.parametrize("study, name", [("paper", "reference"), ("paper", "eq9"), ("paper", "eq10"),
-                                         ("paper", "eq13"), ("paper_press_down", "eq13")])
+                                         ("paper", "eq13"), ("paper_press_down", "eq13"),
+                                         ("asymmetric_wrench", "eq9_fk"),
+                                         ("asymmetric_wrench", "eq13_leg"),
+                                         ("asymmetric_wrench", "eq13_task"),
+                                         ("asymmetric_wrench", "eq13_normalized@2.5e-4"),
+                                         ("asymmetric_wrench", "eq13_projected")])
 def test_linear_form_matches_the_simulators_one_sample_map(sm, study, name):
-    loop = ClosedLoop(load_study(study_path(study)).case(name), sm)
+    """``name@dt``: the case with a finer integrator step. Eq. 13 "normalized" has gains
+    up to 50 times the others on the torque axes (``-gp / Fd_i`` with ``Fd_rz = 4 N m``),
+    which amplify RK4's difference to the exact hold to 4.3e-6 at dt = 1e-3; at dt =
+    2.5e-4 it is 2.5e-8 (RK4's fourth order: a modelling difference would not shrink)."""
+    name, _, dt = name.partition("@")
+    case = load_study(study_path(study)).case(name)
+    loop = ClosedLoop(dataclasses.replace(case, dt=float(dt)) if dt else case, sm)
     lin = loop.linearize()
     op = loop.operating_point(lin.equilibrium)
     F = one_sample_map(loop, op.state)

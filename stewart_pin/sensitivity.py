@@ -1,0 +1,95 @@
+r"""Sensitivity of a run to its start: is its result reproducible beyond rounding?
+
+One run is one number only when a loop forgets its start. Eq. 13 with
+``acceleration = "true"`` at 1 kHz is chaotic here (issue 9: a 1e-15 m change of the start
+moves its final force by about 14 N). :func:`sensitivity_table` reruns each case with its
+start moved by :data:`PERTURBATION` along ``+z`` and ``-z`` (at rest, everything else the
+same) and reports the spread of the final contact force,
+
+.. math:: \mathrm{spread} = \max_\pm \lVert F_e^{\pm}(t_{end}) - F_e(t_{end}) \rVert
+
+(the six components, N and N m). The perturbation, 1e-12 m, is ten thousand times the
+rounding of the start (``0.5 m x eps ~ 1.1e-16 m``) and far below any physical meaning:
+it changes the initial contact force by ``Ke x 1e-12 = 1e-7 N``. A loop that forgets its
+start (stable, not chaotic) keeps the spread at or below that; ``reproducible`` is
+``spread <= REPRODUCIBLE_N`` (1 mN, ten thousand times the initial change) and the same
+status in all three runs. A case that is not reproducible says so in ``note``: its final
+force is then not one number but anything within about the spread.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Iterable
+
+import numpy as np
+import pandas as pd
+
+from .kinematics import Kinematics
+from .laws import AXES
+from .model import StewartModel
+from .simulation import CaseResult, run_case
+
+PERTURBATION = 1e-12
+"""Change of the start's z (m), both signs."""
+REPRODUCIBLE_N = 1e-3
+"""Largest spread of the final force (N) still called reproducible."""
+
+FORCE_COLUMNS = [f"Fe_{a}" for a in AXES]
+
+
+def _final(result: CaseResult) -> np.ndarray:
+    return (result.data[FORCE_COLUMNS].values[-1] if len(result.data) else np.full(6, np.nan))
+
+
+def perturbed_runs(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION):
+    """The case of ``result`` rerun from its start moved by ``+delta`` and ``-delta`` in z."""
+    case = result.case
+    start = np.array(case.x_start if case.x_start is not None else Kinematics(sm).x0, float)
+    runs = []
+    for sign in (1.0, -1.0):
+        x = start.copy()
+        x[2] += sign * delta
+        runs.append(run_case(dataclasses.replace(case, x_start=x), sm))
+    return runs
+
+
+def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION) -> dict:
+    """One case's row: its final force, the spread over the perturbed runs, the verdict."""
+    runs = perturbed_runs(result, sm, delta)
+    final = _final(result)
+    spread = max(float(np.linalg.norm(_final(r) - final)) for r in runs)
+    same_status = all(r.status == result.status for r in runs)
+    ends = [float(r.data["t"].values[-1]) if len(r.data) else np.nan for r in runs]
+    reproducible = bool(same_status and np.isfinite(spread) and spread <= REPRODUCIBLE_N)
+    note = "" if reproducible else (
+        f"not reproducible beyond rounding: a {delta:g} m change of the start moves the "
+        f"final force by {spread:.3g} N" if same_status else
+        "not reproducible beyond rounding: the perturbed runs end differently "
+        f"({', '.join(r.status for r in runs)} at t = {', '.join(f'{t:.3f}' for t in ends)} s)")
+    return {"case": result.case.name, "law": result.case.law, "status": result.status,
+            "final_Fe_z": float(final[2]), "perturbation_m": delta,
+            "final_force_spread_N": spread, "perturbed_statuses": ",".join(r.status for r in runs),
+            "reproducible": reproducible, "note": note}
+
+
+def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
+                      delta: float = PERTURBATION) -> pd.DataFrame:
+    """The spread of every case's final force under a tiny change of its start.
+
+    Parameters
+    ----------
+    results : iterable of CaseResult
+        Simulated cases (each is rerun twice).
+    sm : StewartModel
+        The actual model (the plant).
+    delta : float
+        The change of the start's z, m (default :data:`PERTURBATION`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``case``, ``law``, ``status``, ``final_Fe_z`` (N), ``perturbation_m``,
+        ``final_force_spread_N``, ``perturbed_statuses``, ``reproducible``, ``note``.
+    """
+    return pd.DataFrame([sensitivity_row(r, sm, delta) for r in results])

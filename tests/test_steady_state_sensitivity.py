@@ -1,0 +1,43 @@
+"""Steady state beside the final sample, and the sensitivity of a run to its start."""
+
+import dataclasses
+
+import numpy as np
+
+from stewart_pin.sensitivity import sensitivity_table
+from stewart_pin.simulation import run_case
+from stewart_pin.steady_state import steady_state_table
+from stewart_pin.studies import load_study, study_path
+
+
+def test_unstable_loop_is_never_settled_and_stable_one_reaches_its_equilibrium(sm):
+    """The literal reading on the asymmetric wrench has an unstable linear loop (a slow
+    pole): at 0.3 s its run still ends ok, but it is not settled. Eq. 9 with the exact
+    model is Eq. 4 exactly: its equilibrium force is Ke (Kx + Ke)^-1 Fd per axis."""
+    study = load_study(study_path("asymmetric_wrench"))
+    cases = [dataclasses.replace(study.case(n), duration=d) for n, d in
+             (("eq13_leg", 0.3), ("reference", 1.0))]
+    table = steady_state_table([run_case(c, sm) for c in cases], sm).set_index("case")
+    leg, ref = table.loc["eq13_leg"], table.loc["reference"]
+    assert leg.status == "ok" and leg.linear_stable == False and leg.max_real_pole > 0  # noqa: E712
+    assert not leg.settled
+    Fd = cases[1].Fd
+    expected = 1e5 / (5000 + 1e5) * Fd  # spring-damper Ke = 1e5, Kx = 5000 on every axis
+    got = np.array([ref[f"equilibrium_Fe_{a}"] for a in ("x", "y", "z", "rx", "ry", "rz")])
+    np.testing.assert_allclose(got, expected, rtol=1e-6)
+    assert ref.linear_stable == True and ref.settled  # noqa: E712
+
+
+def test_stable_case_is_reproducible_and_a_chaotic_one_is_not(sm):
+    """Eq. 10 forgets its start; Eq. 13 with the simulator's accelerations at 1 kHz (the
+    paper's gains) is chaotic here: a 1e-12 m change of the start changes its final force
+    by far more than a millinewton."""
+    study = load_study(study_path("paper"))
+    eq10 = dataclasses.replace(study.case("eq10"), duration=0.5)
+    chaotic = dataclasses.replace(study.case("eq13"), duration=1.0,
+                                  gains=dataclasses.replace(study.case("eq13").gains,
+                                                            acceleration="true"))
+    table = sensitivity_table([run_case(eq10, sm), run_case(chaotic, sm)], sm).set_index("case")
+    assert table.loc["eq10"].reproducible and table.loc["eq10"].final_force_spread_N < 1e-6
+    assert not table.loc["eq13"].reproducible
+    assert "not reproducible" in table.loc["eq13"].note
