@@ -252,14 +252,16 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
                    progress=None) -> pd.DataFrame:
     """Run the conditions, read the Monte Carlo folders, write the findings into ``out``.
 
-    Writes ``verdicts.csv``, ``claims.csv``, ``steady_state.csv``, ``sensitivity.csv``
+    Writes ``verdicts.csv``, ``claims.csv``, ``metrics.csv`` (every case's metrics,
+    :mod:`~stewart_pin.metrics`), ``steady_state.csv``, ``sensitivity.csv``
     (if run), ``montecarlo.csv``, ``boundaries.csv``, ``boundaries.png`` (if there are
     Monte Carlo folders) and ``findings.md``. Returns the verdict table.
     """
     out = Path(out)
-    verdicts, claims, steady, sens = [], [], [], []
+    verdicts, claims, steady, sens, metrics = [], [], [], [], []
     for study in studies:
         cond = run_condition(study, sm, sensitivity, progress)
+        metrics.append(cond.run.metrics.assign(condition=study.name))
         verdicts.append(verdict_rows(cond))
         claims.append(claim_rows(cond))
         steady.append(cond.steady.assign(condition=study.name))
@@ -273,7 +275,8 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     if len(mc):
         boundary_figure(mc, out / "boundaries.png")
         figures.append("boundaries.png")
-    for name, df in (("verdicts", verdicts), ("claims", claims), ("steady_state", cat(steady)),
+    for name, df in (("verdicts", verdicts), ("claims", claims), ("metrics", cat(metrics)),
+                     ("steady_state", cat(steady)),
                      ("sensitivity", cat(sens)), ("montecarlo", mc), ("boundaries", bounds)):
         if len(df):
             df.to_csv(out / f"{name}.csv", index=False)
