@@ -40,13 +40,14 @@ from .laws import (
 )
 from .dynamics import TaskSpaceDynamics
 from .environment import Environment, SpringDamper
+from .pose_estimation import Eq9ForwardKinematicsLaw
 from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
 from .sensing import SensorNoise, Sensors
 
-LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13"}
+LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}
 """The laws a case may name, and how tables and figures label them."""
 LAWS = tuple(LAW_LABELS)
 KERNELS = ("python", "pinocchio", "taskspace")
@@ -188,6 +189,8 @@ def build_controller(case: Case, sm: StewartModel) -> Law:
     x0 = dyn.kin.x0
     if case.law == "eq9":
         return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
+    if case.law == "eq9_fk":
+        return Eq9ForwardKinematicsLaw(dyn, case.impedance, case.Fd, x0)
     lin = dyn.linearize(x0)
     l0 = dyn.kin.leg_lengths(x0)
     if case.law == "eq10":
