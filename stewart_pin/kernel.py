@@ -111,6 +111,17 @@ def robot_spec(sm: StewartModel):
     return spec
 
 
+def has_compiled_twin(case: Case) -> bool:
+    """Whether the case's law has its per-sample arithmetic in ``cpp/laws.cpp``: Eq. 9
+    (pose measured), Eq. 10, and Eq. 13 in the paper's literal reading of Eq. 12
+    (``error_space = "leg"``). Eq. 9 on forward kinematics and the other readings of Eq.
+    12 have no twin yet: a case with one runs on the Python kernel whatever its setting
+    (so that the result never depends on the kernel)."""
+    if case.law in ("eq9", "eq10"):
+        return True
+    return case.law == "eq13" and case.gains is not None and case.gains.error_space == "leg"
+
+
 def law_constants(law):
     """The constant matrices of a law built by :func:`~stewart_pin.simulation.build_controller`.
 
@@ -251,7 +262,7 @@ def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", p
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.CaseResult`; never raises for a diverging run.
     """
-    if kernel == "python":
+    if kernel == "python" or not has_compiled_twin(case):
         return run_case(case, sm, progress=progress, y0=y0, state0=state0, kernel="python")
     started = time.perf_counter()
     out = _extension().run_case(case_spec(case, sm, kernel, y0, state0))
@@ -268,8 +279,8 @@ def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinoc
     order of ``cases``, and each ``wall_time_s`` is the batch's wall time over its size.
     """
     started = time.perf_counter()
-    if kernel == "python":
-        return [run_case(c, sm, kernel="python") for c in cases]
+    if kernel == "python" or not all(has_compiled_twin(c) for c in cases):
+        return [run_case(c, sm, kernel=kernel) for c in cases]
     robots: dict = {}
     specs = [case_spec(c, sm, kernel, robots=robots) for c in cases]
     outs = _extension().run_cases(specs, int(threads))

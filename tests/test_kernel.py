@@ -181,3 +181,17 @@ def test_start_from_a_law_state(sm, kernel):
     assert disagreement(ref, fresh) > 1e-6  # the state matters
     assert (got.status, len(got.data)) == (ref.status, len(ref.data))
     assert disagreement(ref, got) <= FACTOR * PERTURBED["eq13"]
+
+
+@pytest.mark.parametrize("law, gains", [("eq9_fk", None), ("eq13", "normalized"), ("eq13", "task")])
+def test_a_law_without_compiled_twin_runs_on_the_python_kernel(sm, law, gains):
+    """Whatever the kernel setting, such a case gives the Python kernel's result exactly."""
+    import stewart_pin as sp
+    from stewart_pin.kernel import has_compiled_twin
+
+    g = None if gains is None else sp.VaryingStiffnessGains(0.06, 0.6, error_space=gains)
+    case = sp.Case.make(law, Fd=[40, -25, -500, 10, -6, 4], duration=0.03,
+                        params=sp.table1_estimates(), gains=g, kernel="pinocchio")
+    assert not has_compiled_twin(case)
+    a, b = sp.run_case(case, sm), sp.run_case(case, sm, kernel="python")
+    assert a.status == b.status and a.data.equals(b.data)
