@@ -29,7 +29,8 @@ from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
 from .simulation import Case, CaseResult, run_case, samples_per_period
-from .stability import stability_tables
+from .sensitivity import sensitivity_table
+from .steady_state import steady_state_table
 
 if TYPE_CHECKING:
     from .studies import Study
@@ -50,11 +51,14 @@ class StudyRun:
     interrupted: bool = False
     versions: dict = field(default_factory=dict)
     linear: pd.DataFrame | None = None
+    sensitivity: pd.DataFrame | None = None
 
     @property
     def metrics(self) -> pd.DataFrame:
-        """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), then the linear
-        verdict of its loop (:data:`LINEAR_COLUMNS`) when :func:`run_study` computed it.
+        """One row per case (:data:`~stewart_pin.metrics.METRIC_COLUMNS`), then the spread
+        under a tiny change of the start (:data:`SENSITIVITY_COLUMNS`) and the equilibrium
+        and linear verdict of its loop (:data:`STEADY_COLUMNS`) when :func:`run_study`
+        computed them.
 
         ``linear_stable`` is empty where the loop has no linear model (Eq. 13 with the
         simulator's true accelerations) or no equilibrium; a case whose linear loop is
@@ -62,6 +66,8 @@ class StudyRun:
         settled), whatever its time series shows.
         """
         table = metrics_table(self.results, getattr(self.study, "reference", None))
+        if self.sensitivity is not None:
+            table = table.merge(self.sensitivity, on="case", how="left")
         if self.linear is None:
             return table
         table = table.merge(self.linear, on="case", how="left")
@@ -110,24 +116,30 @@ def versions() -> dict:
             "pandas": pd.__version__, "python": platform.python_version()}
 
 
-LINEAR_COLUMNS = ("linear_stable", "max_real_pole", "linear_reason")
-"""What the metrics table adds from the stability analysis of each case's loop."""
+STEADY_COLUMNS = {"equilibrium_Fe_z": "equilibrium_force_z_N", "final_to_equilibrium_N":
+                  "final_to_equilibrium_N", "linear_stable": "linear_stable",
+                  "max_real_pole": "max_real_pole", "reason": "steady_state_reason"}
+"""What the metrics table adds from :func:`~stewart_pin.steady_state.steady_state_table`
+(the loop's equilibrium and linear verdict), under these names."""
+SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",
+                       "reproducible": "reproducible", "note": "sensitivity_note"}
+"""What it adds from :func:`~stewart_pin.sensitivity.sensitivity_table`."""
 
 
-def linear_verdicts(cases, sm: StewartModel) -> pd.DataFrame:
-    """Per case: whether its linearized loop (as simulated: sampled if sampled) is stable,
-    its largest real part of a pole (1/s), and why there is no verdict where there is none."""
-    table, _ = stability_tables(cases, sm)
-    known = table["model"] != "none"
-    stable = pd.array([bool(s) if k else pd.NA for s, k in zip(table["stable"], known)], dtype="boolean")
-    return pd.DataFrame({"case": table["case"], "linear_stable": stable,
-                         "max_real_pole": table["max_real_pole"].where(known),
-                         "linear_reason": table.get("reason", pd.Series([""] * len(table))).fillna("")})
+def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
+    """Per case: its equilibrium force, whether its linearized loop (as simulated) is
+    stable (empty where there is no linear model or no equilibrium), its largest real part
+    of a pole (1/s), the final force's distance to the equilibrium's, and the reason."""
+    table = steady_state_table(results, sm)
+    out = table[["case", *STEADY_COLUMNS]].rename(columns=STEADY_COLUMNS)
+    out["linear_stable"] = pd.array([None if pd.isna(v) else bool(v) for v in out["linear_stable"]],
+                                    dtype="boolean")
+    return out
 
 
 def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | None = None,
               on_case: Callable[[CaseResult], None] | None = None,
-              linear: bool = True) -> StudyRun:
+              linear: bool = True, sensitivity: bool = True) -> StudyRun:
     """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.
 
     Parameters
@@ -143,6 +155,9 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     linear : bool
         Also find each case's equilibrium and the linear verdict of its loop
         (:func:`linear_verdicts`, a fraction of a second per case), shown beside the metrics.
+    sensitivity : bool
+        Also rerun each case with its start moved by 1e-12 m up and down and report the
+        spread of its final force (:mod:`~stewart_pin.sensitivity`: twice the simulation).
 
     Returns
     -------
@@ -163,7 +178,10 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
         run.wall_time_s = time.perf_counter() - started
         raise StudyInterrupted(run) from None
     if linear:
-        run.linear = linear_verdicts(study.cases, sm)
+        run.linear = linear_verdicts(run.results, sm)
+    if sensitivity:
+        run.sensitivity = sensitivity_table(run.results, sm)[
+            ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
     run.wall_time_s = time.perf_counter() - started
     return run
 

@@ -29,8 +29,9 @@ def test_a_loop_without_linear_model_has_an_empty_verdict(sm):
                             params=sp.table1_estimates(),
                             gains=sp.VaryingStiffnessGains(0.4, 4.0, "true"), name="true_acc")
     exact = sp.Case.make("eq9", Fd=[0, 0, -500, 0, 0, 0], duration=0.05, name="ref")
-    table = linear_verdicts([true_acc, exact], sm).set_index("case")
+    results = [sp.run_case(c, sm) for c in (true_acc, exact)]
+    table = linear_verdicts(results, sm).set_index("case")
     assert pd.isna(table.loc["true_acc", "linear_stable"])
-    assert "filtered" in table.loc["true_acc", "linear_reason"]
+    assert "filtered" in table.loc["true_acc", "steady_state_reason"]
     assert table.loc["ref", "linear_stable"] == True  # noqa: E712
     assert table.loc["ref", "max_real_pole"] < 0
