@@ -13,6 +13,7 @@ OUTPUTS = ("timeseries.csv", "metrics.csv", "fig3_motion.png", "fig4_force.png",
            "fig5_leg_force.png", "fig6_stiffness.png", "claims.md", "study.json")
 
 
+@pytest.mark.slow
 def test_simulate_writes_every_output(tmp_path):
     study = tmp_path / "short.toml"
     study.write_text(SHORT)
@@ -38,6 +39,7 @@ def test_simulate_writes_every_output(tmp_path):
     assert "reference" in proc.stdout and str(out) in proc.stdout  # summary and where
 
 
+@pytest.mark.slow
 def test_results_are_the_same_every_time(tmp_path):
     study = tmp_path / "short.toml"
     study.write_text(SHORT)

@@ -210,6 +210,7 @@ def one_worker(tmp_path_factory):
     return tmp / "out", study
 
 
+@pytest.mark.slow
 def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worker, tmp_path):
     out1, study_file = one_worker
     study = load_montecarlo(study_file)
@@ -268,6 +269,7 @@ def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
 
 # --- resume -----------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_run_killed_with_sigkill_resumes_without_duplicates(tmp_path):
     study = tiny(tmp_path, name="killme", trials=100, duration=0.1, laws='["eq10"]', chunk=1)
     n = 14
@@ -573,6 +575,7 @@ class _StopAfter:
         pass
 
 
+@pytest.mark.slow
 def test_memory_does_not_grow_with_the_number_of_trials(tmp_path):
     """The trials are generated lazily and stored chunk by chunk: 10 times more trials
     take no more memory at their peak (their rows, kept after their chunk is written,
@@ -609,6 +612,7 @@ def test_memory_does_not_grow_with_the_number_of_trials(tmp_path):
     assert spy.given not in (list, tuple, set, range) and started < 2_000_000, started
 
 
+@pytest.mark.slow
 def test_executors_consume_their_items_lazily_and_workers_have_one_blas_thread():
     import itertools
 

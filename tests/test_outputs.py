@@ -18,6 +18,7 @@ def _study(tmp_path, text=SHORT, name="short.toml"):
     return path
 
 
+@pytest.mark.slow
 def test_a_bad_output_path_fails_before_the_first_case(tmp_path):
     blocker = tmp_path / "taken"
     blocker.write_text("not a folder")
@@ -94,6 +95,7 @@ def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatc
     assert "interrupted" in (out / "claims.md").read_text().split("\n\n")[1]
 
 
+@pytest.mark.slow
 def test_exit_code_3_when_a_case_fails_and_0_when_it_may(tmp_path):
     wild = SHORT.replace("gp_times_fd = 100.0", "gp_times_fd = 5000.0").replace(
         "duration = 0.05", "duration = 0.3")
