@@ -37,8 +37,15 @@ from pathlib import Path
 
 import numpy as np
 
-from stewart_pin.montecarlo import (ModelFiles, ProcessExecutor, TrialRunner, compute_reference,
-                                    default_workers, load_montecarlo, run_montecarlo)
+from stewart_pin.montecarlo import (
+    ModelFiles,
+    ProcessExecutor,
+    TrialRunner,
+    compute_reference,
+    default_workers,
+    load_montecarlo,
+    run_montecarlo,
+)
 from stewart_pin.studies import study_path
 
 GOAL_EFFICIENCY = 0.85

@@ -69,8 +69,7 @@ def register(sub) -> None:
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.model import load_model
-    from stewart_pin.montecarlo import (check_scheduler_address, load_montecarlo,
-                                        run_montecarlo, summary_text)
+    from stewart_pin.montecarlo import check_scheduler_address, load_montecarlo, run_montecarlo, summary_text
 
     study = load_montecarlo(args.study, trials=args.trials, overrides=args.overrides)
     if args.scheduler is not None:

@@ -4,7 +4,8 @@ Linearizes the closed loop of every case of a study file (python-control) and wr
 ``stability.csv``, ``poles.csv`` and ``report.md`` into the output folder; with a
 ``[stability]`` section in the file it also sweeps one Eq. 13 case over mass estimates and
 gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
-(:mod:`stewart_pin.stability_report`; the ``[stability]`` keys: :mod:`stewart_pin.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
+(:mod:`stewart_pin.stability_report`; the ``[stability]`` keys:
+:mod:`stewart_pin.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
 ``./stewart-pin-out/STUDY_NAME-stability``.
 """
 
@@ -40,15 +41,15 @@ def register(sub) -> None:
 class _Progress(Progress):
     """:class:`Progress` with the report's stage keys shown by name and unit."""
 
-    def stage(self, name: str, total: int, unit: str | None = None) -> None:
-        label, unit = STAGES.get(name, (name, "item"))
-        super().stage(label, total, unit)
+    def stage(self, name: str, total: int, unit: str = "item", initial: int = 0) -> None:
+        label, unit = STAGES.get(name, (name, unit))
+        super().stage(label, total, unit, initial)
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    from stewart_pin.studies import load_study
     from stewart_pin.stability_report import write_stability_report
     from stewart_pin.stability_settings import parse_stability_settings
+    from stewart_pin.studies import load_study
 
     started = time.perf_counter()
     study = load_study(args.study, args.overrides)

@@ -68,7 +68,7 @@ def example_robot_urdf(name: str) -> Path:
     if len(matches) != 1:
         raise ModelError(f"example-robot-data has no robot {name!r} "
                          f"(known: {', '.join(sorted(EXAMPLE_ROBOTS))})")
-    return Path(dist.locate_file(matches[0]))
+    return Path(str(dist.locate_file(matches[0])))
 
 
 MASS_TOLERANCE = 1e-9
@@ -329,9 +329,10 @@ def _check_structure(pin_tree: _Tree, ydf_tree: _Tree) -> None:
             if getattr(pj, field) != getattr(yj, field):
                 raise ModelError(f"joint '{name}' {field} differs: '{getattr(pj, field)}' "
                                  f"(Pinocchio) vs '{getattr(yj, field)}' (yourdfpy)")
-        if (pj.mimic is None) != (yj.mimic is None) or (
-                pj.mimic and (pj.mimic[0] != yj.mimic[0]
-                              or not np.allclose(pj.mimic[1:], yj.mimic[1:], rtol=0, atol=1e-12))):
+        pm, ym = pj.mimic, yj.mimic
+        if (pm is None) != (ym is None) or (
+                pm is not None and ym is not None
+                and (pm[0] != ym[0] or not np.allclose(pm[1:], ym[1:], rtol=0, atol=1e-12))):
             raise ModelError(f"joint '{name}' mimic differs: {pj.mimic} (Pinocchio) "
                              f"vs {yj.mimic} (yourdfpy); build Pinocchio with mimic=True")
     for name, mass in pin_tree.masses.items():
@@ -345,7 +346,7 @@ def _random_configuration(robot: yourdfpy.URDF, rng: np.random.Generator) -> dic
 
     A 1-DoF joint gets a float; a floating joint gets ``(p, quat_xyzw)``.
     """
-    values = {}
+    values: dict[str, object] = {}
     for joint in robot.robot.joints:
         if joint.mimic is not None or joint.type in ("fixed", "planar"):
             continue

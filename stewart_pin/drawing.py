@@ -77,7 +77,7 @@ def manipulator_points(sm: StewartModel, x: np.ndarray) -> dict[str, np.ndarray]
     q = Kinematics(sm).inverse(np.asarray(x, float), check=True).q
     pin.framesForwardKinematics(model, data, q)
     visual = _visual_segment_ends(sm)
-    out = {key: [] for key in ("base", "lower_end", "upper_start", "sphere", "platform")}
+    out: dict[str, list] = {key: [] for key in ("base", "lower_end", "upper_start", "sphere", "platform")}
     for leg in sm.legs:
         lower = data.oMi[leg.u2]  # the lower link's frame: universal centre, z along the leg
         upper_joint = data.oMi[leg.prismatic]

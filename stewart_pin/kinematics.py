@@ -27,6 +27,7 @@ unit leg vector and ``r_k = c_k - p``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -257,7 +258,7 @@ class Kinematics:
 
     def velocity_map(self, x: np.ndarray) -> np.ndarray:
         """The matrix ``G`` (nv x 6) with ``v = G x_dot`` for every tree joint velocity."""
-        return np.column_stack([self.motion(x, e).v for e in np.eye(6)])
+        return np.column_stack([cast(np.ndarray, self.motion(x, e).v) for e in np.eye(6)])
 
     def velocity_map_transpose(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """``G(x)^T y``: the tip wrench (world axes, at the tip) equivalent to the

@@ -2,7 +2,8 @@ r"""Figures of merit of the simulated cases, and the ideal impedance model's pre
 
 :func:`impedance_model_prediction` is what Eq. 4 predicts along ``z`` when the tip follows
 the impedance model exactly against the spring-damper environment (the "impedance-model
-prediction" of Fig. 4, computed by :meth:`~stewart_pin.laws.ImpedanceModel.response_z`). :func:`case_metrics` reduces one :class:`~stewart_pin.simulation.CaseResult`
+prediction" of Fig. 4, computed by :meth:`~stewart_pin.laws.ImpedanceModel.response_z`).
+:func:`case_metrics` reduces one :class:`~stewart_pin.simulation.CaseResult`
 to a row of numbers and :func:`metrics_table` does it for a set of cases, the RMS force
 difference taken against one of them (the reference).
 

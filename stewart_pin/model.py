@@ -24,6 +24,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -114,7 +115,7 @@ def _check_urdf_file(path: Path) -> None:
         name = link.get("name")
         mass = inertial.find("mass")
         try:
-            value = float(mass.get("value")) if mass is not None else None
+            value = float(cast(str, mass.get("value"))) if mass is not None else None
         except (TypeError, ValueError):
             raise ModelError(f"{path}: link {name}: mass value is not a number") from None
         if value is None or not np.isfinite(value) or value <= 0.0:
@@ -125,10 +126,10 @@ def _check_urdf_file(path: Path) -> None:
         values = {}
         for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
             try:
-                values[key] = float(inertia.get(key))
+                values[key] = float(cast(str, inertia.get(key)))
             except (TypeError, ValueError):
                 raise ModelError(f"{path}: link {name}: inertia {key} is not a number") from None
-        _check_inertia(path, name, values)
+        _check_inertia(path, cast(str, name), values)
 
 
 @contextlib.contextmanager

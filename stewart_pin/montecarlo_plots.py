@@ -28,7 +28,6 @@ from .export import atomic_write
 from .montecarlo.trial import RUN_OK
 from .simulation import LAW_LABELS
 
-
 LAW_LABEL = LAW_LABELS
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
 DPI = 150

@@ -9,7 +9,8 @@ Choices the paper leaves open (documented here, used everywhere):
 * **Anchor layout.** Base anchors in pairs at ``120 j -/+ 10`` deg, platform anchors in
   pairs at ``60 + 120 j -/+ 10`` deg (``j = 0, 1, 2``), both on a 0.6 m circle; leg ``k``
   joins base anchor ``k`` to platform anchor ``k`` of the angle lists
-  ``(-10, 10, 110, 130, 230, 250)`` and ``(-50, 50, 70, 170, 190, 290)``. At the nominal pose (tip 0.5 m above the base centre,
+  ``(-10, 10, 110, 130, 230, 250)`` and ``(-50, 50, 70, 170, 190, 290)``. At the nominal pose
+  (tip 0.5 m above the base centre,
   level) every leg is 0.6469 m long and ``cond(J) = 2.64``, within 0.2 % of the best
   condition number over this family of symmetric 6-6 layouts (a 5-degree grid search of
   both half-separations); no leg pair is collinear and the Jacobian is far from singular.

@@ -25,7 +25,7 @@ configuration) and the run stops if it exceeds ``drift_bound``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, cast
 
 import numpy as np
 import pinocchio as pin
@@ -133,11 +133,11 @@ class Plant:
     def tip_acceleration(self, x, xd, tau, wrench=None) -> np.ndarray:
         """``x_dd = [dv/dt; dw/dt]`` of the tip under leg forces ``tau`` and tip wrench."""
         motion = self.kin.motion(x, xd)
-        R_j = motion.platform_rotation
-        a = self.joint_accelerations(motion.q, motion.v, self.generalized_forces(R_j, tau, wrench))
+        R_j, v = cast(np.ndarray, motion.platform_rotation), cast(np.ndarray, motion.v)
+        a = self.joint_accelerations(motion.q, v, self.generalized_forces(R_j, tau, wrench))
         a_lin, alpha_l = a[self.iv_ff:self.iv_ff + 3], a[self.iv_ff + 3:self.iv_ff + 6]
-        v_l = motion.v[self.iv_ff:self.iv_ff + 3]  # platform origin velocity, body axes
-        w_l = motion.v[self.iv_ff + 3:self.iv_ff + 6]
+        v_l = v[self.iv_ff:self.iv_ff + 3]  # platform origin velocity, body axes
+        w_l = v[self.iv_ff + 3:self.iv_ff + 6]
         # classical acceleration of the platform origin, then of the tip point (body axes)
         acc_l = a_lin + skew(w_l) @ v_l
         if self._tip_offset:
@@ -193,7 +193,8 @@ class Plant:
         x, xd = y[:6], y[6:]
         motion = self.kin.motion(x, xd)
         self.joint_accelerations(motion.q, motion.v,
-                                 self.generalized_forces(motion.platform_rotation, tau, wrench))
+                                 self.generalized_forces(cast(np.ndarray, motion.platform_rotation),
+                                                         tau, wrench))
         J = self.kin.jacobian(x)
         return PlantOutput(x.copy(), xd.copy(), self.kin.leg_lengths(x), J @ xd,
                            np.array(self.data.lambda_c).copy(),

@@ -28,8 +28,8 @@ import pandas as pd
 from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
-from .simulation import Case, CaseResult, run_case, samples_per_period
 from .sensitivity import sensitivity_table
+from .simulation import Case, CaseResult, run_case, samples_per_period
 from .steady_state import steady_state_table
 
 if TYPE_CHECKING:

@@ -28,6 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from .dynamics import TaskSpaceDynamics
+from .environment import Environment, SpringDamper
+from .errors import StewartPinError
 from .laws import (
     AXES,
     Eq9NonlinearLaw,
@@ -38,13 +41,10 @@ from .laws import (
     VaryingStiffnessGains,
     diag6,
 )
-from .dynamics import TaskSpaceDynamics
-from .environment import Environment, SpringDamper
-from .pose_estimation import Eq9ForwardKinematicsLaw
-from .errors import StewartPinError
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
+from .pose_estimation import Eq9ForwardKinematicsLaw
 from .sensing import SensorNoise, Sensors
 
 LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}

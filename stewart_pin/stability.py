@@ -40,14 +40,13 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
-
 from scipy.optimize import root
 
 from .dynamics import TaskSpaceDynamics
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
+from .laws import AXES as AX
 from .laws import (
-    AXES as AX,
     MEASUREMENT_SIGNALS,
     TAU_SIGNALS,
     Eq13VaryingStiffnessLaw,

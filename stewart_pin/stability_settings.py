@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .limits import (MAX_DURATION_S, MAX_MAP_POINTS, MAX_SIMULATED_POINTS, MAX_STEPS_PER_RUN)
+from .limits import MAX_DURATION_S, MAX_MAP_POINTS, MAX_SIMULATED_POINTS, MAX_STEPS_PER_RUN
 from .studies import DEFAULT_GROUP
 from .validation import at_most, did_you_mean, fail, integer, is_integer, is_number, show
 

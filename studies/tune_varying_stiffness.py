@@ -4,7 +4,8 @@ The paper gives no values; it says only that Gp works well inversely proportiona
 desired force and that GI removes the steady-state impedance error. This study searches,
 for every reading of Eq. 12 (``error_space``: leg, task, normalized, projected), both push
 directions (and, with ``--directions ... asymmetric``, issue 9's asymmetric wrench) and both signs, the
-products ``Gp |Fd|`` and ``GI |Fd|`` on a grid, running Eq. 13 with the Table 1 estimates against the exact-model reference (Eq. 9)
+products ``Gp |Fd|`` and ``GI |Fd|`` on a grid, running Eq. 13 with the Table 1 estimates against the
+exact-model reference (Eq. 9)
 of the same push, 1 s, 1 kHz, and ranks the settled runs (ended ok, steady impedance
 error below 5 N) by the RMS difference of the contact force to the reference; "with
 margin" keeps only gains that still settle with Gp doubled.
@@ -45,8 +46,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from stewart_pin.laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.environment import SpringDamper
+from stewart_pin.laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.metrics import metrics_table
 from stewart_pin.model import load_model
 from stewart_pin.parameters import table1_estimates

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from helpers import assert_one_line_error, run
+
 from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.geometry import anchors
 from stewart_pin.model import load_model

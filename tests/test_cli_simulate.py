@@ -3,8 +3,8 @@
 
 import pandas as pd
 import pytest
-
 from helpers import assert_one_line_error, run, run_in_process, two_case_study
+
 from stewart_pin.studies import study_path
 
 SHORT = two_case_study("short", 0.05)

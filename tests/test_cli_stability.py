@@ -3,8 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
-
 from helpers import assert_one_line_error, run, two_case_study
+
 from stewart_pin.studies import study_path
 
 TINY = two_case_study("tiny", 0.2) + """
@@ -97,9 +97,10 @@ def test_bad_stability_settings(tmp_path, edit, names):
 def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm):
     """``analyse_stability`` writes nothing; ``report_markdown`` of its result is what
     ``write_stability_report`` writes."""
+    import tomllib
+
     from stewart_pin.stability_report import analyse_stability, report_markdown, write_stability_report
     from stewart_pin.studies import parse_study
-    import tomllib
 
     study = parse_study(tomllib.loads(TINY.replace("simulate = 2", "simulate = 1")), "tiny.toml")
     monkeypatch.chdir(tmp_path)

@@ -1,7 +1,7 @@
 """The committed URDF is what the generator writes; parameter sets make estimated models."""
 
-from pathlib import Path
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin

@@ -3,8 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from helpers import random_poses
+
 from stewart_pin.dynamics import TaskSpaceDynamics, perturb_pose
 from stewart_pin.geometry import anchors
 from stewart_pin.model import apply_parameters

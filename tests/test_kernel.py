@@ -17,8 +17,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from helpers import random_poses
+
 from stewart_pin.environment import UnilateralSurface
 from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled, tip_acceleration
 from stewart_pin.plant import Plant

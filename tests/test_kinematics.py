@@ -3,8 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from helpers import random_poses
+
 from stewart_pin.dynamics import perturb_pose
 from stewart_pin.errors import KinematicsError
 from stewart_pin.kinematics import Kinematics, condition_number, exp3, log3, rotation_vector_rate

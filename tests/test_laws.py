@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from stewart_pin.dynamics import TaskSpaceDynamics
+from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.laws import (
     Eq10LinearLaw,
     Eq13VaryingStiffnessLaw,
@@ -15,8 +17,6 @@ from stewart_pin.laws import (
     VaryingStiffnessGains,
     diag6,
 )
-from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.parameters import table1_estimates
 from stewart_pin.sensing import LegMeasurement, PoseMeasurement, Sensors
 from stewart_pin.simulation import Case, run_case

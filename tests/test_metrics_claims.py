@@ -9,8 +9,8 @@ import pytest
 
 from stewart_pin import claims as C
 from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
-from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.environment import SpringDamper, UnilateralSurface
+from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
 from stewart_pin.metrics import (
     METRIC_COLUMNS,
     case_metrics,
@@ -107,8 +107,10 @@ def test_metrics_first_order_step_known_values():
     tau3 = 100.0 + 50.0 * np.sin(2 * np.pi * t)  # peak 150 at t = 0.25
     tau5 = np.where(np.isclose(t, 0.7), -170.0, 0.0)  # the largest magnitude, negative
     kz = np.where((t >= 0.2 - 1e-9) & (t < 0.5 - 1e-9), -95000.0, 5000.0)
-    imp_x = np.zeros_like(t); imp_x[-1] = 3.0
-    imp_rz = np.zeros_like(t); imp_rz[-1] = 4.0
+    imp_x = np.zeros_like(t)
+    imp_x[-1] = 3.0
+    imp_rz = np.zeros_like(t)
+    imp_rz[-1] = 4.0
     r = make_result("eq13", "eq13", "table1", t=t, Fe_z=fz, z=0.5 + 0.004 * (1 - np.exp(-t)),
                     tau3=tau3, tau5=tau5, Kx_z=kz, imp_err_x=imp_x, imp_err_rz=imp_rz, wall=1.25)
     ref = make_result("reference", t=t, Fe_z=fz - 7.5)  # constant offset: rms = 7.5

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from helpers import assert_one_line_error, run
 from stewart_pin.cli.main import main as cli_main
+
 from stewart_pin.errors import StudyError
 from stewart_pin.montecarlo import (
     ERROR_NAMES,
@@ -168,7 +168,8 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     assert d.params.platform_inertia_scale == pytest.approx(1 + cols["err_platform_inertia"][0])
     assert d.params.upper_leg_inertia_scale == 1.0
     assert np.allclose(d.params.base_anchor_offsets, anchors.iloc[0].to_numpy().reshape(6, 3))
-    assert np.allclose(d.params.platform_com_offset, cols.loc[0, ["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]])
+    assert np.allclose(d.params.platform_com_offset,
+                       cols.loc[0, ["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]])
     assert d.noise.Fe == 0.5 and d.noise.l == cols["noise_l"][0]
     assert len({dr.seed for dr in draws}) == len(draws)  # one noise seed per trial
     # a trial's draws depend on the master seed and its id only; adding an error to the
@@ -215,9 +216,9 @@ def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worke
     out1, study_file = one_worker
     study = load_montecarlo(study_file)
     run_montecarlo(study, tmp_path / "w2", workers=2)
-    from distributed import LocalCluster
-
     import warnings
+
+    from distributed import LocalCluster
 
     # no fixed port: the dashboard off and the scheduler's HTTP server on a free port
     with warnings.catch_warnings(record=True) as caught:

@@ -5,8 +5,8 @@ import json
 import os
 
 import pytest
-
 from helpers import assert_one_line_error, run, two_case_study
+
 from stewart_pin.export import OutputError, OutputFolder, safe_name
 
 SHORT = two_case_study("short", 0.05)
@@ -71,8 +71,9 @@ def test_output_folder_commit_and_discard(tmp_path):
 
 def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatch):
     """Ctrl-C during the second case: the first case's outputs are written, marked."""
-    from stewart_pin import run as run_module
     from stewart_pin.cli.simulate import run_and_report
+
+    from stewart_pin import run as run_module
     from stewart_pin.studies import load_study
 
     real = run_module.run_case

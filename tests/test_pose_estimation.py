@@ -5,9 +5,9 @@ import dataclasses
 
 import numpy as np
 
+from stewart_pin.sensing import LegMeasurement
 from stewart_pin.simulation import build_controller, run_case
 from stewart_pin.studies import load_study, study_path
-from stewart_pin.sensing import LegMeasurement
 
 
 def test_eq9_fk_with_exact_parameters_equals_the_reference(sm):

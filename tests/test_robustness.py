@@ -2,8 +2,8 @@
 
 import numpy as np
 import pandas as pd
-
 from stewart_pin.cli.main import main
+
 from stewart_pin.robustness import BOUNDARY_SHARE, FORCE_TOLERANCE, boundaries
 
 STUDY = """

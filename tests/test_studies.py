@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.errors import StewartPinError, StudyError
+from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains
 from stewart_pin.parameters import ACTUAL, StewartParameters
 from stewart_pin.sensing import SensorNoise
 from stewart_pin.simulation import Case

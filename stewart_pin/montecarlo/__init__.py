@@ -180,20 +180,49 @@ the row schema), :mod:`.store` (the folder: manifest, chunks, checksums, lock),
 """
 
 
-from .executors import (DaskExecutor, ProcessExecutor, SerialExecutor, check_scheduler_address,
-                        dask_client, default_workers)
-from .parsing import (DEFAULT_CHUNK_SIZE, MC_STUDY_KEYS, MONTECARLO_KEYS, SECTIONS,
-                      SERIES_STEP_S, MonteCarloStudy, load_montecarlo, parse_montecarlo)
-from .registry import (COORDS, DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution,
-                       ErrorParameter, error_columns)
-from .runner import (FLUSH_SECONDS, MonteCarloRun, build_outputs, execute_trials, manifest,
-                     run_montecarlo)
+from .executors import (
+                        DaskExecutor,
+                        ProcessExecutor,
+                        SerialExecutor,
+                        check_scheduler_address,
+                        dask_client,
+                        default_workers,
+)
+from .parsing import (
+                        DEFAULT_CHUNK_SIZE,
+                        MC_STUDY_KEYS,
+                        MONTECARLO_KEYS,
+                        SECTIONS,
+                        SERIES_STEP_S,
+                        MonteCarloStudy,
+                        load_montecarlo,
+                        parse_montecarlo,
+)
+from .registry import (
+                        COORDS,
+                        DISTRIBUTIONS,
+                        ERROR_NAMES,
+                        ERROR_PARAMETERS,
+                        Distribution,
+                        ErrorParameter,
+                        error_columns,
+)
+from .runner import FLUSH_SECONDS, MonteCarloRun, build_outputs, execute_trials, manifest, run_montecarlo
 from .store import CHUNK_RE, FORMAT, Store
 from .streams import TrialDraw, sample_trial, trial_seed_sequence
 from .summaries import SUMMARY_METRICS, envelope_table, summary_table, summary_text
-from .trial import (RUN_OK, SERIES_COLUMN, TRIAL_COLUMNS, ModelFiles,
-                    TrialRunner, compute_reference, reference_case, rows_frame, run_trial,
-                    trial_columns)
+from .trial import (
+                        RUN_OK,
+                        SERIES_COLUMN,
+                        TRIAL_COLUMNS,
+                        ModelFiles,
+                        TrialRunner,
+                        compute_reference,
+                        reference_case,
+                        rows_frame,
+                        run_trial,
+                        trial_columns,
+)
 
 __all__ = [
     "CHUNK_RE", "COORDS", "DEFAULT_CHUNK_SIZE", "DISTRIBUTIONS", "ERROR_NAMES",

@@ -16,14 +16,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..overrides import apply_overrides
 from ..errors import StudyError
 from ..limits import MAX_CHUNK_SIZE, MAX_TRIALS
+from ..overrides import apply_overrides
 from ..sensing import SensorNoise
 from ..simulation import LAWS, samples_per_period
 from ..studies import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
-from ..validation import (at_most, check_keys, did_you_mean, fail, integer, is_integer,
-                          is_number, show, table)
+from ..validation import at_most, check_keys, did_you_mean, fail, integer, is_integer, is_number, show, table
 from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
 
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",

@@ -23,8 +23,14 @@ import pandas as pd
 from .. import __version__
 from ..errors import StewartPinError, StudyError
 from ..export import atomic_write, write_csv
-from .executors import (DaskExecutor, ProcessExecutor, SerialExecutor, check_scheduler_address,
-                        dask_client, default_workers)
+from .executors import (
+    DaskExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    check_scheduler_address,
+    dask_client,
+    default_workers,
+)
 from .parsing import MonteCarloStudy
 from .store import FORMAT, FORMATS_READ, Store
 from .summaries import envelope_table, summary_table

@@ -48,7 +48,8 @@ class TrialDraw:
 def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
     """Draw trial ``trial``'s estimates and noise (see the module docstring)."""
     children = trial_seed_sequence(study.seed, trial).spawn(len(ERROR_NAMES) + 1)
-    values, changes = {}, {}
+    values: dict[str, object] = {}
+    changes: dict[str, object] = {}
     noise = {f: getattr(study.noise, f) for f in ("l", "ld", "Fe", "x", "xd")}
     for child, (name, p) in zip(children, ERROR_PARAMETERS.items()):
         dist = study.errors.get(name)
