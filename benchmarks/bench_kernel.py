@@ -23,6 +23,8 @@ from pathlib import Path
 from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
 from stewart_pin.model import load_model
 from stewart_pin.report import write_study_report
+from stewart_pin.run import StudyRun, linear_verdicts
+from stewart_pin.sensitivity import sensitivity_table
 from stewart_pin.simulation import build_controller
 from stewart_pin.studies import load_study, study_path
 
@@ -82,9 +84,13 @@ def main():
         t0 = time.perf_counter()
         results[k] = [run_case_compiled(c, sm, k) for c in study.cases]
         print(f"  simulation of the {len(study.cases)} cases, kernel {k:9s} {time.perf_counter() - t0:.2f} s")
+    t0 = time.perf_counter()
+    linear = linear_verdicts(results["pinocchio"], sm)
+    sensitivity_table(results["pinocchio"], sm)
+    print(f"  equilibria + linear verdicts, and the 1e-12 m reruns (pinocchio) {time.perf_counter() - t0:.2f} s")
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
-        write_study_report(study, results["python"], Path(out))
+        write_study_report(StudyRun(study, sm, results["pinocchio"], linear=linear), Path(out))
         report = time.perf_counter() - t0
         print(f"  report (metrics, tables, figures) {report:.2f} s")
         end, rc = run_wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
