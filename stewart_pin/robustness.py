@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
 
 import numpy as np
 import pandas as pd
@@ -44,6 +44,10 @@ from .model import StewartModel
 from .run import run_study
 from .sensitivity import sensitivity_table
 from .steady_state import steady_state_table
+
+if TYPE_CHECKING:
+    from .run import StudyRun
+    from .studies import Study
 
 FORCE_TOLERANCE = 0.01
 """Final contact wrench allowed from the reference's, relative (1 %)."""
@@ -61,8 +65,8 @@ def law_name(case) -> str:
 class ConditionRun:
     """One condition's study run with its steady-state and sensitivity tables."""
 
-    study: object
-    run: object
+    study: Study
+    run: StudyRun
     steady: pd.DataFrame
     sensitivity: pd.DataFrame | None
 
@@ -79,7 +83,7 @@ def verdict_rows(cond: ConditionRun) -> pd.DataFrame:
     """Per case of the condition (the reference excluded): the verdict and its figures."""
     ref_name = cond.study.reference
     results = {r.case.name: r for r in cond.run.results}
-    ref = results.get(ref_name)
+    ref = results.get(ref_name) if ref_name is not None else None
     ref_final = ref.data[FORCES].values[-1] if ref is not None and len(ref.data) else None
     steady = cond.steady.set_index("case")
     sens = cond.sensitivity.set_index("case") if cond.sensitivity is not None else None
@@ -96,7 +100,7 @@ def verdict_rows(cond: ConditionRun) -> pd.DataFrame:
         reasons = [st["reason"]] if not st["settled"] else []
         if not within:
             reasons.append(f"final wrench {100 * gap:.3g} % from the reference's")
-        if reproducible is False:
+        if reproducible is False and sens is not None:
             reasons.append(sens.loc[name, "note"])
         label = law_name(r.case) + (" (exact)" if r.case.params_name == "exact" else "")
         rows.append({"condition": cond.study.name, "case": name, "law": label,
