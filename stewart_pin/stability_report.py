@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -322,6 +323,8 @@ def _cases_lines(result: StabilityResult) -> list[str]:
 
 def _map_counts(result: StabilityResult) -> tuple[int, int, int, int]:
     grid, agreement = result.grid, result.agreement
+    if grid is None or agreement is None:
+        raise TypeError("no stability map in this result (no [stability] section)")
     return (int(grid["stable"].astype(bool).sum()),
             int((grid["reason"].fillna("").astype(str) != "").sum()),
             len(agreement), int(agreement["agree"].astype(bool).sum()))
@@ -330,8 +333,10 @@ def _map_counts(result: StabilityResult) -> tuple[int, int, int, int]:
 def _map_lines(result: StabilityResult) -> list[str]:
     s = result.settings
     n_stable, n_none, n_sim, n_agree = _map_counts(result)
-    shape = " x ".join(str(n) for n in s.grid_shape)
     est, gains = result.estimate, result.gains
+    if s is None or est is None or gains is None:
+        raise TypeError("no stability map in this result (no [stability] section)")
+    shape = " x ".join(str(n) for n in s.grid_shape)
     lines = ["## Stability map", "",
              f"Case **{s.case}** (Eq. 13) swept over the controller's mass estimates "
              "and the gains of Eq. 12: each grid point is the case with the platform mass "
@@ -363,7 +368,7 @@ def _map_lines(result: StabilityResult) -> list[str]:
     if s.simulate > s.grid_size:
         lines += [f"(`simulate = {s.simulate}` is more than the grid has: every point "
                   "was simulated.)", ""]
-    return lines + _disagreement_lines(result.agreement) + [EXPLANATION, ""]
+    return lines + _disagreement_lines(cast(pd.DataFrame, result.agreement)) + [EXPLANATION, ""]
 
 
 def _disagreement_lines(agreement: pd.DataFrame) -> list[str]:
@@ -436,9 +441,10 @@ def write_stability_report(study, out, sm, progress=None) -> str:
         analyse_map(result, study, sm, settings, progress)
         write_csv(out / "stability_map.csv", result.grid)
         write_csv(out / "map_agreement.csv", result.agreement)
+        # analyse_map set result.settings (to settings), result.gains and result.estimate
         stability_map_figure(result.grid, out / "stability_map.png",
-                             case_name=result.settings.case, gains=result.gains,
-                             estimate=result.estimate, estimate_label=result.estimate_label,
-                             period=result.period)
+                             case_name=settings.case, gains=cast(tuple[float, float], result.gains),
+                             estimate=cast(tuple[float, float], result.estimate),
+                             estimate_label=result.estimate_label, period=result.period)
     write_text(out / "report.md", report_markdown(result))
     return summary_text(result)
