@@ -141,11 +141,12 @@ import json
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from .laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains
-from .environment import SpringDamper, UnilateralSurface
+from .environment import Environment, SpringDamper, UnilateralSurface
 from .overrides import apply_overrides
 from .errors import ParameterError, StewartPinError, StudyError
 from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
@@ -180,7 +181,7 @@ EXTENSION_SECTIONS = ("stability", "montecarlo")
 (``stewart-pin stability``, ``stewart-pin montecarlo``), which validates them; the
 other commands ignore them."""
 
-DEFAULTS = {
+DEFAULTS: dict[str, dict[str, Any]] = {
     "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0,
               "kernel": DEFAULT_KERNEL},
     "impedance": dict(IMPEDANCE_DEFAULTS),
@@ -236,7 +237,7 @@ class Settings:
     reference: str | None
     kernel: str
     impedance: ImpedanceModel
-    environment: object
+    environment: Environment
     env_resolved: dict
     Fd: np.ndarray
     x_start: np.ndarray
@@ -333,7 +334,7 @@ class _Parser:
     def __init__(self, source: str):
         self.source = source
 
-    def fail(self, where: str, text: str):
+    def fail(self, where: str, text: str) -> NoReturn:
         fail(self.source, where, text)
 
     # --- tables and keys ---
@@ -539,7 +540,7 @@ class _Parser:
 
     def gain_table(self, t: dict, where: str) -> dict:
         """The gain keys of a table (the section or a case), validated; only those given."""
-        out = {}
+        out: dict[str, Any] = {}
         for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
             if direct in t and scaled in t:
                 self.fail(where, f"{direct} and {scaled} are exclusive: give {direct} directly "
@@ -695,7 +696,8 @@ class _Parser:
 
     def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
         force = float(np.linalg.norm(Fd[:3]))
-        out, record = {}, {}
+        out: dict[str, Any] = {}
+        record: dict[str, Any] = {}
         for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
             source = own if (direct in own or scaled in own) else vs
             if direct in source:
