@@ -134,23 +134,22 @@ changes (every other field is that of ``ACTUAL``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import dataclasses
 import json
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
 
-from .laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains
 from .environment import Environment, SpringDamper, UnilateralSurface
-from .overrides import apply_overrides
 from .errors import ParameterError, StewartPinError, StudyError
+from .laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains
 from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from .model import shipped_path
+from .overrides import apply_overrides
 from .parameters import ACTUAL, StewartParameters
 from .sensing import SensorNoise
 from .simulation import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
