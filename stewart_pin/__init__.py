@@ -14,7 +14,8 @@ The public API, for scripts and notebooks (``import stewart_pin as sp``)::
 Data flows one way: :mod:`~stewart_pin.parameters` -> :mod:`~stewart_pin.geometry` (URDF
 writer) -> :mod:`~stewart_pin.model` (loading) -> :mod:`~stewart_pin.kinematics`,
 :mod:`~stewart_pin.dynamics`, :mod:`~stewart_pin.plant` -> :mod:`~stewart_pin.environment`,
-:mod:`~stewart_pin.sensing`, :mod:`~stewart_pin.laws` -> :mod:`~stewart_pin.simulation` ->
+:mod:`~stewart_pin.sensing`, :mod:`~stewart_pin.laws`, :mod:`~stewart_pin.varying_stiffness`
+-> :mod:`~stewart_pin.simulation` ->
 :mod:`~stewart_pin.stability`, :mod:`~stewart_pin.montecarlo` -> :mod:`~stewart_pin.metrics`,
 :mod:`~stewart_pin.claims`, :mod:`~stewart_pin.plots`, :mod:`~stewart_pin.report`,
 :mod:`~stewart_pin.export`.
@@ -35,8 +36,8 @@ _EXPORTS = {
     "StewartParameters": "parameters", "ACTUAL": "parameters", "table1_estimates": "parameters",
     "Kinematics": "kinematics", "TaskSpaceDynamics": "dynamics", "Plant": "plant",
     # controllers and their world
-    "ImpedanceModel": "laws", "VaryingStiffnessGains": "laws", "Law": "laws",
-    "Eq9NonlinearLaw": "laws", "Eq10LinearLaw": "laws", "Eq13VaryingStiffnessLaw": "laws",
+    "ImpedanceModel": "laws", "Law": "laws", "Eq9NonlinearLaw": "laws", "Eq10LinearLaw": "laws",
+    "VaryingStiffnessGains": "varying_stiffness", "Eq13VaryingStiffnessLaw": "varying_stiffness",
     "SpringDamper": "environment", "UnilateralSurface": "environment", "SensorNoise": "sensing",
     # simulation, studies
     "Case": "simulation", "CaseResult": "simulation", "run_case": "simulation",

@@ -44,7 +44,7 @@ import pinocchio as pin  # loads libpinocchio_default.so before the extension (s
 from .environment import SpringDamper, UnilateralSurface
 from .errors import KinematicsError, StewartPinError
 from .kinematics import Kinematics
-from .laws import Eq9NonlinearLaw, Eq10LinearLaw, Eq13VaryingStiffnessLaw, VaryingStiffnessState, diag6
+from .laws import Eq9NonlinearLaw, Eq10LinearLaw, diag6
 from .model import StewartModel
 from .plant import DRIFT_BOUND, rest_state
 from .simulation import (
@@ -57,6 +57,7 @@ from .simulation import (
     run_case,
     samples_per_period,
 )
+from .varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessState
 
 CLOSURE_CHECK_EVERY = 10
 """Steps between two closure-residual measurements (as :class:`~stewart_pin.plant.Plant`)."""

@@ -31,21 +31,13 @@ import pandas as pd
 from .dynamics import TaskSpaceDynamics
 from .environment import Environment, SpringDamper
 from .errors import StewartPinError
-from .laws import (
-    AXES,
-    Eq9NonlinearLaw,
-    Eq10LinearLaw,
-    Eq13VaryingStiffnessLaw,
-    ImpedanceModel,
-    Law,
-    VaryingStiffnessGains,
-    diag6,
-)
+from .laws import AXES, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
 from .pose_estimation import Eq9ForwardKinematicsLaw
 from .sensing import SensorNoise, Sensors
+from .varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
 
 LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}
 """The laws a case may name, and how tables and figures label them."""

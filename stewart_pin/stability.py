@@ -46,18 +46,12 @@ from .dynamics import TaskSpaceDynamics
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
 from .laws import AXES as AX
-from .laws import (
-    MEASUREMENT_SIGNALS,
-    TAU_SIGNALS,
-    Eq13VaryingStiffnessLaw,
-    Law,
-    OperatingPoint,
-    refuse_true_acceleration,
-)
+from .laws import MEASUREMENT_SIGNALS, TAU_SIGNALS, Law, OperatingPoint, refuse_true_acceleration
 from .model import StewartModel
 from .plant import Plant
 from .sensing import PoseMeasurement
 from .simulation import Case, build_controller
+from .varying_stiffness import Eq13VaryingStiffnessLaw
 
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""

@@ -268,8 +268,8 @@ def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
 # --- report.md and the terminal summary -----------------------------------------------
 
 def _analysed_lines(result: StabilityResult) -> list[str]:
-    from .laws import FEEDBACK_THRESHOLD
     from .stability import STABLE_MARGIN
+    from .varying_stiffness import FEEDBACK_THRESHOLD
 
     return [
         "## What was analysed", "",

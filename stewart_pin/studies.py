@@ -146,7 +146,7 @@ import numpy as np
 
 from .environment import Environment, SpringDamper, UnilateralSurface
 from .errors import ParameterError, StewartPinError, StudyError
-from .laws import ERROR_SPACES, ImpedanceModel, VaryingStiffnessGains
+from .laws import ImpedanceModel
 from .limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from .model import shipped_path
 from .overrides import apply_overrides
@@ -154,6 +154,7 @@ from .parameters import ACTUAL, StewartParameters
 from .sensing import SensorNoise
 from .simulation import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
 from .validation import at_most, check_keys, did_you_mean, fail, is_number, one_line, show
+from .varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 
 X0 = tuple(float(v) for v in ACTUAL.x0)
 """The nominal tip pose ``[0, 0, 0.5, 0, 0, 0]`` (m, rad), default start and location."""

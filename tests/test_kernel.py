@@ -167,8 +167,8 @@ def test_run_case_dispatches_on_kernel(sm):
 def test_start_from_a_law_state(sm, kernel):
     """Started away from rest with a state of the Python law (Eq. 13: integral and filter
     memory), as the stability checks start near an equilibrium."""
-    from stewart_pin.laws import VaryingStiffnessState
     from stewart_pin.simulation import build_controller
+    from stewart_pin.varying_stiffness import VaryingStiffnessState
 
     case = _paper("eq13", 0.1)
     law = build_controller(case, sm)

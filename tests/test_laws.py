@@ -10,17 +10,12 @@ from scipy.integrate import solve_ivp
 
 from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.environment import SpringDamper, UnilateralSurface
-from stewart_pin.laws import (
-    Eq10LinearLaw,
-    Eq13VaryingStiffnessLaw,
-    ImpedanceModel,
-    VaryingStiffnessGains,
-    diag6,
-)
+from stewart_pin.laws import Eq10LinearLaw, ImpedanceModel, diag6
 from stewart_pin.parameters import table1_estimates
 from stewart_pin.sensing import LegMeasurement, PoseMeasurement, Sensors
 from stewart_pin.simulation import Case, run_case
 from stewart_pin.studies import load_study, study_path
+from stewart_pin.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
 
 IMP = ImpedanceModel.make(50.0, 1000.0, 5000.0)
 ENV = SpringDamper.make(1e5, 50.0)

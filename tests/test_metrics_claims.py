@@ -10,7 +10,7 @@ import pytest
 from stewart_pin import claims as C
 from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
 from stewart_pin.environment import SpringDamper, UnilateralSurface
-from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains, diag6
+from stewart_pin.laws import ImpedanceModel, diag6
 from stewart_pin.metrics import (
     METRIC_COLUMNS,
     case_metrics,
@@ -27,6 +27,7 @@ from stewart_pin.plots import (
     steady_contact_force,
 )
 from stewart_pin.simulation import COLUMNS, Case, CaseResult
+from stewart_pin.varying_stiffness import VaryingStiffnessGains
 
 IMP = ImpedanceModel.make()
 ENV = SpringDamper.make()

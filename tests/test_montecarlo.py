@@ -336,7 +336,7 @@ def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_pa
 
 def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
     import stewart_pin.simulation as simulation
-    from stewart_pin.laws import VaryingStiffnessGains
+    from stewart_pin.varying_stiffness import VaryingStiffnessGains
 
     real = simulation.run_case
 

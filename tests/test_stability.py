@@ -8,11 +8,11 @@ import pytest
 from scipy.signal import find_peaks
 
 from stewart_pin.dynamics import perturb_pose
-from stewart_pin.laws import VaryingStiffnessGains
 from stewart_pin.parameters import ACTUAL
 from stewart_pin.simulation import run_case
 from stewart_pin.stability import ClosedLoop, GainSweep, linear_verdict, stability_tables
 from stewart_pin.studies import load_study, study_path
+from stewart_pin.varying_stiffness import VaryingStiffnessGains
 
 AXES = ["x", "y", "z", "rx", "ry", "rz"]
 

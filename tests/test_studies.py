@@ -15,11 +15,12 @@ import pytest
 
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.errors import StewartPinError, StudyError
-from stewart_pin.laws import ImpedanceModel, VaryingStiffnessGains
+from stewart_pin.laws import ImpedanceModel
 from stewart_pin.parameters import ACTUAL, StewartParameters
 from stewart_pin.sensing import SensorNoise
 from stewart_pin.simulation import Case
 from stewart_pin.studies import Study, load_study, parse_study, study_path
+from stewart_pin.varying_stiffness import VaryingStiffnessGains
 
 REPO = Path(__file__).resolve().parents[1]
 X0 = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
