@@ -17,21 +17,13 @@ import tempfile
 import time
 
 import numpy as np
+from timing import best
 
 from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.model import load_model
 from stewart_pin.plant import Plant, rest_state
 from stewart_pin.simulation import run_case
 from stewart_pin.studies import load_study, study_path
-
-
-def best(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main():
@@ -46,7 +38,7 @@ def main():
     print(f"plant alone, 1 simulated s: {t_plant * 1e3:7.1f} ms")
     for name in ("reference", "eq9", "eq10", "eq13"):
         case = study.case(name)
-        t_case = best(lambda: run_case(case, sm, plant=plant))
+        t_case = best(lambda: run_case(case, sm, plant=plant, kernel="python"))
         print(f"{name:10s} ({case.law}, {case.params_name:6s}) 1 simulated s: {t_case * 1e3:7.1f} ms"
               f"  ratio to the plant alone {t_case / t_plant:5.2f} (goal <= 1.30)"
               + (f"  -> {1.0 / t_case:5.2f} simulated s per wall s (goal >= 10)" if name == "eq13" else ""))

@@ -20,6 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from timing import best
+
 from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
 from stewart_pin.model import load_model
 from stewart_pin.report import write_study_report
@@ -27,15 +29,6 @@ from stewart_pin.run import StudyRun, linear_verdicts
 from stewart_pin.sensitivity import sensitivity_table
 from stewart_pin.simulation import build_controller
 from stewart_pin.studies import load_study, study_path
-
-
-def best(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def best_interleaved(fns, repeat=5):
