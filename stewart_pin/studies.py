@@ -13,116 +13,12 @@ reference to something that is not there -- raises :class:`~stewart_pin.errors.S
 with one line naming the file and the key, e.g.
 ``studies/x.toml: [impedance] Mx must be a positive number or 6 positive numbers, got -1``.
 
-Types
------
-*number*: a TOML integer or float, finite (``true``/``false`` are not numbers, nor is
-``nan`` or ``inf``). *6-vector*: an array of exactly 6 numbers, in the order
-``[x, y, z, rx, ry, rz]`` (world axes; m, rad or N, N m). *diagonal*: a number (the same
-on all six axes) or a 6-vector (one per axis). Units are SI; for a diagonal, the first
-unit is the one of the three translations, the second of the three rotations.
-
-Sections and keys
------------------
-``[study]`` (required)
-    ``name``          str, non-empty, required.
-    ``description``   str; default ``""``.
-    ``duration``      number, s, > 0; default ``1.0``. Must be a whole number of control
-                      periods.
-    ``dt``            number, s, > 0; default ``0.001``. Integrator step (fixed-step
-                      Runge-Kutta).
-    ``control_rate``  number, Hz, > 0, or the string ``"continuous"`` (the law evaluated
-                      at every integrator step); default ``1000.0``. The control period
-                      ``1 / control_rate`` must be a whole number of ``dt`` steps.
-    ``reference``     str: the name of the case the others are compared with; default
-                      the first case with ``law = "eq9"`` and ``params = "exact"``
-                      (``None`` if there is none).
-    ``kernel``        ``"pinocchio"`` (default: the compiled closed loop on
-                      ``pinocchio::constraintDynamics``) | ``"python"`` (the reference
-                      implementation, the oracle of the tests) | ``"taskspace"`` (compiled,
-                      the task-space reduction, for large sweeps); the results agree to
-                      about 1e-12 relative (``stewart_pin.kernel``), only the time differs.
-
-``[impedance]`` -- the desired impedance of Eq. 4, ``Mx dx_dd + Bx dx_d + Kx dx = dFe``
-    ``Mx``  diagonal, > 0, kg; kg m^2 (N m s^2); default ``50``.
-    ``Bx``  diagonal, > 0, N s/m; N m s; default ``1000``.
-    ``Kx``  diagonal, > 0, N/m; N m; default ``5000`` (also ``Kx0`` of Eq. 12).
-
-``[environment]``
-    ``kind``      ``"spring_damper"`` (the paper's six-axis spring-damper, acts in both
-                  directions) or ``"unilateral"`` (a surface normal to z that only
-                  pushes); default ``"spring_damper"``.
-    ``Ke``        diagonal, > 0, N/m; N m; default ``1e5``. ``"unilateral"`` uses the z
-                  component only.
-    ``Be``        diagonal, >= 0, N s/m; N m s; default ``50``. ``"unilateral"`` uses the
-                  z component only.
-    ``location``  6-vector, m; rad: the rest pose ``xe`` of the environment; default the
-                  nominal pose ``x0 = [0, 0, 0.5, 0, 0, 0]``.
-    ``side``      ``"above"`` (the surface is above the tip, pushes it down) or
-                  ``"below"``; ``"unilateral"`` only (an error with ``"spring_damper"``);
-                  default ``"above"``.
-
-``[task]`` (required)
-    ``Fd``     6-vector, N; N m, required: the desired wrench of the environment *on the
-               tip* (``Fd_z < 0``: the tip pushes up against an environment above it).
-    ``start``  6-vector, m; rad: the tip pose at ``t = 0`` (at rest); default ``x0``.
-
-``[varying_stiffness]`` -- the gains of Eq. 12 and how Eq. 11 gets ``dl_dd``; used by
-``eq13`` cases only. There are no default gains: every ``eq13`` case needs a
-proportional and an integral gain, from here or from its own keys.
-    ``gp_times_fd``  diagonal, any sign, no unit (Gp in 1/N: Eq. 11's error is a leg force): ``Gp = gp_times_fd / |Fd|``
-                     with ``|Fd|`` the norm of the force part ``Fd[0:3]`` of the case's
-                     ``Fd`` (the paper: Gp works well inversely proportional to Fd).
-                     ``|Fd| = 0`` is an error.
-    ``gi_times_fd``  diagonal, any sign, 1/s (GI in 1/(N s)): ``GI = gi_times_fd / |Fd|``.
-    ``Gp``           diagonal, any sign, 1/N: the proportional gain itself; exclusive with
-                     ``gp_times_fd`` (both in one table is an error).
-    ``GI``           diagonal, any sign, 1/(N s); exclusive with ``gi_times_fd``.
-    ``acceleration`` ``"filtered"`` (a filtered derivative of the measured leg rates) or
-                     ``"true"`` (the simulator's leg accelerations); default
-                     ``"filtered"``.
-    ``cutoff_hz``    number, Hz, > 0: cut-off of the derivative filter; default ``100``.
-    ``error_space``  ``"leg"`` (Eq. 12 literally: ``E = diag(e_1 .. e_6)``, the leg errors
-                     of Eq. 11 scaling the world axes of ``Kx``) or ``"task"`` (``E =
-                     diag(J^T e)``, the error in world axes); default ``"leg"``.
-
-``[sensing]`` -- zero-mean Gaussian measurement noise, standard deviations
-    ``noise_l``   number, m, >= 0; default ``0`` (leg lengths).
-    ``noise_ld``  number, m/s, >= 0; default ``0`` (leg rates).
-    ``noise_Fe``  number, N and N m, >= 0; default ``0`` (contact wrench).
-    ``noise_x``   number, m and rad, >= 0; default ``0`` (tip pose; Eq. 9 only).
-    ``noise_xd``  number, m/s and rad/s, >= 0; default ``0`` (tip twist; Eq. 9 only).
-    ``seed``      integer >= 0; default ``0``: seed of the noise generator.
-
-``[estimates.NAME]`` -- a named parameter set the controller computes with, any number of
-them. Each key is a field of :class:`~stewart_pin.parameters.StewartParameters` by its
-name, applied as ``ACTUAL.replace(**fields)`` (every other field keeps its actual value):
-a number for a float field (kg, m, ...), an array of the field's shape for a tuple field
-(``base_anchor_angles_deg``, ``platform_anchor_angles_deg``: 6 numbers, deg;
-``platform_com_offset``: 3 numbers, m; ``base_anchor_offsets``,
-``platform_anchor_offsets``: 6 arrays of 3 numbers, m). The ranges are those of
-:class:`~stewart_pin.parameters.StewartParameters` (masses, lengths, scales > 0, ...).
-The name ``exact`` is reserved: it means the actual parameters (the plant's own).
-
-``[[case]]`` -- one closed-loop run, at least one, in file order (counted from 1 in
-messages)
-    ``name``    str, non-empty, unique, required.
-    ``law``     ``"eq9"`` | ``"eq10"`` | ``"eq13"`` | ``"eq9_fk"`` (Eq. 9 on the pose
-                and twist estimated from the leg measurements), required.
-    ``params``  ``"exact"`` or the NAME of an ``[estimates.NAME]``, required.
-    ``group``   str, non-empty; default ``"main"`` (the figures use group ``"main"``;
-                other groups are extra experiments).
-    ``reference`` str: the case this one's RMS force difference is taken against; default
-                the study's ``reference``. Must name a case of the study.
-    ``may_fail`` bool; default ``false``: the case is expected to leave the valid region
-                (its failure is reported in the tables, but the command's exit code stays
-                0 instead of 3).
-    Overrides of the file-level values, for this case only: ``Fd`` (6-vector),
-    ``duration``, ``control_rate`` (as in ``[study]``), and, for ``eq13`` cases only,
-    ``gp_times_fd``, ``gi_times_fd``, ``Gp``, ``GI``, ``acceleration``, ``cutoff_hz``,
-    ``error_space`` (as
-    in ``[varying_stiffness]``). A case's ``Gp`` or ``gp_times_fd`` replaces the
-    section's proportional gain (whichever way the section gave it), likewise ``GI`` /
-    ``gi_times_fd``; ``*_times_fd`` is divided by the case's own ``|Fd|``.
+Every section and key -- type, unit, default, range -- is in ``docs/study-files.md``, the
+format's reference, which ``tests/test_docs.py`` holds to this parser in both directions
+(every key the parser accepts is on the page and every key on the page is accepted, the
+defaults the page quotes are those a minimal study resolves to). The defaults themselves
+are :data:`DEFAULTS` and the key sets ``*_KEYS`` below; the size limits are
+:mod:`stewart_pin.limits`.
 
 :attr:`Study.resolved` has one entry per section (``study``, ``impedance``,
 ``environment``, ``task``, ``varying_stiffness``, ``sensing``, ``estimates``) with the
@@ -140,7 +36,7 @@ import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 
@@ -153,7 +49,7 @@ from .overrides import apply_overrides
 from .parameters import ACTUAL, StewartParameters
 from .sensing import SensorNoise
 from .simulation import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
-from .validation import at_most, check_keys, did_you_mean, fail, is_number, one_line, show
+from .validation import TableReader, at_most, did_you_mean, is_number, one_line, show
 from .varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 
 X0 = tuple(float(v) for v in ACTUAL.x0)
@@ -310,99 +206,12 @@ def settings_case(settings: Settings, name: str, law: str, label: str,
 
 # --- helpers -----------------------------------------------------------------------------
 
-def _in_range(value: float, rng: str) -> bool:
-    return {"positive": value > 0.0, "non-negative": value >= 0.0, "any": True}[rng]
-
-
-def _a(rng: str) -> str:
-    return {"positive": "a positive number", "non-negative": "a non-negative number",
-            "any": "a number"}[rng]
-
-
-def _numbers(rng: str) -> str:
-    return {"positive": "6 positive numbers", "non-negative": "6 non-negative numbers",
-            "any": "6 numbers"}[rng]
-
-
 def _list(arr) -> list[float]:
     return [float(v) for v in np.asarray(arr, float).ravel()]
 
 
-class _Parser:
+class _Parser(TableReader):
     """Validation with messages that name the source file, the section and the key."""
-
-    def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, where: str, text: str) -> NoReturn:
-        fail(self.source, where, text)
-
-    # --- tables and keys ---
-
-    def table(self, data: dict, key: str, required: bool = False) -> dict:
-        value = data.get(key)
-        if value is None:
-            if required:
-                self.fail(f"[{key}]", "section is required")
-            return {}
-        if not isinstance(value, dict):
-            self.fail(f"[{key}]", f"must be a table (a [{key}] section), got {show(value)}")
-        return value
-
-    def check_keys(self, table: dict, known, where: str) -> None:
-        check_keys(self.source, table, known, where)
-
-    # --- values ---
-
-    def number(self, table: dict, key: str, where: str, default=None, rng: str = "positive",
-               unit: str = "") -> float:
-        if key not in table:
-            if default is None:
-                self.fail(where, f"{key} is required")
-            return float(default)
-        value = table[key]
-        if not is_number(value) or not _in_range(float(value), rng):
-            unit = f" ({unit})" if unit else ""
-            self.fail(where, f"{key} must be {_a(rng)}{unit}, got {show(value)}")
-        return float(value)
-
-    def diagonal(self, table: dict, key: str, where: str, default=None,
-                 rng: str = "positive") -> np.ndarray:
-        if key not in table:
-            if default is None:
-                self.fail(where, f"{key} is required")
-            return np.broadcast_to(np.asarray(default, float), (6,)).copy()
-        value = table[key]
-        ok = (is_number(value) and _in_range(float(value), rng)) or (
-            isinstance(value, list) and len(value) == 6
-            and all(is_number(v) and _in_range(float(v), rng) for v in value))
-        if not ok:
-            self.fail(where, f"{key} must be {_a(rng)} or {_numbers(rng)}, got {show(value)}")
-        return np.broadcast_to(np.asarray(value, float), (6,)).copy()
-
-    def vector6(self, table: dict, key: str, where: str, default=None) -> np.ndarray:
-        if key not in table:
-            if default is None:
-                self.fail(where, f"{key} is required (6 numbers)")
-            return np.array(default, float)
-        value = table[key]
-        if not (isinstance(value, list) and len(value) == 6 and all(is_number(v) for v in value)):
-            self.fail(where, f"{key} must be 6 numbers, got {show(value)}")
-        return np.array(value, float)
-
-    def string(self, table: dict, key: str, where: str, default=None, choices=None) -> str:
-        if key not in table:
-            if default is None:
-                self.fail(where, f"{key} is required")
-            return default
-        value = table[key]
-        if choices is not None:
-            if value not in choices:
-                options = " | ".join(repr(c) for c in choices)
-                self.fail(where, f"{key} must be one of {options}, got {show(value)}")
-        elif not isinstance(value, str) or not value.strip():
-            self.fail(where, f"{key} must be a non-empty string, got {show(value)}")
-        return value
 
     def rate(self, table: dict, key: str, where: str, default) -> float | None:
         value = table.get(key, default)

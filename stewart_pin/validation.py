@@ -16,6 +16,8 @@ import json
 import math
 from typing import Iterable, NoReturn
 
+import numpy as np
+
 from .errors import StudyError
 
 
@@ -114,3 +116,96 @@ def at_most(source: str, where: str, what: str, value: float, limit: float, name
 
 def _number(value) -> str:
     return str(value) if is_integer(value) else f"{value:.6g}"
+
+
+def _in_range(value: float, rng: str) -> bool:
+    return {"positive": value > 0.0, "non-negative": value >= 0.0, "any": True}[rng]
+
+
+def _a(rng: str) -> str:
+    return {"positive": "a positive number", "non-negative": "a non-negative number",
+            "any": "a number"}[rng]
+
+
+def _numbers(rng: str) -> str:
+    return {"positive": "6 positive numbers", "non-negative": "6 non-negative numbers",
+            "any": "6 numbers"}[rng]
+
+
+class TableReader:
+    """Typed reads of a TOML table's values, each failure one :class:`StudyError` line
+    ``SOURCE: WHERE: TEXT`` naming the file, the section and the key (the study readers
+    subclass it)."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, text: str) -> NoReturn:
+        fail(self.source, where, text)
+
+    # --- tables and keys ---
+
+    def table(self, data: dict, key: str, required: bool = False) -> dict:
+        value = data.get(key)
+        if value is None:
+            if required:
+                self.fail(f"[{key}]", "section is required")
+            return {}
+        if not isinstance(value, dict):
+            self.fail(f"[{key}]", f"must be a table (a [{key}] section), got {show(value)}")
+        return value
+
+    def check_keys(self, table: dict, known, where: str) -> None:
+        check_keys(self.source, table, known, where)
+
+    # --- values ---
+
+    def number(self, table: dict, key: str, where: str, default=None, rng: str = "positive",
+               unit: str = "") -> float:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return float(default)
+        value = table[key]
+        if not is_number(value) or not _in_range(float(value), rng):
+            unit = f" ({unit})" if unit else ""
+            self.fail(where, f"{key} must be {_a(rng)}{unit}, got {show(value)}")
+        return float(value)
+
+    def diagonal(self, table: dict, key: str, where: str, default=None,
+                 rng: str = "positive") -> np.ndarray:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return np.broadcast_to(np.asarray(default, float), (6,)).copy()
+        value = table[key]
+        ok = (is_number(value) and _in_range(float(value), rng)) or (
+            isinstance(value, list) and len(value) == 6
+            and all(is_number(v) and _in_range(float(v), rng) for v in value))
+        if not ok:
+            self.fail(where, f"{key} must be {_a(rng)} or {_numbers(rng)}, got {show(value)}")
+        return np.broadcast_to(np.asarray(value, float), (6,)).copy()
+
+    def vector6(self, table: dict, key: str, where: str, default=None) -> np.ndarray:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required (6 numbers)")
+            return np.array(default, float)
+        value = table[key]
+        if not (isinstance(value, list) and len(value) == 6 and all(is_number(v) for v in value)):
+            self.fail(where, f"{key} must be 6 numbers, got {show(value)}")
+        return np.array(value, float)
+
+    def string(self, table: dict, key: str, where: str, default=None, choices=None) -> str:
+        if key not in table:
+            if default is None:
+                self.fail(where, f"{key} is required")
+            return default
+        value = table[key]
+        if choices is not None:
+            if value not in choices:
+                options = " | ".join(repr(c) for c in choices)
+                self.fail(where, f"{key} must be one of {options}, got {show(value)}")
+        elif not isinstance(value, str) or not value.strip():
+            self.fail(where, f"{key} must be a non-empty string, got {show(value)}")
+        return value
