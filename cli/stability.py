@@ -2,8 +2,9 @@
 
 Linearizes the closed loop of every case of a study file (python-control) and writes
 ``stability.csv``, ``poles.csv`` and ``report.md`` into the output folder; with a
-``[stability]`` section in the file it also sweeps one Eq. 13 case over mass estimates and
-gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
+``[stability]`` section in the file it also sweeps one Eq. 13 case over anchor errors, mass
+estimates and gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
+(and ``stability_map_anchor.png`` when anchor errors are swept)
 (:mod:`stewart_pin.stability_report`; the ``[stability]`` keys:
 :mod:`stewart_pin.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
 ``./stewart-pin-out/STUDY_NAME-stability``.
@@ -27,7 +28,7 @@ def register(sub) -> None:
         description="Linearize the closed loop of every case of a study file about its "
                     "equilibrium in contact and write its poles and verdict (stable when every "
                     "pole's real part is < 0). With a [stability] section in the file, also "
-                    "sweep one Eq. 13 case over mass estimates and gains (a stability map) and "
+                    "sweep one Eq. 13 case over anchor errors, mass estimates and gains (a stability map) and "
                     "check some points by simulation.",
         epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
     p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/stability_map.toml")

@@ -134,3 +134,25 @@ ACTUAL = StewartParameters()
 def table1_estimates(actual: StewartParameters = ACTUAL) -> StewartParameters:
     """The controller's estimates of Table 1: masses 10, 1.5 and 5 kg, geometry exact."""
     return actual.replace(platform_mass=10.0, upper_leg_mass=1.5, lower_leg_mass=5.0)
+
+
+def with_anchor_errors(params: StewartParameters, std: float, seed: int = 0) -> StewartParameters:
+    """``params`` with base and platform anchor errors of size ``std`` (m), deterministic.
+
+    One fixed draw ``n ~ N(0, 1)`` of shape ``(2, 6, 3)`` from
+    ``numpy.random.default_rng(seed)`` (base anchors first, then platform anchors; leg by
+    leg, x y z) is scaled by ``std`` and added to the anchor offsets already in ``params``:
+    ``base_anchor_offsets += std n[0]``, ``platform_anchor_offsets += std n[1]``. Every
+    ``std`` of one ``seed`` moves the anchors along the same directions, so that a sweep
+    over ``std`` changes the size of the error only (a stability map's axis). ``std = 0``
+    returns ``params`` itself.
+    """
+    if not np.isfinite(std) or std < 0.0:
+        raise ParameterError(f"anchor error std must be a number >= 0 (m), got {std!r}")
+    if std == 0.0:
+        return params
+    unit = np.random.default_rng(seed).standard_normal((2, N_LEGS, 3))
+    offsets = [np.asarray(params.base_anchor_offsets, float) + std * unit[0],
+               np.asarray(params.platform_anchor_offsets, float) + std * unit[1]]
+    base, platform = (tuple(tuple(float(v) for v in row) for row in o) for o in offsets)
+    return params.replace(base_anchor_offsets=base, platform_anchor_offsets=platform)

@@ -355,13 +355,15 @@ def stability_tables(cases, sm: StewartModel):
 
 
 def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times_fd: float,
-                   gi_times_fd: float) -> Case:
+                   gi_times_fd: float, anchor_error_std: float = 0.0, anchor_seed: int = 0) -> Case:
     """The Eq. 13 case at one point of a stability map: the controller's platform mass
     ``= platform_ratio x actual`` and both leg masses ``= leg_ratio x actual`` (the rest of
-    its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``."""
+    its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``,
+    and its base and platform anchors off by ``anchor_error_std`` (m) times the fixed draw
+    of ``anchor_seed`` (:func:`~stewart_pin.parameters.with_anchor_errors`; 0: as in the case)."""
     import dataclasses
 
-    from .parameters import ACTUAL
+    from .parameters import ACTUAL, with_anchor_errors
 
     if case.gains is None:
         raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
@@ -370,61 +372,83 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
                           upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
                           lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)
+    params = with_anchor_errors(params, anchor_error_std, anchor_seed)
     gains = dataclasses.replace(case.gains, Gp=np.full(6, gp_times_fd / Fd_norm),
                                 GI=np.full(6, gi_times_fd / Fd_norm))
-    return dataclasses.replace(case, params=params, gains=gains,
-                               params_name=f"ratios {platform_ratio:g} {leg_ratio:g}")
+    name = f"ratios {platform_ratio:g} {leg_ratio:g}"
+    if anchor_error_std:
+        name += f" anchors {anchor_error_std:g} m"
+    return dataclasses.replace(case, params=params, gains=gains, params_name=name)
 
 
 def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_times_fd,
-                  gi_times_fd, progress=None):
-    """The stability map of an Eq. 13 case over estimate ratios and gains.
+                  gi_times_fd, progress=None, anchor_error_std=(0.0,), anchor_seed: int = 0):
+    """The stability map of an Eq. 13 case over anchor errors, estimate ratios and gains.
 
     Each grid point is the case with the controller's platform mass ``= ratio x actual``
     and both leg masses ``= leg ratio x actual`` (the rest of its parameter set as in the
-    case), and ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``. Returns a DataFrame,
-    one row per point: the ratios and gains, the verdict of the loop as simulated
-    (discrete if sampled) and of the continuous loop, and ``reason`` when a point has no
-    equilibrium. ``progress(n)`` is called after each estimate with its number of points.
+    case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``, and its anchors off by
+    each ``anchor_error_std`` (m) times one fixed seeded draw (:func:`map_point_case`).
+    Returns a DataFrame, one row per point: the anchor-error size, the ratios and gains,
+    the verdict of the loop as simulated (discrete if sampled) and of the continuous loop,
+    and ``reason`` when a point has no equilibrium. A reading with an integral on every
+    axis is swept with one equilibrium per estimate (:class:`GainSweep`), any other
+    point by point. ``progress(n)`` is called after each estimate with its number of points.
     """
     import pandas as pd
 
     if case.law != "eq13":
         raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
-    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
     gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]
     rows = []
-    for pr in platform_ratios:
-        for lr in leg_ratios:
-            point = {"platform_mass_ratio": pr, "leg_mass_ratio": lr}
-            nonzero = [g for g in gains if g[1] != 0.0]
-            sweep, reason = None, ""
-            try:
-                sweep = GainSweep(ClosedLoop(map_point_case(case, pr, lr, *(nonzero or gains)[0]), sm))
-            except StewartPinError as err:
-                reason = str(err)
-            for gp, gi in gains:
-                row = {**point, "gp_times_fd": gp, "gi_times_fd": gi, "Gp": gp / Fd_norm,
-                       "GI": gi / Fd_norm}
-                try:
-                    if sweep is None and gi != 0.0:
-                        raise StewartPinError(reason)
-                    if sweep is None or gi == 0.0:
-                        cont, disc = ClosedLoop(map_point_case(case, pr, lr, gp, gi), sm).linearize().verdicts()
-                    else:
-                        cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
-                    r = stability_row(case, cont, disc)
-                    row.update({k: r[k] for k in ("model", "max_real_pole", "min_damping_ratio",
-                                                  "stable", "max_real_pole_continuous",
-                                                  "stable_continuous")}, reason="")
-                except StewartPinError as err:
-                    row.update(model="none", max_real_pole=np.nan, min_damping_ratio=np.nan,
-                               stable=False, max_real_pole_continuous=np.nan,
-                               stable_continuous=False, reason=str(err))
-                rows.append(row)
-            if progress is not None:
-                progress(len(gains))
+    for std in anchor_error_std:
+        for pr in platform_ratios:
+            for lr in leg_ratios:
+                point = {"anchor_error_std": std, "platform_mass_ratio": pr, "leg_mass_ratio": lr}
+                rows += _estimate_rows(case, sm, point, gains, anchor_seed)
+                if progress is not None:
+                    progress(len(gains))
     return pd.DataFrame(rows)
+
+
+def _estimate_rows(case: Case, sm: StewartModel, point: dict, gains, anchor_seed: int) -> list[dict]:
+    """The map's rows of one estimate (anchor size and mass ratios) for every gain pair."""
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    at = (point["platform_mass_ratio"], point["leg_mass_ratio"])
+    std = point["anchor_error_std"]
+
+    def point_case(gp, gi):
+        return map_point_case(case, *at, gp, gi, std, anchor_seed)
+
+    nonzero = [g for g in gains if g[1] != 0.0]
+    sweep, reason, every_axis = None, "", True
+    try:
+        loop = ClosedLoop(point_case(*(nonzero or gains)[0]), sm)
+        every_axis = (isinstance(loop.law, Eq13VaryingStiffnessLaw)
+                      and len(loop.law.integrated_axes) == 6)
+        sweep = GainSweep(loop) if every_axis else None
+    except StewartPinError as err:
+        reason = str(err)
+    rows = []
+    for gp, gi in gains:
+        row = {**point, "gp_times_fd": gp, "gi_times_fd": gi, "Gp": gp / Fd_norm, "GI": gi / Fd_norm}
+        try:
+            if sweep is None and every_axis and gi != 0.0:
+                raise StewartPinError(reason)
+            if sweep is None or gi == 0.0:
+                cont, disc = ClosedLoop(point_case(gp, gi), sm).linearize().verdicts()
+            else:
+                cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
+            r = stability_row(case, cont, disc)
+            row.update({k: r[k] for k in ("model", "max_real_pole", "min_damping_ratio",
+                                          "stable", "max_real_pole_continuous",
+                                          "stable_continuous")}, reason="")
+        except StewartPinError as err:
+            row.update(model="none", max_real_pole=np.nan, min_damping_ratio=np.nan,
+                       stable=False, max_real_pole_continuous=np.nan,
+                       stable_continuous=False, reason=str(err))
+        rows.append(row)
+    return rows
 
 
 SETTLED_MOTION = 1e-4
@@ -451,9 +475,10 @@ def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
 
 
 def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
-                  duration: float | None = None, progress=None):
+                  duration: float | None = None, progress=None, anchor_seed: int = 0):
     """Simulate ``n`` points of a stability map (drawn without replacement, seeded) and
-    compare: linear verdict ``stable`` against the simulation ``settled``."""
+    compare: linear verdict ``stable`` against the simulation ``settled``. ``anchor_seed``:
+    the map's draw of anchor errors (:func:`map_point_case`)."""
     import dataclasses
 
     rng = np.random.default_rng(seed)
@@ -462,7 +487,7 @@ def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
     settled, why = [], []
     for _, row in out.iterrows():
         c = map_point_case(case, row.platform_mass_ratio, row.leg_mass_ratio, row.gp_times_fd,
-                           row.gi_times_fd)
+                           row.gi_times_fd, float(row.get("anchor_error_std", 0.0)), anchor_seed)
         c = dataclasses.replace(c, duration=case.duration if duration is None else duration)
         ok, reason = simulated_outcome(c, sm)
         settled.append(ok)

@@ -117,7 +117,8 @@ def stability_map_figure(grid, path, *, case_name: str, gains: tuple[float, floa
     Left: over (platform mass ratio, leg mass ratio) at the grid gains nearest to the
     case's ``gains = (Gp |Fd|, GI |Fd|)``, with ``estimate`` (the case's own ratios)
     starred. Right: over (``gp_times_fd``, ``gi_times_fd``) at the grid ratios nearest to
-    ``estimate``, with the case's gains starred. Colour: the smallest damping ratio of a
+    ``estimate``, with the case's gains starred. A map over anchor errors is drawn at its
+    smallest one (:func:`anchor_map_figure` draws that axis). Colour: the smallest damping ratio of a
     stable point; grey hatched: unstable; red crosses: no equilibrium found. The file is
     written atomically; returns its path.
     """
@@ -125,6 +126,8 @@ def stability_map_figure(grid, path, *, case_name: str, gains: tuple[float, floa
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
 
+    if "anchor_error_std" in grid:  # the smallest anchor error swept (0: the case's anchors)
+        grid = grid[grid["anchor_error_std"] == grid["anchor_error_std"].min()]
     gp0 = _nearest(grid["gp_times_fd"], gains[0])
     gi0 = _nearest(grid["gi_times_fd"], gains[1])
     pr0 = _nearest(grid["platform_mass_ratio"], estimate[0])
@@ -210,3 +213,62 @@ def _legend_and_notes(fig, panels, mesh, case_name: str, period: float | None) -
                   "Table 1 legs (1.5 of 2 kg, 5 of 6 kg)\nare marked at their total-mass ratio "
                   "(1.5 + 5) / (2 + 6) = 0.8125. Gp = Gp|Fd| / |Fd|, GI = GI|Fd| / |Fd| on all six "
                   "axes.", fontsize="small", color="0.25", ha="center", va="bottom")
+
+
+def _annotate_poles(ax, grid, xcol: str, ycol: str, fixed: dict) -> None:
+    """Write each point's largest real pole (1/s) in its cell."""
+    sel = np.ones(len(grid), bool)
+    for col, v in fixed.items():
+        sel &= np.isclose(grid[col].to_numpy(float), v, rtol=1e-12, atol=1e-12)
+    for x, y, pole in zip(grid[xcol][sel], grid[ycol][sel], grid["max_real_pole"][sel]):
+        if np.isfinite(pole):
+            ax.text(x, y, f"{pole:+.2g}", ha="center", va="center", fontsize="x-small", zorder=4,
+                    bbox=dict(boxstyle="round,pad=0.15", facecolor="white", alpha=0.7, lw=0))
+
+
+def anchor_map_figure(grid, path, *, case_name: str, gains: tuple[float, float],
+                      estimate: tuple[float, float], period: float | None = None):
+    """Draw ``stability_map_anchor.png``: the map over (anchor-error std, ``Gp |Fd|``).
+
+    The x axis is ``log10`` of the anchor-error standard deviation (the map's points with
+    an error above 0), the y axis ``gp_times_fd``, at the grid's mass ratios nearest to
+    ``estimate`` and its ``gi_times_fd`` nearest to the case's ``gains[1]``; the case's
+    ``Gp |Fd|`` is a dashed line; each cell shows its largest real pole (1/s). Colours and
+    hatches as :func:`stability_map_figure`. The file is written atomically; returns its path.
+    """
+    import matplotlib
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+
+    part = grid[grid["anchor_error_std"] > 0.0]
+    part = part.assign(log10_anchor=np.log10(part["anchor_error_std"].to_numpy(float)))
+    fixed = {"gi_times_fd": _nearest(part["gi_times_fd"], gains[1]),
+             "platform_mass_ratio": _nearest(part["platform_mass_ratio"], estimate[0]),
+             "leg_mass_ratio": _nearest(part["leg_mass_ratio"], estimate[1])}
+    xs, ys, damping, category = _slice(part, "log10_anchor", "gp_times_fd", fixed)
+    shown = damping[(category == 0) & np.isfinite(damping)]
+    vmax = float(shown.max()) if len(shown) and shown.max() > 0 else 1.0
+    fig = Figure(figsize=(9.0, 7.0))
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.12, right=0.86, top=0.86, bottom=0.16)
+    mesh = _draw_panel(ax, xs, ys, damping, category, Normalize(0.0, vmax), matplotlib.colormaps["viridis"])
+    ax.set_xticks(xs)
+    ax.set_xticklabels([f"{10.0 ** v:.3g}" for v in xs])
+    _annotate_poles(ax, part, "log10_anchor", "gp_times_fd", fixed)
+    ax.axhline(gains[0], color="red", linestyle="--", linewidth=1.5,
+               label=f"case {case_name}'s Gp |Fd| = {_tick(gains[0])}")
+    ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("anchor-error standard deviation [m] (log axis; one fixed draw scaled)")
+    ax.set_ylabel("Gp |Fd| [-]  (Gp of Eq. 12 in 1/N)")
+    sampled = f", sampled at {1.0 / period:g} Hz" if period else ""
+    ax.set_title(f"Stability of the linearized loop, case {case_name} (Eq. 13{sampled})\n"
+                 f"GI |Fd| = {_tick(fixed['gi_times_fd'])} 1/s, platform ratio "
+                 f"{_tick(fixed['platform_mass_ratio'])}, leg ratio {_tick(fixed['leg_mass_ratio'])}; "
+                 f"{_share(category):.0f} % stable; grey hatched: unstable", fontsize="medium")
+    bar = fig.colorbar(mesh, cax=fig.add_axes((0.88, 0.16, 0.02, 0.70)))
+    bar.set_label("smallest damping ratio (stable points) [-]")
+
+    def save(tmp: Path):
+        fig.savefig(tmp, dpi=DPI, format="png")
+
+    return atomic_write(path, save)

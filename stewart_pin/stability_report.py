@@ -51,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from .export import write_csv, write_text
-from .stability_figure import stability_map_figure
+from .stability_figure import anchor_map_figure, stability_map_figure
 from .stability_settings import StabilitySettings, parse_stability_settings
 from .studies import DEFAULT_GROUP
 
@@ -253,10 +253,11 @@ def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
     case = study.case(settings.case)
     _stage(progress, "map", settings.grid_size)
     grid = stability_map(case, sm, settings.platform_mass_ratio, settings.leg_mass_ratio,
-                         settings.gp_times_fd, settings.gi_times_fd, progress=update)
+                         settings.gp_times_fd, settings.gi_times_fd, progress=update,
+                         anchor_error_std=settings.anchor_error_std, anchor_seed=settings.anchor_seed)
     _stage(progress, "simulate", settings.simulated)
     agreement = map_agreement(case, sm, grid, settings.simulated, settings.seed,
-                              settings.sim_duration, progress=update)
+                              settings.sim_duration, progress=update, anchor_seed=settings.anchor_seed)
     result.settings, result.grid, result.agreement = settings, grid, agreement
     result.estimate, result.gains = _estimate_ratios(case), _case_gains(case)
     result.estimate_label = ("Table 1 estimate" if case.params_name.lower() == "table1"
@@ -330,13 +331,30 @@ def _map_counts(result: StabilityResult) -> tuple[int, int, int, int]:
             len(agreement), int(agreement["agree"].astype(bool).sum()))
 
 
+def _shape(s: StabilitySettings) -> tuple[str, str]:
+    """The grid's shape ``"10 x 10 x 10 x 10"`` and its axes; the anchor grid is named only
+    when the map sweeps anchor errors."""
+    shape = [*((len(s.anchor_error_std),) if s.anchor_swept else ()), *s.grid_shape]
+    axes = ("anchor-error std x " if s.anchor_swept else "") + "platform ratio x leg ratio x Gp|Fd| x GI|Fd|"
+    return " x ".join(str(n) for n in shape), axes
+
+
+def _anchor_lines(s: StabilitySettings) -> list[str]:
+    if not s.anchor_swept:
+        return []
+    return [f"  - anchor-error std [m]: {', '.join(f'{v:.4g}' for v in s.anchor_error_std)} "
+            f"(the controller's base and platform anchors moved by the value times one fixed "
+            f"draw of N(0, 1) per coordinate, seed {s.anchor_seed}: the same directions at every "
+            "size)"]
+
+
 def _map_lines(result: StabilityResult) -> list[str]:
     s = result.settings
     n_stable, n_none, n_sim, n_agree = _map_counts(result)
     est, gains = result.estimate, result.gains
     if s is None or est is None or gains is None:
         raise TypeError("no stability map in this result (no [stability] section)")
-    shape = " x ".join(str(n) for n in s.grid_shape)
+    shape, axes = _shape(s)
     lines = ["## Stability map", "",
              f"Case **{s.case}** (Eq. 13) swept over the controller's mass estimates "
              "and the gains of Eq. 12: each grid point is the case with the platform mass "
@@ -344,8 +362,8 @@ def _map_lines(result: StabilityResult) -> list[str]:
              "ratio x actual (one ratio for both; the Table 1 legs, 1.5 of 2 kg and 5 of "
              "6 kg, are at their total-mass ratio (1.5 + 5) / (2 + 6) = 0.8125), and "
              "Gp = gp_times_fd / |Fd|, GI = gi_times_fd / |Fd| on every axis.", "",
-             f"- grid: {shape} = {s.grid_size} points "
-             "(platform ratio x leg ratio x Gp|Fd| x GI|Fd|)",
+             f"- grid: {shape} = {s.grid_size} points ({axes})",
+             *_anchor_lines(s),
              f"  - platform mass ratio: {', '.join(f'{v:.4g}' for v in s.platform_mass_ratio)}",
              f"  - leg mass ratio: {', '.join(f'{v:.4g}' for v in s.leg_mass_ratio)}",
              f"  - Gp |Fd| [-]: {', '.join(f'{v:.4g}' for v in s.gp_times_fd)}",
@@ -356,7 +374,9 @@ def _map_lines(result: StabilityResult) -> list[str]:
              f"({100.0 * n_stable / s.grid_size:.1f} %)"
              + (f"; {n_none} points without an equilibrium (counted unstable)" if n_none else ""),
              "- figure: `stability_map.png` (left: the mass estimates at the case's gains; "
-             "right: the gains at the case's estimate); every point: `stability_map.csv`",
+             "right: the gains at the case's estimate"
+             + (", at the smallest anchor error; `stability_map_anchor.png`: anchor-error std "
+                "against Gp |Fd|" if s.anchor_swept else "") + "); every point: `stability_map.csv`",
              "", "### Linearization against simulation", "",
              f"{n_sim} grid points (drawn at random, seed {s.seed}) were simulated "
              f"with the nonlinear plant for {s.sim_duration:g} s from the study's start "
@@ -381,10 +401,10 @@ def _disagreement_lines(agreement: pd.DataFrame) -> list[str]:
         simulation=np.where(bad["simulation_settled"].astype(bool), "settled", "not settled"),
         time_constant=np.where(pole < 0, -1.0 / np.minimum(pole, -1e-300), np.nan))
     return ["Points where they disagree:", "",
-            markdown_table(bad, ["platform_mass_ratio", "leg_mass_ratio", "gp_times_fd",
+            markdown_table(bad, ["anchor_error_std", "platform_mass_ratio", "leg_mass_ratio", "gp_times_fd",
                                  "gi_times_fd", "max_real_pole", "time_constant", "linear",
                                  "simulation", "simulation_reason"],
-                           ["platform ratio", "leg ratio", "Gp \\|Fd\\|", "GI \\|Fd\\| [1/s]",
+                           ["anchor std [m]", "platform ratio", "leg ratio", "Gp \\|Fd\\|", "GI \\|Fd\\| [1/s]",
                             "max Re s [1/s]", "slowest time constant [s]", "linear",
                             "simulation", "why (simulation)"]), ""]
 
@@ -412,7 +432,7 @@ def summary_text(result: StabilityResult) -> str:
     if result.settings is not None:
         s = result.settings
         n_stable, _, n_sim, n_agree = _map_counts(result)
-        shape = " x ".join(str(n) for n in s.grid_shape)
+        shape, _ = _shape(s)
         lines += ["", f"stability map of case {s.case}: {shape} = {s.grid_size} points, "
                       f"{100.0 * n_stable / s.grid_size:.1f} % stable; simulation: {n_agree} "
                       f"of {n_sim} points agree with the linear verdict"]
@@ -446,5 +466,10 @@ def write_stability_report(study, out, sm, progress=None) -> str:
                              case_name=settings.case, gains=cast(tuple[float, float], result.gains),
                              estimate=cast(tuple[float, float], result.estimate),
                              estimate_label=result.estimate_label, period=result.period)
+        grid = cast(pd.DataFrame, result.grid)
+        if settings.anchor_swept and (grid["anchor_error_std"] > 0.0).any():
+            anchor_map_figure(grid, out / "stability_map_anchor.png", case_name=settings.case,
+                              gains=cast(tuple[float, float], result.gains),
+                              estimate=cast(tuple[float, float], result.estimate), period=result.period)
     write_text(out / "report.md", report_markdown(result))
     return summary_text(result)

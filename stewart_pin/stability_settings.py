@@ -17,6 +17,11 @@ The ``[stability]`` section (optional)
                         ``{start = -200, stop = 400, num = 10}``.
 ``gi_times_fd``         grid of numbers, any sign, 1/s: ``GI = value / |Fd|`` (1/(N s));
                         default ``{start = 100, stop = 2000, num = 10}``.
+``anchor_error_std``    grid of numbers >= 0, m: the size of the controller's base and
+                        platform anchor errors, each a fixed draw (``anchor_seed``)
+                        scaled by the value (:func:`~stewart_pin.parameters.with_anchor_errors`);
+                        default ``[0.0]`` (the case's anchors).
+``anchor_seed``         integer >= 0: the seed of that one draw; default ``0``.
 ``simulate``            integer >= 0: how many grid points (drawn without replacement,
                         seeded) are also simulated with the nonlinear plant to check the
                         linear verdict; default ``20`` (at most the grid size).
@@ -27,13 +32,13 @@ The ``[stability]`` section (optional)
 
 A *grid* is either an array of distinct numbers (``[0.5, 1.0, 2.0]``, non-empty) or a
 table ``{start = A, stop = B, num = N}`` meaning ``numpy.linspace(A, B, N)`` (``N``
-integer >= 1; the range applies to ``start`` and ``stop``). The four grids make
-``len(platform) x len(leg) x len(gp) x len(gi)`` points. Anything else -- an unknown key,
+integer >= 1; the range applies to ``start`` and ``stop``). The five grids make
+``len(anchor) x len(platform) x len(leg) x len(gp) x len(gi)`` points. Anything else -- an unknown key,
 a wrong type, a value out of range, a case that is not there or not ``eq13`` -- is one
 :class:`~stewart_pin.errors.StudyError` line naming the file and ``[stability] KEY``. So is
 a map above the size limits of :mod:`stewart_pin.limits` (``docs/limits.md``): a grid of
 more than ``MAX_MAP_POINTS`` values (a grid table's ``num`` is checked before the grid is
-made) or four grids whose product is, more than ``MAX_SIMULATED_POINTS`` points to
+made) or five grids whose product is, more than ``MAX_SIMULATED_POINTS`` points to
 simulate, a ``sim_duration`` above ``MAX_DURATION_S`` or of more than ``MAX_STEPS_PER_RUN``
 integrator steps.
 """
@@ -49,8 +54,8 @@ from .studies import DEFAULT_GROUP
 from .validation import at_most, did_you_mean, fail, integer, is_integer, is_number, show
 
 WHERE = "[stability]"
-KEYS = ("case", "platform_mass_ratio", "leg_mass_ratio", "gp_times_fd", "gi_times_fd",
-        "simulate", "seed", "sim_duration")
+KEYS = ("case", "anchor_error_std", "platform_mass_ratio", "leg_mass_ratio", "gp_times_fd",
+        "gi_times_fd", "anchor_seed", "simulate", "seed", "sim_duration")
 GRID_KEYS = ("start", "stop", "num")
 DEFAULT_GRIDS = {
     "platform_mass_ratio": (0.1, 3.0, 10),
@@ -59,8 +64,11 @@ DEFAULT_GRIDS = {
     "gi_times_fd": (100.0, 2000.0, 10),
 }
 """``(start, stop, num)`` of the default grids (``numpy.linspace``)."""
+ANCHOR_GRID = "anchor_error_std"
+DEFAULT_ANCHOR_GRID = (0.0, 0.0, 1)
+"""The default anchor-error grid: ``[0.0]``, the case's own anchors."""
 GRID_RANGES = {"platform_mass_ratio": "positive", "leg_mass_ratio": "positive",
-               "gp_times_fd": "any", "gi_times_fd": "any"}
+               "gp_times_fd": "any", "gi_times_fd": "any", ANCHOR_GRID: "nonnegative"}
 DEFAULT_SIMULATE = 20
 DEFAULT_SEED = 0
 
@@ -77,15 +85,23 @@ class StabilitySettings:
     simulate: int
     seed: int
     sim_duration: float
+    anchor_error_std: tuple[float, ...] = (0.0,)
+    anchor_seed: int = 0
 
     @property
     def grid_shape(self) -> tuple[int, int, int, int]:
+        """The four mass and gain grids' lengths (the anchor grid's: ``len(anchor_error_std)``)."""
         return (len(self.platform_mass_ratio), len(self.leg_mass_ratio),
                 len(self.gp_times_fd), len(self.gi_times_fd))
 
     @property
+    def anchor_swept(self) -> bool:
+        """Whether the map sweeps anchor errors (any grid value but a single 0)."""
+        return self.anchor_error_std != (0.0,)
+
+    @property
     def grid_size(self) -> int:
-        return int(np.prod(self.grid_shape))
+        return len(self.anchor_error_std) * int(np.prod(self.grid_shape))
 
     @property
     def simulated(self) -> int:
@@ -95,6 +111,7 @@ class StabilitySettings:
     def resolved(self) -> dict:
         """Every value used, as plain Python (for the report)."""
         return {"case": self.case, **{k: list(getattr(self, k)) for k in DEFAULT_GRIDS},
+                ANCHOR_GRID: list(self.anchor_error_std), "anchor_seed": self.anchor_seed,
                 "simulate": self.simulate, "seed": self.seed, "sim_duration": self.sim_duration}
 
 
@@ -103,16 +120,22 @@ def _fail(source: str, key: str | None, text: str):
 
 
 def _in_range(value: float, rng: str) -> bool:
+    if rng == "nonnegative":
+        return value >= 0.0
     return value > 0.0 if rng == "positive" else True
+
+
+RANGE_WORDS = {"positive": ("positive numbers", "a positive number"),
+               "nonnegative": ("numbers >= 0", "a number >= 0"), "any": ("numbers", "a number")}
 
 
 def _grid(source: str, table: dict, key: str) -> tuple[float, ...]:
     rng = GRID_RANGES[key]
-    what = "positive numbers" if rng == "positive" else "numbers"
+    what, one = RANGE_WORDS[rng]
     form = (f"must be a non-empty array of distinct {what} or a table "
             "{start = A, stop = B, num = N} (numpy.linspace)")
     if key not in table:
-        start, stop, num = DEFAULT_GRIDS[key]
+        start, stop, num = DEFAULT_ANCHOR_GRID if key == ANCHOR_GRID else DEFAULT_GRIDS[key]
         return tuple(float(v) for v in np.linspace(start, stop, num))
     value = table[key]
     if isinstance(value, dict):
@@ -126,8 +149,7 @@ def _grid(source: str, table: dict, key: str) -> tuple[float, ...]:
         for k in ("start", "stop"):
             v = value[k]
             if not is_number(v) or not _in_range(float(v), rng):
-                _fail(source, key, f"{k} must be {'a positive number' if rng == 'positive' else 'a number'}, "
-                                   f"got {show(v)}")
+                _fail(source, key, f"{k} must be {one}, got {show(v)}")
         num = value["num"]
         if not (is_integer(num) and num >= 1):
             _fail(source, key, f"num must be an integer >= 1, got {show(num)}")
@@ -199,10 +221,11 @@ def parse_stability_settings(raw: dict | None, study, source) -> StabilitySettin
             _fail(source, None, f"unknown key {key!r}{did_you_mean(key, KEYS)}; known keys: "
                                 f"{', '.join(KEYS)}")
     case = _case(source, raw, study)
-    grids = {key: _grid(source, raw, key) for key in DEFAULT_GRIDS}
+    grids = {key: _grid(source, raw, key) for key in (*DEFAULT_GRIDS, ANCHOR_GRID)}
     size = int(np.prod([len(g) for g in grids.values()]))
-    at_most(source, WHERE, "the map's points (platform_mass_ratio x leg_mass_ratio x "
-            "gp_times_fd x gi_times_fd)", size, MAX_MAP_POINTS, "MAX_MAP_POINTS")
+    at_most(source, WHERE, "the map's points (anchor_error_std x platform_mass_ratio x "
+            "leg_mass_ratio x gp_times_fd x gi_times_fd)", size, MAX_MAP_POINTS, "MAX_MAP_POINTS")
+    anchor_seed = integer(source, raw, "anchor_seed", WHERE, DEFAULT_SEED)
     simulate = integer(source, raw, "simulate", WHERE, DEFAULT_SIMULATE)
     at_most(source, WHERE, "simulate", simulate, MAX_SIMULATED_POINTS, "MAX_SIMULATED_POINTS")
     seed = integer(source, raw, "seed", WHERE, DEFAULT_SEED)
@@ -219,4 +242,4 @@ def parse_stability_settings(raw: dict | None, study, source) -> StabilitySettin
         _fail(source, "sim_duration", f"{duration:g} s is not a whole number of control "
                                       f"periods of {period:g} s")
     return StabilitySettings(case.name, simulate=simulate, seed=seed, sim_duration=duration,
-                             **grids)
+                             anchor_seed=anchor_seed, **grids)

@@ -47,17 +47,45 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin.environment import SpringDamper
+from stewart_pin.errors import StewartPinError
 from stewart_pin.laws import ImpedanceModel, diag6
 from stewart_pin.metrics import metrics_table
 from stewart_pin.model import load_model
 from stewart_pin.parameters import table1_estimates
-from stewart_pin.simulation import Case, run_case
+from stewart_pin.simulation import Case, build_controller, run_case
+from stewart_pin.stability import ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 
 GP_TIMES_FD = (-400.0, -200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0, 400.0)
 GI_TIMES_FD = (-2000.0, -1000.0, -500.0, 0.0, 500.0, 1000.0, 2000.0)
 SETTLED_ERROR = 5.0
-"""A run has settled when it ends ok with a steady impedance error below this (N)."""
+"""A run has settled when it ends ok with a steady impedance error below this (N) and its
+linearized loop (about its equilibrium, as sampled) is stable."""
+
+
+def grid_scale(sm, est, space: str) -> float:
+    """The factor the grid of ``space`` is multiplied by: 1 for ``leg``; for the readings in
+    world axes, ``1 / c`` with ``c = (J^T 1)_z`` (the sum of the z column of the leg Jacobian
+    ``J`` at ``x0``, 4.6377 here): on a push along z the six leg errors are equal and
+    ``e_x = J^T e`` is ``c`` times one of them, so the grid value ``g / c`` of those readings
+    is the literal reading's ``g`` exactly (same loop on the paper's pushes)."""
+    if space == "leg":
+        return 1.0
+    case = Case("scale", "eq13", ImpedanceModel.make(), SpringDamper.make(), [0, 0, -500.0, 0, 0, 0],
+                1.0, "table1", est, gains=VaryingStiffnessGains(0.0, 0.0))
+    J = np.linalg.inv(build_controller(case, sm).gains.J_inv)
+    return 1.0 / float((J.T @ np.ones(6))[2])
+
+
+def linear_stability(case, sm, sweep):
+    """``(stable, largest real pole)`` of the case's loop as simulated; ``sweep`` (a
+    :class:`GainSweep` of the reading and wrench, or None) makes it fast."""
+    try:
+        v = (sweep.verdicts(case.gains.Gp, case.gains.GI)[1] if sweep is not None
+             else linear_verdict(case, sm))
+        return bool(v.stable), float(v.max_real_pole)
+    except StewartPinError:
+        return False, float("nan")
 
 
 DIRECTIONS = {"push_up": [0, 0, -500.0, 0, 0, 0], "press_down": [0, 0, 500.0, 0, 0, 0],
@@ -68,17 +96,27 @@ DIRECTIONS = {"push_up": [0, 0, -500.0, 0, 0, 0], "press_down": [0, 0, 500.0, 0,
 def tune(sm, imp, env, est, space, direction, Fd, duration) -> list[dict]:
     """Every gain pair of the grid for one reading and one desired wrench."""
     norm = float(np.linalg.norm(Fd[:3]))
+    scale = grid_scale(sm, est, space)
     reference = run_case(Case("reference", "eq9", imp, env, Fd, duration), sm)
-    rows = []
-    for cp, ci in itertools.product(GP_TIMES_FD, GI_TIMES_FD):
+    rows, sweep = [], None
+    for cp, ci in itertools.product(np.multiply(GP_TIMES_FD, scale), np.multiply(GI_TIMES_FD, scale)):
         gains = VaryingStiffnessGains(diag6(cp / norm), diag6(ci / norm), "filtered", 100.0, space)
-        name = f"{space} {direction} Gp|Fd|={cp:g} GI|Fd|={ci:g}"
-        result = run_case(Case(name, "eq13", imp, env, Fd, duration, "table1", est, gains=gains), sm)
+        name = f"{space} {direction} Gp|Fd|={cp:.6g} GI|Fd|={ci:.6g}"
+        case = Case(name.replace(".", "_"), "eq13", imp, env, Fd, duration, "table1", est, gains=gains)
+        if sweep is None and ci != 0.0:
+            try:
+                sweep = GainSweep(ClosedLoop(case, sm))
+            except StewartPinError:
+                sweep = False  # no integral on every axis, or no equilibrium: point by point
+        stable, pole = linear_stability(case, sm, sweep if ci != 0.0 and sweep else None)
+        result = run_case(case, sm)
         m = metrics_table([reference, result], "reference").iloc[1].to_dict()
         rows.append({"error_space": space, "direction": direction, "Fd_z_N": Fd[2],
-                     "gp_times_fd": cp, "gi_times_fd": ci, **m})
+                     "gp_times_fd": cp, "gi_times_fd": ci, "linear_stable": stable,
+                     "linear_max_real_pole": pole, **m})
         print(f"{name:50s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
-              f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
+              f"  steady impedance error {m['ss_impedance_error']:10.3g}  max Re s {pole:+.3g}",
+              file=sys.stderr)
     return rows
 
 
@@ -102,12 +140,13 @@ def main(argv=None) -> int:
             Fd = DIRECTIONS[direction]
             rows += tune(sm, imp, env, est, space, direction, np.array(Fd), args.duration)
     table = pd.DataFrame(rows)
-    table["settled"] = (table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
+    table["settled"] = ((table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
+                        & table.linear_stable.astype(bool))
     # a margin: the gains must still settle with Gp doubled (the 1 kHz loop's edge is sharp)
-    key = {(r.error_space, r.direction, r.gp_times_fd, r.gi_times_fd): r.settled
+    key = {(r.error_space, r.direction, round(r.gp_times_fd, 9), round(r.gi_times_fd, 9)): r.settled
            for r in table.itertuples()}
-    table["settles_with_twice_gp"] = [key.get((r.error_space, r.direction, 2 * r.gp_times_fd,
-                                               r.gi_times_fd), False) for r in table.itertuples()]
+    table["settles_with_twice_gp"] = [key.get((r.error_space, r.direction, round(2 * r.gp_times_fd, 9),
+                                               round(r.gi_times_fd, 9)), False) for r in table.itertuples()]
     table.to_csv(args.out / "tuning.csv", index=False)
     for (space, direction), group in table[table.settled].groupby(["error_space", "direction"]):
         direction = f"{space} {direction}"
@@ -116,10 +155,11 @@ def main(argv=None) -> int:
                 print(f"{direction}: no {label} gains")
                 continue
             best = rows.sort_values("rms_force_diff_to_reference_N").iloc[0]
-            print(f"{direction}: {label}: gp_times_fd = {best.gp_times_fd:g}, gi_times_fd = "
-                  f"{best.gi_times_fd:g} (rms force difference to the reference "
+            print(f"{direction}: {label}: gp_times_fd = {best.gp_times_fd:.8g}, gi_times_fd = "
+                  f"{best.gi_times_fd:.8g} (rms force difference to the reference "
                   f"{best.rms_force_diff_to_reference_N:.1f} N, steady impedance error "
-                  f"{best.ss_impedance_error:.2f} N)")
+                  f"{best.ss_impedance_error:.2f} N, overshoot {best.force_overshoot_pct:.1f} %, "
+                  f"settling {best.settling_time_s:.3f} s, max Re s {best.linear_max_real_pole:+.2f} 1/s)")
     print(f"wrote {args.out / 'tuning.csv'}")
     return 0
 

@@ -167,3 +167,59 @@ def test_stability_table_rows(sm, paper):
     assert set(poles.case) == set(table.case)
     ref = poles[(poles.case == "reference") & (poles.model == "continuous")]
     assert np.allclose(np.sort(ref.real.values), -10.5, atol=1e-6)
+
+
+# --- the stability map over anchor errors (issue 9, item 4) ---------------------------------
+ANCHOR = 1e-4  # m: the anchor-error std of the map points below
+
+
+def test_anchor_errors_are_one_seeded_draw_scaled():
+    from stewart_pin.errors import ParameterError
+    from stewart_pin.parameters import with_anchor_errors
+
+    assert with_anchor_errors(ACTUAL, 0.0, 3) is ACTUAL
+    small, large = (with_anchor_errors(ACTUAL, s, 3) for s in (1e-5, 3e-5))
+    for name in ("base_anchor_offsets", "platform_anchor_offsets"):
+        a, b = np.array(getattr(small, name)), np.array(getattr(large, name))
+        assert np.allclose(b, 3.0 * a, rtol=1e-12, atol=0) and np.abs(a).max() > 0  # one direction
+        assert np.std(a) == pytest.approx(1e-5, rel=0.5)  # 18 draws of std 1e-5
+    other = with_anchor_errors(ACTUAL, 1e-5, 4)
+    assert not np.allclose(other.base_anchor_offsets, small.base_anchor_offsets)
+    with pytest.raises(ParameterError, match="anchor error std"):
+        with_anchor_errors(ACTUAL, -1e-6)
+
+
+def test_anchor_map_point_grows_at_its_linear_pole(sm, paper):
+    """The literal reading with 0.1 mm anchor errors: the map's largest real pole (from the
+    gain sweep) is the growth rate of a simulation started along that mode."""
+    from stewart_pin.stability import map_point_case, stability_map
+
+    case = paper.case("eq13")
+    row = stability_map(case, sm, [0.5], [0.8125], [200.0], [2000.0],
+                        anchor_error_std=[ANCHOR]).iloc[0]
+    assert row.anchor_error_std == ANCHOR and not row.stable and row.max_real_pole > 1.0
+    point = map_point_case(case, 0.5, 0.8125, 200.0, 2000.0, ANCHOR)
+    assert point.params.platform_mass == 10.0 and np.abs(point.params.base_anchor_offsets).max() > 0
+    loop = ClosedLoop(point, sm)
+    lin = loop.linearize()
+    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-8)
+    assert slowest.real == pytest.approx(row.max_real_pole, rel=1e-6)
+    r = run_case(dataclasses.replace(point, duration=1.0), sm, y0=y0, state0=z0)
+    t, dev = _deviation(r, lin.equilibrium)
+    window = (t >= 0.3) & (t <= 0.9)
+    rate = np.polyfit(t[window], np.log(dev[window]), 1)[0]
+    assert rate == pytest.approx(row.max_real_pole, rel=0.10)
+
+
+def test_anchor_map_agrees_with_simulation(sm, paper):
+    """At 0.1 mm anchor errors the literal reading is unstable and the projected one (one
+    integral along Fd) stable; simulations of those map points say the same."""
+    from stewart_pin.stability import map_agreement, stability_map
+
+    case = paper.case("eq13")
+    for space, gp, stable in (("leg", 200.0, False), ("projected", 43.125, True)):
+        c = dataclasses.replace(case, gains=dataclasses.replace(case.gains, error_space=space))
+        grid = stability_map(c, sm, [0.5], [0.8125], [gp], [10.0 * gp], anchor_error_std=[ANCHOR])
+        assert list(grid.stable) == [stable], space
+        out = map_agreement(c, sm, grid, 1, duration=1.0)
+        assert out.agree.all() and list(out.simulation_settled) == [stable], (space, out.simulation_reason)
