@@ -13,7 +13,7 @@ sm = sp.load_model()
 case = sp.Case.make("eq13", Fd=[0, 0, -500, 0, 0, 0], duration=0.5,
                     params=sp.table1_estimates(), gains=(0.4, 4.0))  # Gp, GI: one number per axis
 result = sp.run_case(case, sm)
-print(result.status, "final Fe_z = %.1f N" % result.data["Fe_z"].iloc[-1])
+print(result.status, "final Fe_z = %.1f N" % result.data["Fe_z_N"].iloc[-1])
 
 loop = sp.linearize(case, sm)  # control.StateSpace: loop.continuous, loop.discrete
 v = loop.verdict()

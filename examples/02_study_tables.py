@@ -15,7 +15,7 @@ main = [dataclasses.replace(c, duration=0.3) for c in study.in_group("main")]
 study = dataclasses.replace(study, cases=tuple(main))
 run = sp.run_study(study, sp.load_model())
 print(run.metrics[["case", "law", "status", "final_force_z_N"]].to_string(index=False))
-print(run.timeseries.groupby("case")["Fe_z"].min())  # one table, every case
+print(run.timeseries.groupby("case")["Fe_z_N"].min())  # one table, every case
 out.mkdir(parents=True, exist_ok=True)
 run.metrics.to_csv(out / "study_metrics.csv", index=False)
 print("wrote", out / "study_metrics.csv")

@@ -21,7 +21,7 @@ Rules (thresholds are the module constants below):
     and ``|final_force(eq13) - final_force(ref)| <= A_FINAL_FRACTION |Fd|``; partly
     supported if only the final-force condition holds; else not supported.
 (b) superior to Eq. 9 with the same errors: supported if eq13's RMS force difference to
-    the reference and its ``ss_impedance_error`` are both below eq9's; partly if one is;
+    the reference and its ``ss_impedance_error_N`` are both below eq9's; partly if one is;
     else not supported.
 (c) beats the other laws with errors, above all in overshoot and transient length: eq13
     against eq9 and eq10 on ``force_overshoot_pct``, ``settling_time_s`` and the RMS force
@@ -36,7 +36,7 @@ Rules (thresholds are the module constants below):
     with ``Kx_z < 0`` are reported.
 (e) robust to errors in platform and leg masses: this run holds one set of errors (the
     ``montecarlo`` command tests the distribution); supported if eq13 ended ok and its
-    ``ss_impedance_error`` is ``<= E_SUPPORTED_RATIO`` of both eq9's and eq10's; partly if
+    ``ss_impedance_error_N`` is ``<= E_SUPPORTED_RATIO`` of both eq9's and eq10's; partly if
     ``<= E_PARTLY_RATIO`` of both; else not supported.
 (f) performance depends on Gp, good when Gp is inversely proportional to Fd: from the
     group ``"claim_f"`` cases reference_250, reference_1000, eq13_250_scaled,
@@ -57,6 +57,7 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from . import columns as col
 from .metrics import rms_force_difference
 
 A_RMS_FRACTION = 0.10
@@ -215,11 +216,11 @@ def _claim_b(c) -> Claim:
         return miss
     e13, e9 = c["eq13"], c["eq9"]
     conds = [_lower(_f(e13, col), _ok(e13), _f(e9, col), _ok(e9))
-             for col in ("rms_force_diff_to_reference_N", "ss_impedance_error")]
+             for col in ("rms_force_diff_to_reference_N", "ss_impedance_error_N")]
     figures = {"rms Fe_z diff to ref, eq13 [N]": _f(e13, "rms_force_diff_to_reference_N"),
                "rms Fe_z diff to ref, eq9 [N]": _f(e9, "rms_force_diff_to_reference_N"),
-               "ss impedance error, eq13": _f(e13, "ss_impedance_error"),
-               "ss impedance error, eq9": _f(e9, "ss_impedance_error")}
+               "ss impedance error, eq13": _f(e13, "ss_impedance_error_N"),
+               "ss impedance error, eq9": _f(e9, "ss_impedance_error_N")}
     return Claim("b", CLAIM_TEXTS["b"], figures, crit, _verdict(sum(conds), 2), CLAIM_TITLES["b"])
 
 
@@ -244,11 +245,11 @@ def _claim_c(c) -> Claim:
                      notes="neither eq9 nor eq10 with errors in group main")
     e13 = c["eq13"]
     figures, n_best = {}, 0
-    for col, name in _C_METRICS:
+    for metric, name in _C_METRICS:
         for k in ["eq13"] + others:
-            figures[f"{name}, {k}"] = _f(c[k], col)
-        best = all(not _lower(_f(c[k], col), _ok(c[k]), _f(e13, col), _ok(e13))
-                   for k in others) and _ok(e13) and _finite(_f(e13, col))
+            figures[f"{name}, {k}"] = _f(c[k], metric)
+        best = all(not _lower(_f(c[k], metric), _ok(c[k]), _f(e13, metric), _ok(e13))
+                   for k in others) and _ok(e13) and _finite(_f(e13, metric))
         n_best += best
     figures["metrics where eq13 is best (of 3)"] = float(n_best)
     notes = "" if len(others) == 2 else f"only {others[0]} present as a competitor"
@@ -270,14 +271,14 @@ def _claim_d(c, results: Mapping) -> Claim:
                      notes=f"no time series for case {name}")
     r = results[name]
     d = r.data
-    t = d["t"].to_numpy(float)
-    tau = np.abs(d[[f"tau{k}" for k in range(1, 7)]].to_numpy(float))
+    t = d[col.TIME].to_numpy(float)
+    tau = np.abs(d[col.LEG_FORCES].to_numpy(float))
     early = t <= t[0] + D_EARLY_FRACTION * (t[-1] - t[0])
     peak_early = float(np.max(tau[early]))
     final = float(np.max(tau[-1]))
     ratio = _ratio(peak_early, final)
     kx0 = float(np.atleast_1d(r.case.impedance.Kx)[2])
-    kz = d["Kx_z"].to_numpy(float)
+    kz = d[col.STIFFNESS_Z].to_numpy(float)
     kmin = float(np.min(kz))
     t_neg = float(np.sum(np.diff(t)[kz[:-1] < 0.0])) if t.size > 1 else 0.0
     c1 = _finite(ratio) and ratio >= D_PEAK_RATIO
@@ -308,12 +309,12 @@ def _claim_e(c) -> Claim:
         return Claim("e", CLAIM_TEXTS["e"], {}, crit, NOT_TESTED, CLAIM_TITLES["e"],
                      notes="neither eq9 nor eq10 with errors in group main")
     e13 = c["eq13"]
-    ss13 = _f(e13, "ss_impedance_error")
+    ss13 = _f(e13, "ss_impedance_error_N")
     figures = {"ss impedance error, eq13": ss13}
     worst = 0.0
     for k in others:
-        figures[f"ss impedance error, {k}"] = _f(c[k], "ss_impedance_error")
-        ratio = _ratio(ss13, _f(c[k], "ss_impedance_error"))
+        figures[f"ss impedance error, {k}"] = _f(c[k], "ss_impedance_error_N")
+        ratio = _ratio(ss13, _f(c[k], "ss_impedance_error_N"))
         figures[f"ratio eq13 / {k}"] = ratio
         if _ok(c[k]):
             worst = max(worst, ratio) if _finite(ratio) else float("inf")

@@ -41,12 +41,12 @@ import control as ct
 import numpy as np
 import pandas as pd
 
+from . import columns
+from .columns import AXES
 from .dynamics import Linearization, TaskSpaceDynamics, perturb_pose
 from .errors import StewartPinError
 from .sensing import LegMeasurement, PoseMeasurement
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
-"""Names of the six task-space axes (positions, then rotation-vector components)."""
 LEGS = tuple(range(1, 7))
 MEASUREMENT_SIGNALS = ([f"x_{a}" for a in AXES] + [f"v_{a}" for a in AXES]
                        + [f"l{k}" for k in LEGS] + [f"ld{k}" for k in LEGS] + [f"Fe_{a}" for a in AXES])
@@ -108,11 +108,11 @@ class ImpedanceModel:
         settles at ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``. ``Ke``,
         ``Be``, ``Fd``: z values or 6-vectors; ``t``: increasing sample times ``>= 0``
         (equal steps are fastest; unequal ones are taken one interval at a time).
-        Returns a DataFrame with columns ``t``, ``dz`` (m), ``Fe_z`` (N).
+        Returns a DataFrame with columns ``t_s``, ``dz_m``, ``Fe_z_N``.
         """
         t = np.asarray(t, float).ravel()
         if t.size == 0:
-            return pd.DataFrame({"t": t, "dz": t, "Fe_z": t})
+            return pd.DataFrame({columns.TIME: t, columns.DZ: t, columns.FORCE_Z: t})
         if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
             raise ValueError("t must be increasing and non-negative")
         Mx, Bx, Kx, ke, be = _z(self.Mx), _z(self.Bx), _z(self.Kx), _z(Ke), _z(Be)
@@ -138,7 +138,7 @@ class ImpedanceModel:
             for i in range(1, t.size):
                 yi, si = segment([t[i - 1], t[i]], s0)
                 y[:, i], s0 = yi[:, -1], si[:, -1]
-        return pd.DataFrame({"t": t, "dz": y[0], "Fe_z": y[1]})
+        return pd.DataFrame({columns.TIME: t, columns.DZ: y[0], columns.FORCE_Z: y[1]})
 
 
 Measurement = LegMeasurement | PoseMeasurement

@@ -35,9 +35,10 @@ columns are empty (NaN) and what it reached before failing is in the ``*_failure
     NaN unless ``settled``.
 ``final_z_m``
     Tip ``z`` at the last sample (m).
-``ss_impedance_error``
-    Euclidean norm of the six ``imp_err_*`` (the residual of Eq. 4) at the last sample
-    (N and N m mixed, as the residual is).
+``ss_impedance_error_N``, ``ss_impedance_error_Nm``
+    The residual of Eq. 4 at the last sample: the Euclidean norm of its three force
+    components ``imp_err_x_N`` .. ``imp_err_z_N`` (N), and of its three torque components
+    ``imp_err_rx_Nm`` .. (N m).
 ``peak_leg_force_N``
     ``max |tau_k|`` over all samples and the six legs (N).
 ``reference_case``
@@ -47,7 +48,7 @@ columns are empty (NaN) and what it reached before failing is in the ``*_failure
     ``sqrt(mean((Fe_z(case) - Fe_z(ref))^2))`` over the samples whose times the two runs
     share (times matched to the nanosecond). NaN for the reference itself, when there is no
     reference, when the reference did not end ok, or when the two share no sample.
-``min_stiffness_z``
+``min_stiffness_z_N_per_m``
     ``min Kx_z`` over the run (the stiffness the law used: ``Kx`` for Eq. 9 and 10,
     ``Kx_hat`` of Eq. 12 for Eq. 13), N/m.
 ``time_stiffness_negative_s``
@@ -68,7 +69,7 @@ from typing import Iterable, Mapping
 import numpy as np
 import pandas as pd
 
-from .laws import AXES
+from . import columns as col
 
 SETTLING_BAND = 0.02
 """Relative band of the settling time (2 %)."""
@@ -82,14 +83,13 @@ TIME_MATCH_DECIMALS = 9
 
 METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s",
                   "final_force_z_N", "force_overshoot_pct", "settled", "settling_time_s",
-                  "final_z_m", "ss_impedance_error", "peak_leg_force_N", "reference_case",
-                  "rms_force_diff_to_reference_N", "min_stiffness_z", "time_stiffness_negative_s",
+                  "final_z_m", "ss_impedance_error_N", "ss_impedance_error_Nm", "peak_leg_force_N",
+                  "reference_case", "rms_force_diff_to_reference_N", "min_stiffness_z_N_per_m",
+                  "time_stiffness_negative_s",
                   "failed_at_s", "force_z_at_failure_N", "peak_leg_force_before_failure_N",
                   "wall_time_s")
 """Columns of :func:`metrics_table`, in order."""
 
-_IMP_ERR = [f"imp_err_{a}" for a in AXES]
-_TAU = [f"tau{k}" for k in range(1, 7)]
 
 
 def impedance_model_prediction(case, t) -> pd.DataFrame:
@@ -105,10 +105,10 @@ def _time_key(t) -> np.ndarray:
     return np.round(np.asarray(t, float), TIME_MATCH_DECIMALS)
 
 
-def rms_force_difference(data: pd.DataFrame, ref: pd.DataFrame, column: str = "Fe_z") -> float:
+def rms_force_difference(data: pd.DataFrame, ref: pd.DataFrame, column: str = col.FORCE_Z) -> float:
     """RMS of ``data[column] - ref[column]`` over the sample times the two share; NaN if none."""
-    a = pd.Series(np.asarray(data[column], float), index=_time_key(data["t"]))
-    b = pd.Series(np.asarray(ref[column], float), index=_time_key(ref["t"]))
+    a = pd.Series(np.asarray(data[column], float), index=_time_key(data[col.TIME]))
+    b = pd.Series(np.asarray(ref[column], float), index=_time_key(ref[col.TIME]))
     a = a[~a.index.duplicated()]
     b = b[~b.index.duplicated()]
     common = a.index.intersection(b.index)
@@ -191,9 +191,9 @@ def case_metrics(result, reference=None) -> dict:
                wall_time_s=float(result.wall_time_s))
     if len(d) == 0:
         return row
-    t = d["t"].to_numpy(float)
-    fz = d["Fe_z"].to_numpy(float)
-    taus = np.abs(d[_TAU].to_numpy(float))
+    t = d[col.TIME].to_numpy(float)
+    fz = d[col.FORCE_Z].to_numpy(float)
+    taus = np.abs(d[col.LEG_FORCES].to_numpy(float))
     row["t_end_s"] = float(t[-1])
     if result.status != "ok":
         row.update(failed_at_s=float(t[-1]), force_z_at_failure_N=float(fz[-1]),
@@ -202,13 +202,15 @@ def case_metrics(result, reference=None) -> dict:
     row["final_force_z_N"] = float(fz[-1])
     row["force_overshoot_pct"] = force_overshoot_pct(fz)
     row["settled"], row["settling_time_s"] = settling(t, fz, SETTLING_BAND * abs(fz[-1]))
-    row["final_z_m"] = float(d["z"].iloc[-1])
-    row["ss_impedance_error"] = float(np.linalg.norm(d[_IMP_ERR].iloc[-1].to_numpy(float)))
+    row["final_z_m"] = float(d[col.Z].iloc[-1])
+    residual = d[col.IMPEDANCE_ERROR].iloc[-1].to_numpy(float)
+    row["ss_impedance_error_N"] = float(np.linalg.norm(residual[:3]))
+    row["ss_impedance_error_Nm"] = float(np.linalg.norm(residual[3:]))
     row["peak_leg_force_N"] = float(np.max(taus))
     if row["reference_case"] and reference.status == "ok" and len(reference.data):
         row["rms_force_diff_to_reference_N"] = rms_force_difference(d, reference.data)
-    kz = d["Kx_z"].to_numpy(float)
-    row["min_stiffness_z"] = float(np.min(kz))
+    kz = d[col.STIFFNESS_Z].to_numpy(float)
+    row["min_stiffness_z_N_per_m"] = float(np.min(kz))
     row["time_stiffness_negative_s"] = time_below(t, kz, 0.0)
     return row
 

@@ -24,7 +24,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from .columns import FORCE_Z, TIME
 from .export import atomic_write
+from .montecarlo.summaries import ENVELOPE
 from .montecarlo.trial import RUN_OK
 from .simulation import LAW_LABELS
 
@@ -37,7 +39,7 @@ BOX_METRICS = (
     ("final_force_z_N", "final contact force Fe_z [N]"),
     ("force_overshoot_pct", "force overshoot [%]"),
     ("settling_time_s", "settling time (2 %) [s]"),
-    ("ss_impedance_error", "final impedance error [N, N m]"),
+    ("ss_impedance_error_N", "final impedance error, force part [N]"),
     ("peak_leg_force_N", "peak leg force [N]"),
     ("rms_force_diff_to_reference_N", "RMS force difference to reference [N]"),
 )
@@ -109,11 +111,11 @@ def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=
         color = LAW_COLOR.get(law, "tab:gray")
         n = int(e["n"].max()) if len(e) else 0
         if n:
-            ax.fill_between(e["t"], e["p5"], e["p95"], color=color, alpha=0.3, linewidth=0,
-                            label="p5-p95")
-            ax.plot(e["t"], e["p50"], color=color, label="median")
+            ax.fill_between(e[TIME], e[ENVELOPE[0]], e[ENVELOPE[2]], color=color, alpha=0.3,
+                            linewidth=0, label="p5-p95")
+            ax.plot(e[TIME], e[ENVELOPE[1]], color=color, label="median")
         if reference is not None and len(reference):
-            ax.plot(reference["t"], reference["Fe_z"], "k--", linewidth=0.9,
+            ax.plot(reference[TIME], reference[FORCE_Z], "k--", linewidth=0.9,
                     label="reference (Eq. 9, exact)")
         if Fd_z is not None:
             ax.axhline(Fd_z, color="gray", linestyle=":", linewidth=0.9, label="Fd_z")

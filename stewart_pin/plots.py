@@ -31,8 +31,9 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from . import columns as col
+from .columns import AXES
 from .export import atomic_write
-from .laws import AXES
 from .simulation import LAW_LABELS
 
 DPI = 150
@@ -108,7 +109,7 @@ def _plot_curves(ax, curves) -> None:
 def _start_height(result) -> float:
     """``z0``: the first sample's z when the run starts at x0, else the environment's height."""
     if getattr(result.case, "x_start", None) is None and len(result.data):
-        return float(result.data["z"].iloc[0])
+        return float(result.data[col.Z].iloc[0])
     return float(np.atleast_1d(result.case.environment.xe)[2])
 
 
@@ -130,7 +131,7 @@ def fig3_motion(results: Iterable | Mapping, z0: float | None = None, ax=None) -
     curves = []
     for r in _as_list(results):
         ref = _start_height(r) if z0 is None else z0
-        curves.append((_label(r), r.data["t"].to_numpy(), (r.data["z"].to_numpy() - ref) * 1e3))
+        curves.append((_label(r), r.data[col.TIME].to_numpy(), (r.data[col.Z].to_numpy() - ref) * 1e3))
     _plot_curves(ax, curves)
     _finish(ax, "Fig. 3 -- tip motion in contact", "time t [s]", "tip z - z0 [mm]")
     return fig
@@ -148,13 +149,14 @@ def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
                steady: float | None = None, ax=None) -> Figure:
     """Fig. 4: ``Fe_z`` of every case, ``Fd_z`` and the steady force ``steady`` (Eq. 4,
     :func:`steady_contact_force`) as horizontal lines, and the impedance-model response
-    (a DataFrame with ``t`` and ``Fe_z``, or None) thin dashed on top."""
+    (a DataFrame with ``t_s`` and ``Fe_z_N``, or None) thin dashed on top."""
     fig, (ax,) = _axes(ax)
-    curves = [(_label(r), r.data["t"].to_numpy(), r.data["Fe_z"].to_numpy()) for r in _as_list(results)]
+    curves = [(_label(r), r.data[col.TIME].to_numpy(), r.data[col.FORCE_Z].to_numpy())
+              for r in _as_list(results)]
     _plot_curves(ax, curves)
     if prediction_df is not None and len(prediction_df):
-        model = ("impedance model (Eq. 4), exact response", prediction_df["t"].to_numpy(),
-                 prediction_df["Fe_z"].to_numpy())
+        model = ("impedance model (Eq. 4), exact response", prediction_df[col.TIME].to_numpy(),
+                 prediction_df[col.FORCE_Z].to_numpy())
         same = _coincidences(curves + [model]).get(len(curves))
         ax.plot(model[1], model[2], color="k", ls=(0, (4, 3)), lw=1.0, zorder=20,
                 label=model[0] + (f" -- coincides with {same.split(' (')[0]}" if same else ""))
@@ -180,15 +182,16 @@ def fig5_leg_force(result, legs: Iterable[int] = range(1, 7), holding=None,
     fig, (ax,) = _axes(ax)
     if reference is not None:
         for k in legs:
-            ax.plot(reference.data["t"], reference.data[f"tau{k}"], color="tab:gray", lw=0.8,
+            ax.plot(reference.data[col.TIME], reference.data[col.LEG_FORCES[k - 1]], color="tab:gray", lw=0.8,
                     label=f"{_label(reference)}" if k == legs[0] else None)
-    _plot_curves(ax, [(f"leg {k}", result.data["t"].to_numpy(), result.data[f"tau{k}"].to_numpy())
+    _plot_curves(ax, [(f"leg {k}", result.data[col.TIME].to_numpy(),
+                       result.data[col.LEG_FORCES[k - 1]].to_numpy())
                       for k in legs])
     if holding is not None:
         for k, h in zip(legs, np.broadcast_to(np.asarray(holding, float), (len(legs),))):
             ax.axhline(float(h), color="k", ls=":", lw=1.0,
                        label=f"holding force tau0 = {float(h):.1f} N" if k == legs[0] else None)
-    values = result.data[[f"tau{k}" for k in legs]].to_numpy(float)
+    values = result.data[[col.LEG_FORCES[k - 1] for k in legs]].to_numpy(float)
     if values.size and np.nanmin(values) >= 0.0:
         ax.set_ylim(bottom=0.0)
     elif values.size and np.nanmax(values) <= 0.0:
@@ -229,17 +232,17 @@ def fig6_stiffness(result, ax=None) -> Figure:
     d = result.data
     kx0 = float(result.case.impedance.Kx[2])
     fig, axes = _axes(ax, n=2, sharex=False)
-    t, kz = d["t"].to_numpy(), d["Kx_z"].to_numpy(float)
-    comps = d[[f"Kx_{a}" for a in AXES]].to_numpy(float)
+    t, kz = d[col.TIME].to_numpy(), d[col.STIFFNESS_Z].to_numpy(float)
+    comps = d[col.STIFFNESS].to_numpy(float)
     coincide = len(comps) > 0 and np.allclose(comps, comps[:, 2:3], rtol=1e-6,
                                               atol=1e-9 * max(abs(kx0), 1.0))
     crossings = _sign_changes(t, kz)
     spans = _negative_spans(t, kz, crossings)
     for i, a in enumerate(axes[:2]):
         if not coincide:
-            for name in AXES:
+            for name, column in zip(AXES, col.STIFFNESS):
                 if name != "z":
-                    a.plot(t, d[f"Kx_{name}"], lw=0.9, alpha=0.8, label=f"Kx_{name}")
+                    a.plot(t, d[column], lw=0.9, alpha=0.8, label=f"Kx_{name}")
         a.plot(t, kz, color="k", lw=2.2,
                label="Kx_z (all six components coincide)" if coincide else "Kx_z")
         a.axhline(kx0, color="tab:red", ls="--", lw=1.2, label=f"Kx0 = {kx0:g}")

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import claims as claims_mod
+from . import columns as col
 from . import plots
 from .export import write_csv, write_json, write_text
 from .metrics import impedance_model_prediction
@@ -26,7 +27,7 @@ from .run import StudyRun, relative_path
 from .simulation import CaseResult
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
-                   "settling_time_s", "ss_impedance_error", "rms_force_diff_to_reference_N"]
+                   "settling_time_s", "ss_impedance_error_N", "rms_force_diff_to_reference_N"]
 INTERRUPTED_NOTE = ("**This run was interrupted**: only the cases listed in metrics.csv "
                     "finished; the claims below are judged on those alone.")
 
@@ -69,7 +70,7 @@ def write_figures(run: StudyRun, out: Path) -> list[str]:
     by_name = {r.case.name: r for r in run.results}
     main = _main_cases(run.study, run.results)
     lead, reference = _lead(run)
-    t = np.asarray(lead.data["t"].values if len(lead.data) else [0.0])
+    t = np.asarray(lead.data[col.TIME].values if len(lead.data) else [0.0])
     prediction = impedance_model_prediction(lead.case, t)
     save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
     save_figure(plots.fig4_force(main, prediction, float(lead.case.Fd[2]),

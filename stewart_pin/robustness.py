@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import evaluate_claims
-from .laws import AXES
+from .columns import FORCE_Z, WRENCH
 from .model import StewartModel
 from .run import run_study
 from .sensitivity import sensitivity_table
@@ -53,7 +53,7 @@ FORCE_TOLERANCE = 0.01
 """Final contact wrench allowed from the reference's, relative (1 %)."""
 BOUNDARY_SHARE = 0.99
 """Share of Monte Carlo trials that must be stable and within 1 % for a size to pass."""
-FORCES = [f"Fe_{a}" for a in AXES]
+FORCES = WRENCH
 
 
 def law_name(case) -> str:
@@ -105,8 +105,8 @@ def verdict_rows(cond: ConditionRun) -> pd.DataFrame:
         label = law_name(r.case) + (" (exact)" if r.case.params_name == "exact" else "")
         rows.append({"condition": cond.study.name, "case": name, "law": label,
                      "status": r.status, "linear_stable": st["linear_stable"],
-                     "max_real_pole": st["max_real_pole"], "settled": bool(st["settled"]),
-                     "final_Fe_z": float(final[2]), "reference_Fe_z": float(ref_final[2])
+                     "max_real_pole_per_s": st["max_real_pole_per_s"], "settled": bool(st["settled"]),
+                     "final_Fe_z_N": float(final[2]), "reference_Fe_z_N": float(ref_final[2])
                      if ref_final is not None else np.nan,
                      "final_to_reference_pct": 100 * gap, "reproducible": reproducible,
                      "verdict": "holds" if not reasons else "fails",
@@ -154,7 +154,7 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
     study = load_montecarlo(manifest["study_file"])
     trials = Store(folder).read_chunks()
     trials = trials[trials["trial"] < manifest["trials"]]
-    ref_final = float(compute_reference(study, sm)["Fe_z"].values[-1])
+    ref_final = float(compute_reference(study, sm)[FORCE_Z].values[-1])
     family, size = _family(study)
     rows = []
     for law, t in trials.groupby("law", sort=False):
@@ -162,9 +162,9 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
         stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
         within = (np.abs(t["final_force_z_N"].to_numpy(float) - ref_final)
                   <= FORCE_TOLERANCE * abs(ref_final)) & t["status"].isin(["ok", "verdict_failed"]).to_numpy()
-        rows.append({"study": study.name, "family": family, "size": size, "law": name,
+        rows.append({"study": study.name, "family": family, "size_m": size, "law": name,
                      "trials": len(t), "share_stable": stable.mean(), "share_within_1pct": within.mean(),
-                     "share_both": (stable & within).mean(), "reference_Fe_z": ref_final})
+                     "share_both": (stable & within).mean(), "reference_Fe_z_N": ref_final})
     return pd.DataFrame(rows)
 
 
@@ -172,12 +172,12 @@ def boundaries(mc: pd.DataFrame) -> pd.DataFrame:
     """Per family and law: the largest size whose share_both >= 0.99, every smaller one too."""
     rows = []
     for (family, law), g in mc.groupby(["family", "law"], sort=False):
-        g = g.sort_values("size")
+        g = g.sort_values("size_m")
         passed = g["share_both"].to_numpy() >= BOUNDARY_SHARE
         first_fail = int(np.argmin(passed)) if not passed.all() else len(passed)
-        largest = float(g["size"].iloc[first_fail - 1]) if first_fail > 0 else np.nan
-        rows.append({"family": family, "law": law, "largest_passing_size": largest,
-                     "sizes_tested": ", ".join(f"{s:g}" for s in g["size"]),
+        largest = float(g["size_m"].iloc[first_fail - 1]) if first_fail > 0 else np.nan
+        rows.append({"family": family, "law": law, "largest_passing_size_m": largest,
+                     "sizes_tested_m": ", ".join(f"{s:g}" for s in g["size_m"]),
                      "share_both": ", ".join(f"{v:.3f}" for v in g["share_both"]),
                      "trials": ", ".join(str(int(n)) for n in g["trials"])})
     return pd.DataFrame(rows)
@@ -207,8 +207,8 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
                                     aggfunc="first", sort=False)
         lines += _md_table(grid.reset_index())
         lines += ["### Figures per case", ""]
-        lines += _md_table(verdicts[["condition", "law", "status", "linear_stable", "max_real_pole",
-                                     "settled", "final_Fe_z", "reference_Fe_z",
+        lines += _md_table(verdicts[["condition", "law", "status", "linear_stable", "max_real_pole_per_s",
+                                     "settled", "final_Fe_z_N", "reference_Fe_z_N",
                                      "final_to_reference_pct", "reproducible", "verdict", "reason"]])
     if len(claims):
         lines += ["## The paper's claims (a)-(e) x conditions x Eq. 13 readings", "",
@@ -241,10 +241,10 @@ def boundary_figure(mc: pd.DataFrame, path) -> None:
     fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4), squeeze=False)
     for ax, family in zip(axes[0], families):
         for law, g in mc[mc["family"] == family].groupby("law", sort=False):
-            g = g.sort_values("size")
-            ax.semilogx(g["size"], g["share_both"], "o-", label=law)
+            g = g.sort_values("size_m")
+            ax.semilogx(g["size_m"], g["share_both"], "o-", label=law)
         ax.axhline(BOUNDARY_SHARE, color="gray", ls=":")
-        ax.set(title=family, xlabel="error size (std)", ylabel="share stable and within 1 %",
+        ax.set(title=family, xlabel="error size (std) [m]", ylabel="share stable and within 1 %",
                ylim=(-0.05, 1.05))
         ax.legend(fontsize=8)
     fig.tight_layout()

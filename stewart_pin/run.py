@@ -116,9 +116,9 @@ def versions() -> dict:
             "pandas": pd.__version__, "python": platform.python_version()}
 
 
-STEADY_COLUMNS = {"equilibrium_Fe_z": "equilibrium_force_z_N", "final_to_equilibrium_N":
+STEADY_COLUMNS = {"equilibrium_Fe_z_N": "equilibrium_force_z_N", "final_to_equilibrium_N":
                   "final_to_equilibrium_N", "linear_stable": "linear_stable",
-                  "max_real_pole": "max_real_pole", "reason": "steady_state_reason"}
+                  "max_real_pole_per_s": "max_real_pole_per_s", "reason": "steady_state_reason"}
 """What the metrics table adds from :func:`~stewart_pin.steady_state.steady_state_table`
 (the loop's equilibrium and linear verdict), under these names."""
 SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",

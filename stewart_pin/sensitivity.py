@@ -25,8 +25,8 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
+from . import columns as col
 from .kinematics import Kinematics
-from .laws import AXES
 from .model import StewartModel
 from .simulation import CaseResult, run_case
 
@@ -35,7 +35,7 @@ PERTURBATION = 1e-12
 REPRODUCIBLE_N = 1e-3
 """Largest spread of the final force (N) still called reproducible."""
 
-FORCE_COLUMNS = [f"Fe_{a}" for a in AXES]
+FORCE_COLUMNS = col.WRENCH
 
 
 def _final(result: CaseResult) -> np.ndarray:
@@ -60,7 +60,7 @@ def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURB
     final = _final(result)
     spread = max(float(np.linalg.norm(_final(r) - final)) for r in runs)
     same_status = all(r.status == result.status for r in runs)
-    ends = [float(r.data["t"].values[-1]) if len(r.data) else np.nan for r in runs]
+    ends = [float(r.data[col.TIME].values[-1]) if len(r.data) else np.nan for r in runs]
     reproducible = bool(same_status and np.isfinite(spread) and spread <= REPRODUCIBLE_N)
     note = "" if reproducible else (
         f"not reproducible beyond rounding: a {delta:g} m change of the start moves the "
@@ -68,7 +68,7 @@ def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURB
         "not reproducible beyond rounding: the perturbed runs end differently "
         f"({', '.join(r.status for r in runs)} at t = {', '.join(f'{t:.3f}' for t in ends)} s)")
     return {"case": result.case.name, "law": result.case.law, "status": result.status,
-            "final_Fe_z": float(final[2]), "perturbation_m": delta,
+            "final_Fe_z_N": float(final[2]), "perturbation_m": delta,
             "final_force_spread_N": spread, "perturbed_statuses": ",".join(r.status for r in runs),
             "reproducible": reproducible, "note": note}
 
@@ -89,7 +89,7 @@ def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
     Returns
     -------
     pandas.DataFrame
-        ``case``, ``law``, ``status``, ``final_Fe_z`` (N), ``perturbation_m``,
+        ``case``, ``law``, ``status``, ``final_Fe_z_N``, ``perturbation_m``,
         ``final_force_spread_N``, ``perturbed_statuses``, ``reproducible``, ``note``.
     """
     return pd.DataFrame([sensitivity_row(r, sm, delta) for r in results])

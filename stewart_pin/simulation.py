@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from . import columns
 from .dynamics import TaskSpaceDynamics
 from .environment import Environment, SpringDamper
 from .errors import StewartPinError
-from .laws import AXES, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
+from .laws import Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
@@ -60,11 +61,8 @@ STATUSES = {
 SINGULAR_CONDITION = 1e6
 """A leg Jacobian with a larger condition number stops the run as singular."""
 
-COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" for a in ("x", "y", "z")]
-           + [f"l{k}" for k in range(1, 7)] + [f"ld{k}" for k in range(1, 7)]
-           + [f"tau{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AXES]
-           + [f"Kx_{a}" for a in AXES] + [f"imp_err_{a}" for a in AXES])
-"""Columns of a case's time series (SI units; rotations as rotation vectors)."""
+COLUMNS = columns.COLUMNS
+"""Columns of a case's time series, each name ending with its unit (:mod:`~stewart_pin.columns`)."""
 
 
 @dataclass(frozen=True)

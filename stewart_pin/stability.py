@@ -42,6 +42,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import root
 
+from . import columns as col
 from .dynamics import TaskSpaceDynamics
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
@@ -315,16 +316,16 @@ def stability_row(case: Case, cont: StabilityVerdict, disc: StabilityVerdict | N
     """One row of ``stability.csv``: the loop as simulated, and its continuous version."""
     main = disc if disc is not None else cont
     return {"case": case.name, "law": case.law, "params": case.params_name, "model": main.model,
-            "max_real_pole": main.max_real_pole, "min_damping_ratio": main.min_damping_ratio,
-            "stable": main.stable, "max_real_pole_continuous": cont.max_real_pole,
+            "max_real_pole_per_s": main.max_real_pole, "min_damping_ratio": main.min_damping_ratio,
+            "stable": main.stable, "max_real_pole_continuous_per_s": cont.max_real_pole,
             "min_damping_ratio_continuous": cont.min_damping_ratio,
             "stable_continuous": cont.stable}
 
 
 def pole_rows(case: Case, v: StabilityVerdict) -> list[dict]:
     """Every pole of a verdict, one row each (``poles.csv``)."""
-    return [{"case": case.name, "model": v.model, "real": float(p.real), "imag": float(p.imag),
-             "wn": float(w), "zeta": float(z)} for p, w, z in
+    return [{"case": case.name, "model": v.model, "real_per_s": float(p.real),
+             "imag_rad_per_s": float(p.imag), "wn_rad_per_s": float(w), "zeta": float(z)} for p, w, z in
             zip(sorted(v.poles, key=lambda p: (p.real, p.imag)), *_wz(v))]
 
 
@@ -346,7 +347,7 @@ def stability_tables(cases, sm: StewartModel):
             cont, disc = ClosedLoop(case, sm).linearize().verdicts()
         except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
             rows.append({"case": case.name, "law": case.law, "params": case.params_name,
-                         "model": "none", "max_real_pole": np.nan, "min_damping_ratio": np.nan,
+                         "model": "none", "max_real_pole_per_s": np.nan, "min_damping_ratio": np.nan,
                          "stable": False, "reason": str(err)})
             continue
         rows.append({**stability_row(case, cont, disc), "reason": ""})
@@ -414,12 +415,12 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
                     else:
                         cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
                     r = stability_row(case, cont, disc)
-                    row.update({k: r[k] for k in ("model", "max_real_pole", "min_damping_ratio",
-                                                  "stable", "max_real_pole_continuous",
+                    row.update({k: r[k] for k in ("model", "max_real_pole_per_s", "min_damping_ratio",
+                                                  "stable", "max_real_pole_continuous_per_s",
                                                   "stable_continuous")}, reason="")
                 except StewartPinError as err:
-                    row.update(model="none", max_real_pole=np.nan, min_damping_ratio=np.nan,
-                               stable=False, max_real_pole_continuous=np.nan,
+                    row.update(model="none", max_real_pole_per_s=np.nan, min_damping_ratio=np.nan,
+                               stable=False, max_real_pole_continuous_per_s=np.nan,
                                stable_continuous=False, reason=str(err))
                 rows.append(row)
             if progress is not None:
@@ -442,8 +443,8 @@ def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
     r = run_case(case, sm)
     if r.status != "ok":
         return False, r.reason
-    t = r.data["t"].to_numpy()
-    settled, _ = settling(t, r.data[list(AX)].to_numpy(), SETTLED_MOTION)
+    t = r.data[col.TIME].to_numpy()
+    settled, _ = settling(t, r.data[col.POSE].to_numpy(), SETTLED_MOTION)
     if not settled:
         return False, (f"still moving: the tip pose left a {SETTLED_MOTION:g} band of its final "
                        f"value during the last {settle_hold(t):g} s")

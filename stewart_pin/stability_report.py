@@ -7,10 +7,10 @@ file atomically (:mod:`stewart_pin.export`):
 ``stability.csv``
     one row per case: ``case, law, params, group, model`` (``"discrete"`` when the
     control is sampled: the loop as simulated; ``"continuous"`` otherwise),
-    ``max_real_pole`` (1/s), ``min_damping_ratio``, ``stable``, the same three for the
+    ``max_real_pole_per_s`` (1/s), ``min_damping_ratio``, ``stable``, the same three for the
     continuous-time loop (``*_continuous``) and ``reason`` (why a case has no verdict).
 ``poles.csv``
-    every pole of every case: ``case, model, real, imag`` (1/s), ``wn`` (rad/s),
+    every pole of every case: ``case, model, real_per_s, imag_rad_per_s, wn_rad_per_s``,
     ``zeta``; a sampled case has both its continuous and its discrete poles.
 ``report.md``
     what was analysed and how, the stability table, the slowest modes of each case and,
@@ -60,7 +60,7 @@ __all__ = ["StabilityResult", "StabilitySettings", "analyse_cases", "analyse_map
            "parse_stability_settings", "report_markdown", "slowest_modes",
            "stability_map_figure", "summary_text", "write_stability_report"]
 
-STABILITY_COLUMNS = ["case", "law", "params", "max_real_pole", "min_damping_ratio", "stable"]
+STABILITY_COLUMNS = ["case", "law", "params", "max_real_pole_per_s", "min_damping_ratio", "stable"]
 """The columns of the terminal summary (``stability.csv`` has more)."""
 SLOWEST_MODES = 3
 """How many of the slowest distinct modes of each case the report lists."""
@@ -95,30 +95,31 @@ def markdown_table(df, columns=None, headers=None) -> str:
 
 def slowest_modes(poles, case: str, model: str, k: int = SLOWEST_MODES):
     """The ``k`` slowest distinct modes (largest real part) of one case and model: a
-    DataFrame with ``case, model, s`` (text: ``a +/- bj``), ``real, imag, wn, zeta`` and
+    DataFrame with ``case, model, s`` (text: ``a +/- bj``), ``real_per_s, imag_rad_per_s, wn_rad_per_s, zeta`` and
     ``count`` (how many poles, or conjugate pairs, share it: poles within 0.1 % of each
     other are one mode)."""
     sub = poles[(poles["case"] == case) & (poles["model"] == model)]
     modes: list[dict] = []
-    for re, im, wn, zeta in sub[["real", "imag", "wn", "zeta"]].itertuples(index=False):
+    for re, im, wn, zeta in sub[["real_per_s", "imag_rad_per_s", "wn_rad_per_s", "zeta"]].itertuples(index=False):
         size = max(1.0, math.hypot(re, im))
         if abs(im) <= 1e-7 * size:
             im = 0.0
         elif im < 0:
             continue  # the conjugate of a pole kept with im > 0
         for m in modes:
-            if math.hypot(re - m["real"], im - m["imag"]) <= 1e-3 * size:
+            if math.hypot(re - m["real_per_s"], im - m["imag_rad_per_s"]) <= 1e-3 * size:
                 m["count"] += 1
                 break
         else:
-            modes.append({"case": case, "model": model, "real": re, "imag": im, "wn": wn,
+            modes.append({"case": case, "model": model, "real_per_s": re, "imag_rad_per_s": im, "wn_rad_per_s": wn,
                           "zeta": zeta, "count": 1})
-    columns = ["case", "model", "s", "real", "imag", "wn", "zeta", "count"]
+    columns = ["case", "model", "s", "real_per_s", "imag_rad_per_s", "wn_rad_per_s", "zeta", "count"]
     if not modes:
         return pd.DataFrame(columns=columns)
     for m in modes:
-        m["s"] = f"{m['real']:.4g} +/- {m['imag']:.4g}j" if m["imag"] > 0 else f"{m['real']:.4g}"
-    out = pd.DataFrame(modes)[columns].sort_values("real", ascending=False, kind="stable")
+        m["s"] = (f"{m['real_per_s']:.4g} +/- {m['imag_rad_per_s']:.4g}j" if m["imag_rad_per_s"] > 0
+                  else f"{m['real_per_s']:.4g}")
+    out = pd.DataFrame(modes)[columns].sort_values("real_per_s", ascending=False, kind="stable")
     return out.head(k).reset_index(drop=True)
 
 
@@ -292,7 +293,7 @@ def _analysed_lines(result: StabilityResult) -> list[str]:
         "sampled, therefore has fewer states than the controller runs in simulation; the "
         "poles listed are those of that reduced loop.", "",
         f"Rule: a loop is **stable** when every pole has a real part below zero "
-        f"(below -{STABLE_MARGIN:g} 1/s). `max_real_pole` is the largest real part (1/s), "
+        f"(below -{STABLE_MARGIN:g} 1/s). `max_real_pole_per_s` is the largest real part (1/s), "
         "`min_damping_ratio` the smallest damping ratio of the poles (-1 for a real "
         "unstable pole).", ""]
 
@@ -300,8 +301,8 @@ def _analysed_lines(result: StabilityResult) -> list[str]:
 def _cases_lines(result: StabilityResult) -> list[str]:
     table = result.table
     lines = ["## Stability of each case", "",
-             markdown_table(table, ["case", "law", "params", "group", "model", "max_real_pole",
-                                    "min_damping_ratio", "stable", "max_real_pole_continuous",
+             markdown_table(table, ["case", "law", "params", "group", "model", "max_real_pole_per_s",
+                                    "min_damping_ratio", "stable", "max_real_pole_continuous_per_s",
                                     "stable_continuous"],
                             ["case", "law", "params", "group", "model", "max Re s [1/s]",
                              "min damping", "stable", "max Re s, continuous [1/s]",
@@ -315,7 +316,7 @@ def _cases_lines(result: StabilityResult) -> list[str]:
               "real part first); a complex mode is a conjugate pair s = a +/- bj, `count` the "
               "number of poles (or pairs) that share it. Every pole is in `poles.csv`.", ""]
     if len(result.modes):
-        lines += [markdown_table(result.modes, ["case", "model", "s", "wn", "zeta", "count"],
+        lines += [markdown_table(result.modes, ["case", "model", "s", "wn_rad_per_s", "zeta", "count"],
                                  ["case", "model", "pole s [1/s]", "natural frequency wn [rad/s]",
                                   "damping ratio", "count"]), ""]
     return lines
@@ -375,14 +376,14 @@ def _disagreement_lines(agreement: pd.DataFrame) -> list[str]:
     bad = agreement[~agreement["agree"].astype(bool)]
     if not len(bad):
         return ["No simulated point disagrees with its linear verdict.", ""]
-    pole = bad["max_real_pole"].to_numpy(float)
+    pole = bad["max_real_pole_per_s"].to_numpy(float)
     bad = bad.assign(
         linear=np.where(bad["stable"].astype(bool), "stable", "unstable"),
         simulation=np.where(bad["simulation_settled"].astype(bool), "settled", "not settled"),
-        time_constant=np.where(pole < 0, -1.0 / np.minimum(pole, -1e-300), np.nan))
+        time_constant_s=np.where(pole < 0, -1.0 / np.minimum(pole, -1e-300), np.nan))
     return ["Points where they disagree:", "",
             markdown_table(bad, ["platform_mass_ratio", "leg_mass_ratio", "gp_times_fd",
-                                 "gi_times_fd", "max_real_pole", "time_constant", "linear",
+                                 "gi_times_fd", "max_real_pole_per_s", "time_constant_s", "linear",
                                  "simulation", "simulation_reason"],
                            ["platform ratio", "leg ratio", "Gp \\|Fd\\|", "GI \\|Fd\\| [1/s]",
                             "max Re s [1/s]", "slowest time constant [s]", "linear",

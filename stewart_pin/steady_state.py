@@ -26,8 +26,8 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
+from .columns import WRENCH
 from .errors import StewartPinError
-from .laws import AXES
 from .model import StewartModel
 from .simulation import CaseResult
 from .stability import ClosedLoop
@@ -35,7 +35,7 @@ from .stability import ClosedLoop
 SETTLED_TOLERANCE = 0.01
 """Relative distance of the final force to the equilibrium force accepted as settled."""
 
-FORCE_COLUMNS = [f"Fe_{a}" for a in AXES]
+FORCE_COLUMNS = WRENCH
 
 
 def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
@@ -53,7 +53,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
         v = lin.verdict()
     except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
         row.update({f"equilibrium_{c}": np.nan for c in FORCE_COLUMNS})
-        row.update(equilibrium_z_m=np.nan, linear_stable=np.nan, max_real_pole=np.nan,
+        row.update(equilibrium_z_m=np.nan, linear_stable=np.nan, max_real_pole_per_s=np.nan,
                    final_to_equilibrium_N=np.nan, settled=False,
                    reason=f"no linear verdict: {err}")
         return row
@@ -66,7 +66,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
               f"final force {gap:.3g} N from the equilibrium's")
     row.update({f"equilibrium_{c}": float(f) for c, f in zip(FORCE_COLUMNS, Fe_eq)})
     row.update(equilibrium_z_m=float(X[2]), linear_stable=bool(v.stable),
-               max_real_pole=float(v.max_real_pole), final_to_equilibrium_N=gap,
+               max_real_pole_per_s=float(v.max_real_pole), final_to_equilibrium_N=gap,
                settled=settled, reason=reason)
     return row
 
@@ -84,8 +84,9 @@ def steady_state_table(results: Iterable[CaseResult], sm: StewartModel) -> pd.Da
     Returns
     -------
     pandas.DataFrame
-        ``case``, ``law``, ``status``, ``final_Fe_*`` and ``equilibrium_Fe_*`` (N, N m),
-        ``equilibrium_z_m``, ``linear_stable``, ``max_real_pole`` (1/s, of the loop as
+        ``case``, ``law``, ``status``, ``final_Fe_x_N`` .. ``final_Fe_rz_Nm`` and ``equilibrium_Fe_x_N`` ..
+        ``equilibrium_Fe_rz_Nm``,
+        ``equilibrium_z_m``, ``linear_stable``, ``max_real_pole_per_s`` (1/s, of the loop as
         simulated), ``final_to_equilibrium_N``, ``settled``, ``reason`` (module docstring).
     """
     return pd.DataFrame([equilibrium_row(r, sm) for r in results])

@@ -26,13 +26,13 @@ def main() -> None:
     for case in study.in_group("main"):
         runs = {label: run_case(dataclasses.replace(case, dt=dt, control_rate=rate), sm)
                 for label, dt, rate in RATES}
-        base = runs["1 kHz"].data.set_index(np.round(runs["1 kHz"].data.t.values, 9))
+        base = runs["1 kHz"].data.set_index(np.round(runs["1 kHz"].data.t_s.values, 9))
         for label, r in runs.items():
-            d = r.data.set_index(np.round(r.data.t.values, 9))
+            d = r.data.set_index(np.round(r.data.t_s.values, 9))
             common = base.index.intersection(d.index)
-            diff = np.abs(d.loc[common, "Fe_z"].values - base.loc[common, "Fe_z"].values)
-            print(f"{case.name:10s} {label:10s} {r.status:4s} final Fe_z {d.Fe_z.iloc[-1]:9.3f} N  "
-                  f"overshoot {force_overshoot_pct(d.Fe_z.values):6.2f} %  "
+            diff = np.abs(d.loc[common, "Fe_z_N"].values - base.loc[common, "Fe_z_N"].values)
+            print(f"{case.name:10s} {label:10s} {r.status:4s} final Fe_z {d.Fe_z_N.iloc[-1]:9.3f} N  "
+                  f"overshoot {force_overshoot_pct(d.Fe_z_N.values):6.2f} %  "
                   f"max |dFe_z| to 1 kHz {diff.max():7.3f} N  at the end {diff[-1]:7.4f} N")
 
 

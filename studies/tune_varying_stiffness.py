@@ -78,7 +78,7 @@ def tune(sm, imp, env, est, space, direction, Fd, duration) -> list[dict]:
         rows.append({"error_space": space, "direction": direction, "Fd_z_N": Fd[2],
                      "gp_times_fd": cp, "gi_times_fd": ci, **m})
         print(f"{name:50s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
-              f"  steady impedance error {m['ss_impedance_error']:10.3g}", file=sys.stderr)
+              f"  steady impedance error {m['ss_impedance_error_N']:10.3g}", file=sys.stderr)
     return rows
 
 
@@ -102,7 +102,7 @@ def main(argv=None) -> int:
             Fd = DIRECTIONS[direction]
             rows += tune(sm, imp, env, est, space, direction, np.array(Fd), args.duration)
     table = pd.DataFrame(rows)
-    table["settled"] = (table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
+    table["settled"] = (table.status == "ok") & (table.ss_impedance_error_N < SETTLED_ERROR)
     # a margin: the gains must still settle with Gp doubled (the 1 kHz loop's edge is sharp)
     key = {(r.error_space, r.direction, r.gp_times_fd, r.gi_times_fd): r.settled
            for r in table.itertuples()}
@@ -119,7 +119,7 @@ def main(argv=None) -> int:
             print(f"{direction}: {label}: gp_times_fd = {best.gp_times_fd:g}, gi_times_fd = "
                   f"{best.gi_times_fd:g} (rms force difference to the reference "
                   f"{best.rms_force_diff_to_reference_N:.1f} N, steady impedance error "
-                  f"{best.ss_impedance_error:.2f} N)")
+                  f"{best.ss_impedance_error_N:.2f} N)")
     print(f"wrote {args.out / 'tuning.csv'}")
     return 0
 

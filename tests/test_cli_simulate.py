@@ -28,14 +28,14 @@ def test_simulate_writes_every_output(tmp_path):
     assert len(ts) == 2 * 51  # 0.05 s at 1 kHz, both ends
     metrics = pd.read_csv(out / "metrics.csv")
     for column in ("case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
-                   "settling_time_s", "final_z_m", "ss_impedance_error", "peak_leg_force_N",
+                   "settling_time_s", "final_z_m", "ss_impedance_error_N", "peak_leg_force_N",
                    "rms_force_diff_to_reference_N"):
         assert column in metrics.columns
     # the table holds what the time series says
     ref = ts[ts.case == "reference"]
     row = metrics.set_index("case").loc["reference"]
-    assert row.final_force_z_N == pytest.approx(ref.Fe_z.iloc[-1])
-    assert row.peak_leg_force_N == pytest.approx(ref[[f"tau{k}" for k in range(1, 7)]].abs().max().max())
+    assert row.final_force_z_N == pytest.approx(ref.Fe_z_N.iloc[-1])
+    assert row.peak_leg_force_N == pytest.approx(ref[[f"tau{k}_N" for k in range(1, 7)]].abs().max().max())
     assert "reference" in proc.stdout and str(out) in proc.stdout  # summary and where
 
 

@@ -27,15 +27,15 @@ def test_paper_study_tables_and_report(tmp_path):
         assert (out / name).stat().st_size > 0, name
     assert not (out / "stability_map.png").exists()  # no [stability] section: no map
     table = pd.read_csv(out / "stability.csv", keep_default_na=False)
-    for column in ("case", "law", "params", "max_real_pole", "min_damping_ratio", "stable"):
+    for column in ("case", "law", "params", "max_real_pole_per_s", "min_damping_ratio", "stable"):
         assert column in table.columns
     ref = table.set_index("case").loc["reference"]
-    assert str(ref.stable) == "True" and float(ref.max_real_pole) < 0
+    assert str(ref.stable) == "True" and float(ref.max_real_pole_per_s) < 0
     # Eq. 9 with the exact model makes the loop Eq. 4 with the environment on every axis:
     # Mx s^2 + (Bx + Be) s + (Kx + Ke) = 50 s^2 + 1050 s + 105000
     poles = pd.read_csv(out / "poles.csv")
     ref_poles = poles[(poles.case == "reference") & (poles.model == "continuous")]
-    s = ref_poles.real.to_numpy() + 1j * ref_poles.imag.to_numpy()
+    s = ref_poles.real_per_s.to_numpy() + 1j * ref_poles.imag_rad_per_s.to_numpy()
     roots = np.roots([50.0, 1050.0, 105000.0])
     assert len(s) == 12
     for p in s:
@@ -111,4 +111,4 @@ def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm
     write_stability_report(study, tmp_path / "out", sm)
     assert (tmp_path / "out" / "report.md").read_text() == report_markdown(result)
     written = pd.read_csv(tmp_path / "out" / "stability_map.csv")
-    assert np.allclose(written["max_real_pole"], result.grid["max_real_pole"])
+    assert np.allclose(written["max_real_pole_per_s"], result.grid["max_real_pole_per_s"])

@@ -106,12 +106,12 @@ def test_compiled_kernel_agrees_with_python(sm, label, kernel):
     assert (got.status, got.reason) == (ref.status, ref.reason)
     assert list(got.data.columns) == list(ref.data.columns)
     assert got.data.shape == ref.data.shape
-    assert np.array_equal(got.data["t"], ref.data["t"])
+    assert np.array_equal(got.data["t_s"], ref.data["t_s"])
     assert disagreement(ref, got) <= FACTOR * PERTURBED[label], disagreement(ref, got)
     if label.endswith("_stops"):
         assert ref.status == "out_of_reach" and len(ref.data) < len(np.arange(0, 0.3, 0.004))
     if label == "eq10_unilateral":  # the tip starts off the surface and then touches it
-        assert ref.data["Fe_z"].iloc[0] == 0.0 and ref.data["Fe_z"].min() < -100.0
+        assert ref.data["Fe_z_N"].iloc[0] == 0.0 and ref.data["Fe_z_N"].min() < -100.0
 
 
 def test_noise_changes_the_run(sm):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from stewart_pin.columns import IMPEDANCE_ERROR
 from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.laws import Eq10LinearLaw, ImpedanceModel, diag6
@@ -51,10 +52,10 @@ def test_eq9_exact_follows_the_impedance_model(sm, Fd):
     # sample-and-hold error is first order in the step (5.8 N at 1 ms, 0.58 N at 0.1 ms)
     r = run_case(case("ref", "eq9", Fd=Fd, duration=0.25, dt=1e-4, control_rate=None), sm)
     assert r.status == "ok", r.reason
-    dz, Fe_z = impedance_model_z(Fd[2], r.data.t.values)
-    assert np.abs(r.data.z.values - 0.5 - dz).max() <= 1e-4
-    assert np.abs(r.data.Fe_z.values - Fe_z).max() <= 1.0
-    assert np.abs(r.data[["x", "y", "rx", "ry", "rz"]].values).max() < 1e-12
+    dz, Fe_z = impedance_model_z(Fd[2], r.data.t_s.values)
+    assert np.abs(r.data.z_m.values - 0.5 - dz).max() <= 1e-4
+    assert np.abs(r.data.Fe_z_N.values - Fe_z).max() <= 1.0
+    assert np.abs(r.data[["x_m", "y_m", "rx_rad", "ry_rad", "rz_rad"]].values).max() < 1e-12
 
 
 @pytest.mark.parametrize("Fd", [UP, DOWN], ids=["push_up", "press_down"])
@@ -63,10 +64,10 @@ def test_eq9_exact_steady_state(sm, Fd):
     end = r.data.iloc[-1]
     dz_expected = -Fd[2] / (5000.0 + 1e5)  # dx = -(Kx + Ke)^-1 Fd
     assert abs(abs(dz_expected) - 4.762e-3) < 5e-7
-    assert end.z - 0.5 == pytest.approx(dz_expected, abs=1e-7)
-    assert end.Fe_z == pytest.approx(1e5 * -dz_expected, abs=0.01)
-    assert abs(abs(end.Fe_z) - 476.2) < 0.05
-    assert np.linalg.norm(end[[f"imp_err_{a}" for a in ("x", "y", "z", "rx", "ry", "rz")]]) < 1e-6
+    assert end.z_m - 0.5 == pytest.approx(dz_expected, abs=1e-7)
+    assert end.Fe_z_N == pytest.approx(1e5 * -dz_expected, abs=0.01)
+    assert abs(abs(end.Fe_z_N) - 476.2) < 0.05
+    assert np.linalg.norm(end[IMPEDANCE_ERROR]) < 1e-6
 
 
 def test_eq10_exact_stays_close_to_eq9_exact(sm, paper):
@@ -75,9 +76,9 @@ def test_eq10_exact_stays_close_to_eq9_exact(sm, paper):
     tip within 0.1 mm of Eq. 9 exact; in steady state within 0.6 % (3 N; measured 2.65 N)."""
     ref = paper["reference"].data
     lin = run_case(case("eq10x", "eq10"), sm).data
-    assert np.abs(lin.Fe_z - ref.Fe_z).max() <= 7.5
-    assert np.abs(lin.z - ref.z).max() <= 1e-4
-    assert abs(lin.Fe_z.iloc[-1] - ref.Fe_z.iloc[-1]) <= 3.0
+    assert np.abs(lin.Fe_z_N - ref.Fe_z_N).max() <= 7.5
+    assert np.abs(lin.z_m - ref.z_m).max() <= 1e-4
+    assert abs(lin.Fe_z_N.iloc[-1] - ref.Fe_z_N.iloc[-1]) <= 3.0
 
 
 def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
@@ -87,9 +88,9 @@ def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
     assert err["eq13"] <= 2.0  # N: the steady impedance error left by Eq. 13 with the estimates
     # Eq. 9 and Eq. 10 with the estimates leave the uncompensated weight, amplified (~345 N)
     assert err["eq9"] >= 300.0 and err["eq10"] >= 300.0
-    assert abs(paper["eq13"].data.Fe_z.iloc[-1] - paper["reference"].data.Fe_z.iloc[-1]) <= 2.0
+    assert abs(paper["eq13"].data.Fe_z_N.iloc[-1] - paper["reference"].data.Fe_z_N.iloc[-1]) <= 2.0
     # the paper's account of Fig. 6: the stiffness goes large and negative
-    assert paper["eq13"].data.Kx_z.min() < -5000.0
+    assert paper["eq13"].data.Kx_z_N_per_m.min() < -5000.0
 
 
 def test_press_down_needs_negative_gains(sm):
@@ -111,8 +112,8 @@ def test_halving_the_integrator_step_changes_little(sm, paper):
                              c.params_name, c.params, dt=c.dt / 2, control_rate=c.control_rate,
                              gains=c.gains), sm).data
         coarse = r.data
-        assert np.array_equal(fine.t.values, coarse.t.values)  # both sampled at 1 kHz
-        assert np.abs(fine.Fe_z.values - coarse.Fe_z.values).max() <= 0.1, name
+        assert np.array_equal(fine.t_s.values, coarse.t_s.values)  # both sampled at 1 kHz
+        assert np.abs(fine.Fe_z_N.values - coarse.Fe_z_N.values).max() <= 0.1, name
 
 
 def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):

@@ -1,6 +1,7 @@
 """metrics, plots and claims on synthetic CaseResults (hand-made time series, no simulation)."""
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -8,6 +9,7 @@ import pandas as pd
 import pytest
 
 from stewart_pin import claims as C
+from stewart_pin import columns as col
 from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
 from stewart_pin.environment import SpringDamper, UnilateralSurface
 from stewart_pin.laws import ImpedanceModel, diag6
@@ -36,16 +38,20 @@ GAINS = VaryingStiffnessGains(diag6(0.2), diag6(2.0))
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
+SHORT = {re.sub(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad)$", "", c): c for c in COLUMNS}
+"""The time-series columns by their names without the unit: ``Fe_z`` -> ``Fe_z_N``."""
+
+
 def make_result(name, law="eq9", params="exact", t=None, status="ok", Fd=FD, wall=0.5, **cols):
-    """A CaseResult whose time series is zeros except z = 0.5, Kx_* = 5000 and ``cols``."""
+    """A CaseResult whose time series is zeros except z = 0.5, Kx_* = 5000 and ``cols``
+    (named without their units: ``Fe_z=...``)."""
     t = np.linspace(0.0, 1.0, 1001) if t is None else np.asarray(t, float)
     d = pd.DataFrame(np.zeros((t.size, len(COLUMNS))), columns=COLUMNS)
-    d["t"] = t
-    d["z"] = 0.5
-    for a in ("x", "y", "z", "rx", "ry", "rz"):
-        d[f"Kx_{a}"] = 5000.0
+    d[col.TIME] = t
+    d[col.Z] = 0.5
+    d[col.STIFFNESS] = 5000.0
     for k, v in cols.items():
-        d[k] = v
+        d[SHORT[k]] = v
     case = Case(name, law, IMP, ENV, Fd, max(float(t[-1]), 1e-3) if t.size else 1.0,
                 params_name=params, gains=GAINS if law == "eq13" else None)
     return CaseResult(case, d, status, "" if status == "ok" else "t = 0.5 s: test stop", wall)
@@ -71,11 +77,11 @@ def closed_form(t, Mx, Bx, Kx, Ke, Be, Fd_z):
 def test_impedance_model_response_z_matches_closed_form():
     t = np.linspace(0.0, 1.0, 1001)
     p = IMP.response_z(ENV.Ke, ENV.Be, FD, t)
-    assert list(p.columns) == ["t", "dz", "Fe_z"]
+    assert list(p.columns) == ["t_s", "dz_m", "Fe_z_N"]
     dz, fe = closed_form(t, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
-    np.testing.assert_allclose(p["dz"], dz, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(p["Fe_z"], fe, rtol=0, atol=1e-5)
-    assert p["Fe_z"].iloc[0] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(p[col.DZ], dz, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(p[col.FORCE_Z], fe, rtol=0, atol=1e-5)
+    assert p[col.FORCE_Z].iloc[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_impedance_model_response_z_final_value_and_other_inputs():
@@ -83,17 +89,17 @@ def test_impedance_model_response_z_final_value_and_other_inputs():
     p = IMP.response_z(ENV.Ke, ENV.Be, FD, t)
     expected = 1e5 / (5000.0 + 1e5) * -500.0  # Ke / (Kx + Ke) Fd_z
     assert abs(expected) == pytest.approx(476.19, abs=0.005)
-    assert p["Fe_z"].iloc[-1] == pytest.approx(expected, abs=1e-3)
-    assert p["dz"].iloc[-1] == pytest.approx(500.0 / 105000.0, rel=1e-6)
+    assert p[col.FORCE_Z].iloc[-1] == pytest.approx(expected, abs=1e-3)
+    assert p[col.DZ].iloc[-1] == pytest.approx(500.0 / 105000.0, rel=1e-6)
     # a scalar Fd_z, a unilateral surface and a time vector not starting at 0
     t2 = np.linspace(0.25, 0.75, 51)
     p2 = IMP.response_z(UnilateralSurface.make().Ke, UnilateralSurface.make().Be, -500.0, t2)
     _, fe2 = closed_form(t2, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
-    np.testing.assert_allclose(p2["Fe_z"], fe2, atol=1e-5)
+    np.testing.assert_allclose(p2[col.FORCE_Z], fe2, atol=1e-5)
     # unequal steps
     t3 = np.array([0.0, 0.01, 0.013, 0.05, 0.2, 0.21, 0.6])
     _, fe3 = closed_form(t3, 50.0, 1000.0, 5000.0, 1e5, 50.0, -500.0)
-    np.testing.assert_allclose(IMP.response_z(ENV.Ke, ENV.Be, FD, t3)["Fe_z"], fe3, atol=1e-5)
+    np.testing.assert_allclose(IMP.response_z(ENV.Ke, ENV.Be, FD, t3)[col.FORCE_Z], fe3, atol=1e-5)
     with pytest.raises(ValueError):
         IMP.response_z(ENV.Ke, ENV.Be, FD, [0.2, 0.1])
 
@@ -123,10 +129,11 @@ def test_metrics_first_order_step_known_values():
     ts = tau_c * math.log(1.0 / 0.02)  # exp(-t/tau) = 2 %
     assert ts < m["settling_time_s"] <= ts + dt + 1e-12
     assert m["final_z_m"] == pytest.approx(0.5 + 0.004 * (1 - math.exp(-2.0)))
-    assert m["ss_impedance_error"] == pytest.approx(5.0)
+    assert m["ss_impedance_error_N"] == pytest.approx(3.0)  # the force components
+    assert m["ss_impedance_error_Nm"] == pytest.approx(4.0)  # the torque components
     assert m["peak_leg_force_N"] == pytest.approx(170.0)
     assert m["rms_force_diff_to_reference_N"] == pytest.approx(7.5)
-    assert m["min_stiffness_z"] == -95000.0
+    assert m["min_stiffness_z_N_per_m"] == -95000.0
     assert m["time_stiffness_negative_s"] == pytest.approx(0.3)
     assert m["wall_time_s"] == 1.25
     assert m["t_end_s"] == pytest.approx(2.0)
@@ -174,8 +181,8 @@ def test_a_failed_run_has_empty_normal_columns_and_its_failure_figures():
     row = tab.iloc[1]
     assert row["status"] == "diverged" and "test stop" in row["reason"]
     for column in ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
-                   "ss_impedance_error", "peak_leg_force_N", "rms_force_diff_to_reference_N",
-                   "min_stiffness_z", "time_stiffness_negative_s"):
+                   "ss_impedance_error_N", "peak_leg_force_N", "rms_force_diff_to_reference_N",
+                   "min_stiffness_z_N_per_m", "time_stiffness_negative_s"):
         assert math.isnan(row[column]), column  # a failed run's figures mean nothing there
     assert not row["settled"]
     assert row["failed_at_s"] == pytest.approx(0.5)
@@ -225,17 +232,17 @@ def base_metrics():
     """A metrics table where claims (a), (b), (c), (e) are all supported."""
     rows = [
         dict(case="reference", law="eq9", params="exact", final_force_z_N=-476.19,
-             force_overshoot_pct=46.0, settling_time_s=0.36, ss_impedance_error=0.0,
-             rms_force_diff_to_reference_N=float("nan"), min_stiffness_z=5000.0),
+             force_overshoot_pct=46.0, settling_time_s=0.36, ss_impedance_error_N=0.0,
+             rms_force_diff_to_reference_N=float("nan"), min_stiffness_z_N_per_m=5000.0),
         dict(case="eq9", law="eq9", params="table1", final_force_z_N=-147.0,
-             force_overshoot_pct=50.0, settling_time_s=0.6, ss_impedance_error=300.0,
-             rms_force_diff_to_reference_N=300.0, min_stiffness_z=5000.0),
+             force_overshoot_pct=50.0, settling_time_s=0.6, ss_impedance_error_N=300.0,
+             rms_force_diff_to_reference_N=300.0, min_stiffness_z_N_per_m=5000.0),
         dict(case="eq10", law="eq10", params="table1", final_force_z_N=-148.0,
-             force_overshoot_pct=52.0, settling_time_s=0.6, ss_impedance_error=310.0,
-             rms_force_diff_to_reference_N=310.0, min_stiffness_z=5000.0),
+             force_overshoot_pct=52.0, settling_time_s=0.6, ss_impedance_error_N=310.0,
+             rms_force_diff_to_reference_N=310.0, min_stiffness_z_N_per_m=5000.0),
         dict(case="eq13", law="eq13", params="table1", final_force_z_N=-476.0,
-             force_overshoot_pct=5.0, settling_time_s=0.3, ss_impedance_error=1.0,
-             rms_force_diff_to_reference_N=40.0, min_stiffness_z=-20000.0),
+             force_overshoot_pct=5.0, settling_time_s=0.3, ss_impedance_error_N=1.0,
+             rms_force_diff_to_reference_N=40.0, min_stiffness_z_N_per_m=-20000.0),
     ]
     m = pd.DataFrame(rows)
     m["status"], m["reason"] = "ok", ""
@@ -288,9 +295,9 @@ def test_claim_a_thresholds():
 def test_claim_b_thresholds():
     m = base_metrics()
     assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=301.0))["b"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error=299.0))["b"] == "supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error=301.0))["b"] == "partly supported"
-    both = set_(m, "eq13", ss_impedance_error=301.0, rms_force_diff_to_reference_N=301.0)
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=299.0))["b"] == "supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=301.0))["b"] == "partly supported"
+    both = set_(m, "eq13", ss_impedance_error_N=301.0, rms_force_diff_to_reference_N=301.0)
     assert verdicts(both)["b"] == "not supported"
     # eq9 diverging counts as worse
     assert verdicts(set_(both, "eq9", status="diverged"))["b"] == "supported"
@@ -322,10 +329,10 @@ def test_claim_d_thresholds():
 
 def test_claim_e_thresholds():
     m = base_metrics()
-    assert verdicts(set_(m, "eq13", ss_impedance_error=15.0))["e"] == "supported"  # 5 % of 300
-    assert verdicts(set_(m, "eq13", ss_impedance_error=15.1))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error=150.0))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error=150.1))["e"] == "not supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.0))["e"] == "supported"  # 5 % of 300
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.1))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.0))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.1))["e"] == "not supported"
     assert verdicts(set_(m, "eq13", status="diverged"))["e"] == "not supported"
     # a missing case makes the claim untested
     assert verdicts(m[m["case"] != "eq13"], {})["e"] == "not tested"
@@ -413,7 +420,7 @@ def check_png(path):
 
 def test_plots_write_pngs(tmp_path):
     rs = synthetic_cases()
-    pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data["t"])
+    pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data[col.TIME])
     figs = [fig3_motion(rs), fig4_force(rs, pred, -500.0, -476.19), fig5_leg_force(rs[3], holding=140.0,
             reference=rs[0]), fig6_stiffness(rs[3]), fig6_stiffness(rs[0]),
             fig_claim_f([{"Fd_abs": 250.0, "variant": "scaled", "rms_pct": 3.0},
@@ -435,8 +442,8 @@ def test_coinciding_curves_are_told_apart_and_drawn_into_a_given_axes():
     from matplotlib.figure import Figure
 
     rs = synthetic_cases()
-    twin = make_result("twin", "eq10", "table1", t=rs[1].data["t"], Fe_z=rs[1].data["Fe_z"],
-                       z=rs[1].data["z"])
+    twin = make_result("twin", "eq10", "table1", t=rs[1].data[col.TIME], Fe_z=rs[1].data[col.FORCE_Z],
+                       z=rs[1].data[col.Z])
     fig = Figure()
     ax = fig.add_subplot()
     assert fig4_force([rs[1], twin, rs[2]], None, -500.0, ax=ax) is fig

@@ -155,13 +155,14 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     assert ul.between(0.1 - 2 * 0.2, 0.1 + 2 * 0.2).all() and abs(ul.mean() - 0.1) < 0.05
     assert (cols["err_lower_leg_mass"] == -0.25).all()
     assert (cols["err_platform_inertia"] > -1).all() and cols["err_platform_inertia"].std() > 0.1
-    assert cols[["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]].std().between(0.007, 0.013).all()
-    anchors = cols[[f"err_base_anchor{k}_{c}" for k in range(1, 7) for c in "xyz"]]
+    com = cols[["err_platform_com_x_m", "err_platform_com_y_m", "err_platform_com_z_m"]]
+    assert com.std().between(0.007, 0.013).all()
+    anchors = cols[[f"err_base_anchor{k}_{c}_m" for k in range(1, 7) for c in "xyz"]]
     assert anchors.abs().max().max() <= 0.002 and anchors.std().min() > 0.0005
-    assert (cols[[f"err_platform_anchor{k}_{c}" for k in range(1, 7) for c in "xyz"]] == 0).all().all()
-    assert (cols["err_upper_leg_com"] == 0).all()  # not listed: exact
-    assert (cols["noise_Fe"] == 0.5).all() and (cols["noise_ld"] == 0).all()
-    assert (cols["noise_l"] > 0).all()
+    assert (cols[[f"err_platform_anchor{k}_{c}_m" for k in range(1, 7) for c in "xyz"]] == 0).all().all()
+    assert (cols["err_upper_leg_com_m"] == 0).all()  # not listed: exact
+    assert (cols["noise_Fe_N"] == 0.5).all() and (cols["noise_ld_m_per_s"] == 0).all()
+    assert (cols["noise_l_m"] > 0).all()
     d = draws[0]
     assert d.params.platform_mass == pytest.approx(ACTUAL.platform_mass * (1 + cols["err_platform_mass"][0]))
     assert d.params.lower_leg_mass == pytest.approx(ACTUAL.lower_leg_mass * 0.75)
@@ -169,8 +170,8 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     assert d.params.upper_leg_inertia_scale == 1.0
     assert np.allclose(d.params.base_anchor_offsets, anchors.iloc[0].to_numpy().reshape(6, 3))
     assert np.allclose(d.params.platform_com_offset,
-                       cols.loc[0, ["err_platform_com_x", "err_platform_com_y", "err_platform_com_z"]])
-    assert d.noise.Fe == 0.5 and d.noise.l == cols["noise_l"][0]
+                       cols.loc[0, ["err_platform_com_x_m", "err_platform_com_y_m", "err_platform_com_z_m"]])
+    assert d.noise.Fe == 0.5 and d.noise.l == cols["noise_l_m"][0]
     assert len({dr.seed for dr in draws}) == len(draws)  # one noise seed per trial
     # a trial's draws depend on the master seed and its id only; adding an error to the
     # file leaves the other parameters' draws unchanged
@@ -180,9 +181,9 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     data["montecarlo"]["errors"]["upper_leg_com"] = {"distribution": "normal", "std": 0.01}
     more = parse_montecarlo(data, "more.toml")
     changed = sample_trial(more, 17).columns()
-    assert changed["err_upper_leg_com"] != 0.0
-    assert {k: v for k, v in changed.items() if k != "err_upper_leg_com"} == \
-        {k: v for k, v in draws[17].columns().items() if k != "err_upper_leg_com"}
+    assert changed["err_upper_leg_com_m"] != 0.0
+    assert {k: v for k, v in changed.items() if k != "err_upper_leg_com_m"} == \
+        {k: v for k, v in draws[17].columns().items() if k != "err_upper_leg_com_m"}
 
 
 def test_the_shipped_studies_load():
@@ -245,7 +246,7 @@ def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
     assert list(table.columns) == trial_columns()
     assert list(zip(table.trial, table.law)) == [(i, law) for i in range(5) for law in ("eq9", "eq10", "eq13")]
     assert table.groupby("trial").seed.nunique().eq(1).all() and table.seed.nunique() == 5
-    assert table.linear_stable.all() and (table.max_real_pole < 0).all()
+    assert table.linear_stable.all() and (table.max_real_pole_per_s < 0).all()
     csv = pd.read_csv(out / "trials.csv")
     assert list(csv.columns) == trial_columns() and len(csv) == len(table)
     assert np.allclose(csv.final_force_z_N, table.final_force_z_N)
@@ -264,8 +265,9 @@ def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
     assert row.share_settled == pytest.approx(table[table.law == "eq13"].settled.mean())
     envelope = pd.read_csv(out / "envelope.csv")
     e13 = envelope[envelope.law == "eq13"]
-    assert len(e13) == 11 and e13.t.iloc[-1] == pytest.approx(0.05)  # every 5 ms over 0.05 s
-    assert (e13.p5 <= e13.p50).all() and (e13.p50 <= e13.p95).all() and (e13.n == 5).all()
+    assert len(e13) == 11 and e13.t_s.iloc[-1] == pytest.approx(0.05)  # every 5 ms over 0.05 s
+    assert (e13.Fe_z_p5_N <= e13.Fe_z_p50_N).all() and (e13.Fe_z_p50_N <= e13.Fe_z_p95_N).all()
+    assert (e13.n == 5).all()
 
 
 # --- resume -----------------------------------------------------------------------------------

@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 
+from stewart_pin.columns import POSE, WRENCH
 from stewart_pin.sensing import LegMeasurement
 from stewart_pin.simulation import build_controller, run_case
 from stewart_pin.studies import load_study, study_path
@@ -20,8 +21,8 @@ def test_eq9_fk_with_exact_parameters_equals_the_reference(sm):
     assert ref.status == fk.status == "ok"
     diff = np.abs(ref.data.values - fk.data.values).max(axis=0)
     cols = dict(zip(ref.data.columns, diff))
-    assert max(cols[c] for c in ("x", "y", "z", "rx", "ry", "rz")) < 1e-9
-    assert max(cols[f"Fe_{a}"] for a in ("x", "y", "z", "rx", "ry", "rz")) < 1e-4
+    assert max(cols[c] for c in POSE) < 1e-9
+    assert max(cols[c] for c in WRENCH) < 1e-4
 
 
 def test_eq9_fk_estimate_inverts_the_leg_lengths(sm):

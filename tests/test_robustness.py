@@ -56,12 +56,12 @@ truncate = 3.0
 
 
 def test_boundary_is_the_largest_size_passing_with_every_smaller_one():
-    mc = pd.DataFrame({"family": "anchors", "law": "x", "size": [1e-4, 1e-6, 1e-5, 1e-3],
+    mc = pd.DataFrame({"family": "anchors", "law": "x", "size_m": [1e-4, 1e-6, 1e-5, 1e-3],
                        "share_both": [0.9, 1.0, BOUNDARY_SHARE, 1.0], "trials": 100})
     row = boundaries(mc).iloc[0]
-    assert row.largest_passing_size == 1e-5  # 1e-3 passes again but 1e-4 does not
+    assert row.largest_passing_size_m == 1e-5  # 1e-3 passes again but 1e-4 does not
     none = boundaries(mc.assign(share_both=0.5)).iloc[0]
-    assert np.isnan(none.largest_passing_size)
+    assert np.isnan(none.largest_passing_size_m)
 
 
 def test_robustness_command_writes_findings_computed_by_its_rule(tmp_path, capsys):

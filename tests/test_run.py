@@ -20,7 +20,7 @@ def test_an_unstable_loop_is_never_reported_settled(sm):
     row = run.metrics.iloc[0]
     assert row["status"] == "ok"
     assert case_metrics(run.results[0])["settled"]  # the time series alone says settled ...
-    assert row["linear_stable"] == False and 0.5 < row["max_real_pole"] < 2.0  # noqa: E712
+    assert row["linear_stable"] == False and 0.5 < row["max_real_pole_per_s"] < 2.0  # noqa: E712
     assert not row["settled"] and np.isnan(row["settling_time_s"])  # ... the table does not
 
 
@@ -34,4 +34,4 @@ def test_a_loop_without_linear_model_has_an_empty_verdict(sm):
     assert pd.isna(table.loc["true_acc", "linear_stable"])
     assert "filtered" in table.loc["true_acc", "steady_state_reason"]
     assert table.loc["ref", "linear_stable"] == True  # noqa: E712
-    assert table.loc["ref", "max_real_pole"] < 0
+    assert table.loc["ref", "max_real_pole_per_s"] < 0

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
+from stewart_pin.columns import POSE
 from stewart_pin.dynamics import perturb_pose
 from stewart_pin.parameters import ACTUAL
 from stewart_pin.simulation import run_case
@@ -100,7 +101,7 @@ def _start_along_slowest_mode(loop, lin, eps):
 
 def _deviation(result, X):
     d = result.data
-    return d.t.values, np.linalg.norm(d[AXES].values - X[:6], axis=1)
+    return d.t_s.values, np.linalg.norm(d[POSE].values - X[:6], axis=1)
 
 
 def test_stable_case_decays_at_the_slowest_pole_rate(sm, paper):
@@ -155,7 +156,7 @@ def test_sampling_makes_a_continuously_stable_loop_unstable(sm, paper):
     r = run_case(dataclasses.replace(case, duration=0.1), sm, y0=y0)
     t, dev = _deviation(r, X)
     assert r.status != "ok" or dev.max() > 1e3 * dev[0]  # the simulation diverges
-    k = r.data.Kx_z.values - r.data.Kx_z.values[0]
+    k = r.data.Kx_z_N_per_m.values - r.data.Kx_z_N_per_m.values[0]
     early = k[1:8]  # while the deviation is still small (it grows ~4.6 x per sample)
     assert np.all(np.sign(early[1:]) != np.sign(early[:-1]))  # the stiffness flips every sample
 
@@ -166,4 +167,4 @@ def test_stability_table_rows(sm, paper):
     assert table.stable.all()
     assert set(poles.case) == set(table.case)
     ref = poles[(poles.case == "reference") & (poles.model == "continuous")]
-    assert np.allclose(np.sort(ref.real.values), -10.5, atol=1e-6)
+    assert np.allclose(np.sort(ref.real_per_s.values), -10.5, atol=1e-6)

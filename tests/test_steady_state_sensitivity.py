@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 
+from stewart_pin.columns import WRENCH
 from stewart_pin.sensitivity import sensitivity_table
 from stewart_pin.simulation import run_case
 from stewart_pin.steady_state import steady_state_table
@@ -19,11 +20,11 @@ def test_unstable_loop_is_never_settled_and_stable_one_reaches_its_equilibrium(s
              (("eq13_leg", 0.3), ("reference", 1.0))]
     table = steady_state_table([run_case(c, sm) for c in cases], sm).set_index("case")
     leg, ref = table.loc["eq13_leg"], table.loc["reference"]
-    assert leg.status == "ok" and leg.linear_stable == False and leg.max_real_pole > 0  # noqa: E712
+    assert leg.status == "ok" and leg.linear_stable == False and leg.max_real_pole_per_s > 0  # noqa: E712
     assert not leg.settled
     Fd = cases[1].Fd
     expected = 1e5 / (5000 + 1e5) * Fd  # spring-damper Ke = 1e5, Kx = 5000 on every axis
-    got = np.array([ref[f"equilibrium_Fe_{a}"] for a in ("x", "y", "z", "rx", "ry", "rz")])
+    got = np.array([ref[f"equilibrium_{c}"] for c in WRENCH])
     np.testing.assert_allclose(got, expected, rtol=1e-6)
     assert ref.linear_stable == True and ref.settled  # noqa: E712
 

@@ -120,19 +120,22 @@ Output folder
     (two ``--resume`` at once) fails at once with a one-line error.
 ``trials.parquet``, ``trials.csv``
     one row per trial and law, sorted by trial then law (in the order eq9, eq10, eq13):
-    :data:`TRIAL_COLUMNS` then the sampled values :func:`error_columns` (``err_<NAME>``
-    for scalars; ``err_platform_com_x|y|z``; the anchors flattened as
-    ``err_base_anchor<k>_x|y|z`` and ``err_platform_anchor<k>_x|y|z``, leg ``k = 1..6``;
-    zero when exact) and the noise levels used ``noise_l``, ``noise_ld``, ``noise_Fe``.
+    :data:`TRIAL_COLUMNS` then the sampled values :func:`error_columns` (the relative
+    errors ``err_platform_mass`` .. ``err_lower_leg_inertia``; the offsets in m,
+    ``err_platform_com_x_m`` .. , ``err_upper_leg_com_m``, ``err_lower_leg_com_m``, the
+    anchors flattened as ``err_base_anchor<k>_x_m`` .. and ``err_platform_anchor<k>_x_m``
+    .., leg ``k = 1..6``; zero when exact) and the noise levels used ``noise_l_m``,
+    ``noise_ld_m_per_s``, ``noise_Fe_N`` (standard deviations; N m on the torques).
 ``summary.csv``
     per law and metric of :data:`SUMMARY_METRICS`: ``n`` (finite values), ``mean``,
     ``std``, ``p5``, ``p50``, ``p95`` over the trials whose run ended ok
-    (``max_real_pole``: over every trial with a verdict), with per law ``trials``,
+    (``max_real_pole_per_s``: over every trial with a verdict), with per law ``trials``,
     ``share_ok`` (status ``ok``), ``share_settled`` (both over all trials) and
     ``share_linear_stable`` (over the trials with a verdict).
 ``envelope.csv``
-    per law and time ``t`` of the force series: ``n`` (trials whose run ended ok and
-    reached ``t``), ``p5``, ``p50``, ``p95`` of ``Fe_z`` over them.
+    per law and time ``t_s`` of the force series: ``n`` (trials whose run ended ok and
+    reached ``t_s``), ``Fe_z_p5_N``, ``Fe_z_p50_N``, ``Fe_z_p95_N``: percentiles of ``Fe_z``
+    over them.
 ``boxplots.png``, ``force_envelope.png``
     the main metrics per law as box plots; the contact-force envelope (p5-p95 band and
     median over time) per law, with the reference.

@@ -33,18 +33,22 @@ class ErrorParameter:
     kind: str
     shape: tuple
     field: str
+    unit: str = ""
 
     @property
     def columns(self) -> list[str]:
-        """Its columns in the trials table."""
+        """Its columns in the trials table, each ending with its unit where it has one
+        (``_m``: offsets, leg-length noise; ``_m_per_s``; ``_N``); masses and inertias are
+        relative errors, without a unit."""
+        u = f"_{self.unit}" if self.unit else ""
         if self.kind == "noise":
-            return [self.name]
+            return [f"{self.name}{u}"]
         if self.shape == ():
-            return [f"err_{self.name}"]
+            return [f"err_{self.name}{u}"]
         if self.shape == (3,):
-            return [f"err_{self.name}_{c}" for c in COORDS]
+            return [f"err_{self.name}_{c}{u}" for c in COORDS]
         stem = self.name[:-1]  # base_anchors -> base_anchor
-        return [f"err_{stem}{k}_{c}" for k in range(1, N_LEGS + 1) for c in COORDS]
+        return [f"err_{stem}{k}_{c}{u}" for k in range(1, N_LEGS + 1) for c in COORDS]
 
 
 ERROR_PARAMETERS = {p.name: p for p in (
@@ -54,14 +58,14 @@ ERROR_PARAMETERS = {p.name: p for p in (
     ErrorParameter("platform_inertia", "inertia", (), "platform_inertia_scale"),
     ErrorParameter("upper_leg_inertia", "inertia", (), "upper_leg_inertia_scale"),
     ErrorParameter("lower_leg_inertia", "inertia", (), "lower_leg_inertia_scale"),
-    ErrorParameter("platform_com", "offset", (3,), "platform_com_offset"),
-    ErrorParameter("upper_leg_com", "offset", (), "upper_leg_com_offset"),
-    ErrorParameter("lower_leg_com", "offset", (), "lower_leg_com_offset"),
-    ErrorParameter("base_anchors", "offset", (N_LEGS, 3), "base_anchor_offsets"),
-    ErrorParameter("platform_anchors", "offset", (N_LEGS, 3), "platform_anchor_offsets"),
-    ErrorParameter("noise_l", "noise", (), "l"),
-    ErrorParameter("noise_ld", "noise", (), "ld"),
-    ErrorParameter("noise_Fe", "noise", (), "Fe"),
+    ErrorParameter("platform_com", "offset", (3,), "platform_com_offset", "m"),
+    ErrorParameter("upper_leg_com", "offset", (), "upper_leg_com_offset", "m"),
+    ErrorParameter("lower_leg_com", "offset", (), "lower_leg_com_offset", "m"),
+    ErrorParameter("base_anchors", "offset", (N_LEGS, 3), "base_anchor_offsets", "m"),
+    ErrorParameter("platform_anchors", "offset", (N_LEGS, 3), "platform_anchor_offsets", "m"),
+    ErrorParameter("noise_l", "noise", (), "l", "m"),
+    ErrorParameter("noise_ld", "noise", (), "ld", "m_per_s"),
+    ErrorParameter("noise_Fe", "noise", (), "Fe", "N"),
 )}
 ERROR_NAMES = tuple(ERROR_PARAMETERS)
 """The names of ``[montecarlo.errors.NAME]``, in the order of the trial's child streams."""

@@ -9,13 +9,17 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
+from ..columns import TIME
 from .trial import RUN_OK, SERIES_COLUMN
 
 SUMMARY_METRICS = ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
-                   "ss_impedance_error", "peak_leg_force_N", "rms_force_diff_to_reference_N",
-                   "min_stiffness_z", "time_stiffness_negative_s", "max_real_pole",
+                   "ss_impedance_error_N", "ss_impedance_error_Nm", "peak_leg_force_N",
+                   "rms_force_diff_to_reference_N",
+                   "min_stiffness_z_N_per_m", "time_stiffness_negative_s", "max_real_pole_per_s",
                    "wall_time_s")
 """The metrics summarised per law in ``summary.csv``."""
+ENVELOPE = ("Fe_z_p5_N", "Fe_z_p50_N", "Fe_z_p95_N")
+"""The percentile columns of ``envelope.csv`` (of ``Fe_z`` over the ok trials)."""
 
 
 def summary_table(table: pd.DataFrame, laws: Iterable[str]) -> pd.DataFrame:
@@ -32,7 +36,7 @@ def summary_table(table: pd.DataFrame, laws: Iterable[str]) -> pd.DataFrame:
                   "share_linear_stable": float(verdicts.astype(bool).mean())
                   if len(verdicts) else math.nan}
         for metric in SUMMARY_METRICS:
-            source = d if metric == "max_real_pole" else ok
+            source = d if metric == "max_real_pole_per_s" else ok
             v = source[metric].to_numpy(float)
             v = v[np.isfinite(v)]
             if v.size:
@@ -50,7 +54,8 @@ def summary_table(table: pd.DataFrame, laws: Iterable[str]) -> pd.DataFrame:
 
 def envelope_table(table: pd.DataFrame, laws: Iterable[str], step: float,
                    duration: float) -> pd.DataFrame:
-    """``envelope.csv``: per law and time, p5 / p50 / p95 of ``Fe_z`` over the ok trials."""
+    """``envelope.csv``: per law and time (``t_s``), the number ``n`` of ok trials that reached
+    it and the p5 / p50 / p95 of their ``Fe_z`` (:data:`ENVELOPE`)."""
     n_t = int(round(duration / step)) + 1
     t = np.round(np.arange(n_t) * step, 9)
     frames = []
@@ -65,8 +70,8 @@ def envelope_table(table: pd.DataFrame, laws: Iterable[str], step: float,
             warnings.simplefilter("ignore", RuntimeWarning)
             p5, p50, p95 = (np.nanpercentile(block, [5, 50, 95], axis=0) if len(d)
                             else np.full((3, n_t), np.nan))
-        frames.append(pd.DataFrame({"law": law, "t": t, "n": counts, "p5": p5, "p50": p50,
-                                    "p95": p95}))
+        frames.append(pd.DataFrame({"law": law, TIME: t, "n": counts, ENVELOPE[0]: p5,
+                                    ENVELOPE[1]: p50, ENVELOPE[2]: p95}))
     return pd.concat(frames, ignore_index=True)
 
 

@@ -18,6 +18,7 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
+from ..columns import FORCE_Z, TIME
 from ..errors import StewartPinError
 from ..metrics import METRIC_COLUMNS, case_metrics
 from ..sensing import SensorNoise
@@ -34,7 +35,7 @@ TRIAL_COLUMNS = (("trial", "law", "seed", "status", "reason", "settled")
                  + tuple(c for c in METRIC_COLUMNS
                          if c not in ("case", "law", "params", "group", "status", "reason",
                                       "settled", "reference_case"))
-                 + ("linear_stable", "max_real_pole"))
+                 + ("linear_stable", "max_real_pole_per_s"))
 """The first columns of the trials table (then :func:`error_columns`)."""
 
 SERIES_COLUMN = "Fe_z_series"
@@ -134,12 +135,12 @@ def reference_case(study: MonteCarloStudy) -> Case:
 
 
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:
-    """The reference's ``t`` and ``Fe_z`` on model ``sm`` (the RMS force difference is
+    """The reference's ``t_s`` and ``Fe_z_N`` on model ``sm`` (the RMS force difference is
     taken against it)."""
     from ..simulation import run_case
 
     result = run_case(reference_case(study), sm)
-    return result.data[["t", "Fe_z"]].reset_index(drop=True)
+    return result.data[[TIME, FORCE_Z]].reset_index(drop=True)
 
 
 def error_text(err: BaseException) -> str:
@@ -159,7 +160,7 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) 
         result = run_case(case, sm)
         metrics = case_metrics(result, reference)
         row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
-        row[SERIES_COLUMN] = result.data["Fe_z"].to_numpy(float)[::study.series_every].copy()
+        row[SERIES_COLUMN] = result.data[FORCE_Z].to_numpy(float)[::study.series_every].copy()
     except Exception as err:
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
@@ -168,7 +169,7 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) 
 
             verdict = linear_verdict(case, sm)
             row["linear_stable"] = bool(verdict.stable)
-            row["max_real_pole"] = float(verdict.max_real_pole)
+            row["max_real_pole_per_s"] = float(verdict.max_real_pole)
         except Exception as err:
             text = f"linear verdict: {error_text(err)}"
             if row.get("status", "ok") == "ok":
@@ -213,7 +214,7 @@ def complete_row(row: dict) -> dict:
     out["status"] = str(row.get("status", "error"))
     out["reason"] = str(row.get("reason", ""))
     out["linear_stable"] = row.get("linear_stable")
-    out["max_real_pole"] = row.get("max_real_pole", nan)
+    out["max_real_pole_per_s"] = row.get("max_real_pole_per_s", nan)
     # the metrics' one rule (stewart_pin.metrics.settling), and never with an unstable loop
     out["settled"] = bool(out["status"] in RUN_OK and row.get("settled") is True
                           and out["linear_stable"] is not False)
