@@ -56,8 +56,9 @@ columns are empty (NaN) and what it reached before failing is in the ``*_failure
     sample (as the law holds it), so a sample with ``Kx_z < 0`` counts the interval to the
     next sample; the last sample counts nothing.
 ``failed_at_s``, ``force_z_at_failure_N``, ``peak_leg_force_before_failure_N``
-    Only for a run that did not end ok: the time of its last sample kept, ``Fe_z`` there,
-    and the largest leg force until then. NaN for a run that ended ok.
+    Only for a run that did not end ok: the time of its last sample kept (0 when it
+    stopped at its first sample, before one was kept), ``Fe_z`` there, and the largest leg
+    force until then. NaN for a run that ended ok.
 ``wall_time_s``
     Wall-clock time of the run (s).
 """
@@ -189,7 +190,9 @@ def case_metrics(result, reference=None) -> dict:
                status=result.status, reason=result.reason, settled=False,
                reference_case="" if reference is None or reference is result else reference.case.name,
                wall_time_s=float(result.wall_time_s))
-    if len(d) == 0:
+    if len(d) == 0:  # stopped at its first sample (t = 0), before any was kept
+        if result.status != "ok":
+            row["failed_at_s"] = 0.0
         return row
     t = d[col.TIME].to_numpy(float)
     fz = d[col.FORCE_Z].to_numpy(float)

@@ -71,7 +71,7 @@ class StudyRun:
         if self.linear is None:
             return table
         table = table.merge(self.linear, on="case", how="left")
-        unstable = table["linear_stable"].eq(False).to_numpy()
+        unstable = table["linear_stable"].astype("boolean").eq(False).fillna(False).to_numpy(bool)
         table.loc[unstable, "settled"] = False
         table.loc[unstable, "settling_time_s"] = float("nan")
         return table

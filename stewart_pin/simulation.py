@@ -202,12 +202,12 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     same result to ~1e-12).
     """
     kernel = case.kernel if kernel is None else kernel
-    if kernel != "python":
-        from .kernel import run_case_compiled
-
-        return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
     # overflow is detected (non-finite values end the run as diverged), not warned about
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if kernel != "python":
+            from .kernel import run_case_compiled
+
+            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
         return _simulate(case, sm, plant, progress, y0, state0)
 
 

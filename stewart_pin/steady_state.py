@@ -45,12 +45,13 @@ def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
              else np.full(6, np.nan))
     row = {"case": case.name, "law": case.law, "status": result.status,
            **{f"final_{c}": float(v) for c, v in zip(FORCE_COLUMNS, final)}}
-    try:
-        loop = ClosedLoop(case, sm)
-        lin = loop.linearize()
-        X = lin.equilibrium
-        Fe_eq = loop.env.wrench(X[:6], X[6:12])
-        v = lin.verdict()
+    try:  # overflow (a diverged case's model) ends in "no linear verdict", not in warnings
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            loop = ClosedLoop(case, sm)
+            lin = loop.linearize()
+            X = lin.equilibrium
+            Fe_eq = loop.env.wrench(X[:6], X[6:12])
+            v = lin.verdict()
     except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
         row.update({f"equilibrium_{c}": np.nan for c in FORCE_COLUMNS})
         row.update(equilibrium_z_m=np.nan, linear_stable=np.nan, max_real_pole_per_s=np.nan,

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -504,7 +505,7 @@ class _Parser(TableReader):
         return case, resolved
 
     def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
-        force = float(np.linalg.norm(Fd[:3]))
+        force = math.hypot(*map(float, Fd[:3]))  # no overflow for forces near the float limit
         out: dict[str, Any] = {}
         record: dict[str, Any] = {}
         for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):

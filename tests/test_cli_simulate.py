@@ -99,3 +99,25 @@ def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     assert "Traceback" not in err and "interrupted" in err
     metrics = pd.read_csv(out / "metrics.csv")
     assert list(metrics.case) == ["reference"]
+
+
+@pytest.mark.parametrize("setting, failed", [
+    ("task.Fd=[0, 0, -1e300, 0, 0, 0]", {"reference", "eq9", "eq10", "eq13"}),
+    ("estimates.table1.platform_mass=1e308", {"eq9", "eq10", "eq13", "eq13_250_scaled", "eq13_250_fixed",
+                                              "eq13_1000_scaled", "eq13_1000_fixed"}),
+], ids=["force_1e300", "mass_1e308"])
+def test_extreme_finite_values_end_diverged_without_warnings(tmp_path, setting, failed):
+    """Forces of 1e300 N, a mass estimate of 1e308 kg: the cases that meet them end
+    ``diverged`` with the time and the reason, no numpy warning is printed, the tables are
+    written and the exit code is 3 (the run finished, some cases failed)."""
+    out = tmp_path / "out"
+    proc = run("simulate", study_path("paper"), "--out", out, "--quiet", "--set", "study.duration=0.02",
+               "--set", setting, cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    assert "Warning" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.splitlines()[-1].startswith("stewart-pin: ")
+    metrics = pd.read_csv(out / "metrics.csv").set_index("case")
+    bad = metrics[metrics.status != "ok"]
+    assert set(bad.index) == failed and (bad.status == "diverged").all()
+    assert bad.reason.str.match(r"t = \d+\.\d+ s: ").all()
+    assert bad.final_force_z_N.isna().all() and bad.failed_at_s.notna().all()
