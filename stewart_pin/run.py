@@ -173,15 +173,15 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
             run.results.append(result)
             if on_case is not None:
                 on_case(result)
-    except KeyboardInterrupt:
+        if linear:
+            run.linear = linear_verdicts(run.results, sm)
+        if sensitivity:
+            run.sensitivity = sensitivity_table(run.results, sm)[
+                ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+    except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
         raise StudyInterrupted(run) from None
-    if linear:
-        run.linear = linear_verdicts(run.results, sm)
-    if sensitivity:
-        run.sensitivity = sensitivity_table(run.results, sm)[
-            ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
     run.wall_time_s = time.perf_counter() - started
     return run
 

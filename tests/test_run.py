@@ -35,3 +35,26 @@ def test_a_loop_without_linear_model_has_an_empty_verdict(sm):
     assert "filtered" in table.loc["true_acc", "steady_state_reason"]
     assert table.loc["ref", "linear_stable"] == True  # noqa: E712
     assert table.loc["ref", "max_real_pole_per_s"] < 0
+
+
+def test_an_interrupt_after_the_last_case_keeps_every_case(sm, monkeypatch):
+    """Ctrl-C while the equilibria are being found (after every case ran): the run raised
+    carries every finished case, marked interrupted, and its metrics table is complete
+    without the linear columns."""
+    import pytest
+
+    from stewart_pin import run as run_mod
+
+    def interrupted(results, sm):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_mod, "linear_verdicts", interrupted)
+    cases = tuple(sp.Case.make(law, Fd=[0, 0, -500, 0, 0, 0], duration=0.02, name=law,
+                               params=None if law == "eq9" else sp.table1_estimates())
+                  for law in ("eq9", "eq10"))
+    study = dataclasses.make_dataclass("S", [("cases", tuple), ("reference", object)])(cases, "eq9")
+    with pytest.raises(run_mod.StudyInterrupted) as stop:
+        run_mod.run_study(study, sm)
+    run = stop.value.run
+    assert run.interrupted and [r.case.name for r in run.results] == ["eq9", "eq10"]
+    assert list(run.metrics.case) == ["eq9", "eq10"] and "linear_stable" not in run.metrics
