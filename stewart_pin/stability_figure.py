@@ -220,7 +220,7 @@ def _annotate_poles(ax, grid, xcol: str, ycol: str, fixed: dict) -> None:
     sel = np.ones(len(grid), bool)
     for col, v in fixed.items():
         sel &= np.isclose(grid[col].to_numpy(float), v, rtol=1e-12, atol=1e-12)
-    for x, y, pole in zip(grid[xcol][sel], grid[ycol][sel], grid["max_real_pole"][sel]):
+    for x, y, pole in zip(grid[xcol][sel], grid[ycol][sel], grid["max_real_pole_per_s"][sel]):
         if np.isfinite(pole):
             ax.text(x, y, f"{pole:+.2g}", ha="center", va="center", fontsize="x-small", zorder=4,
                     bbox=dict(boxstyle="round,pad=0.15", facecolor="white", alpha=0.7, lw=0))

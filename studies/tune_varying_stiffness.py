@@ -36,6 +36,17 @@ equilibrium) none gives a stable linear loop for ``leg`` or ``task``, 12 for
 ``normalized`` (``Gp |Fd|`` 10 to 50). On the paper's pushes (Fd along z only), ``normalized`` and
 ``projected`` are ``task`` on z alone with the sign of the push taken out (positive gains
 in both directions).
+
+Issue 9, item 3 (run 2026-12-16, each reading on its own, ``--readings R --directions push_up
+press_down asymmetric``; a pair now also needs a stable linearized loop, and the grid of the
+world-axis readings is divided by ``(J^T 1)_z = 4.6377``, :func:`grid_scale`): ``leg`` as
+above (200 / 2000 and -200 / -2000 with margin; nothing settles on the asymmetric wrench);
+``task`` 43.125 / 431.25 pushing up, -43.125 / -431.25 pressing down (the literal reading's runs,
+93.7 N and 33.0 N), nothing on the asymmetric wrench; ``normalized`` 43.125 / 431.25 in all three
+(asymmetric: 93.7 N, largest pole -6.67 1/s); ``projected`` 43.125 / 431.25 pushing up and
+pressing down, nothing on the asymmetric wrench by the 5 N rule (linearly stable, but a steady
+impedance error of 106-109 N in the lateral components it does not integrate). The study files
+use 43.125 / 431.25 for ``task`` and ``projected``; the ``normalized`` files keep 30 / 300.
 """
 
 import argparse
@@ -113,9 +124,9 @@ def tune(sm, imp, env, est, space, direction, Fd, duration) -> list[dict]:
         m = metrics_table([reference, result], "reference").iloc[1].to_dict()
         rows.append({"error_space": space, "direction": direction, "Fd_z_N": Fd[2],
                      "gp_times_fd": cp, "gi_times_fd": ci, "linear_stable": stable,
-                     "linear_max_real_pole": pole, **m})
+                     "linear_max_real_pole_per_s": pole, **m})
         print(f"{name:50s} {m['status']:14s} rms to reference {m['rms_force_diff_to_reference_N']:9.2f} N"
-              f"  steady impedance error {m['ss_impedance_error']:10.3g}  max Re s {pole:+.3g}",
+              f"  steady impedance error {m['ss_impedance_error_N']:10.3g}  max Re s {pole:+.3g}",
               file=sys.stderr)
     return rows
 
@@ -140,7 +151,7 @@ def main(argv=None) -> int:
             Fd = DIRECTIONS[direction]
             rows += tune(sm, imp, env, est, space, direction, np.array(Fd), args.duration)
     table = pd.DataFrame(rows)
-    table["settled"] = ((table.status == "ok") & (table.ss_impedance_error < SETTLED_ERROR)
+    table["settled"] = ((table.status == "ok") & (table.ss_impedance_error_N < SETTLED_ERROR)
                         & table.linear_stable.astype(bool))
     # a margin: the gains must still settle with Gp doubled (the 1 kHz loop's edge is sharp)
     key = {(r.error_space, r.direction, round(r.gp_times_fd, 9), round(r.gi_times_fd, 9)): r.settled
@@ -158,8 +169,8 @@ def main(argv=None) -> int:
             print(f"{direction}: {label}: gp_times_fd = {best.gp_times_fd:.8g}, gi_times_fd = "
                   f"{best.gi_times_fd:.8g} (rms force difference to the reference "
                   f"{best.rms_force_diff_to_reference_N:.1f} N, steady impedance error "
-                  f"{best.ss_impedance_error:.2f} N, overshoot {best.force_overshoot_pct:.1f} %, "
-                  f"settling {best.settling_time_s:.3f} s, max Re s {best.linear_max_real_pole:+.2f} 1/s)")
+                  f"{best.ss_impedance_error_N:.2f} N, overshoot {best.force_overshoot_pct:.1f} %, "
+                  f"settling {best.settling_time_s:.3f} s, max Re s {best.linear_max_real_pole_per_s:+.2f} 1/s)")
     print(f"wrote {args.out / 'tuning.csv'}")
     return 0
 
