@@ -27,7 +27,7 @@ from stewart_pin.studies import load_study, study_path
 C = 4.637677084571685
 """(J^T 1)_z at x0: the world-axis readings' gains are the literal one's divided by it."""
 READINGS = {"leg": (200.0, 2000.0), "task": (200.0 / C, 2000.0 / C),
-            "normalized": (30.0, 300.0), "projected": (200.0 / C, 2000.0 / C)}
+            "normalized": (200.0 / C, 2000.0 / C), "projected": (200.0 / C, 2000.0 / C)}
 """``(Gp |Fd|, GI |Fd|)`` of each reading as the study files use them."""
 CONDITIONS = {"paper push": {}, "asymmetric wrench": {"Fd": [40.0, -25.0, -500.0, 10.0, -6.0, 4.0]},
               "anchors 10 um": {"anchors": 1e-5}, "anchors 0.1 mm": {"anchors": 1e-4}}

@@ -46,7 +46,9 @@ above (200 / 2000 and -200 / -2000 with margin; nothing settles on the asymmetri
 (asymmetric: 93.7 N, largest pole -6.67 1/s); ``projected`` 43.125 / 431.25 pushing up and
 pressing down, nothing on the asymmetric wrench by the 5 N rule (linearly stable, but a steady
 impedance error of 106-109 N in the lateral components it does not integrate). The study files
-use 43.125 / 431.25 for ``task`` and ``projected``; the ``normalized`` files keep 30 / 300.
+use 43.125 / 431.25 for every world-axis reading (the ``normalized`` files not rerun this session,
+``anchor_*_normalized``, ``anchor_mass_normalized``, ``stability_map_normalized``, keep the 30 / 300
+they were run with).
 """
 
 import argparse
