@@ -5,8 +5,12 @@ Prints, measured in the same run:
    1 ms RK4 step) on each kernel, the whole case (the law built in Python included), wall
    and CPU time (the kernels run in turns, best of 5), and the ratio to the Python kernel
    (goals: pinocchio >= 15x, taskspace >= 30x);
-2. the batch call: the paper's ten cases on 1 and 2 threads (GIL released);
-3. where the time of ``stewart-pin paper`` goes: importing the CLI and its modules (a
+2. every other law's twin the same way (one simulated second of each case of
+   ``studies/asymmetric_wrench.toml`` with a twin added after the paper's three laws: Eq. 9
+   on forward kinematics, Eq. 13 in the readings ``task``, ``normalized``, ``projected``),
+   best of 3, ratios to the Python kernel;
+3. the batch call: the paper's ten cases on 1 and 2 threads (GIL released);
+4. where the time of ``stewart-pin paper`` goes: importing the CLI and its modules (a
    fresh interpreter), loading the model and study, simulating the ten cases on each
    kernel, writing the report and figures; and the command end to end (a subprocess, with
    the default kernel) (goal <= 4 s).
@@ -14,6 +18,8 @@ Prints, measured in the same run:
 Run: ``python benchmarks/bench_kernel.py``.
 """
 
+import dataclasses
+import os
 import subprocess
 import sys
 import tempfile
@@ -51,6 +57,8 @@ def run_wall(cmd):
 
 
 def main():
+    print(f"load (uptime): {' '.join(f'{v:.2f}' for v in os.getloadavg())} (1, 5, 15 min), "
+          f"{os.cpu_count()} cores")
     sm = load_model()
     study = load_study(study_path("paper"))
     case = study.case("eq13")
@@ -61,6 +69,15 @@ def main():
         goal = {"pinocchio": " (goal >= 15)", "taskspace": " (goal >= 30)"}.get(k, "")
         print(f"Eq. 13, 1 simulated s, kernel {k:9s}: wall {wall[k] * 1e3:7.1f} ms, CPU {cpu[k] * 1e3:7.1f} ms"
               f"  ratio to python: wall {wall['python'] / wall[k]:5.1f}x, CPU {cpu['python'] / cpu[k]:5.1f}x{goal}")
+
+    twins = load_study(study_path("asymmetric_wrench"))
+    for name in ("eq9_fk", "eq13_task", "eq13_normalized", "eq13_projected"):
+        c = dataclasses.replace(twins.case(name), duration=1.0)
+        wall, cpu = best_interleaved({k: (lambda k=k: run_case_compiled(c, sm, k)) for k in KERNELS}, repeat=3)
+        for k in KERNELS:
+            print(f"{name:15s} (asymmetric wrench), 1 simulated s, kernel {k:9s}: wall {wall[k] * 1e3:7.1f} ms, "
+                  f"CPU {cpu[k] * 1e3:7.1f} ms  ratio to python: wall {wall['python'] / wall[k]:5.1f}x, "
+                  f"CPU {cpu['python'] / cpu[k]:5.1f}x")
 
     for threads in (1, 2):
         t = best(lambda: run_cases_compiled(list(study.cases), sm, "pinocchio", threads), 2)
@@ -88,6 +105,7 @@ def main():
         print(f"  report (metrics, tables, figures) {report:.2f} s")
         end, rc = run_wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
     print(f"stewart-pin paper end to end (default kernel): {end:.1f} s (exit {rc}); goal <= 4 s")
+    print(f"load at the end (uptime): {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 
+#include "solve.hpp"
+
 namespace stewart {
 
 TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
@@ -34,11 +36,11 @@ Vec6 TaskSpaceDynamics::wrench_for_acceleration(const Vec6& x, const Vec6& xd, c
   return kin.velocity_map_transpose(x, g, y);
 }
 
-Vec6 TaskSpaceDynamics::leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe) {
+bool TaskSpaceDynamics::leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe,
+                                   Vec6& tau) {
   const Legs g = kin.legs(x);
   const Vec6 rhs = wrench_for_acceleration(x, xd, xdd, g) - Fe;
-  const Mat6 D = kin.jacobian(x, g).transpose();
-  return D.partialPivLu().solve(rhs);
+  return solve6(kin.jacobian(x, g).transpose(), rhs, tau);
 }
 
 Vec6 TaskSpaceDynamics::tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau,

@@ -21,8 +21,8 @@ class TaskSpaceDynamics {
   Vec6 bias(const Vec6& x, const Vec6& xd, const Legs& g);  // C(x, x_d)
   // M x_dd + C in one inverse-dynamics pass
   Vec6 wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Legs& g);
-  // tau = D^-1 (M x_dd + C - Fe)
-  Vec6 leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe);
+  // tau = D^-1 (M x_dd + C - Fe); false if D has an exactly zero pivot (numpy's LinAlgError)
+  bool leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe, Vec6& tau);
   // x_dd = M^-1 (D tau + Fe - C)
   Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe);
 

@@ -1,8 +1,11 @@
 #include "kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <pinocchio/spatial.hpp>
+
+#include "solve.hpp"
 
 namespace stewart {
 
@@ -19,6 +22,15 @@ inline Vec3 joint_rates(const Vec3& d, double length, const Vec3& dd) {
   return Vec3((d[1] * dd[2] - d[2] * dd[1]) / h2,
               (h * dd[0] - d[0] * (d[1] * dd[1] + d[2] * dd[2]) / h) / l2,
               (d[0] * dd[0] + d[1] * dd[1] + d[2] * dd[2]) / length);
+}
+// max |r_i|, NaN if any r_i is NaN (numpy's max)
+inline double max_abs(const Vec6& r) {
+  double worst = 0.0;
+  for (int i = 0; i < 6; ++i) {
+    if (std::isnan(r[i])) return r[i];
+    worst = std::max(worst, std::abs(r[i]));
+  }
+  return worst;
 }
 }  // namespace
 
@@ -160,6 +172,22 @@ Vec6 Kinematics::velocity_map_transpose(const Vec6& x, const Legs& g, const VecX
   out.head<3>() = force + f_ff;
   out.tail<3>() = moment + g.R_j * y.segment<3>(k_.iv_ff + 3) - skew(r_tw) * f_ff;
   return out;
+}
+
+int Kinematics::forward(const Vec6& lengths, Vec6& x, double tol, int max_iter, double& residual) const {
+  for (int it = 0; it < max_iter; ++it) {
+    const Legs g = legs(x);
+    const Vec6 r = lengths - g.length;
+    if (max_abs(r) <= tol) return fk_converged;
+    Vec6 step;
+    if (!solve6(jacobian(x, g), r, step)) return fk_singular;
+    x.head<3>() += step.head<3>();
+    const Vec3 w = step.tail<3>(), theta = x.tail<3>();
+    x.tail<3>() = pinocchio::log3(Mat3(pinocchio::exp3(w) * pinocchio::exp3(theta)));
+    if (!x.allFinite()) break;
+  }
+  residual = max_abs(lengths - legs(x).length);
+  return fk_not_converged;
 }
 
 }  // namespace stewart

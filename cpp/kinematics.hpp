@@ -64,6 +64,12 @@ class Kinematics {
   // G^T y: the tip wrench equivalent to the tree generalized force y
   Vec6 velocity_map_transpose(const Vec6& x, const Legs& g, const VecX& y) const;
 
+  // Newton's method on l(x) = lengths from x (Kinematics.forward): each iteration solves
+  // J dx = lengths - l(x), p += dv, R = exp(dw) R; x is the result. fk_singular: a pivot of J
+  // exactly zero; fk_not_converged: the residual (returned) not below tol after max_iter.
+  enum ForwardStatus { fk_converged = 0, fk_singular = 1, fk_not_converged = 2 };
+  int forward(const Vec6& lengths, Vec6& x, double tol, int max_iter, double& residual) const;
+
  private:
   KinematicsSpec k_;
 };

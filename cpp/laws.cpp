@@ -1,50 +1,85 @@
 #include "laws.hpp"
 
+#include <limits>
+
+#include "solve.hpp"
+
 namespace stewart {
 
 Law::Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed)
-    : stiffness(c.Kx), c_(c), dyn_(std::move(believed)) {}
-
-void Law::start(const Vec6& integral0, bool has_prev, const Vec6& ld_prev, const Vec6& ldd_prev) {
-  integral = integral0;
-  has_prev_ = has_prev;
-  ld_prev_ = ld_prev;
-  ldd_prev_ = ldd_prev;
+    : stiffness(c.Kx), c_(c), dyn_(std::move(believed)) {
+  s_.pose = c.x0;
 }
+
+void Law::start(const LawState& state) { s_ = state; }
 
 // Eq. 10: tau = Kv dl_dot + Kp dl + Kf dFe - Dbar^-1 Fe + tau0
 Vec6 Law::linear(const Measurement& m, const Mat6& Kp) const {
   return c_.Kv * m.ld + Kp * (m.l - c_.l0) + c_.Kf * (m.Fe - c_.Fd) - c_.Dbar_inv * m.Fe + c_.tau0;
 }
 
-Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
-  if (c_.kind == LawConstants::eq9) {
-    // Eq. 9: the desired tip acceleration, then one closed-chain inverse dynamics pass
-    const Vec6 dx = m.x - c_.x0;
-    const Vec6 xdd = ((m.Fe - c_.Fd).array() - c_.Bx.array() * m.xd.array() - c_.Kx.array() * dx.array())
-                     / c_.Mx.array();
-    return dyn_->leg_forces(m.x, m.xd, xdd, m.Fe);
+// Eq. 9: the desired tip acceleration, then one closed-chain inverse dynamics pass
+Vec6 Law::nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe) {
+  const Vec6 dx = x - c_.x0;
+  const Vec6 xdd = ((Fe - c_.Fd).array() - c_.Bx.array() * xd.array() - c_.Kx.array() * dx.array())
+                   / c_.Mx.array();
+  Vec6 tau;
+  if (!dyn_->leg_forces(x, xd, xdd, Fe, tau)) failure.code = LawFailure::singular_matrix;
+  return tau;
+}
+
+// Eq. 9 on the pose from Newton's forward kinematics (warm-started from the last estimate)
+// and the twist J(x_hat)^-1 l_dot, both with the controller's own kinematics
+Vec6 Law::estimated_pose(const Measurement& m) {
+  Vec6 x = s_.pose;
+  const int fk = dyn_->kin.forward(m.l, x, c_.fk_tol, c_.fk_max_iter, failure.residual);
+  if (fk != Kinematics::fk_converged) {
+    failure.code = fk == Kinematics::fk_singular ? LawFailure::fk_singular : LawFailure::fk_not_converged;
+    return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
   }
-  if (c_.kind == LawConstants::eq10) return linear(m, c_.Kp);
+  Vec6 xd;
+  if (!solve6(dyn_->kin.jacobian(x, dyn_->kin.legs(x)), m.ld, xd)) {
+    failure.code = LawFailure::singular_matrix;
+    return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  const Vec6 tau = nonlinear(x, xd, m.Fe);
+  if (!failure.code) s_.pose = x;
+  return tau;
+}
+
+// Eq. 11-14 on one sample: the filter (or the simulator's ldd_true), the reading's error, the
+// integral (rectangle rule, this sample included), Kx_hat, Kp_hat, Eq. 10
+Vec6 Law::varying_stiffness(const Measurement& m, const Vec6& ldd_true) {
   // one Tustin step of H(s) = wc s / (s + wc) on the measured leg rates (its memory runs
   // with the simulator's accelerations too, as in the Python law's state)
-  const Vec6 prev = has_prev_ ? ld_prev_ : m.ld;
-  const Vec6 ldd_filtered = c_.b0 * m.ld + c_.b1 * prev - c_.a1 * ldd_prev_;
+  const Vec6 prev = s_.has_prev ? s_.ld_prev : m.ld;
+  const Vec6 ldd_filtered = c_.b0 * m.ld + c_.b1 * prev - c_.a1 * s_.ldd_prev;
   const Vec6 ldd = c_.true_acceleration ? ldd_true : ldd_filtered;
-  // Eq. 11: e = Ml dl_dd + Bl dl_d + Kl dl - J^-T dFe
-  const Vec6 e = c_.Ml * ldd + c_.Bl * m.ld + c_.Kl * (m.l - c_.l0) - c_.JinvT * (m.Fe - c_.Fd);
-  const Vec6 integral_new = integral + e * c_.T;
-  // Eq. 12: Kx_hat = Kx (1 + Gp e + GI int e dt); Eq. 14: Kp_hat = P - Kf diag(Kx_hat) J^-1
-  const Vec6 Kx_hat = (c_.Kx.array() * (1.0 + c_.Gp.array() * e.array() + c_.GI.array() * integral_new.array()))
+  const Vec6 e = c_.Em * ldd + c_.Eb * m.ld + c_.Ek * (m.l - c_.l0) - c_.Ef * (m.Fe - c_.Fd);
+  const Vec6 integral_new = s_.integral + e * c_.T;
+  // E = diag(U e): the error itself, or (projected) its one component on every axis
+  const Vec6 Ue = c_.scalar_error ? Vec6::Constant(e[0]) : e;
+  const Vec6 Uint = c_.scalar_error ? Vec6::Constant(integral_new[0]) : integral_new;
+  // Eq. 12: Kx_hat = Kx (1 + Gp U e + GI U int e dt); Eq. 14: Kp_hat = P - Kf diag(Kx_hat) J^-1
+  const Vec6 Kx_hat = (c_.Kx.array() * (1.0 + c_.Gp.array() * Ue.array() + c_.GI.array() * Uint.array()))
                           .matrix();
   const Mat6 Kp_hat = c_.P - c_.Kf * (Kx_hat.asDiagonal() * c_.J_inv);
   const Vec6 tau = linear(m, Kp_hat);
   stiffness = Kx_hat;
-  integral = integral_new;
-  ld_prev_ = m.ld;
-  ldd_prev_ = ldd_filtered;
-  has_prev_ = true;
+  s_.integral = integral_new;
+  s_.ld_prev = m.ld;
+  s_.ldd_prev = ldd_filtered;
+  s_.has_prev = true;
   return tau;
+}
+
+Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
+  switch (c_.kind) {
+    case LawConstants::eq9: return nonlinear(m.x, m.xd, m.Fe);
+    case LawConstants::eq9_fk: return estimated_pose(m);
+    case LawConstants::eq10: return linear(m, c_.Kp);
+    default: return varying_stiffness(m, ldd_true);
+  }
 }
 
 }  // namespace stewart

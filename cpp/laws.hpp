@@ -1,5 +1,6 @@
-// The paper's three impedance laws, per-sample arithmetic (twin of stewart_pin/laws.py).
-// The constant matrices are computed in Python (stewart_pin.kernel.law_constants).
+// The impedance laws, per-sample arithmetic (twin of stewart_pin/laws.py, varying_stiffness.py
+// and pose_estimation.py). The constant matrices are computed in Python
+// (stewart_pin.kernel.law_constants).
 #pragma once
 
 #include <memory>
@@ -15,38 +16,60 @@ struct Measurement {
 };
 
 struct LawConstants {
-  enum Kind { eq9 = 0, eq10 = 1, eq13 = 2 };
+  enum Kind { eq9 = 0, eq10 = 1, eq13 = 2, eq9_fk = 3 };
   int kind = eq10;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();
   Vec6 x0 = Vec6::Zero();                   // Eq. 9: the believed nominal pose
+  double fk_tol = 1e-13;                    // Eq. 9 on forward kinematics: Newton's stop
+  int fk_max_iter = 50;
   // Eq. 10 and Eq. 13 (LinearGains)
   Mat6 Kv = Mat6::Zero(), Kp = Mat6::Zero(), Kf = Mat6::Zero(), P = Mat6::Zero();
   Mat6 Dbar_inv = Mat6::Zero(), J_inv = Mat6::Zero();
   Vec6 tau0 = Vec6::Zero(), l0 = Vec6::Zero();
-  // Eq. 13 (Eq. 8, 11, 12, the Tustin filter)
-  Mat6 Ml = Mat6::Zero(), Bl = Mat6::Zero(), Kl = Mat6::Zero(), JinvT = Mat6::Zero();
+  // Eq. 13: the error of the reading of Eq. 12, e = Em ldd + Eb ld + Ek dl - Ef dFe (Eq. 11
+  // for "leg": Em = Ml, Eb = Bl, Ek = Kl, Ef = J^-T); "projected" has one error, its row first
+  // (the other rows zero) and E = diag(U e) with U six ones (scalar_error)
+  Mat6 Em = Mat6::Zero(), Eb = Mat6::Zero(), Ek = Mat6::Zero(), Ef = Mat6::Zero();
+  bool scalar_error = false;
   Vec6 Gp = Vec6::Zero(), GI = Vec6::Zero();
-  double T = 1e-3, b0 = 0.0, b1 = 0.0, a1 = 0.0;
+  double T = 1e-3, b0 = 0.0, b1 = 0.0, a1 = 0.0;  // control period, Tustin filter
   bool true_acceleration = false;
+};
+
+// A law's state as the Python twin holds it (a run may start from one).
+struct LawState {
+  Vec6 integral = Vec6::Zero();  // Eq. 13: the integral of Eq. 12 (projected: [0] only)
+  bool has_prev = false;         // Eq. 13: the derivative filter's memory
+  Vec6 ld_prev = Vec6::Zero(), ldd_prev = Vec6::Zero();
+  Vec6 pose = Vec6::Zero();      // Eq. 9 on forward kinematics: the last estimate (warm start)
+};
+
+// Why a law could not give leg forces (the Python law raises; the texts are kernel.py's).
+struct LawFailure {
+  enum Code { none = 0, fk_singular = 1, fk_not_converged = 2, singular_matrix = 3 };
+  int code = none;
+  double residual = 0.0;  // fk_not_converged: the leg-length residual (m)
 };
 
 class Law {
  public:
   // believed: the controller's own dynamics (Eq. 9 only; may be null for the linear laws)
   Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed);
-  // tau for the measurement; ldd_true: the simulator's leg accelerations (Eq. 13 "true")
+  // tau for the measurement; ldd_true: the simulator's leg accelerations (Eq. 13 "true").
+  // On failure (failure.code set) the result is meaningless and the state unchanged.
   Vec6 operator()(const Measurement& m, const Vec6& ldd_true);
-  // start from a state of the Python twin (Eq. 13: integral, derivative filter memory)
-  void start(const Vec6& integral0, bool has_prev, const Vec6& ld_prev, const Vec6& ldd_prev);
+  void start(const LawState& state);
   Vec6 stiffness;  // the stiffness diagonal used at the last sample (Kx, or Eq. 12's Kx_hat)
-  Vec6 integral = Vec6::Zero();  // Eq. 12's integral of the impedance error
+  LawFailure failure;
 
  private:
   Vec6 linear(const Measurement& m, const Mat6& Kp) const;  // Eq. 10 with gain Kp
+  Vec6 varying_stiffness(const Measurement& m, const Vec6& ldd_true);  // Eq. 11-14
+  Vec6 nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe);       // Eq. 9
+  Vec6 estimated_pose(const Measurement& m);                           // Eq. 9 on FK
   LawConstants c_;
   std::unique_ptr<TaskSpaceDynamics> dyn_;
-  bool has_prev_ = false;
-  Vec6 ld_prev_ = Vec6::Zero(), ldd_prev_ = Vec6::Zero();
+  LawState s_;
 };
 
 }  // namespace stewart

@@ -13,8 +13,9 @@ using namespace stewart;
 
 namespace {
 nb::tuple to_python(CaseOutput&& o) {
-  return nb::make_tuple(std::move(o.rows), o.k, o.stop.code, o.stop.residual, o.stop.lengths,
-                        o.stop.q1, o.stop.q2);
+  const double residual = o.failure.code ? o.failure.residual : o.stop.residual;
+  return nb::make_tuple(std::move(o.rows), o.k, o.stop.code, residual, o.stop.lengths,
+                        o.stop.q1, o.stop.q2, o.failure.code);
 }
 }  // namespace
 
@@ -48,14 +49,22 @@ NB_MODULE(_kernel, m) {
       .def_rw("kind", &LawConstants::kind)
       .def_rw("Mx", &LawConstants::Mx).def_rw("Bx", &LawConstants::Bx).def_rw("Kx", &LawConstants::Kx)
       .def_rw("Fd", &LawConstants::Fd).def_rw("x0", &LawConstants::x0)
+      .def_rw("fk_tol", &LawConstants::fk_tol).def_rw("fk_max_iter", &LawConstants::fk_max_iter)
       .def_rw("Kv", &LawConstants::Kv).def_rw("Kp", &LawConstants::Kp).def_rw("Kf", &LawConstants::Kf)
       .def_rw("P", &LawConstants::P).def_rw("Dbar_inv", &LawConstants::Dbar_inv)
       .def_rw("J_inv", &LawConstants::J_inv).def_rw("tau0", &LawConstants::tau0)
-      .def_rw("l0", &LawConstants::l0).def_rw("Ml", &LawConstants::Ml).def_rw("Bl", &LawConstants::Bl)
-      .def_rw("Kl", &LawConstants::Kl).def_rw("JinvT", &LawConstants::JinvT)
+      .def_rw("l0", &LawConstants::l0).def_rw("Em", &LawConstants::Em).def_rw("Eb", &LawConstants::Eb)
+      .def_rw("Ek", &LawConstants::Ek).def_rw("Ef", &LawConstants::Ef)
+      .def_rw("scalar_error", &LawConstants::scalar_error)
       .def_rw("Gp", &LawConstants::Gp).def_rw("GI", &LawConstants::GI).def_rw("T", &LawConstants::T)
       .def_rw("b0", &LawConstants::b0).def_rw("b1", &LawConstants::b1).def_rw("a1", &LawConstants::a1)
       .def_rw("true_acceleration", &LawConstants::true_acceleration);
+
+  nb::class_<LawState>(m, "LawState")
+      .def(nb::init<>())
+      .def_rw("integral", &LawState::integral).def_rw("has_prev", &LawState::has_prev)
+      .def_rw("ld_prev", &LawState::ld_prev).def_rw("ldd_prev", &LawState::ldd_prev)
+      .def_rw("pose", &LawState::pose);
 
   nb::class_<Environment>(m, "Environment")
       .def(nb::init<>())
@@ -68,9 +77,7 @@ NB_MODULE(_kernel, m) {
       .def_rw("kernel", &CaseSpec::kernel).def_rw("dt", &CaseSpec::dt)
       .def_rw("drift_bound", &CaseSpec::drift_bound).def_rw("per", &CaseSpec::per)
       .def_rw("n", &CaseSpec::n).def_rw("closure_check_every", &CaseSpec::closure_check_every)
-      .def_rw("y0", &CaseSpec::y0).def_rw("integral0", &CaseSpec::integral0)
-      .def_rw("has_prev0", &CaseSpec::has_prev0).def_rw("ld_prev0", &CaseSpec::ld_prev0)
-      .def_rw("ldd_prev0", &CaseSpec::ldd_prev0)
+      .def_rw("y0", &CaseSpec::y0).def_rw("state0", &CaseSpec::state0)
       .def_rw("law", &CaseSpec::law).def_rw("env", &CaseSpec::env)
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
       .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
@@ -84,7 +91,7 @@ NB_MODULE(_kernel, m) {
       o = run_case(spec);
     }
     return to_python(std::move(o));
-  }, nb::arg("spec"), "Run one case; returns (rows, k, stop code, residual, lengths, q1, q2).");
+  }, nb::arg("spec"), "Run one case; returns (rows, k, stop code, residual, lengths, q1, q2, law failure).");
 
   m.def("run_cases", [](const std::vector<CaseSpec>& specs, int threads) {
     std::vector<CaseOutput> outs;

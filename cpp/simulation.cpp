@@ -44,10 +44,10 @@ CaseOutput run_case(const CaseSpec& cs) {
       ? make_constrained_plant(cs.plant, model, cs.dt, cs.drift_bound)
       : make_taskspace_plant(cs.plant, model, cs.dt, cs.drift_bound);
   std::unique_ptr<TaskSpaceDynamics> believed;
-  if (cs.law.kind == LawConstants::eq9)
+  if (cs.law.kind == LawConstants::eq9 || cs.law.kind == LawConstants::eq9_fk)
     believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed.model_text));
   Law law(cs.law, std::move(believed));
-  law.start(cs.integral0, cs.has_prev0, cs.ld_prev0, cs.ldd_prev0);
+  law.start(cs.state0);
   const Kinematics& kin = plant->kin;
   const KinematicsSpec& ks = kin.spec();
   const bool noisy = cs.noise.rows() > 0;
@@ -78,6 +78,11 @@ CaseOutput run_case(const CaseSpec& cs) {
       m.xd += nz.segment<6>(24).transpose();
     }
     const Vec6 tau = law(m, ldd_true);
+    if (law.failure.code) {
+      out.stop.code = kControllerFailed;
+      out.failure = law.failure;
+      break;
+    }
     if (!tau.allFinite()) {
       out.stop.code = Stop::tau_not_finite;
       break;
@@ -107,7 +112,8 @@ CaseOutput run_case(const CaseSpec& cs) {
   out.k = k > cs.n ? cs.n : k;
   // a stop before the sample's row was logged keeps rows 0..k-1, a stop in its steps 0..k
   const int code = out.stop.code;
-  const bool before_row = code == Stop::singular || code == Stop::tau_not_finite || code == kRowNotFinite;
+  const bool before_row = code == Stop::singular || code == Stop::tau_not_finite || code == kRowNotFinite
+                          || code == kControllerFailed;
   const int filled = code == Stop::none ? cs.n + 1 : (before_row ? k : k + 1);
   out.rows = rows.topRows(filled);
   return out;

@@ -13,6 +13,7 @@ namespace stewart {
 constexpr int kColumns = 49;  // simulation.COLUMNS
 constexpr double kSingularCondition = 1e6;
 constexpr int kRowNotFinite = Stop::singular + 1;  // a stop code: a logged value is not finite
+constexpr int kControllerFailed = Stop::singular + 2;  // a stop code: the law failed (Law::failure)
 
 struct CaseSpec {
   RobotSpec plant;     // the actual model
@@ -21,9 +22,7 @@ struct CaseSpec {
   double dt = 1e-3, drift_bound = 1e-9;
   int per = 1, n = 0, closure_check_every = 10;
   Vec12 y0 = Vec12::Zero();
-  Vec6 integral0 = Vec6::Zero();  // Eq. 13's starting state: integral, filter memory
-  bool has_prev0 = false;
-  Vec6 ld_prev0 = Vec6::Zero(), ldd_prev0 = Vec6::Zero();
+  LawState state0;     // the law's starting state (Eq. 13's integral and filter, Eq. 9 FK's pose)
   LawConstants law;
   Environment env;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();  // Eq. 4
@@ -37,6 +36,7 @@ struct CaseOutput {
   Rows rows;      // the log, filled rows only
   int k = 0;      // the last sample index reached (the stop's time is k per dt)
   Stop stop;      // stop.code == Stop::none: the run finished
+  LawFailure failure;  // stop.code == kControllerFailed: why
 };
 
 CaseOutput run_case(const CaseSpec& spec);

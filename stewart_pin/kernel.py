@@ -13,7 +13,9 @@ r"""The compiled closed loop (issue 10): one whole case in C++, Pinocchio still 
     ``pinocchio::constraintDynamics`` (``mu = 0``, exact, the settings of
     :class:`~stewart_pin.plant.Plant`), the environment at every stage, the plant's checks,
     the singular check per sample, the law at the control rate (zero-order hold) or at every
-    step (continuous mode), Eq. 13's true leg accelerations.
+    step (continuous mode), Eq. 13's true leg accelerations; every law of
+    :data:`~stewart_pin.simulation.LAWS` (Eq. 9 with the pose measured or on Newton's
+    forward kinematics, Eq. 10, Eq. 13 in every reading of Eq. 12).
 ``"taskspace"``
     the same, the plant's acceleration from the task-space reduction (Eq. 1)
     ``M(x) x_dd = D(x) tau + Fe - C(x, x_d)`` with ``M = G^T M_t G`` (CRBA) and
@@ -43,10 +45,11 @@ import pinocchio as pin  # loads libpinocchio_default.so before the extension (s
 
 from .environment import SpringDamper, UnilateralSurface
 from .errors import KinematicsError, StewartPinError
-from .kinematics import Kinematics
+from .kinematics import FK_MAX_ITER, FK_SINGULAR, Kinematics, forward_not_converged
 from .laws import Eq9NonlinearLaw, Eq10LinearLaw, diag6
 from .model import StewartModel
 from .plant import DRIFT_BOUND, rest_state
+from .pose_estimation import FK_LAW_TOLERANCE, Eq9ForwardKinematicsLaw, PoseEstimate
 from .simulation import (
     COLUMNS,
     KERNELS,
@@ -63,6 +66,8 @@ CLOSURE_CHECK_EVERY = 10
 """Steps between two closure-residual measurements (as :class:`~stewart_pin.plant.Plant`)."""
 PIN_VERSION = "4.1.0"
 """The ``pin`` version the extension is built against (its library name has no version)."""
+SINGULAR_MATRIX = "Singular matrix"
+"""The text of ``numpy.linalg.LinAlgError`` for an exactly singular matrix (a law's solve)."""
 
 
 def _extension():
@@ -112,15 +117,16 @@ def robot_spec(sm: StewartModel):
     return spec
 
 
+COMPILED_LAWS = ("eq9", "eq9_fk", "eq10", "eq13")
+"""The laws with a C++ twin in ``cpp/laws.cpp`` (Eq. 13 in every reading of Eq. 12)."""
+
+
 def has_compiled_twin(case: Case) -> bool:
-    """Whether the case's law has its per-sample arithmetic in ``cpp/laws.cpp``: Eq. 9
-    (pose measured), Eq. 10, and Eq. 13 in the paper's literal reading of Eq. 12
-    (``error_space = "leg"``). Eq. 9 on forward kinematics and the other readings of Eq.
-    12 have no twin yet: a case with one runs on the Python kernel whatever its setting
-    (so that the result never depends on the kernel)."""
-    if case.law in ("eq9", "eq10"):
-        return True
-    return case.law == "eq13" and case.gains is not None and case.gains.error_space == "leg"
+    """Whether the case's law has its per-sample arithmetic in ``cpp/laws.cpp``
+    (:data:`COMPILED_LAWS`: every law of :data:`~stewart_pin.simulation.LAWS`). A case
+    whose law had none would run on the Python kernel whatever its setting (so that the
+    result never depends on the kernel)."""
+    return case.law in COMPILED_LAWS
 
 
 def law_constants(law):
@@ -128,15 +134,22 @@ def law_constants(law):
 
     Returns ``(constants, believed)``: a ``_kernel.LawConstants`` and, for Eq. 9, the
     believed :class:`~stewart_pin.model.StewartModel` whose task-space dynamics the law
-    inverts (``None`` for the linear laws, whose model is in their gains). Eq. 10: ``Kv``,
-    ``Kp``, ``Kf``, ``Dbar^-1``, ``tau0``, ``l0``, ``Fd``; Eq. 13 adds ``P``, ``J^-1``,
-    Eq. 8's ``Ml``, ``Bl``, ``Kl``, ``J^-T``, Eq. 12's ``Gp``, ``GI``, the period ``T`` and
-    the Tustin coefficients of its filtered derivative. Adding a law means a branch here,
-    its C++ twin in ``cpp/laws.cpp`` and its row in ``tests/test_kernel.py``.
+    inverts (``None`` for the linear laws, whose model is in their gains); Eq. 9 on forward
+    kinematics adds Newton's tolerance and iteration count (its kinematics is the believed
+    model's). Eq. 10: ``Kv``, ``Kp``, ``Kf``, ``Dbar^-1``, ``tau0``, ``l0``, ``Fd``; Eq. 13
+    adds ``P``, ``J^-1``, the matrices of its reading's error ``e = Em ldd + Eb ld + Ek dl -
+    Ef dFe`` (all at ``x0``, as the Python law has them; ``"projected"``: its one row
+    first, the others zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period
+    ``T`` and the Tustin coefficients of its filtered derivative. Adding a law means a
+    branch here, its C++ twin in ``cpp/laws.cpp`` and its rows in ``tests/test_kernel.py``.
     """
     c = _extension().LawConstants()
     imp = law.imp
     c.Mx, c.Bx, c.Kx, c.Fd = imp.Mx, imp.Bx, imp.Kx, law.Fd
+    if isinstance(law, Eq9ForwardKinematicsLaw):
+        c.kind, c.x0 = 3, law.x0
+        c.fk_tol, c.fk_max_iter = FK_LAW_TOLERANCE, FK_MAX_ITER
+        return c, law.dyn.sm
     if isinstance(law, Eq9NonlinearLaw):
         c.kind, c.x0 = 0, law.x0
         return c, law.dyn.sm
@@ -148,7 +161,8 @@ def law_constants(law):
     c.Dbar_inv, c.J_inv, c.tau0, c.l0 = g.Dbar_inv, g.J_inv, g.tau0, law.l0
     if isinstance(law, Eq13VaryingStiffnessLaw):
         c.kind = 2
-        c.Ml, c.Bl, c.Kl, c.JinvT = law.Ml, law.Bl, law.Kl, law.JinvT
+        c.Em, c.Eb, c.Ek, c.Ef = (_six_rows(E) for E in (law.Em, law.Eb, law.Ek, law.Ef))
+        c.scalar_error = law.U is not None
         c.Gp, c.GI = diag6(law.vs.Gp, "Gp"), diag6(law.vs.GI, "GI")
         c.T = float(law.T)
         c.b0, c.b1, c.a1 = float(law.filter_b[0]), float(law.filter_b[1]), float(law.filter_a[1])
@@ -156,15 +170,27 @@ def law_constants(law):
     return c, None
 
 
-def law_state(spec, state) -> None:
-    """Start the compiled law from a state of its Python twin (Eq. 13: the integral and
-    the derivative filter's memory; the memoryless laws have none)."""
+def _six_rows(E: np.ndarray) -> np.ndarray:
+    """An ``r x 6`` matrix (``r <= 6``) as 6 x 6, the rows below ``r`` zero."""
+    out = np.zeros((6, 6))
+    out[:E.shape[0]] = E
+    return out
+
+
+def law_state(state):
+    """A state of a Python law as the compiled law starts from it (``_kernel.LawState``):
+    Eq. 13's integral (padded to six) and derivative filter memory, Eq. 9 on forward
+    kinematics' last pose estimate (its warm start); the memoryless laws have none."""
+    s = _extension().LawState()
     if isinstance(state, VaryingStiffnessState):
-        spec.integral0 = np.asarray(state.integral, float)
-        spec.has_prev0 = state.ld_prev is not None
+        s.integral = np.pad(np.asarray(state.integral, float), (0, 6 - len(state.integral)))
+        s.has_prev = state.ld_prev is not None
         if state.ld_prev is not None:
-            spec.ld_prev0 = np.asarray(state.ld_prev, float)
-        spec.ldd_prev0 = np.asarray(state.ldd_prev, float)
+            s.ld_prev = np.asarray(state.ld_prev, float)
+        s.ldd_prev = np.asarray(state.ldd_prev, float)
+    elif isinstance(state, PoseEstimate):
+        s.pose = np.asarray(state.x, float)
+    return s
 
 
 def environment_spec(env):
@@ -223,8 +249,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
     x0 = Kinematics(sm).x0
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
-    if state0 is not None:
-        law_state(s, state0)
+    s.state0 = law_state(law.initial_state() if state0 is None else state0)
     imp = case.impedance
     s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
     s.noise = noise_array(case, n, law.needs_pose)
@@ -234,15 +259,29 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
 _STOPS = {1: ("diverged", "state is no longer finite"), 2: ("diverged", "leg forces are no longer finite"),
           5: ("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}"),
           6: ("diverged", "a logged value is no longer finite")}
+CONTROLLER_FAILED = 7
+"""The kernel's stop code of a law that could not give leg forces (``cpp/simulation.hpp``)."""
+
+
+def _failure_text(failure: int, residual: float) -> str:
+    """What the Python law raises for the compiled law's failure code (``cpp/laws.hpp``)."""
+    if failure == 1:
+        return FK_SINGULAR
+    if failure == 2:
+        return str(forward_not_converged(FK_MAX_ITER, residual))
+    return SINGULAR_MATRIX
 
 
 def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
-    """The CaseResult of one kernel output (rows, k, stop code, residual, lengths, q1, q2)."""
-    rows, k, code, residual, lengths, q1, q2 = out
+    """The CaseResult of one kernel output (rows, k, stop code, residual, lengths, q1, q2,
+    law failure)."""
+    rows, k, code, residual, lengths, q1, q2, failure = out
     status, reason = "ok", ""
     if code:
         if code in _STOPS:
             status, text = _STOPS[code]
+        elif code == CONTROLLER_FAILED:
+            status, text = "controller_failed", f"controller: {_failure_text(failure, residual)}"
         elif code == 4:
             status = "closure_drift"
             text = f"closure residual {residual:.3e} m exceeds the bound {DRIFT_BOUND:.1e} m"

@@ -38,6 +38,16 @@ from .model import StewartModel
 FK_TOLERANCE = 1e-12
 """Default tolerance (m) on the leg-length residual of :meth:`Kinematics.forward`."""
 FK_MAX_ITER = 50
+FK_SINGULAR = "forward kinematics: singular Jacobian"
+"""The message of :meth:`Kinematics.forward` when a Newton step meets a singular Jacobian."""
+
+
+def forward_not_converged(max_iter: int, residual: float) -> KinematicsError:
+    """The error of :meth:`Kinematics.forward` when Newton's method has not converged after
+    ``max_iter`` iterations with the leg-length residual ``residual`` (m); the compiled
+    kernel (:mod:`stewart_pin.kernel`) reports its own failures with the same text."""
+    return KinematicsError(f"forward kinematics did not converge in {max_iter} iterations "
+                           f"(leg-length residual {residual:.3e} m)")
 
 
 def skew(w: np.ndarray) -> np.ndarray:
@@ -308,14 +318,12 @@ class Kinematics:
             try:
                 step = np.linalg.solve(self.jacobian(x), residual)
             except np.linalg.LinAlgError:
-                raise KinematicsError("forward kinematics: singular Jacobian") from None
+                raise KinematicsError(FK_SINGULAR) from None
             x[:3] += step[:3]
             x[3:] = log3(exp3(step[3:]) @ exp3(x[3:]))
             if not np.all(np.isfinite(x)):
                 break
-        raise KinematicsError(
-            f"forward kinematics did not converge in {max_iter} iterations "
-            f"(leg-length residual {np.max(np.abs(lengths - self.leg_lengths(x))):.3e} m)")
+        raise forward_not_converged(max_iter, float(np.max(np.abs(lengths - self.leg_lengths(x)))))
 
 
 def condition_number(J: np.ndarray) -> float:

@@ -10,7 +10,10 @@ moved by 1e-15 m along z gave disagreements of 2.3e-13 to 7.8e-13 on the scenari
 settle, and 4.9e-11 on the one that diverges and stops (values in :data:`PERTURBED`,
 measured when this test was written). Two kernels that compute the same thing in another
 order are no closer than that: each scenario's tolerance is ten times its value. The
-compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios.
+compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins added later
+(:data:`TWINS`: Eq. 9 on forward kinematics, Eq. 13's readings ``task``, ``normalized``,
+``projected``) were measured the same way: 1.5e-13 to 2.2e-12, and 4.0e-11 for
+``projected`` at 500 Hz.
 """
 
 import dataclasses
@@ -31,6 +34,12 @@ PERTURBED = {
     "press_down_eq13": 4.91e-13, "eq10_500hz": 7.37e-13, "eq13_250hz_stops": 4.87e-11,
     "eq13_continuous": 7.58e-13, "eq13_true_acc": 4.04e-13, "eq13_noise": 6.58e-13,
     "eq9_noise": 7.29e-13, "eq10_unilateral": 4.03e-13,
+    "eq9_fk": 7.31e-13, "press_down_eq9_fk": 1.45e-13, "eq9_fk_noise": 7.12e-13, "eq9_fk_500hz": 6.84e-13,
+    "eq13_task": 6.11e-13, "press_down_eq13_task": 5.08e-13, "eq13_task_noise": 5.80e-13,
+    "eq13_task_500hz": 2.16e-12, "eq13_normalized": 1.09e-12, "press_down_eq13_normalized": 3.43e-13,
+    "eq13_normalized_noise": 1.88e-12, "eq13_normalized_500hz": 1.16e-12, "eq13_projected": 5.73e-13,
+    "press_down_eq13_projected": 5.56e-13, "eq13_projected_noise": 6.99e-13,
+    "eq13_projected_500hz": 3.96e-11,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (measured)."""
 FACTOR = 10.0
@@ -62,6 +71,42 @@ def _press_down(name, duration):
     return dataclasses.replace(load_study(study_path("paper_press_down")).case(name), duration=duration)
 
 
+def _asymmetric(name, duration):
+    return dataclasses.replace(load_study(study_path("asymmetric_wrench")).case(name), duration=duration)
+
+
+TWINS = {"eq9_fk": "eq9_fk", "eq13_task": "eq13_task", "eq13_normalized": "eq13_normalized",
+         "eq13_projected": "eq13_projected"}
+"""The laws whose twins came after the paper's three (label: case of asymmetric_wrench.toml,
+a desired wrench with all six components non-zero, where the readings of Eq. 12 differ)."""
+PRESS_DOWN_GAINS = {"eq13_task": -50.0, "eq13_normalized": 30.0, "eq13_projected": 50.0}
+"""``gp_times_fd`` of each reading pressing down (``gi_times_fd`` ten times it): the magnitudes
+of asymmetric_wrench.toml; ``task`` takes the literal reading's sign change (the sign of
+its z loop is that of ``Gp dz``), the other two compensate with positive gains both ways."""
+
+
+def _press_down_twin(label, duration):
+    """A twin's law on the paper's case pressing down (Fd = +500 N along z)."""
+    if label == "eq9_fk":
+        return dataclasses.replace(_press_down("eq9", duration), law="eq9_fk")
+    case = _press_down("eq13", duration)
+    gp = PRESS_DOWN_GAINS[label] / 500.0
+    gains = dataclasses.replace(case.gains, Gp=gp, GI=10.0 * gp, error_space=label.split("_")[1])
+    return dataclasses.replace(case, gains=gains)
+
+
+def twin_scenarios(noise):
+    """Each twin's rows: pushing up (the asymmetric wrench) and down (the paper's case),
+    noise on, a 500 Hz control rate."""
+    out = []
+    for label, name in TWINS.items():
+        case = _asymmetric(name, 0.3)
+        out += [(label, case), (f"press_down_{label}", _press_down_twin(label, 0.3)),
+                (f"{label}_noise", dataclasses.replace(case, duration=0.2, noise=noise, seed=5)),
+                (f"{label}_500hz", dataclasses.replace(case, control_rate=500.0))]
+    return out
+
+
 def scenarios():
     """(label, case) pairs: the paper's cases, both push directions, the unilateral surface,
     another control rate, the continuous mode, noise on, each law and acceleration mode."""
@@ -85,7 +130,7 @@ def scenarios():
         ("eq13_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
         ("eq9_noise", dataclasses.replace(_paper("eq9", 0.2), noise=noise, seed=3)),
         ("eq10_unilateral", dataclasses.replace(_paper("eq10", 0.3), environment=surface)),
-    ]
+    ] + twin_scenarios(noise)
 
 
 SCENARIOS = dict(scenarios())
@@ -112,6 +157,25 @@ def test_compiled_kernel_agrees_with_python(sm, label, kernel):
         assert ref.status == "out_of_reach" and len(ref.data) < len(np.arange(0, 0.3, 0.004))
     if label == "eq10_unilateral":  # the tip starts off the surface and then touches it
         assert ref.data["Fe_z"].iloc[0] == 0.0 and ref.data["Fe_z"].min() < -100.0
+
+
+@pytest.mark.parametrize("kernel", COMPILED)
+def test_a_failing_forward_kinematics_stops_every_kernel_alike(sm, kernel):
+    """Leg lengths with 0.3 m of noise: Newton's forward kinematics (Eq. 9 on FK) diverges
+    at the fifth sample, and the run ends there as ``controller_failed`` on every kernel,
+    with the Python kernel's rows before it. Which of Newton's two failures comes first (a
+    pivot exactly zero, or 50 iterations) is decided by rounding in a diverging iteration:
+    the Python kernel itself, from the same leg lengths and warm start, ends with one text
+    with the loaded model and the other with the controller's copy of it (its universal
+    frames 2e-16 apart), as measured when this test was written; so the reason is compared
+    up to the failure's kind."""
+    case = dataclasses.replace(SCENARIOS["eq9_fk"], duration=0.05, noise=SensorNoise(l=0.3), seed=1)
+    ref, got = run_case(case, sm, kernel="python"), run_case_compiled(case, sm, kernel)
+    assert ref.status == got.status == "controller_failed"
+    prefix = "t = 0.0040 s: controller: forward kinematics"
+    assert ref.reason.startswith(prefix) and got.reason.startswith(prefix), (ref.reason, got.reason)
+    assert got.data.shape == ref.data.shape == (4, len(ref.data.columns))
+    assert disagreement(ref, got) <= FACTOR * PERTURBED["eq9_fk"]
 
 
 def test_noise_changes_the_run(sm):
@@ -164,15 +228,16 @@ def test_run_case_dispatches_on_kernel(sm):
 
 
 @pytest.mark.parametrize("kernel", COMPILED)
-def test_start_from_a_law_state(sm, kernel):
+@pytest.mark.parametrize("label", ["eq13", "eq13_projected"])
+def test_start_from_a_law_state(sm, kernel, label):
     """Started away from rest with a state of the Python law (Eq. 13: integral and filter
-    memory), as the stability checks start near an equilibrium."""
+    memory; ``projected``: one integral), as the stability checks start near an equilibrium."""
     from stewart_pin.simulation import build_controller
     from stewart_pin.varying_stiffness import VaryingStiffnessState
 
-    case = _paper("eq13", 0.1)
+    case = dataclasses.replace(SCENARIOS[label], duration=0.1)
     law = build_controller(case, sm)
-    state = VaryingStiffnessState(np.full(6, 1e-3), np.zeros(6), law.imp.Kx.copy(),
+    state = VaryingStiffnessState(np.full(law.r, 1e-3), np.zeros(law.r), law.imp.Kx.copy(),
                                   np.full(6, 1e-3), np.full(6, 0.05))
     y0 = np.r_[0.0, 0.0, 0.5005, 0.0, 0.0, 0.0, np.zeros(6)]
     ref = run_case(case, sm, y0=y0, state0=state, kernel="python")
@@ -180,18 +245,26 @@ def test_start_from_a_law_state(sm, kernel):
     fresh = run_case(case, sm, y0=y0, kernel="python")
     assert disagreement(ref, fresh) > 1e-6  # the state matters
     assert (got.status, len(got.data)) == (ref.status, len(ref.data))
-    assert disagreement(ref, got) <= FACTOR * PERTURBED["eq13"]
+    assert disagreement(ref, got) <= FACTOR * PERTURBED[label]
 
 
-@pytest.mark.parametrize("law, gains", [("eq9_fk", None), ("eq13", "normalized"), ("eq13", "task")])
-def test_a_law_without_compiled_twin_runs_on_the_python_kernel(sm, law, gains):
-    """Whatever the kernel setting, such a case gives the Python kernel's result exactly."""
-    import stewart_pin as sp
-    from stewart_pin.kernel import has_compiled_twin
+def test_every_law_and_reading_has_a_compiled_twin():
+    """Issue 10, item 4: every law of the simulation, and Eq. 13 in every reading of Eq. 12,
+    has its twin and its rows in the agreement test above."""
+    from stewart_pin.kernel import COMPILED_LAWS
+    from stewart_pin.simulation import LAWS
+    from stewart_pin.varying_stiffness import ERROR_SPACES
 
-    g = None if gains is None else sp.VaryingStiffnessGains(0.06, 0.6, error_space=gains)
-    case = sp.Case.make(law, Fd=[40, -25, -500, 10, -6, 4], duration=0.03,
-                        params=sp.table1_estimates(), gains=g, kernel="pinocchio")
-    assert not has_compiled_twin(case)
-    a, b = sp.run_case(case, sm), sp.run_case(case, sm, kernel="python")
-    assert a.status == b.status and a.data.equals(b.data)
+    assert set(COMPILED_LAWS) == set(LAWS)
+    covered = {c.law if c.law != "eq13" else f"eq13_{c.gains.error_space}" for c in SCENARIOS.values()}
+    assert covered == {law for law in LAWS if law != "eq13"} | {f"eq13_{e}" for e in ERROR_SPACES}
+
+
+@pytest.mark.parametrize("kernel", COMPILED)
+def test_a_twin_runs_compiled(sm, kernel):
+    """A twin's case with a compiled kernel is not the Python run (it is computed in C++,
+    in another order: equal to rounding, not bit for bit)."""
+    case = dataclasses.replace(SCENARIOS["eq13_projected"], duration=0.05)
+    a, b = run_case(case, sm, kernel=kernel), run_case(case, sm, kernel="python")
+    assert not a.data.equals(b.data)
+    assert disagreement(b, a) <= FACTOR * PERTURBED["eq13_projected"]
