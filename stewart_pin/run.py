@@ -71,7 +71,7 @@ class StudyRun:
         if self.linear is None:
             return table
         table = table.merge(self.linear, on="case", how="left")
-        unstable = table["linear_stable"].eq(False).to_numpy()
+        unstable = table["linear_stable"].astype("boolean").eq(False).fillna(False).to_numpy(bool)
         table.loc[unstable, "settled"] = False
         table.loc[unstable, "settling_time_s"] = float("nan")
         return table
@@ -116,9 +116,9 @@ def versions() -> dict:
             "pandas": pd.__version__, "python": platform.python_version()}
 
 
-STEADY_COLUMNS = {"equilibrium_Fe_z": "equilibrium_force_z_N", "final_to_equilibrium_N":
+STEADY_COLUMNS = {"equilibrium_Fe_z_N": "equilibrium_force_z_N", "final_to_equilibrium_N":
                   "final_to_equilibrium_N", "linear_stable": "linear_stable",
-                  "max_real_pole": "max_real_pole", "reason": "steady_state_reason"}
+                  "max_real_pole_per_s": "max_real_pole_per_s", "reason": "steady_state_reason"}
 """What the metrics table adds from :func:`~stewart_pin.steady_state.steady_state_table`
 (the loop's equilibrium and linear verdict), under these names."""
 SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",
@@ -173,15 +173,15 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
             run.results.append(result)
             if on_case is not None:
                 on_case(result)
-    except KeyboardInterrupt:
+        if linear:
+            run.linear = linear_verdicts(run.results, sm)
+        if sensitivity:
+            run.sensitivity = sensitivity_table(run.results, sm)[
+                ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+    except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
         raise StudyInterrupted(run) from None
-    if linear:
-        run.linear = linear_verdicts(run.results, sm)
-    if sensitivity:
-        run.sensitivity = sensitivity_table(run.results, sm)[
-            ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
     run.wall_time_s = time.perf_counter() - started
     return run
 

@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from . import columns
 from .dynamics import TaskSpaceDynamics
 from .environment import Environment, SpringDamper
 from .errors import StewartPinError
-from .laws import AXES, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
+from .laws import Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
 from .model import StewartModel, apply_parameters
 from .parameters import StewartParameters
 from .plant import Plant, PlantStop, rest_state
@@ -60,11 +61,8 @@ STATUSES = {
 SINGULAR_CONDITION = 1e6
 """A leg Jacobian with a larger condition number stops the run as singular."""
 
-COLUMNS = (["t"] + list(AXES) + [f"v{a}" for a in ("x", "y", "z")] + [f"w{a}" for a in ("x", "y", "z")]
-           + [f"l{k}" for k in range(1, 7)] + [f"ld{k}" for k in range(1, 7)]
-           + [f"tau{k}" for k in range(1, 7)] + [f"Fe_{a}" for a in AXES]
-           + [f"Kx_{a}" for a in AXES] + [f"imp_err_{a}" for a in AXES])
-"""Columns of a case's time series (SI units; rotations as rotation vectors)."""
+COLUMNS = columns.COLUMNS
+"""Columns of a case's time series, each name ending with its unit (:mod:`~stewart_pin.columns`)."""
 
 
 @dataclass(frozen=True)
@@ -204,12 +202,12 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     same result to ~1e-12).
     """
     kernel = case.kernel if kernel is None else kernel
-    if kernel != "python":
-        from .kernel import run_case_compiled
-
-        return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
     # overflow is detected (non-finite values end the run as diverged), not warned about
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if kernel != "python":
+            from .kernel import run_case_compiled
+
+            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
         return _simulate(case, sm, plant, progress, y0, state0)
 
 
