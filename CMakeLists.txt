@@ -41,8 +41,9 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
 find_package(nanobind CONFIG REQUIRED)
 
-# -O2, no -march=native (Eigen's alignment ABI must match libpinocchio_default's); NOMINSIZE:
-# nanobind would otherwise build at -Os, which makes Pinocchio code 3-8x slower.
+# Release (pyproject.toml): CMake's -O3; no -march=native (Eigen's alignment ABI must match
+# libpinocchio_default's); NOMINSIZE: nanobind would otherwise build at -Os, which makes
+# Pinocchio code 3-8x slower.
 nanobind_add_module(_kernel NOMINSIZE NB_DOMAIN stewart_pin
   cpp/module.cpp cpp/kinematics.cpp cpp/model.cpp cpp/plant.cpp cpp/dynamics.cpp
   cpp/laws.cpp cpp/simulation.cpp)

@@ -15,6 +15,9 @@ Prints, measured in the same run:
    kernel, writing the report and figures; and the command end to end (a subprocess, with
    the default kernel) (goal <= 4 s).
 
+It prints the machine's load averages (as ``uptime``) first and last: the ratios are taken
+in one run, but a loaded machine moves them.
+
 Run: ``python benchmarks/bench_kernel.py``.
 """
 

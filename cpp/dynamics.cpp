@@ -1,5 +1,8 @@
 #include "dynamics.hpp"
 
+#include <stdexcept>
+#include <vector>
+
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <pinocchio/algorithm/crba.hpp>
@@ -12,17 +15,48 @@ namespace stewart {
 
 TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
                                      std::shared_ptr<const pinocchio::Model> model)
-    : kin(spec), model_(std::move(model)), data_(std::make_unique<pinocchio::Data>(*model_)) {}
+    : kin(spec), model_(std::move(model)), data_(std::make_unique<pinocchio::Data>(*model_)) {
+  // the tree mass matrix is block diagonal if each leg and the free flyer are separate
+  // subtrees of the base (stewart_pin.model checks it when it loads a model)
+  std::vector<int> block(model_->nv, -1);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j) block[spec.iv[i][j]] = i;
+  for (int j = 0; j < 6; ++j) block[spec.iv_ff + j] = 6;
+  for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model_->njoints); ++j) {
+    const auto p = model_->parents[j];
+    const int bj = block[model_->idx_vs[j]];
+    if (bj < 0 || (p > 0 && block[model_->idx_vs[p]] != bj))
+      throw std::invalid_argument("the task-space kernel needs each leg and the platform as separate subtrees");
+  }
+}
 
 TaskSpaceDynamics::~TaskSpaceDynamics() = default;
 
+// M = G^T M_t G with M_t the tree's (CRBA, upper triangle) block diagonal: the sum over the
+// six legs' 3 x 3 blocks and the free flyer's 6 x 6 block
+Mat6 TaskSpaceDynamics::reduced_mass(const Vec6& x, const Legs& g) const {
+  const MatX& Mt = data_->M;
+  const KinematicsSpec& k = kin.spec();
+  Mat6 M = Mat6::Zero();
+  for (int i = 0; i < 6; ++i) {
+    Mat3 B;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        const int ia = k.iv[i][a], ib = k.iv[i][b];
+        B(a, b) = ia <= ib ? Mt(ia, ib) : Mt(ib, ia);
+      }
+    const Mat36 Gi = kin.leg_velocity_map(x, g, i);
+    M.noalias() += Gi.transpose() * (B * Gi);
+  }
+  const Mat6 B = Mt.block<6, 6>(k.iv_ff, k.iv_ff).selfadjointView<Eigen::Upper>();
+  const Mat6 Gf = kin.platform_velocity_map(g);
+  M.noalias() += Gf.transpose() * (B * Gf);
+  return M;
+}
+
 Mat6 TaskSpaceDynamics::mass_matrix(const Vec6& x, const Legs& g) {
-  const VecX q = kin.configuration(x, g);
-  pinocchio::crba(*model_, *data_, q);
-  MatX& Mt = data_->M;
-  Mt.triangularView<Eigen::StrictlyLower>() = Mt.transpose().triangularView<Eigen::StrictlyLower>();
-  const MatX G = kin.velocity_map(x, g);
-  return G.transpose().lazyProduct(Mt.lazyProduct(G));
+  pinocchio::crba(*model_, *data_, kin.configuration(x, g));
+  return reduced_mass(x, g);
 }
 
 Vec6 TaskSpaceDynamics::bias(const Vec6& x, const Vec6& xd, const Legs& g) {
@@ -48,13 +82,10 @@ Vec6 TaskSpaceDynamics::tip_acceleration(const Vec6& x, const Vec6& xd, const Ve
   // one pass: q, v and gamma (the joint accelerations at x_dd = 0), M = G^T M_t G, C
   const Legs g = kin.legs(x);
   const Vec6 zero = Vec6::Zero();
-  const Motion m = kin.motion(x, xd, &zero, g);
+  Motion& m = motion_;
+  kin.motion(x, xd, &zero, g, m);
   pinocchio::crba(*model_, *data_, m.q);
-  MatX& Mt = data_->M;
-  Mt.triangularView<Eigen::StrictlyLower>() = Mt.transpose().triangularView<Eigen::StrictlyLower>();
-  const MatX G = kin.velocity_map(x, g);
-  const MatX MtG = Mt.lazyProduct(G);  // small: coefficient-based, no blocking workspace
-  const Mat6 M = G.transpose().lazyProduct(MtG);
+  const Mat6 M = reduced_mass(x, g);
   const Vec6 C = kin.velocity_map_transpose(x, g, pinocchio::rnea(*model_, *data_, m.q, m.v, m.a));
   const Vec6 rhs = kin.jacobian(x, g).transpose() * tau + Fe - C;
   return M.llt().solve(rhs);

@@ -29,6 +29,8 @@ class TaskSpaceDynamics {
   const Kinematics kin;
 
  private:
+  Mat6 reduced_mass(const Vec6& x, const Legs& g) const;  // G^T M_t G after crba
+  Motion motion_;  // tip_acceleration's joint motion (kept: no allocation per stage)
   std::shared_ptr<const pinocchio::Model> model_;
   std::unique_ptr<pinocchio::Data> data_;
 };

@@ -60,7 +60,13 @@ Legs Kinematics::legs(const Vec6& x) const {
 }
 
 VecX Kinematics::configuration(const Vec6& x, const Legs& g) const {
-  VecX q = VecX::Zero(k_.nq);
+  VecX q;
+  configuration(x, g, q);
+  return q;
+}
+
+void Kinematics::configuration(const Vec6& x, const Legs& g, VecX& q) const {
+  q.setZero(k_.nq);
   for (int i = 0; i < 6; ++i) {
     const Vec3 d = g.d.col(i);
     q[k_.iq[i][0]] = std::atan2(-d[1], d[2]);
@@ -73,7 +79,6 @@ VecX Kinematics::configuration(const Vec6& x, const Legs& g) const {
   const double half = angle > 1e-8 ? std::sin(0.5 * angle) / angle : 0.5 - angle * angle / 48.0;
   q.segment<3>(k_.iq_ff + 3) = half * phi;
   q[k_.iq_ff + 6] = std::cos(0.5 * angle);
-  return q;
 }
 
 Mat6 Kinematics::jacobian(const Vec6& x, const Legs& g) const {
@@ -106,11 +111,16 @@ void Kinematics::velocities(const Vec6& x, const Vec6& xd, const Legs& g, VecX& 
 
 Motion Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g) const {
   Motion m;
-  m.q = configuration(x, g);
+  motion(x, xd, xdd, g, m);
+  return m;
+}
+
+void Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g, Motion& m) const {
+  configuration(x, g, m.q);
   m.R_j = g.R_j;
   std::array<Vec3, 6> qd;
   velocities(x, xd, g, m.v, &qd);
-  if (xdd == nullptr) return m;
+  if (xdd == nullptr) return;
 
   const Vec3 p = x.head<3>(), w = xd.tail<3>();
   const Mat3 Sw = skew(w);
@@ -119,7 +129,7 @@ Motion Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const 
   const Vec3 acc_lin = xdd->head<3>(), alpha = xdd->tail<3>();
   const Mat3 Sa = skew(alpha);
   const Mat3 A = Sa + Sw * Sw;
-  m.a = VecX::Zero(k_.nv);
+  m.a.setZero(k_.nv);
   for (int i = 0; i < 6; ++i) {
     const Vec3 d = g.d.col(i);
     const Vec3 r = g.c.col(i) - p;
@@ -136,7 +146,6 @@ Motion Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const 
   const Vec3 a_j = acc_lin - A * r_tw;
   m.a.segment<3>(k_.iv_ff) = g.R_j.transpose() * a_j - skew(w_l) * v_l;
   m.a.segment<3>(k_.iv_ff + 3) = g.R_j.transpose() * alpha;
-  return m;
 }
 
 MatX Kinematics::velocity_map(const Vec6& x, const Legs& g) const {
@@ -146,6 +155,31 @@ MatX Kinematics::velocity_map(const Vec6& x, const Legs& g) const {
     velocities(x, Vec6::Unit(j), g, v, nullptr);
     G.col(j) = v;
   }
+  return G;
+}
+
+Mat36 Kinematics::leg_velocity_map(const Vec6& x, const Legs& g, int i) const {
+  const Vec3 d = g.d.col(i);
+  const double h2 = d[1] * d[1] + d[2] * d[2];
+  const double h = std::sqrt(h2);
+  const double l2 = g.length[i] * g.length[i];
+  Mat3 W;  // joint rates = W d_dot (joint_rates above)
+  W << 0.0, -d[2] / h2, d[1] / h2,
+       h / l2, -d[0] * d[1] / (h * l2), -d[0] * d[2] / (h * l2),
+       d[0] / g.length[i], d[1] / g.length[i], d[2] / g.length[i];
+  const Mat3 WRt = W * k_.Ru[i].transpose();
+  Mat36 G;
+  G.leftCols<3>() = WRt;
+  G.rightCols<3>() = -WRt * skew(Vec3(g.c.col(i) - x.head<3>()));
+  return G;
+}
+
+Mat6 Kinematics::platform_velocity_map(const Legs& g) const {
+  const Mat3 Rt = g.R_j.transpose();
+  Mat6 G = Mat6::Zero();
+  G.topLeftCorner<3, 3>() = Rt;
+  G.topRightCorner<3, 3>() = Rt * skew(Vec3(g.R_j * k_.r_tip));
+  G.bottomRightCorner<3, 3>() = Rt;
   return G;
 }
 

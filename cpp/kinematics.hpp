@@ -53,14 +53,21 @@ class Kinematics {
 
   Legs legs(const Vec6& x) const;
   VecX configuration(const Vec6& x, const Legs& g) const;
+  void configuration(const Vec6& x, const Legs& g, VecX& q) const;  // into q (no allocation once sized)
   Mat6 jacobian(const Vec6& x, const Legs& g) const;  // l_dot = J x_dot
   // every joint velocity v for the tip twist xd (and the legs' joint rates if qd is given)
   void velocities(const Vec6& x, const Vec6& xd, const Legs& g, VecX& v,
                   std::array<Vec3, 6>* qd) const;
   // positions and velocities; accelerations too if xdd is given
   Motion motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g) const;
+  void motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g, Motion& m) const;  // into m
   // G (nv x 6) with v = G x_dot
   MatX velocity_map(const Vec6& x, const Legs& g) const;
+  // the rows of G of leg i's joints (u1, u2, prismatic): W_i Ru_i^T [I, -[r_i]x] with W_i the
+  // joint-rate map of its leg vector (the orthogonal columns of dd/dq)
+  Mat36 leg_velocity_map(const Vec6& x, const Legs& g, int i) const;
+  // the rows of G of the free flyer: [R_j^T, R_j^T [r_tw]x; 0, R_j^T] (body-frame twist)
+  Mat6 platform_velocity_map(const Legs& g) const;
   // G^T y: the tip wrench equivalent to the tree generalized force y
   Vec6 velocity_map_transpose(const Vec6& x, const Legs& g, const VecX& y) const;
 

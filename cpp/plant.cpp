@@ -58,7 +58,8 @@ bool Plant::check(const Vec12& y, bool closures, Stop& stop) {
   }
   const Vec6 x = y.head<6>();
   const Legs g = kin.legs(x);
-  const VecX q = kin.configuration(x, g);
+  VecX& q = q_check_;
+  kin.configuration(x, g, q);
   const KinematicsSpec& k = kin.spec();
   bool bad = false;
   for (int i = 0; i < 6; ++i) {
@@ -113,7 +114,8 @@ class ConstrainedPlant final : public Plant {
   Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe) override {
     const KinematicsSpec& k = kin.spec();
     const Legs g = kin.legs(x);
-    const Motion m = kin.motion(x, xd, nullptr, g);
+    Motion& m = motion_;
+    kin.motion(x, xd, nullptr, g, m);
     const Mat3& R_j = m.R_j;
     gen_.setZero();
     for (int i = 0; i < 6; ++i) gen_[k.iv[i][2]] = tau[i];
@@ -137,6 +139,7 @@ class ConstrainedPlant final : public Plant {
   ConstraintDatas cds_;
   pinocchio::ProximalSettings prox_;
   VecX gen_;
+  Motion motion_;  // the joint motion of the current evaluation (kept: no allocation per stage)
   Mat3 S_tip_;
   bool tip_offset_ = false;
 };

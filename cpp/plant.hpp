@@ -42,6 +42,7 @@ class Plant {
   std::shared_ptr<const pinocchio::Model> model_;
   std::unique_ptr<pinocchio::Data> fk_data_;
   std::array<int, 6> frame_leg_, frame_platform_;
+  VecX q_check_;  // check()'s configuration (kept: no allocation per step)
 };
 
 // The exact plant: pinocchio::constraintDynamics (mu = 0) on the tree with the six closures.
