@@ -46,7 +46,7 @@ _EXPORTS = {
     "run_study": "run", "StudyRun": "run",
     # analysis and outputs
     "ClosedLoop": "stability", "linearize": "stability", "linear_verdict": "stability",
-    "stability_tables": "stability",
+    "stability_tables": "stability", "fast_linear_verdict": "linear_fast",
     "load_montecarlo": "montecarlo", "run_montecarlo": "montecarlo",
     "metrics_table": "metrics", "write_study_report": "report", "OutputFolder": "export",
     "save_figure": "plots",

@@ -109,23 +109,27 @@ class TaskSpaceDynamics:
         return np.linalg.solve(self.D(x), self.bias(x, np.zeros(6)))
 
     def linearize(self, x0: np.ndarray | None = None, h: float = FD_STEP,
-                  tau: np.ndarray | None = None) -> Linearization:
+                  tau: np.ndarray | None = None, velocity: bool = True) -> Linearization:
         """The terms of Eq. 3 at ``x0`` (default: the nominal pose), by central differences.
 
         The operating point is at rest; its leg forces are ``tau`` if given (e.g. a
         closed-loop equilibrium in contact, where ``D tau + Fe = C``), else the holding
         forces ``tau0``. ``Gbar`` depends on them through ``d(D tau)/dx``. Pose
         perturbations are left ones, ``R = exp(dtheta) R0`` (:func:`perturb_pose`).
+        ``velocity=False`` skips the twist differences and sets ``Cbar = 0``, its exact
+        value at rest (``C`` is gravity plus a quadratic form of ``x_d``: its central
+        difference is rounding only, ~1e-8 N s/m here), for half the evaluations.
         """
         x0 = self.kin.x0 if x0 is None else np.asarray(x0, float)
         tau0 = self.holding_forces(x0) if tau is None else np.asarray(tau, float)
         zero = np.zeros(6)
         Gbar = np.empty((6, 6))
-        Cbar = np.empty((6, 6))
+        Cbar = np.zeros((6, 6))
         for k, e in enumerate(np.eye(6) * h):
             Gbar[:, k] = (self.residual(perturb_pose(x0, e), zero, zero, tau0, zero)
                           - self.residual(perturb_pose(x0, -e), zero, zero, tau0, zero)) / (2 * h)
-            Cbar[:, k] = (self.residual(x0, e, zero, tau0, zero)
-                          - self.residual(x0, -e, zero, tau0, zero)) / (2 * h)
+            if velocity:
+                Cbar[:, k] = (self.residual(x0, e, zero, tau0, zero)
+                              - self.residual(x0, -e, zero, tau0, zero)) / (2 * h)
         return Linearization(x0, self.mass_matrix(x0), Cbar, Gbar, self.D(x0), tau0,
                              self.kin.jacobian(x0))

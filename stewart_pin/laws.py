@@ -271,15 +271,26 @@ class Eq9NonlinearLaw(_StaticLaw):
         return self.dyn.leg_forces(m.x, m.xd, xdd, m.Fe)
 
     def gain(self, op: OperatingPoint) -> np.ndarray:
+        """``d tau / d(x, x_dot, Fe)`` (6 x 30) by central differences of the law, but at an
+        exact rest (``x_dot = 0``, as the fast verdict's equilibrium has it) the twist and
+        wrench columns in closed form, a third of the evaluations: the law is affine in
+        ``Fe`` and its only term not linear in the twist, ``C(x, x_dot)``, is gravity plus
+        a quadratic form, so ``d tau / dFe = D^-1 (M Mx^-1 - I)`` and ``d tau / dx_dot =
+        -D^-1 M Mx^-1 Bx`` (their central differences are these to rounding, ~1e-10)."""
         x, v, Fe = op.m.x, op.m.xd, op.m.Fe
         zero = np.zeros(6)
         G = np.zeros((6, 30))
         h = FD_STEP
+        at_rest = not np.any(v)
+        if at_rest:
+            MD = np.linalg.solve(self.dyn.D(x), self.dyn.mass_matrix(x) / self.imp.Mx)  # D^-1 M Mx^-1
+            G[:, 6:12] = -MD * self.imp.Bx
+            G[:, 24:30] = MD - np.linalg.inv(self.dyn.D(x))
         for k, e in enumerate(np.eye(6) * h):
             for col, scale, plus, minus in (
                     (k, 1.0, (perturb_pose(x, e), v, Fe), (perturb_pose(x, -e), v, Fe)),
                     (6 + k, 1.0, (x, v + e, Fe), (x, v - e, Fe)),
-                    (24 + k, 1e3, (x, v, Fe + e * 1e3), (x, v, Fe - e * 1e3))):
+                    (24 + k, 1e3, (x, v, Fe + e * 1e3), (x, v, Fe - e * 1e3)))[:1 if at_rest else 3]:
                 tp = self.output(PoseMeasurement(0.0, zero, zero, plus[2], plus[0], plus[1]))
                 tm = self.output(PoseMeasurement(0.0, zero, zero, minus[2], minus[0], minus[1]))
                 G[:, col] = (tp - tm) / (2 * h * scale)

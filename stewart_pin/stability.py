@@ -175,7 +175,7 @@ class ClosedLoop:
         Fe = self.env.wrench(x, np.zeros(6))
         return self.dyn.holding_forces(x) - np.linalg.solve(self.dyn.D(x), Fe)
 
-    def equilibrium(self) -> np.ndarray:
+    def equilibrium(self, reduced: bool = False) -> np.ndarray:
         """The loop's equilibrium in contact.
 
         The guess is the ideal steady state of Eq. 4 against the environment's spring
@@ -185,6 +185,9 @@ class ClosedLoop:
         :meth:`Law.rest_state` (the plant's statics, affine in the integral). Otherwise
         ``control.find_operating_point`` on :meth:`io_system` from the guess
         (Levenberg-Marquardt for a law with states, whose Jacobian may be singular).
+        ``reduced=True`` solves a law without states for the pose alone, at rest
+        (``x_dd(x, 0) = 0``: 6 unknowns instead of 12, the same root to the solver's
+        tolerance, ``xtol = 1e-14``).
         """
         v0 = np.zeros(6)
         K, _ = self.env.linearize(self.env.xe, v0)
@@ -194,6 +197,8 @@ class ClosedLoop:
         if self.law.equilibrium_error(self.measure(X[:6], v0, self.env.wrench(X[:6], v0))) is not None:
             X[:6] = self._zero_error_pose(X[:6])
             X[12:] = self._rest_state(X[:6])
+        elif reduced and not has_states:
+            X[:6] = self._rest_pose(X[:6])
         else:
             if has_states:
                 X[12:] = self._rest_state(X[:6])
@@ -217,16 +222,39 @@ class ClosedLoop:
         sol = root(error, x_guess, method="hybr", options={"xtol": 1e-14})
         return np.asarray(sol.x, float)
 
+    def _rest_pose(self, x_guess) -> np.ndarray:
+        """The pose where the tip stays at rest under the (static) law, ``x_dd(x, 0) = 0``:
+        Newton's chord method (the Jacobian by forward differences at the guess) until a
+        step below ``1e-14 |x|``; ``hybr`` from there if it has not converged in 20."""
+        zero, eye = np.zeros(6), np.eye(6)
+
+        def acc(x):
+            return self.rhs(0.0, np.concatenate([x, zero]))[6:12]
+
+        x = np.array(x_guess, float)
+        g = acc(x)
+        jac = np.column_stack([(acc(x + 1e-7 * e) - g) / 1e-7 for e in eye])
+        for _ in range(20):
+            step = np.linalg.solve(jac, g)
+            x = x - step
+            if np.abs(step).max() <= 1e-14 * max(np.abs(x).max(), 1.0):
+                return x
+            g = acc(x)
+        sol = root(acc, x, method="hybr", options={"xtol": 1e-14})
+        return np.asarray(sol.x, float)
+
     def _rest_state(self, x) -> np.ndarray:
         v0 = np.zeros(6)
         return self.law.rest_state(self.measure(x, v0, self.env.wrench(x, v0)), self.holding_forces(x))
 
     # --- the linear loop ---------------------------------------------------------------
-    def plant_ss(self, X, tau) -> ct.StateSpace:
-        """The plant with the environment, linearized at rest at ``X`` under ``tau``:
-        outputs :data:`~stewart_pin.laws.MEASUREMENT_SIGNALS`, inputs the leg forces."""
+    def plant_matrices(self, X, tau, velocity: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C)`` of the plant with the environment linearized at rest at ``X`` under
+        ``tau`` (state ``[dx, dv]``, inputs the leg forces, outputs
+        :data:`~stewart_pin.laws.MEASUREMENT_SIGNALS`; ``D = 0``). ``velocity=False``:
+        ``Cbar = 0``, its exact value (:meth:`TaskSpaceDynamics.linearize`)."""
         x = X[:6]
-        lin = self.dyn.linearize(x, tau=tau)
+        lin = self.dyn.linearize(x, tau=tau, velocity=velocity)
         Minv = np.linalg.inv(lin.Mbar)
         Ke, Be = self.env.linearize(x, np.zeros(6))
         Z, I = np.zeros((6, 6)), np.eye(6)
@@ -235,6 +263,12 @@ class ClosedLoop:
         J = self.kin.jacobian(x)
         C = np.vstack([np.hstack([I, Z]), np.hstack([Z, I]), np.hstack([J, Z]), np.hstack([Z, J]),
                        np.hstack([-Ke, -Be])])
+        return A, B, C
+
+    def plant_ss(self, X, tau) -> ct.StateSpace:
+        """The plant with the environment, linearized at rest at ``X`` under ``tau``:
+        outputs :data:`~stewart_pin.laws.MEASUREMENT_SIGNALS`, inputs the leg forces."""
+        A, B, C = self.plant_matrices(X, tau)
         return ct.ss(A, B, C, np.zeros((30, 6)), inputs=TAU_SIGNALS, outputs=MEASUREMENT_SIGNALS,
                      states=[f"x_{a}" for a in AX] + [f"v_{a}" for a in AX], name="plant")
 

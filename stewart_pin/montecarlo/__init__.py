@@ -86,7 +86,8 @@ drawn errors applied; the plant always has the actual parameters.
 Every law of ``laws`` then runs with those estimates (a :class:`~stewart_pin.simulation.Case`
 per law, ``params_name = f"trial{i}"``), is reduced to the metrics of
 :func:`~stewart_pin.metrics.case_metrics` and gets the linear stability verdict of
-``stewart_pin.stability.linear_verdict``. The RMS force difference is taken against the
+``stewart_pin.linear_fast.fast_linear_verdict`` (``stewart_pin.stability.linear_verdict``
+assembled with numpy alone: the same verdicts and poles to rounding). The RMS force difference is taken against the
 *reference*: Eq. 9 with the exact parameters and no noise, under the study's settings,
 simulated once per run by the main process. A law that diverges, raises, or whose verdict
 fails is a row with its status and reason; the study goes on. ``status`` is that of

@@ -164,9 +164,9 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) 
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
         try:
-            from ..stability import linear_verdict
+            from ..linear_fast import fast_linear_verdict
 
-            verdict = linear_verdict(case, sm)
+            verdict = fast_linear_verdict(case, sm)
             row["linear_stable"] = bool(verdict.stable)
             row["max_real_pole"] = float(verdict.max_real_pole)
         except Exception as err:
