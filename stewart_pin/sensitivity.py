@@ -28,12 +28,14 @@ import pandas as pd
 from . import columns as col
 from .kinematics import Kinematics
 from .model import StewartModel
-from .simulation import CaseResult, run_case
+from .simulation import Case, CaseResult, run_case
 
 PERTURBATION = 1e-12
 """Change of the start's z (m), both signs."""
 REPRODUCIBLE_N = 1e-3
 """Largest spread of the final force (N) still called reproducible."""
+RERUN_THREADS = 2
+"""Threads of the batch that reruns the compiled cases (the GIL released while they run)."""
 
 FORCE_COLUMNS = col.WRENCH
 
@@ -42,21 +44,47 @@ def _final(result: CaseResult) -> np.ndarray:
     return (result.data[FORCE_COLUMNS].values[-1] if len(result.data) else np.full(6, np.nan))
 
 
-def perturbed_runs(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION):
-    """The case of ``result`` rerun from its start moved by ``+delta`` and ``-delta`` in z."""
+def perturbed_cases(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION) -> list[Case]:
+    """The case of ``result`` with its start moved by ``+delta`` and ``-delta`` in z."""
     case = result.case
     start = np.array(case.x_start if case.x_start is not None else Kinematics(sm).x0, float)
-    runs = []
+    cases = []
     for sign in (1.0, -1.0):
         x = start.copy()
         x[2] += sign * delta
-        runs.append(run_case(dataclasses.replace(case, x_start=x), sm))
-    return runs
+        cases.append(dataclasses.replace(case, x_start=x))
+    return cases
 
 
-def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION) -> dict:
-    """One case's row: its final force, the spread over the perturbed runs, the verdict."""
-    runs = perturbed_runs(result, sm, delta)
+def perturbed_runs(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION):
+    """The case of ``result`` rerun from its start moved by ``+delta`` and ``-delta`` in z."""
+    return [run_case(c, sm) for c in perturbed_cases(result, sm, delta)]
+
+
+def run_all(cases: list[Case], sm: StewartModel, threads: int = RERUN_THREADS) -> list[CaseResult]:
+    """``run_case`` of every case, in order; the cases of a compiled kernel in one batch on
+    ``threads`` threads (:func:`~stewart_pin.kernel.run_cases_compiled`: each case its own
+    Pinocchio data, the same result as alone)."""
+    from .kernel import run_cases_compiled
+
+    out: list[CaseResult | None] = [None] * len(cases)
+    for kernel in sorted({c.kernel for c in cases}):
+        index = [i for i, c in enumerate(cases) if c.kernel == kernel]
+        if kernel == "python":
+            batch = [run_case(cases[i], sm) for i in index]
+        else:  # overflow ends a run as diverged, not in warnings (as run_case)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                batch = run_cases_compiled([cases[i] for i in index], sm, kernel, threads)
+        for i, r in zip(index, batch):
+            out[i] = r
+    return [r for r in out if r is not None]
+
+
+def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION,
+                    runs: list[CaseResult] | None = None) -> dict:
+    """One case's row: its final force, the spread over the perturbed runs (``runs``, or
+    :func:`perturbed_runs`), the verdict."""
+    runs = perturbed_runs(result, sm, delta) if runs is None else runs
     final = _final(result)
     spread = max(float(np.linalg.norm(_final(r) - final)) for r in runs)
     same_status = all(r.status == result.status for r in runs)
@@ -86,10 +114,16 @@ def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
     delta : float
         The change of the start's z, m (default :data:`PERTURBATION`).
 
+    The reruns of compiled cases run in one batch on :data:`RERUN_THREADS` threads
+    (:func:`run_all`).
+
     Returns
     -------
     pandas.DataFrame
         ``case``, ``law``, ``status``, ``final_Fe_z_N``, ``perturbation_m``,
         ``final_force_spread_N``, ``perturbed_statuses``, ``reproducible``, ``note``.
     """
-    return pd.DataFrame([sensitivity_row(r, sm, delta) for r in results])
+    results = list(results)
+    runs = run_all([c for r in results for c in perturbed_cases(r, sm, delta)], sm)
+    return pd.DataFrame([sensitivity_row(r, sm, delta, runs[2 * k:2 * k + 2])
+                         for k, r in enumerate(results)])

@@ -42,3 +42,20 @@ def test_stable_case_is_reproducible_and_a_chaotic_one_is_not(sm):
     assert table.loc["eq10"].reproducible and table.loc["eq10"].final_force_spread_N < 1e-6
     assert not table.loc["eq13"].reproducible
     assert "not reproducible" in table.loc["eq13"].note
+
+
+def test_batched_reruns_are_the_runs_one_by_one(sm):
+    """The reruns of compiled cases in one batch on two threads (``run_all``) are each the
+    run of that case alone, bit for bit, in order; a Python-kernel case among them too."""
+    from stewart_pin.sensitivity import perturbed_cases, run_all
+
+    study = load_study(study_path("paper"))
+    results = [run_case(dataclasses.replace(study.case(n), duration=0.2), sm)
+               for n in ("eq9", "eq13")]
+    cases = [c for r in results for c in perturbed_cases(r, sm)]
+    cases.append(dataclasses.replace(cases[0], kernel="python", duration=0.02))
+    batch = run_all(cases, sm)
+    assert all(r.case is c for r, c in zip(batch, cases)) and len(batch) == len(cases)
+    for case, got in zip(cases, batch):
+        alone = run_case(case, sm)
+        assert got.status == alone.status and got.data.equals(alone.data)
