@@ -202,7 +202,8 @@ def settings_case(settings: Settings, name: str, law: str, label: str,
     """The case of law ``law`` with the file-level settings only; returns ``(case,
     resolved record)``. A problem of the case itself is one :class:`StudyError` line
     naming ``label`` (e.g. ``"[montecarlo] laws (eq13):"``), of its timing ``[study]``."""
-    return _Parser(settings.source).make_case(settings, label, name, law, params_name, params)
+    return _Parser(settings.source).make_case(settings, label, name, law, params_name, params,
+                                              control_rate=settings.control_rate)
 
 
 # --- helpers -----------------------------------------------------------------------------

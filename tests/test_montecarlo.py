@@ -199,6 +199,12 @@ def test_the_shipped_studies_load():
     mine = mass.cases["eq13"]
     assert np.allclose(mine.gains.Gp, paper_eq13.gains.Gp) and np.allclose(mine.Fd, paper_eq13.Fd)
     assert mine.duration == paper_eq13.duration and mine.dt == paper_eq13.dt
+    # the control rate too: every law sampled at the file's 1 kHz (it ran continuously once)
+    assert {c.control_rate for c in mass.cases.values()} == {paper_eq13.control_rate} == {1000.0}
+    slow = load_montecarlo(study_path("mass_errors"), overrides=["study.control_rate=500"])
+    assert {c.control_rate for c in slow.cases.values()} == {500.0}
+    cont = load_montecarlo(study_path("mass_errors"), overrides=['study.control_rate="continuous"'])
+    assert {c.control_rate for c in cont.cases.values()} == {None}
 
 
 # --- determinism across backends --------------------------------------------------------------
