@@ -21,14 +21,16 @@ class TaskSpaceDynamics {
   Vec6 bias(const Vec6& x, const Vec6& xd, const Legs& g);  // C(x, x_d)
   // M x_dd + C in one inverse-dynamics pass
   Vec6 wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Legs& g);
-  // tau = D^-1 (M x_dd + C - Fe)
-  Vec6 leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe);
+  // tau = D^-1 (M x_dd + C - Fe); false if D has an exactly zero pivot (numpy's LinAlgError)
+  bool leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe, Vec6& tau);
   // x_dd = M^-1 (D tau + Fe - C)
   Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe);
 
   const Kinematics kin;
 
  private:
+  Mat6 reduced_mass(const Vec6& x, const Legs& g) const;  // G^T M_t G after crba
+  Motion motion_;  // tip_acceleration's joint motion (kept: no allocation per stage)
   std::shared_ptr<const pinocchio::Model> model_;
   std::unique_ptr<pinocchio::Data> data_;
 };
