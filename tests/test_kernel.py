@@ -35,13 +35,16 @@ PERTURBED = {
     "eq13_continuous": 7.58e-13, "eq13_true_acc": 4.04e-13, "eq13_noise": 6.58e-13,
     "eq9_noise": 7.29e-13, "eq10_unilateral": 4.03e-13,
     "eq9_fk": 7.31e-13, "press_down_eq9_fk": 1.45e-13, "eq9_fk_noise": 7.12e-13, "eq9_fk_500hz": 6.84e-13,
-    "eq13_task": 6.11e-13, "press_down_eq13_task": 5.08e-13, "eq13_task_noise": 5.80e-13,
-    "eq13_task_500hz": 2.16e-12, "eq13_normalized": 1.09e-12, "press_down_eq13_normalized": 3.43e-13,
-    "eq13_normalized_noise": 1.88e-12, "eq13_normalized_500hz": 1.16e-12, "eq13_projected": 5.73e-13,
-    "press_down_eq13_projected": 5.56e-13, "eq13_projected_noise": 6.99e-13,
-    "eq13_projected_500hz": 3.96e-11,
+    "eq13_task": 6.95e-13, "press_down_eq13_task": 5.08e-13, "eq13_task_noise": 5.16e-13,
+    "eq13_task_500hz": 6.15e-13, "eq13_normalized": 1.32e-12, "press_down_eq13_normalized": 3.43e-13,
+    "eq13_normalized_noise": 2.87e-12, "eq13_normalized_500hz": 1.05e-10, "eq13_projected": 6.97e-13,
+    "press_down_eq13_projected": 5.56e-13, "eq13_projected_noise": 4.66e-13,
+    "eq13_projected_500hz": 5.13e-13,
 }
-"""Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (measured)."""
+"""Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (measured; the
+world-axis readings' rows of the asymmetric wrench re-measured at the tuned gains 43.125 / 431.25
+of studies/asymmetric_wrench.toml: at 500 Hz that gain is near the sampled loop's edge and the
+normalized reading amplifies the perturbation to 1e-10)."""
 FACTOR = 10.0
 """Each scenario's tolerance is FACTOR times its PERTURBED value."""
 GROUPS = [slice(1, 7), slice(7, 13)] + [slice(13 + 6 * k, 19 + 6 * k) for k in range(6)]
