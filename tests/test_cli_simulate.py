@@ -85,7 +85,9 @@ def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     import sys
 
     study = tmp_path / "long.toml"
-    study.write_text(SHORT.replace("duration = 0.05", "duration = 2.0"))
+    # long enough (about 2 s per case compiled) that the signal lands inside the second
+    # case even on a loaded machine (at 2 s simulated the run could finish first)
+    study.write_text(SHORT.replace("duration = 0.05", "duration = 30.0"))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "stewart_pin.cli.main", "simulate", study,
                              "--out", out], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
