@@ -92,7 +92,6 @@ METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s
 """Columns of :func:`metrics_table`, in order."""
 
 
-
 def impedance_model_prediction(case, t) -> pd.DataFrame:
     """What Eq. 4 predicts along z for ``case`` (Fig. 4's impedance-model line): the
     case's impedance against its environment's z spring-damper
