@@ -225,8 +225,10 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     return out
 
 
-def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, robots=None):
-    """The ``_kernel.CaseSpec`` of one case (``robots``: a cache of robot specs by model)."""
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, robots=None,
+              controller=None):
+    """The ``_kernel.CaseSpec`` of one case (``robots``: a cache of robot specs by model;
+    ``controller``: the case's law if already built)."""
     ext = _extension()
     robots = {} if robots is None else robots
 
@@ -237,7 +239,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
 
     per = samples_per_period(case)
     n = int(round(case.duration / (case.dt * per)))
-    law = build_controller(case, sm)
+    law = build_controller(case, sm) if controller is None else controller
     s = ext.CaseSpec()
     s.kernel = _kernel_index(kernel)
     s.plant = robot(sm)
@@ -296,16 +298,17 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
-                      y0: np.ndarray | None = None, state0=None) -> CaseResult:
+                      y0: np.ndarray | None = None, state0=None, controller=None) -> CaseResult:
     """:func:`~stewart_pin.simulation.run_case` on a kernel of :data:`KERNELS`.
 
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.CaseResult`; never raises for a diverging run.
     """
     if kernel == "python" or not has_compiled_twin(case):
-        return run_case(case, sm, progress=progress, y0=y0, state0=state0, kernel="python")
+        return run_case(case, sm, progress=progress, y0=y0, state0=state0, kernel="python",
+                        controller=controller)
     started = time.perf_counter()
-    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0))
+    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller))
     if progress is not None:
         progress(out[1])
     return _result(case, sm, out, time.perf_counter() - started)

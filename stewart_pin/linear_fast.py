@@ -125,10 +125,11 @@ def loop_verdicts(loop: ClosedLoop, X: np.ndarray | None = None, continuous: boo
             None if disc is None else poles_verdict(np.linalg.eigvals(disc), sampled_period(loop.case)))
 
 
-def fast_linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
+def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> StabilityVerdict:
     """The verdict of a case's loop as simulated (discrete if sampled), as
-    :func:`stewart_pin.stability.linear_verdict` gives it, with numpy alone."""
-    cont, disc = loop_verdicts(ClosedLoop(case, sm), continuous=False)
+    :func:`stewart_pin.stability.linear_verdict` gives it, with numpy alone
+    (``controller``: the case's law if already built)."""
+    cont, disc = loop_verdicts(ClosedLoop(case, sm, controller), continuous=False)
     verdict = disc if disc is not None else cont
     assert verdict is not None
     return verdict

@@ -190,7 +190,8 @@ def build_controller(case: Case, sm: StewartModel) -> Law:
 
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None, kernel: str | None = None) -> CaseResult:
+             y0: np.ndarray | None = None, state0=None, kernel: str | None = None,
+             controller: Law | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done since its last call.
@@ -199,7 +200,9 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     ``x_start`` with the law's initial state (used to start near an equilibrium in the
     stability checks). ``kernel`` (default: the case's own, :attr:`Case.kernel`) other than
     ``"python"`` runs the case compiled (:func:`stewart_pin.kernel.run_case_compiled`, the
-    same result to ~1e-12).
+    same result to ~1e-12). ``controller``: the case's law already built by
+    :func:`build_controller` (a Monte Carlo trial builds it once for the simulation and the
+    linear verdict); laws keep no state between calls, so it can be shared.
     """
     kernel = case.kernel if kernel is None else kernel
     # overflow is detected (non-finite values end the run as diverged), not warned about
@@ -207,17 +210,18 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
         if kernel != "python":
             from .kernel import run_case_compiled
 
-            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0)
-        return _simulate(case, sm, plant, progress, y0, state0)
+            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0,
+                                     controller=controller)
+        return _simulate(case, sm, plant, progress, y0, state0, controller)
 
 
-def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0) -> CaseResult:
+def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0, controller=None) -> CaseResult:
     """The sample loop of :func:`run_case`."""
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
     kin = plant.kin
-    law = build_controller(case, sm)
+    law = build_controller(case, sm) if controller is None else controller
     state = law.initial_state() if state0 is None else state0
     sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose)
     env = case.environment

@@ -353,6 +353,7 @@ def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path,
             g = case.gains
             case = dataclasses.replace(case, gains=VaryingStiffnessGains(
                 g.Gp * 10.0, g.GI, g.acceleration, g.cutoff_hz))
+            kwargs["controller"] = None  # the trial's law was built for the unchanged case
         if case.name == "trial3-eq10":
             raise RuntimeError("forced failure for the test")
         return real(case, sm, *args, **kwargs)

@@ -149,15 +149,16 @@ def error_text(err: BaseException) -> str:
 
 
 def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) -> dict:
-    from ..simulation import run_case
+    from ..simulation import build_controller, run_case
 
     row: dict = {"law": law}
-    case = None
+    case = controller = None
     try:
         case = dataclasses.replace(study.cases[law], name=f"trial{trial}-{law}",
                                    params_name=f"trial{trial}", params=draw.params,
                                    noise=draw.noise, seed=draw.seed)
-        result = run_case(case, sm)
+        controller = build_controller(case, sm)  # once, for the simulation and the verdict
+        result = run_case(case, sm, controller=controller)
         metrics = case_metrics(result, reference)
         row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
         row[SERIES_COLUMN] = result.data[FORCE_Z].to_numpy(float)[::study.series_every].copy()
@@ -167,7 +168,7 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) 
         try:
             from ..linear_fast import fast_linear_verdict
 
-            verdict = fast_linear_verdict(case, sm)
+            verdict = fast_linear_verdict(case, sm, controller)
             row["linear_stable"] = bool(verdict.stable)
             row["max_real_pole_per_s"] = float(verdict.max_real_pole)
         except Exception as err:
