@@ -8,6 +8,7 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
 
 #include "solve.hpp"
 
@@ -89,6 +90,26 @@ Vec6 TaskSpaceDynamics::tip_acceleration(const Vec6& x, const Vec6& xd, const Ve
   const Vec6 C = kin.velocity_map_transpose(x, g, pinocchio::rnea(*model_, *data_, m.q, m.v, m.a));
   const Vec6 rhs = kin.jacobian(x, g).transpose() * tau + Fe - C;
   return M.llt().solve(rhs);
+}
+
+void TaskSpaceDynamics::static_linearization(const Vec6& x, const Vec6& tau, double h, Mat6& M,
+                                             Mat6& Gbar) {
+  const Vec6 zero = Vec6::Zero();
+  auto residual = [&](const Vec6& y) {
+    const Legs g = kin.legs(y);
+    return Vec6(wrench_for_acceleration(y, zero, zero, g) - kin.jacobian(y, g).transpose() * tau);
+  };
+  auto perturbed = [&](const Vec6& d) {
+    Vec6 y = x;
+    y.head<3>() += d.head<3>();
+    y.tail<3>() = pinocchio::log3(Mat3(pinocchio::exp3(Vec3(d.tail<3>())) * pinocchio::exp3(Vec3(x.tail<3>()))));
+    return y;
+  };
+  for (int k = 0; k < 6; ++k) {
+    const Vec6 e = Vec6::Unit(k) * h;
+    Gbar.col(k) = (residual(perturbed(e)) - residual(perturbed(-e))) / (2.0 * h);
+  }
+  M = mass_matrix(x, kin.legs(x));
 }
 
 namespace {

@@ -25,6 +25,10 @@ class TaskSpaceDynamics {
   bool leg_forces(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe, Vec6& tau);
   // x_dd = M^-1 (D tau + Fe - C)
   Vec6 tip_acceleration(const Vec6& x, const Vec6& xd, const Vec6& tau, const Vec6& Fe);
+  // Eq. 3 at rest at x under tau (twin of dynamics.TaskSpaceDynamics.linearize with
+  // velocity=False): M = M(x) and Gbar = d(C(x, 0) - D(x) tau)/dx by central differences of
+  // step h, pose perturbations left ones (p + dp, R = exp(dtheta) R)
+  void static_linearization(const Vec6& x, const Vec6& tau, double h, Mat6& M, Mat6& Gbar);
 
   const Kinematics kin;
 

@@ -6,6 +6,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include "dynamics.hpp"
 #include "simulation.hpp"
 
 namespace nb = nanobind;
@@ -103,6 +104,17 @@ NB_MODULE(_kernel, m) {
     for (auto& o : outs) result.append(to_python(std::move(o)));
     return result;
   }, nb::arg("specs"), nb::arg("threads"), "Run many cases on threads, the GIL released.");
+
+  // the task-space dynamics of one model, loaded once (the Monte Carlo verdicts' plant terms)
+  nb::class_<TaskSpaceDynamics>(m, "TaskSpaceDynamics")
+      .def("__init__", [](TaskSpaceDynamics* self, const RobotSpec& robot) {
+        new (self) TaskSpaceDynamics(robot.kin, load_model(robot.model_text));
+      }, nb::arg("robot"))
+      .def("static_linearization", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& tau, double h) {
+        Mat6 M, Gbar;
+        d.static_linearization(x, tau, h, M, Gbar);
+        return nb::make_tuple(M, Gbar);
+      }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.");
 
   // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
   m.def("tip_acceleration", [](const RobotSpec& robot, int kernel, const Vec6& x, const Vec6& xd,

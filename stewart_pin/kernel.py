@@ -117,6 +117,41 @@ def robot_spec(sm: StewartModel):
     return spec
 
 
+_DYNAMICS: dict[int, tuple] = {}
+_DYNAMICS_KEPT = 8
+
+
+def _kept(sm: StewartModel) -> tuple:
+    """``(sm, robot_spec(sm), compiled dynamics)``, made once per actual model and kept for
+    the last :data:`_DYNAMICS_KEPT` models: a Monte Carlo worker simulates and linearizes
+    the same actual model in every trial (the controllers' believed models, new in every
+    trial, are not kept). A model is not changed in place once loaded
+    (:func:`~stewart_pin.model.apply_parameters` makes a new one)."""
+    kept = _DYNAMICS.get(id(sm))
+    if kept is None or kept[0] is not sm:
+        if len(_DYNAMICS) >= _DYNAMICS_KEPT:
+            _DYNAMICS.pop(next(iter(_DYNAMICS)))
+        spec = robot_spec(sm)
+        kept = _DYNAMICS[id(sm)] = (sm, spec, _extension().TaskSpaceDynamics(spec))
+    return kept
+
+
+def compiled_dynamics(sm: StewartModel):
+    """The compiled task-space dynamics of ``sm`` (``_kernel.TaskSpaceDynamics``, the twin of
+    :class:`~stewart_pin.dynamics.TaskSpaceDynamics`), kept per model (:func:`_kept`). Its
+    methods hold the GIL, so threads may share it."""
+    return _kept(sm)[2]
+
+
+def static_linearization(sm: StewartModel, x, tau, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(M, Gbar)`` of Eq. 3 at rest at pose ``x`` under leg forces ``tau``, compiled: what
+    :meth:`~stewart_pin.dynamics.TaskSpaceDynamics.linearize` gives with ``velocity=False``
+    (the same central differences of step ``h``, to rounding)."""
+    M, G = compiled_dynamics(sm).static_linearization(np.asarray(x, float), np.asarray(tau, float),
+                                                       float(h))
+    return np.asarray(M), np.asarray(G)
+
+
 COMPILED_LAWS = ("eq9", "eq9_fk", "eq10", "eq13")
 """The laws with a C++ twin in ``cpp/laws.cpp`` (Eq. 13 in every reading of Eq. 12)."""
 
@@ -234,7 +269,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
 
     def robot(m):
         if id(m) not in robots:
-            robots[id(m)] = (m, robot_spec(m))
+            robots[id(m)] = (m, _kept(m)[1] if m is sm else robot_spec(m))
         return robots[id(m)][1]
 
     per = samples_per_period(case)

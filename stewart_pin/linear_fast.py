@@ -18,6 +18,10 @@ the actual model with the environment ``dFe = -Ke dx - Be dv`` inside it):
 (outputs: pose, twist, leg lengths, leg rates, wrench: the law's 30 measured signals).
 ``Cbar = 0`` here, its exact value at rest (``C(x, x_d)`` is gravity plus a quadratic
 form of the twist), where the report path keeps its central difference (rounding, ~1e-8).
+``Mbar`` and ``Gbar`` come from the compiled twin of the task-space dynamics
+(:func:`stewart_pin.kernel.static_linearization`: the same central differences as
+:meth:`~stewart_pin.dynamics.TaskSpaceDynamics.linearize`, in C++, ~30x faster; the Python
+method is its oracle in the tests).
 
 Controller. The law's own linear form ``law.linearize(op, T)`` (continuous, or sampled at
 ``T`` exactly as ``step`` runs it), read as plain arrays ``(Ac, Bc, Cc, Dc)``:
@@ -52,6 +56,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
+from .dynamics import FD_STEP
 from .model import StewartModel
 from .simulation import Case
 from .stability import STABLE_MARGIN, ClosedLoop, StabilityVerdict, sampled_period
@@ -94,6 +99,25 @@ def poles_verdict(poles: np.ndarray, T: float | None) -> StabilityVerdict:
                             bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
 
 
+def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C)`` of :meth:`ClosedLoop.plant_matrices` (``velocity=False``) with ``Mbar``
+    and ``Gbar`` from the compiled task-space dynamics of the actual model."""
+    from .kernel import static_linearization
+
+    x = X[:6]
+    Mbar, Gbar = static_linearization(loop.dyn.sm, x, tau, FD_STEP)
+    Minv = np.linalg.inv(Mbar)
+    Ke, Be = loop.env.linearize(x, np.zeros(6))
+    J = loop.kin.jacobian(x)
+    Z, I = np.zeros((6, 6)), np.eye(6)
+    A = np.block([[Z, I], [-Minv @ (Gbar + Ke), -Minv @ Be]])
+    B = np.vstack([Z, Minv @ J.T])
+    C = np.vstack([np.hstack([I, Z]), np.hstack([Z, I]), np.hstack([J, Z]), np.hstack([Z, J]),
+                   np.hstack([-Ke, -Be])])
+    return A, B, C
+
+
 def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True
                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(A_continuous, A_discrete)``: the state matrices of ``loop`` closed about its
@@ -102,7 +126,7 @@ def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: boo
     asked for (``continuous=False``) and the case is sampled."""
     X = loop.equilibrium(reduced=True) if X is None else X
     tau, _, _ = loop.control(X)
-    A, B, C = loop.plant_matrices(X, tau, velocity=False)
+    A, B, C = plant_matrices(loop, X, tau)
     op = loop.operating_point(X)
     T = sampled_period(loop.case)
     cont = disc = None

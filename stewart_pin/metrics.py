@@ -107,8 +107,14 @@ def _time_key(t) -> np.ndarray:
 
 def rms_force_difference(data: pd.DataFrame, ref: pd.DataFrame, column: str = col.FORCE_Z) -> float:
     """RMS of ``data[column] - ref[column]`` over the sample times the two share; NaN if none."""
-    a = pd.Series(np.asarray(data[column], float), index=_time_key(data[col.TIME]))
-    b = pd.Series(np.asarray(ref[column], float), index=_time_key(ref[col.TIME]))
+    ka, kb = _time_key(data[col.TIME]), _time_key(ref[col.TIME])
+    if ka.shape == kb.shape and ka.size and np.array_equal(ka, kb) and np.all(np.diff(ka) > 0):
+        # the same increasing sample times (a Monte Carlo trial against its reference): the
+        # pairs the general path below would match, in the same order
+        diff = np.asarray(data[column], float) - np.asarray(ref[column], float)
+        return float(np.sqrt(np.mean(diff ** 2)))
+    a = pd.Series(np.asarray(data[column], float), index=ka)
+    b = pd.Series(np.asarray(ref[column], float), index=kb)
     a = a[~a.index.duplicated()]
     b = b[~b.index.duplicated()]
     common = a.index.intersection(b.index)
@@ -193,9 +199,11 @@ def case_metrics(result, reference=None) -> dict:
         if result.status != "ok":
             row["failed_at_s"] = 0.0
         return row
-    t = d[col.TIME].to_numpy(float)
-    fz = d[col.FORCE_Z].to_numpy(float)
-    taus = np.abs(d[col.LEG_FORCES].to_numpy(float))
+    values = d.to_numpy(float)  # one array: the columns below by position (pandas is slow here)
+    at = {name: k for k, name in enumerate(d.columns)}
+    t = values[:, at[col.TIME]]
+    fz = values[:, at[col.FORCE_Z]]
+    taus = np.abs(values[:, [at[c] for c in col.LEG_FORCES]])
     row["t_end_s"] = float(t[-1])
     if result.status != "ok":
         row.update(failed_at_s=float(t[-1]), force_z_at_failure_N=float(fz[-1]),
@@ -204,14 +212,14 @@ def case_metrics(result, reference=None) -> dict:
     row["final_force_z_N"] = float(fz[-1])
     row["force_overshoot_pct"] = force_overshoot_pct(fz)
     row["settled"], row["settling_time_s"] = settling(t, fz, SETTLING_BAND * abs(fz[-1]))
-    row["final_z_m"] = float(d[col.Z].iloc[-1])
-    residual = d[col.IMPEDANCE_ERROR].iloc[-1].to_numpy(float)
+    row["final_z_m"] = float(values[-1, at[col.Z]])
+    residual = values[-1, [at[c] for c in col.IMPEDANCE_ERROR]]
     row["ss_impedance_error_N"] = float(np.linalg.norm(residual[:3]))
     row["ss_impedance_error_Nm"] = float(np.linalg.norm(residual[3:]))
     row["peak_leg_force_N"] = float(np.max(taus))
     if row["reference_case"] and reference.status == "ok" and len(reference.data):
         row["rms_force_diff_to_reference_N"] = rms_force_difference(d, reference.data)
-    kz = d[col.STIFFNESS_Z].to_numpy(float)
+    kz = values[:, at[col.STIFFNESS_Z]]
     row["min_stiffness_z_N_per_m"] = float(np.min(kz))
     row["time_stiffness_negative_s"] = time_below(t, kz, 0.0)
     return row

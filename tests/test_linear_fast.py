@@ -136,3 +136,30 @@ def test_fast_linear_verdict_is_the_verdict_of_the_loop_as_simulated(sm, name):
     fast, oracle = fast_linear_verdict(case, sm), linear_verdict(case, sm)
     assert fast.model == oracle.model and fast.stable == oracle.stable
     assert fast.max_real_pole == pytest.approx(oracle.max_real_pole, rel=1e-8, abs=1e-9)
+
+
+def test_the_compiled_plant_terms_are_the_python_linearization():
+    """``kernel.static_linearization`` (C++, what the fast verdict uses) against
+    ``TaskSpaceDynamics.linearize(velocity=False)`` (Python, its oracle) away from the
+    nominal pose, under forces other than the holding ones, on the actual and on a gross
+    parameter set. ``Mbar`` to rounding; ``Gbar`` (central differences of step ``h`` of
+    ``f = C(x, 0) - D(x) tau``) within the rounding the two evaluations of ``f`` carry
+    over the step, ``100 eps max|terms| / h`` (the terms: ``C`` and ``D tau``)."""
+    from stewart_pin.dynamics import FD_STEP, TaskSpaceDynamics
+    from stewart_pin.kernel import static_linearization
+    from stewart_pin.model import apply_parameters, load_model
+
+    sm = load_model()
+    gross = apply_parameters(sm, ACTUAL.replace(platform_mass=6.0, upper_leg_mass=1.0,
+                                                lower_leg_mass=3.0))
+    offset = np.array([0.012, -0.021, 0.034, 0.021, -0.013, 0.032])
+    for model in (sm, gross):
+        dyn = TaskSpaceDynamics(model)
+        x = dyn.kin.x0 + offset
+        tau = dyn.holding_forces(x) + np.linspace(-40.0, 60.0, 6)
+        lin = dyn.linearize(x, tau=tau, velocity=False)
+        M, G = static_linearization(model, x, tau, FD_STEP)
+        assert np.abs(M - lin.Mbar).max() <= 100 * EPS * np.abs(lin.Mbar).max()
+        terms = max(np.abs(dyn.bias(x, np.zeros(6))).max(), np.abs(dyn.D(x) @ tau).max())
+        assert np.abs(G - lin.Gbar).max() <= 100 * EPS * terms / FD_STEP
+        assert np.abs(lin.Gbar).max() > 1e3 * 100 * EPS * terms / FD_STEP  # the bound is tight
