@@ -66,6 +66,14 @@ class TaskSpaceDynamics:
         self.model = sm.model
         self.data = sm.model.createData()
         self.kin = Kinematics(sm)
+        self._nominal: Linearization | None = None
+
+    def nominal_linearization(self) -> Linearization:
+        """:meth:`linearize` at the nominal pose under the holding forces, computed once
+        per object (Eq. 10 and Eq. 13 built from one parameter set share it)."""
+        if self._nominal is None:
+            self._nominal = self.linearize()
+        return self._nominal
 
     def mass_matrix(self, x: np.ndarray) -> np.ndarray:
         """``M(x) = G^T M_t G`` (6 x 6, symmetric positive definite)."""

@@ -172,16 +172,24 @@ def samples_per_period(case: Case) -> int:
     return n
 
 
-def build_controller(case: Case, sm: StewartModel) -> Law:
-    """The case's law, computed with the case's parameter set (not the plant's)."""
-    believed = sm if case.params is None else apply_parameters(sm, case.params)
-    dyn = TaskSpaceDynamics(believed)
+def believed_dynamics(case: Case, sm: StewartModel) -> TaskSpaceDynamics:
+    """The dynamics the case's controller believes: ``sm`` with the case's parameter set."""
+    return TaskSpaceDynamics(sm if case.params is None else apply_parameters(sm, case.params))
+
+
+def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics | None = None) -> Law:
+    """The case's law, computed with the case's parameter set (not the plant's).
+
+    ``believed``: :func:`believed_dynamics` of the case if already made (the laws of one
+    Monte Carlo trial share one parameter set, hence one model and one Eq. 3 linearization).
+    """
+    dyn = believed_dynamics(case, sm) if believed is None else believed
     x0 = dyn.kin.x0
     if case.law == "eq9":
         return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
     if case.law == "eq9_fk":
         return Eq9ForwardKinematicsLaw(dyn, case.impedance, case.Fd, x0)
-    lin = dyn.linearize(x0)
+    lin = dyn.nominal_linearization()
     l0 = dyn.kin.leg_lengths(x0)
     if case.law == "eq10":
         return Eq10LinearLaw(lin, case.impedance, case.Fd, l0)

@@ -148,8 +148,8 @@ def error_text(err: BaseException) -> str:
     return one_line(f"{type(err).__name__}: {err}")[:500]
 
 
-def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) -> dict:
-    from ..simulation import build_controller, run_case
+def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed) -> dict:
+    from ..simulation import believed_dynamics, build_controller, run_case
 
     row: dict = {"law": law}
     case = controller = None
@@ -157,7 +157,9 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference) 
         case = dataclasses.replace(study.cases[law], name=f"trial{trial}-{law}",
                                    params_name=f"trial{trial}", params=draw.params,
                                    noise=draw.noise, seed=draw.seed)
-        controller = build_controller(case, sm)  # once, for the simulation and the verdict
+        if believed.get("dyn") is None:  # the trial's one parameter set, for every law
+            believed["dyn"] = believed_dynamics(case, sm)
+        controller = build_controller(case, sm, believed["dyn"])  # for the run and the verdict
         result = run_case(case, sm, controller=controller)
         metrics = case_metrics(result, reference)
         row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
@@ -200,7 +202,8 @@ def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
     reference = None
     if study.reference is not None and len(study.reference):
         reference = CaseResult(reference_case(study), study.reference)
-    rows = [complete_row({**base, **_law_row(study, trial, law, draw, sm, reference)})
+    believed: dict = {}  # the controllers' model of this trial's estimates, made once
+    rows = [complete_row({**base, **_law_row(study, trial, law, draw, sm, reference, believed)})
             for law in study.laws]
     return {"trial": int(trial), "rows": rows}
 
