@@ -59,7 +59,7 @@ from scipy.linalg import expm
 from .dynamics import FD_STEP
 from .model import StewartModel
 from .simulation import Case
-from .stability import STABLE_MARGIN, ClosedLoop, StabilityVerdict, sampled_period
+from .stability import STABLE_MARGIN, ClosedLoop, StabilityVerdict, s_plane, sampled_period
 
 
 def zero_order_hold(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
@@ -85,8 +85,7 @@ def poles_verdict(poles: np.ndarray, T: float | None) -> StabilityVerdict:
     model = "continuous" if T is None else "discrete"
     poles = np.asarray(poles, complex)
     if T is not None:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            poles = np.log(poles) / T
+        poles = s_plane(poles, T)
     if len(poles) == 0:
         empty = np.zeros(0)
         return StabilityVerdict(model, poles, empty, empty, -np.inf, np.inf, True)

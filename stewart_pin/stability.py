@@ -95,14 +95,24 @@ class LinearLoop:
         return disc if disc is not None else cont
 
 
+def s_plane(z, T: float) -> np.ndarray:
+    """Discrete poles ``z`` at period ``T`` as ``s = log(z) / T``; a pole at ``z = 0`` (a pure
+    delay) is exactly ``-inf + 0j`` (``log(0) / T`` alone gives ``-inf + nan j``, which
+    would read as an undefined pole)."""
+    z = np.asarray(z, complex)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.log(z) / T
+    s[z == 0] = complex(-np.inf, 0.0)
+    return s
+
+
 def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     """Poles, natural frequencies and damping ratios of ``sys`` (``control.damp``);
     discrete-time poles are reported as ``log(z) / T`` (a pole at ``z = 0``, a pure delay,
     is ``-inf``: stable)."""
     poles = np.asarray(ct.poles(sys), complex)
     if sys.isdtime(strict=True):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            poles = np.log(poles.astype(complex)) / sys.dt
+        poles = s_plane(poles, sys.dt)
     if len(poles) == 0:
         empty = np.zeros(0)
         return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous",

@@ -163,3 +163,23 @@ def test_the_compiled_plant_terms_are_the_python_linearization():
         terms = max(np.abs(dyn.bias(x, np.zeros(6))).max(), np.abs(dyn.D(x) @ tau).max())
         assert np.abs(G - lin.Gbar).max() <= 100 * EPS * terms / FD_STEP
         assert np.abs(lin.Gbar).max() > 1e3 * 100 * EPS * terms / FD_STEP  # the bound is tight
+
+
+def test_a_pole_at_z_zero_is_a_stable_pure_delay_on_both_paths():
+    """A discrete pole at exactly ``z = 0`` maps to ``s = -inf`` (not ``-inf + nan j``): a loop
+    whose other poles are stable is stable, on the numpy path and on python-control's."""
+    import control as ct
+
+    from stewart_pin.linear_fast import poles_verdict
+    from stewart_pin.stability import verdict
+
+    T = 1e-3
+    z = np.array([0.0, 0.99, 0.5 + 0.3j, 0.5 - 0.3j])
+    fast = poles_verdict(z, T)
+    assert fast.stable and fast.max_real_pole == pytest.approx(np.log(0.99) / T, rel=1e-12)
+    assert fast.poles[0] == complex(-np.inf, 0.0)
+    A = np.array([[0.0, 0, 0, 0], [0, 0.99, 0, 0], [0, 0, 0.5, 0.3], [0, 0, -0.3, 0.5]])
+    sys = ct.ss(A, np.ones((4, 1)), np.ones((1, 4)), 0.0, dt=T)
+    oracle = verdict(sys)
+    assert oracle.stable and oracle.max_real_pole == pytest.approx(fast.max_real_pole, rel=1e-12)
+    assert not poles_verdict(np.array([0.0, 1.01]), T).stable  # an unstable pole still counts
