@@ -57,6 +57,7 @@ from .simulation import (
     Case,
     CaseResult,
     build_controller,
+    reading_offsets,
     run_case,
     samples_per_period,
 )
@@ -210,18 +211,25 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     """The measurement noise of samples ``0..n`` (rows: ``l, l_dot, Fe, x, x_dot``, 6 each).
 
     Drawn in one call from ``default_rng(case.seed)``: the same numbers, in the same order,
-    as :class:`~stewart_pin.sensing.Sensors` draws sample by sample. Empty if noiseless.
+    as :class:`~stewart_pin.sensing.Sensors` draws sample by sample. The controller's
+    constant leg-length offsets ``b`` (:func:`~stewart_pin.simulation.reading_offsets`)
+    ride in the leg-length columns, ``n + b`` on every row, as ``Sensors`` adds them (the
+    kernel adds a row to what it measures). Empty if noiseless and without offsets.
     """
+    offsets = reading_offsets(case)
     stds = [case.noise.l, case.noise.ld, case.noise.Fe]
     stds += [case.noise.x, case.noise.xd] if with_pose else [0.0, 0.0]
     active = [k for k, s in enumerate(stds) if s > 0.0]
-    if not active:
+    if not active and offsets is None:
         return np.zeros((0, 30))
-    scale = np.repeat([stds[k] for k in active], 6)
-    draws = np.random.default_rng(case.seed).normal(0.0, np.broadcast_to(scale, (n + 1, scale.size)))
     out = np.zeros((n + 1, 30))
-    for j, k in enumerate(active):
-        out[:, 6 * k:6 * k + 6] = draws[:, 6 * j:6 * j + 6]
+    if active:
+        scale = np.repeat([stds[k] for k in active], 6)
+        draws = np.random.default_rng(case.seed).normal(0.0, np.broadcast_to(scale, (n + 1, scale.size)))
+        for j, k in enumerate(active):
+            out[:, 6 * k:6 * k + 6] = draws[:, 6 * j:6 * j + 6]
+    if offsets is not None:
+        out[:, 0:6] += offsets
     return out
 
 

@@ -31,6 +31,14 @@ Choices the paper leaves open (documented here, used everywhere):
 Model errors beyond Table 1 (for Monte Carlo studies): relative inertia scales, centre of
 mass offsets and anchor offsets. With only a mass changed, a body's inertia about its
 centre of mass scales with the mass (same shape, uniform density).
+
+Leg-length offsets (``leg_length_offsets``, ``b``, 6 values in m) are a kinematic error of
+the controller's model of its sensors rather than of the manipulator: leg ``i``'s length
+sensor (or the controller's leg-length zero) is off by the constant ``b_i``, so the
+controller reads ``l_i + b_i`` where the leg is ``l_i`` long. They do not change the
+model built from the parameter set (:func:`stewart_pin.model.apply_parameters` ignores
+them); the simulation and the stability analysis add them to what the law receives
+(:func:`stewart_pin.simulation.reading_offsets`). Zero for the actual manipulator.
 """
 
 from __future__ import annotations
@@ -47,6 +55,10 @@ N_LEGS = 6
 
 def _zeros63() -> tuple:
     return tuple((0.0, 0.0, 0.0) for _ in range(N_LEGS))
+
+
+def _zeros6() -> tuple:
+    return (0.0,) * N_LEGS
 
 
 @dataclass(frozen=True)
@@ -91,6 +103,8 @@ class StewartParameters:
     lower_leg_com_offset: float = 0.0
     base_anchor_offsets: tuple = field(default_factory=_zeros63)
     platform_anchor_offsets: tuple = field(default_factory=_zeros63)
+    # the controller's leg-length readings: l_i + b_i (module docstring)
+    leg_length_offsets: tuple = field(default_factory=_zeros6)
 
     def __post_init__(self) -> None:
         positive = (
@@ -111,6 +125,11 @@ class StewartParameters:
         for name in ("base_anchor_offsets", "platform_anchor_offsets"):
             if np.shape(getattr(self, name)) != (N_LEGS, 3):
                 raise ParameterError(f"parameter {name} must be 6 x 3 offsets in metres")
+        offsets = np.asarray(self.leg_length_offsets, dtype=object)
+        if offsets.shape != (N_LEGS,) or not all(
+                isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+                and np.isfinite(v) for v in offsets):
+            raise ParameterError("parameter leg_length_offsets must be 6 finite offsets in metres")
         for name in ("base_anchor_angles_deg", "platform_anchor_angles_deg"):
             if np.shape(getattr(self, name)) != (N_LEGS,):
                 raise ParameterError(f"parameter {name} must be 6 angles in degrees")

@@ -25,7 +25,7 @@ Monte Carlo (:func:`montecarlo_rows`): from the output folder of ``stewart-pin
 montecarlo``, per law, the share of trials whose linearized loop is stable and whose final
 force ``Fe_z`` is within 1 % of the exact-model reference's (``Fe_z`` only: the Monte Carlo
 tables store z). A *boundary* (:func:`boundaries`) is, per family of folders (the same
-errors at several sizes: anchors, noise), the largest size with at least
+errors at several sizes: anchors, leg-length offsets, noise), the largest size with at least
 :data:`BOUNDARY_SHARE` of the trials doing both, every smaller size passing too.
 """
 
@@ -131,10 +131,15 @@ def claim_rows(cond: ConditionRun) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["condition", "law", "claim", "verdict"])
 
 
-def _family(study) -> tuple[str, float]:
-    """A Monte Carlo study's family of errors and its size (std of anchors, noise on l)."""
+def error_family(study) -> tuple[str, float]:
+    """A Monte Carlo study's family of errors and its size (std of anchors, of the leg-length
+    offsets, noise on l)."""
     errors = study.errors
     names = sorted(errors)
+    if "leg_length_offsets" in errors and "base_anchors" not in errors:
+        size = float(errors["leg_length_offsets"].std)
+        masses = [n for n in names if n.endswith("_mass")]
+        return ("leg offsets" + (" + masses" if masses else "")), size
     if "base_anchors" in errors:
         size = float(errors["base_anchors"].std)
         masses = [n for n in names if n.endswith("_mass")]
@@ -155,7 +160,7 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
     trials = Store(folder).read_chunks()
     trials = trials[trials["trial"] < manifest["trials"]]
     ref_final = float(compute_reference(study, sm)[FORCE_Z].values[-1])
-    family, size = _family(study)
+    family, size = error_family(study)
     rows = []
     for law, t in trials.groupby("law", sort=False):
         name = law_name(study.cases[law])
@@ -223,8 +228,8 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
     if len(bounds):
         lines += ["## Boundaries", "", f"Largest error size with >= {100 * BOUNDARY_SHARE:g} % of "
                   "the trials stable and within 1 % (every smaller size passing too; sizes: "
-                  "anchor std in m, noise: leg-length noise std in m with its rate and force "
-                  "noise); empty: none passes.", ""]
+                  "anchor std in m, leg offsets: leg-length offset std in m, noise: leg-length "
+                  "noise std in m with its rate and force noise); empty: none passes.", ""]
         lines += _md_table(bounds)
     lines += ["![" + f + "]" + f"({f})" for f in figures]  # (split: not a link in this source)
     return "\n".join(lines) + "\n"

@@ -172,6 +172,24 @@ def samples_per_period(case: Case) -> int:
     return n
 
 
+def reading_offsets(case: Case) -> np.ndarray | None:
+    r"""The constant offsets ``b`` (m) of the leg-length readings the case's law receives.
+
+    They are a kinematic error of the controller's model
+    (``StewartParameters.leg_length_offsets`` of ``case.params``): the law reads
+    ``l_i + b_i`` where leg ``i`` is ``l_i`` long; the plant is not changed. Eq. 10 then
+    computes ``Kp (l + b - l0)``, the same as a zero ``l0 - b``; Eq. 13 reads ``dl = l + b -
+    l0`` in its error (Eq. 11); Eq. 9 on forward kinematics estimates the pose from ``l + b``.
+    Eq. 9 with the pose measured does not read leg lengths: its results do not change.
+    ``None`` for the exact model or when every offset is zero (the readings are then
+    computed exactly as without offsets).
+    """
+    if case.params is None:
+        return None
+    b = np.asarray(case.params.leg_length_offsets, float)
+    return b if np.any(b) else None
+
+
 def build_controller(case: Case, sm: StewartModel) -> Law:
     """The case's law, computed with the case's parameter set (not the plant's)."""
     believed = sm if case.params is None else apply_parameters(sm, case.params)
@@ -219,7 +237,8 @@ def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0) -> Case
     kin = plant.kin
     law = build_controller(case, sm)
     state = law.initial_state() if state0 is None else state0
-    sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose)
+    sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose,
+                      leg_length_offsets=reading_offsets(case))
     env = case.environment
     x0 = kin.x0
     Fd = diag6(case.Fd)

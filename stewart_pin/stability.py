@@ -51,7 +51,7 @@ from .laws import MEASUREMENT_SIGNALS, TAU_SIGNALS, Law, OperatingPoint, refuse_
 from .model import StewartModel
 from .plant import Plant
 from .sensing import PoseMeasurement
-from .simulation import Case, build_controller
+from .simulation import Case, build_controller, reading_offsets
 from .varying_stiffness import Eq13VaryingStiffnessLaw
 
 STABLE_MARGIN = 1e-9
@@ -142,15 +142,22 @@ class ClosedLoop:
         self.dyn = TaskSpaceDynamics(sm)
         self.kin = self.plant.kin
         self.env = case.environment
+        self.offsets = reading_offsets(case)
         self.state_names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX]
                             + list(self.law.continuous_state_names))
         self.nx = len(self.state_names)
 
     # --- the nonlinear loop ------------------------------------------------------------
     def measure(self, x, v, Fe) -> PoseMeasurement:
-        """The true signals at ``(x, v)`` (a pose measurement; the linear laws read only
-        its leg part)."""
-        return PoseMeasurement(0.0, self.kin.leg_lengths(x), self.kin.jacobian(x) @ v, Fe, x, v)
+        """The signals the law receives at ``(x, v)`` without noise: the true ones, the leg
+        lengths read with the controller's constant offsets ``l + b``
+        (:func:`~stewart_pin.simulation.reading_offsets`; a pose measurement, the linear
+        laws read only its leg part). With offsets the equilibrium moves and the law is
+        linearized about its biased readings; ``dl = J dx`` is unchanged (``b`` is constant)."""
+        l = self.kin.leg_lengths(x)
+        if self.offsets is not None:
+            l = l + self.offsets
+        return PoseMeasurement(0.0, l, self.kin.jacobian(x) @ v, Fe, x, v)
 
     def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(tau, Fe, s_dot)`` of the continuous-time law at state ``X``."""

@@ -13,7 +13,9 @@ order are no closer than that: each scenario's tolerance is ten times its value.
 compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins added later
 (:data:`TWINS`: Eq. 9 on forward kinematics, Eq. 13's readings ``task``, ``normalized``,
 ``projected``) were measured the same way: 1.5e-13 to 2.2e-12, and 4.0e-11 for
-``projected`` at 500 Hz.
+``projected`` at 500 Hz. The rows with the controller's leg-length offsets on
+(:data:`LEG_OFFSETS`, ``*_offsets``) too: perturbed 5.6e-13 to 8.9e-13, compiled 4.3e-15
+to 2.6e-13.
 """
 
 import dataclasses
@@ -40,6 +42,9 @@ PERTURBED = {
     "eq13_normalized_noise": 2.87e-12, "eq13_normalized_500hz": 1.05e-10, "eq13_projected": 6.97e-13,
     "press_down_eq13_projected": 5.56e-13, "eq13_projected_noise": 4.66e-13,
     "eq13_projected_500hz": 5.13e-13,
+    "eq10_offsets": 6.23e-13, "eq13_offsets": 8.62e-13, "eq13_offsets_noise": 8.90e-13,
+    "eq9_fk_offsets": 7.85e-13, "eq13_task_offsets": 7.81e-13, "eq13_normalized_offsets": 5.57e-13,
+    "eq13_projected_offsets": 5.91e-13,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (measured; the
 world-axis readings' rows of the asymmetric wrench re-measured at the tuned gains 43.125 / 431.25
@@ -110,6 +115,32 @@ def twin_scenarios(noise):
     return out
 
 
+LEG_OFFSETS = (1e-4, -5e-5, 3e-5, -8e-5, 6e-5, -2e-5)
+"""The controller's leg-length offsets (m) of the ``*_offsets`` rows: the compiled path gets
+them in its noise array (:func:`stewart_pin.kernel.noise_array`)."""
+
+
+def offset_scenarios(noise):
+    """Each law that reads leg lengths with the readings off by :data:`LEG_OFFSETS`: the
+    paper's case (``normalized`` at its tuned 43.125 / 431.25: on the asymmetric wrench, with
+    its small torques as divisors, these offsets throw it out of its stroke within 16 ms, a
+    run too short and violent to compare), the other twins on the asymmetric wrench, and one
+    row with noise on top."""
+    def biased(case):
+        return dataclasses.replace(case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS),
+                                   params_name="offsets")
+
+    eq13 = biased(_paper("eq13", 0.3))
+    gp = 43.125037891350104 / 500.0
+    normalized = dataclasses.replace(eq13, gains=dataclasses.replace(
+        eq13.gains, Gp=gp, GI=10.0 * gp, error_space="normalized"))
+    return [("eq10_offsets", biased(_paper("eq10", 0.3))), ("eq13_offsets", eq13),
+            ("eq13_offsets_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
+            ("eq13_normalized_offsets", normalized)] + [
+        (f"{label}_offsets", biased(_asymmetric(label, 0.3)))
+        for label in ("eq9_fk", "eq13_task", "eq13_projected")]
+
+
 def scenarios():
     """(label, case) pairs: the paper's cases, both push directions, the unilateral surface,
     another control rate, the continuous mode, noise on, each law and acceleration mode."""
@@ -133,7 +164,7 @@ def scenarios():
         ("eq13_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
         ("eq9_noise", dataclasses.replace(_paper("eq9", 0.2), noise=noise, seed=3)),
         ("eq10_unilateral", dataclasses.replace(_paper("eq10", 0.3), environment=surface)),
-    ] + twin_scenarios(noise)
+    ] + twin_scenarios(noise) + offset_scenarios(noise)
 
 
 SCENARIOS = dict(scenarios())

@@ -497,7 +497,7 @@ def test_every_error_name_is_documented_and_has_columns():
 
     for name in ERROR_NAMES:
         assert f"``{name}``" in mc.__doc__, name
-    assert len(error_columns()) == len(set(error_columns())) == 6 + 3 + 2 + 36 + 3
+    assert len(error_columns()) == len(set(error_columns())) == 6 + 3 + 2 + 36 + 3 + 6
 
 
 # --- hard edges: limits, laziness, checksums, the lock, failed starts, Dask addresses -------

@@ -212,6 +212,30 @@ def test_anchor_map_point_grows_at_its_linear_pole(sm, paper):
     assert rate == pytest.approx(row.max_real_pole_per_s, rel=0.10)
 
 
+LEG_OFFSETS = (1e-4, -5e-5, 3e-5, -8e-5, 6e-5, -2e-5)
+"""The controller's leg-length offsets (m) of the test below."""
+
+
+def test_leg_offsets_make_the_literal_reading_grow_at_its_linear_pole(sm, paper):
+    """Leg-length readings off by ~0.1 mm: the literal reading's loop about the biased
+    equilibrium has an unstable pole, and a simulation started along that mode grows at
+    its rate; without the offsets the same loop is stable (the verdict sees them)."""
+    case = paper.case("eq13")
+    biased = dataclasses.replace(case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS))
+    assert linear_verdict(case, sm).stable
+    loop = ClosedLoop(biased, sm)
+    lin = loop.linearize()
+    v = lin.verdict()
+    assert not v.stable and v.max_real_pole > 1.0
+    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-8)
+    assert slowest.real == pytest.approx(v.max_real_pole, rel=1e-6)
+    r = run_case(dataclasses.replace(biased, duration=1.0), sm, y0=y0, state0=z0)
+    t, dev = _deviation(r, lin.equilibrium)
+    window = (t >= 0.3) & (t <= 0.9)
+    rate = np.polyfit(t[window], np.log(dev[window]), 1)[0]
+    assert rate == pytest.approx(v.max_real_pole, rel=0.10)
+
+
 def test_anchor_map_agrees_with_simulation(sm, paper):
     """At 0.1 mm anchor errors the literal reading is unstable and the projected one (one
     integral along Fd) stable; simulations of those map points say the same."""

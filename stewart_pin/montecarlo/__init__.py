@@ -47,6 +47,11 @@ is exact (the estimate is the actual value). NAME and what the drawn value ``e``
         the standard deviation of the sensor noise (m, m/s, N and N m) that every law of
         the trial uses; ``fixed`` is the common case. A noise level given here must not
         also be given in ``[sensing]``.
+    ``leg_length_offsets``
+        constant offsets ``b`` of the controller's six leg-length readings, m, one draw
+        per leg (6 values): the laws read ``l_i + b_i``
+        (:func:`~stewart_pin.simulation.reading_offsets`; Eq. 9 with the pose measured
+        does not read leg lengths); the plant is unchanged.
 
 Each table has ``distribution`` and its keys:
 
@@ -78,10 +83,13 @@ Trial ``i`` (``0 <= i < trials``) draws everything from its own stream
 and ``i``: not on the number of workers, the order of completion, nor on how many trials
 the study has. That stream is split again (``spawn``) into one child per entry of
 :data:`ERROR_NAMES` (in that order, whether the parameter is drawn or not: adding an
-error to a file leaves the draws of the others unchanged) and one last child whose first
+error to a file leaves the draws of the others unchanged) and one child whose first
 32-bit word is the trial's noise seed (column ``seed``, the ``[sensing]`` seed of every
-law of the trial). The estimates are :data:`~stewart_pin.parameters.ACTUAL` with the
-drawn errors applied; the plant always has the actual parameters.
+law of the trial): child 14, after the first 14 parameters; the parameters added to the
+registry later (``leg_length_offsets``) take children 15 on, so that existing studies
+draw exactly what they drew before (:func:`~stewart_pin.montecarlo.streams.stream_index`).
+The estimates are :data:`~stewart_pin.parameters.ACTUAL` with the drawn errors applied;
+the plant always has the actual parameters.
 
 Every law of ``laws`` then runs with those estimates (a :class:`~stewart_pin.simulation.Case`
 per law, ``params_name = f"trial{i}"``), is reduced to the metrics of
@@ -125,8 +133,9 @@ Output folder
     errors ``err_platform_mass`` .. ``err_lower_leg_inertia``; the offsets in m,
     ``err_platform_com_x_m`` .. , ``err_upper_leg_com_m``, ``err_lower_leg_com_m``, the
     anchors flattened as ``err_base_anchor<k>_x_m`` .. and ``err_platform_anchor<k>_x_m``
-    .., leg ``k = 1..6``; zero when exact) and the noise levels used ``noise_l_m``,
-    ``noise_ld_m_per_s``, ``noise_Fe_N`` (standard deviations; N m on the torques).
+    .., leg ``k = 1..6``; zero when exact), the noise levels used ``noise_l_m``,
+    ``noise_ld_m_per_s``, ``noise_Fe_N`` (standard deviations; N m on the torques) and
+    the leg-length offsets ``err_leg_offset<k>_m``.
 ``summary.csv``
     per law and metric of :data:`SUMMARY_METRICS`: ``n`` (finite values), ``mean``,
     ``std``, ``p5``, ``p50``, ``p95`` over the trials whose run ended ok

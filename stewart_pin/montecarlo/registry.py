@@ -6,6 +6,8 @@ streams (:mod:`stewart_pin.montecarlo.streams`): its kind (``mass``, ``inertia``
 ``offset``, ``noise``), the shape of one draw, the field of
 :class:`~stewart_pin.parameters.StewartParameters` (or of
 :class:`~stewart_pin.sensing.SensorNoise`) it changes, and its columns in the trials table.
+Parameters added after the first :data:`FIRST_NAMES` follow them (their streams come after
+the noise seed's, so that adding one changes no existing study's draws).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class ErrorParameter:
     shape: tuple
     field: str
     unit: str = ""
+    stem: str = ""
 
     @property
     def columns(self) -> list[str]:
@@ -47,6 +50,8 @@ class ErrorParameter:
             return [f"err_{self.name}{u}"]
         if self.shape == (3,):
             return [f"err_{self.name}_{c}{u}" for c in COORDS]
+        if self.shape == (N_LEGS,):  # leg_length_offsets -> err_leg_offset1_m ..
+            return [f"err_{self.stem}{k}{u}" for k in range(1, N_LEGS + 1)]
         stem = self.name[:-1]  # base_anchors -> base_anchor
         return [f"err_{stem}{k}_{c}{u}" for k in range(1, N_LEGS + 1) for c in COORDS]
 
@@ -66,9 +71,15 @@ ERROR_PARAMETERS = {p.name: p for p in (
     ErrorParameter("noise_l", "noise", (), "l", "m"),
     ErrorParameter("noise_ld", "noise", (), "ld", "m_per_s"),
     ErrorParameter("noise_Fe", "noise", (), "Fe", "N"),
+    # added later (issue 9): streams after the noise seed's (module docstring)
+    ErrorParameter("leg_length_offsets", "offset", (N_LEGS,), "leg_length_offsets", "m",
+                   stem="leg_offset"),
 )}
 ERROR_NAMES = tuple(ERROR_PARAMETERS)
 """The names of ``[montecarlo.errors.NAME]``, in the order of the trial's child streams."""
+FIRST_NAMES = 14
+"""How many parameters the registry had when the stream layout was fixed: they take a
+trial's children ``0 .. 13``, the noise seed child ``14``, later ones ``15, 16, ..``."""
 
 
 def error_columns() -> list[str]:

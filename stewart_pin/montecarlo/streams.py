@@ -2,10 +2,14 @@
 
 Trial ``i`` draws from ``numpy.random.SeedSequence(seed, spawn_key=(i,))`` -- the ``i``-th
 child of ``SeedSequence(seed).spawn(n)`` for any ``n > i`` -- split again into one child
-per entry of :data:`~stewart_pin.montecarlo.registry.ERROR_NAMES` and one last child whose
-first 32-bit word is the trial's noise seed. A trial's draws depend on the master seed and
-``i`` only: not on the number of workers, the order of completion, nor on how many trials
-the study has.
+per entry of :data:`~stewart_pin.montecarlo.registry.ERROR_NAMES` and one child whose
+first 32-bit word is the trial's noise seed. The first
+:data:`~stewart_pin.montecarlo.registry.FIRST_NAMES` (14) parameters take children ``0 ..
+13``, the noise seed child 14 (the layout before any parameter was added), and the
+parameters added since (``leg_length_offsets``) children 15 on: a child of a
+``SeedSequence`` depends on its index only, so adding a parameter changes no draw of an
+existing study. A trial's draws depend on the master seed and ``i`` only: not on the
+number of workers, the order of completion, nor on how many trials the study has.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 from ..parameters import ACTUAL, StewartParameters
 from ..sensing import SensorNoise
 from .parsing import MonteCarloStudy
-from .registry import ERROR_NAMES, ERROR_PARAMETERS
+from .registry import ERROR_NAMES, ERROR_PARAMETERS, FIRST_NAMES
 
 
 def trial_seed_sequence(master_seed: int, trial: int) -> np.random.SeedSequence:
@@ -45,13 +49,20 @@ class TrialDraw:
         return out
 
 
+def stream_index(position: int) -> int:
+    """The child of a trial's stream that the parameter at ``position`` of
+    :data:`ERROR_NAMES` draws from (the noise seed's is :data:`FIRST_NAMES`)."""
+    return position if position < FIRST_NAMES else position + 1
+
+
 def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
     """Draw trial ``trial``'s estimates and noise (see the module docstring)."""
     children = trial_seed_sequence(study.seed, trial).spawn(len(ERROR_NAMES) + 1)
     values: dict[str, object] = {}
     changes: dict[str, object] = {}
     noise = {f: getattr(study.noise, f) for f in ("l", "ld", "Fe", "x", "xd")}
-    for child, (name, p) in zip(children, ERROR_PARAMETERS.items()):
+    for j, (name, p) in enumerate(ERROR_PARAMETERS.items()):
+        child = children[stream_index(j)]
         dist = study.errors.get(name)
         size = int(np.prod(p.shape)) if p.shape else 1
         if dist is None:
@@ -73,5 +84,5 @@ def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
                 new = np.asarray(actual, float) + value
                 changes[p.field] = (tuple(float(v) for v in new) if new.ndim == 1
                                     else tuple(tuple(float(v) for v in row) for row in new))
-    seed = int(children[-1].generate_state(1)[0])
+    seed = int(children[FIRST_NAMES].generate_state(1)[0])
     return TrialDraw(trial, ACTUAL.replace(**changes), SensorNoise(**noise), seed, values)
