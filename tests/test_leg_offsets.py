@@ -18,7 +18,7 @@ import pytest
 
 from stewart_pin.columns import POSE
 from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.errors import StudyError
+from stewart_pin.errors import ParameterError, StudyError
 from stewart_pin.kernel import noise_array
 from stewart_pin.linear_fast import fast_linear_verdict
 from stewart_pin.montecarlo import ERROR_NAMES, error_columns, load_montecarlo, parse_montecarlo, sample_trial
@@ -161,6 +161,12 @@ params = "biased"
 platform_mass = 10.0
 leg_length_offsets = {value}
 """
+
+
+@pytest.mark.parametrize("bad", [(0.0,) * 5, (0.0,) * 5 + (float("nan"),), ("a",) * 6, ((0.0,),) * 6])
+def test_parameter_set_refuses_offsets_of_the_wrong_shape_or_type(bad):
+    with pytest.raises(ParameterError, match="^parameter leg_length_offsets must be 6 finite offsets in metres$"):
+        ACTUAL.replace(leg_length_offsets=bad)
 
 
 def test_estimates_key_sets_the_offsets():
