@@ -40,6 +40,7 @@ import pandas as pd
 
 from .claims import evaluate_claims
 from .columns import FORCE_Z, WRENCH
+from .errors import StudyError
 from .model import StewartModel
 from .run import run_study
 from .sensitivity import sensitivity_table
@@ -156,7 +157,15 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
     from .montecarlo import Store, compute_reference, load_montecarlo
 
     manifest = json.loads((Path(folder) / "manifest.json").read_text())
-    study = load_montecarlo(manifest["study_file"])
+    source = Path(manifest["study_file"])  # absolute; relative in folders made before 0.1
+    if not source.is_file():
+        raise StudyError(f"{folder}: its study file {source} is not found (a relative path is "
+                         "taken from the current folder: run from the folder the study ran in)")
+    study = load_montecarlo(source)
+    if study.sha256 != manifest.get("study_sha256"):
+        raise StudyError(f"{folder}: its study file {source} changed since the run (sha256 "
+                         f"{str(manifest.get('study_sha256'))[:12]}... then, {study.sha256[:12]}... "
+                         "now; or the run had --set overrides): the reference and the sizes would not be the run's")
     trials = Store(folder).read_chunks()
     trials = trials[trials["trial"] < manifest["trials"]]
     ref_final = float(compute_reference(study, sm)[FORCE_Z].values[-1])

@@ -789,3 +789,43 @@ def test_building_the_tables_checks_the_chunks_too(stored):
     assert "1 of 4 trials are not stored" in lines[1] and "--resume" in lines[1]
     assert sorted(table.trial) == [0, 1, 3] and (table.peak_leg_force_N > 0).all()
     assert summary.set_index(["law", "metric"]).loc[("eq10", "final_force_z_N")].n == 3
+
+
+def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_changed_study(
+        tmp_path, monkeypatch):
+    """``robustness --montecarlo`` reads a folder's study from the manifest's absolute path
+    (from any working folder), reads a folder written before an error kind existed (its
+    columns read as exact, 0), and refuses a study file changed since the run, naming why."""
+    import json
+
+    from stewart_pin.model import load_model
+    from stewart_pin.montecarlo import Store
+    from stewart_pin.montecarlo.registry import error_columns
+    from stewart_pin.robustness import montecarlo_rows
+
+    study = tiny(tmp_path, trials=2, laws='["eq10"]')
+    out = tmp_path / "out"
+    run_montecarlo(load_montecarlo(study), out, workers=1)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    sm = load_model()
+    got = montecarlo_rows(out, sm)
+    assert got.trials.tolist() == [2] and got.share_stable.tolist() == [1.0]
+    # an older folder: a relative study path, and chunks without a kind added since
+    manifest = out / "manifest.json"
+    m = json.loads(manifest.read_text())
+    m["study_file"] = study.name
+    manifest.write_text(json.dumps(m))
+    with pytest.raises(StudyError, match="not found.*run from the folder the study ran in"):
+        montecarlo_rows(out, sm)
+    monkeypatch.chdir(tmp_path)
+    added = [c for c in error_columns() if c.startswith("err_leg_offset")]
+    for chunk in Store(out).chunk_files():
+        pd.read_parquet(chunk).drop(columns=added).to_parquet(chunk)
+    table = Store(out).read_chunks()
+    assert (table[added].to_numpy() == 0.0).all() and len(table) == 2
+    assert montecarlo_rows(out, sm).equals(got)
+    study.write_text(study.read_text().replace("duration = 0.05", "duration = 0.06"))
+    with pytest.raises(StudyError, match="changed since the run"):
+        montecarlo_rows(out, sm)

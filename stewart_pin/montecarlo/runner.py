@@ -132,7 +132,7 @@ def manifest(study: MonteCarloStudy, files: ModelFiles | None, created: str | No
     """``manifest.json``: what made the folder (see :mod:`stewart_pin.montecarlo`)."""
     now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     return {
-        "format": FORMAT, "study_file": study.source, "study_sha256": study.sha256,
+        "format": FORMAT, "study_file": str(Path(study.source).resolve()), "study_sha256": study.sha256,
         "study_name": study.name, "trials": study.trials, "trials_in_file": study.trials_in_file,
         "trials_override": study.trials_override, "seed": study.seed, "laws": list(study.laws),
         "chunk_size": study.chunk_size, "series_step_s": study.series_step,

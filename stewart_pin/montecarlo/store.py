@@ -25,6 +25,7 @@ import pandas as pd
 
 from ..errors import StudyError
 from ..export import atomic_write, write_json, write_text
+from .registry import error_columns
 from .trial import error_text, rows_frame, typed
 
 FORMAT = "stewart-pin-montecarlo/2"
@@ -176,6 +177,9 @@ class Store:
         if not frames:
             return rows_frame([])
         df = pd.concat(frames, ignore_index=True).drop_duplicates(["trial", "law"], keep="first")
+        for c in error_columns():  # a kind added since the folder was written: it was exact then
+            if c not in df.columns:
+                df[c] = 0.0
         return typed(df)
 
     @staticmethod
