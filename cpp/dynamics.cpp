@@ -60,10 +60,6 @@ Mat6 TaskSpaceDynamics::mass_matrix(const Vec6& x, const Legs& g) {
   return reduced_mass(x, g);
 }
 
-Vec6 TaskSpaceDynamics::bias(const Vec6& x, const Vec6& xd, const Legs& g) {
-  return wrench_for_acceleration(x, xd, Vec6::Zero(), g);
-}
-
 Vec6 TaskSpaceDynamics::wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd,
                                                 const Legs& g) {
   const Motion m = kin.motion(x, xd, &xdd, g);

@@ -18,7 +18,6 @@ class TaskSpaceDynamics {
   TaskSpaceDynamics& operator=(const TaskSpaceDynamics&) = delete;
 
   Mat6 mass_matrix(const Vec6& x, const Legs& g);
-  Vec6 bias(const Vec6& x, const Vec6& xd, const Legs& g);  // C(x, x_d)
   // M x_dd + C in one inverse-dynamics pass
   Vec6 wrench_for_acceleration(const Vec6& x, const Vec6& xd, const Vec6& xdd, const Legs& g);
   // tau = D^-1 (M x_dd + C - Fe); false if D has an exactly zero pivot (numpy's LinAlgError)

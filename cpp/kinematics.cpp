@@ -148,16 +148,6 @@ void Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Le
   m.a.segment<3>(k_.iv_ff + 3) = g.R_j.transpose() * alpha;
 }
 
-MatX Kinematics::velocity_map(const Vec6& x, const Legs& g) const {
-  MatX G(k_.nv, 6);
-  VecX v(k_.nv);
-  for (int j = 0; j < 6; ++j) {
-    velocities(x, Vec6::Unit(j), g, v, nullptr);
-    G.col(j) = v;
-  }
-  return G;
-}
-
 Mat36 Kinematics::leg_velocity_map(const Vec6& x, const Legs& g, int i) const {
   const Vec3 d = g.d.col(i);
   const double h2 = d[1] * d[1] + d[2] * d[2];

@@ -61,8 +61,6 @@ class Kinematics {
   // positions and velocities; accelerations too if xdd is given
   Motion motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g) const;
   void motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g, Motion& m) const;  // into m
-  // G (nv x 6) with v = G x_dot
-  MatX velocity_map(const Vec6& x, const Legs& g) const;
   // the rows of G of leg i's joints (u1, u2, prismatic): W_i Ru_i^T [I, -[r_i]x] with W_i the
   // joint-rate map of its leg vector (the orthogonal columns of dd/dq)
   Mat36 leg_velocity_map(const Vec6& x, const Legs& g, int i) const;
