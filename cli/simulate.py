@@ -67,7 +67,7 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
     """
     from stewart_pin.export import OutputFolder, safe_name
     from stewart_pin.model import load_model
-    from stewart_pin.report import write_study_report
+    from stewart_pin.report import write_result_outputs, write_study_report
     from stewart_pin.run import StudyInterrupted, run_study, total_samples
 
     from .main import EXIT_CASES_FAILED
@@ -82,8 +82,9 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
             print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
                   file=sys.stderr)
 
-    try:
-        run = run_study(study, load_model(), progress=progress.update, on_case=finished)
+    try:  # the time series and figures are written while the reruns run
+        run = run_study(study, load_model(), progress=progress.update, on_case=finished,
+                        meanwhile=lambda run: write_result_outputs(run, folder.path))
     except StudyInterrupted as stop:  # keep what finished, marked as interrupted
         progress.close()
         write_study_report(stop.run, folder.path)
@@ -96,7 +97,7 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
         raise
     finally:
         progress.close()
-    summary = write_study_report(run, folder.path)
+    summary = write_study_report(run, folder.path, results_written=True)
     folder.commit()
     print(summary)
     failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]

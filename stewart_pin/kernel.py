@@ -315,17 +315,21 @@ def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", p
 
 
 def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinocchio",
-                       threads: int = 2) -> list[CaseResult]:
+                       threads: int = 2, controllers: list | None = None) -> list[CaseResult]:
     """Many cases on ``threads`` threads, the GIL released while they run.
 
     Each case has its own Pinocchio ``Data`` and settings in C++; the results are in the
     order of ``cases``, and each ``wall_time_s`` is the batch's wall time over its size.
+    ``controllers``: each case's law already built (as in :func:`run_case_compiled`).
     """
     started = time.perf_counter()
+    laws = [None] * len(cases) if controllers is None else list(controllers)
+    if len(laws) != len(cases):
+        raise StewartPinError(f"{len(laws)} controllers for {len(cases)} cases")
     if kernel == "python" or not all(has_compiled_twin(c) for c in cases):
-        return [run_case(c, sm, kernel=kernel) for c in cases]
+        return [run_case(c, sm, kernel=kernel, controller=law) for c, law in zip(cases, laws)]
     robots: dict = {}
-    specs = [case_spec(c, sm, kernel, robots=robots) for c in cases]
+    specs = [case_spec(c, sm, kernel, robots=robots, controller=law) for c, law in zip(cases, laws)]
     outs = _extension().run_cases(specs, int(threads))
     wall = (time.perf_counter() - started) / max(1, len(cases))
     return [_result(c, sm, o, wall) for c, o in zip(cases, outs)]

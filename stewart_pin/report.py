@@ -65,6 +65,18 @@ def _lead(run: StudyRun) -> tuple[CaseResult, CaseResult | None]:
     return (reference or _main_cases(run.study, run.results)[0]), reference
 
 
+def _eq13_case(run: StudyRun) -> CaseResult | None:
+    """The first Eq. 13 case of the main group (Figs. 5 and 6), None if there is none or
+    it has no time series."""
+    eq13 = next((r for r in _main_cases(run.study, run.results) if r.case.law == "eq13"), None)
+    return eq13 if eq13 is not None and len(eq13.data) else None
+
+
+def figure_notes(run: StudyRun) -> list[str]:
+    """Notes on the figures :func:`write_figures` does not draw for this run."""
+    return [] if _eq13_case(run) is not None else ["no Eq. 13 case in the main group: fig5 and fig6 not drawn"]
+
+
 def write_figures(run: StudyRun, out: Path) -> list[str]:
     """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
     by_name = {r.case.name: r for r in run.results}
@@ -75,25 +87,37 @@ def write_figures(run: StudyRun, out: Path) -> list[str]:
     save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
     save_figure(plots.fig4_force(main, prediction, float(lead.case.Fd[2]),
                                  plots.steady_contact_force(lead.case)), out / "fig4_force.png")
-    notes = []
-    eq13 = next((r for r in main if r.case.law == "eq13"), None)
-    if eq13 is not None and len(eq13.data):
+    eq13 = _eq13_case(run)
+    if eq13 is not None:
         save_figure(plots.fig5_leg_force(eq13, reference=reference),
                     out / "fig5_leg_force.png")
         save_figure(plots.fig6_stiffness(eq13), out / "fig6_stiffness.png")
-    else:
-        notes.append("no Eq. 13 case in the main group: fig5 and fig6 not drawn")
     points = claims_mod.claim_f_points(by_name)
     if points:
         save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
-    return notes
+    return figure_notes(run)
 
 
-def write_study_report(run: StudyRun, out: str | Path) -> str:
+def write_result_outputs(run: StudyRun, out: str | Path) -> None:
+    """The outputs that need the simulated cases alone (not their linear verdicts or
+    reruns): ``timeseries.csv`` and the figures, into the folder ``out``.
+
+    :func:`write_study_report` writes them unless told they are written (the command line
+    writes them during :func:`~stewart_pin.run.run_study`, while the reruns run).
+    """
+    if run.results:
+        out = Path(out)
+        write_csv(out / "timeseries.csv", run.timeseries)
+        write_figures(run, out)
+
+
+def write_study_report(run: StudyRun, out: str | Path, results_written: bool = False) -> str:
     """Write every output of a study run into the folder ``out``; return a summary text.
 
     ``out`` is written as it is (the command line gives the hidden folder of an
     :class:`~stewart_pin.export.OutputFolder`, swapped in whole afterwards).
+    ``results_written``: :func:`write_result_outputs` has written this run's time series and
+    figures into ``out`` already.
     """
     out = Path(out)
     if not run.results:
@@ -101,10 +125,11 @@ def write_study_report(run: StudyRun, out: str | Path) -> str:
         return "no case finished"
     study, by_name = run.study, {r.case.name: r for r in run.results}
     metrics = run.metrics
-    write_csv(out / "timeseries.csv", run.timeseries)
+    if not results_written:
+        write_result_outputs(run, out)
     write_csv(out / "metrics.csv", metrics)
     write_json(out / "study.json", provenance(run))
-    notes = write_figures(run, out)
+    notes = figure_notes(run)
     Fd_z = float(_lead(run)[0].case.Fd[2])
     if Fd_z != 0.0:
         found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)

@@ -19,17 +19,19 @@ from __future__ import annotations
 
 import platform
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterable
 
+import numpy as np
 import pandas as pd
 
 from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
 from .sensitivity import sensitivity_table
-from .simulation import Case, CaseResult, run_case, samples_per_period
+from .simulation import Case, CaseResult, build_controller, run_case, samples_per_period
 from .steady_state import steady_state_table
 
 if TYPE_CHECKING:
@@ -124,6 +126,9 @@ STEADY_COLUMNS = {"equilibrium_Fe_z_N": "equilibrium_force_z_N", "final_to_equil
 SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",
                        "reproducible": "reproducible", "note": "sensitivity_note"}
 """What it adds from :func:`~stewart_pin.sensitivity.sensitivity_table`."""
+RERUN_THREADS_BESIDE = 1
+"""Threads of the reruns' batch in :func:`run_study`, beside the thread that finds the
+linear verdicts and calls ``meanwhile`` (on this 2-core machine: a core each)."""
 
 
 def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
@@ -137,9 +142,16 @@ def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
     return out
 
 
+def _sensitivity_columns(results, sm: StewartModel, laws, threads: int) -> pd.DataFrame:
+    """The columns the metrics table adds from the reruns (:data:`SENSITIVITY_COLUMNS`)."""
+    table = sensitivity_table(results, sm, controllers=laws, threads=threads)
+    return table[["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+
+
 def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | None = None,
               on_case: Callable[[CaseResult], None] | None = None,
-              linear: bool = True, sensitivity: bool = True) -> StudyRun:
+              linear: bool = True, sensitivity: bool = True,
+              meanwhile: Callable[[StudyRun], None] | None = None) -> StudyRun:
     """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.
 
     Parameters
@@ -158,26 +170,44 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     sensitivity : bool
         Also rerun each case with its start moved by 1e-12 m up and down and report the
         spread of its final force (:mod:`~stewart_pin.sensitivity`: twice the simulation).
+    meanwhile : callable, optional
+        Called with the run once every case has run and the linear verdicts are in, while
+        the reruns are still running (the command line writes the time series and the
+        figures there, which need neither the verdicts nor the reruns).
+
+    Each case's law is built once (:func:`~stewart_pin.simulation.build_controller`), for
+    its run and its reruns (a law does not depend on the start). The reruns run in a second
+    thread while this one finds the linear verdicts and calls ``meanwhile``: compiled, they
+    hold the GIL only while their cases are prepared, and on :data:`RERUN_THREADS_BESIDE`
+    thread(s) they leave this thread a core. The verdicts build their own laws: a law's
+    kinematics remembers its last pose, which two threads must not share.
 
     Returns
     -------
     StudyRun
         Raises :class:`StudyInterrupted` (a ``KeyboardInterrupt``) on Ctrl-C, carrying the
-        run of the finished cases.
+        run of the finished cases (after the reruns under way, if any, have ended).
     """
     started = time.perf_counter()
     run = StudyRun(study, sm, [], versions=versions())
+    laws = []
     try:
         for case in study.cases:
-            result = run_case(case, sm, progress=progress)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # as in run_case
+                laws.append(build_controller(case, sm))
+            result = run_case(case, sm, progress=progress, controller=laws[-1])
             run.results.append(result)
             if on_case is not None:
                 on_case(result)
-        if linear:
-            run.linear = linear_verdicts(run.results, sm)
-        if sensitivity:
-            run.sensitivity = sensitivity_table(run.results, sm)[
-                ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            reruns = (pool.submit(_sensitivity_columns, run.results, sm, laws, RERUN_THREADS_BESIDE)
+                      if sensitivity else None)
+            if linear:
+                run.linear = linear_verdicts(run.results, sm)
+            if meanwhile is not None:
+                meanwhile(run)
+            if reruns is not None:
+                run.sensitivity = reruns.result()
     except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started

@@ -61,20 +61,24 @@ def perturbed_runs(result: CaseResult, sm: StewartModel, delta: float = PERTURBA
     return [run_case(c, sm) for c in perturbed_cases(result, sm, delta)]
 
 
-def run_all(cases: list[Case], sm: StewartModel, threads: int = RERUN_THREADS) -> list[CaseResult]:
+def run_all(cases: list[Case], sm: StewartModel, threads: int = RERUN_THREADS,
+            controllers: list | None = None) -> list[CaseResult]:
     """``run_case`` of every case, in order; the cases of a compiled kernel in one batch on
     ``threads`` threads (:func:`~stewart_pin.kernel.run_cases_compiled`: each case its own
-    Pinocchio data, the same result as alone)."""
+    Pinocchio data, the same result as alone). ``controllers``: each case's law already
+    built (:func:`~stewart_pin.simulation.build_controller`), else built here."""
     from .kernel import run_cases_compiled
 
+    laws = [None] * len(cases) if controllers is None else list(controllers)
     out: list[CaseResult | None] = [None] * len(cases)
     for kernel in sorted({c.kernel for c in cases}):
         index = [i for i, c in enumerate(cases) if c.kernel == kernel]
         if kernel == "python":
-            batch = [run_case(cases[i], sm) for i in index]
+            batch = [run_case(cases[i], sm, controller=laws[i]) for i in index]
         else:  # overflow ends a run as diverged, not in warnings (as run_case)
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                batch = run_cases_compiled([cases[i] for i in index], sm, kernel, threads)
+                batch = run_cases_compiled([cases[i] for i in index], sm, kernel, threads,
+                                           controllers=[laws[i] for i in index])
         for i, r in zip(index, batch):
             out[i] = r
     return [r for r in out if r is not None]
@@ -102,7 +106,8 @@ def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURB
 
 
 def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
-                      delta: float = PERTURBATION) -> pd.DataFrame:
+                      delta: float = PERTURBATION, controllers: list | None = None,
+                      threads: int = RERUN_THREADS) -> pd.DataFrame:
     """The spread of every case's final force under a tiny change of its start.
 
     Parameters
@@ -113,9 +118,11 @@ def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
         The actual model (the plant).
     delta : float
         The change of the start's z, m (default :data:`PERTURBATION`).
-
-    The reruns of compiled cases run in one batch on :data:`RERUN_THREADS` threads
-    (:func:`run_all`).
+    controllers : list of Law, optional
+        Each case's law as its run used it (a law does not depend on the start, so the
+        reruns use it too); built again per rerun if not given.
+    threads : int
+        The threads of the batch that reruns the compiled cases (:func:`run_all`).
 
     Returns
     -------
@@ -124,6 +131,8 @@ def sensitivity_table(results: Iterable[CaseResult], sm: StewartModel,
         ``final_force_spread_N``, ``perturbed_statuses``, ``reproducible``, ``note``.
     """
     results = list(results)
-    runs = run_all([c for r in results for c in perturbed_cases(r, sm, delta)], sm)
+    laws = [None] * len(results) if controllers is None else list(controllers)
+    runs = run_all([c for r in results for c in perturbed_cases(r, sm, delta)], sm, threads,
+                   controllers=[law for law in laws for _ in range(2)])  # + and - per case
     return pd.DataFrame([sensitivity_row(r, sm, delta, runs[2 * k:2 * k + 2])
                          for k, r in enumerate(results)])

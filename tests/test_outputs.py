@@ -79,11 +79,11 @@ def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatc
     real = run_module.run_case
     calls = []
 
-    def interrupt_second(case, sm, progress=None):
+    def interrupt_second(case, sm, progress=None, controller=None):
         calls.append(case.name)
         if len(calls) == 2:
             raise KeyboardInterrupt
-        return real(case, sm, progress=progress)
+        return real(case, sm, progress=progress, controller=controller)
 
     monkeypatch.setattr(run_module, "run_case", interrupt_second)
     out = tmp_path / "out"
@@ -109,3 +109,22 @@ def test_exit_code_3_when_a_case_fails_and_0_when_it_may(tmp_path):
                "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert os.path.isfile(tmp_path / "o2" / "metrics.csv")
+
+
+def test_the_result_outputs_written_first_are_those_of_the_whole_report(tmp_path, sm):
+    """The command line writes timeseries.csv and the figures while the reruns run
+    (``write_result_outputs``), then the rest (``results_written=True``): the same files,
+    byte for byte, as the report of the same run written in one call."""
+    from stewart_pin.report import write_result_outputs, write_study_report
+    from stewart_pin.run import run_study
+    from stewart_pin.studies import load_study
+
+    run = run_study(load_study(_study(tmp_path)), sm)
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    summary = write_study_report(run, whole)
+    write_result_outputs(run, parts)
+    assert write_study_report(run, parts, results_written=True) == summary
+    names = sorted(p.name for p in whole.iterdir())
+    assert names == sorted(p.name for p in parts.iterdir()) and "fig6_stiffness.png" in names
+    for name in names:
+        assert (whole / name).read_bytes() == (parts / name).read_bytes(), name

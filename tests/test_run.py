@@ -58,3 +58,23 @@ def test_an_interrupt_after_the_last_case_keeps_every_case(sm, monkeypatch):
     run = stop.value.run
     assert run.interrupted and [r.case.name for r in run.results] == ["eq9", "eq10"]
     assert list(run.metrics.case) == ["eq9", "eq10"] and "linear_stable" not in run.metrics
+
+
+def test_meanwhile_runs_beside_the_reruns_and_the_run_is_the_same(sm):
+    """``meanwhile`` is called once every case ran and the linear verdicts are in, before
+    the reruns' columns; the run it belongs to ends with the same tables as without it."""
+    cases = tuple(sp.Case.make(law, Fd=[0, 0, -500, 0, 0, 0], duration=0.05, name=law,
+                               params=None if law == "eq9" else sp.table1_estimates())
+                  for law in ("eq9", "eq10"))
+    study = dataclasses.make_dataclass("S", [("cases", tuple), ("reference", object)])(cases, "eq9")
+    seen = []
+
+    def meanwhile(run):
+        seen.append(([r.case.name for r in run.results], run.linear is not None, run.sensitivity))
+
+    run = sp.run_study(study, sm, meanwhile=meanwhile)
+    assert seen == [(["eq9", "eq10"], True, None)]
+    alone = sp.run_study(study, sm)
+    drop = ["wall_time_s"]
+    assert run.metrics.drop(columns=drop).equals(alone.metrics.drop(columns=drop))
+    assert "final_force_spread_N" in run.metrics and "linear_stable" in run.metrics

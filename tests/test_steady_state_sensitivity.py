@@ -59,3 +59,19 @@ def test_batched_reruns_are_the_runs_one_by_one(sm):
     for case, got in zip(cases, batch):
         alone = run_case(case, sm)
         assert got.status == alone.status and got.data.equals(alone.data)
+
+
+def test_reruns_with_the_runs_laws_are_the_reruns_with_laws_built_again(sm):
+    """A law does not depend on the start: the reruns given each run's law (as
+    ``run_study`` does) are bit for bit the reruns that build it again, compiled and on the
+    Python kernel."""
+    from stewart_pin.simulation import build_controller
+
+    study = load_study(study_path("paper"))
+    cases = [dataclasses.replace(study.case("eq13"), duration=0.2),
+             dataclasses.replace(study.case("eq9"), duration=0.02, kernel="python")]
+    results = [run_case(c, sm) for c in cases]
+    laws = [build_controller(c, sm) for c in cases]
+    given = sensitivity_table(results, sm, controllers=laws, threads=1)
+    built = sensitivity_table(results, sm)
+    assert given.equals(built) and list(given.case) == ["eq13", "eq9"]
