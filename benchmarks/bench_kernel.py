@@ -10,15 +10,17 @@ Prints, measured in the same run:
    on forward kinematics, Eq. 13 in the readings ``task``, ``normalized``, ``projected``),
    best of 3, ratios to the Python kernel;
 3. the batch call: the paper's ten cases on 1 and 2 threads (GIL released);
-4. where the time of ``stewart-pin paper`` goes: importing the CLI and its modules (a
-   fresh interpreter), loading the model and study, simulating the ten cases on each
-   kernel, writing the report and figures; and the command end to end (a subprocess, with
-   the default kernel) (goal <= 4 s).
+4. where the time of ``stewart-pin paper`` goes: importing the CLI module, ``--help``, and
+   the modules the run imports (fresh interpreters), loading the model and study,
+   simulating the ten cases on each kernel, then the stages one after the other (laws,
+   runs, verdicts, reruns, time series and figures, the rest of the report) and as the
+   command overlaps them; and the command end to end (a subprocess, default kernel, best
+   of 3, with the load average) (goal <= 4 s).
 
 It prints the machine's load averages (as ``uptime``) first and last: the ratios are taken
 in one run, but a loaded machine moves them.
 
-Run: ``python benchmarks/bench_kernel.py``.
+Run: ``python benchmarks/bench_kernel.py`` (``--paper``: part 4 alone).
 """
 
 import dataclasses
@@ -33,8 +35,8 @@ from timing import best
 
 from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
 from stewart_pin.model import load_model
-from stewart_pin.report import write_study_report
-from stewart_pin.run import StudyRun, linear_verdicts
+from stewart_pin.report import write_result_outputs, write_study_report
+from stewart_pin.run import RERUN_THREADS_BESIDE, StudyRun, linear_verdicts, run_study
 from stewart_pin.sensitivity import sensitivity_table
 from stewart_pin.simulation import build_controller
 from stewart_pin.studies import load_study, study_path
@@ -60,6 +62,9 @@ def run_wall(cmd):
 
 
 def main():
+    if "--paper" in sys.argv[1:]:  # part 4 alone
+        paper_breakdown(load_model(), load_study(study_path("paper")))
+        return
     print(f"load (uptime): {' '.join(f'{v:.2f}' for v in os.getloadavg())} (1, 5, 15 min), "
           f"{os.cpu_count()} cores")
     sm = load_model()
@@ -86,28 +91,67 @@ def main():
         t = best(lambda: run_cases_compiled(list(study.cases), sm, "pinocchio", threads), 2)
         print(f"batch: the paper's {len(study.cases)} cases on {threads} thread(s), pinocchio: {t:.2f} s")
 
-    imports = min(run_wall([sys.executable, "-c", "import stewart_pin.cli.main, stewart_pin.report, "
-                        "stewart_pin.simulation, stewart_pin.plots"])[0] for _ in range(3))
-    print(f"stewart-pin paper, where the time goes: imports (fresh interpreter) {imports:.2f} s")
+    paper_breakdown(sm, study)
+
+
+def paper_breakdown(sm, study):
+    """Part 4: where the time of ``stewart-pin paper`` goes, and the command end to end.
+
+    The stages in this process (warm: the imports done) one after the other, then
+    :func:`run_study` as the command calls it (the verdicts beside the runs, the reruns
+    beside the writing of the time series and figures); in fresh interpreters the imports
+    and the command itself (best of 3 each)."""
+    load = " ".join(f"{v:.2f}" for v in os.getloadavg())
+    py = sys.executable
+    cli = min(run_wall([py, "-c", "import stewart_pin.cli.main"])[0] for _ in range(3))
+    helps = {args: min(run_wall([py, "-m", "stewart_pin.cli.main", *args])[0] for _ in range(3))
+             for args in (("--help",), ("paper", "--help"))}
+    imports = min(run_wall([py, "-c", "import stewart_pin.cli.main, stewart_pin.cli.simulate, stewart_pin.studies, "
+                            "stewart_pin.model, stewart_pin.report, stewart_pin.run, stewart_pin.kernel"])[0]
+                  for _ in range(3))
+    print(f"stewart-pin paper, where the time goes (load {load}):")
+    print(f"  fresh interpreter: import stewart_pin.cli.main {cli:.2f} s; stewart-pin --help "
+          f"{helps[('--help',)]:.2f} s, paper --help {helps[('paper', '--help')]:.2f} s; "
+          f"the modules the paper run imports {imports:.2f} s")
     t0 = time.perf_counter()
     load_model(), load_study(study_path("paper"))
     print(f"  model and study loading {time.perf_counter() - t0:.2f} s")
-    results = {}
     for k in KERNELS:
         t0 = time.perf_counter()
-        results[k] = [run_case_compiled(c, sm, k) for c in study.cases]
+        [run_case_compiled(c, sm, k) for c in study.cases]
         print(f"  simulation of the {len(study.cases)} cases, kernel {k:9s} {time.perf_counter() - t0:.2f} s")
     t0 = time.perf_counter()
-    linear = linear_verdicts(results["pinocchio"], sm)
-    sensitivity_table(results["pinocchio"], sm)
-    print(f"  equilibria + linear verdicts, and the 1e-12 m reruns (pinocchio) {time.perf_counter() - t0:.2f} s")
+    laws = [build_controller(c, sm) for c in study.cases]
+    t1 = time.perf_counter()
+    results = [run_case_compiled(c, sm, "pinocchio", controller=law) for c, law in zip(study.cases, laws)]
+    t2 = time.perf_counter()
+    linear = linear_verdicts(results, sm)
+    t3 = time.perf_counter()
+    sensitivity_table(results, sm, controllers=laws, threads=RERUN_THREADS_BESIDE)
+    t4 = time.perf_counter()
+    print(f"  one after the other: the laws {t1 - t0:.2f} s, the runs (pinocchio) {t2 - t1:.2f} s, "
+          f"equilibria + linear verdicts {t3 - t2:.2f} s, the 1e-12 m reruns on {RERUN_THREADS_BESIDE} "
+          f"thread(s) {t4 - t3:.2f} s")
     with tempfile.TemporaryDirectory() as out:
+        run = StudyRun(study, sm, results, linear=linear)
         t0 = time.perf_counter()
-        write_study_report(StudyRun(study, sm, results["pinocchio"], linear=linear), Path(out))
-        report = time.perf_counter() - t0
-        print(f"  report (metrics, tables, figures) {report:.2f} s")
-        end, rc = run_wall([sys.executable, "-m", "stewart_pin.cli.main", "paper", "--out", out, "--quiet"])
-    print(f"stewart-pin paper end to end (default kernel): {end:.1f} s (exit {rc}); goal <= 4 s")
+        write_result_outputs(run, Path(out))
+        t1 = time.perf_counter()
+        write_study_report(run, Path(out), results_written=True)
+        t2 = time.perf_counter()
+        print(f"  report: timeseries.csv and the figures {t1 - t0:.2f} s, the rest (metrics, claims) "
+              f"{t2 - t1:.2f} s")
+        t0 = time.perf_counter()
+        run = run_study(study, sm, meanwhile=lambda r: write_result_outputs(r, Path(out)))
+        write_study_report(run, Path(out), results_written=True)
+        print(f"  as the command runs them (verdicts beside the runs, reruns beside the time series "
+              f"and figures): {time.perf_counter() - t0:.2f} s")
+        ends = [run_wall([py, "-m", "stewart_pin.cli.main", "paper", "--out", f"{out}/e{i}", "--quiet"])
+                for i in range(3)]
+    codes = {rc for _, rc in ends}
+    print(f"stewart-pin paper end to end (default kernel), best of 3: {min(t for t, _ in ends):.2f} s "
+          f"(all: {', '.join(f'{t:.2f}' for t, _ in ends)}; exit {', '.join(map(str, sorted(codes)))}; "
+          f"load before {load}); goal <= 4 s")
     print(f"load at the end (uptime): {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 

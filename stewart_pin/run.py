@@ -30,9 +30,9 @@ import pandas as pd
 from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
-from .sensitivity import sensitivity_table
+from .sensitivity import RERUN_THREADS, sensitivity_table
 from .simulation import Case, CaseResult, build_controller, run_case, samples_per_period
-from .steady_state import steady_state_table
+from .steady_state import equilibrium_row, steady_state_table
 
 if TYPE_CHECKING:
     from .studies import Study
@@ -127,15 +127,19 @@ SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",
                        "reproducible": "reproducible", "note": "sensitivity_note"}
 """What it adds from :func:`~stewart_pin.sensitivity.sensitivity_table`."""
 RERUN_THREADS_BESIDE = 1
-"""Threads of the reruns' batch in :func:`run_study`, beside the thread that finds the
-linear verdicts and calls ``meanwhile`` (on this 2-core machine: a core each)."""
+"""Threads of the reruns' batch in :func:`run_study`, beside the thread that calls
+``meanwhile`` (on this 2-core machine: a core each)."""
 
 
 def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
     """Per case: its equilibrium force, whether its linearized loop (as simulated) is
     stable (empty where there is no linear model or no equilibrium), its largest real part
     of a pole (1/s), the final force's distance to the equilibrium's, and the reason."""
-    table = steady_state_table(results, sm)
+    return _verdict_columns(steady_state_table(results, sm))
+
+
+def _verdict_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """The columns the metrics table adds from a steady-state table (:data:`STEADY_COLUMNS`)."""
     out = table[["case", *STEADY_COLUMNS]].rename(columns=STEADY_COLUMNS)
     out["linear_stable"] = pd.array([None if pd.isna(v) else bool(v) for v in out["linear_stable"]],
                                     dtype="boolean")
@@ -172,46 +176,54 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
         spread of its final force (:mod:`~stewart_pin.sensitivity`: twice the simulation).
     meanwhile : callable, optional
         Called with the run once every case has run and the linear verdicts are in, while
-        the reruns are still running (the command line writes the time series and the
+        the reruns may still be running (the command line writes the time series and the
         figures there, which need neither the verdicts nor the reruns).
 
     Each case's law is built once (:func:`~stewart_pin.simulation.build_controller`), for
-    its run and its reruns (a law does not depend on the start). The reruns run in a second
-    thread while this one finds the linear verdicts and calls ``meanwhile``: compiled, they
-    hold the GIL only while their cases are prepared, and on :data:`RERUN_THREADS_BESIDE`
-    thread(s) they leave this thread a core. The verdicts build their own laws: a law's
-    kinematics remembers its last pose, which two threads must not share.
+    its run and its reruns (a law does not depend on the start). A second thread works
+    beside the runs, in this order: each case's linear verdict as soon as the case has run
+    (while this thread runs the next one), then the reruns, while this thread calls
+    ``meanwhile``. Compiled, the runs and the reruns hold the GIL only while their cases
+    are prepared; the reruns' batch has :data:`RERUN_THREADS_BESIDE` thread(s) beside
+    ``meanwhile``, so that each has a core, else :data:`~stewart_pin.sensitivity.RERUN_THREADS`.
+    The verdicts build their own laws: a law's kinematics remembers its last pose, which
+    two threads must not share.
 
     Returns
     -------
     StudyRun
         Raises :class:`StudyInterrupted` (a ``KeyboardInterrupt``) on Ctrl-C, carrying the
-        run of the finished cases (after the reruns under way, if any, have ended).
+        run of the finished cases (once the second thread's task under way has ended; the
+        tasks not started are dropped).
     """
     started = time.perf_counter()
     run = StudyRun(study, sm, [], versions=versions())
-    laws = []
+    laws, verdicts = [], []
+    beside = ThreadPoolExecutor(max_workers=1)
     try:
         for case in study.cases:
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # as in run_case
                 laws.append(build_controller(case, sm))
             result = run_case(case, sm, progress=progress, controller=laws[-1])
             run.results.append(result)
+            if linear:
+                verdicts.append(beside.submit(equilibrium_row, result, sm))
             if on_case is not None:
                 on_case(result)
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            reruns = (pool.submit(_sensitivity_columns, run.results, sm, laws, RERUN_THREADS_BESIDE)
-                      if sensitivity else None)
-            if linear:
-                run.linear = linear_verdicts(run.results, sm)
-            if meanwhile is not None:
-                meanwhile(run)
-            if reruns is not None:
-                run.sensitivity = reruns.result()
+        threads = RERUN_THREADS if meanwhile is None else RERUN_THREADS_BESIDE
+        reruns = beside.submit(_sensitivity_columns, run.results, sm, laws, threads) if sensitivity else None
+        if linear:
+            run.linear = _verdict_columns(pd.DataFrame([v.result() for v in verdicts]))
+        if meanwhile is not None:
+            meanwhile(run)
+        if reruns is not None:
+            run.sensitivity = reruns.result()
     except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
         raise StudyInterrupted(run) from None
+    finally:
+        beside.shutdown(cancel_futures=True)
     run.wall_time_s = time.perf_counter() - started
     return run
 
