@@ -180,14 +180,14 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
         figures there, which need neither the verdicts nor the reruns).
 
     Each case's law is built once (:func:`~stewart_pin.simulation.build_controller`), for
-    its run and its reruns (a law does not depend on the start). A second thread works
-    beside the runs, in this order: each case's linear verdict as soon as the case has run
-    (while this thread runs the next one), then the reruns, while this thread calls
-    ``meanwhile``. Compiled, the runs and the reruns hold the GIL only while their cases
+    its run, its linear verdict and its reruns (a law does not depend on the start). A
+    second thread works beside the runs, in this order: each case's linear verdict as soon
+    as the case has run (while this thread runs the next one), then the reruns, while this
+    thread calls ``meanwhile``. So a law is used by one thread at a time: its run's, then
+    the second (a law's kinematics remembers its last pose, which two threads must not
+    share at once). Compiled, the runs and the reruns hold the GIL only while their cases
     are prepared; the reruns' batch has :data:`RERUN_THREADS_BESIDE` thread(s) beside
     ``meanwhile``, so that each has a core, else :data:`~stewart_pin.sensitivity.RERUN_THREADS`.
-    The verdicts build their own laws: a law's kinematics remembers its last pose, which
-    two threads must not share.
 
     Returns
     -------
@@ -207,7 +207,7 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
             result = run_case(case, sm, progress=progress, controller=laws[-1])
             run.results.append(result)
             if linear:
-                verdicts.append(beside.submit(equilibrium_row, result, sm))
+                verdicts.append(beside.submit(equilibrium_row, result, sm, laws[-1]))
             if on_case is not None:
                 on_case(result)
         threads = RERUN_THREADS if meanwhile is None else RERUN_THREADS_BESIDE

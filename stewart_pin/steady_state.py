@@ -28,6 +28,7 @@ import pandas as pd
 
 from .columns import WRENCH
 from .errors import StewartPinError
+from .laws import Law
 from .model import StewartModel
 from .simulation import CaseResult
 from .stability import ClosedLoop
@@ -38,8 +39,9 @@ SETTLED_TOLERANCE = 0.01
 FORCE_COLUMNS = WRENCH
 
 
-def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
-    """One case's row: final force, equilibrium force, linear verdict, settled or not."""
+def equilibrium_row(result: CaseResult, sm: StewartModel, controller: Law | None = None) -> dict:
+    """One case's row: final force, equilibrium force, linear verdict, settled or not
+    (``controller``: the case's law if already built, as its run used it)."""
     case = result.case
     final = (result.data[FORCE_COLUMNS].values[-1] if len(result.data)
              else np.full(6, np.nan))
@@ -47,7 +49,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel) -> dict:
            **{f"final_{c}": float(v) for c, v in zip(FORCE_COLUMNS, final)}}
     try:  # overflow (a diverged case's model) ends in "no linear verdict", not in warnings
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            loop = ClosedLoop(case, sm)
+            loop = ClosedLoop(case, sm, controller)
             lin = loop.linearize()
             X = lin.equilibrium
             Fe_eq = loop.env.wrench(X[:6], X[6:12])

@@ -45,7 +45,7 @@ def test_an_interrupt_after_the_last_case_keeps_every_case(sm, monkeypatch):
 
     from stewart_pin import run as run_mod
 
-    def interrupted(result, sm):  # a case's verdict, found beside the runs
+    def interrupted(result, sm, controller=None):  # a case's verdict, found beside the runs
         raise KeyboardInterrupt
 
     monkeypatch.setattr(run_mod, "equilibrium_row", interrupted)

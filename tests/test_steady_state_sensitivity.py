@@ -61,11 +61,12 @@ def test_batched_reruns_are_the_runs_one_by_one(sm):
         assert got.status == alone.status and got.data.equals(alone.data)
 
 
-def test_reruns_with_the_runs_laws_are_the_reruns_with_laws_built_again(sm):
-    """A law does not depend on the start: the reruns given each run's law (as
-    ``run_study`` does) are bit for bit the reruns that build it again, compiled and on the
-    Python kernel."""
+def test_reruns_and_verdicts_with_the_runs_laws_are_those_with_laws_built_again(sm):
+    """A law does not depend on the start: the reruns and the linear verdicts given each
+    run's law (as ``run_study`` does) are bit for bit those that build it again, compiled
+    and on the Python kernel."""
     from stewart_pin.simulation import build_controller
+    from stewart_pin.steady_state import equilibrium_row
 
     study = load_study(study_path("paper"))
     cases = [dataclasses.replace(study.case("eq13"), duration=0.2),
@@ -75,3 +76,8 @@ def test_reruns_with_the_runs_laws_are_the_reruns_with_laws_built_again(sm):
     given = sensitivity_table(results, sm, controllers=laws, threads=1)
     built = sensitivity_table(results, sm)
     assert given.equals(built) and list(given.case) == ["eq13", "eq9"]
+    for result, law in zip(results, laws):
+        with_law, alone = equilibrium_row(result, sm, law), equilibrium_row(result, sm)
+        assert with_law.keys() == alone.keys() and np.isfinite(with_law["max_real_pole_per_s"])
+        for key, value in alone.items():
+            assert with_law[key] == value or (value != value and with_law[key] != with_law[key]), key
