@@ -35,9 +35,8 @@ Eq. 9 needs the tip pose and twist; the two linear laws receive only
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
-import control as ct
 import numpy as np
 import pandas as pd
 
@@ -46,6 +45,9 @@ from .columns import AXES
 from .dynamics import Linearization, TaskSpaceDynamics, perturb_pose
 from .errors import StewartPinError
 from .sensing import LegMeasurement, PoseMeasurement
+
+if TYPE_CHECKING:
+    import control as ct  # imported where used: simulating a case needs none of it
 
 LEGS = tuple(range(1, 7))
 MEASUREMENT_SIGNALS = ([f"x_{a}" for a in AXES] + [f"v_{a}" for a in AXES]
@@ -115,6 +117,8 @@ class ImpedanceModel:
             return pd.DataFrame({columns.TIME: t, columns.DZ: t, columns.FORCE_Z: t})
         if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
             raise ValueError("t must be increasing and non-negative")
+        import control as ct
+
         Mx, Bx, Kx, ke, be = _z(self.Mx), _z(self.Bx), _z(self.Kx), _z(Ke), _z(Be)
         C = np.array([[1.0, 0.0], [-ke, -be]])
         sys = ct.ss([[0.0, 1.0], [-(Kx + ke) / Mx, -(Bx + be) / Mx]], [[0.0], [1.0 / Mx]], C,
@@ -239,6 +243,8 @@ class _StaticLaw:
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
         """A static gain: ``tau = gain(op) y`` (continuous, or sampled at ``T``)."""
+        import control as ct
+
         return ct.ss([], [], [], self.gain(op), inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS,
                      dt=0 if T is None else T, name="controller")
 

@@ -19,10 +19,8 @@ import numpy as np
 
 from . import claims as claims_mod
 from . import columns as col
-from . import plots
 from .export import write_csv, write_json, write_text
 from .metrics import impedance_model_prediction
-from .plots import save_figure
 from .run import StudyRun, relative_path
 from .simulation import CaseResult
 
@@ -79,6 +77,9 @@ def figure_notes(run: StudyRun) -> list[str]:
 
 def write_figures(run: StudyRun, out: Path) -> list[str]:
     """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
+    from . import plots  # Matplotlib, imported where used
+    from .plots import save_figure
+
     by_name = {r.case.name: r for r in run.results}
     main = _main_cases(run.study, run.results)
     lead, reference = _lead(run)

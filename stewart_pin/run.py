@@ -32,7 +32,6 @@ from .metrics import metrics_table
 from .model import StewartModel
 from .sensitivity import RERUN_THREADS, sensitivity_table
 from .simulation import Case, CaseResult, build_controller, run_case, samples_per_period
-from .steady_state import equilibrium_row, steady_state_table
 
 if TYPE_CHECKING:
     from .studies import Study
@@ -135,7 +134,18 @@ def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
     """Per case: its equilibrium force, whether its linearized loop (as simulated) is
     stable (empty where there is no linear model or no equilibrium), its largest real part
     of a pole (1/s), the final force's distance to the equilibrium's, and the reason."""
+    from .steady_state import steady_state_table
+
     return _verdict_columns(steady_state_table(results, sm))
+
+
+def _equilibrium_row(result: CaseResult, sm: StewartModel, law) -> dict:
+    """:func:`~stewart_pin.steady_state.equilibrium_row`, imported on first use: the
+    verdicts are python-control's first user in a run, and :func:`run_study` finds them in
+    its second thread, which so imports python-control while the first runs the cases."""
+    from .steady_state import equilibrium_row
+
+    return equilibrium_row(result, sm, law)
 
 
 def _verdict_columns(table: pd.DataFrame) -> pd.DataFrame:
@@ -197,7 +207,7 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
         tasks not started are dropped).
     """
     started = time.perf_counter()
-    run = StudyRun(study, sm, [], versions=versions())
+    run = StudyRun(study, sm, [])
     laws, verdicts = [], []
     beside = ThreadPoolExecutor(max_workers=1)
     try:
@@ -207,7 +217,7 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
             result = run_case(case, sm, progress=progress, controller=laws[-1])
             run.results.append(result)
             if linear:
-                verdicts.append(beside.submit(equilibrium_row, result, sm, laws[-1]))
+                verdicts.append(beside.submit(_equilibrium_row, result, sm, laws[-1]))
             if on_case is not None:
                 on_case(result)
         threads = RERUN_THREADS if meanwhile is None else RERUN_THREADS_BESIDE
@@ -221,10 +231,12 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
+        run.versions = versions()
         raise StudyInterrupted(run) from None
     finally:
         beside.shutdown(cancel_futures=True)
     run.wall_time_s = time.perf_counter() - started
+    run.versions = versions()  # at the end: it imports python-control
     return run
 
 

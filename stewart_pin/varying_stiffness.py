@@ -12,8 +12,8 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 import scipy.signal
 
@@ -31,6 +31,9 @@ from .laws import (
     stiffness_gain,
 )
 from .sensing import LegMeasurement
+
+if TYPE_CHECKING:
+    import control as ct  # imported where used: simulating a case needs none of it
 
 FEEDBACK_THRESHOLD = 1e-6
 """An integral of Eq. 13 whose feedback is below this fraction of the largest one does not
@@ -338,6 +341,8 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         return self._sampled_ss(T, E_y, T_y, KG, KI, Pz, Sld, zs)
 
     def _continuous_ss(self, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
+        import control as ct
+
         wc, nz = self.wc, len(zs)
         E_r = -wc * self.Em
         E_y = E_y + wc * self.Em @ Sld
@@ -347,6 +352,8 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
                      outputs=TAU_SIGNALS, states=zs + [f"r{k}" for k in LEGS], name="controller")
 
     def _sampled_ss(self, T, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
+        import control as ct
+
         nz = len(zs)
         b0, b1, a1 = self.filter_b[0], self.filter_b[1], self.filter_a[1]
         # ldd_k = b0 ld_k + b1 ld_{k-1} - a1 ldd_{k-1}

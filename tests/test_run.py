@@ -44,11 +44,12 @@ def test_an_interrupt_after_the_last_case_keeps_every_case(sm, monkeypatch):
     import pytest
 
     from stewart_pin import run as run_mod
+    from stewart_pin import steady_state
 
     def interrupted(result, sm, controller=None):  # a case's verdict, found beside the runs
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_mod, "equilibrium_row", interrupted)
+    monkeypatch.setattr(steady_state, "equilibrium_row", interrupted)
     cases = tuple(sp.Case.make(law, Fd=[0, 0, -500, 0, 0, 0], duration=0.02, name=law,
                                params=None if law == "eq9" else sp.table1_estimates())
                   for law in ("eq9", "eq10"))
