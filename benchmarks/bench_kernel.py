@@ -106,13 +106,18 @@ def paper_breakdown(sm, study):
     cli = min(run_wall([py, "-c", "import stewart_pin.cli.main"])[0] for _ in range(3))
     helps = {args: min(run_wall([py, "-m", "stewart_pin.cli.main", *args])[0] for _ in range(3))
              for args in (("--help",), ("paper", "--help"))}
-    imports = min(run_wall([py, "-c", "import stewart_pin.cli.main, stewart_pin.cli.simulate, stewart_pin.studies, "
-                            "stewart_pin.model, stewart_pin.report, stewart_pin.run, stewart_pin.kernel"])[0]
-                  for _ in range(3))
+    start = ("import stewart_pin.cli.main, stewart_pin.cli.simulate, stewart_pin.studies, stewart_pin.model, "
+             "stewart_pin.report, stewart_pin.run, stewart_pin.kernel")
+    imports = min(run_wall([py, "-c", start])[0] for _ in range(3))
+    later = min(run_wall([py, "-c", start + ", stewart_pin.steady_state, stewart_pin.plots"])[0] for _ in range(3))
     print(f"stewart-pin paper, where the time goes (load {load}):")
     print(f"  fresh interpreter: import stewart_pin.cli.main {cli:.2f} s; stewart-pin --help "
           f"{helps[('--help',)]:.2f} s, paper --help {helps[('paper', '--help')]:.2f} s; "
-          f"the modules the paper run imports {imports:.2f} s")
+          f"the modules the paper run imports at its start {imports:.2f} s, with those it imports "
+          f"later (python-control in the verdicts' thread, Matplotlib for the figures) {later:.2f} s")
+    import stewart_pin.plots  # noqa: F401  (warm from here: the imports are timed above, fresh)
+    import stewart_pin.steady_state  # noqa: F401
+
     t0 = time.perf_counter()
     load_model(), load_study(study_path("paper"))
     print(f"  model and study loading {time.perf_counter() - t0:.2f} s")
