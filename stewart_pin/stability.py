@@ -51,7 +51,7 @@ from .laws import MEASUREMENT_SIGNALS, TAU_SIGNALS, Law, OperatingPoint, refuse_
 from .model import StewartModel
 from .plant import Plant
 from .sensing import PoseMeasurement
-from .simulation import Case, build_controller
+from .simulation import Case, build_controller, reading_offsets
 from .varying_stiffness import Eq13VaryingStiffnessLaw
 
 STABLE_MARGIN = 1e-9
@@ -95,14 +95,24 @@ class LinearLoop:
         return disc if disc is not None else cont
 
 
+def s_plane(z, T: float) -> np.ndarray:
+    """Discrete poles ``z`` at period ``T`` as ``s = log(z) / T``; a pole at ``z = 0`` (a pure
+    delay) is exactly ``-inf + 0j`` (``log(0) / T`` alone gives ``-inf + nan j``, which
+    would read as an undefined pole)."""
+    z = np.asarray(z, complex)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.log(z) / T
+    s[z == 0] = complex(-np.inf, 0.0)
+    return s
+
+
 def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     """Poles, natural frequencies and damping ratios of ``sys`` (``control.damp``);
     discrete-time poles are reported as ``log(z) / T`` (a pole at ``z = 0``, a pure delay,
     is ``-inf``: stable)."""
     poles = np.asarray(ct.poles(sys), complex)
     if sys.isdtime(strict=True):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            poles = np.log(poles.astype(complex)) / sys.dt
+        poles = s_plane(poles, sys.dt)
     if len(poles) == 0:
         empty = np.zeros(0)
         return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous",
@@ -142,15 +152,22 @@ class ClosedLoop:
         self.dyn = TaskSpaceDynamics(sm)
         self.kin = self.plant.kin
         self.env = case.environment
+        self.offsets = reading_offsets(case)
         self.state_names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX]
                             + list(self.law.continuous_state_names))
         self.nx = len(self.state_names)
 
     # --- the nonlinear loop ------------------------------------------------------------
     def measure(self, x, v, Fe) -> PoseMeasurement:
-        """The true signals at ``(x, v)`` (a pose measurement; the linear laws read only
-        its leg part)."""
-        return PoseMeasurement(0.0, self.kin.leg_lengths(x), self.kin.jacobian(x) @ v, Fe, x, v)
+        """The signals the law receives at ``(x, v)`` without noise: the true ones, the leg
+        lengths read with the controller's constant offsets ``l + b``
+        (:func:`~stewart_pin.simulation.reading_offsets`; a pose measurement, the linear
+        laws read only its leg part). With offsets the equilibrium moves and the law is
+        linearized about its biased readings; ``dl = J dx`` is unchanged (``b`` is constant)."""
+        l = self.kin.leg_lengths(x)
+        if self.offsets is not None:
+            l = l + self.offsets
+        return PoseMeasurement(0.0, l, self.kin.jacobian(x) @ v, Fe, x, v)
 
     def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(tau, Fe, s_dot)`` of the continuous-time law at state ``X``."""
