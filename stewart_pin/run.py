@@ -19,18 +19,19 @@ from __future__ import annotations
 
 import platform
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterable
 
+import numpy as np
 import pandas as pd
 
 from .export import timeseries_table
 from .metrics import metrics_table
 from .model import StewartModel
-from .sensitivity import sensitivity_table
-from .simulation import Case, CaseResult, run_case, samples_per_period
-from .steady_state import steady_state_table
+from .sensitivity import RERUN_THREADS, sensitivity_table
+from .simulation import Case, CaseResult, build_controller, run_case, samples_per_period
 
 if TYPE_CHECKING:
     from .studies import Study
@@ -124,22 +125,47 @@ STEADY_COLUMNS = {"equilibrium_Fe_z_N": "equilibrium_force_z_N", "final_to_equil
 SENSITIVITY_COLUMNS = {"final_force_spread_N": "final_force_spread_N",
                        "reproducible": "reproducible", "note": "sensitivity_note"}
 """What it adds from :func:`~stewart_pin.sensitivity.sensitivity_table`."""
+RERUN_THREADS_BESIDE = 1
+"""Threads of the reruns' batch in :func:`run_study`, beside the thread that calls
+``meanwhile`` (on this 2-core machine: a core each)."""
 
 
 def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
     """Per case: its equilibrium force, whether its linearized loop (as simulated) is
     stable (empty where there is no linear model or no equilibrium), its largest real part
     of a pole (1/s), the final force's distance to the equilibrium's, and the reason."""
-    table = steady_state_table(results, sm)
+    from .steady_state import steady_state_table
+
+    return _verdict_columns(steady_state_table(results, sm))
+
+
+def _equilibrium_row(result: CaseResult, sm: StewartModel, law) -> dict:
+    """:func:`~stewart_pin.steady_state.equilibrium_row`, imported on first use: the
+    verdicts are python-control's first user in a run, and :func:`run_study` finds them in
+    its second thread, which so imports python-control while the first runs the cases."""
+    from .steady_state import equilibrium_row
+
+    return equilibrium_row(result, sm, law)
+
+
+def _verdict_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """The columns the metrics table adds from a steady-state table (:data:`STEADY_COLUMNS`)."""
     out = table[["case", *STEADY_COLUMNS]].rename(columns=STEADY_COLUMNS)
     out["linear_stable"] = pd.array([None if pd.isna(v) else bool(v) for v in out["linear_stable"]],
                                     dtype="boolean")
     return out
 
 
+def _sensitivity_columns(results, sm: StewartModel, laws, threads: int) -> pd.DataFrame:
+    """The columns the metrics table adds from the reruns (:data:`SENSITIVITY_COLUMNS`)."""
+    table = sensitivity_table(results, sm, controllers=laws, threads=threads)
+    return table[["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+
+
 def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | None = None,
               on_case: Callable[[CaseResult], None] | None = None,
-              linear: bool = True, sensitivity: bool = True) -> StudyRun:
+              linear: bool = True, sensitivity: bool = True,
+              meanwhile: Callable[[StudyRun], None] | None = None) -> StudyRun:
     """Run every case of ``study`` (a Study, or anything with ``cases``) on ``sm``.
 
     Parameters
@@ -158,31 +184,59 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     sensitivity : bool
         Also rerun each case with its start moved by 1e-12 m up and down and report the
         spread of its final force (:mod:`~stewart_pin.sensitivity`: twice the simulation).
+    meanwhile : callable, optional
+        Called with the run once every case has run and the linear verdicts are in, while
+        the reruns may still be running (the command line writes the time series and the
+        figures there, which need neither the verdicts nor the reruns).
+
+    Each case's law is built once (:func:`~stewart_pin.simulation.build_controller`), for
+    its run, its linear verdict and its reruns (a law does not depend on the start). A
+    second thread works beside the runs, in this order: each case's linear verdict as soon
+    as the case has run (while this thread runs the next one), then the reruns, while this
+    thread calls ``meanwhile``. So a law is used by one thread at a time: its run's, then
+    the second (a law's kinematics remembers its last pose, which two threads must not
+    share at once). Compiled, the runs and the reruns hold the GIL only while their cases
+    are prepared; the reruns' batch has :data:`RERUN_THREADS_BESIDE` thread(s) beside
+    ``meanwhile``, so that each has a core, else :data:`~stewart_pin.sensitivity.RERUN_THREADS`.
 
     Returns
     -------
     StudyRun
         Raises :class:`StudyInterrupted` (a ``KeyboardInterrupt``) on Ctrl-C, carrying the
-        run of the finished cases.
+        run of the finished cases (once the second thread's task under way has ended; the
+        tasks not started are dropped).
     """
     started = time.perf_counter()
-    run = StudyRun(study, sm, [], versions=versions())
+    run = StudyRun(study, sm, [])
+    laws, verdicts = [], []
+    beside = ThreadPoolExecutor(max_workers=1)
     try:
         for case in study.cases:
-            result = run_case(case, sm, progress=progress)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # as in run_case
+                laws.append(build_controller(case, sm))
+            result = run_case(case, sm, progress=progress, controller=laws[-1])
             run.results.append(result)
+            if linear:
+                verdicts.append(beside.submit(_equilibrium_row, result, sm, laws[-1]))
             if on_case is not None:
                 on_case(result)
+        threads = RERUN_THREADS if meanwhile is None else RERUN_THREADS_BESIDE
+        reruns = beside.submit(_sensitivity_columns, run.results, sm, laws, threads) if sensitivity else None
         if linear:
-            run.linear = linear_verdicts(run.results, sm)
-        if sensitivity:
-            run.sensitivity = sensitivity_table(run.results, sm)[
-                ["case", *SENSITIVITY_COLUMNS]].rename(columns=SENSITIVITY_COLUMNS)
+            run.linear = _verdict_columns(pd.DataFrame([v.result() for v in verdicts]))
+        if meanwhile is not None:
+            meanwhile(run)
+        if reruns is not None:
+            run.sensitivity = reruns.result()
     except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
+        run.versions = versions()
         raise StudyInterrupted(run) from None
+    finally:
+        beside.shutdown(cancel_futures=True)
     run.wall_time_s = time.perf_counter() - started
+    run.versions = versions()  # at the end: it imports python-control
     return run
 
 
