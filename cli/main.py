@@ -73,8 +73,18 @@ def report_error(err: BaseException) -> int:
     return EXIT_ERROR
 
 
+SINGLE_THREAD_BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Set to 1 for the command's process unless the user set them (before numpy loads): the
+matrices here are at most 30 x 30, where BLAS threads never help, and OpenBLAS's idle
+threads keep spinning after a call and take the other core from the run's second thread
+or from a Monte Carlo run in this process (``--workers 1``)."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    if "numpy" not in sys.modules:  # only as a command (a test calling main has numpy loaded)
+        for name in SINGLE_THREAD_BLAS:
+            os.environ.setdefault(name, "1")
     from stewart_pin.errors import StewartPinError
 
     parser = build_parser()
