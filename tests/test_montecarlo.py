@@ -829,3 +829,13 @@ def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_chang
     study.write_text(study.read_text().replace("duration = 0.05", "duration = 0.06"))
     with pytest.raises(StudyError, match="changed since the run"):
         montecarlo_rows(out, sm)
+
+
+def test_the_terminal_summary_never_rounds_a_share_to_all_or_none():
+    """``percent``: exact shares as whole percents, others to one decimal, and a share just
+    below 1 (or above 0) never shown as 100 % (0 %): 997 stable trials of 1000 is 99.7 %."""
+    from stewart_pin.montecarlo.summaries import percent
+
+    assert [percent(v) for v in (1.0, 0.0, 0.997, 0.9996, 0.0004, 0.5)] == [
+        "100%", "0%", "99.7%", ">99.9%", "<0.1%", "50.0%"]
+    assert percent(float("nan")) == ""

@@ -75,6 +75,17 @@ def envelope_table(table: pd.DataFrame, laws: Iterable[str], step: float,
     return pd.concat(frames, ignore_index=True)
 
 
+def percent(share: float) -> str:
+    """A share as the terminal shows it: a whole percent only when exact (0 or 1), else one
+    decimal, and never "100 %" or "0 %" for a share that is not (">99.9%", "<0.1%")."""
+    if not np.isfinite(share):
+        return ""
+    if share in (0.0, 1.0):
+        return f"{100 * share:.0f}%"
+    text = f"{100 * share:.1f}%"
+    return {"100.0%": ">99.9%", "0.0%": "<0.1%"}.get(text, text)
+
+
 def summary_text(run, laws: Iterable[str]) -> str:
     """A short per-law summary for the terminal (``run``: a
     :class:`~stewart_pin.montecarlo.runner.MonteCarloRun`, or anything with its ``summary``)."""
@@ -88,9 +99,8 @@ def summary_text(run, laws: Iterable[str]) -> str:
         f = s.loc[(law, "final_force_z_N")]
         o = s.loc[(law, "force_overshoot_pct")]
         st = s.loc[(law, "settling_time_s")]
-        stable = "" if not np.isfinite(f.share_linear_stable) else f"{100 * f.share_linear_stable:.0f}%"
-        lines.append(f"{law:<6} {int(f.trials):>6} {100 * f.share_ok:>5.0f}% "
-                     f"{100 * f.share_settled:>7.0f}% {stable:>7}  "
+        lines.append(f"{law:<6} {int(f.trials):>6} {percent(f.share_ok):>6} "
+                     f"{percent(f.share_settled):>8} {percent(f.share_linear_stable):>7}  "
                      f"{f.p50:>9.1f} ({f.p5:.1f}..{f.p95:.1f}){'':<4} {o.p50:>15.1f} "
                      f"{st.p50:>14.3f}")
     return "\n".join(lines)
