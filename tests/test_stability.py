@@ -203,13 +203,19 @@ def test_anchor_map_point_grows_at_its_linear_pole(sm, paper):
     assert point.params.platform_mass == 10.0 and np.abs(point.params.base_anchor_offsets).max() > 0
     loop = ClosedLoop(point, sm)
     lin = loop.linearize()
-    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-8)
+    slowest, rate = _growth_along_slowest_mode(loop, lin, point, sm)
     assert slowest.real == pytest.approx(row.max_real_pole_per_s, rel=1e-6)
-    r = run_case(dataclasses.replace(point, duration=1.0), sm, y0=y0, state0=z0)
+    assert rate == pytest.approx(row.max_real_pole_per_s, rel=0.10)
+
+
+def _growth_along_slowest_mode(loop, lin, case, sm):
+    """``(slowest pole, growth rate)``: the run of ``case`` for 1 s from 1e-8 along the
+    loop's slowest mode, its deviation from the equilibrium fitted over 0.3-0.9 s."""
+    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-8)
+    r = run_case(dataclasses.replace(case, duration=1.0), sm, y0=y0, state0=z0)
     t, dev = _deviation(r, lin.equilibrium)
     window = (t >= 0.3) & (t <= 0.9)
-    rate = np.polyfit(t[window], np.log(dev[window]), 1)[0]
-    assert rate == pytest.approx(row.max_real_pole_per_s, rel=0.10)
+    return slowest, np.polyfit(t[window], np.log(dev[window]), 1)[0]
 
 
 LEG_OFFSETS = (1e-4, -5e-5, 3e-5, -8e-5, 6e-5, -2e-5)
@@ -227,12 +233,8 @@ def test_leg_offsets_make_the_literal_reading_grow_at_its_linear_pole(sm, paper)
     lin = loop.linearize()
     v = lin.verdict()
     assert not v.stable and v.max_real_pole > 1.0
-    y0, z0, slowest = _start_along_slowest_mode(loop, lin, 1e-8)
+    slowest, rate = _growth_along_slowest_mode(loop, lin, biased, sm)
     assert slowest.real == pytest.approx(v.max_real_pole, rel=1e-6)
-    r = run_case(dataclasses.replace(biased, duration=1.0), sm, y0=y0, state0=z0)
-    t, dev = _deviation(r, lin.equilibrium)
-    window = (t >= 0.3) & (t <= 0.9)
-    rate = np.polyfit(t[window], np.log(dev[window]), 1)[0]
     assert rate == pytest.approx(v.max_real_pole, rel=0.10)
 
 
