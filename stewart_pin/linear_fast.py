@@ -56,7 +56,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from .dynamics import FD_STEP
+from .dynamics import FD_STEP, Linearization
 from .model import StewartModel
 from .simulation import Case
 from .stability import STABLE_MARGIN, ClosedLoop, StabilityVerdict, s_plane, sampled_period
@@ -104,17 +104,10 @@ def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
     and ``Gbar`` from the compiled task-space dynamics of the actual model."""
     from .kernel import static_linearization
 
-    x = X[:6]
+    x = np.asarray(X[:6], float)
     Mbar, Gbar = static_linearization(loop.dyn.sm, x, tau, FD_STEP)
-    Minv = np.linalg.inv(Mbar)
-    Ke, Be = loop.env.linearize(x, np.zeros(6))
     J = loop.kin.jacobian(x)
-    Z, I = np.zeros((6, 6)), np.eye(6)
-    A = np.block([[Z, I], [-Minv @ (Gbar + Ke), -Minv @ Be]])
-    B = np.vstack([Z, Minv @ J.T])
-    C = np.vstack([np.hstack([I, Z]), np.hstack([Z, I]), np.hstack([J, Z]), np.hstack([Z, J]),
-                   np.hstack([-Ke, -Be])])
-    return A, B, C
+    return loop.plant_from(Linearization(x, Mbar, np.zeros((6, 6)), Gbar, J.T, np.asarray(tau, float), J))
 
 
 def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True

@@ -137,14 +137,10 @@ def error_family(study) -> tuple[str, float]:
     offsets, noise on l)."""
     errors = study.errors
     names = sorted(errors)
-    if "leg_length_offsets" in errors and "base_anchors" not in errors:
-        size = float(errors["leg_length_offsets"].std)
-        masses = [n for n in names if n.endswith("_mass")]
-        return ("leg offsets" + (" + masses" if masses else "")), size
-    if "base_anchors" in errors:
-        size = float(errors["base_anchors"].std)
-        masses = [n for n in names if n.endswith("_mass")]
-        return ("anchors" + (" + masses" if masses else "")), size
+    with_masses = " + masses" if any(n.endswith("_mass") for n in names) else ""
+    for kind, family in (("base_anchors", "anchors"), ("leg_length_offsets", "leg offsets")):
+        if kind in errors:  # a study with both is in the anchors' family
+            return family + with_masses, float(errors[kind].std)
     if "noise_l" in errors:
         return "noise", float(errors["noise_l"].value)
     return "+".join(names), float("nan")

@@ -43,7 +43,7 @@ import numpy as np
 from scipy.optimize import root
 
 from . import columns as col
-from .dynamics import TaskSpaceDynamics
+from .dynamics import Linearization, TaskSpaceDynamics
 from .errors import StewartPinError
 from .kinematics import rotation_vector_rate
 from .laws import AXES as AX
@@ -271,8 +271,12 @@ class ClosedLoop:
         ``tau`` (state ``[dx, dv]``, inputs the leg forces, outputs
         :data:`~stewart_pin.laws.MEASUREMENT_SIGNALS`; ``D = 0``). ``velocity=False``:
         ``Cbar = 0``, its exact value (:meth:`TaskSpaceDynamics.linearize`)."""
-        x = X[:6]
-        lin = self.dyn.linearize(x, tau=tau, velocity=velocity)
+        return self.plant_from(self.dyn.linearize(X[:6], tau=tau, velocity=velocity))
+
+    def plant_from(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C)`` of :meth:`plant_matrices` from the terms of Eq. 3 at ``lin.x0``
+        (computed there, or by the compiled twin: :mod:`stewart_pin.linear_fast`)."""
+        x = lin.x0
         Minv = np.linalg.inv(lin.Mbar)
         Ke, Be = self.env.linearize(x, np.zeros(6))
         Z, I = np.zeros((6, 6)), np.eye(6)
