@@ -1,7 +1,7 @@
 # The compiled closed loop stewart_pin._kernel (issue 10), built by scikit-build-core.
 # Linked against the `pin` wheel's own libpinocchio_default (exact version pinned in
 # pyproject.toml); Eigen headers from cmeel-eigen. The extension does NOT carry an RPATH to
-# the wheel's library folder: stewart_pin/kernel.py imports pinocchio first, which loads
+# the wheel's library folder: stewart_pin/simulation/kernel.py imports pinocchio first, which loads
 # libpinocchio_default.so (and its Boost) into the process, and the loader then resolves this
 # module's dependency by its soname -- so the extension always uses the very library the
 # Python side uses, wherever pinocchio is installed.

@@ -19,11 +19,11 @@ import time
 import numpy as np
 from timing import best
 
-from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.model import load_model
-from stewart_pin.plant import Plant, rest_state
-from stewart_pin.simulation import run_case
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.loading import load_model
+from stewart_pin.model.plant import Plant, rest_state
+from stewart_pin.simulation.case import run_case
+from stewart_pin.studies.reader import load_study, study_path
 
 
 def main():

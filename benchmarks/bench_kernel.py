@@ -33,13 +33,13 @@ from pathlib import Path
 
 from timing import best
 
-from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled
-from stewart_pin.model import load_model
-from stewart_pin.report import write_result_outputs, write_study_report
-from stewart_pin.run import RERUN_THREADS_BESIDE, StudyRun, linear_verdicts, run_study
-from stewart_pin.sensitivity import sensitivity_table
-from stewart_pin.simulation import build_controller
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.analysis.sensitivity import sensitivity_table
+from stewart_pin.model.loading import load_model
+from stewart_pin.outputs.report import write_result_outputs, write_study_report
+from stewart_pin.simulation.case import build_controller
+from stewart_pin.simulation.kernel import KERNELS, run_case_compiled, run_cases_compiled
+from stewart_pin.studies.reader import load_study, study_path
+from stewart_pin.studies.run import RERUN_THREADS_BESIDE, StudyRun, linear_verdicts, run_study
 
 
 def best_interleaved(fns, repeat=5):
@@ -106,17 +106,19 @@ def paper_breakdown(sm, study):
     cli = min(run_wall([py, "-c", "import stewart_pin.cli.main"])[0] for _ in range(3))
     helps = {args: min(run_wall([py, "-m", "stewart_pin.cli.main", *args])[0] for _ in range(3))
              for args in (("--help",), ("paper", "--help"))}
-    start = ("import stewart_pin.cli.main, stewart_pin.cli.simulate, stewart_pin.studies, stewart_pin.model, "
-             "stewart_pin.report, stewart_pin.run, stewart_pin.kernel")
+    start = ("import stewart_pin.cli.main, stewart_pin.cli.simulate, stewart_pin.studies.reader, "
+             "stewart_pin.model.loading, stewart_pin.outputs.report, stewart_pin.studies.run, "
+             "stewart_pin.simulation.kernel")
     imports = min(run_wall([py, "-c", start])[0] for _ in range(3))
-    later = min(run_wall([py, "-c", start + ", stewart_pin.steady_state, stewart_pin.plots"])[0] for _ in range(3))
+    later = min(run_wall([py, "-c", start + ", stewart_pin.analysis.steady_state, stewart_pin.outputs.plots"])[0]
+                for _ in range(3))
     print(f"stewart-pin paper, where the time goes (load {load}):")
     print(f"  fresh interpreter: import stewart_pin.cli.main {cli:.2f} s; stewart-pin --help "
           f"{helps[('--help',)]:.2f} s, paper --help {helps[('paper', '--help')]:.2f} s; "
           f"the modules the paper run imports at its start {imports:.2f} s, with those it imports "
           f"later (python-control in the verdicts' thread, Matplotlib for the figures) {later:.2f} s")
-    import stewart_pin.plots  # noqa: F401  (warm from here: the imports are timed above, fresh)
-    import stewart_pin.steady_state  # noqa: F401
+    import stewart_pin.analysis.steady_state  # noqa: F401
+    import stewart_pin.outputs.plots  # noqa: F401  (warm from here: the imports are timed above, fresh)
 
     t0 = time.perf_counter()
     load_model(), load_study(study_path("paper"))

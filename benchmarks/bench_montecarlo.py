@@ -55,7 +55,7 @@ from stewart_pin.montecarlo import (
     load_montecarlo,
     run_montecarlo,
 )
-from stewart_pin.studies import study_path
+from stewart_pin.studies.reader import study_path
 
 GOAL_EFFICIENCY = 0.85
 GOAL_WALL_S = 60.0
@@ -125,7 +125,7 @@ class Timed:
 
 def blas_threads(path, trials: int) -> None:
     """Part 5: a trial's time with the default BLAS threads and with one per worker."""
-    from stewart_pin.model import load_model
+    from stewart_pin.model.loading import load_model
 
     sm = load_model()
     study = load_montecarlo(path, trials=trials)
@@ -143,11 +143,11 @@ def blas_threads(path, trials: int) -> None:
 
 def verdict_paths(path, trials: int = VERDICT_TRIALS) -> None:
     """Part 0: each trial's linear verdict by python-control and by numpy, same cases."""
-    from stewart_pin.linear_fast import fast_linear_verdict
-    from stewart_pin.model import load_model
+    from stewart_pin.analysis.linear_fast import fast_linear_verdict
+    from stewart_pin.analysis.stability import linear_verdict
+    from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo.streams import sample_trial
-    from stewart_pin.simulation import run_case
-    from stewart_pin.stability import linear_verdict
+    from stewart_pin.simulation.case import run_case
 
     sm = load_model()
     study = load_montecarlo(path, trials=trials)

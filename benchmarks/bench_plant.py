@@ -16,9 +16,9 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.model import load_model
-from stewart_pin.plant import Plant, rest_state
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.loading import load_model
+from stewart_pin.model.plant import Plant, rest_state
 
 
 def best_of(fn, repeat=7, number=2000):

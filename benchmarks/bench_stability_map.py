@@ -12,9 +12,9 @@ import time
 
 import numpy as np
 
-from stewart_pin.model import load_model
-from stewart_pin.stability import ClosedLoop, stability_map
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.analysis.stability import ClosedLoop, stability_map
+from stewart_pin.model.loading import load_model
+from stewart_pin.studies.reader import load_study, study_path
 
 
 def main():

@@ -18,7 +18,7 @@ TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
                                      std::shared_ptr<const pinocchio::Model> model)
     : kin(spec), model_(std::move(model)), data_(std::make_unique<pinocchio::Data>(*model_)) {
   // the tree mass matrix is block diagonal if each leg and the free flyer are separate
-  // subtrees of the base (stewart_pin.model checks it when it loads a model)
+  // subtrees of the base (stewart_pin.model.loading checks it when it loads a model)
   std::vector<int> block(model_->nv, -1);
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 3; ++j) block[spec.iv[i][j]] = i;

@@ -1,4 +1,4 @@
-// Task-space dynamics of the closed chain (twin of stewart_pin/dynamics.py), Eq. 1:
+// Task-space dynamics of the closed chain (twin of stewart_pin/model/dynamics.py), Eq. 1:
 // M(x) x_dd + C(x, x_d) = D(x) tau + Fe with M = G^T M_t G (CRBA), C = G^T rnea(q, v, gamma),
 // D = J^T; G = dq/dx from the closed-form kinematics.
 #pragma once

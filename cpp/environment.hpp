@@ -1,4 +1,4 @@
-// The environment's wrench on the tip (twin of stewart_pin/environment.py).
+// The environment's wrench on the tip (twin of stewart_pin/simulation/environment.py).
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Closed-form kinematics of the 6-UPS chain (twin of stewart_pin/kinematics.py).
+// Closed-form kinematics of the 6-UPS chain (twin of stewart_pin/model/kinematics.py).
 //
 // Tip pose x = [p; theta] (world axes, rotation vector from the nominal orientation), twist
 // xd = [v; w], acceleration xdd. Leg k: base anchor a_k, universal frame Ru_k, platform anchor
@@ -14,7 +14,7 @@
 
 namespace stewart {
 
-// The constant arrays of stewart_pin.kinematics.Kinematics, as they cross from Python.
+// The constant arrays of stewart_pin.model.kinematics.Kinematics, as they cross from Python.
 struct KinematicsSpec {
   int nq = 0, nv = 0;
   Mat36 aT = Mat36::Zero();    // base anchors (world)

@@ -1,6 +1,6 @@
-// The impedance laws, per-sample arithmetic (twin of stewart_pin/laws.py, varying_stiffness.py
+// The impedance laws, per-sample arithmetic (twin of stewart_pin/control/laws.py, varying_stiffness.py
 // and pose_estimation.py). The constant matrices are computed in Python
-// (stewart_pin.kernel.law_constants).
+// (stewart_pin.simulation.kernel.law_constants).
 #pragma once
 
 #include <memory>

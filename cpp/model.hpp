@@ -1,4 +1,4 @@
-// A loaded model as it crosses from Python (twin of stewart_pin/model.py's StewartModel):
+// A loaded model as it crosses from Python (twin of stewart_pin/model/loading.py's StewartModel):
 // the Pinocchio model (serialized text), the loop closures, the leg frames, the kinematics.
 #pragma once
 

@@ -1,5 +1,5 @@
 // Python bindings of the compiled closed loop (stewart_pin._kernel); no logic here.
-// stewart_pin/kernel.py fills the spec objects from the Python model and laws.
+// stewart_pin/simulation/kernel.py fills the spec objects from the Python model and laws.
 #include <nanobind/nanobind.h>
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/array.h>
@@ -21,7 +21,7 @@ nb::tuple to_python(CaseOutput&& o) {
 }  // namespace
 
 NB_MODULE(_kernel, m) {
-  m.doc() = "The compiled closed loop of stewart-pin (issue 10); use stewart_pin.kernel.";
+  m.doc() = "The compiled closed loop of stewart-pin (issue 10); use stewart_pin.simulation.kernel.";
 
   nb::class_<KinematicsSpec>(m, "KinematicsSpec")
       .def(nb::init<>())

@@ -1,5 +1,5 @@
 // The plant: tip acceleration of the closed chain, RK4 with the environment at every stage,
-// and the checks that stop a run (twin of stewart_pin/plant.py).
+// and the checks that stop a run (twin of stewart_pin/model/plant.py).
 #pragma once
 
 #include <memory>

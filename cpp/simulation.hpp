@@ -1,4 +1,4 @@
-// One whole closed-loop case, the sample loop and its log (twin of stewart_pin/simulation.py's
+// One whole closed-loop case, the sample loop and its log (twin of stewart_pin/simulation/case.py's
 // run_case): the law at the control rate (zero-order hold over `per` RK4 steps), the plant's
 // checks, the singular check per sample, and one row of the log per sample.
 #pragma once

@@ -20,7 +20,7 @@ v = loop.verdict()
 print(f"linear loop ({v.model}): largest real part of a pole {v.max_real_pole:.2f} 1/s, "
       f"stable: {v.stable}")
 
-from stewart_pin import plots  # noqa: E402  (figures return a Figure; save or show it)
+from stewart_pin.outputs import plots  # noqa: E402  (figures return a Figure; save or show it)
 
 print("wrote", sp.save_figure(plots.fig4_force([result], None, -500.0,
                                                 plots.steady_contact_force(case)),

@@ -6,7 +6,7 @@ Run: ``python examples/03_gain_sweep.py``.
 import numpy as np
 
 import stewart_pin as sp
-from stewart_pin.stability import ClosedLoop, GainSweep
+from stewart_pin.analysis.stability import ClosedLoop, GainSweep
 
 sm = sp.load_model()
 case = sp.Case.make("eq13", Fd=[0, 0, -500, 0, 0, 0], params=sp.table1_estimates(),

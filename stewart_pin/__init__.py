@@ -11,14 +11,13 @@ The public API, for scripts and notebooks (``import stewart_pin as sp``)::
     loop = sp.linearize(case, sm)                          # control.StateSpace systems
     run = sp.run_study(sp.load_study(sp.study_path("paper")), sm)   # run.metrics, run.timeseries
 
-Data flows one way: :mod:`~stewart_pin.parameters` -> :mod:`~stewart_pin.geometry` (URDF
-writer) -> :mod:`~stewart_pin.model` (loading) -> :mod:`~stewart_pin.kinematics`,
-:mod:`~stewart_pin.dynamics`, :mod:`~stewart_pin.plant` -> :mod:`~stewart_pin.environment`,
-:mod:`~stewart_pin.sensing`, :mod:`~stewart_pin.laws`, :mod:`~stewart_pin.varying_stiffness`
--> :mod:`~stewart_pin.simulation` ->
-:mod:`~stewart_pin.stability`, :mod:`~stewart_pin.montecarlo` -> :mod:`~stewart_pin.metrics`,
-:mod:`~stewart_pin.claims`, :mod:`~stewart_pin.plots`, :mod:`~stewart_pin.report`,
-:mod:`~stewart_pin.export`.
+Data flows one way, package by package: :mod:`~stewart_pin.model` (parameters, URDF,
+loading, kinematics, dynamics, plant) -> :mod:`~stewart_pin.control` (sensing and the laws)
+-> :mod:`~stewart_pin.simulation` (environment, a case, its run on a kernel) ->
+:mod:`~stewart_pin.analysis` (metrics, stability, steady state, sensitivity) ->
+:mod:`~stewart_pin.studies` (study files and their runs) -> :mod:`~stewart_pin.outputs`
+(tables, reports, figures) -> :mod:`~stewart_pin.montecarlo` (Monte Carlo studies and the
+findings) -> :mod:`~stewart_pin.cli` (the command line).
 
 The names below are imported on first use (PEP 562), so that ``import stewart_pin`` and the
 command line's ``--help`` stay fast.
@@ -32,24 +31,26 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     # model
-    "load_model": "model", "StewartModel": "model", "apply_parameters": "model",
-    "StewartParameters": "parameters", "ACTUAL": "parameters", "table1_estimates": "parameters",
-    "Kinematics": "kinematics", "TaskSpaceDynamics": "dynamics", "Plant": "plant",
+    "load_model": "model.loading", "StewartModel": "model.loading", "apply_parameters": "model.loading",
+    "StewartParameters": "model.parameters", "ACTUAL": "model.parameters",
+    "table1_estimates": "model.parameters",
+    "Kinematics": "model.kinematics", "TaskSpaceDynamics": "model.dynamics", "Plant": "model.plant",
     # controllers and their world
-    "ImpedanceModel": "laws", "Law": "laws", "Eq9NonlinearLaw": "laws", "Eq10LinearLaw": "laws",
-    "VaryingStiffnessGains": "varying_stiffness", "Eq13VaryingStiffnessLaw": "varying_stiffness",
-    "SpringDamper": "environment", "UnilateralSurface": "environment", "SensorNoise": "sensing",
+    "ImpedanceModel": "control.laws", "Law": "control.laws", "Eq9NonlinearLaw": "control.laws",
+    "Eq10LinearLaw": "control.laws", "SensorNoise": "control.sensing",
+    "VaryingStiffnessGains": "control.varying_stiffness", "Eq13VaryingStiffnessLaw": "control.varying_stiffness",
+    "SpringDamper": "simulation.environment", "UnilateralSurface": "simulation.environment",
     # simulation, studies
-    "Case": "simulation", "CaseResult": "simulation", "run_case": "simulation",
-    "build_controller": "simulation",
-    "load_study": "studies", "parse_study": "studies", "study_path": "studies", "Study": "studies",
-    "run_study": "run", "StudyRun": "run",
+    "Case": "simulation.case", "CaseResult": "simulation.case", "run_case": "simulation.case",
+    "build_controller": "simulation.case",
+    "load_study": "studies.reader", "parse_study": "studies.reader", "study_path": "studies.reader",
+    "Study": "studies.reader", "run_study": "studies.run", "StudyRun": "studies.run",
     # analysis and outputs
-    "ClosedLoop": "stability", "linearize": "stability", "linear_verdict": "stability",
-    "stability_tables": "stability", "fast_linear_verdict": "linear_fast",
+    "ClosedLoop": "analysis.stability", "linearize": "analysis.stability", "linear_verdict": "analysis.stability",
+    "stability_tables": "analysis.stability", "fast_linear_verdict": "analysis.linear_fast",
     "load_montecarlo": "montecarlo", "run_montecarlo": "montecarlo",
-    "metrics_table": "metrics", "write_study_report": "report", "OutputFolder": "export",
-    "save_figure": "plots",
+    "metrics_table": "analysis.metrics", "write_study_report": "outputs.report", "OutputFolder": "outputs.export",
+    "save_figure": "outputs.plots",
     "StewartPinError": "errors",
 }
 

@@ -1,6 +1,6 @@
 """The names of the time-series columns, each with its unit in its name (issue 11).
 
-A case's time series (:attr:`~stewart_pin.simulation.CaseResult.data`, ``timeseries.csv``)
+A case's time series (:attr:`~stewart_pin.simulation.case.CaseResult.data`, ``timeseries.csv``)
 has one row per control sample and the columns :data:`COLUMNS`. Every quantity is SI; a
 name ends with its unit: ``_s``, ``_m``, ``_rad`` (rotation vectors), ``_m_per_s``,
 ``_rad_per_s``, ``_N``, ``_Nm`` (newton metres), ``_N_per_m``, ``_Nm_per_rad``. The six

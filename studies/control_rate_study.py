@@ -12,10 +12,10 @@ import dataclasses
 
 import numpy as np
 
-from stewart_pin.metrics import force_overshoot_pct
-from stewart_pin.model import load_model
-from stewart_pin.simulation import run_case
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.analysis.metrics import force_overshoot_pct
+from stewart_pin.model.loading import load_model
+from stewart_pin.simulation.case import run_case
+from stewart_pin.studies.reader import load_study, study_path
 
 RATES = (("1 kHz", 1e-3, 1000.0), ("2 kHz", 5e-4, 2000.0), ("continuous", 2.5e-4, None))
 

@@ -4,7 +4,7 @@ For each reading (``error_space``) with its study gains and each condition (the 
 push; the asymmetric wrench ``[40, -25, -500, 10, -6, 4]``; the paper's push with base and
 platform anchor errors of 10 um and 0.1 mm std, one seeded draw; Table 1 mass estimates
 everywhere), it linearizes the sampled closed loop about its equilibrium
-(:class:`stewart_pin.stability.ClosedLoop`) and prints the largest real pole, the states
+(:class:`stewart_pin.analysis.stability.ClosedLoop`) and prints the largest real pole, the states
 that make up that mode (the largest components of its eigenvector, normalized to 1) and, per
 axis with an integral, the sign of ``Gp_i dx_i*`` (the deflection at the equilibrium times
 the gain: the sign of that axis's loop through Eq. 12, ``+`` compensating, ``0`` a
@@ -18,11 +18,11 @@ import dataclasses
 
 import numpy as np
 
-from stewart_pin.laws import AXES
-from stewart_pin.model import load_model
-from stewart_pin.parameters import with_anchor_errors
-from stewart_pin.stability import ClosedLoop
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.analysis.stability import ClosedLoop
+from stewart_pin.control.laws import AXES
+from stewart_pin.model.loading import load_model
+from stewart_pin.model.parameters import with_anchor_errors
+from stewart_pin.studies.reader import load_study, study_path
 
 C = 4.637677084571685
 """(J^T 1)_z at x0: the world-axis readings' gains are the literal one's divided by it."""

@@ -59,15 +59,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from stewart_pin.environment import SpringDamper
+from stewart_pin.analysis.metrics import metrics_table
+from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
+from stewart_pin.control.laws import ImpedanceModel, diag6
+from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 from stewart_pin.errors import StewartPinError
-from stewart_pin.laws import ImpedanceModel, diag6
-from stewart_pin.metrics import metrics_table
-from stewart_pin.model import load_model
-from stewart_pin.parameters import table1_estimates
-from stewart_pin.simulation import Case, build_controller, run_case
-from stewart_pin.stability import ClosedLoop, GainSweep, linear_verdict
-from stewart_pin.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
+from stewart_pin.model.loading import load_model
+from stewart_pin.model.parameters import table1_estimates
+from stewart_pin.simulation.case import Case, build_controller, run_case
+from stewart_pin.simulation.environment import SpringDamper
 
 GP_TIMES_FD = (-400.0, -200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0, 400.0)
 GI_TIMES_FD = (-2000.0, -1000.0, -500.0, 0.0, 500.0, 1000.0, 2000.0)

@@ -1,6 +1,6 @@
 import pytest
 
-from stewart_pin.model import load_model
+from stewart_pin.model.loading import load_model
 
 
 @pytest.fixture(scope="session")

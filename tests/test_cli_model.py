@@ -22,10 +22,10 @@ import pinocchio as pin
 import pytest
 from helpers import assert_one_line_error, run
 
-from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.geometry import anchors
-from stewart_pin.model import load_model
-from stewart_pin.parameters import ACTUAL, N_LEGS
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.geometry import anchors
+from stewart_pin.model.loading import load_model
+from stewart_pin.model.parameters import ACTUAL, N_LEGS
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED_URDF = REPO / "urdf" / "stewart.urdf"
@@ -182,7 +182,7 @@ def test_plot_at_a_pose(tmp_path):
 
 
 def test_draw_manipulator_axes():
-    from stewart_pin.drawing import draw_manipulator, manipulator_points
+    from stewart_pin.model.drawing import draw_manipulator, manipulator_points
 
     sm = load_model()
     x0 = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
@@ -331,7 +331,7 @@ def test_crosscheck_on_a_robot_written_by_others(tmp_path):
 
 # --- the model check in the library --------------------------------------------------------
 def test_check_report_is_what_the_command_prints(check_output):
-    from stewart_pin.model_check import check_report, format_check_report
+    from stewart_pin.model.check import check_report, format_check_report
 
     report = check_report(load_model())
     assert format_check_report(report) + "\n" == check_output
@@ -343,7 +343,7 @@ def test_check_report_refuses_a_wrong_mobility():
     import dataclasses
 
     from stewart_pin.errors import ModelError
-    from stewart_pin.model_check import check_report
+    from stewart_pin.model.check import check_report
 
     # the chain with one spherical closure left out: 15 rows of rank 15, mobility 24 - 15 = 9
     sm = load_model()

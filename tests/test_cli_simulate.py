@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from helpers import assert_one_line_error, run, run_in_process, two_case_study
 
-from stewart_pin.studies import study_path
+from stewart_pin.studies.reader import study_path
 
 SHORT = two_case_study("short", 0.05)
 

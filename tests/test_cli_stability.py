@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from helpers import assert_one_line_error, run, two_case_study
 
-from stewart_pin.studies import study_path
+from stewart_pin.studies.reader import study_path
 
 TINY = two_case_study("tiny", 0.2) + """
 [stability]
@@ -73,7 +73,7 @@ def test_sweep_writes_map_and_agreement(tmp_path):
     (lambda s: s.replace('case = "eq13"', 'case = "reference"'), ["[stability] case", "eq9"]),
     (lambda s: s.replace("simulate = 2", 'simulate = "two"'), ["[stability] simulate"]),
     (lambda s: s.replace("num = 2 }", "num = 2.5 }"), ["[stability] leg_mass_ratio", "num"]),
-    # size limits (stewart_pin.limits), refused before the grid is made or anything runs
+    # size limits (stewart_pin.studies.limits), refused before the grid is made or anything runs
     (lambda s: s.replace("num = 2 }", "num = 10000000000 }"),
      ["[stability] leg_mass_ratio num = 10000000000 is above the limit of 1000000",
       "MAX_MAP_POINTS"]),
@@ -99,8 +99,8 @@ def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm
     ``write_stability_report`` writes."""
     import tomllib
 
-    from stewart_pin.stability_report import analyse_stability, report_markdown, write_stability_report
-    from stewart_pin.studies import parse_study
+    from stewart_pin.outputs.stability_report import analyse_stability, report_markdown, write_stability_report
+    from stewart_pin.studies.reader import parse_study
 
     study = parse_study(tomllib.loads(TINY.replace("simulate = 2", "simulate = 1")), "tiny.toml")
     monkeypatch.chdir(tmp_path)

@@ -9,14 +9,14 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin import columns as col
+from stewart_pin.analysis.stability import stability_tables
 from stewart_pin.montecarlo import SUMMARY_METRICS, trial_columns
+from stewart_pin.montecarlo.findings import boundaries
 from stewart_pin.montecarlo.summaries import envelope_table
 from stewart_pin.montecarlo.trial import SERIES_COLUMN
-from stewart_pin.robustness import boundaries
-from stewart_pin.run import run_study
-from stewart_pin.simulation import COLUMNS
-from stewart_pin.stability import stability_tables
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.simulation.case import COLUMNS
+from stewart_pin.studies.reader import load_study, study_path
+from stewart_pin.studies.run import run_study
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 UNIT = re.compile(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad|per_s|pct)$")

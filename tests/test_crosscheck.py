@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from stewart_pin.crosscheck import compare_models, compare_parsers, example_robot_urdf
 from stewart_pin.errors import ModelError
-from stewart_pin.model import default_urdf_path
+from stewart_pin.model.crosscheck import compare_models, compare_parsers, example_robot_urdf
+from stewart_pin.model.loading import default_urdf_path
 
 TOL = 1e-9
 

@@ -8,10 +8,10 @@ import pinocchio as pin
 import pytest
 
 from stewart_pin.errors import ParameterError
-from stewart_pin.geometry import anchors, nominal_legs, sidecar_text, urdf_text
-from stewart_pin.kinematics import Kinematics
-from stewart_pin.model import apply_parameters, closure_residuals, default_urdf_path
-from stewart_pin.parameters import ACTUAL, table1_estimates
+from stewart_pin.model.geometry import anchors, nominal_legs, sidecar_text, urdf_text
+from stewart_pin.model.kinematics import Kinematics
+from stewart_pin.model.loading import apply_parameters, closure_residuals, default_urdf_path
+from stewart_pin.model.parameters import ACTUAL, table1_estimates
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -25,8 +25,8 @@ import pytest
 
 from stewart_pin.errors import StudyError
 from stewart_pin.montecarlo import parse_montecarlo
-from stewart_pin.stability_report import parse_stability_settings
-from stewart_pin.studies import parse_study
+from stewart_pin.outputs.stability_report import parse_stability_settings
+from stewart_pin.studies.reader import parse_study
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
@@ -223,7 +223,7 @@ def test_closed_loop_defaults(heading, section):
 
 
 def test_estimate_defaults_are_the_actual_parameters():
-    from stewart_pin.parameters import ACTUAL
+    from stewart_pin.model.parameters import ACTUAL
 
     for key, _type, _unit, default, *_ in page_tables()["[estimates.NAME]"]:
         value = _literal(default)
@@ -250,7 +250,7 @@ def test_paper_page_defines_every_equation_the_library_cites():
     defined = {int(n) for n in re.findall(r"\(Eq\. (\d+)[a-c]?\)", PAPER)}
     assert defined == set(range(1, 15))
     cited = set()
-    for path in [*(REPO / "stewart_pin").rglob("*.py"), *(REPO / "cli").rglob("*.py")]:
+    for path in (REPO / "stewart_pin").rglob("*.py"):
         cited |= {int(n) for n in re.findall(r"\bEq\. ?(\d+)", path.read_text())}
     assert cited and cited <= defined, sorted(cited - defined)
     for claim in "abcdef":
@@ -258,7 +258,7 @@ def test_paper_page_defines_every_equation_the_library_cites():
 
 
 def test_paper_page_table1_is_the_parameters():
-    from stewart_pin.parameters import ACTUAL, table1_estimates
+    from stewart_pin.model.parameters import ACTUAL, table1_estimates
 
     est = table1_estimates()
     rows = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in
@@ -283,7 +283,7 @@ def test_help_names_the_study_file_reference(command, capsys):
 
 
 OWN_DOCUMENTS = [REPO / "README.md", *DOCS.glob("*.md"), *(REPO / "studies").glob("*.toml"),
-                 *(REPO / "cli").glob("*.py"), *(REPO / "stewart_pin").glob("*.py"),
+                 *(REPO / "cli").glob("*"), *sorted((REPO / "stewart_pin").rglob("*.py")),
                  *(REPO / "examples").glob("*.py")]
 """The documents and sources this test holds to point inside the repository."""
 
@@ -349,7 +349,7 @@ def test_stability_map_comments_quote_its_values():
 def test_stability_map_comment_on_the_stable_band(sm):
     """The comment names the grid's Gp |Fd| values that are linearly stable at the case's
     own estimates and GI |Fd|; the linear analysis of those points must say the same."""
-    from stewart_pin.stability import stability_map
+    from stewart_pin.analysis.stability import stability_map
 
     data = tomllib.loads(MAP_FILE.read_text())
     study = parse_study(data)

@@ -5,11 +5,11 @@ import pinocchio as pin
 import pytest
 from helpers import random_poses
 
-from stewart_pin.dynamics import TaskSpaceDynamics, perturb_pose
-from stewart_pin.geometry import anchors
-from stewart_pin.model import apply_parameters
-from stewart_pin.parameters import ACTUAL, table1_estimates
-from stewart_pin.plant import Plant
+from stewart_pin.model.dynamics import TaskSpaceDynamics, perturb_pose
+from stewart_pin.model.geometry import anchors
+from stewart_pin.model.loading import apply_parameters
+from stewart_pin.model.parameters import ACTUAL, table1_estimates
+from stewart_pin.model.plant import Plant
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The compiled kernels (stewart_pin.kernel) against the Python kernel, their oracle.
+"""The compiled kernels (stewart_pin.simulation.kernel) against the Python kernel, their oracle.
 
 Measure of agreement. The log of a case has groups of six columns in one unit (pose,
 twist, leg lengths, leg rates, leg forces, contact wrench, stiffness, impedance error);
@@ -24,12 +24,12 @@ import numpy as np
 import pytest
 from helpers import random_poses
 
-from stewart_pin.environment import UnilateralSurface
-from stewart_pin.kernel import KERNELS, run_case_compiled, run_cases_compiled, tip_acceleration
-from stewart_pin.plant import Plant
-from stewart_pin.sensing import SensorNoise
-from stewart_pin.simulation import VaryingStiffnessGains, run_case
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.model.plant import Plant
+from stewart_pin.simulation.case import VaryingStiffnessGains, run_case
+from stewart_pin.simulation.environment import UnilateralSurface
+from stewart_pin.simulation.kernel import KERNELS, run_case_compiled, run_cases_compiled, tip_acceleration
+from stewart_pin.studies.reader import load_study, study_path
 
 PERTURBED = {
     "reference": 2.25e-13, "eq9": 7.79e-13, "eq10": 6.76e-13, "eq13": 7.58e-13,
@@ -117,7 +117,7 @@ def twin_scenarios(noise):
 
 LEG_OFFSETS = (1e-4, -5e-5, 3e-5, -8e-5, 6e-5, -2e-5)
 """The controller's leg-length offsets (m) of the ``*_offsets`` rows: the compiled path gets
-them in its noise array (:func:`stewart_pin.kernel.noise_array`)."""
+them in its noise array (:func:`stewart_pin.simulation.kernel.noise_array`)."""
 
 
 def offset_scenarios(noise):
@@ -266,8 +266,8 @@ def test_run_case_dispatches_on_kernel(sm):
 def test_start_from_a_law_state(sm, kernel, label):
     """Started away from rest with a state of the Python law (Eq. 13: integral and filter
     memory; ``projected``: one integral), as the stability checks start near an equilibrium."""
-    from stewart_pin.simulation import build_controller
-    from stewart_pin.varying_stiffness import VaryingStiffnessState
+    from stewart_pin.control.varying_stiffness import VaryingStiffnessState
+    from stewart_pin.simulation.case import build_controller
 
     case = dataclasses.replace(SCENARIOS[label], duration=0.1)
     law = build_controller(case, sm)
@@ -285,9 +285,9 @@ def test_start_from_a_law_state(sm, kernel, label):
 def test_every_law_and_reading_has_a_compiled_twin():
     """Issue 10, item 4: every law of the simulation, and Eq. 13 in every reading of Eq. 12,
     has its twin and its rows in the agreement test above."""
-    from stewart_pin.kernel import COMPILED_LAWS
-    from stewart_pin.simulation import LAWS
-    from stewart_pin.varying_stiffness import ERROR_SPACES
+    from stewart_pin.control.varying_stiffness import ERROR_SPACES
+    from stewart_pin.simulation.case import LAWS
+    from stewart_pin.simulation.kernel import COMPILED_LAWS
 
     assert set(COMPILED_LAWS) == set(LAWS)
     covered = {c.law if c.law != "eq13" else f"eq13_{c.gains.error_space}" for c in SCENARIOS.values()}

@@ -5,10 +5,10 @@ import pinocchio as pin
 import pytest
 from helpers import random_poses
 
-from stewart_pin.dynamics import perturb_pose
 from stewart_pin.errors import KinematicsError
-from stewart_pin.kinematics import Kinematics, condition_number, exp3, log3, rotation_vector_rate
-from stewart_pin.model import closure_residuals
+from stewart_pin.model.dynamics import perturb_pose
+from stewart_pin.model.kinematics import Kinematics, condition_number, exp3, log3, rotation_vector_rate
+from stewart_pin.model.loading import closure_residuals
 
 
 @pytest.fixture(scope="module")

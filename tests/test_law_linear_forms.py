@@ -13,10 +13,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stewart_pin.sensing import PoseMeasurement
-from stewart_pin.stability import ClosedLoop
-from stewart_pin.studies import load_study, study_path
-from stewart_pin.varying_stiffness import VaryingStiffnessState
+from stewart_pin.analysis.stability import ClosedLoop
+from stewart_pin.control.sensing import PoseMeasurement
+from stewart_pin.control.varying_stiffness import VaryingStiffnessState
+from stewart_pin.studies.reader import load_study, study_path
 
 
 def _pack(state) -> np.ndarray:

@@ -9,14 +9,14 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from stewart_pin.columns import IMPEDANCE_ERROR
-from stewart_pin.dynamics import TaskSpaceDynamics
-from stewart_pin.environment import SpringDamper, UnilateralSurface
-from stewart_pin.laws import Eq10LinearLaw, ImpedanceModel, diag6
-from stewart_pin.parameters import table1_estimates
-from stewart_pin.sensing import LegMeasurement, PoseMeasurement, Sensors
-from stewart_pin.simulation import Case, run_case
-from stewart_pin.studies import load_study, study_path
-from stewart_pin.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.control.laws import Eq10LinearLaw, ImpedanceModel, diag6
+from stewart_pin.control.sensing import LegMeasurement, PoseMeasurement, Sensors
+from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.parameters import table1_estimates
+from stewart_pin.simulation.case import Case, run_case
+from stewart_pin.simulation.environment import SpringDamper, UnilateralSurface
+from stewart_pin.studies.reader import load_study, study_path
 
 IMP = ImpedanceModel.make(50.0, 1000.0, 5000.0)
 ENV = SpringDamper.make(1e5, 50.0)
@@ -149,7 +149,7 @@ def test_linear_laws_cannot_read_the_pose(sm, monkeypatch):
 
 def test_true_acceleration_option_and_noise_are_reproducible(sm):
     g = VaryingStiffnessGains(diag6(0.2), diag6(2.0), "true", 100.0)
-    from stewart_pin.sensing import SensorNoise
+    from stewart_pin.control.sensing import SensorNoise
     noise = SensorNoise(l=1e-6, ld=1e-5, Fe=0.5)
     a = run_case(case("t", "eq13", params=EST, gains=g, duration=0.3, noise=noise, seed=7), sm)
     b = run_case(case("t", "eq13", params=EST, gains=g, duration=0.3, noise=noise, seed=7), sm)

@@ -16,18 +16,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from stewart_pin.analysis.linear_fast import fast_linear_verdict
+from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.columns import POSE
-from stewart_pin.dynamics import TaskSpaceDynamics
+from stewart_pin.control.sensing import SensorNoise, Sensors
 from stewart_pin.errors import ParameterError, StudyError
-from stewart_pin.kernel import noise_array
-from stewart_pin.linear_fast import fast_linear_verdict
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.montecarlo import ERROR_NAMES, error_columns, load_montecarlo, parse_montecarlo, sample_trial
-from stewart_pin.parameters import ACTUAL
-from stewart_pin.robustness import boundaries, error_family
-from stewart_pin.sensing import SensorNoise, Sensors
-from stewart_pin.simulation import build_controller, reading_offsets, run_case
-from stewart_pin.stability import ClosedLoop
-from stewart_pin.studies import load_study, parse_study, study_path
+from stewart_pin.montecarlo.findings import boundaries, error_family
+from stewart_pin.simulation.case import build_controller, reading_offsets, run_case
+from stewart_pin.simulation.kernel import noise_array
+from stewart_pin.studies.reader import load_study, parse_study, study_path
 
 B = (1e-4, -5e-5, 3e-5, -8e-5, 6e-5, -2e-5)
 """A fixed offset vector (m) of the leg-length readings."""

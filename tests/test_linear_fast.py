@@ -24,14 +24,14 @@ import pytest
 import scipy.linalg
 from scipy.optimize import linear_sum_assignment
 
-from stewart_pin.environment import UnilateralSurface
-from stewart_pin.linear_fast import fast_linear_verdict, loop_matrices, loop_verdicts
+from stewart_pin.analysis.linear_fast import fast_linear_verdict, loop_matrices, loop_verdicts
+from stewart_pin.analysis.stability import STABLE_MARGIN, ClosedLoop, linear_verdict, sampled_period
+from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.montecarlo import load_montecarlo
 from stewart_pin.montecarlo.streams import sample_trial
-from stewart_pin.parameters import ACTUAL
-from stewart_pin.stability import STABLE_MARGIN, ClosedLoop, linear_verdict, sampled_period
-from stewart_pin.studies import load_study, study_path
-from stewart_pin.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.simulation.environment import UnilateralSurface
+from stewart_pin.studies.reader import load_study, study_path
 
 EPS = np.finfo(float).eps
 
@@ -145,9 +145,9 @@ def test_the_compiled_plant_terms_are_the_python_linearization():
     parameter set. ``Mbar`` to rounding; ``Gbar`` (central differences of step ``h`` of
     ``f = C(x, 0) - D(x) tau``) within the rounding the two evaluations of ``f`` carry
     over the step, ``100 eps max|terms| / h`` (the terms: ``C`` and ``D tau``)."""
-    from stewart_pin.dynamics import FD_STEP, TaskSpaceDynamics
-    from stewart_pin.kernel import static_linearization
-    from stewart_pin.model import apply_parameters, load_model
+    from stewart_pin.model.dynamics import FD_STEP, TaskSpaceDynamics
+    from stewart_pin.model.loading import apply_parameters, load_model
+    from stewart_pin.simulation.kernel import static_linearization
 
     sm = load_model()
     gross = apply_parameters(sm, ACTUAL.replace(platform_mass=6.0, upper_leg_mass=1.0,
@@ -170,8 +170,8 @@ def test_a_pole_at_z_zero_is_a_stable_pure_delay_on_both_paths():
     whose other poles are stable is stable, on the numpy path and on python-control's."""
     import control as ct
 
-    from stewart_pin.linear_fast import poles_verdict
-    from stewart_pin.stability import verdict
+    from stewart_pin.analysis.linear_fast import poles_verdict
+    from stewart_pin.analysis.stability import verdict
 
     T = 1e-3
     z = np.array([0.0, 0.99, 0.5 + 0.3j, 0.5 - 0.3j])

@@ -8,18 +8,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from stewart_pin import claims as C
 from stewart_pin import columns as col
-from stewart_pin.claims import Claim, claims_markdown, evaluate_claims
-from stewart_pin.environment import SpringDamper, UnilateralSurface
-from stewart_pin.laws import ImpedanceModel, diag6
-from stewart_pin.metrics import (
+from stewart_pin.analysis.metrics import (
     METRIC_COLUMNS,
     case_metrics,
     metrics_table,
     settle_hold,
 )
-from stewart_pin.plots import (
+from stewart_pin.control.laws import ImpedanceModel, diag6
+from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.outputs import claims as C
+from stewart_pin.outputs.claims import Claim, claims_markdown, evaluate_claims
+from stewart_pin.outputs.plots import (
     fig3_motion,
     fig4_force,
     fig5_leg_force,
@@ -28,8 +28,8 @@ from stewart_pin.plots import (
     save_figure,
     steady_contact_force,
 )
-from stewart_pin.simulation import COLUMNS, Case, CaseResult
-from stewart_pin.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.simulation.case import COLUMNS, Case, CaseResult
+from stewart_pin.simulation.environment import SpringDamper, UnilateralSurface
 
 IMP = ImpedanceModel.make()
 ENV = SpringDamper.make()
@@ -485,7 +485,7 @@ def test_importing_the_library_leaves_the_users_backend_alone():
     import subprocess
     import sys
 
-    code = ("import matplotlib, stewart_pin, stewart_pin.plots, stewart_pin.report; "
+    code = ("import matplotlib, stewart_pin, stewart_pin.outputs.plots, stewart_pin.outputs.report; "
             "import matplotlib.pyplot as plt; b = matplotlib.get_backend(); "
             "assert b == 'svg', b")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

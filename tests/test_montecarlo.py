@@ -20,9 +20,10 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers import assert_one_line_error, run
-from stewart_pin.cli.main import main as cli_main
 
+from stewart_pin.cli.main import main as cli_main
 from stewart_pin.errors import StudyError
+from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.montecarlo import (
     ERROR_NAMES,
     RUN_OK,
@@ -35,8 +36,7 @@ from stewart_pin.montecarlo import (
     trial_columns,
     trial_seed_sequence,
 )
-from stewart_pin.parameters import ACTUAL
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.studies.reader import load_study, study_path
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -343,8 +343,8 @@ def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_pa
 # --- failure isolation ------------------------------------------------------------------------
 
 def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
-    import stewart_pin.simulation as simulation
-    from stewart_pin.varying_stiffness import VaryingStiffnessGains
+    import stewart_pin.simulation.case as simulation
+    from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 
     real = simulation.run_case
 
@@ -545,7 +545,7 @@ def test_trials_option_above_the_limit_is_refused(tmp_path, capsys):
 
 
 def test_every_limit_is_documented_with_its_value():
-    import stewart_pin.limits as limits
+    import stewart_pin.studies.limits as limits
 
     doc = (REPO / "docs" / "limits.md").read_text()
     names = [n for n in dir(limits) if n.isupper()]
@@ -593,8 +593,8 @@ def test_memory_does_not_grow_with_the_number_of_trials(tmp_path):
     of its trials (100000 numbers would take 3.6 MB)."""
     import tracemalloc
 
-    from stewart_pin.limits import MAX_TRIALS
     from stewart_pin.montecarlo import SerialExecutor, Store, execute_trials
+    from stewart_pin.studies.limits import MAX_TRIALS
 
     study = load_montecarlo(tiny(tmp_path, laws='["eq10"]', chunk=50))
 
@@ -664,7 +664,7 @@ def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(st
         recorded = Path(f"{chunk}.sha256").read_text().split()
         assert recorded == [hashlib.sha256(chunk.read_bytes()).hexdigest(), chunk.name]
     manifest = json.loads((out / "manifest.json").read_text())
-    from stewart_pin.model import default_urdf_path
+    from stewart_pin.model.loading import default_urdf_path
 
     assert manifest["model"]["urdf_sha256"] == \
         hashlib.sha256(default_urdf_path().read_bytes()).hexdigest()
@@ -754,7 +754,7 @@ def test_a_malformed_scheduler_address_is_one_line_at_once(address, tmp_path):
 
 
 def test_box_plots_draw_the_points_of_a_law_with_few_trials():
-    from stewart_pin.montecarlo_plots import BOX_METRICS, FEW_TRIALS, boxplot_figure
+    from stewart_pin.montecarlo.plots import BOX_METRICS, FEW_TRIALS, boxplot_figure
 
     rng = np.random.default_rng(0)
 
@@ -798,10 +798,10 @@ def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_chang
     columns read as exact, 0), and refuses a study file changed since the run, naming why."""
     import json
 
-    from stewart_pin.model import load_model
+    from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo import Store
+    from stewart_pin.montecarlo.findings import montecarlo_rows
     from stewart_pin.montecarlo.registry import error_columns
-    from stewart_pin.robustness import montecarlo_rows
 
     study = tiny(tmp_path, trials=2, laws='["eq10"]')
     out = tmp_path / "out"

@@ -7,7 +7,7 @@ import os
 import pytest
 from helpers import assert_one_line_error, run, two_case_study
 
-from stewart_pin.export import OutputError, OutputFolder, safe_name
+from stewart_pin.outputs.export import OutputError, OutputFolder, safe_name
 
 SHORT = two_case_study("short", 0.05)
 
@@ -72,9 +72,8 @@ def test_output_folder_commit_and_discard(tmp_path):
 def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatch):
     """Ctrl-C during the second case: the first case's outputs are written, marked."""
     from stewart_pin.cli.simulate import run_and_report
-
-    from stewart_pin import run as run_module
-    from stewart_pin.studies import load_study
+    from stewart_pin.studies import run as run_module
+    from stewart_pin.studies.reader import load_study
 
     real = run_module.run_case
     calls = []
@@ -115,9 +114,9 @@ def test_the_result_outputs_written_first_are_those_of_the_whole_report(tmp_path
     """The command line writes timeseries.csv and the figures while the reruns run
     (``write_result_outputs``), then the rest (``results_written=True``): the same files,
     byte for byte, as the report of the same run written in one call."""
-    from stewart_pin.report import write_result_outputs, write_study_report
-    from stewart_pin.run import run_study
-    from stewart_pin.studies import load_study
+    from stewart_pin.outputs.report import write_result_outputs, write_study_report
+    from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.run import run_study
 
     run = run_study(load_study(_study(tmp_path)), sm)
     whole, parts = tmp_path / "whole", tmp_path / "parts"

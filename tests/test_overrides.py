@@ -3,7 +3,7 @@
 import pytest
 
 from stewart_pin.errors import StudyError
-from stewart_pin.overrides import apply_overrides, parse_value
+from stewart_pin.studies.overrides import apply_overrides, parse_value
 
 
 def test_values_are_read_as_toml_or_kept_as_text():

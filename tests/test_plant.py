@@ -5,9 +5,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from stewart_pin.dynamics import TaskSpaceDynamics
 from stewart_pin.errors import SimulationError
-from stewart_pin.plant import Plant, rest_state
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.plant import Plant, rest_state
 
 
 @pytest.fixture(scope="module")

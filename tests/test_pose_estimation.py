@@ -6,9 +6,9 @@ import dataclasses
 import numpy as np
 
 from stewart_pin.columns import POSE, WRENCH
-from stewart_pin.sensing import LegMeasurement
-from stewart_pin.simulation import build_controller, run_case
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.control.sensing import LegMeasurement
+from stewart_pin.simulation.case import build_controller, run_case
+from stewart_pin.studies.reader import load_study, study_path
 
 
 def test_eq9_fk_with_exact_parameters_equals_the_reference(sm):

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pandas as pd
-from stewart_pin.cli.main import main
 
-from stewart_pin.robustness import BOUNDARY_SHARE, FORCE_TOLERANCE, boundaries
+from stewart_pin.cli.main import main
+from stewart_pin.montecarlo.findings import BOUNDARY_SHARE, FORCE_TOLERANCE, boundaries
 
 STUDY = """
 [study]

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 
 import stewart_pin as sp
-from stewart_pin.metrics import case_metrics
-from stewart_pin.run import linear_verdicts
+from stewart_pin.analysis.metrics import case_metrics
+from stewart_pin.studies.run import linear_verdicts
 
 
 def test_an_unstable_loop_is_never_reported_settled(sm):
@@ -43,8 +43,8 @@ def test_an_interrupt_after_the_last_case_keeps_every_case(sm, monkeypatch):
     without the linear columns."""
     import pytest
 
-    from stewart_pin import run as run_mod
-    from stewart_pin import steady_state
+    from stewart_pin.analysis import steady_state
+    from stewart_pin.studies import run as run_mod
 
     def interrupted(result, sm, controller=None):  # a case's verdict, found beside the runs
         raise KeyboardInterrupt

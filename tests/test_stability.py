@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
+from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict, stability_tables
 from stewart_pin.columns import POSE
-from stewart_pin.dynamics import perturb_pose
-from stewart_pin.parameters import ACTUAL
-from stewart_pin.simulation import run_case
-from stewart_pin.stability import ClosedLoop, GainSweep, linear_verdict, stability_tables
-from stewart_pin.studies import load_study, study_path
-from stewart_pin.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.model.dynamics import perturb_pose
+from stewart_pin.model.parameters import ACTUAL
+from stewart_pin.simulation.case import run_case
+from stewart_pin.studies.reader import load_study, study_path
 
 AXES = ["x", "y", "z", "rx", "ry", "rz"]
 
@@ -176,7 +176,7 @@ ANCHOR = 1e-4  # m: the anchor-error std of the map points below
 
 def test_anchor_errors_are_one_seeded_draw_scaled():
     from stewart_pin.errors import ParameterError
-    from stewart_pin.parameters import with_anchor_errors
+    from stewart_pin.model.parameters import with_anchor_errors
 
     assert with_anchor_errors(ACTUAL, 0.0, 3) is ACTUAL
     small, large = (with_anchor_errors(ACTUAL, s, 3) for s in (1e-5, 3e-5))
@@ -193,7 +193,7 @@ def test_anchor_errors_are_one_seeded_draw_scaled():
 def test_anchor_map_point_grows_at_its_linear_pole(sm, paper):
     """The literal reading with 0.1 mm anchor errors: the map's largest real pole (from the
     gain sweep) is the growth rate of a simulation started along that mode."""
-    from stewart_pin.stability import map_point_case, stability_map
+    from stewart_pin.analysis.stability import map_point_case, stability_map
 
     case = paper.case("eq13")
     row = stability_map(case, sm, [0.5], [0.8125], [200.0], [2000.0],
@@ -241,7 +241,7 @@ def test_leg_offsets_make_the_literal_reading_grow_at_its_linear_pole(sm, paper)
 def test_anchor_map_agrees_with_simulation(sm, paper):
     """At 0.1 mm anchor errors the literal reading is unstable and the projected one (one
     integral along Fd) stable; simulations of those map points say the same."""
-    from stewart_pin.stability import map_agreement, stability_map
+    from stewart_pin.analysis.stability import map_agreement, stability_map
 
     case = paper.case("eq13")
     for space, gp, stable in (("leg", 200.0, False), ("projected", 43.125, True)):

@@ -4,11 +4,11 @@ import dataclasses
 
 import numpy as np
 
+from stewart_pin.analysis.sensitivity import sensitivity_table
+from stewart_pin.analysis.steady_state import steady_state_table
 from stewart_pin.columns import WRENCH
-from stewart_pin.sensitivity import sensitivity_table
-from stewart_pin.simulation import run_case
-from stewart_pin.steady_state import steady_state_table
-from stewart_pin.studies import load_study, study_path
+from stewart_pin.simulation.case import run_case
+from stewart_pin.studies.reader import load_study, study_path
 
 
 def test_unstable_loop_is_never_settled_and_stable_one_reaches_its_equilibrium(sm):
@@ -47,7 +47,7 @@ def test_stable_case_is_reproducible_and_a_chaotic_one_is_not(sm):
 def test_batched_reruns_are_the_runs_one_by_one(sm):
     """The reruns of compiled cases in one batch on two threads (``run_all``) are each the
     run of that case alone, bit for bit, in order; a Python-kernel case among them too."""
-    from stewart_pin.sensitivity import perturbed_cases, run_all
+    from stewart_pin.analysis.sensitivity import perturbed_cases, run_all
 
     study = load_study(study_path("paper"))
     results = [run_case(dataclasses.replace(study.case(n), duration=0.2), sm)
@@ -65,8 +65,8 @@ def test_reruns_and_verdicts_with_the_runs_laws_are_those_with_laws_built_again(
     """A law does not depend on the start: the reruns and the linear verdicts given each
     run's law (as ``run_study`` does) are bit for bit those that build it again, compiled
     and on the Python kernel."""
-    from stewart_pin.simulation import build_controller
-    from stewart_pin.steady_state import equilibrium_row
+    from stewart_pin.analysis.steady_state import equilibrium_row
+    from stewart_pin.simulation.case import build_controller
 
     study = load_study(study_path("paper"))
     cases = [dataclasses.replace(study.case("eq13"), duration=0.2),

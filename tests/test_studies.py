@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stewart_pin.environment import SpringDamper, UnilateralSurface
+from stewart_pin.control.laws import ImpedanceModel
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.errors import StewartPinError, StudyError
-from stewart_pin.laws import ImpedanceModel
-from stewart_pin.parameters import ACTUAL, StewartParameters
-from stewart_pin.sensing import SensorNoise
-from stewart_pin.simulation import Case
-from stewart_pin.studies import Study, load_study, parse_study, study_path
-from stewart_pin.varying_stiffness import VaryingStiffnessGains
+from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.simulation.case import Case
+from stewart_pin.simulation.environment import SpringDamper, UnilateralSurface
+from stewart_pin.studies.reader import Study, load_study, parse_study, study_path
 
 REPO = Path(__file__).resolve().parents[1]
 X0 = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
@@ -308,12 +308,12 @@ BAD = {
                                 r"\[study\] control_rate must be a positive number \(Hz\) or \"continuous\""),
     "absurd duration": (_replace("duration = 1.0", "duration = 1e9"),
                         r"\[study\] duration = 1e\+09 s is above the limit of 1000 s "
-                        r"\(stewart_pin.limits.MAX_DURATION_S"),
+                        r"\(stewart_pin.studies.limits.MAX_DURATION_S"),
     "absurd dt": (_replace("duration = 1.0", "duration = 1.0\ndt = 1e-300"),
                   r"\[study\] dt = 1e-300 s is below the limit of 1e-06 s"),
     "too many steps": (_replace("duration = 1.0", "duration = 100.0\ndt = 1e-5"),
                        r"\[study\] duration / dt = 1e\+07 integrator steps is above the limit"
-                       r" of 1000000 integrator steps \(stewart_pin.limits.MAX_STEPS_PER_RUN"),
+                       r" of 1000000 integrator steps \(stewart_pin.studies.limits.MAX_STEPS_PER_RUN"),
     "absurd case duration": (_replace('params = "exact"', 'params = "exact"\nduration = 5000.0'),
                              r"\[\[case\]\] 1 \(reference\) duration = 5000 s is above the "
                              r"limit"),

@@ -9,7 +9,7 @@ output folder, chunk by chunk, and (re)builds the tables and figures from the ch
 Study file
 ----------
 A TOML file with the closed-loop sections of a normal study, read, validated and
-defaulted by :mod:`stewart_pin.studies` exactly as there -- ``[study]`` (``name``,
+defaulted by :mod:`stewart_pin.studies.reader` exactly as there -- ``[study]`` (``name``,
 ``description``, ``duration``, ``dt``, ``control_rate``; no ``reference``: the reference
 is fixed, see below), ``[impedance]``, ``[environment]``, ``[task]``,
 ``[varying_stiffness]`` (its gains are required when ``eq13`` is one of the laws),
@@ -32,7 +32,7 @@ is exact (the estimate is the actual value). NAME and what the drawn value ``e``
         the six legs).
     ``platform_inertia``, ``upper_leg_inertia``, ``lower_leg_inertia``
         relative error of the inertia: the ``*_inertia_scale`` of
-        :class:`~stewart_pin.parameters.StewartParameters` becomes ``1 + e``, on top of
+        :class:`~stewart_pin.model.parameters.StewartParameters` becomes ``1 + e``, on top of
         the scaling with the (estimated) mass.
     ``platform_com``
         absolute offset of the platform's centre of mass, m, one draw per coordinate
@@ -50,7 +50,7 @@ is exact (the estimate is the actual value). NAME and what the drawn value ``e``
     ``leg_length_offsets``
         constant offsets ``b`` of the controller's six leg-length readings, m, one draw
         per leg (6 values): the laws read ``l_i + b_i``
-        (:func:`~stewart_pin.simulation.reading_offsets`; Eq. 9 with the pose measured
+        (:func:`~stewart_pin.simulation.case.reading_offsets`; Eq. 9 with the pose measured
         does not read leg lengths); the plant is unchanged.
 
 Each table has ``distribution`` and its keys:
@@ -71,7 +71,7 @@ level negative is an error, like an unknown key, a wrong type or a non-positive 
 count: one :class:`~stewart_pin.errors.StudyError` line naming the file and the key,
 before any trial runs, e.g. ``studies/x.toml: [montecarlo.errors.platform_mass] low must
 be > -1 (a mass cannot be non-positive), got -1.5``. So is a study above a size limit of
-:mod:`stewart_pin.limits` (``docs/limits.md``): more than ``MAX_TRIALS`` trials (in the
+:mod:`stewart_pin.studies.limits` (``docs/limits.md``): more than ``MAX_TRIALS`` trials (in the
 file or ``--trials``), a ``chunk_size`` above ``MAX_CHUNK_SIZE``, a run longer than
 ``MAX_DURATION_S`` or of more than ``MAX_STEPS_PER_RUN`` steps.
 
@@ -88,18 +88,18 @@ error to a file leaves the draws of the others unchanged) and one child whose fi
 law of the trial): child 14, after the first 14 parameters; the parameters added to the
 registry later (``leg_length_offsets``) take children 15 on, so that existing studies
 draw exactly what they drew before (:func:`~stewart_pin.montecarlo.streams.stream_index`).
-The estimates are :data:`~stewart_pin.parameters.ACTUAL` with the drawn errors applied;
+The estimates are :data:`~stewart_pin.model.parameters.ACTUAL` with the drawn errors applied;
 the plant always has the actual parameters.
 
-Every law of ``laws`` then runs with those estimates (a :class:`~stewart_pin.simulation.Case`
+Every law of ``laws`` then runs with those estimates (a :class:`~stewart_pin.simulation.case.Case`
 per law, ``params_name = f"trial{i}"``), is reduced to the metrics of
-:func:`~stewart_pin.metrics.case_metrics` and gets the linear stability verdict of
-``stewart_pin.linear_fast.fast_linear_verdict`` (``stewart_pin.stability.linear_verdict``
+:func:`~stewart_pin.analysis.metrics.case_metrics` and gets the linear stability verdict of
+``stewart_pin.analysis.linear_fast.fast_linear_verdict`` (``stewart_pin.analysis.stability.linear_verdict``
 assembled with numpy alone: the same verdicts and poles to rounding). The RMS force difference is taken against the
 *reference*: Eq. 9 with the exact parameters and no noise, under the study's settings,
 simulated once per run by the main process. A law that diverges, raises, or whose verdict
 fails is a row with its status and reason; the study goes on. ``status`` is that of
-:func:`~stewart_pin.simulation.run_case` (``ok``, ``diverged``, ``out_of_reach``, ...),
+:func:`~stewart_pin.simulation.case.run_case` (``ok``, ``diverged``, ``out_of_reach``, ...),
 ``error`` when the run raised (the reason names the exception), or ``verdict_failed``
 when the run ended ok but the linear verdict raised (the metrics are kept, the verdict
 columns are empty); the runs that *ended ok* are those with ``ok`` or
@@ -151,7 +151,7 @@ Output folder
     median over time) per law, with the reference.
 
 A trial has *settled* (column ``settled``) by the one rule of
-:func:`stewart_pin.metrics.settling` (the contact force held within its 2 % band over the
+:func:`stewart_pin.analysis.metrics.settling` (the contact force held within its 2 % band over the
 last 20 % of the run and at least 0.1 s), and its linear loop is not unstable.
 ``wall_time_s`` is the only column that differs between two runs of the same study.
 

@@ -29,8 +29,8 @@ import threading
 import time
 from typing import Callable, Iterable, Iterator
 
-from ..errors import StewartPinError
-from ..validation import one_line
+from stewart_pin.errors import StewartPinError
+from stewart_pin.studies.validation import one_line
 
 WINDOW_PER_SLOT = 2
 """Items in flight per worker (process or Dask thread)."""

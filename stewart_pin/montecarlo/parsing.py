@@ -1,9 +1,9 @@
 """Reading a Monte Carlo study file: ``[montecarlo]``, its error tables, and the shared
-closed-loop sections (through :func:`stewart_pin.studies.parse_settings`).
+closed-loop sections (through :func:`stewart_pin.studies.reader.parse_settings`).
 
 Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and the
 key (the messages are listed in :mod:`stewart_pin.montecarlo`); a study whose size is
-above a limit of :mod:`stewart_pin.limits` is refused here, before anything starts.
+above a limit of :mod:`stewart_pin.studies.limits` is refused here, before anything starts.
 """
 
 from __future__ import annotations
@@ -16,13 +16,24 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..errors import StudyError
-from ..limits import MAX_CHUNK_SIZE, MAX_TRIALS
-from ..overrides import apply_overrides
-from ..sensing import SensorNoise
-from ..simulation import LAWS, samples_per_period
-from ..studies import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
-from ..validation import at_most, check_keys, did_you_mean, fail, integer, is_integer, is_number, show, table
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.errors import StudyError
+from stewart_pin.simulation.case import LAWS, samples_per_period
+from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
+from stewart_pin.studies.overrides import apply_overrides
+from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
+from stewart_pin.studies.validation import (
+    at_most,
+    check_keys,
+    did_you_mean,
+    fail,
+    integer,
+    is_integer,
+    is_number,
+    show,
+    table,
+)
+
 from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
 
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
@@ -38,7 +49,7 @@ SERIES_STEP_S = 0.005
 class MonteCarloStudy:
     """A loaded Monte Carlo study: the law templates, the error distributions, provenance.
 
-    ``cases``: one template :class:`~stewart_pin.simulation.Case` per law (exact
+    ``cases``: one template :class:`~stewart_pin.simulation.case.Case` per law (exact
     parameters, the ``[sensing]`` noise); a trial replaces its name, parameters, noise and
     seed. ``trials`` is the count to run (the file's, or the ``--trials`` override in
     ``trials_override``). ``sha256``: of the study file's bytes.
@@ -137,14 +148,14 @@ def _laws(source: str, mc: dict) -> tuple[str, ...]:
 
 
 def check_trials_override(trials) -> None:
-    """``--trials``: an integer > 0, at most :data:`~stewart_pin.limits.MAX_TRIALS`."""
+    """``--trials``: an integer > 0, at most :data:`~stewart_pin.studies.limits.MAX_TRIALS`."""
     if trials is None:
         return
     if not (is_integer(trials) and trials > 0):
         raise StudyError(f"--trials must be an integer > 0, got {trials!r}")
     if trials > MAX_TRIALS:
         raise StudyError(f"--trials {trials} is above the limit of {MAX_TRIALS} "
-                         "(stewart_pin.limits.MAX_TRIALS, see docs/limits.md)")
+                         "(stewart_pin.studies.limits.MAX_TRIALS, see docs/limits.md)")
 
 
 def _errors(source: str, mc: dict) -> dict:

@@ -4,8 +4,8 @@ distributions a drawn error follows.
 :data:`ERROR_PARAMETERS` lists every uncertain parameter, in the order of a trial's child
 streams (:mod:`stewart_pin.montecarlo.streams`): its kind (``mass``, ``inertia``,
 ``offset``, ``noise``), the shape of one draw, the field of
-:class:`~stewart_pin.parameters.StewartParameters` (or of
-:class:`~stewart_pin.sensing.SensorNoise`) it changes, and its columns in the trials table.
+:class:`~stewart_pin.model.parameters.StewartParameters` (or of
+:class:`~stewart_pin.control.sensing.SensorNoise`) it changes, and its columns in the trials table.
 Parameters added after the first :data:`FIRST_NAMES` follow them (their streams come after
 the noise seed's, so that adding one changes no existing study's draws).
 """
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..parameters import N_LEGS
+from stewart_pin.model.parameters import N_LEGS
 
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std", "truncate"),
                  "lognormal": ("sigma", "mu"), "fixed": ("value",)}

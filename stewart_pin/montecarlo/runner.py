@@ -20,9 +20,10 @@ from typing import Callable, Iterator
 import numpy as np
 import pandas as pd
 
-from .. import __version__
-from ..errors import StewartPinError, StudyError
-from ..export import atomic_write, write_csv
+from stewart_pin import __version__
+from stewart_pin.errors import StewartPinError, StudyError
+from stewart_pin.outputs.export import atomic_write, write_csv
+
 from .executors import (
     DaskExecutor,
     ProcessExecutor,
@@ -203,7 +204,7 @@ def run_montecarlo(study: MonteCarloStudy, out, *, model=None, workers: int | No
                    notify: Callable[[str], None] | None = None) -> MonteCarloRun:
     """Run ``study`` into the folder ``out``; return what was done.
 
-    ``model``: the plant's model (:func:`stewart_pin.model.load_model`; default the
+    ``model``: the plant's model (:func:`stewart_pin.model.loading.load_model`; default the
     shipped one, loaded here); worker processes load the same files, checked by sha256.
     ``workers``: local worker processes (default
     :func:`~stewart_pin.montecarlo.executors.default_workers`; 1 runs in this process);
@@ -236,7 +237,7 @@ def run_montecarlo(study: MonteCarloStudy, out, *, model=None, workers: int | No
 
 
 def _run_locked(store, study, model, workers, scheduler, resume, progress, started):
-    from ..model import load_model
+    from stewart_pin.model.loading import load_model
 
     created, m = None, {}
     if resume:
@@ -307,7 +308,7 @@ def build_outputs(store: Store | str | Path, study: MonteCarloStudy):
     The chunks are checked against their checksums first; one that does not match is set
     aside (one line on stderr) and left out (run the study again with ``--resume``).
     """
-    from ..montecarlo_plots import boxplots, force_envelope
+    from stewart_pin.montecarlo.plots import boxplots, force_envelope
 
     store = store if isinstance(store, Store) else Store(store)
     store.verify()

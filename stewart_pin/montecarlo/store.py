@@ -23,8 +23,9 @@ from typing import Callable, Iterator
 
 import pandas as pd
 
-from ..errors import StudyError
-from ..export import atomic_write, write_json, write_text
+from stewart_pin.errors import StudyError
+from stewart_pin.outputs.export import atomic_write, write_json, write_text
+
 from .registry import error_columns
 from .trial import error_text, rows_frame, typed
 

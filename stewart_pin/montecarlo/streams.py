@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..parameters import ACTUAL, StewartParameters
-from ..sensing import SensorNoise
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.model.parameters import ACTUAL, StewartParameters
+
 from .parsing import MonteCarloStudy
 from .registry import ERROR_NAMES, ERROR_PARAMETERS, FIRST_NAMES
 

@@ -9,7 +9,8 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
-from ..columns import TIME
+from stewart_pin.columns import TIME
+
 from .trial import RUN_OK, SERIES_COLUMN
 
 SUMMARY_METRICS = ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",

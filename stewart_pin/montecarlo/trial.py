@@ -18,12 +18,13 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
-from ..columns import FORCE_Z, TIME
-from ..errors import StewartPinError
-from ..metrics import METRIC_COLUMNS, case_metrics
-from ..sensing import SensorNoise
-from ..simulation import LAWS, Case, CaseResult
-from ..validation import one_line
+from stewart_pin.analysis.metrics import METRIC_COLUMNS, case_metrics
+from stewart_pin.columns import FORCE_Z, TIME
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.errors import StewartPinError
+from stewart_pin.simulation.case import LAWS, Case, CaseResult
+from stewart_pin.studies.validation import one_line
+
 from .parsing import MonteCarloStudy
 from .registry import error_columns
 from .streams import sample_trial
@@ -76,7 +77,7 @@ class ModelFiles:
 
     def load(self):
         """Load this model, after checking that its files are still those of the study."""
-        from ..model import load_model
+        from stewart_pin.model.loading import load_model
 
         for path, digest in ((self.urdf, self.urdf_sha256), (self.sidecar, self.sidecar_sha256)):
             if _sha256(Path(path)) != digest:
@@ -137,7 +138,7 @@ def reference_case(study: MonteCarloStudy) -> Case:
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:
     """The reference's ``t_s`` and ``Fe_z_N`` on model ``sm`` (the RMS force difference is
     taken against it)."""
-    from ..simulation import run_case
+    from stewart_pin.simulation.case import run_case
 
     result = run_case(reference_case(study), sm)
     return result.data[[TIME, FORCE_Z]].reset_index(drop=True)
@@ -149,7 +150,7 @@ def error_text(err: BaseException) -> str:
 
 
 def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed) -> dict:
-    from ..simulation import believed_dynamics, build_controller, run_case
+    from stewart_pin.simulation.case import believed_dynamics, build_controller, run_case
 
     row: dict = {"law": law}
     case = controller = None
@@ -168,7 +169,7 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
         try:
-            from ..linear_fast import fast_linear_verdict
+            from stewart_pin.analysis.linear_fast import fast_linear_verdict
 
             verdict = fast_linear_verdict(case, sm, controller)
             row["linear_stable"] = bool(verdict.stable)
@@ -219,7 +220,7 @@ def complete_row(row: dict) -> dict:
     out["reason"] = str(row.get("reason", ""))
     out["linear_stable"] = row.get("linear_stable")
     out["max_real_pole_per_s"] = row.get("max_real_pole_per_s", nan)
-    # the metrics' one rule (stewart_pin.metrics.settling), and never with an unstable loop
+    # the metrics' one rule (stewart_pin.analysis.metrics.settling), and never with an unstable loop
     out["settled"] = bool(out["status"] in RUN_OK and row.get("settled") is True
                           and out["linear_stable"] is not False)
     series = row.get(SERIES_COLUMN)

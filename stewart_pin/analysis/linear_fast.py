@@ -1,0 +1,157 @@
+r"""The linear verdict of a closed loop with numpy alone: one Monte Carlo trial's fast path.
+
+:mod:`stewart_pin.analysis.stability` builds the linear closed loop with python-control
+(``control.interconnect``, ``sample_system``, ``damp``): named signals, reports, and the
+oracle of this module. Here the same loop is a few matrix products, for the many trials of
+a Monte Carlo study (issue 10 item 5).
+
+Plant. At the equilibrium ``(x*, tau*)``, from :meth:`ClosedLoop.plant_matrices` (Eq. 3 of
+the actual model with the environment ``dFe = -Ke dx - Be dv`` inside it):
+
+.. math::
+    A = \begin{bmatrix} 0 & I \\ -\bar M^{-1}(\bar G + K_e) & -\bar M^{-1}(\bar C + B_e)
+        \end{bmatrix}, \quad
+    B = \begin{bmatrix} 0 \\ \bar M^{-1} \bar D \end{bmatrix}, \quad
+    C = \begin{bmatrix} I & 0 \\ 0 & I \\ J & 0 \\ 0 & J \\ -K_e & -B_e \end{bmatrix},
+    \quad D = 0
+
+(outputs: pose, twist, leg lengths, leg rates, wrench: the law's 30 measured signals).
+``Cbar = 0`` here, its exact value at rest (``C(x, x_d)`` is gravity plus a quadratic
+form of the twist), where the report path keeps its central difference (rounding, ~1e-8).
+``Mbar`` and ``Gbar`` come from the compiled twin of the task-space dynamics
+(:func:`stewart_pin.simulation.kernel.static_linearization`: the same central differences as
+:meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize`, in C++, ~30x faster; the Python
+method is its oracle in the tests).
+
+Controller. The law's own linear form ``law.linearize(op, T)`` (continuous, or sampled at
+``T`` exactly as ``step`` runs it), read as plain arrays ``(Ac, Bc, Cc, Dc)``:
+``xc' = Ac xc + Bc y``, ``tau = Cc xc + Dc y``.
+
+Sampled loop (``T`` = control period). The plant under a zero-order hold,
+
+.. math:: \exp\!\Big(T \begin{bmatrix} A & B \\ 0 & 0 \end{bmatrix}\Big)
+          = \begin{bmatrix} A_d & B_d \\ 0 & I \end{bmatrix}
+
+(``scipy.linalg.expm`` of the augmented matrix, as ``control.sample_system`` and
+``scipy.signal.cont2discrete`` compute it); ``C`` is unchanged.
+
+Closure. The measured signals feed the law and its forces the plant with a plus sign
+(``control.interconnect`` by signal names), and ``D = 0`` leaves no algebraic loop:
+
+.. math:: A_{cl} = \begin{bmatrix} A + B D_c C & B C_c \\ B_c C & A_c \end{bmatrix}
+
+(with ``A_d``, ``B_d`` for a sampled loop). Its eigenvalues (``numpy.linalg.eigvals``, as
+``control.poles``) are the loop's poles; a discrete pole ``z`` is reported as ``s =
+log(z) / T`` and the natural frequencies and damping ratios are ``|s|`` and ``-Re s / |s|``,
+exactly as :func:`stewart_pin.analysis.stability.verdict` does.
+
+Equilibrium. :meth:`ClosedLoop.equilibrium` with ``reduced=True``: a law without states is
+solved for the pose alone (6 unknowns instead of the 12 of the whole state, the same root to
+the solver's tolerance). Every other step is the report path's, so both give the same
+verdicts and the same poles to rounding (``tests/test_linear_fast.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+
+from stewart_pin.analysis.stability import (
+    STABLE_MARGIN,
+    ClosedLoop,
+    StabilityVerdict,
+    s_plane,
+    sampled_period,
+)
+from stewart_pin.model.dynamics import FD_STEP, Linearization
+from stewart_pin.model.loading import StewartModel
+from stewart_pin.simulation.case import Case
+
+
+def zero_order_hold(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Ad, Bd)`` of ``x' = A x + B u`` with ``u`` held over ``T``: the blocks of
+    ``expm(T [[A, B], [0, 0]])``."""
+    n, m = B.shape
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n], aug[:n, n:] = A, B
+    E = expm(T * aug)
+    return E[:n, :n], E[:n, n:]
+
+
+def closed_loop_matrix(A, B, C, Ac, Bc, Cc, Dc) -> np.ndarray:
+    """The state matrix of plant ``(A, B, C, 0)`` closed by the controller ``(Ac, Bc, Cc,
+    Dc)`` with positive feedback: ``[[A + B Dc C, B Cc], [Bc C, Ac]]``."""
+    return np.block([[A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]])
+
+
+def poles_verdict(poles: np.ndarray, T: float | None) -> StabilityVerdict:
+    """The verdict of a loop from its eigenvalues: ``T = None`` continuous poles ``s``,
+    else discrete poles ``z`` at period ``T``, reported as ``log(z) / T`` (a pole at ``z =
+    0``, a pure delay, is ``-inf``: stable)."""
+    model = "continuous" if T is None else "discrete"
+    poles = np.asarray(poles, complex)
+    if T is not None:
+        poles = s_plane(poles, T)
+    if len(poles) == 0:
+        empty = np.zeros(0)
+        return StabilityVerdict(model, poles, empty, empty, -np.inf, np.inf, True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wn = np.abs(poles)
+        zeta = -poles.real / wn
+    max_real = float(np.max(poles.real))
+    return StabilityVerdict(model, poles, wn, zeta, max_real,
+                            float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
+                            bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
+
+
+def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C)`` of :meth:`ClosedLoop.plant_matrices` (``velocity=False``) with ``Mbar``
+    and ``Gbar`` from the compiled task-space dynamics of the actual model."""
+    from stewart_pin.simulation.kernel import static_linearization
+
+    x = np.asarray(X[:6], float)
+    Mbar, Gbar = static_linearization(loop.dyn.sm, x, tau, FD_STEP)
+    J = loop.kin.jacobian(x)
+    return loop.plant_from(Linearization(x, Mbar, np.zeros((6, 6)), Gbar, J.T, np.asarray(tau, float), J))
+
+
+def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True
+                  ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(A_continuous, A_discrete)``: the state matrices of ``loop`` closed about its
+    equilibrium ``X`` (found, reduced, if not given), states ``[dx, dv]`` then the law's.
+    ``A_discrete`` is ``None`` for a continuous case; ``A_continuous`` is ``None`` when not
+    asked for (``continuous=False``) and the case is sampled."""
+    X = loop.equilibrium(reduced=True) if X is None else X
+    tau, _, _ = loop.control(X)
+    A, B, C = plant_matrices(loop, X, tau)
+    op = loop.operating_point(X)
+    T = sampled_period(loop.case)
+    cont = disc = None
+    if continuous or T is None:
+        k = loop.law.linearize(op, None)
+        cont = closed_loop_matrix(A, B, C, k.A, k.B, k.C, k.D)
+    if T is not None:
+        Ad, Bd = zero_order_hold(A, B, T)
+        k = loop.law.linearize(op, T)
+        disc = closed_loop_matrix(Ad, Bd, C, k.A, k.B, k.C, k.D)
+    return cont, disc
+
+
+def loop_verdicts(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True
+                  ) -> tuple[StabilityVerdict | None, StabilityVerdict | None]:
+    """``(continuous, discrete)`` verdicts of :func:`loop_matrices`' loops (``None`` where
+    it gives no matrix)."""
+    cont, disc = loop_matrices(loop, X, continuous)
+    return (None if cont is None else poles_verdict(np.linalg.eigvals(cont), None),
+            None if disc is None else poles_verdict(np.linalg.eigvals(disc), sampled_period(loop.case)))
+
+
+def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> StabilityVerdict:
+    """The verdict of a case's loop as simulated (discrete if sampled), as
+    :func:`stewart_pin.analysis.stability.linear_verdict` gives it, with numpy alone
+    (``controller``: the case's law if already built)."""
+    cont, disc = loop_verdicts(ClosedLoop(case, sm, controller), continuous=False)
+    verdict = disc if disc is not None else cont
+    assert verdict is not None
+    return verdict

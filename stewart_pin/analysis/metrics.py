@@ -1,0 +1,241 @@
+r"""Figures of merit of the simulated cases, and the ideal impedance model's prediction.
+
+:func:`impedance_model_prediction` is what Eq. 4 predicts along ``z`` when the tip follows
+the impedance model exactly against the spring-damper environment (the "impedance-model
+prediction" of Fig. 4, computed by :meth:`~stewart_pin.control.laws.ImpedanceModel.response_z`).
+:func:`case_metrics` reduces one :class:`~stewart_pin.simulation.case.CaseResult`
+to a row of numbers and :func:`metrics_table` does it for a set of cases, the RMS force
+difference taken against one of them (the reference).
+
+The metrics, all from the case's time series (one row per control sample). A number means
+what its column says only for a run that ended ``ok``: for any other run the normal
+columns are empty (NaN) and what it reached before failing is in the ``*_failure`` /
+``failed_at_s`` columns.
+
+``case``, ``law``, ``params``, ``group``, ``status``, ``reason``
+    The case's name, law (``eq9``, ``eq10``, ``eq13``), the name of the parameter set the
+    controller computed with (``exact`` for the actual model), its group in the study, how
+    the run ended (``ok`` or why it stopped, :data:`~stewart_pin.simulation.case.STATUSES`)
+    and the stop reason.
+``t_end_s``
+    Time of the last sample kept (s).
+``final_force_z_N``
+    ``Fe_z`` at the last sample (N).
+``force_overshoot_pct``
+    ``100 (max_t |Fe_z| - |Fe_z(end)|) / |Fe_z(end)|``, floored at 0: how far the contact
+    force magnitude goes beyond its final magnitude, in % of the final magnitude (0 if it
+    never does; NaN if the final force is zero).
+``settled``
+    True when ``Fe_z`` has stayed within the 2 % band ``0.02 |Fe_z(end)|`` of its final
+    value for at least the hold :func:`settle_hold` (the last 20 % of the run, and at
+    least 0.1 s): a run too short to show it is not settled.
+``settling_time_s``
+    The time (from the first sample) of the first sample after which ``Fe_z`` stays in that
+    band; the first sample's time if it never leaves it. Resolution: one control sample.
+    NaN unless ``settled``.
+``final_z_m``
+    Tip ``z`` at the last sample (m).
+``ss_impedance_error_N``, ``ss_impedance_error_Nm``
+    The residual of Eq. 4 at the last sample: the Euclidean norm of its three force
+    components ``imp_err_x_N`` .. ``imp_err_z_N`` (N), and of its three torque components
+    ``imp_err_rx_Nm`` .. (N m).
+``peak_leg_force_N``
+    ``max |tau_k|`` over all samples and the six legs (N).
+``reference_case``
+    The case the RMS difference is taken against: the case's own ``reference`` (the study
+    file names it per case), else the study's reference; empty for a reference itself.
+``rms_force_diff_to_reference_N``
+    ``sqrt(mean((Fe_z(case) - Fe_z(ref))^2))`` over the samples whose times the two runs
+    share (times matched to the nanosecond). NaN for the reference itself, when there is no
+    reference, when the reference did not end ok, or when the two share no sample.
+``min_stiffness_z_N_per_m``
+    ``min Kx_z`` over the run (the stiffness the law used: ``Kx`` for Eq. 9 and 10,
+    ``Kx_hat`` of Eq. 12 for Eq. 13), N/m.
+``time_stiffness_negative_s``
+    Total time with ``Kx_z < 0`` (s): each sample's stiffness is held until the next
+    sample (as the law holds it), so a sample with ``Kx_z < 0`` counts the interval to the
+    next sample; the last sample counts nothing.
+``failed_at_s``, ``force_z_at_failure_N``, ``peak_leg_force_before_failure_N``
+    Only for a run that did not end ok: the time of its last sample kept (0 when it
+    stopped at its first sample, before one was kept), ``Fe_z`` there, and the largest leg
+    force until then. NaN for a run that ended ok.
+``wall_time_s``
+    Wall-clock time of the run (s).
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from stewart_pin import columns as col
+
+SETTLING_BAND = 0.02
+"""Relative band of the settling time (2 %)."""
+SETTLE_HOLD_FRACTION = 0.2
+"""A signal has settled when it stayed in its band over at least this fraction of the run..."""
+SETTLE_HOLD_MIN_S = 0.1
+"""... and at least this long (s)."""
+
+TIME_MATCH_DECIMALS = 9
+"""Sample times are matched between two runs after rounding to this many decimals (1 ns)."""
+
+METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s",
+                  "final_force_z_N", "force_overshoot_pct", "settled", "settling_time_s",
+                  "final_z_m", "ss_impedance_error_N", "ss_impedance_error_Nm", "peak_leg_force_N",
+                  "reference_case", "rms_force_diff_to_reference_N", "min_stiffness_z_N_per_m",
+                  "time_stiffness_negative_s",
+                  "failed_at_s", "force_z_at_failure_N", "peak_leg_force_before_failure_N",
+                  "wall_time_s")
+"""Columns of :func:`metrics_table`, in order."""
+
+
+def impedance_model_prediction(case, t) -> pd.DataFrame:
+    """What Eq. 4 predicts along z for ``case`` (Fig. 4's impedance-model line): the
+    case's impedance against its environment's z spring-damper
+    (:meth:`~stewart_pin.control.laws.ImpedanceModel.response_z`), contact assumed throughout."""
+    env = case.environment
+    K, B = env.linearize(env.xe, np.zeros(6))
+    return case.impedance.response_z(K[2, 2], B[2, 2], case.Fd, t)
+
+
+def _time_key(t) -> np.ndarray:
+    return np.round(np.asarray(t, float), TIME_MATCH_DECIMALS)
+
+
+def rms_force_difference(data: pd.DataFrame, ref: pd.DataFrame, column: str = col.FORCE_Z) -> float:
+    """RMS of ``data[column] - ref[column]`` over the sample times the two share; NaN if none."""
+    ka, kb = _time_key(data[col.TIME]), _time_key(ref[col.TIME])
+    if ka.shape == kb.shape and ka.size and np.array_equal(ka, kb) and np.all(np.diff(ka) > 0):
+        # the same increasing sample times (a Monte Carlo trial against its reference): the
+        # pairs the general path below would match, in the same order
+        diff = np.asarray(data[column], float) - np.asarray(ref[column], float)
+        return float(np.sqrt(np.mean(diff ** 2)))
+    a = pd.Series(np.asarray(data[column], float), index=ka)
+    b = pd.Series(np.asarray(ref[column], float), index=kb)
+    a = a[~a.index.duplicated()]
+    b = b[~b.index.duplicated()]
+    common = a.index.intersection(b.index)
+    if len(common) == 0:
+        return float("nan")
+    diff = a.loc[common].to_numpy() - b.loc[common].to_numpy()
+    return float(np.sqrt(np.mean(diff ** 2)))
+
+
+def force_overshoot_pct(force) -> float:
+    """``100 max(0, max|F| - |F_end|) / |F_end|``; NaN if ``F_end`` is zero or there is no sample."""
+    f = np.asarray(force, float)
+    if f.size == 0:
+        return float("nan")
+    final = abs(f[-1])
+    if final == 0.0:
+        return float("nan")
+    return float(100.0 * max(0.0, np.max(np.abs(f)) - final) / final)
+
+
+def settle_hold(t) -> float:
+    """How long a signal must stay in its band to count as settled: the last
+    :data:`SETTLE_HOLD_FRACTION` of the run, and at least :data:`SETTLE_HOLD_MIN_S`."""
+    t = np.asarray(t, float)
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    return max(SETTLE_HOLD_FRACTION * span, SETTLE_HOLD_MIN_S)
+
+
+def settling(t, signal, tolerance) -> tuple[bool, float]:
+    """``(settled, settling_time)`` of ``signal`` (samples, or samples x channels) about
+    its final value within ``tolerance`` (a number or one per channel).
+
+    The settling time is the time (from ``t[0]``) of the first sample after which every
+    channel stays within ``tolerance`` of its final value; the signal has settled when it
+    then stays there for at least :func:`settle_hold`. The time is NaN unless settled.
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(signal, float)
+    if t.size == 0:
+        return False, float("nan")
+    y = y.reshape(len(t), -1)
+    outside = np.flatnonzero(np.any(np.abs(y - y[-1]) > tolerance, axis=1))
+    start = t[0] if outside.size == 0 else t[min(outside[-1] + 1, len(t) - 1)]
+    settled = bool(t[-1] - start >= settle_hold(t) - 1e-12)
+    return settled, float(start - t[0]) if settled else float("nan")
+
+
+def settling_time(t, force, band: float = SETTLING_BAND) -> float:
+    """Time (from ``t[0]``) after which ``force`` stays within ``band |force[-1]|`` of
+    ``force[-1]`` (:func:`settling`); NaN if it does not stay there long enough."""
+    f = np.asarray(force, float)
+    if f.size == 0:
+        return float("nan")
+    return settling(t, f, band * abs(f[-1]))[1]
+
+
+def time_below(t, value, threshold: float = 0.0) -> float:
+    """Total time with ``value < threshold``, each sample held until the next one."""
+    t = np.asarray(t, float)
+    v = np.asarray(value, float)
+    if t.size < 2:
+        return 0.0
+    return float(np.sum(np.diff(t)[v[:-1] < threshold]))
+
+
+def case_metrics(result, reference=None) -> dict:
+    """The metrics of one case (see the module docstring); ``reference``: a CaseResult or None.
+
+    The RMS force difference is NaN when ``reference`` is None, is ``result`` itself or did
+    not end ok. A run that did not end ok has NaN in every normal column and its figures
+    in the ``*_failure`` columns.
+    """
+    case = result.case
+    d = result.data
+    nan = float("nan")
+    row: dict[str, object] = {k: nan for k in METRIC_COLUMNS}
+    row.update(case=case.name, law=case.law, params=case.params_name, group=case.group,
+               status=result.status, reason=result.reason, settled=False,
+               reference_case="" if reference is None or reference is result else reference.case.name,
+               wall_time_s=float(result.wall_time_s))
+    if len(d) == 0:  # stopped at its first sample (t = 0), before any was kept
+        if result.status != "ok":
+            row["failed_at_s"] = 0.0
+        return row
+    values = d.to_numpy(float)  # one array: the columns below by position (pandas is slow here)
+    at = {name: k for k, name in enumerate(d.columns)}
+    t = values[:, at[col.TIME]]
+    fz = values[:, at[col.FORCE_Z]]
+    taus = np.abs(values[:, [at[c] for c in col.LEG_FORCES]])
+    row["t_end_s"] = float(t[-1])
+    if result.status != "ok":
+        row.update(failed_at_s=float(t[-1]), force_z_at_failure_N=float(fz[-1]),
+                   peak_leg_force_before_failure_N=float(np.max(taus)))
+        return row
+    row["final_force_z_N"] = float(fz[-1])
+    row["force_overshoot_pct"] = force_overshoot_pct(fz)
+    row["settled"], row["settling_time_s"] = settling(t, fz, SETTLING_BAND * abs(fz[-1]))
+    row["final_z_m"] = float(values[-1, at[col.Z]])
+    residual = values[-1, [at[c] for c in col.IMPEDANCE_ERROR]]
+    row["ss_impedance_error_N"] = float(np.linalg.norm(residual[:3]))
+    row["ss_impedance_error_Nm"] = float(np.linalg.norm(residual[3:]))
+    row["peak_leg_force_N"] = float(np.max(taus))
+    if row["reference_case"] and reference.status == "ok" and len(reference.data):
+        row["rms_force_diff_to_reference_N"] = rms_force_difference(d, reference.data)
+    kz = values[:, at[col.STIFFNESS_Z]]
+    row["min_stiffness_z_N_per_m"] = float(np.min(kz))
+    row["time_stiffness_negative_s"] = time_below(t, kz, 0.0)
+    return row
+
+
+def metrics_table(results: Iterable | Mapping, reference_name: str | None) -> pd.DataFrame:
+    """One row of :func:`case_metrics` per case, the RMS difference taken against the
+    case's own ``reference`` if it names one, else the case named ``reference_name`` (NaN
+    for a reference itself, and where there is no such case).
+
+    ``results``: CaseResults as a list or a mapping (its values are used).
+    """
+    items = list(results.values()) if isinstance(results, Mapping) else list(results)
+    by_name = {r.case.name: r for r in items}
+    rows = []
+    for r in items:
+        ref = by_name.get(r.case.reference or reference_name or "")
+        rows.append(case_metrics(r, None if ref is r else ref))
+    return pd.DataFrame(rows, columns=list(METRIC_COLUMNS))

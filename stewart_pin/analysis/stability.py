@@ -1,0 +1,562 @@
+r"""Stability of the linearized closed loop, with python-control.
+
+The closed loop of a :class:`~stewart_pin.simulation.case.Case` is the plant (actual
+parameters, reduced to the six tip coordinates), the environment, and the controller
+(its own parameter set), with every state the controller adds: for Eq. 13 the integral
+``z`` of the impedance error (Eq. 12) and the state of the derivative filter that
+estimates the leg accelerations (Eq. 11). Its linearization is taken about the loop's own
+equilibrium in contact (not about ``x0`` with zero error).
+
+Equilibrium. :meth:`ClosedLoop.io_system` is the nonlinear closed loop as a
+``control.NonlinearIOSystem`` (state ``[x, x_dot, z, r]``, the continuous-time law:
+``ldd = wc (ld - r)``, ``r_dot = wc (ld - r)``, ``z_dot = e``); ``control.find_operating_point``
+finds its equilibrium. At it, Eq. 13's impedance error is zero on every axis with an
+integral gain, so ``Kx dx = dFe``: the equilibrium pose does not depend on ``Gp``, ``GI``.
+
+Linear loop. At the equilibrium ``(x*, tau*, Fe*)``:
+
+* plant: ``M dv_dot + Cbar dv + Gbar dx = D dtau + dFe`` with the terms of Eq. 3 of the
+  actual model at ``(x*, tau*)`` (:meth:`TaskSpaceDynamics.linearize`), and the
+  environment ``dFe = -Ke dx - Be dv`` inside it; outputs ``dx, dv, dl = J dx,
+  dld = J dv, dFe``;
+* controller: Eq. 9 is a static map of ``(x, x_dot, Fe)``, linearized by central
+  differences of the law itself; Eq. 10 is ``Kp dl + Kv dld + (Kf - Dbar^-1) dFe``;
+  Eq. 13 adds ``-Kf diag(J^-1 dl*) dKx_hat`` with ``dKx_hat = Kx0 (Gp de + GI dz)`` and
+  ``de = Ml dldd + Bl dld + Kl dl - J^-T dFe``: the term that linearizing about ``x0``
+  with zero error would miss.
+
+Both blocks are ``control.StateSpace`` objects joined by ``control.interconnect``. When
+the control is sampled, the plant is discretized with a zero-order hold
+(``control.sample_system``), the controller is the law as the simulator runs it (Tustin
+filter, rectangle-rule integral including the current sample), and the discrete loop's
+poles are mapped to continuous time, ``s = log(z) / T``, so that rows compare.
+Acceleration ``"true"`` (the simulator's value) has no linear model here: such cases are
+refused with a clear error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from scipy.optimize import root
+
+from stewart_pin import columns as col
+from stewart_pin.control.laws import AXES as AX
+from stewart_pin.control.laws import (
+    MEASUREMENT_SIGNALS,
+    TAU_SIGNALS,
+    Law,
+    OperatingPoint,
+    refuse_true_acceleration,
+)
+from stewart_pin.control.sensing import PoseMeasurement
+from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw
+from stewart_pin.errors import StewartPinError
+from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
+from stewart_pin.model.kinematics import rotation_vector_rate
+from stewart_pin.model.loading import StewartModel
+from stewart_pin.model.plant import Plant
+from stewart_pin.simulation.case import Case, build_controller, reading_offsets
+
+STABLE_MARGIN = 1e-9
+"""A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
+EQUILIBRIUM_TOLERANCE = 1e-6
+"""Largest state derivative accepted at an equilibrium (m/s^2, rad/s^2, N)."""
+
+
+@dataclass(frozen=True)
+class StabilityVerdict:
+    """Poles of a linear loop (continuous-time equivalents, 1/s) and what they say."""
+
+    model: str  # "continuous" or "discrete"
+    poles: np.ndarray
+    wn: np.ndarray  # natural frequencies (rad/s)
+    zeta: np.ndarray  # damping ratios
+    max_real_pole: float
+    min_damping_ratio: float
+    stable: bool
+
+
+@dataclass(frozen=True)
+class LinearLoop:
+    """The linearized closed loop of a case: continuous and, if sampled, discrete."""
+
+    case: Case
+    equilibrium: np.ndarray  # nonlinear state [x, x_dot, z, r] at equilibrium
+    tau: np.ndarray  # leg forces at equilibrium
+    continuous: ct.StateSpace
+    discrete: ct.StateSpace | None
+    period: float | None
+
+    def verdicts(self) -> tuple[StabilityVerdict, StabilityVerdict | None]:
+        """The continuous verdict and, for a sampled loop, the discrete one."""
+        cont = verdict(self.continuous)
+        return cont, (verdict(self.discrete) if self.discrete is not None else None)
+
+    def verdict(self) -> StabilityVerdict:
+        """The verdict of the loop as simulated: discrete if sampled, else continuous."""
+        cont, disc = self.verdicts()
+        return disc if disc is not None else cont
+
+
+def s_plane(z, T: float) -> np.ndarray:
+    """Discrete poles ``z`` at period ``T`` as ``s = log(z) / T``; a pole at ``z = 0`` (a pure
+    delay) is exactly ``-inf + 0j`` (``log(0) / T`` alone gives ``-inf + nan j``, which
+    would read as an undefined pole)."""
+    z = np.asarray(z, complex)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.log(z) / T
+    s[z == 0] = complex(-np.inf, 0.0)
+    return s
+
+
+def verdict(sys: ct.StateSpace) -> StabilityVerdict:
+    """Poles, natural frequencies and damping ratios of ``sys`` (``control.damp``);
+    discrete-time poles are reported as ``log(z) / T`` (a pole at ``z = 0``, a pure delay,
+    is ``-inf``: stable)."""
+    poles = np.asarray(ct.poles(sys), complex)
+    if sys.isdtime(strict=True):
+        poles = s_plane(poles, sys.dt)
+    if len(poles) == 0:
+        empty = np.zeros(0)
+        return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous",
+                                poles, empty, empty, -np.inf, np.inf, True)
+    with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: a pure delay, s = -inf
+        wn, zeta, _ = ct.damp(sys, doprint=False)
+    max_real = float(np.max(poles.real))
+    zeta = np.asarray(zeta, float)
+    return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous", poles,
+                            np.asarray(wn), zeta, max_real,
+                            float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
+                            bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
+
+
+class ClosedLoop:
+    """The nonlinear closed loop of a case, its equilibrium and its linearization.
+
+    The loop is law-agnostic: it uses only the :class:`~stewart_pin.control.laws.Law` interface
+    (the continuous form for the equilibrium, ``linearize`` for the controller block) and
+    the environment's ``wrench`` and ``linearize``.
+
+    Parameters
+    ----------
+    case : Case
+        The case (law, controller parameters, environment, desired wrench, rates).
+    sm : StewartModel
+        The actual model (the plant).
+    controller : Law, optional
+        A law already built for ``case`` (:func:`build_controller`).
+    """
+
+    def __init__(self, case: Case, sm: StewartModel, controller: Law | None = None):
+        self.case = case
+        self.law = controller if controller is not None else build_controller(case, sm)
+        refuse_true_acceleration(self.law, case.name)
+        self.plant = Plant(sm, dt=case.dt)
+        self.dyn = TaskSpaceDynamics(sm)
+        self.kin = self.plant.kin
+        self.env = case.environment
+        self.offsets = reading_offsets(case)
+        self.state_names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX]
+                            + list(self.law.continuous_state_names))
+        self.nx = len(self.state_names)
+
+    # --- the nonlinear loop ------------------------------------------------------------
+    def measure(self, x, v, Fe) -> PoseMeasurement:
+        """The signals the law receives at ``(x, v)`` without noise: the true ones, the leg
+        lengths read with the controller's constant offsets ``l + b``
+        (:func:`~stewart_pin.simulation.case.reading_offsets`; a pose measurement, the linear
+        laws read only its leg part). With offsets the equilibrium moves and the law is
+        linearized about its biased readings; ``dl = J dx`` is unchanged (``b`` is constant)."""
+        l = self.kin.leg_lengths(x)
+        if self.offsets is not None:
+            l = l + self.offsets
+        return PoseMeasurement(0.0, l, self.kin.jacobian(x) @ v, Fe, x, v)
+
+    def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(tau, Fe, s_dot)`` of the continuous-time law at state ``X``."""
+        x, v = X[:6], X[6:12]
+        Fe = self.env.wrench(x, v)
+        tau, s_dot = self.law.continuous(X[12:], self.measure(x, v, Fe))
+        return tau, Fe, s_dot
+
+    def rhs(self, t, X, u=None, params=None) -> np.ndarray:
+        """The closed loop's state derivative (continuous-time law)."""
+        x, v = X[:6], X[6:12]
+        tau, Fe, s_dot = self.control(X)
+        return np.concatenate([v[:3], rotation_vector_rate(x[3:6], v[3:6]),
+                               self.plant.tip_acceleration(x, v, tau, Fe), s_dot])
+
+    def io_system(self) -> ct.NonlinearIOSystem:
+        """The nonlinear closed loop as a python-control system (no inputs)."""
+        return ct.nlsys(self.rhs, None, inputs=0, outputs=self.state_names, states=self.state_names,
+                        name=f"closed loop {self.case.name}")
+
+    def holding_forces(self, x) -> np.ndarray:
+        """The leg forces that hold the plant at rest at ``x`` against the environment."""
+        Fe = self.env.wrench(x, np.zeros(6))
+        return self.dyn.holding_forces(x) - np.linalg.solve(self.dyn.D(x), Fe)
+
+    def equilibrium(self, reduced: bool = False) -> np.ndarray:
+        """The loop's equilibrium in contact.
+
+        The guess is the ideal steady state of Eq. 4 against the environment's spring
+        (:meth:`ImpedanceModel.steady_pose`). A law whose equilibrium fixes the pose by
+        itself (:meth:`Law.equilibrium_error`, Eq. 13 with an integral gain on every
+        axis: ``e(x) = 0``) gets that pose by Newton's method and its state by
+        :meth:`Law.rest_state` (the plant's statics, affine in the integral). Otherwise
+        ``control.find_operating_point`` on :meth:`io_system` from the guess
+        (Levenberg-Marquardt for a law with states, whose Jacobian may be singular).
+        ``reduced=True`` solves a law without states for the pose alone, at rest
+        (``x_dd(x, 0) = 0``: 6 unknowns instead of 12, the same root to the solver's
+        tolerance, ``xtol = 1e-14``).
+        """
+        v0 = np.zeros(6)
+        K, _ = self.env.linearize(self.env.xe, v0)
+        X = np.zeros(self.nx)
+        X[:6] = self.case.impedance.steady_pose(self.env.xe, self.case.Fd, np.diag(K), self.env.xe)
+        has_states = self.nx > 12
+        if self.law.equilibrium_error(self.measure(X[:6], v0, self.env.wrench(X[:6], v0))) is not None:
+            X[:6] = self._zero_error_pose(X[:6])
+            X[12:] = self._rest_state(X[:6])
+        elif reduced and not has_states:
+            X[:6] = self._rest_pose(X[:6])
+        else:
+            if has_states:
+                X[12:] = self._rest_state(X[:6])
+            options = ({"root_method": "lm", "root_kwargs": {"options": {"xtol": 1e-15, "ftol": 1e-15}}}
+                       if has_states else {"root_kwargs": {"options": {"xtol": 1e-14}}})
+            op = ct.find_operating_point(self.io_system(), X, [], return_result=True, **options)
+            X = np.asarray(op.states, float)
+        residual = float(np.abs(self.rhs(0.0, X)).max())
+        if not residual <= EQUILIBRIUM_TOLERANCE:
+            raise StewartPinError(f"case {self.case.name}: no equilibrium found "
+                                  f"(residual {residual:.3g} of the state derivative)")
+        return X
+
+    def _zero_error_pose(self, x_guess) -> np.ndarray:
+        """The pose at rest where the law's equilibrium error vanishes (Newton)."""
+        v0 = np.zeros(6)
+
+        def error(x):
+            return self.law.equilibrium_error(self.measure(x, v0, self.env.wrench(x, v0)))
+
+        sol = root(error, x_guess, method="hybr", options={"xtol": 1e-14})
+        return np.asarray(sol.x, float)
+
+    def _rest_pose(self, x_guess) -> np.ndarray:
+        """The pose where the tip stays at rest under the (static) law, ``x_dd(x, 0) = 0``:
+        Newton's chord method (the Jacobian by forward differences at the guess) until a
+        step below ``1e-14 |x|``; ``hybr`` from there if it has not converged in 20."""
+        zero, eye = np.zeros(6), np.eye(6)
+
+        def acc(x):
+            return self.rhs(0.0, np.concatenate([x, zero]))[6:12]
+
+        x = np.array(x_guess, float)
+        g = acc(x)
+        jac = np.column_stack([(acc(x + 1e-7 * e) - g) / 1e-7 for e in eye])
+        for _ in range(20):
+            step = np.linalg.solve(jac, g)
+            x = x - step
+            if np.abs(step).max() <= 1e-14 * max(np.abs(x).max(), 1.0):
+                return x
+            g = acc(x)
+        sol = root(acc, x, method="hybr", options={"xtol": 1e-14})
+        return np.asarray(sol.x, float)
+
+    def _rest_state(self, x) -> np.ndarray:
+        v0 = np.zeros(6)
+        return self.law.rest_state(self.measure(x, v0, self.env.wrench(x, v0)), self.holding_forces(x))
+
+    # --- the linear loop ---------------------------------------------------------------
+    def plant_matrices(self, X, tau, velocity: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C)`` of the plant with the environment linearized at rest at ``X`` under
+        ``tau`` (state ``[dx, dv]``, inputs the leg forces, outputs
+        :data:`~stewart_pin.control.laws.MEASUREMENT_SIGNALS`; ``D = 0``). ``velocity=False``:
+        ``Cbar = 0``, its exact value (:meth:`TaskSpaceDynamics.linearize`)."""
+        return self.plant_from(self.dyn.linearize(X[:6], tau=tau, velocity=velocity))
+
+    def plant_from(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, B, C)`` of :meth:`plant_matrices` from the terms of Eq. 3 at ``lin.x0``
+        (computed there, or by the compiled twin: :mod:`stewart_pin.analysis.linear_fast`)."""
+        x = lin.x0
+        Minv = np.linalg.inv(lin.Mbar)
+        Ke, Be = self.env.linearize(x, np.zeros(6))
+        Z, I = np.zeros((6, 6)), np.eye(6)
+        A = np.block([[Z, I], [-Minv @ (lin.Gbar + Ke), -Minv @ (lin.Cbar + Be)]])
+        B = np.vstack([Z, Minv @ lin.Dbar])
+        J = self.kin.jacobian(x)
+        C = np.vstack([np.hstack([I, Z]), np.hstack([Z, I]), np.hstack([J, Z]), np.hstack([Z, J]),
+                       np.hstack([-Ke, -Be])])
+        return A, B, C
+
+    def plant_ss(self, X, tau) -> ct.StateSpace:
+        """The plant with the environment, linearized at rest at ``X`` under ``tau``:
+        outputs :data:`~stewart_pin.control.laws.MEASUREMENT_SIGNALS`, inputs the leg forces."""
+        A, B, C = self.plant_matrices(X, tau)
+        return ct.ss(A, B, C, np.zeros((30, 6)), inputs=TAU_SIGNALS, outputs=MEASUREMENT_SIGNALS,
+                     states=[f"x_{a}" for a in AX] + [f"v_{a}" for a in AX], name="plant")
+
+    def operating_point(self, X) -> OperatingPoint:
+        """The law's operating point at the equilibrium ``X``."""
+        x, v = X[:6], X[6:12]
+        m = self.measure(x, v, self.env.wrench(x, v))
+        return OperatingPoint(m, self.law.sampled_state(X[12:], m))
+
+    def linearize(self, X: np.ndarray | None = None) -> LinearLoop:
+        """The linear closed loop about the equilibrium (found if ``X`` is not given)."""
+        X = self.equilibrium() if X is None else X
+        tau, _, _ = self.control(X)
+        plant = self.plant_ss(X, tau)
+        op = self.operating_point(X)
+        period = sampled_period(self.case)
+        loops = []
+        for T in (None, period) if period is not None else (None,):
+            p = plant if T is None else ct.sample_system(plant, T, method="zoh", name="plant")
+            loops.append(ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
+                                         outlist=list(p.output_labels),
+                                         name=f"{self.case.name} closed loop"))
+        return LinearLoop(self.case, X, tau, loops[0], loops[1] if len(loops) > 1 else None, period)
+
+
+def linearize(case: Case, sm: StewartModel) -> LinearLoop:
+    """The linear closed loop of ``case`` on the actual model ``sm`` about its equilibrium:
+    ``.continuous`` and, when sampled, ``.discrete`` are ``control.StateSpace`` systems."""
+    return ClosedLoop(case, sm).linearize()
+
+
+def linear_verdict(case: Case, sm: StewartModel) -> StabilityVerdict:
+    """The stability verdict of a case's loop as simulated (discrete if sampled)."""
+    return ClosedLoop(case, sm).linearize().verdict()
+
+
+def sampled_period(case: Case) -> float | None:
+    """The control period of a sampled case, ``None`` in continuous mode."""
+    return None if case.control_rate is None else case.period
+
+
+class GainSweep:
+    """Linear verdicts of one Eq. 13 case for many gains ``(Gp, GI)``, fast.
+
+    With an integral gain on every axis the equilibrium does not depend on the gains (the
+    impedance error is zero there and ``Kx_hat*`` solves the statics), so the plant's
+    linearization (continuous and sampled) and the operating point are computed once; each
+    gain pair then costs the law's linear form with those gains
+    (:meth:`Eq13VaryingStiffnessLaw.with_gains`), two ``control.feedback`` closures and
+    their poles. ``ClosedLoop.linearize`` (``control.interconnect``) gives the same poles.
+    """
+
+    def __init__(self, loop: ClosedLoop):
+        law = loop.law
+        if not isinstance(law, Eq13VaryingStiffnessLaw) or len(law.integrated_axes) < 6:
+            raise StewartPinError(f"case {loop.case.name}: a gain sweep needs Eq. 13 with an "
+                                  "integral gain on every axis")
+        self.loop, self.law = loop, law
+        X = loop.equilibrium()
+        self.tau, _, _ = loop.control(X)
+        self.op = loop.operating_point(X)
+        self.plant = loop.plant_ss(X, self.tau)
+        self.period = sampled_period(loop.case)
+        self.plant_d = (ct.sample_system(self.plant, self.period, method="zoh")
+                        if self.period is not None else None)
+
+    def verdicts(self, Gp, GI) -> tuple[StabilityVerdict, StabilityVerdict | None]:
+        """Continuous verdict and, if sampled, the discrete one, for gains ``Gp``, ``GI``."""
+        law = self.law.with_gains(Gp, GI)
+        cont = verdict(ct.feedback(self.plant, law.linearize(self.op, None), sign=1))
+        if self.plant_d is None:
+            return cont, None
+        disc = verdict(ct.feedback(self.plant_d, law.linearize(self.op, self.period), sign=1))
+        return cont, disc
+
+
+def stability_row(case: Case, cont: StabilityVerdict, disc: StabilityVerdict | None) -> dict:
+    """One row of ``stability.csv``: the loop as simulated, and its continuous version."""
+    main = disc if disc is not None else cont
+    return {"case": case.name, "law": case.law, "params": case.params_name, "model": main.model,
+            "max_real_pole_per_s": main.max_real_pole, "min_damping_ratio": main.min_damping_ratio,
+            "stable": main.stable, "max_real_pole_continuous_per_s": cont.max_real_pole,
+            "min_damping_ratio_continuous": cont.min_damping_ratio,
+            "stable_continuous": cont.stable}
+
+
+def pole_rows(case: Case, v: StabilityVerdict) -> list[dict]:
+    """Every pole of a verdict, one row each (``poles.csv``)."""
+    return [{"case": case.name, "model": v.model, "real_per_s": float(p.real),
+             "imag_rad_per_s": float(p.imag), "wn_rad_per_s": float(w), "zeta": float(z)} for p, w, z in
+            zip(sorted(v.poles, key=lambda p: (p.real, p.imag)), *_wz(v))]
+
+
+def _wz(v: StabilityVerdict):
+    order = np.lexsort((v.poles.imag, v.poles.real))
+    wn = np.abs(v.poles)[order]
+    zeta = np.where(wn > 0, -v.poles.real[order] / np.where(wn > 0, wn, 1.0), -np.sign(v.poles.real[order]))
+    return wn, zeta
+
+
+def stability_tables(cases, sm: StewartModel):
+    """``(stability, poles)`` DataFrames for every case; a case without equilibrium or
+    linear model gets a row with ``stable = False`` and the reason."""
+    import pandas as pd
+
+    rows, poles = [], []
+    for case in cases:
+        try:
+            cont, disc = ClosedLoop(case, sm).linearize().verdicts()
+        except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
+            rows.append({"case": case.name, "law": case.law, "params": case.params_name,
+                         "model": "none", "max_real_pole_per_s": np.nan, "min_damping_ratio": np.nan,
+                         "stable": False, "reason": str(err)})
+            continue
+        rows.append({**stability_row(case, cont, disc), "reason": ""})
+        poles += pole_rows(case, cont) + (pole_rows(case, disc) if disc is not None else [])
+    return pd.DataFrame(rows), pd.DataFrame(poles)
+
+
+def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times_fd: float,
+                   gi_times_fd: float, anchor_error_std: float = 0.0, anchor_seed: int = 0) -> Case:
+    """The Eq. 13 case at one point of a stability map: the controller's platform mass
+    ``= platform_ratio x actual`` and both leg masses ``= leg_ratio x actual`` (the rest of
+    its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``,
+    and its base and platform anchors off by ``anchor_error_std`` (m) times the fixed draw
+    of ``anchor_seed`` (:func:`~stewart_pin.model.parameters.with_anchor_errors`; 0: as in the case)."""
+    import dataclasses
+
+    from stewart_pin.model.parameters import ACTUAL, with_anchor_errors
+
+    if case.gains is None:
+        raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    base = case.params if case.params is not None else ACTUAL
+    params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
+                          upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
+                          lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)
+    params = with_anchor_errors(params, anchor_error_std, anchor_seed)
+    gains = dataclasses.replace(case.gains, Gp=np.full(6, gp_times_fd / Fd_norm),
+                                GI=np.full(6, gi_times_fd / Fd_norm))
+    name = f"ratios {platform_ratio:g} {leg_ratio:g}"
+    if anchor_error_std:
+        name += f" anchors {anchor_error_std:g} m"
+    return dataclasses.replace(case, params=params, gains=gains, params_name=name)
+
+
+def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_times_fd,
+                  gi_times_fd, progress=None, anchor_error_std=(0.0,), anchor_seed: int = 0):
+    """The stability map of an Eq. 13 case over anchor errors, estimate ratios and gains.
+
+    Each grid point is the case with the controller's platform mass ``= ratio x actual``
+    and both leg masses ``= leg ratio x actual`` (the rest of its parameter set as in the
+    case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``, and its anchors off by
+    each ``anchor_error_std`` (m) times one fixed seeded draw (:func:`map_point_case`).
+    Returns a DataFrame, one row per point: the anchor-error size, the ratios and gains,
+    the verdict of the loop as simulated (discrete if sampled) and of the continuous loop,
+    and ``reason`` when a point has no equilibrium. A reading with an integral on every
+    axis is swept with one equilibrium per estimate (:class:`GainSweep`), any other
+    point by point. ``progress(n)`` is called after each estimate with its number of points.
+    """
+    import pandas as pd
+
+    if case.law != "eq13":
+        raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
+    gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]
+    rows = []
+    for std in anchor_error_std:
+        for pr in platform_ratios:
+            for lr in leg_ratios:
+                point = {"anchor_error_std": std, "platform_mass_ratio": pr, "leg_mass_ratio": lr}
+                rows += _estimate_rows(case, sm, point, gains, anchor_seed)
+                if progress is not None:
+                    progress(len(gains))
+    return pd.DataFrame(rows)
+
+
+def _estimate_rows(case: Case, sm: StewartModel, point: dict, gains, anchor_seed: int) -> list[dict]:
+    """The map's rows of one estimate (anchor size and mass ratios) for every gain pair."""
+    Fd_norm = float(np.linalg.norm(case.Fd[:3]))
+    at = (point["platform_mass_ratio"], point["leg_mass_ratio"])
+    std = point["anchor_error_std"]
+
+    def point_case(gp, gi):
+        return map_point_case(case, *at, gp, gi, std, anchor_seed)
+
+    nonzero = [g for g in gains if g[1] != 0.0]
+    sweep, reason, every_axis = None, "", True
+    try:
+        loop = ClosedLoop(point_case(*(nonzero or gains)[0]), sm)
+        every_axis = (isinstance(loop.law, Eq13VaryingStiffnessLaw)
+                      and len(loop.law.integrated_axes) == 6)
+        sweep = GainSweep(loop) if every_axis else None
+    except StewartPinError as err:
+        reason = str(err)
+    rows = []
+    for gp, gi in gains:
+        row = {**point, "gp_times_fd": gp, "gi_times_fd": gi, "Gp": gp / Fd_norm, "GI": gi / Fd_norm}
+        try:
+            if sweep is None and every_axis and gi != 0.0:
+                raise StewartPinError(reason)
+            if sweep is None or gi == 0.0:
+                cont, disc = ClosedLoop(point_case(gp, gi), sm).linearize().verdicts()
+            else:
+                cont, disc = sweep.verdicts(gp / Fd_norm, gi / Fd_norm)
+            r = stability_row(case, cont, disc)
+            row.update({k: r[k] for k in ("model", "max_real_pole_per_s", "min_damping_ratio",
+                                          "stable", "max_real_pole_continuous_per_s",
+                                          "stable_continuous")}, reason="")
+        except StewartPinError as err:
+            row.update(model="none", max_real_pole_per_s=np.nan, min_damping_ratio=np.nan,
+                       stable=False, max_real_pole_continuous_per_s=np.nan,
+                       stable_continuous=False, reason=str(err))
+        rows.append(row)
+    return rows
+
+
+SETTLED_MOTION = 1e-4
+"""A run has settled when its tip pose stays within this (m, and rad for the rotation) of
+its final value by the metrics' one rule (:func:`stewart_pin.analysis.metrics.settling`)."""
+
+
+def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
+    """Run the case (the nonlinear closed loop from its start) and say whether it settled:
+    ended ok and the tip pose held within :data:`SETTLED_MOTION` of its final value over
+    the last 20 % of the run (and 0.1 s)."""
+    from stewart_pin.analysis.metrics import settle_hold, settling
+    from stewart_pin.simulation.case import run_case
+
+    r = run_case(case, sm)
+    if r.status != "ok":
+        return False, r.reason
+    t = r.data[col.TIME].to_numpy()
+    settled, _ = settling(t, r.data[col.POSE].to_numpy(), SETTLED_MOTION)
+    if not settled:
+        return False, (f"still moving: the tip pose left a {SETTLED_MOTION:g} band of its final "
+                       f"value during the last {settle_hold(t):g} s")
+    return True, ""
+
+
+def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
+                  duration: float | None = None, progress=None, anchor_seed: int = 0):
+    """Simulate ``n`` points of a stability map (drawn without replacement, seeded) and
+    compare: linear verdict ``stable`` against the simulation ``settled``. ``anchor_seed``:
+    the map's draw of anchor errors (:func:`map_point_case`)."""
+    import dataclasses
+
+    rng = np.random.default_rng(seed)
+    picks = np.sort(rng.choice(len(grid), size=min(n, len(grid)), replace=False))
+    out = grid.iloc[picks].copy()
+    settled, why = [], []
+    for _, row in out.iterrows():
+        c = map_point_case(case, row.platform_mass_ratio, row.leg_mass_ratio, row.gp_times_fd,
+                           row.gi_times_fd, float(row.get("anchor_error_std", 0.0)), anchor_seed)
+        c = dataclasses.replace(c, duration=case.duration if duration is None else duration)
+        ok, reason = simulated_outcome(c, sm)
+        settled.append(ok)
+        why.append(reason)
+        if progress is not None:
+            progress(1)
+    out["simulation_settled"] = settled
+    out["simulation_reason"] = why
+    out["agree"] = out["stable"].astype(bool) == out["simulation_settled"]
+    return out

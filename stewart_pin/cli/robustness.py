@@ -1,0 +1,73 @@
+"""``stewart-pin robustness STUDY.toml... [--montecarlo DIR...]``: the findings report.
+
+Runs every case of each study file (a *condition*: e.g. studies/asymmetric_wrench.toml,
+studies/rotated_start.toml), its steady state and its sensitivity to the start, reads the
+output folders of ``stewart-pin montecarlo`` given with ``--montecarlo``, and writes
+``findings.md`` (the verdict table laws x conditions, the paper's claims per condition and
+Eq. 13 reading, the Monte Carlo shares and each law's boundary), the tables as CSV and
+``boundaries.png`` into the output folder (:mod:`stewart_pin.montecarlo.findings`, its rules).
+``--out`` defaults to ``./stewart-pin-out/robustness``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from .progress import DEFAULT_OUT, Progress
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "robustness", help="findings report: where each law holds (issue 9)",
+        description="Run each study file as a condition (every case, its equilibrium and linear "
+                    "verdict, its sensitivity to the start), read Monte Carlo output folders, "
+                    "and write findings.md with the verdict of every law in every condition "
+                    "and each law's boundary.",
+        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
+    p.add_argument("studies", type=Path, nargs="*", help="study files (TOML), the conditions")
+    p.add_argument("--montecarlo", type=Path, nargs="*", default=[], metavar="DIR",
+                   help="output folders of 'stewart-pin montecarlo' (for the boundaries)")
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"output folder (default: ./{DEFAULT_OUT}/robustness)")
+    p.add_argument("--no-sensitivity", action="store_true",
+                   help="skip the reruns from a perturbed start (halves the time)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=cmd_robustness)
+
+
+def cmd_robustness(args: argparse.Namespace) -> int:
+    from stewart_pin.errors import StudyError
+    from stewart_pin.model.loading import load_model
+    from stewart_pin.montecarlo.findings import write_findings
+    from stewart_pin.outputs.export import OutputFolder
+    from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.run import total_samples
+
+    started = time.perf_counter()
+    if not args.studies and not args.montecarlo:
+        raise StudyError("robustness needs study files or --montecarlo folders (or both)")
+    studies = [load_study(p) for p in args.studies]
+    for d in args.montecarlo:
+        if not (d / "manifest.json").is_file():
+            raise StudyError(f"{d}: not a Monte Carlo output folder (no manifest.json)")
+    out = args.out if args.out is not None else DEFAULT_OUT / "robustness"
+    folder = OutputFolder(out)
+    progress = Progress(args.quiet)
+    progress.stage("simulate", sum(total_samples(s.cases) for s in studies), "sample")
+    try:
+        verdicts = write_findings(studies, args.montecarlo, folder.path, load_model(),
+                                  not args.no_sensitivity, progress.update)
+    except BaseException:
+        folder.discard()
+        raise
+    finally:
+        progress.close()
+    folder.commit()
+    if len(verdicts):
+        print(verdicts.pivot_table(index="law", columns="condition", values="verdict",
+                                   aggfunc="first", sort=False).to_string())
+    print(f"\n{len(studies)} conditions in {time.perf_counter() - started:.1f} s; "
+          f"findings in {out}/findings.md")
+    return 0

@@ -1,0 +1,109 @@
+"""``stewart-pin simulate STUDY.toml`` and ``stewart-pin paper``: closed-loop studies.
+
+Both run every case of a study file (:mod:`stewart_pin.studies.reader`) and write into the output
+folder: ``timeseries.csv`` (all cases, a ``case`` column), ``metrics.csv`` (one row per
+case), ``fig3_motion.png``, ``fig4_force.png``, ``fig5_leg_force.png``,
+``fig6_stiffness.png``, ``fig_claim_f.png``, ``claims.md`` and ``study.json`` (every
+setting the run used, defaults included, the model, the versions). ``--out`` defaults to
+``./stewart-pin-out/STUDY_NAME``. The folder is checked before the first case and written
+whole at the end (:class:`~stewart_pin.outputs.export.OutputFolder`). Interrupted (Ctrl-C), a run
+writes the outputs of the cases it finished, marked as interrupted, before it stops.
+Exit codes: 0 every case ended ok; 1 bad input; 2 usage; 3 the run finished but a case
+(not marked ``may_fail`` in the study) did not end ok; 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .progress import DEFAULT_OUT, Progress, add_set_option
+
+
+def register(sub) -> None:
+    sim = sub.add_parser("simulate", help="run a closed-loop study file",
+                         description="Run every case of a study file (TOML) in closed loop on the "
+                                     "Pinocchio plant and write tables, figures and the claims report.",
+                         epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
+    sim.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
+    _common(sim)
+    sim.set_defaults(func=cmd_simulate)
+    paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (studies/paper.toml)",
+                           description="Run the shipped study studies/paper.toml: the four cases of "
+                                       "the paper's Section 4 and the claims (a)-(f).",
+                           epilog="The paper restated: docs/paper.md; study files: docs/study-files.md")
+    paper.add_argument("--press-down", action="store_true",
+                       help="run studies/paper_press_down.toml instead (the tip presses down)")
+    _common(paper)
+    paper.set_defaults(func=cmd_paper)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from stewart_pin.studies.reader import load_study
+
+    return run_and_report(load_study(args.study, args.overrides), args.out, args.quiet)
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from stewart_pin.studies.reader import load_study, study_path
+
+    return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper"),
+                                     args.overrides), args.out, args.quiet)
+
+
+def run_and_report(study, out: Path | None, quiet: bool) -> int:
+    """Check the output folder, run every case, write the outputs whole, print a summary.
+
+    Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
+    when the run finished but a case not marked ``may_fail`` did not.
+    """
+    from stewart_pin.model.loading import load_model
+    from stewart_pin.outputs.export import OutputFolder, safe_name
+    from stewart_pin.outputs.report import write_result_outputs, write_study_report
+    from stewart_pin.studies.run import StudyInterrupted, run_study, total_samples
+
+    from .main import EXIT_CASES_FAILED
+
+    out = out if out is not None else DEFAULT_OUT / safe_name(study.name, "study name")
+    folder = OutputFolder(out)  # checked before the first case: a bad path costs nothing
+    progress = Progress(quiet)
+    progress.stage("simulate", total_samples(study.cases), "sample")
+
+    def finished(result) -> None:
+        if not quiet and not progress.tty:
+            print(f"case {result.case.name}: {result.status} ({result.wall_time_s:.1f} s)",
+                  file=sys.stderr)
+
+    try:  # the time series and figures are written while the reruns run
+        run = run_study(study, load_model(), progress=progress.update, on_case=finished,
+                        meanwhile=lambda run: write_result_outputs(run, folder.path))
+    except StudyInterrupted as stop:  # keep what finished, marked as interrupted
+        progress.close()
+        write_study_report(stop.run, folder.path)
+        folder.commit()
+        print(f"stewart-pin: interrupted; the {len(stop.run.results)} finished cases are "
+              f"written to {out}/ (marked interrupted in study.json and claims.md)", file=sys.stderr)
+        raise
+    except BaseException:
+        folder.discard()
+        raise
+    finally:
+        progress.close()
+    summary = write_study_report(run, folder.path, results_written=True)
+    folder.commit()
+    print(summary)
+    failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]
+    print(f"\n{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
+    if failed:
+        print(f"stewart-pin: {len(failed)} case(s) did not end ok: {', '.join(failed)}",
+              file=sys.stderr)
+        return EXIT_CASES_FAILED
+    return 0

@@ -1,0 +1,74 @@
+"""``stewart-pin stability STUDY.toml``: stability of the linearized closed loops.
+
+Linearizes the closed loop of every case of a study file (python-control) and writes
+``stability.csv``, ``poles.csv`` and ``report.md`` into the output folder; with a
+``[stability]`` section in the file it also sweeps one Eq. 13 case over anchor errors, mass
+estimates and gains and writes ``stability_map.csv``, ``map_agreement.csv`` and ``stability_map.png``
+(and ``stability_map_anchor.png`` when anchor errors are swept)
+(:mod:`stewart_pin.outputs.stability_report`; the ``[stability]`` keys:
+:mod:`stewart_pin.studies.stability_settings`; the size limits: ``docs/limits.md``). ``--out`` defaults to
+``./stewart-pin-out/STUDY_NAME-stability``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from .progress import DEFAULT_OUT, Progress, add_set_option
+
+STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
+          "simulate": ("simulate", "run")}
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "stability", help="stability of the linearized closed loops (python-control)",
+        description="Linearize the closed loop of every case of a study file about its "
+                    "equilibrium in contact and write its poles and verdict (stable when every "
+                    "pole's real part is < 0). With a [stability] section in the file, also "
+                    "sweep one Eq. 13 case over anchor errors, mass estimates and gains (a stability map) and "
+                    "check some points by simulation.",
+        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
+    p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/stability_map.toml")
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
+    p.set_defaults(func=cmd_stability)
+
+
+class _Progress(Progress):
+    """:class:`Progress` with the report's stage keys shown by name and unit."""
+
+    def stage(self, name: str, total: int, unit: str = "item", initial: int = 0) -> None:
+        label, unit = STAGES.get(name, (name, unit))
+        super().stage(label, total, unit, initial)
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from stewart_pin.outputs.stability_report import write_stability_report
+    from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.stability_settings import parse_stability_settings
+
+    started = time.perf_counter()
+    study = load_study(args.study, args.overrides)
+    # every setting checked before anything runs or is written
+    settings = parse_stability_settings(study.extensions.get("stability"), study, str(args.study))
+    out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"
+
+    from stewart_pin.model.loading import load_model
+
+    sm = load_model()
+    progress = _Progress(args.quiet)
+    try:
+        summary = write_stability_report(study, out, sm, progress=progress)
+    finally:
+        progress.close()
+    print(summary)
+    what = f"{len(study.cases)} cases linearized"
+    if settings is not None:
+        what += (f", {settings.grid_size} map points, {settings.simulated} simulated")
+    print(f"\n{what} in {time.perf_counter() - started:.1f} s; outputs in {out}/")
+    return 0

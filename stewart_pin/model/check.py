@@ -1,0 +1,200 @@
+"""The model check: degrees of freedom, masses, closures, statics and a second parser.
+
+:func:`check_report` computes, for a loaded :class:`~stewart_pin.model.loading.StewartModel` at
+its nominal configuration (the URDF's zero configuration, the nominal pose ``x0``):
+
+* the tree's velocity dimension ``nv``, the number of closure constraint rows and the
+  rank of the constraint Jacobian ``Jc`` (Pinocchio's ``getConstraintsJacobian``); the
+  mobility of the closed chain is ``nv - rank(Jc)``, 6 for a Gough-Stewart platform
+  (24 - 18);
+* the mass of every body and their total (68 kg for Table 1's actual manipulator);
+* the worst closure residual (distance between the two frames of a spherical closure);
+* the holding leg forces ``tau0 = D(x0)^-1 C(x0, 0)`` of Eq. 3 (the forces that hold the
+  platform still at ``x0``);
+* the condition number of the leg Jacobian ``J(x0)`` of Eq. 5;
+* the largest differences between Pinocchio's and yourdfpy's reading of the URDF
+  (:func:`stewart_pin.model.crosscheck.compare_parsers`).
+
+:func:`format_check_report` is the plain text ``stewart-pin model check`` prints;
+:meth:`CheckReport.check` raises :class:`~stewart_pin.errors.ModelError` when the model
+is not sound (the parsers disagree, or the mobility is not 6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stewart_pin.errors import ModelError
+from stewart_pin.model.crosscheck import CrossCheckReport
+
+EXPECTED_MOBILITY = 6
+"""Degrees of freedom of the closed chain (the platform's six)."""
+
+LABEL_WIDTH = 30
+"""Width of the label column of the report."""
+
+
+@dataclass
+class CheckReport:
+    """The figures of the model check (see the module docstring).
+
+    ``bodies`` holds ``(body name, joint name, mass in kg)`` per moving joint; ``x0`` is
+    the nominal pose (m, rad), ``tau0`` the holding leg forces (N) in the order of
+    ``leg_names``; ``crosscheck`` the second parser's comparison (None if not made).
+    """
+
+    urdf_path: Path
+    sidecar_path: Path
+    nv: int
+    closure_rows: int
+    rank: int
+    bodies: list[tuple[str, str, float]]
+    total_mass: float
+    worst_residual: float
+    worst_closure: str
+    x0: np.ndarray
+    leg_names: list[str]
+    tau0: np.ndarray
+    condition: float
+    crosscheck: CrossCheckReport | None = None
+
+    @property
+    def mobility(self) -> int:
+        """``nv - rank(Jc)``: the degrees of freedom of the closed chain."""
+        return self.nv - self.rank
+
+    def check(self) -> None:
+        """Raise :class:`ModelError` (one line, naming the URDF) if the parsers disagree
+        or the mobility is not :data:`EXPECTED_MOBILITY`."""
+        if self.crosscheck is not None and not self.crosscheck.ok():
+            raise ModelError(f"{self.urdf_path}: Pinocchio and yourdfpy disagree on the tree "
+                             f"(link {self.crosscheck.worst_link})")
+        if self.mobility != EXPECTED_MOBILITY:
+            raise ModelError(f"{self.urdf_path}: mobility is {self.mobility}, expected "
+                             f"{EXPECTED_MOBILITY} (constraint Jacobian rank {self.rank} "
+                             f"of {self.closure_rows} rows, nv {self.nv})")
+
+
+def _body_name(model, joint: int) -> str:
+    """The link a joint carries: the first body frame attached to that joint."""
+    import pinocchio as pin
+
+    for frame in model.frames:
+        if frame.parentJoint == joint and frame.type == pin.FrameType.BODY:
+            return frame.name
+    return model.names[joint]
+
+
+def _constraint_rank(sm, q0: np.ndarray) -> tuple[int, int]:
+    """Rows and rank of the closure constraint Jacobian at ``q0``."""
+    import pinocchio as pin
+
+    model = sm.model
+    data = model.createData()
+    cdatas = [c.createData() for c in sm.constraints]
+    pin.initConstraintDynamics(model, data, sm.constraints, cdatas)
+    pin.constraintDynamics(model, data, q0, np.zeros(model.nv), np.zeros(model.nv),
+                           sm.constraints, cdatas)
+    Jc = pin.getConstraintsJacobian(model, data, sm.constraints, cdatas)
+    return Jc.shape[0], int(np.linalg.matrix_rank(Jc))
+
+
+def check_report(sm, n_configurations: int = 10) -> CheckReport:
+    """Compute the model check of a loaded :class:`~stewart_pin.model.loading.StewartModel`.
+
+    Parameters
+    ----------
+    sm : StewartModel
+        The closed-chain model (URDF and closure sidecar).
+    n_configurations : int
+        Random configurations of the second-parser comparison.
+
+    Returns
+    -------
+    CheckReport
+        Every figure at the nominal configuration (see the module docstring).
+    """
+    import pinocchio as pin
+
+    from stewart_pin.model.crosscheck import compare_parsers
+    from stewart_pin.model.dynamics import TaskSpaceDynamics
+    from stewart_pin.model.kinematics import Kinematics, condition_number
+    from stewart_pin.model.loading import closure_residuals
+
+    model = sm.model
+    q0 = pin.neutral(model)  # the nominal pose, by construction of the URDF
+    rows, rank = _constraint_rank(sm, q0)
+    bodies = [(_body_name(model, j), model.names[j], float(model.inertias[j].mass))
+              for j in range(1, model.njoints)]
+    residuals = closure_residuals(sm, q0)
+    worst = int(np.argmax(residuals))
+    kin = Kinematics(sm)
+    tau0 = TaskSpaceDynamics(sm).holding_forces(kin.x0)
+    return CheckReport(
+        urdf_path=sm.urdf_path, sidecar_path=sm.sidecar_path, nv=model.nv,
+        closure_rows=rows, rank=rank, bodies=bodies, total_mass=sm.total_mass(),
+        worst_residual=float(residuals[worst]), worst_closure=sm.closure_names[worst],
+        x0=kin.x0, leg_names=[leg.name.split("_")[0] for leg in sm.legs], tau0=tau0,
+        condition=condition_number(kin.jacobian(kin.x0)),
+        crosscheck=compare_parsers(sm.urdf_path, n_configurations=n_configurations))
+
+
+def _g(value: float) -> str:
+    return f"{value:g}"
+
+
+def _mass_lines(r: CheckReport) -> list[str]:
+    width_body = max(len("body"), *(len(b) for b, _, _ in r.bodies))
+    width_joint = max(len("joint"), *(len(j) for _, j, _ in r.bodies))
+    lines = ["Masses", f"  {'body':<{width_body}}  {'joint':<{width_joint}}  {'mass':>10}"]
+    lines += [f"  {b:<{width_body}}  {j:<{width_joint}}  {m:10.3f} kg" for b, j, m in r.bodies]
+    lines.append(f"  {'total':<{width_body}}  {'':<{width_joint}}  {r.total_mass:10.3f} kg")
+    return lines
+
+
+def format_check_report(r: CheckReport) -> str:
+    """Plain aligned text of a :class:`CheckReport`, units named."""
+    w = LABEL_WIDTH
+    pose = " ".join(_g(v) for v in r.x0)
+    lines = [
+        "Model",
+        f"  {'URDF':<{w}}{r.urdf_path}",
+        f"  {'closure sidecar':<{w}}{r.sidecar_path}",
+        "",
+        "Degrees of freedom (nominal configuration)",
+        f"  {'tree velocity dimension nv':<{w}}{r.nv:>6d}",
+        f"  {'closure constraint rows':<{w}}{r.closure_rows:>6d}",
+        f"  {'constraint Jacobian rank':<{w}}{r.rank:>6d}",
+        f"  {'mobility nv - rank':<{w}}{r.mobility:>6d}   (expected {EXPECTED_MOBILITY})",
+        "",
+        *_mass_lines(r),
+        "",
+        "Closure residual at the nominal pose",
+        f"  {'worst':<{w}}{r.worst_residual:.3e} m   ({r.worst_closure})",
+        "",
+        f"Holding leg forces tau0 at the nominal pose x0 = [{pose}] (m, rad)",
+    ]
+    lines += [f"  {name:<{w}}{f:14.6f} N" for name, f in zip(r.leg_names, r.tau0)]
+    lines += [
+        "",
+        "Leg Jacobian J at the nominal pose",
+        f"  {'condition number':<{w}}{r.condition:.4f}",
+    ]
+    if r.crosscheck is not None:
+        lines += ["", *crosscheck_lines(r.crosscheck, "Second parser (yourdfpy) against Pinocchio")]
+    return "\n".join(lines)
+
+
+def crosscheck_lines(c: CrossCheckReport, title: str) -> list[str]:
+    """Aligned text of a :class:`~stewart_pin.model.crosscheck.CrossCheckReport`, one list item
+    per line, under ``title``."""
+    w = LABEL_WIDTH
+    return [f"{title}, {c.n_configurations} random configurations",
+            f"  {'links, moving joints':<{w}}{c.n_links}, {c.n_joints}",
+            f"  {'max link position difference':<{w}}{c.max_position_error:.3e} m",
+            f"  {'max link rotation difference':<{w}}{c.max_rotation_error:.3e} rad",
+            f"  {'max mass difference':<{w}}{c.max_mass_error:.3e} kg",
+            f"  {'agree (1e-9)':<{w}}{'yes' if c.ok() else 'NO'} (worst link {c.worst_link})"]

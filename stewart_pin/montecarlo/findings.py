@@ -1,0 +1,298 @@
+r"""Findings beyond the paper: where each law holds, computed by stated rules (issue 9).
+
+A *condition* is one closed-loop study file (e.g. ``studies/asymmetric_wrench.toml``: a
+desired wrench with every component non-zero; ``studies/rotated_start.toml``: a start
+rotated by 0.05 rad); a *law* is a case's law, Eq. 13 named with its reading of Eq. 12
+(``eq13_leg``, ``eq13_task``, ``eq13_normalized``, ``eq13_projected``). For each condition
+:func:`run_condition` runs every case, its steady state
+(:func:`~stewart_pin.analysis.steady_state.steady_state_table`) and, if asked, its sensitivity to
+the start (:func:`~stewart_pin.analysis.sensitivity.sensitivity_table`).
+
+Verdicts, per condition and case of its main group (:func:`verdict_rows`):
+
+``holds``
+    the linearized loop is stable, the run settled at its equilibrium (both as in
+    :mod:`~stewart_pin.analysis.steady_state`), and the final contact wrench is within
+    :data:`FORCE_TOLERANCE` of the reference's, ``||Fe(end) - Fe_ref(end)|| <= 0.01
+    ||Fe_ref(end)||`` (six components); and, when the sensitivity was run, the result is
+    reproducible. Otherwise ``fails``, with the first reason.
+
+Claims (a)-(e) of the paper (:mod:`~stewart_pin.outputs.claims`, their own rules) are judged per
+condition and per Eq. 13 reading: each reading's case takes the place of "eq13" among the
+condition's main group (:func:`claim_rows`); (f) needs the paper's claim_f group.
+
+Monte Carlo (:func:`montecarlo_rows`): from the output folder of ``stewart-pin
+montecarlo``, per law, the share of trials whose linearized loop is stable and whose final
+force ``Fe_z`` is within 1 % of the exact-model reference's (``Fe_z`` only: the Monte Carlo
+tables store z). A *boundary* (:func:`boundaries`) is, per family of folders (the same
+errors at several sizes: anchors, leg-length offsets, noise), the largest size with at least
+:data:`BOUNDARY_SHARE` of the trials doing both, every smaller size passing too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable
+
+import numpy as np
+import pandas as pd
+
+from stewart_pin.analysis.sensitivity import sensitivity_table
+from stewart_pin.analysis.steady_state import steady_state_table
+from stewart_pin.columns import FORCE_Z, WRENCH
+from stewart_pin.errors import StudyError
+from stewart_pin.model.loading import StewartModel
+from stewart_pin.outputs.claims import evaluate_claims
+from stewart_pin.studies.run import run_study
+
+if TYPE_CHECKING:
+    from stewart_pin.studies.reader import Study
+    from stewart_pin.studies.run import StudyRun
+
+FORCE_TOLERANCE = 0.01
+"""Final contact wrench allowed from the reference's, relative (1 %)."""
+BOUNDARY_SHARE = 0.99
+"""Share of Monte Carlo trials that must be stable and within 1 % for a size to pass."""
+FORCES = WRENCH
+
+
+def law_name(case) -> str:
+    """The case's law, Eq. 13 with its reading: ``eq13_leg``, ``eq13_normalized``, ..."""
+    return f"eq13_{case.gains.error_space}" if case.law == "eq13" else case.law
+
+
+@dataclasses.dataclass
+class ConditionRun:
+    """One condition's study run with its steady-state and sensitivity tables."""
+
+    study: Study
+    run: StudyRun
+    steady: pd.DataFrame
+    sensitivity: pd.DataFrame | None
+
+
+def run_condition(study, sm: StewartModel, sensitivity: bool = True, progress=None) -> ConditionRun:
+    """Run every case of ``study``, then its steady state and (optionally) sensitivity."""
+    run = run_study(study, sm, progress=progress)
+    steady = steady_state_table(run.results, sm)
+    sens = sensitivity_table(run.results, sm) if sensitivity else None
+    return ConditionRun(study, run, steady, sens)
+
+
+def verdict_rows(cond: ConditionRun) -> pd.DataFrame:
+    """Per case of the condition (the reference excluded): the verdict and its figures."""
+    ref_name = cond.study.reference
+    results = {r.case.name: r for r in cond.run.results}
+    ref = results.get(ref_name) if ref_name is not None else None
+    ref_final = ref.data[FORCES].values[-1] if ref is not None and len(ref.data) else None
+    steady = cond.steady.set_index("case")
+    sens = cond.sensitivity.set_index("case") if cond.sensitivity is not None else None
+    rows = []
+    for name, r in results.items():
+        if name == ref_name or cond.study.groups.get(name, "main") != "main":
+            continue
+        st = steady.loc[name]
+        final = r.data[FORCES].values[-1] if len(r.data) else np.full(6, np.nan)
+        gap = (float(np.linalg.norm(final - ref_final) / np.linalg.norm(ref_final))
+               if ref_final is not None else np.nan)
+        within = bool(np.isfinite(gap) and gap <= FORCE_TOLERANCE)
+        reproducible = bool(sens.loc[name, "reproducible"]) if sens is not None else None
+        reasons = [st["reason"]] if not st["settled"] else []
+        if not within:
+            reasons.append(f"final wrench {100 * gap:.3g} % from the reference's")
+        if reproducible is False and sens is not None:
+            reasons.append(sens.loc[name, "note"])
+        label = law_name(r.case) + (" (exact)" if r.case.params_name == "exact" else "")
+        rows.append({"condition": cond.study.name, "case": name, "law": label,
+                     "status": r.status, "linear_stable": st["linear_stable"],
+                     "max_real_pole_per_s": st["max_real_pole_per_s"], "settled": bool(st["settled"]),
+                     "final_Fe_z_N": float(final[2]), "reference_Fe_z_N": float(ref_final[2])
+                     if ref_final is not None else np.nan,
+                     "final_to_reference_pct": 100 * gap, "reproducible": reproducible,
+                     "verdict": "holds" if not reasons else "fails",
+                     "reason": "; ".join(str(x) for x in reasons if x)})
+    return pd.DataFrame(rows)
+
+
+def claim_rows(cond: ConditionRun) -> pd.DataFrame:
+    """Claims (a)-(e) per Eq. 13 reading of the condition (rules of :mod:`~stewart_pin.outputs.claims`)."""
+    metrics = cond.run.metrics
+    groups = cond.study.groups
+    results = {r.case.name: r for r in cond.run.results}
+    main = [c for c in cond.study.cases if groups[c.name] == "main"]
+    eq13 = [c for c in main if c.law == "eq13" and c.params_name != "exact"]
+    rows = []
+    for case in eq13:
+        keep = [n for n in metrics["case"] if results[n].case.law != "eq13" or n == case.name]
+        sub = metrics[metrics["case"].isin(keep)]
+        for claim in evaluate_claims(sub, results, groups, float(case.Fd[2]))[:5]:
+            rows.append({"condition": cond.study.name, "law": law_name(case), "claim": claim.label,
+                         "verdict": claim.verdict})
+    return pd.DataFrame(rows, columns=["condition", "law", "claim", "verdict"])
+
+
+def error_family(study) -> tuple[str, float]:
+    """A Monte Carlo study's family of errors and its size (std of anchors, of the leg-length
+    offsets, noise on l)."""
+    errors = study.errors
+    names = sorted(errors)
+    with_masses = " + masses" if any(n.endswith("_mass") for n in names) else ""
+    for kind, family in (("base_anchors", "anchors"), ("leg_length_offsets", "leg offsets")):
+        if kind in errors:  # a study with both is in the anchors' family
+            return family + with_masses, float(errors[kind].std)
+    if "noise_l" in errors:
+        return "noise", float(errors["noise_l"].value)
+    return "+".join(names), float("nan")
+
+
+def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
+    """Per law of a Monte Carlo output folder: shares stable, within 1 %, both."""
+    import json
+
+    from stewart_pin.montecarlo import Store, compute_reference, load_montecarlo
+
+    manifest = json.loads((Path(folder) / "manifest.json").read_text())
+    source = Path(manifest["study_file"])  # absolute; relative in folders made before 0.1
+    if not source.is_file():
+        raise StudyError(f"{folder}: its study file {source} is not found (a relative path is "
+                         "taken from the current folder: run from the folder the study ran in)")
+    study = load_montecarlo(source)
+    if study.sha256 != manifest.get("study_sha256"):
+        raise StudyError(f"{folder}: its study file {source} changed since the run (sha256 "
+                         f"{str(manifest.get('study_sha256'))[:12]}... then, {study.sha256[:12]}... "
+                         "now; or the run had --set overrides): the reference and the sizes would not be the run's")
+    trials = Store(folder).read_chunks()
+    trials = trials[trials["trial"] < manifest["trials"]]
+    ref_final = float(compute_reference(study, sm)[FORCE_Z].values[-1])
+    family, size = error_family(study)
+    rows = []
+    for law, t in trials.groupby("law", sort=False):
+        name = law_name(study.cases[law])
+        stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
+        within = (np.abs(t["final_force_z_N"].to_numpy(float) - ref_final)
+                  <= FORCE_TOLERANCE * abs(ref_final)) & t["status"].isin(["ok", "verdict_failed"]).to_numpy()
+        rows.append({"study": study.name, "family": family, "size_m": size, "law": name,
+                     "trials": len(t), "share_stable": stable.mean(), "share_within_1pct": within.mean(),
+                     "share_both": (stable & within).mean(), "reference_Fe_z_N": ref_final})
+    return pd.DataFrame(rows)
+
+
+def boundaries(mc: pd.DataFrame) -> pd.DataFrame:
+    """Per family and law: the largest size whose share_both >= 0.99, every smaller one too."""
+    rows = []
+    for (family, law), g in mc.groupby(["family", "law"], sort=False):
+        g = g.sort_values("size_m")
+        passed = g["share_both"].to_numpy() >= BOUNDARY_SHARE
+        first_fail = int(np.argmin(passed)) if not passed.all() else len(passed)
+        largest = float(g["size_m"].iloc[first_fail - 1]) if first_fail > 0 else np.nan
+        rows.append({"family": family, "law": law, "largest_passing_size_m": largest,
+                     "sizes_tested_m": ", ".join(f"{s:g}" for s in g["size_m"]),
+                     "share_both": ", ".join(f"{v:.3f}" for v in g["share_both"]),
+                     "trials": ", ".join(str(int(n)) for n in g["trials"])})
+    return pd.DataFrame(rows)
+
+
+def _md_table(df: pd.DataFrame) -> list[str]:
+    def cell(v):
+        if isinstance(v, float):
+            return "" if np.isnan(v) else f"{v:.4g}"
+        return str(v).replace("|", "\\|")
+    lines = ["| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return lines + [""]
+
+
+def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataFrame,
+                      bounds: pd.DataFrame, figures: Iterable[str] = ()) -> str:
+    """The findings page: the verdict table (conditions x laws), claims, Monte Carlo, boundaries."""
+    lines = ["# Findings: where each law holds", "",
+             "Every verdict below is computed by the rule stated with it (stewart_pin/montecarlo/findings.py), "
+             "from the runs of this folder.", "",
+             "## Laws x conditions", "",
+             "`holds`: linear loop stable, settled within 1 % of its equilibrium, final wrench within "
+             "1 % of the reference's, reproducible under a 1e-12 m change of the start.", ""]
+    if len(verdicts):
+        grid = verdicts.pivot_table(index="law", columns="condition", values="verdict",
+                                    aggfunc="first", sort=False)
+        lines += _md_table(grid.reset_index())
+        lines += ["### Figures per case", ""]
+        lines += _md_table(verdicts[["condition", "law", "status", "linear_stable", "max_real_pole_per_s",
+                                     "settled", "final_Fe_z_N", "reference_Fe_z_N",
+                                     "final_to_reference_pct", "reproducible", "verdict", "reason"]])
+    if len(claims):
+        lines += ["## The paper's claims (a)-(e) x conditions x Eq. 13 readings", "",
+                  "Rules: stewart_pin/outputs/claims.py (each reading's case in the place of Eq. 13).", ""]
+        grid = claims.pivot_table(index=["condition", "law"], columns="claim", values="verdict",
+                                  aggfunc="first", sort=False)
+        lines += _md_table(grid.reset_index())
+    if len(mc):
+        lines += ["## Monte Carlo", "", "Shares of trials: linear loop stable; final Fe_z within "
+                  "1 % of the exact-model reference's; both.", ""]
+        lines += _md_table(mc)
+    if len(bounds):
+        lines += ["## Boundaries", "", f"Largest error size with >= {100 * BOUNDARY_SHARE:g} % of "
+                  "the trials stable and within 1 % (every smaller size passing too; sizes: "
+                  "anchor std in m, leg offsets: leg-length offset std in m, noise: leg-length "
+                  "noise std in m with its rate and force noise); empty: none passes.", ""]
+        lines += _md_table(bounds)
+    lines += ["![" + f + "]" + f"({f})" for f in figures]  # (split: not a link in this source)
+    return "\n".join(lines) + "\n"
+
+
+def boundary_figure(mc: pd.DataFrame, path) -> None:
+    """Share of trials stable and within 1 % against the error size, per family and law."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = list(dict.fromkeys(mc["family"]))
+    fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4), squeeze=False)
+    for ax, family in zip(axes[0], families):
+        for law, g in mc[mc["family"] == family].groupby("law", sort=False):
+            g = g.sort_values("size_m")
+            ax.semilogx(g["size_m"], g["share_both"], "o-", label=law)
+        ax.axhline(BOUNDARY_SHARE, color="gray", ls=":")
+        ax.set(title=family, xlabel="error size (std) [m]", ylabel="share stable and within 1 %",
+               ylim=(-0.05, 1.05))
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: bool = True,
+                   progress=None) -> pd.DataFrame:
+    """Run the conditions, read the Monte Carlo folders, write the findings into ``out``.
+
+    Writes ``verdicts.csv``, ``claims.csv``, ``metrics.csv`` (every case's metrics,
+    :mod:`~stewart_pin.analysis.metrics`), ``steady_state.csv``, ``sensitivity.csv``
+    (if run), ``montecarlo.csv``, ``boundaries.csv``, ``boundaries.png`` (if there are
+    Monte Carlo folders) and ``findings.md``. Returns the verdict table.
+    """
+    out = Path(out)
+    verdicts, claims, steady, sens, metrics = [], [], [], [], []
+    for study in studies:
+        cond = run_condition(study, sm, sensitivity, progress)
+        metrics.append(cond.run.metrics.assign(condition=study.name))
+        verdicts.append(verdict_rows(cond))
+        claims.append(claim_rows(cond))
+        steady.append(cond.steady.assign(condition=study.name))
+        if cond.sensitivity is not None:
+            sens.append(cond.sensitivity.assign(condition=study.name))
+    cat = lambda frames: pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()  # noqa: E731
+    verdicts, claims = cat(verdicts), cat(claims)
+    mc = cat([montecarlo_rows(f, sm) for f in folders])
+    bounds = boundaries(mc) if len(mc) else pd.DataFrame()
+    figures = []
+    if len(mc):
+        boundary_figure(mc, out / "boundaries.png")
+        figures.append("boundaries.png")
+    for name, df in (("verdicts", verdicts), ("claims", claims), ("metrics", cat(metrics)),
+                     ("steady_state", cat(steady)),
+                     ("sensitivity", cat(sens)), ("montecarlo", mc), ("boundaries", bounds)):
+        if len(df):
+            df.to_csv(out / f"{name}.csv", index=False)
+    (out / "findings.md").write_text(findings_markdown(verdicts, claims, mc, bounds, figures))
+    return verdicts

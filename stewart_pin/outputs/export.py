@@ -1,0 +1,141 @@
+"""Writing results: tables (CSV) and files written atomically into the folder the user names.
+
+Every file goes first to a temporary name in the same folder and is then renamed over its
+final name (``os.replace``), so a reader or an interrupted run never sees half a file.
+
+A whole run's folder is written the same way (:class:`OutputFolder`): it is checked before
+anything runs (created, a probe file written and removed), the run writes into a fresh
+hidden sibling, and :meth:`OutputFolder.commit` swaps that sibling in whole at the end, so
+the files of one run never mix with an older run's (a figure not drawn this time cannot
+stay from last time). A run that fails to start leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+import pandas as pd
+
+from stewart_pin.errors import StewartPinError
+
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+"""A name that may be used as one folder name: letters, digits, ``.``, ``_``, ``-``, not
+starting with a dot or a dash."""
+NAME_MAX = 255
+"""Longest file name (bytes) on the file systems this runs on."""
+
+
+class OutputError(StewartPinError):
+    """An output path that cannot be written: it names the path and the reason."""
+
+
+def safe_name(name: str, what: str = "name") -> str:
+    """``name`` if it is one safe path component (:data:`SAFE_NAME`), else an
+    :class:`OutputError` saying why (``../x``, ``a/b``, ``.hidden`` are refused)."""
+    if not SAFE_NAME.fullmatch(name) or name in (".", ".."):
+        raise OutputError(f"{what} {name!r} cannot be used as a folder name: use letters, "
+                          "digits, '.', '_' and '-' only, starting with a letter or digit")
+    if len(name.encode()) > NAME_MAX:
+        raise OutputError(f"{what} {name[:40]!r}... is longer than {NAME_MAX} bytes")
+    return name
+
+
+class OutputFolder:
+    """The folder a run writes, checked first and swapped in whole at the end.
+
+    Parameters
+    ----------
+    out : path
+        The folder the user named. It may exist (a previous run: replaced whole at
+        :meth:`commit`); it must not be a file. Its parents are created.
+
+    ``path`` is where the run writes (a hidden sibling ``.NAME.partial-*``);
+    :meth:`commit` puts it in place of ``out``; :meth:`discard` removes it.
+    """
+
+    def __init__(self, out: str | Path):
+        self.out = Path(out)
+        if len(self.out.name.encode()) > NAME_MAX:
+            raise OutputError(f"{self.out}: the folder name is longer than {NAME_MAX} bytes")
+        if self.out.exists() and not self.out.is_dir():
+            raise OutputError(f"{self.out}: exists and is not a folder")
+        missing = [p for p in [self.out.parent, *self.out.parent.parents] if not p.exists()]
+        try:
+            self.out.parent.mkdir(parents=True, exist_ok=True)
+            self.path = Path(tempfile.mkdtemp(prefix=".sp-partial-", dir=self.out.parent))
+            probe = self.path / ".probe"
+            probe.write_text("probe")
+            probe.unlink()
+        except OSError as err:
+            for p in missing:  # leave nothing behind: the parents this call made
+                try:
+                    p.rmdir()
+                except OSError:
+                    break
+            raise OutputError(f"{self.out}: cannot write the output folder "
+                              f"({err.strerror or err})") from None
+        self._created_parents = missing
+
+    def commit(self) -> Path:
+        """Replace ``out`` by the run's folder (an older run's folder is removed)."""
+        old = None
+        if self.out.exists():
+            old = Path(tempfile.mkdtemp(prefix=".sp-old-", dir=self.out.parent))
+            os.replace(self.out, old / "run")
+        os.replace(self.path, self.out)
+        os.chmod(self.out, 0o777 & ~_umask())
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.out
+
+    def discard(self) -> None:
+        """Remove the run's folder (a failed start: nothing is left behind)."""
+        shutil.rmtree(self.path, ignore_errors=True)
+        for p in self._created_parents:
+            try:
+                p.rmdir()
+            except OSError:
+                break
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
+    """Call ``write(tmp_path)`` then rename ``tmp_path`` to ``path``; return ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a text file atomically."""
+    return atomic_write(path, lambda p: p.write_text(text))
+
+
+def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
+    """Write a table as CSV (no index column) atomically."""
+    return atomic_write(path, lambda p: table.to_csv(p, index=False))
+
+
+def write_json(path: str | Path, data) -> Path:
+    """Write JSON (indented, keys sorted) atomically."""
+    return write_text(path, json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")

@@ -1,0 +1,147 @@
+"""The outputs of a closed-loop study: tables, the figures of Section 4, and the claims.
+
+:func:`write_study_report` is the last step of the data flow (results -> metrics ->
+tables and plots). Into the output folder it writes ``timeseries.csv``, ``metrics.csv``,
+``fig3_motion.png`` (tip z of every main case), ``fig4_force.png`` (Fe_z of every main case,
+Fd, the steady force of Eq. 4 and the impedance-model response), ``fig5_leg_force.png``
+(the six legs under Eq. 13), ``fig6_stiffness.png`` (the varying stiffness of Eq. 13),
+``fig_claim_f.png`` (when the study has the claim (f) cases), ``claims.md`` and
+``study.json``, every file atomically. Figures 5 and 6 need an Eq. 13 case in the main group; without one
+they are not drawn (the summary says so).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from stewart_pin import columns as col
+from stewart_pin.analysis.metrics import impedance_model_prediction
+from stewart_pin.outputs import claims as claims_mod
+from stewart_pin.outputs.export import write_csv, write_json, write_text
+from stewart_pin.simulation.case import CaseResult
+from stewart_pin.studies.run import StudyRun, relative_path
+
+SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
+                   "settling_time_s", "ss_impedance_error_N", "rms_force_diff_to_reference_N"]
+INTERRUPTED_NOTE = ("**This run was interrupted**: only the cases listed in metrics.csv "
+                    "finished; the claims below are judged on those alone.")
+
+
+def _main_cases(study, results):
+    main = [r for r in results if study.groups.get(r.case.name, "main") == "main"]
+    return main or list(results)
+
+
+def _sha256(path) -> str | None:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except (OSError, TypeError):
+        return None
+
+
+def provenance(run: StudyRun) -> dict:
+    """``study.json``: every setting, the model really used, versions, how the run ended."""
+    study, sm = run.study, run.model
+    return {"study": study.resolved, "source": relative_path(study.path),
+            "model": {"urdf": relative_path(sm.urdf_path), "urdf_sha256": _sha256(sm.urdf_path),
+                      "sidecar": relative_path(sm.sidecar_path),
+                      "sidecar_sha256": _sha256(sm.sidecar_path)},
+            "versions": run.versions, "interrupted": run.interrupted,
+            "cases_finished": [r.case.name for r in run.results],
+            "cases_planned": [c.name for c in study.cases],
+            "wall_time_s": round(run.wall_time_s, 3)}
+
+
+def _lead(run: StudyRun) -> tuple[CaseResult, CaseResult | None]:
+    """The case the figures and claims are about (the study's reference if it ran, else
+    the first main case), and the reference's result (None if it did not run)."""
+    by_name = {r.case.name: r for r in run.results}
+    reference = by_name.get(run.study.reference or "")
+    return (reference or _main_cases(run.study, run.results)[0]), reference
+
+
+def _eq13_case(run: StudyRun) -> CaseResult | None:
+    """The first Eq. 13 case of the main group (Figs. 5 and 6), None if there is none or
+    it has no time series."""
+    eq13 = next((r for r in _main_cases(run.study, run.results) if r.case.law == "eq13"), None)
+    return eq13 if eq13 is not None and len(eq13.data) else None
+
+
+def figure_notes(run: StudyRun) -> list[str]:
+    """Notes on the figures :func:`write_figures` does not draw for this run."""
+    return [] if _eq13_case(run) is not None else ["no Eq. 13 case in the main group: fig5 and fig6 not drawn"]
+
+
+def write_figures(run: StudyRun, out: Path) -> list[str]:
+    """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
+    from stewart_pin.outputs import plots  # Matplotlib, imported where used
+    from stewart_pin.outputs.plots import save_figure
+
+    by_name = {r.case.name: r for r in run.results}
+    main = _main_cases(run.study, run.results)
+    lead, reference = _lead(run)
+    t = np.asarray(lead.data[col.TIME].values if len(lead.data) else [0.0])
+    prediction = impedance_model_prediction(lead.case, t)
+    save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
+    save_figure(plots.fig4_force(main, prediction, float(lead.case.Fd[2]),
+                                 plots.steady_contact_force(lead.case)), out / "fig4_force.png")
+    eq13 = _eq13_case(run)
+    if eq13 is not None:
+        save_figure(plots.fig5_leg_force(eq13, reference=reference),
+                    out / "fig5_leg_force.png")
+        save_figure(plots.fig6_stiffness(eq13), out / "fig6_stiffness.png")
+    points = claims_mod.claim_f_points(by_name)
+    if points:
+        save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
+    return figure_notes(run)
+
+
+def write_result_outputs(run: StudyRun, out: str | Path) -> None:
+    """The outputs that need the simulated cases alone (not their linear verdicts or
+    reruns): ``timeseries.csv`` and the figures, into the folder ``out``.
+
+    :func:`write_study_report` writes them unless told they are written (the command line
+    writes them during :func:`~stewart_pin.studies.run.run_study`, while the reruns run).
+    """
+    if run.results:
+        out = Path(out)
+        write_csv(out / "timeseries.csv", run.timeseries)
+        write_figures(run, out)
+
+
+def write_study_report(run: StudyRun, out: str | Path, results_written: bool = False) -> str:
+    """Write every output of a study run into the folder ``out``; return a summary text.
+
+    ``out`` is written as it is (the command line gives the hidden folder of an
+    :class:`~stewart_pin.outputs.export.OutputFolder`, swapped in whole afterwards).
+    ``results_written``: :func:`write_result_outputs` has written this run's time series and
+    figures into ``out`` already.
+    """
+    out = Path(out)
+    if not run.results:
+        write_json(out / "study.json", provenance(run))
+        return "no case finished"
+    study, by_name = run.study, {r.case.name: r for r in run.results}
+    metrics = run.metrics
+    if not results_written:
+        write_result_outputs(run, out)
+    write_csv(out / "metrics.csv", metrics)
+    write_json(out / "study.json", provenance(run))
+    notes = figure_notes(run)
+    Fd_z = float(_lead(run)[0].case.Fd[2])
+    if Fd_z != 0.0:
+        found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)
+        text = claims_mod.claims_markdown(found, f"Claims of the paper, measured: study {study.name}")
+        if run.interrupted:
+            head, rest = text.split("\n", 1)
+            text = f"{head}\n\n{INTERRUPTED_NOTE}\n{rest}"
+        write_text(out / "claims.md", text)
+        verdicts = "  ".join(f"({c.label}) {c.verdict}" for c in found)
+    else:
+        verdicts = "Fd_z = 0: claims not evaluated"
+    table = metrics[[c for c in SUMMARY_COLUMNS if c in metrics.columns]]
+    lines = [table.to_string(index=False, float_format=lambda v: f"{v:.4g}"), "", f"claims: {verdicts}"]
+    return "\n".join(lines + notes)

@@ -1,0 +1,6 @@
+"""The closed loop in time: the environment, a case and its run on a kernel.
+
+:mod:`~stewart_pin.simulation.environment` (the contact models) ->
+:mod:`~stewart_pin.simulation.case` (:class:`~stewart_pin.simulation.case.Case`, its result, the
+Python loop) and :mod:`~stewart_pin.simulation.kernel` (the same loop compiled, ``cpp/``).
+"""

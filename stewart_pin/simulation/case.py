@@ -1,0 +1,300 @@
+"""Closed-loop simulation: the plant with the actual parameters, a controller with its own.
+
+A :class:`Case` is one run: a law, the parameter set the controller computes with, the
+environment, the desired wrench, the duration and the rates. :func:`run_case` builds the
+plant (always the loaded, actual model), the controller (from ``apply_parameters`` of the
+case's estimates, or the actual model for ``"exact"``), and the sensors, then steps:
+
+* at each control sample ``t_k`` (default 1 kHz) the sensors read the true ``l``,
+  ``l_dot``, ``Fe`` (and ``x``, ``x_dot`` for Eq. 9), the law computes ``tau_k``;
+* the plant integrates over the sample period with ``tau_k`` held (zero-order hold), the
+  environment's wrench evaluated at every Runge-Kutta stage. ``control_rate=None`` is the
+  continuous mode: the law is evaluated at every integrator step.
+
+The time series (one row per sample, :data:`COLUMNS`) holds the state, the leg forces, the
+contact wrench, the stiffness diagonal the law used (``Kx`` for Eq. 9 and Eq. 10,
+``Kx_hat`` for Eq. 13), and the impedance error: the residual of Eq. 4 in world axes,
+``Mx x_dd + Bx x_dot + Kx (x - x0) - (Fe - Fd)``, from the plant's true acceleration (zero
+when the impedance model is followed). A run that leaves the valid region (non-finite
+state, a leg out of its stroke, closure drift, a near-singular Jacobian, a controller that
+fails) ends with a status and a reason; the rows computed until then are kept.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from stewart_pin import columns
+from stewart_pin.control.laws import Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
+from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
+from stewart_pin.control.sensing import SensorNoise, Sensors
+from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.errors import StewartPinError
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.parameters import StewartParameters
+from stewart_pin.model.plant import Plant, PlantStop, rest_state
+from stewart_pin.simulation.environment import Environment, SpringDamper
+
+LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}
+"""The laws a case may name, and how tables and figures label them."""
+LAWS = tuple(LAW_LABELS)
+KERNELS = ("python", "pinocchio", "taskspace")
+"""How a case is simulated: the Python reference, the compiled loop on
+``pinocchio::constraintDynamics``, or the compiled task-space loop (:mod:`stewart_pin.simulation.kernel`)."""
+DEFAULT_KERNEL = "pinocchio"
+"""The kernel a case runs on unless it says otherwise (the compiled constraintDynamics loop:
+the Python one's results to ~1e-12, many times faster)."""
+STATUSES = {
+    "ok": "the run reached its duration",
+    "diverged": "the state or the leg forces are no longer finite",
+    "out_of_reach": "a leg left its stroke or a universal joint its limits",
+    "closure_drift": "the closure residual exceeded the plant's bound",
+    "singular": "the leg Jacobian became near-singular",
+    "controller_failed": "the law raised an error",
+}
+"""How a run ends (``CaseResult.status``), with what each status means."""
+SINGULAR_CONDITION = 1e6
+"""A leg Jacobian with a larger condition number stops the run as singular."""
+
+COLUMNS = columns.COLUMNS
+"""Columns of a case's time series, each name ending with its unit (:mod:`~stewart_pin.columns`)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One closed-loop run. ``params=None`` means the controller knows the exact model.
+
+    ``group`` names the set of cases it belongs to in its study (``"main"``: the paper's
+    figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
+    reported, but does not make the command's exit code 3); ``reference`` names the case its
+    RMS force difference is taken against (default: the study's reference); ``kernel``
+    which implementation simulates it (:data:`KERNELS`)."""
+
+    name: str
+    law: str
+    impedance: ImpedanceModel
+    environment: Environment
+    Fd: np.ndarray
+    duration: float
+    params_name: str = "exact"
+    params: StewartParameters | None = None
+    dt: float = 1e-3
+    control_rate: float | None = 1000.0
+    gains: VaryingStiffnessGains | None = None
+    noise: SensorNoise = field(default_factory=SensorNoise)
+    seed: int = 0
+    x_start: np.ndarray | None = None
+    group: str = "main"
+    may_fail: bool = False
+    reference: str | None = None
+    kernel: str = DEFAULT_KERNEL
+
+    @property
+    def period(self) -> float:
+        """The control period (s): the sample time of the law, one integrator step in
+        continuous mode (``control_rate = None``)."""
+        return self.dt * samples_per_period(self)
+
+    @classmethod
+    def make(cls, law: str, Fd, duration: float = 1.0, *, name: str | None = None,
+             impedance: ImpedanceModel | None = None, environment: Environment | None = None,
+             params: StewartParameters | None = None, params_name: str | None = None,
+             gains=None, **options) -> "Case":
+        """A case from plain numbers, the paper's settings by default.
+
+        Parameters
+        ----------
+        law : {"eq9", "eq10", "eq13"}
+            The control law.
+        Fd : sequence of 6 floats
+            The desired wrench (the environment's wrench on the tip, N and N m).
+        duration : float
+            Simulated time (s).
+        impedance, environment : optional
+            Default ``ImpedanceModel.make()`` (Mx 50, Bx 1000, Kx 5000) and
+            ``SpringDamper.make()`` (Ke 1e5, Be 50).
+        params : StewartParameters, optional
+            What the controller believes (default: the exact model).
+        gains : VaryingStiffnessGains or (Gp, GI), optional
+            Eq. 13's gains; each a number (every axis) or six.
+        **options
+            Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
+            ``x_start``, ``group``, ``may_fail``).
+        """
+        if gains is not None and not isinstance(gains, VaryingStiffnessGains):
+            gains = VaryingStiffnessGains(*gains)
+        return cls(name or law, law, impedance or ImpedanceModel.make(),
+                   environment or SpringDamper.make(), Fd, duration,
+                   params_name or ("exact" if params is None else "estimates"), params,
+                   gains=gains, **options)
+
+    def __post_init__(self):
+        object.__setattr__(self, "Fd", np.array(self.Fd, float))
+        if self.Fd.shape != (6,):
+            raise StewartPinError(f"case {self.name}: Fd must be 6 numbers")
+        if self.x_start is not None:
+            object.__setattr__(self, "x_start", np.array(self.x_start, float))
+        if self.kernel not in KERNELS:
+            raise StewartPinError(f"case {self.name}: unknown kernel {self.kernel!r} (one of {', '.join(KERNELS)})")
+        if self.law not in LAWS:
+            raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
+        if self.law == "eq13" and self.gains is None:
+            raise StewartPinError(f"case {self.name}: Eq. 13 needs Gp and GI")
+        if not self.duration > 0 or not self.dt > 0:
+            raise StewartPinError(f"case {self.name}: duration and dt must be positive")
+
+
+@dataclass
+class CaseResult:
+    """The outcome of one case: time series, status (``ok`` or why it stopped), timing."""
+
+    case: Case
+    data: pd.DataFrame
+    status: str = "ok"
+    reason: str = ""
+    wall_time_s: float = 0.0
+
+
+def samples_per_period(case: Case) -> int:
+    """Integrator steps per control sample (1 in continuous mode)."""
+    if case.control_rate is None:
+        return 1
+    ratio = 1.0 / (case.control_rate * case.dt)
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise StewartPinError(f"case {case.name}: the control period 1/{case.control_rate:g} s "
+                              f"is not a whole number of integrator steps of {case.dt:g} s")
+    return n
+
+
+def reading_offsets(case: Case) -> np.ndarray | None:
+    r"""The constant offsets ``b`` (m) of the leg-length readings the case's law receives.
+
+    They are a kinematic error of the controller's model
+    (``StewartParameters.leg_length_offsets`` of ``case.params``): the law reads
+    ``l_i + b_i`` where leg ``i`` is ``l_i`` long; the plant is not changed. Eq. 10 then
+    computes ``Kp (l + b - l0)``, the same as a zero ``l0 - b``; Eq. 13 reads ``dl = l + b -
+    l0`` in its error (Eq. 11); Eq. 9 on forward kinematics estimates the pose from ``l + b``.
+    Eq. 9 with the pose measured does not read leg lengths: its results do not change.
+    ``None`` for the exact model or when every offset is zero (the readings are then
+    computed exactly as without offsets).
+    """
+    if case.params is None:
+        return None
+    b = np.asarray(case.params.leg_length_offsets, float)
+    return b if np.any(b) else None
+
+
+def believed_dynamics(case: Case, sm: StewartModel) -> TaskSpaceDynamics:
+    """The dynamics the case's controller believes: ``sm`` with the case's parameter set."""
+    return TaskSpaceDynamics(sm if case.params is None else apply_parameters(sm, case.params))
+
+
+def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics | None = None) -> Law:
+    """The case's law, computed with the case's parameter set (not the plant's).
+
+    ``believed``: :func:`believed_dynamics` of the case if already made (the laws of one
+    Monte Carlo trial share one parameter set, hence one model and one Eq. 3 linearization).
+    """
+    dyn = believed_dynamics(case, sm) if believed is None else believed
+    x0 = dyn.kin.x0
+    if case.law == "eq9":
+        return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
+    if case.law == "eq9_fk":
+        return Eq9ForwardKinematicsLaw(dyn, case.impedance, case.Fd, x0)
+    lin = dyn.nominal_linearization()
+    l0 = dyn.kin.leg_lengths(x0)
+    if case.law == "eq10":
+        return Eq10LinearLaw(lin, case.impedance, case.Fd, l0)
+    assert case.gains is not None  # checked by Case
+    return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, case.period)
+
+
+def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
+             y0: np.ndarray | None = None, state0=None, kernel: str | None = None,
+             controller: Law | None = None) -> CaseResult:
+    """Simulate one case on the actual model ``sm``; never raises for a diverging run.
+
+    ``progress``, if given, is called with the number of samples done since its last call.
+    ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's with
+    an integral of the impedance error) start the run elsewhere than at rest at
+    ``x_start`` with the law's initial state (used to start near an equilibrium in the
+    stability checks). ``kernel`` (default: the case's own, :attr:`Case.kernel`) other than
+    ``"python"`` runs the case compiled (:func:`stewart_pin.simulation.kernel.run_case_compiled`, the
+    same result to ~1e-12). ``controller``: the case's law already built by
+    :func:`build_controller` (a Monte Carlo trial builds it once for the simulation and the
+    linear verdict); laws keep no state between calls, so it can be shared.
+    """
+    kernel = case.kernel if kernel is None else kernel
+    # overflow is detected (non-finite values end the run as diverged), not warned about
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        if kernel != "python":
+            from stewart_pin.simulation.kernel import run_case_compiled
+
+            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0,
+                                     controller=controller)
+        return _simulate(case, sm, plant, progress, y0, state0, controller)
+
+
+def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0, controller=None) -> CaseResult:
+    """The sample loop of :func:`run_case`."""
+    started = time.perf_counter()
+    per = samples_per_period(case)
+    plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
+    kin = plant.kin
+    law = build_controller(case, sm) if controller is None else controller
+    state = law.initial_state() if state0 is None else state0
+    sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose,
+                      leg_length_offsets=reading_offsets(case))
+    env = case.environment
+    x0 = kin.x0
+    Fd = diag6(case.Fd)
+    imp = case.impedance
+    n = int(round(case.duration / (case.dt * per)))
+    rows = np.full((n + 1, len(COLUMNS)), np.nan)
+    y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
+    ldd_true = np.zeros(6)  # the platform starts at rest
+    status, reason, k = "ok", "", 0
+    wrench_of = lambda s: env.wrench(s[:6], s[6:])  # noqa: E731
+    try:
+        for k in range(n + 1):
+            t = k * per * case.dt
+            x, xd = y[:6], y[6:]
+            Fe = env.wrench(x, xd)
+            J = kin.jacobian(x)
+            if np.linalg.cond(J) > SINGULAR_CONDITION:
+                raise PlantStop("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")
+            l, ld = kin.leg_lengths(x), J @ xd
+            try:
+                state, tau = law.step(state, sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
+            except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
+                raise PlantStop("controller_failed", f"controller: {err}") from None
+            if not np.all(np.isfinite(tau)):
+                raise PlantStop("diverged", "leg forces are no longer finite")
+            k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
+            row = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
+                                  imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            if not np.all(np.isfinite(row)):
+                raise PlantStop("diverged", "a logged value is no longer finite")
+            rows[k] = row
+            if k == n:
+                break
+            for j in range(per):
+                y = plant.step(y, tau, wrench_of, k1=k1 if j == 0 else None)
+                plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
+            if law.needs_true_acceleration:
+                xn, xdn = y[:6], y[6:]
+                acc = plant.tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn))
+                ldd_true = kin.motion(xn, xdn, acc).a[plant.iv_legs]
+            if progress is not None:
+                progress(1)
+    except PlantStop as stop:
+        status, reason = stop.status, f"t = {k * per * case.dt:.4f} s: {stop}"
+    filled = rows[~np.isnan(rows[:, 0])]
+    return CaseResult(case, pd.DataFrame(filled, columns=COLUMNS), status, reason,
+                      time.perf_counter() - started)

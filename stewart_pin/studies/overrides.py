@@ -1,0 +1,62 @@
+"""Settings given on the command line: ``--set SECTION.KEY=VALUE`` over a study file's table.
+
+An override is applied to the table the TOML file gives, before validation, so a value
+set this way is checked exactly as the same value in the file would be (same one-line
+messages). ``VALUE`` is read as a TOML value (``300``, ``1e-3``, ``true``,
+``[0, 0, -500, 0, 0, 0]``, ``"filtered"``); a bare word that is not TOML is taken as a
+string (``--set varying_stiffness.acceleration=true`` is the boolean ``true``;
+``--set study.name=run2`` the string ``"run2"``).
+
+Paths: ``SECTION.KEY`` (``varying_stiffness.gp_times_fd``), deeper tables with more dots
+(``estimates.table1.platform_mass``, ``montecarlo.errors.platform_mass.high``), and one
+case of the ``[[case]]`` array by its name: ``case.NAME.KEY`` (``case.eq13.Gp=0.5``).
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+
+from stewart_pin.errors import StudyError
+
+
+def parse_value(text: str):
+    """A TOML value, or the text itself as a string when it is not one."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _case_table(data: dict, name: str, setting: str) -> dict:
+    cases = data.get("case")
+    if isinstance(cases, list):
+        for table in cases:
+            if isinstance(table, dict) and table.get("name") == name:
+                return table
+    known = ", ".join(str(t.get("name")) for t in cases or [] if isinstance(t, dict))
+    raise StudyError(f"--set {setting}: no [[case]] named {name!r} (cases: {known or 'none'})")
+
+
+def apply_overrides(data: dict, settings: list[str]) -> dict:
+    """A copy of the study table ``data`` with every ``SECTION.KEY=VALUE`` of ``settings``
+    applied in order; a malformed setting is a one-line :class:`StudyError`."""
+    out = copy.deepcopy(data)
+    for setting in settings:
+        path, sep, text = setting.partition("=")
+        keys = [k.strip() for k in path.split(".")]
+        if not sep or len(keys) < 2 or not all(keys):
+            raise StudyError(f"--set {setting}: expected SECTION.KEY=VALUE, e.g. "
+                             "varying_stiffness.gp_times_fd=300")
+        if keys[0] == "case":
+            if len(keys) < 3:
+                raise StudyError(f"--set {setting}: a case is set as case.NAME.KEY=VALUE")
+            table, keys = _case_table(out, keys[1], setting), keys[2:]
+        else:
+            table = out
+        for key in keys[:-1]:
+            table = table.setdefault(key, {})
+            if not isinstance(table, dict):
+                raise StudyError(f"--set {setting}: {key} is not a table in the study file")
+        table[keys[-1]] = parse_value(text.strip())
+    return out

@@ -1,0 +1,533 @@
+"""Study files: a set of closed-loop cases described in TOML.
+
+A study file (read with the standard library's :mod:`tomllib`) holds every number the runs
+of a study use; whatever it leaves out takes the default listed below, and nothing else.
+:func:`load_study` reads a file, :func:`parse_study` an already parsed ``dict``, and
+:func:`study_path` finds a study shipped with the package (``study_path("paper")``).
+The result is a :class:`Study`: fully resolved :class:`~stewart_pin.simulation.case.Case`
+objects plus, in :attr:`Study.resolved`, every value used (defaults filled in,
+JSON-serialisable) for provenance.
+
+Any mistake -- an unknown section or key, a wrong type, a value out of range, a
+reference to something that is not there -- raises :class:`~stewart_pin.errors.StudyError`
+with one line naming the file and the key, e.g.
+``studies/x.toml: [impedance] Mx must be a positive number or 6 positive numbers, got -1``.
+
+Every section and key -- type, unit, default, range -- is in ``docs/study-files.md``, the
+format's reference, which ``tests/test_docs.py`` holds to this parser in both directions
+(every key the parser accepts is on the page and every key on the page is accepted, the
+defaults the page quotes are those a minimal study resolves to). The defaults themselves
+are :data:`DEFAULTS` and the key sets ``*_KEYS`` below; the size limits are
+:mod:`stewart_pin.studies.limits`.
+
+:attr:`Study.resolved` has one entry per section (``study``, ``impedance``,
+``environment``, ``task``, ``varying_stiffness``, ``sensing``, ``estimates``) with the
+values after defaults, diagonals as 6 lists, and ``cases``: one self-contained record per
+case (law, params, group, Fd, duration, dt, control_rate, x_start, impedance,
+environment, gains, noise, seed). ``estimates`` records, per set, the fields the file
+changes (every other field is that of ``ACTUAL``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stewart_pin.control.laws import ImpedanceModel
+from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
+from stewart_pin.errors import ParameterError, StewartPinError, StudyError
+from stewart_pin.model.loading import shipped_path
+from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.simulation.case import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
+from stewart_pin.simulation.environment import Environment, SpringDamper, UnilateralSurface
+from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
+from stewart_pin.studies.overrides import apply_overrides
+from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
+
+X0 = tuple(float(v) for v in ACTUAL.x0)
+"""The nominal tip pose ``[0, 0, 0.5, 0, 0, 0]`` (m, rad), default start and location."""
+
+DEFAULT_GROUP = "main"
+EXACT = "exact"
+CONTINUOUS = "continuous"
+
+STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel")
+IMPEDANCE_DEFAULTS = {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0}
+ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
+ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
+SIDES = ("above", "below")
+TASK_KEYS = ("Fd", "start")
+GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space")
+ACCELERATIONS = ("filtered", "true")
+NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
+SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
+CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
+SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+            "estimates", "case", "stability", "montecarlo")
+EXTENSION_SECTIONS = ("stability", "montecarlo")
+"""Sections kept raw in :attr:`Study.extensions` for the command that reads them
+(``stewart-pin stability``, ``stewart-pin montecarlo``), which validates them; the
+other commands ignore them."""
+
+DEFAULTS: dict[str, dict[str, Any]] = {
+    "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0,
+              "kernel": DEFAULT_KERNEL},
+    "impedance": dict(IMPEDANCE_DEFAULTS),
+    "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "location": list(X0),
+                    "side": "above"},
+    "task": {"start": list(X0)},
+    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg"},
+    "sensing": {**{k: 0.0 for k in NOISE_KEYS}, "seed": 0},
+    "case": {"group": DEFAULT_GROUP},
+}
+"""Every default of the study format (the module docstring is the reference)."""
+
+_PARAM_DEFAULTS = {f.name: getattr(ACTUAL, f.name) for f in dataclasses.fields(StewartParameters)}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A loaded study: its resolved cases, their groups, the reference, and provenance."""
+
+    name: str
+    description: str
+    path: Path | None
+    cases: tuple[Case, ...]
+    groups: dict[str, str]
+    reference: str | None
+    resolved: dict
+    extensions: dict = dataclasses.field(default_factory=dict)
+
+    def case(self, name: str) -> Case:
+        """The case called ``name`` (``KeyError`` if there is none)."""
+        for case in self.cases:
+            if case.name == name:
+                return case
+        raise KeyError(name)
+
+    def in_group(self, group: str = DEFAULT_GROUP) -> tuple[Case, ...]:
+        """The cases of one group, in file order."""
+        return tuple(c for c in self.cases if self.groups[c.name] == group)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The file-level closed-loop sections of a study, resolved: what every case starts from
+    (``[study]``, ``[impedance]``, ``[environment]``, ``[task]``, ``[varying_stiffness]``,
+    ``[sensing]``). ``resolved``: their values after defaults, as :attr:`Study.resolved`."""
+
+    source: str
+    name: str
+    description: str
+    duration: float
+    dt: float
+    control_rate: float | None
+    reference: str | None
+    kernel: str
+    impedance: ImpedanceModel
+    environment: Environment
+    env_resolved: dict
+    Fd: np.ndarray
+    x_start: np.ndarray
+    vs: dict
+    noise: SensorNoise
+    seed: int
+    resolved: dict
+
+
+def study_path(name: str) -> Path:
+    """The study file shipped with the package, by name: ``study_path("paper")``."""
+    return shipped_path("studies", f"{name}.toml")
+
+
+def read_toml(path) -> tuple[dict, bytes]:
+    """A study file's table and its bytes; a missing, unreadable or malformed file is a
+    one-line :class:`StudyError` naming it."""
+    path = Path(path)
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise StudyError(f"{source}: study file not found") from None
+    except OSError as err:
+        raise StudyError(f"{source}: cannot read the study file ({err.strerror or err})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise StudyError(f"{source}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise StudyError(one_line(f"{source}: malformed TOML: {err}")) from None
+    return data, raw
+
+
+def load_study(path, overrides: Sequence[str] = ()) -> Study:
+    """Read and resolve a study file; every problem is a one-line :class:`StudyError`.
+
+    ``overrides``: ``SECTION.KEY=VALUE`` settings applied to the file's table before it is
+    validated (:mod:`stewart_pin.studies.overrides`, the command line's ``--set``); they are
+    recorded in :attr:`Study.resolved` under ``overrides``.
+    """
+    data, _ = read_toml(path)
+    study = _Parser(str(path)).study(apply_overrides(data, list(overrides)), Path(path))
+    if overrides:
+        study.resolved["overrides"] = list(overrides)
+    return study
+
+
+def parse_study(data: dict, source: str = "<study>") -> Study:
+    """Resolve an already parsed study (the ``dict`` ``tomllib`` gives); ``path`` is None."""
+    return _Parser(source).study(data, None)
+
+
+def parse_settings(data: dict, source: str = "<study>", study_keys=STUDY_KEYS) -> Settings:
+    """Validate the file-level closed-loop sections of a parsed study file (no
+    ``[estimates]``, no ``[[case]]``): for a reader with sections of its own, such as a
+    Monte Carlo study. ``study_keys``: the keys ``[study]`` may have."""
+    if not isinstance(data, dict):
+        raise StudyError(f"{source}: a study must be a table, got {show(data)}")
+    return _Parser(source).settings(data, study_keys)
+
+
+def settings_case(settings: Settings, name: str, law: str, label: str,
+                  params_name: str = EXACT, params: StewartParameters | None = None):
+    """The case of law ``law`` with the file-level settings only; returns ``(case,
+    resolved record)``. A problem of the case itself is one :class:`StudyError` line
+    naming ``label`` (e.g. ``"[montecarlo] laws (eq13):"``), of its timing ``[study]``."""
+    return _Parser(settings.source).make_case(settings, label, name, law, params_name, params,
+                                              control_rate=settings.control_rate)
+
+
+# --- helpers -----------------------------------------------------------------------------
+
+def _list(arr) -> list[float]:
+    return [float(v) for v in np.asarray(arr, float).ravel()]
+
+
+class _Parser(TableReader):
+    """Validation with messages that name the source file, the section and the key."""
+
+    def rate(self, table: dict, key: str, where: str, default) -> float | None:
+        value = table.get(key, default)
+        if value == CONTINUOUS and isinstance(value, str):
+            return None
+        if not is_number(value) or not value > 0:
+            self.fail(where, f"{key} must be a positive number (Hz) or \"{CONTINUOUS}\", "
+                             f"got {show(value)}")
+        return float(value)
+
+    # --- sections ---
+
+    def study(self, data: dict, path: Path | None) -> Study:
+        if not isinstance(data, dict):
+            raise StudyError(f"{self.source}: a study must be a table, got {show(data)}")
+        for key, value in data.items():
+            if key not in SECTIONS:
+                hint = did_you_mean(key, SECTIONS, "[{}]")
+                what = f"unknown section [{key}]" if isinstance(value, dict) else \
+                    f"unknown top-level key {key!r}"
+                raise StudyError(f"{self.source}: {what}{hint}; known sections: "
+                                 f"{', '.join('[[case]]' if s == 'case' else f'[{s}]' for s in SECTIONS)}")
+        settings = self.settings(data, STUDY_KEYS)
+        estimates, est_resolved = self.estimates(self.table(data, "estimates"))
+        cases_raw = data.get("case")
+        if cases_raw is None or cases_raw == []:
+            raise StudyError(f"{self.source}: no [[case]] given (a study needs at least one case)")
+        if not isinstance(cases_raw, list) or not all(isinstance(c, dict) for c in cases_raw):
+            raise StudyError(f"{self.source}: [[case]] must be an array of tables "
+                             f"(write each case under [[case]]), got {show(cases_raw)}")
+        cases, groups, case_resolved = [], {}, []
+        for i, table in enumerate(cases_raw, start=1):
+            case, group, res = self.case(i, table, settings, estimates)
+            if case.name in groups:
+                self.fail(f"[[case]] {i} ({case.name}):", f"name {case.name!r} is used by an "
+                          "earlier case; case names must be unique")
+            cases.append(case)
+            groups[case.name] = group
+            case_resolved.append(res)
+
+        for case in cases:
+            if case.reference is not None and case.reference not in groups:
+                self.fail(f"[[case]] ({case.name}):", f"reference {case.reference!r} names no "
+                                                      f"case{did_you_mean(case.reference, groups)}")
+        reference = settings.reference
+        if reference is not None and reference not in groups:
+            self.fail("[study]", f"reference {reference!r} names no case"
+                                 f"{did_you_mean(reference, groups)}")
+        if reference is None:
+            reference = next((c.name for c in cases if c.law == "eq9" and c.params_name == EXACT),
+                             None)
+        resolved = {"source": self.source, **settings.resolved,
+                    "estimates": est_resolved, "cases": case_resolved}
+        resolved["study"] = {**resolved["study"], "reference": reference}
+        extensions = {k: data[k] for k in EXTENSION_SECTIONS if k in data}
+        for key, value in extensions.items():
+            if not isinstance(value, dict):
+                raise StudyError(f"{self.source}: [{key}] must be a table, got {show(value)}")
+        return Study(settings.name, settings.description, path, tuple(cases), groups, reference,
+                     resolved, extensions)
+
+    def settings(self, data: dict, study_keys) -> Settings:
+        """The file-level sections ``[study]``, ``[impedance]``, ``[environment]``,
+        ``[task]``, ``[varying_stiffness]`` and ``[sensing]``."""
+        st = self.table(data, "study", required=True)
+        self.check_keys(st, study_keys, "[study]")
+        d = DEFAULTS["study"]
+        name = self.string(st, "name", "[study]")
+        description = st.get("description", d["description"])
+        if not isinstance(description, str):
+            self.fail("[study]", f"description must be a string, got {show(description)}")
+        duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
+        dt = self.number(st, "dt", "[study]", d["dt"], unit="s")
+        self.within_limits("[study]", duration, dt)
+        control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
+        reference = self.string(st, "reference", "[study]") if "reference" in st else None
+        kernel = self.string(st, "kernel", "[study]", d["kernel"], choices=KERNELS)
+
+        imp_t = self.table(data, "impedance")
+        self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
+        imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
+        environment, env_resolved = self.environment(self.table(data, "environment"))
+        task = self.table(data, "task", required=True)
+        self.check_keys(task, TASK_KEYS, "[task]")
+        Fd = self.vector6(task, "Fd", "[task]")
+        x_start = self.vector6(task, "start", "[task]", DEFAULTS["task"]["start"])
+        vs_t = self.table(data, "varying_stiffness")
+        self.check_keys(vs_t, GAIN_KEYS, "[varying_stiffness]")
+        vs = self.gain_table(vs_t, "[varying_stiffness]")
+        vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
+        vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
+        vs.setdefault("error_space", DEFAULTS["varying_stiffness"]["error_space"])
+        noise, seed = self.sensing(self.table(data, "sensing"))
+        resolved = {
+            "study": {"name": name, "description": description, "duration": duration, "dt": dt,
+                      "control_rate": CONTINUOUS if control_rate is None else control_rate,
+                      "reference": reference, "kernel": kernel},
+            "impedance": {k: _list(v) for k, v in imp.items()},
+            "environment": env_resolved,
+            "task": {"Fd": _list(Fd), "start": _list(x_start)},
+            "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
+                                  for k, v in vs.items()},
+            "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
+        }
+        return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
+                        ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
+                        noise, seed, resolved)
+
+    def within_limits(self, where: str, duration: float, dt: float | None) -> None:
+        """The size limits of :mod:`stewart_pin.studies.limits` on a run's duration and step."""
+        at_most(self.source, where, "duration", duration, MAX_DURATION_S, "MAX_DURATION_S", "s")
+        if dt is not None:
+            if dt < MIN_DT_S:
+                self.fail(where, f"dt = {dt:.6g} s is below the limit of {MIN_DT_S:g} s "
+                                 "(stewart_pin.studies.limits.MIN_DT_S, see docs/limits.md)")
+            at_most(self.source, where, "duration / dt", duration / dt, MAX_STEPS_PER_RUN,
+                    "MAX_STEPS_PER_RUN", "integrator steps")
+
+    def environment(self, t: dict):
+        where = "[environment]"
+        self.check_keys(t, ENVIRONMENT_KEYS, where)
+        d = DEFAULTS["environment"]
+        kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
+        Ke = self.diagonal(t, "Ke", where, d["Ke"], "positive")
+        Be = self.diagonal(t, "Be", where, d["Be"], "non-negative")
+        xe = self.vector6(t, "location", where, d["location"])
+        if kind == "spring_damper":
+            if "side" in t:
+                self.fail(where, "side applies only to kind = \"unilateral\"")
+            env = SpringDamper.make(Ke, Be, xe)
+            return env, {"kind": kind, "Ke": _list(Ke), "Be": _list(Be), "location": _list(xe)}
+        side = self.string(t, "side", where, d["side"], SIDES)
+        env = UnilateralSurface.make(Ke, Be, xe, side)
+        return env, {"kind": kind, "Ke": env.Ke, "Be": env.Be, "location": _list(xe), "side": side}
+
+    def gain_table(self, t: dict, where: str) -> dict:
+        """The gain keys of a table (the section or a case), validated; only those given."""
+        out: dict[str, Any] = {}
+        for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
+            if direct in t and scaled in t:
+                self.fail(where, f"{direct} and {scaled} are exclusive: give {direct} directly "
+                                 f"or {scaled} (divided by |Fd|), not both")
+            for key in (direct, scaled):
+                if key in t:
+                    out[key] = self.diagonal(t, key, where, rng="any")
+        if "acceleration" in t:
+            out["acceleration"] = self.string(t, "acceleration", where, choices=ACCELERATIONS)
+        if "cutoff_hz" in t:
+            out["cutoff_hz"] = self.number(t, "cutoff_hz", where, unit="Hz")
+        if "error_space" in t:
+            out["error_space"] = self.string(t, "error_space", where, choices=ERROR_SPACES)
+        return out
+
+    def sensing(self, t: dict):
+        where = "[sensing]"
+        self.check_keys(t, SENSING_KEYS, where)
+        levels = {field: self.number(t, key, where, 0.0, "non-negative")
+                  for key, field in NOISE_KEYS.items()}
+        seed = t.get("seed", DEFAULTS["sensing"]["seed"])
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
+        return SensorNoise(**levels), int(seed)
+
+    def estimates(self, t: dict):
+        sets: dict[str, StewartParameters | None] = {EXACT: None}
+        resolved = {}
+        for name, fields in t.items():
+            where = f"[estimates.{name}]"
+            if name == EXACT:
+                self.fail(where, f"the name {EXACT!r} is reserved for the actual parameters")
+            if not isinstance(fields, dict):
+                self.fail("[estimates]", f"{name} must be a table [estimates.{name}] of "
+                          f"parameter fields, got {show(fields)}")
+            self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
+            changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
+            try:
+                params = ACTUAL.replace(**changes)
+            except ParameterError as err:
+                self.fail(where, str(err))
+            sets[name] = params
+            resolved[name] = {key: (json.loads(json.dumps(v)) if isinstance(v, tuple) else v)
+                              for key, v in changes.items()}
+        return sets, resolved
+
+    def parameter(self, value, key: str, where: str):
+        default = _PARAM_DEFAULTS[key]
+        if not isinstance(default, tuple):
+            if not is_number(value):
+                self.fail(where, f"{key} must be a number, got {show(value)}")
+            return float(value)
+        shape = np.shape(default)
+
+        def nested(v, shp):
+            if not shp:
+                if not is_number(v):
+                    raise ValueError
+                return float(v)
+            if not isinstance(v, list) or len(v) != shp[0]:
+                raise ValueError
+            return tuple(nested(e, shp[1:]) for e in v)
+
+        try:
+            return nested(value, shape)
+        except ValueError:
+            dims = " x ".join(str(n) for n in shape)
+            self.fail(where, f"{key} must be an array of {dims} numbers, got {show(value)}")
+
+    # --- cases ---
+
+    def case(self, i: int, t: dict, settings: Settings, estimates: dict):
+        label = f"[[case]] {i}"
+        if isinstance(t.get("name"), str) and t["name"].strip():
+            label = f"[[case]] {i} ({t['name']})"
+        self.check_keys(t, CASE_KEYS, f"{label}")
+        name = self.string(t, "name", label)
+        law = self.string(t, "law", label, choices=LAWS)
+        params_name = self.string(t, "params", label)
+        if params_name not in estimates:
+            known = ", ".join(estimates)
+            self.fail(label, f"params {params_name!r} names no [estimates.{params_name}] "
+                             f"(known: {known})")
+        group = self.string(t, "group", label, DEFAULTS["case"]["group"])
+        own_reference = self.string(t, "reference", label) if "reference" in t else None
+        may_fail = t.get("may_fail", False)
+        if not isinstance(may_fail, bool):
+            self.fail(label, f"may_fail must be true or false, got {show(may_fail)}")
+        Fd = self.vector6(t, "Fd", label, settings.Fd)
+        duration = self.number(t, "duration", label, settings.duration, unit="s")
+        if "duration" in t:
+            self.within_limits(label, duration, settings.dt)
+        control_rate = self.rate(t, "control_rate", label, settings.control_rate) \
+            if "control_rate" in t else settings.control_rate
+        own = self.gain_table(t, label)
+        if law != "eq13" and own:
+            self.fail(label, f"{next(iter(own))} applies only to eq13 cases (law is {law!r})")
+        rate_where = label if "control_rate" in t else "[study]"
+        duration_where = label if ("duration" in t or "control_rate" in t) else "[study]"
+        case, resolved = self.make_case(settings, label, name, law, params_name,
+                                        estimates[params_name], Fd=Fd, duration=duration,
+                                        control_rate=control_rate, own_gains=own,
+                                        group=group, may_fail=may_fail,
+                                        reference=own_reference, rate_where=rate_where,
+                                        duration_where=duration_where)
+        return case, group, resolved
+
+    def make_case(self, settings: Settings, label: str, name: str, law: str, params_name: str,
+                  params, *, Fd=None, duration=None, control_rate=None, own_gains=None,
+                  group: str = DEFAULT_GROUP, may_fail: bool = False,
+                  reference: str | None = None, rate_where: str = "[study]", duration_where: str = "[study]"):
+        """A :class:`Case` from the settings (and a case's own overrides); messages about
+        the case itself name ``label``, about its timing ``rate_where`` / ``duration_where``."""
+        Fd = settings.Fd if Fd is None else Fd
+        duration = settings.duration if duration is None else duration
+        dt = settings.dt
+        gains, gains_resolved = None, None
+        if law == "eq13":
+            gains, gains_resolved = self.gains(label, own_gains or {}, settings.vs, Fd)
+        try:
+            case = Case(name=name, law=law, impedance=settings.impedance,
+                        environment=settings.environment, Fd=Fd, duration=duration,
+                        params_name=params_name, params=params, dt=dt,
+                        control_rate=control_rate, gains=gains, noise=settings.noise,
+                        seed=settings.seed, x_start=settings.x_start, group=group,
+                        may_fail=may_fail, reference=reference, kernel=settings.kernel)
+        except StewartPinError as err:
+            self.fail(label, str(err))
+        try:
+            per = samples_per_period(case)
+        except StewartPinError:
+            self.fail(rate_where, f"control_rate: the control period 1/{control_rate:g} s is "
+                                  f"not a whole number of integrator steps dt = {dt:g} s")
+        period = per * dt
+        ratio = duration / period
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            self.fail(duration_where, f"duration {duration:g} s is not a whole number of "
+                                      f"control periods of {period:g} s")
+        imp = settings.impedance
+        resolved = {
+            "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
+            "reference": reference,
+            "Fd": _list(Fd), "duration": duration, "dt": dt,
+            "control_rate": CONTINUOUS if control_rate is None else control_rate,
+            "x_start": _list(settings.x_start),
+            "impedance": {"Mx": _list(imp.Mx), "Bx": _list(imp.Bx), "Kx": _list(imp.Kx)},
+            "environment": settings.env_resolved,
+            "gains": gains_resolved,
+            "noise": {k: getattr(settings.noise, f) for k, f in NOISE_KEYS.items()},
+            "seed": settings.seed,
+        }
+        return case, resolved
+
+    def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
+        force = math.hypot(*map(float, Fd[:3]))  # no overflow for forces near the float limit
+        out: dict[str, Any] = {}
+        record: dict[str, Any] = {}
+        for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
+            source = own if (direct in own or scaled in own) else vs
+            if direct in source:
+                out[direct] = source[direct]
+                record[scaled] = None
+            elif scaled in source:
+                if force == 0.0:
+                    self.fail(label, f"{scaled} needs a non-zero desired force |Fd[0:3]| "
+                                     f"(Fd = {show(_list(Fd))})")
+                out[direct] = source[scaled] / force
+                record[scaled] = _list(source[scaled])
+            else:
+                self.fail(label, f"eq13 needs {direct}: give {direct} or {scaled} in "
+                                 f"[varying_stiffness] or in the case")
+        acceleration = own.get("acceleration", vs["acceleration"])
+        cutoff = own.get("cutoff_hz", vs["cutoff_hz"])
+        space = own.get("error_space", vs["error_space"])
+        gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff, space)
+        record = {"Gp": _list(out["Gp"]), "GI": _list(out["GI"]), **record,
+                  "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff,
+                  "error_space": space}
+        return gains, record
