@@ -1,0 +1,89 @@
+"""``stewart-pin tune STUDY.toml --case NAME``: the gains of Eq. 12 for one case of a study.
+
+Screens a grid of gains on the linearized loop (python-control, the loop as sampled, with
+each gain doubled as a margin), simulates the admissible ones against the exact-model
+reference and picks the one that holds closest to it (the rule:
+:mod:`stewart_pin.studies.tuning`). Prints the chosen gains as a study-file snippet and writes
+``tuning.csv`` (every candidate) and ``snippet.toml`` into the output folder (default
+``./stewart-pin-out/STUDY_NAME-tune-CASE``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .progress import DEFAULT_OUT, Progress, add_set_option
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "tune", help="gains of Eq. 12 for one case of a study (linear screen + simulation)",
+        description="Find the gains Gp and GI of Eq. 12 for one Eq. 13 case of a study file, in "
+                    "any reading of Eq. 12: a grid of Gp |Fd| and GI |Fd| of both signs is screened "
+                    "on the linearized loop as sampled (stable with the gains, with Gp doubled and "
+                    "with GI doubled), the admissible candidates are simulated beside the exact-model "
+                    "reference (Eq. 9) on the same task, and of those whose final wrench is within 1 % "
+                    "of the reference's and which settle, the one with the smallest RMS force "
+                    "difference to the reference is chosen.",
+        epilog="The rule: stewart_pin.studies.tuning; study-file format: docs/study-files.md")
+    p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
+    p.add_argument("--case", required=True, help="the name of the Eq. 13 case to tune")
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_set_option(p)
+    p.set_defaults(func=cmd_tune)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from stewart_pin.model.loading import load_model
+    from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
+    from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.tuning import tune
+
+    from .main import EXIT_CASES_FAILED
+
+    started = time.perf_counter()
+    study = load_study(args.study, args.overrides)
+    out = args.out if args.out is not None else (
+        DEFAULT_OUT / f"{safe_name(study.name, 'study name')}-tune-{safe_name(args.case, 'case name')}")
+    folder = OutputFolder(out)  # checked before anything runs
+    progress = Progress(args.quiet)
+    progress.stage("tune", 1, "step")
+    last = [0]
+
+    def advance(done: int, total: int) -> None:
+        if progress.total != total:
+            progress.stage("tune", total, "step", initial=last[0])
+        progress.update(done - last[0])
+        last[0] = done
+
+    try:
+        result = tune(study, args.case, load_model(), progress=advance)
+        write_csv(folder.path / "tuning.csv", result.table)
+        write_text(folder.path / "snippet.toml", result.snippet())
+    except BaseException:
+        folder.discard()
+        raise
+    finally:
+        progress.close()
+    folder.commit()
+    table = result.table
+    held = table[table.holds.fillna(False).astype(bool)].sort_values("rms_force_diff_to_reference_N")
+    print(f"{len(table)} candidates, {int(table.admissible.sum())} admissible on the linear loop, "
+          f"{len(held)} hold (grid scale {result.scale:.6g})")
+    if not held.empty:
+        print(held.head(10)[["gp_times_fd", "gi_times_fd", "linear_max_real_pole_per_s",
+                             "final_to_reference_pct", "rms_force_diff_to_reference_N"]]
+              .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print()
+    print(result.snippet(), end="")
+    print(f"\ntuned in {time.perf_counter() - started:.1f} s; outputs in {out}/")
+    if result.best is None:
+        print(f"stewart-pin: no candidate gains hold for case {args.case!r}; the candidates are in "
+              f"{out / 'tuning.csv'}", file=sys.stderr)
+        return EXIT_CASES_FAILED
+    return 0

@@ -1,0 +1,251 @@
+r"""Gains of Eq. 12 for one case of a study: screened on the linear loop, checked by simulation.
+
+The paper gives no values for the gains ``Gp`` and ``GI`` of the varying stiffness (Eq. 12),
+only that ``Gp`` works well inversely proportional to the desired force. :func:`tune` finds
+them for a study's own plant, task, impedance and environment by a stated rule:
+
+1. **Candidates.** ``Gp |Fd| = s g_p`` and ``GI |Fd| = s g_i`` with ``g_p`` in
+   :data:`GP_GRID` and ``g_i`` in :data:`GI_GRID`, each of either sign (every pair of signs),
+   the same value on every axis; ``|Fd|`` is the norm of the force part of the desired
+   wrench. ``s`` is the reading's grid scale (:func:`grid_scale`): 1 for the literal reading
+   (``error_space = "leg"``); for the readings in world axes ``1 / |u^T (J^T 1)_f|``, with
+   ``u`` the direction of the desired force and ``(J^T 1)_f`` the force part of the leg
+   Jacobian's transpose applied to six equal leg errors at the start, so that a grid value
+   gives those readings the loop gain the literal reading has on a push along ``u``. A zero
+   ``GI`` is not a candidate: without the integral the impedance error is not removed
+   (Eq. 13's purpose).
+2. **Linear screen with a margin**: a candidate is admissible when the loop as simulated
+   (sampled at the case's control rate, zero-order hold) is stable about its equilibrium in
+   contact at the gains, at ``2 Gp`` and at ``2 GI``: the loop survives either gain doubled.
+   Where the reading integrates every axis the equilibrium does not depend on the gains and
+   python-control's :class:`~stewart_pin.analysis.stability.GainSweep` gives the verdicts;
+   otherwise (``projected``) the numpy verdict of :mod:`stewart_pin.analysis.linear_fast`,
+   the same verdict at a fraction of the cost.
+3. **Simulation.** Every admissible candidate is simulated for the case's duration on the
+   study's kernel, beside the exact-model reference (Eq. 9 with the actual parameters on
+   the same task). A candidate *holds* when its run ends ``ok``, has settled
+   (:func:`stewart_pin.analysis.metrics.settling`) and ends with its wrench within
+   :data:`WITHIN_PCT` of the reference's final wrench (the norm of the six-component
+   difference over the norm of the reference's).
+4. **The choice.** Of the candidates that hold, the smallest RMS difference of the contact
+   force to the reference's over the run (ties: the smaller gains), whose three verdicts
+   python-control's own linearization of the loop
+   (:func:`~stewart_pin.analysis.stability.linear_verdict`) confirms.
+
+The result is a table of every candidate (:data:`COLUMNS`) and a study-file snippet that
+sets the chosen gains for the case.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from stewart_pin.analysis.linear_fast import fast_linear_verdict
+from stewart_pin.analysis.metrics import metrics_table
+from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
+from stewart_pin.control.laws import diag6
+from stewart_pin.errors import StewartPinError, StudyError
+from stewart_pin.model.kinematics import Kinematics
+from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.simulation.case import Case, CaseResult, run_case
+from stewart_pin.studies.reader import Study
+
+GP_GRID = (10.0, 20.0, 50.0, 100.0, 200.0, 400.0, 800.0)
+"""Magnitudes of ``Gp |Fd|`` tried (before the grid scale), each with either sign."""
+GI_GRID = (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0)
+"""Magnitudes of ``GI |Fd|`` (1/s) tried (before the grid scale), each with either sign."""
+WITHIN_PCT = 1.0
+"""A candidate holds when its final wrench is within this share (%) of the reference's."""
+TUNABLE_LAWS = ("eq13",)
+"""The laws :func:`tune` finds gains for."""
+
+
+@dataclass
+class Tuning:
+    """What :func:`tune` found: every candidate, the choice, and its study-file snippet."""
+
+    case: str
+    table: pd.DataFrame
+    """One row per candidate (:data:`COLUMNS`), in the order tried."""
+    best: dict | None
+    """The chosen candidate's row, None where no candidate holds."""
+    scale: float
+    """The grid scale ``s`` of the reading."""
+
+    def snippet(self) -> str:
+        """The study-file lines that set the chosen gains in the case's ``[[case]]`` table, and
+        the same as ``--set`` options (a comment saying so where no candidate holds)."""
+        if self.best is None:
+            return (f"# stewart-pin tune: no candidate gains hold for case {self.case!r} "
+                    "(see the table of candidates)\n")
+        gp, gi = f"{self.best['gp_times_fd']:.10g}", f"{self.best['gi_times_fd']:.10g}"
+        return (f"# stewart-pin tune: the gains of case {self.case!r}; in its [[case]] table, in place of\n"
+                f"# any Gp / GI / gp_times_fd / gi_times_fd it has:\n"
+                f"gp_times_fd = {gp}\n"
+                f"gi_times_fd = {gi}\n"
+                f"# or on the command line: --set case.{self.case}.gp_times_fd={gp} "
+                f"--set case.{self.case}.gi_times_fd={gi}\n")
+
+
+COLUMNS = ("gp_times_fd", "gi_times_fd", "linear_stable", "linear_max_real_pole_per_s",
+           "stable_with_twice_gp", "stable_with_twice_gi", "admissible", "status", "settled",
+           "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds")
+"""The candidates table: the gains (N and N/s, times |Fd|), the linear loop's verdict and
+largest real pole (1/s, the loop as simulated), the verdicts with each gain doubled,
+``admissible`` (all three stable), then for simulated candidates only: the run's status,
+``settled``, the final wrench's distance to the reference's (%) and the RMS difference of the
+contact force to the reference's (N), and ``holds`` (the rule of step 3)."""
+
+
+def force_norm(Fd: np.ndarray) -> float:
+    """``|Fd|``: the norm of the force part of a desired wrench (N)."""
+    return float(np.linalg.norm(np.asarray(Fd, float)[:3]))
+
+
+def grid_scale(case: Case, sm: StewartModel) -> float:
+    """The grid scale ``s`` of the case's reading (step 1 of the module's rule)."""
+    assert case.gains is not None
+    if case.gains.error_space == "leg":
+        return 1.0
+    believed = apply_parameters(sm, case.params) if case.params is not None else sm
+    kin = Kinematics(believed)
+    x = case.x_start if case.x_start is not None else kin.x0
+    u = np.asarray(case.Fd[:3], float) / force_norm(case.Fd)
+    c = abs(float(u @ (kin.jacobian(x).T @ np.ones(6))[:3]))
+    return 1.0 / c if c > 1e-12 else 1.0
+
+
+class _Screen:
+    """The sampled loop's verdict for many gains: a :class:`GainSweep` where the law
+    integrates every axis (one linearization of the plant), else the numpy verdict per
+    candidate."""
+
+    def __init__(self, case: Case, sm: StewartModel):
+        self.case, self.sm = case, sm
+        try:
+            self.sweep: GainSweep | None = GainSweep(ClosedLoop(case, sm))
+        except StewartPinError:
+            self.sweep = None
+
+    def __call__(self, cp: float, ci: float) -> tuple[bool, float]:
+        case = with_gains(self.case, cp, ci)
+        assert case.gains is not None
+        try:
+            if self.sweep is not None:
+                cont, disc = self.sweep.verdicts(case.gains.Gp, case.gains.GI)
+                v = disc if disc is not None else cont
+            else:
+                v = fast_linear_verdict(case, self.sm)
+        except StewartPinError:  # no equilibrium within reach at these gains
+            return False, float("nan")
+        return bool(v.stable), float(v.max_real_pole)
+
+
+def with_gains(case: Case, gp_times_fd: float, gi_times_fd: float) -> Case:
+    """``case`` with ``Gp = gp_times_fd / |Fd|`` and ``GI = gi_times_fd / |Fd|`` on every axis."""
+    assert case.gains is not None
+    norm = force_norm(case.Fd)
+    gains = dataclasses.replace(case.gains, Gp=diag6(gp_times_fd / norm), GI=diag6(gi_times_fd / norm))
+    return dataclasses.replace(case, gains=gains)
+
+
+def reference_case(case: Case) -> Case:
+    """Eq. 9 with the exact model on the case's own task: what the tuned law is held to."""
+    return dataclasses.replace(case, name=f"{case.name}-reference", law="eq9", params=None,
+                               params_name="exact", gains=None, reference=None)
+
+
+def _final_to_reference_pct(run: CaseResult, reference: CaseResult) -> float:
+    from stewart_pin.columns import WRENCH
+
+    final = run.data[list(WRENCH)].to_numpy()[-1]
+    ref = reference.data[list(WRENCH)].to_numpy()[-1]
+    return float(100.0 * np.linalg.norm(final - ref) / np.linalg.norm(ref))
+
+
+def _python_control_stable(case: Case, sm: StewartModel) -> bool:
+    try:
+        return bool(linear_verdict(case, sm).stable)
+    except StewartPinError:
+        return False
+
+
+def tune(study: Study, case_name: str, sm: StewartModel,
+         progress: Callable[[int, int], None] | None = None) -> Tuning:
+    """Gains of Eq. 12 for one case of ``study`` by the module's rule.
+
+    Parameters
+    ----------
+    study : Study
+        The loaded study file; its plant, task, impedance, environment and sampling are the
+        case's.
+    case_name : str
+        The case to tune (an ``eq13`` case, in any reading of Eq. 12).
+    sm : StewartModel
+        The actual plant.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each linear screen and each simulation.
+
+    Returns
+    -------
+    Tuning
+        Every candidate and the choice.
+    """
+    try:
+        case = study.case(case_name)
+    except KeyError:
+        names = ", ".join(c.name for c in study.cases)
+        raise StudyError(f"{study.path or study.name}: no case {case_name!r} (cases: {names})") from None
+    if case.law not in TUNABLE_LAWS:
+        raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
+                         f"{', '.join(TUNABLE_LAWS)} only")
+    if force_norm(case.Fd) == 0.0:
+        raise StudyError(f"case {case_name!r}: tuning Gp |Fd| needs a non-zero desired force")
+    scale = grid_scale(case, sm)
+    signed_p = [sign * g for g in GP_GRID for sign in (1.0, -1.0)]
+    signed_i = [sign * g for g in GI_GRID for sign in (1.0, -1.0)]
+    pairs = [(scale * p, scale * i) for p, i in itertools.product(signed_p, signed_i)]
+    screen = _Screen(case, sm)
+    total = 3 * len(pairs)
+    rows: list[dict] = []
+    done = 0
+    for cp, ci in pairs:
+        verdicts = [screen(cp, ci), screen(2.0 * cp, ci), screen(cp, 2.0 * ci)]
+        done += 3
+        if progress is not None:
+            progress(done, total)
+        (stable, pole), (twice_p, _), (twice_i, _) = verdicts
+        rows.append({"gp_times_fd": cp, "gi_times_fd": ci, "linear_stable": stable,
+                     "linear_max_real_pole_per_s": pole, "stable_with_twice_gp": twice_p,
+                     "stable_with_twice_gi": twice_i, "admissible": stable and twice_p and twice_i})
+    admissible = [r for r in rows if r["admissible"]]
+    reference = run_case(reference_case(case), sm)
+    total = done + len(admissible)
+    for row in admissible:
+        run = run_case(with_gains(case, row["gp_times_fd"], row["gi_times_fd"]), sm)
+        m = metrics_table([reference, run], reference.case.name).iloc[1]
+        row["status"], row["settled"] = run.status, bool(m["settled"]) if run.status == "ok" else False
+        if run.status == "ok":
+            row["final_to_reference_pct"] = _final_to_reference_pct(run, reference)
+            row["rms_force_diff_to_reference_N"] = float(m["rms_force_diff_to_reference_N"])
+        row["holds"] = bool(row["settled"] and row.get("final_to_reference_pct", np.inf) <= WITHIN_PCT)
+        done += 1
+        if progress is not None:
+            progress(done, total)
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    best = None
+    for row in sorted((r for r in admissible if r["holds"]),
+                      key=lambda r: (r["rms_force_diff_to_reference_N"], abs(r["gp_times_fd"]),
+                                     abs(r["gi_times_fd"]))):
+        cp, ci = row["gp_times_fd"], row["gi_times_fd"]
+        doubled = ((cp, ci), (2.0 * cp, ci), (cp, 2.0 * ci))
+        if all(_python_control_stable(with_gains(case, p, i), sm) for p, i in doubled):
+            best = row
+            break
+    return Tuning(case_name, table, best, scale)

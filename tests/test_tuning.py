@@ -1,0 +1,110 @@
+"""The gain tuner (stewart_pin.studies.tuning, ``stewart-pin tune``) against independent checks:
+the chosen gains' run against the impedance model's steady force, their margin against
+python-control's own linearization, the grid scale against its stated meaning."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+
+import numpy as np
+import pytest
+from helpers import assert_one_line_error, run, run_in_process
+
+from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
+from stewart_pin.columns import FORCE_Z
+from stewart_pin.model.loading import load_model
+from stewart_pin.simulation.case import run_case
+from stewart_pin.studies.reader import load_study, study_path
+from stewart_pin.studies.tuning import GI_GRID, GP_GRID, grid_scale, tune, with_gains
+
+
+def _diagonal(m) -> np.ndarray:
+    m = np.asarray(m, float)
+    return np.diag(m) if m.ndim == 2 else m
+
+
+@pytest.fixture(scope="module")
+def sm():
+    return load_model()
+
+
+@pytest.fixture(scope="module")
+def paper_tuning(sm):
+    return tune(load_study(study_path("paper")), "eq13", sm)
+
+
+@pytest.mark.slow
+def test_the_chosen_gains_reach_the_impedance_models_force_and_keep_their_margin(sm, paper_tuning):
+    study = load_study(study_path("paper"))
+    case = study.case("eq13")
+    best = paper_tuning.best
+    assert best is not None
+    tuned = with_gains(case, best["gp_times_fd"], best["gi_times_fd"])
+    # Eq. 4 followed exactly settles at Ke (Kx + Ke)^-1 Fd along the push
+    Ke, Kx = (_diagonal(m)[2] for m in (case.environment.Ke, case.impedance.Kx))
+    expected = Ke / (Kx + Ke) * case.Fd[2]
+    final = run_case(tuned, sm).data[FORCE_Z].iloc[-1]
+    assert abs(final - expected) <= 0.01 * abs(expected)
+    # the margin, by python-control's interconnection of the loop (not the sweep the screen used)
+    for p, i in ((1, 1), (2, 1), (1, 2)):
+        v = linear_verdict(with_gains(case, p * best["gp_times_fd"], i * best["gi_times_fd"]), sm)
+        assert v.stable and v.max_real_pole < 0
+
+
+@pytest.mark.slow
+def test_every_candidate_is_tried_once_and_only_admissible_ones_are_simulated(paper_tuning):
+    table = paper_tuning.table
+    assert len(table) == (2 * len(GP_GRID)) * (2 * len(GI_GRID))
+    assert not table.duplicated(["gp_times_fd", "gi_times_fd"]).any()
+    admissible = table.admissible.astype(bool)
+    assert (admissible == (table.linear_stable & table.stable_with_twice_gp & table.stable_with_twice_gi)).all()
+    assert table.loc[~admissible, "status"].isna().all()
+    assert table.loc[admissible, "status"].notna().all()
+    held = table[table.holds.fillna(False).astype(bool)]
+    assert (held.final_to_reference_pct <= 1.0).all() and held.settled.astype(bool).all()
+    best = paper_tuning.best
+    assert best["rms_force_diff_to_reference_N"] == held.rms_force_diff_to_reference_N.min()
+
+
+@pytest.mark.slow
+def test_the_grid_scale_gives_a_world_axis_reading_the_literal_readings_loop(sm):
+    """On a push along one axis the six leg errors are equal, so ``task`` at the gains
+    ``s g`` must have the poles of ``leg`` at ``g``."""
+    case = load_study(study_path("paper")).case("eq13")
+    task = dataclasses.replace(case, gains=dataclasses.replace(case.gains, error_space="task"))
+    s = grid_scale(task, sm)
+    assert grid_scale(case, sm) == 1.0 and 0 < s < 1
+    for g_p, g_i in ((200.0, 2000.0), (50.0, 500.0)):
+        leg = with_gains(case, g_p, g_i)
+        world = with_gains(task, s * g_p, s * g_i)
+        verdicts = [GainSweep(ClosedLoop(c, sm)).verdicts(c.gains.Gp, c.gains.GI)[1] for c in (leg, world)]
+        assert verdicts[0].max_real_pole == pytest.approx(verdicts[1].max_real_pole, rel=1e-9)
+        # the loop's own poles; those far left (|Re s| > 500 1/s, the sampled loop's fast
+        # filter and hold) differ between readings and are not the loop gain's
+        slow = [np.sort_complex(v.poles[v.poles.real > -500.0]) for v in verdicts]
+        assert len(slow[0]) == len(slow[1]) >= 8
+        assert np.allclose(slow[0], slow[1], atol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_command_writes_the_table_and_a_snippet_that_the_study_file_takes(tmp_path, sm):
+    out = tmp_path / "tuned"
+    proc = run("tune", study_path("paper"), "--case", "eq13", "--out", out, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    snippet = (out / "snippet.toml").read_text()
+    gains = tomllib.loads(snippet)
+    assert set(gains) == {"gp_times_fd", "gi_times_fd"}
+    assert "gp_times_fd = " in proc.stdout and (out / "tuning.csv").exists()
+    sets = [f"case.eq13.{k}={v!r}" for k, v in gains.items()]
+    case = load_study(study_path("paper"), sets).case("eq13")
+    assert _diagonal(case.gains.Gp) == pytest.approx(np.full(6, gains["gp_times_fd"] / 500.0))
+    assert _diagonal(case.gains.GI) == pytest.approx(np.full(6, gains["gi_times_fd"] / 500.0))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--case", "nope"], "no case 'nope' (cases: reference, eq9"),
+    (["--case", "eq10"], "case 'eq10' runs eq10: tune finds gains for eq13 only"),
+])
+def test_a_case_it_cannot_tune_is_one_line(capsys, args, message):
+    assert_one_line_error(run_in_process(capsys, "tune", str(study_path("paper")), *args), message)
