@@ -35,11 +35,12 @@ from stewart_pin.studies.validation import (
 )
 
 from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
+from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
-MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors")
+MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors", "vary")
 DEFAULT_CHUNK_SIZE = 10
 SERIES_STEP_S = 0.005
 """Sampling step of the stored ``Fe_z`` series (the control period if that is longer)."""
@@ -51,8 +52,9 @@ class MonteCarloStudy:
 
     ``cases``: one template :class:`~stewart_pin.simulation.case.Case` per law (exact
     parameters, the ``[sensing]`` noise); a trial replaces its name, parameters, noise and
-    seed. ``trials`` is the count to run (the file's, or the ``--trials`` override in
-    ``trials_override``). ``sha256``: of the study file's bytes.
+    seed (and, with ``varies``, its drawn settings: :func:`trial_cases`). ``trials`` is the
+    count to run (the file's, or the ``--trials`` override in ``trials_override``).
+    ``sha256``: of the study file's bytes.
     """
 
     name: str
@@ -71,6 +73,11 @@ class MonteCarloStudy:
     noise: SensorNoise
     resolved: dict
     reference: pd.DataFrame | None = None
+    varies: tuple[Vary, ...] = ()
+    """The ``[montecarlo.vary]`` tables (:mod:`.tasks`), in file order."""
+    data: dict | None = None
+    """The study's table (``--set`` applied): each trial with ``vary`` is read from it
+    again with its drawn settings (:func:`trial_cases`)."""
 
     def with_reference(self, reference: pd.DataFrame | None) -> "MonteCarloStudy":
         """The study with the reference run's ``t, Fe_z`` (see :mod:`.trial`)."""
@@ -211,13 +218,10 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     _check_shared(source, data, laws, errors)
 
     settings = parse_settings(data, source, MC_STUDY_KEYS)
-    cases, laws_resolved = {}, {}
-    for law in laws:
-        case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):")
-        cases[law] = case
-        laws_resolved[law] = {k: v for k, v in record.items()
-                              if k not in ("name", "params", "group", "may_fail", "reference",
-                                           "noise", "seed")}
+    varies = parse_vary(source, mc["vary"], settings.resolved) if "vary" in mc else ()
+    cases, laws_resolved = _law_cases(settings, laws)
+    if varies:  # a drawn setting the sections refuse is one line now, not a failed trial later
+        _law_cases(_settings_with(data, source, sample_tasks(varies, seed, 0), "trial 0"), laws)
     resolved = dict(settings.resolved)
     resolved["study"] = {k: v for k, v in resolved["study"].items() if k != "reference"}
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
@@ -225,12 +229,40 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     resolved["montecarlo"] = {"trials": trials_in_file, "seed": seed, "laws": list(laws),
                               "chunk_size": chunk_size,
                               "errors": {k: d.record() for k, d in errors.items()}}
+    if varies:
+        resolved["montecarlo"]["vary"] = {v.key: {"distribution": v.kind, **v.params} for v in varies}
     trials = trials_override if trials_override is not None else trials_in_file
     return MonteCarloStudy(
         name=settings.name, description=settings.description, path=path, source=source,
         sha256=sha256, trials=trials, trials_in_file=trials_in_file,
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
-        errors=errors, cases=cases, noise=settings.noise, resolved=resolved)
+        errors=errors, cases=cases, noise=settings.noise, resolved=resolved, varies=varies,
+        data=data if varies else None)
+
+
+def _law_cases(settings, laws) -> tuple[dict, dict]:
+    """One template case per law, and its resolved record."""
+    cases, resolved = {}, {}
+    for law in laws:
+        case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):")
+        cases[law] = case
+        resolved[law] = {k: v for k, v in record.items()
+                         if k not in ("name", "params", "group", "may_fail", "reference", "noise", "seed")}
+    return cases, resolved
+
+
+def _settings_with(data: dict, source: str, values: dict, what: str):
+    """The study's settings with drawn values applied as ``--set`` would apply them."""
+    try:
+        return parse_settings(apply_overrides(data, trial_overrides(values)), source, MC_STUDY_KEYS)
+    except StudyError as err:
+        raise StudyError(f"{source}: [montecarlo.vary] ({what} draws {values}): {err}") from None
+
+
+def trial_cases(study: MonteCarloStudy, values: dict) -> dict:
+    """The law templates of a trial whose ``vary`` settings drew ``values``."""
+    assert study.data is not None
+    return _law_cases(_settings_with(study.data, study.source, values, "a trial"), study.laws)[0]
 
 
 WHY_BOUNDED = {"mass": "a mass cannot be non-positive",

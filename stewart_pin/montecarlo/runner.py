@@ -255,7 +255,8 @@ def _run_locked(store, study, model, workers, scheduler, resume, progress, start
     stored = _check_stored(store, study)
     executor = _executor(workers, scheduler, files, study.trials - len(stored))
     try:
-        study = study.with_reference(compute_reference(study, sm))
+        # with vary tables each trial runs its own reference (stewart_pin.montecarlo.tasks)
+        study = study.with_reference(None if study.varies else compute_reference(study, sm))
         runner = TrialRunner(study, sm, files)
         store.write_manifest(manifest(study, files, created))
         store.chunks.mkdir(exist_ok=True)
@@ -318,7 +319,7 @@ def build_outputs(store: Store | str | Path, study: MonteCarloStudy):
     if missing > 0:
         store.notify(f"{out}: {missing} of {study.trials} trials are not stored; the tables "
                      "leave them out (continue with --resume)")
-    table = rows[trial_columns()]
+    table = rows[trial_columns(study)]
     files = {"trials.parquet": atomic_write(out / "trials.parquet",
                                             lambda p: table.to_parquet(p, index=False)),
              "trials.csv": write_csv(out / "trials.csv", table)}

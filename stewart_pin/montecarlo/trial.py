@@ -19,15 +19,16 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin.analysis.metrics import METRIC_COLUMNS, case_metrics
-from stewart_pin.columns import FORCE_Z, TIME
+from stewart_pin.columns import FORCE_Z, TIME, WRENCH
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StewartPinError
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
 from stewart_pin.studies.validation import one_line
 
-from .parsing import MonteCarloStudy
+from .parsing import MonteCarloStudy, trial_cases
 from .registry import error_columns
 from .streams import sample_trial
+from .tasks import FINAL, REFERENCE_FINAL, TASK_COLUMNS, sample_tasks, vary_columns, vary_row
 
 RUN_OK = ("ok", "verdict_failed")
 """Statuses of a simulation that ended ok (``verdict_failed``: only the linear verdict failed)."""
@@ -43,9 +44,11 @@ SERIES_COLUMN = "Fe_z_series"
 """The stored contact-force series of a row (chunks only, not the tables)."""
 
 
-def trial_columns() -> list[str]:
-    """Every column of ``trials.parquet``, in order."""
-    return list(TRIAL_COLUMNS) + error_columns()
+def trial_columns(study: MonteCarloStudy | None = None) -> list[str]:
+    """Every column of ``trials.parquet``, in order: with ``study``, its drawn settings and
+    :data:`~stewart_pin.montecarlo.tasks.TASK_COLUMNS` where it has ``vary`` tables."""
+    extra = vary_columns(study.varies) + list(TASK_COLUMNS) if study is not None and study.varies else []
+    return list(TRIAL_COLUMNS) + error_columns() + extra
 
 
 # --- the model a trial runs on ---------------------------------------------------------
@@ -130,7 +133,11 @@ class TrialRunner:
 
 def reference_case(study: MonteCarloStudy) -> Case:
     """Eq. 9 with the exact parameters, no noise, the study's settings."""
-    template = study.cases.get("eq9") or next(iter(study.cases.values()))
+    return _reference_of(study.cases)
+
+
+def _reference_of(templates: dict) -> Case:
+    template = templates.get("eq9") or next(iter(templates.values()))
     return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
                                params=None, gains=None, noise=SensorNoise(), seed=0)
 
@@ -149,13 +156,14 @@ def error_text(err: BaseException) -> str:
     return one_line(f"{type(err).__name__}: {err}")[:500]
 
 
-def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed) -> dict:
+def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed,
+             templates: dict) -> dict:
     from stewart_pin.simulation.case import believed_dynamics, build_controller, run_case
 
     row: dict = {"law": law}
     case = controller = None
     try:
-        case = dataclasses.replace(study.cases[law], name=f"trial{trial}-{law}",
+        case = dataclasses.replace(templates[law], name=f"trial{trial}-{law}",
                                    params_name=f"trial{trial}", params=draw.params,
                                    noise=draw.noise, seed=draw.seed)
         if believed.get("dyn") is None:  # the trial's one parameter set, for every law
@@ -165,6 +173,8 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
         metrics = case_metrics(result, reference)
         row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
         row[SERIES_COLUMN] = result.data[FORCE_Z].to_numpy(float)[::study.series_every].copy()
+        if study.varies and result.status == "ok" and reference is not None:
+            row.update(_final_wrenches(result, reference))
     except Exception as err:
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
@@ -183,6 +193,35 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
     return row
 
 
+def _final_wrenches(result: CaseResult, reference: CaseResult) -> dict:
+    """The run's and its reference's final wrench, and their distance (%, six components)."""
+    final = result.data[list(WRENCH)].to_numpy(float)[-1]
+    ref = reference.data[list(WRENCH)].to_numpy(float)[-1]
+    norm = float(np.linalg.norm(ref))
+    return {**dict(zip(FINAL, map(float, final))), **dict(zip(REFERENCE_FINAL, map(float, ref))),
+            "final_to_reference_pct": 100.0 * float(np.linalg.norm(final - ref)) / norm if norm > 0 else np.nan}
+
+
+def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
+    """A trial's law templates and reference: the study's, or, with ``vary`` tables, those of
+    the trial's drawn settings, its reference run here (Eq. 9, exact model, its own task)."""
+    if not study.varies:
+        reference = None
+        if study.reference is not None and len(study.reference):
+            reference = CaseResult(reference_case(study), study.reference)
+        return study.cases, reference
+    from stewart_pin.simulation.case import run_case
+
+    values = sample_tasks(study.varies, study.seed, trial)
+    base.update(vary_row(study.varies, values))
+    templates = trial_cases(study, values)
+    reference = run_case(_reference_of(templates), sm)
+    if reference.status != "ok":
+        raise StewartPinError(f"the trial's reference (Eq. 9, exact model) ended {reference.status}: "
+                              f"{reference.reason}")
+    return templates, reference
+
+
 def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
     """Run trial ``trial`` on model ``sm``: every law with its estimates; never raises for a
     failed law.
@@ -199,22 +238,26 @@ def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
         base.setdefault("seed", -1)
         rows = [{**base, "law": law, "status": "error",
                  "reason": f"sampling the estimates: {error_text(err)}"} for law in study.laws]
-        return {"trial": int(trial), "rows": [complete_row(r) for r in rows]}
-    reference = None
-    if study.reference is not None and len(study.reference):
-        reference = CaseResult(reference_case(study), study.reference)
+        return {"trial": int(trial), "rows": [complete_row(r, study) for r in rows]}
+    try:
+        templates, reference = _trial_task(study, trial, base, sm)
+    except Exception as err:  # the trial's drawn task cannot run: every law fails
+        rows = [{**base, "law": law, "status": "error", "reason": f"the trial's task: {error_text(err)}"}
+                for law in study.laws]
+        return {"trial": int(trial), "rows": [complete_row(r, study) for r in rows]}
     believed: dict = {}  # the controllers' model of this trial's estimates, made once
-    rows = [complete_row({**base, **_law_row(study, trial, law, draw, sm, reference, believed)})
+    rows = [complete_row({**base, **_law_row(study, trial, law, draw, sm, reference, believed, templates)}, study)
             for law in study.laws]
     return {"trial": int(trial), "rows": rows}
 
 
 # --- the row schema --------------------------------------------------------------------
 
-def complete_row(row: dict) -> dict:
-    """A row with every column (NaN / None where nothing was computed) and ``settled``."""
+def complete_row(row: dict, study: MonteCarloStudy | None = None) -> dict:
+    """A row with every column of ``study``'s table (NaN / None where nothing was computed)
+    and ``settled``."""
     nan = float("nan")
-    out = {c: row.get(c, nan) for c in trial_columns()}
+    out = {c: row.get(c, nan) for c in trial_columns(study)}
     out["seed"] = int(row.get("seed", -1))
     out["status"] = str(row.get("status", "error"))
     out["reason"] = str(row.get("reason", ""))
@@ -229,9 +272,12 @@ def complete_row(row: dict) -> dict:
 
 
 def rows_frame(rows: Iterable[dict]) -> pd.DataFrame:
-    """Trial rows as a typed table, sorted by trial then law (in :data:`LAWS` order)."""
-    columns = trial_columns() + [SERIES_COLUMN]
-    return typed(pd.DataFrame(list(rows), columns=columns))
+    """Trial rows as a typed table, sorted by trial then law (in :data:`LAWS` order); the
+    columns of a study's ``vary`` tables follow where the rows have them."""
+    rows = list(rows)
+    base = trial_columns()
+    extra = [c for c in rows[0] if c not in base and c != SERIES_COLUMN] if rows else []
+    return typed(pd.DataFrame(rows, columns=base + extra + [SERIES_COLUMN]))
 
 
 def typed(df: pd.DataFrame) -> pd.DataFrame:
