@@ -14,6 +14,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from stewart_pin.control.sensing import SensorNoise
@@ -40,7 +41,10 @@ from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
-MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors", "vary")
+MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors", "vary", "method", "base_samples")
+METHODS = ("random", "sobol")
+"""``[montecarlo] method``: trials drawn from their streams, or the rows of Saltelli's scheme
+for Sobol indices (:mod:`.sobol`)."""
 DEFAULT_CHUNK_SIZE = 10
 SERIES_STEP_S = 0.005
 """Sampling step of the stored ``Fe_z`` series (the control period if that is longer)."""
@@ -78,6 +82,12 @@ class MonteCarloStudy:
     data: dict | None = None
     """The study's table (``--set`` applied): each trial with ``vary`` is read from it
     again with its drawn settings (:func:`trial_cases`)."""
+    method: str = "random"
+    """``"random"`` or ``"sobol"`` (:data:`METHODS`)."""
+    base_samples: int = 0
+    """Sobol: ``N`` of Saltelli's scheme (the study has ``N (G + 2)`` trials)."""
+    sobol_rows: np.ndarray | None = None
+    """Sobol: every trial's row of the unit cube (:func:`.sobol.sample_matrix`)."""
 
     def with_reference(self, reference: pd.DataFrame | None) -> "MonteCarloStudy":
         """The study with the reference run's ``t, Fe_z`` (see :mod:`.trial`)."""
@@ -206,7 +216,18 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     _check_sections(data, source)
     mc = table(source, data, "montecarlo", "[montecarlo]", required=True)
     check_keys(source, mc, MONTECARLO_KEYS, "[montecarlo]")
-    trials_in_file = integer(source, mc, "trials", "[montecarlo]", minimum=1)
+    method = mc.get("method", "random")
+    if method not in METHODS:
+        fail(source, "[montecarlo]", f"method must be one of {' | '.join(repr(m) for m in METHODS)}, "
+                                     f"got {show(method)}")
+    errors_early = _errors(source, mc)
+    base_samples = 0
+    if method == "sobol":
+        trials_in_file, base_samples = _sobol_trials(source, mc, errors_early, trials_override)
+    else:
+        if "base_samples" in mc:
+            fail(source, "[montecarlo]", "base_samples applies to method = \"sobol\" only")
+        trials_in_file = integer(source, mc, "trials", "[montecarlo]", minimum=1)
     at_most(source, "[montecarlo]", "trials", trials_in_file, MAX_TRIALS, "MAX_TRIALS")
     seed = integer(source, mc, "seed", "[montecarlo]", default=0, minimum=0)
     chunk_size = integer(source, mc, "chunk_size", "[montecarlo]", default=DEFAULT_CHUNK_SIZE,
@@ -214,11 +235,14 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     at_most(source, "[montecarlo]", "chunk_size", chunk_size, MAX_CHUNK_SIZE, "MAX_CHUNK_SIZE")
     laws = _laws(source, mc)
     check_trials_override(trials_override)
-    errors = _errors(source, mc)
+    errors = errors_early
     _check_shared(source, data, laws, errors)
 
     settings = parse_settings(data, source, MC_STUDY_KEYS)
     varies = parse_vary(source, mc["vary"], settings.resolved) if "vary" in mc else ()
+    if varies and method == "sobol":
+        fail(source, "[montecarlo]", "a Sobol study draws the model errors only: vary applies to "
+                                     "method = \"random\"")
     cases, laws_resolved = _law_cases(settings, laws)
     if varies:  # a drawn setting the sections refuse is one line now, not a failed trial later
         _law_cases(_settings_with(data, source, sample_tasks(varies, seed, 0), "trial 0"), laws)
@@ -231,13 +255,40 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
                               "errors": {k: d.record() for k, d in errors.items()}}
     if varies:
         resolved["montecarlo"]["vary"] = {v.key: {"distribution": v.kind, **v.params} for v in varies}
+    sobol_rows = None
+    if method == "sobol":
+        from .sobol import sample_matrix
+
+        resolved["montecarlo"].update(method=method, base_samples=base_samples)
+        sobol_rows = sample_matrix(errors, base_samples, seed)
     trials = trials_override if trials_override is not None else trials_in_file
     return MonteCarloStudy(
         name=settings.name, description=settings.description, path=path, source=source,
         sha256=sha256, trials=trials, trials_in_file=trials_in_file,
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
         errors=errors, cases=cases, noise=settings.noise, resolved=resolved, varies=varies,
-        data=data if varies else None)
+        data=data if varies else None, method=method, base_samples=base_samples, sobol_rows=sobol_rows)
+
+
+def _sobol_trials(source: str, mc: dict, errors: dict, trials_override) -> tuple[int, int]:
+    """``(trials, base_samples)`` of a Sobol study: ``N (G + 2)`` for ``G`` sources."""
+    from .sobol import sources, trial_count
+
+    if "trials" in mc:
+        fail(source, "[montecarlo]", "trials follows from base_samples with method = \"sobol\" "
+                                     "(N (G + 2) for G error sources): give base_samples only")
+    n = integer(source, mc, "base_samples", "[montecarlo]", minimum=2)
+    if n & (n - 1):
+        fail(source, "[montecarlo]", f"base_samples must be a power of 2 (the Sobol sequence's "
+                                     f"balance), got {n}")
+    if not sources(errors):
+        fail(source, "[montecarlo.errors]", "a Sobol study needs at least one error table that is "
+                                            "not fixed (a source)")
+    trials = trial_count(errors, n)
+    if trials_override is not None and trials_override != trials:
+        raise StudyError(f"--trials {trials_override}: a Sobol study runs exactly its {trials} "
+                         f"trials (base_samples {n} x ({len(sources(errors))} sources + 2))")
+    return trials, n
 
 
 def _law_cases(settings, laws) -> tuple[dict, dict]:

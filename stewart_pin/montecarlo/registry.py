@@ -118,6 +118,24 @@ class Distribution:
                 bad = np.abs(out - self.mean) > bound
         return out
 
+    def quantile(self, u: np.ndarray, lognormal_offset: float = 1.0) -> np.ndarray:
+        """The draws whose cumulative probabilities are ``u`` (in ``[0, 1)``): the inverse
+        distribution function, which maps a uniform ``u`` to this distribution (the Sobol
+        study's rows, :mod:`stewart_pin.montecarlo.sobol`); ``lognormal`` as in :meth:`sample`,
+        ``normal`` with ``truncate`` the truncated normal's."""
+        from scipy import stats
+
+        u = np.clip(np.asarray(u, float), 1e-15, 1.0 - 1e-15)  # ppf(0) would be -inf
+        if self.kind == "fixed":
+            return np.full(u.shape, self.value)
+        if self.kind == "uniform":
+            return self.low + u * (self.high - self.low)
+        if self.kind == "lognormal":
+            return np.exp(self.mu + self.sigma * stats.norm.ppf(u)) - lognormal_offset
+        if self.truncate is None:
+            return self.mean + self.std * stats.norm.ppf(u)
+        return self.mean + self.std * stats.truncnorm.ppf(u, -self.truncate, self.truncate)
+
     def record(self) -> dict:
         """The table as the manifest records it (only its own keys)."""
         keys = DISTRIBUTIONS[self.kind]

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin import __version__
+from stewart_pin.columns import FORCE_Z
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.outputs.export import atomic_write, write_csv
 
@@ -332,4 +333,11 @@ def build_outputs(store: Store | str | Path, study: MonteCarloStudy):
     files["force_envelope.png"] = force_envelope(envelope, study.laws, out / "force_envelope.png",
                                                  reference=study.reference, Fd_z=fd_z,
                                                  title=study.name)
+    if study.method == "sobol" and study.reference is not None and len(study.reference):
+        from .sobol import indices_table, sobol_figure
+
+        indices = indices_table(table, study.errors, study.base_samples, study.laws, study.seed,
+                                float(study.reference[FORCE_Z].to_numpy()[-1]))
+        files["sobol.csv"] = write_csv(out / "sobol.csv", indices)
+        files["sobol.png"] = sobol_figure(indices, study.laws, out / "sobol.png", study.name)
     return files, table, summary

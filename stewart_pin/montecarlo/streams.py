@@ -62,12 +62,19 @@ def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
     values: dict[str, object] = {}
     changes: dict[str, object] = {}
     noise = {f: getattr(study.noise, f) for f in ("l", "ld", "Fe", "x", "xd")}
+    rows = None
+    if study.sobol_rows is not None:  # a Sobol study: the trial's row of Saltelli's scheme
+        from .sobol import row_values
+
+        rows = row_values(study.errors, study.sobol_rows[trial])
     for j, (name, p) in enumerate(ERROR_PARAMETERS.items()):
         child = children[stream_index(j)]
         dist = study.errors.get(name)
         size = int(np.prod(p.shape)) if p.shape else 1
         if dist is None:
             drawn = np.full(size, noise[p.field] if p.kind == "noise" else 0.0)
+        elif rows is not None:
+            drawn = rows[name] if name in rows else np.full(size, dist.value)
         else:
             drawn = dist.sample(np.random.default_rng(child), size,
                                 lognormal_offset=0.0 if p.kind == "noise" else 1.0)
