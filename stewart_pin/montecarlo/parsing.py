@@ -251,7 +251,7 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
     resolved["laws"] = laws_resolved
     resolved["montecarlo"] = {"trials": trials_in_file, "seed": seed, "laws": list(laws),
-                              "chunk_size": chunk_size,
+                              "chunk_size": chunk_size, "method": method,
                               "errors": {k: d.record() for k, d in errors.items()}}
     if varies:
         resolved["montecarlo"]["vary"] = {v.key: {"distribution": v.kind, **v.params} for v in varies}
@@ -259,7 +259,7 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     if method == "sobol":
         from .sobol import sample_matrix
 
-        resolved["montecarlo"].update(method=method, base_samples=base_samples)
+        resolved["montecarlo"]["base_samples"] = base_samples
         sobol_rows = sample_matrix(errors, base_samples, seed)
     trials = trials_override if trials_override is not None else trials_in_file
     return MonteCarloStudy(
