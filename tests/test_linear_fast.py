@@ -170,8 +170,7 @@ def test_a_pole_at_z_zero_is_a_stable_pure_delay_on_both_paths():
     whose other poles are stable is stable, on the numpy path and on python-control's."""
     import control as ct
 
-    from stewart_pin.analysis.linear_fast import poles_verdict
-    from stewart_pin.analysis.stability import verdict
+    from stewart_pin.analysis.stability import poles_verdict, verdict
 
     T = 1e-3
     z = np.array([0.0, 0.99, 0.5 + 0.3j, 0.5 - 0.3j])
@@ -183,3 +182,25 @@ def test_a_pole_at_z_zero_is_a_stable_pure_delay_on_both_paths():
     oracle = verdict(sys)
     assert oracle.stable and oracle.max_real_pole == pytest.approx(fast.max_real_pole, rel=1e-12)
     assert not poles_verdict(np.array([0.0, 1.01]), T).stable  # an unstable pole still counts
+
+
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_the_one_verdict_rule_has_control_damp_frequencies_and_damping(dt):
+    """:func:`poles_verdict`, the rule both paths call, computes ``wn`` and ``zeta`` itself:
+    they are python-control's ``damp`` of the same system, pole by pole (a pole at ``z = 0``
+    aside, which ``damp`` leaves as ``log(0)``)."""
+    import control as ct
+
+    from stewart_pin.analysis.stability import verdict
+
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 6)) - (3.0 * np.eye(6) if dt is None else 0.0)
+    A = A / (1.0 if dt is None else 1.1 * np.abs(np.linalg.eigvals(A)).max())
+    sys = ct.ss(A, np.ones((6, 1)), np.ones((1, 6)), 0.0, dt=0 if dt is None else dt)
+    wn, zeta, poles = ct.damp(sys, doprint=False)
+    v = verdict(sys)
+    order = np.argsort(np.asarray(poles, complex))  # the same poles: match them by value
+    mine = np.argsort(np.exp(v.poles * dt) if dt else v.poles)
+    assert np.allclose(v.wn[mine], wn[order], rtol=1e-12)
+    assert np.allclose(v.zeta[mine], zeta[order], rtol=1e-12, atol=1e-15)
+    assert v.stable == bool(np.max(np.log(np.abs(poles)) / dt if dt else np.real(poles)) < 0)

@@ -3,7 +3,7 @@ r"""The linear verdict of a closed loop with numpy alone: one Monte Carlo trial'
 :mod:`stewart_pin.analysis.stability` builds the linear closed loop with python-control
 (``control.interconnect``, ``sample_system``, ``damp``): named signals, reports, and the
 oracle of this module. Here the same loop is a few matrix products, for the many trials of
-a Monte Carlo study (issue 10 item 5).
+a Monte Carlo study.
 
 Plant. At the equilibrium ``(x*, tau*)``, from :meth:`ClosedLoop.plant_matrices` (Eq. 3 of
 the actual model with the environment ``dFe = -Ke dx - Be dv`` inside it):
@@ -42,8 +42,8 @@ Closure. The measured signals feed the law and its forces the plant with a plus 
 
 (with ``A_d``, ``B_d`` for a sampled loop). Its eigenvalues (``numpy.linalg.eigvals``, as
 ``control.poles``) are the loop's poles; a discrete pole ``z`` is reported as ``s =
-log(z) / T`` and the natural frequencies and damping ratios are ``|s|`` and ``-Re s / |s|``,
-exactly as :func:`stewart_pin.analysis.stability.verdict` does.
+log(z) / T`` and judged by the one stability rule of both paths,
+:func:`stewart_pin.analysis.stability.poles_verdict`.
 
 Equilibrium. :meth:`ClosedLoop.equilibrium` with ``reduced=True``: a law without states is
 solved for the pose alone (6 unknowns instead of the 12 of the whole state, the same root to
@@ -57,10 +57,9 @@ import numpy as np
 from scipy.linalg import expm
 
 from stewart_pin.analysis.stability import (
-    STABLE_MARGIN,
     ClosedLoop,
     StabilityVerdict,
-    s_plane,
+    poles_verdict,
     sampled_period,
 )
 from stewart_pin.model.dynamics import FD_STEP, Linearization
@@ -82,26 +81,6 @@ def closed_loop_matrix(A, B, C, Ac, Bc, Cc, Dc) -> np.ndarray:
     """The state matrix of plant ``(A, B, C, 0)`` closed by the controller ``(Ac, Bc, Cc,
     Dc)`` with positive feedback: ``[[A + B Dc C, B Cc], [Bc C, Ac]]``."""
     return np.block([[A + B @ Dc @ C, B @ Cc], [Bc @ C, Ac]])
-
-
-def poles_verdict(poles: np.ndarray, T: float | None) -> StabilityVerdict:
-    """The verdict of a loop from its eigenvalues: ``T = None`` continuous poles ``s``,
-    else discrete poles ``z`` at period ``T``, reported as ``log(z) / T`` (a pole at ``z =
-    0``, a pure delay, is ``-inf``: stable)."""
-    model = "continuous" if T is None else "discrete"
-    poles = np.asarray(poles, complex)
-    if T is not None:
-        poles = s_plane(poles, T)
-    if len(poles) == 0:
-        empty = np.zeros(0)
-        return StabilityVerdict(model, poles, empty, empty, -np.inf, np.inf, True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        wn = np.abs(poles)
-        zeta = -poles.real / wn
-    max_real = float(np.max(poles.real))
-    return StabilityVerdict(model, poles, wn, zeta, max_real,
-                            float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
-                            bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
 
 
 def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray

@@ -112,25 +112,41 @@ def s_plane(z, T: float) -> np.ndarray:
     return s
 
 
-def verdict(sys: ct.StateSpace) -> StabilityVerdict:
-    """Poles, natural frequencies and damping ratios of ``sys`` (``control.damp``);
-    discrete-time poles are reported as ``log(z) / T`` (a pole at ``z = 0``, a pure delay,
-    is ``-inf``: stable)."""
-    poles = np.asarray(ct.poles(sys), complex)
-    if sys.isdtime(strict=True):
-        poles = s_plane(poles, sys.dt)
+def poles_verdict(poles, T: float | None) -> StabilityVerdict:
+    r"""The stability rule: the verdict of a linear loop from its poles.
+
+    ``T = None``: continuous poles ``s``; else discrete poles ``z`` at period ``T``, mapped
+    to ``s = log(z) / T`` (:func:`s_plane`; a pole at ``z = 0``, a pure delay, is ``-inf``:
+    stable). Then, as ``control.damp`` defines them,
+
+    .. math:: \omega_n = |s|, \qquad \zeta = -\mathrm{Re}(s) / |s|,
+
+    ``max_real_pole = max Re s`` (``-inf`` without poles), ``min_damping_ratio`` the least
+    finite ``zeta`` (``inf`` if none), and the loop is stable when no pole is undefined
+    (NaN) and ``max Re s < -STABLE_MARGIN``; a loop without poles is stable. Both verdict
+    paths use it: :func:`verdict` (python-control) and
+    :func:`stewart_pin.analysis.linear_fast.loop_verdicts` (numpy).
+    """
+    model = "continuous" if T is None else "discrete"
+    poles = np.asarray(poles, complex)
+    if T is not None:
+        poles = s_plane(poles, T)
     if len(poles) == 0:
         empty = np.zeros(0)
-        return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous",
-                                poles, empty, empty, -np.inf, np.inf, True)
-    with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: a pure delay, s = -inf
-        wn, zeta, _ = ct.damp(sys, doprint=False)
+        return StabilityVerdict(model, poles, empty, empty, -np.inf, np.inf, True)
+    with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: s = -inf, zeta NaN
+        wn = np.abs(poles)
+        zeta = -poles.real / wn
     max_real = float(np.max(poles.real))
-    zeta = np.asarray(zeta, float)
-    return StabilityVerdict("discrete" if sys.isdtime(strict=True) else "continuous", poles,
-                            np.asarray(wn), zeta, max_real,
+    return StabilityVerdict(model, poles, wn, zeta, max_real,
                             float(np.nanmin(zeta)) if np.any(np.isfinite(zeta)) else np.inf,
                             bool(not np.any(np.isnan(poles)) and max_real < -STABLE_MARGIN))
+
+
+def verdict(sys: ct.StateSpace) -> StabilityVerdict:
+    """The verdict of ``sys`` (:func:`poles_verdict` of ``control.poles``, discrete at
+    ``sys.dt`` if ``sys`` is a discrete-time system)."""
+    return poles_verdict(ct.poles(sys), sys.dt if sys.isdtime(strict=True) else None)
 
 
 class ClosedLoop:
