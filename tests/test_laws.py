@@ -58,6 +58,21 @@ def test_eq9_exact_follows_the_impedance_model(sm, Fd):
     assert np.abs(r.data[["x_m", "y_m", "rx_rad", "ry_rad", "rz_rad"]].values).max() < 1e-12
 
 
+def test_the_steady_force_of_eq4_is_where_its_response_settles_and_its_steady_pose():
+    """``ImpedanceModel.steady_force`` (``Ke (Kx + Ke)^-1 Fd`` per axis) against two other
+    ways to the same rest: the force the z response of Eq. 4 settles at after 42 time
+    constants (4 s of 1 / 10.5 s), and the spring's force ``-Ke (x - xe)`` at :meth:`steady_pose`."""
+    imp = ImpedanceModel.make(50.0, 1000.0, [5000.0, 4000.0, 5000.0, 300.0, 200.0, 100.0])
+    Ke = np.array([1e5, 2e5, 1e5, 3e3, 2e3, 1e3])
+    Fd = np.array([10.0, -20.0, -500.0, 1.0, -2.0, 3.0])
+    force = imp.steady_force(Ke, Fd)
+    late = imp.response_z(Ke, 50.0, Fd, np.linspace(0.0, 4.0, 4001))["Fe_z_N"].iloc[-1]
+    assert force[2] == pytest.approx(late, rel=1e-9)
+    x0 = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+    assert np.allclose(force, -Ke * (imp.steady_pose(x0, Fd, Ke, x0) - x0), rtol=1e-12)
+    assert force[2] == pytest.approx(1e5 / (5000.0 + 1e5) * -500.0, rel=1e-15)  # by hand
+
+
 @pytest.mark.parametrize("Fd", [UP, DOWN], ids=["push_up", "press_down"])
 def test_eq9_exact_steady_state(sm, Fd):
     r = run_case(case("ref", "eq9", Fd=Fd), sm)

@@ -92,13 +92,27 @@ METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s
 """Columns of :func:`metrics_table`, in order."""
 
 
+def _environment_diagonals(case) -> tuple[np.ndarray, np.ndarray]:
+    """The diagonals of the case's environment's ``(K, B)`` at its rest pose (in contact)."""
+    env = case.environment
+    K, B = env.linearize(env.xe, np.zeros(6))
+    return np.diag(K), np.diag(B)
+
+
 def impedance_model_prediction(case, t) -> pd.DataFrame:
     """What Eq. 4 predicts along z for ``case`` (Fig. 4's impedance-model line): the
     case's impedance against its environment's z spring-damper
     (:meth:`~stewart_pin.control.laws.ImpedanceModel.response_z`), contact assumed throughout."""
-    env = case.environment
-    K, B = env.linearize(env.xe, np.zeros(6))
-    return case.impedance.response_z(K[2, 2], B[2, 2], case.Fd, t)
+    K, B = _environment_diagonals(case)
+    return case.impedance.response_z(K[2], B[2], case.Fd, t)
+
+
+def impedance_model_steady_force(case) -> float:
+    """The contact force along z at which that prediction settles (Fig. 4's steady line):
+    ``Ke (Kx + Ke)^-1 Fd_z`` (:meth:`~stewart_pin.control.laws.ImpedanceModel.steady_force`)
+    with the environment's z stiffness in contact."""
+    K, _ = _environment_diagonals(case)
+    return float(case.impedance.steady_force(K, case.Fd)[2])
 
 
 def _time_key(t) -> np.ndarray:

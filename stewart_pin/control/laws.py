@@ -25,8 +25,8 @@ use nothing else.
 
 The desired impedance (Eq. 4) is ``Mx dx_dd + Bx dx_d + Kx dx = dFe`` with ``dx = x - x0``
 and ``dFe = Fe - Fd``; ``Fe`` is the environment's wrench on the tip, ``Fd`` the desired
-one (:class:`ImpedanceModel` holds Eq. 4 in its three uses: the residual, the steady
-pose, the response along z). In steady state ``Kx dx = Fe - Fd``; with the paper's spring
+one (:class:`ImpedanceModel` holds Eq. 4 in its four uses: the residual, the steady
+pose, the steady force, the response along z). In steady state ``Kx dx = Fe - Fd``; with the paper's spring
 environment ``Fe = -Ke dx``, so ``dx = -(Kx + Ke)^-1 Fd`` and the contact force settles at
 ``Ke (Kx + Ke)^-1 Fd``, not at ``Fd``.
 
@@ -100,6 +100,21 @@ class ImpedanceModel:
         Ke = diag6(Ke, "Ke")
         return (self.Kx * np.asarray(x0, float) + Ke * np.asarray(xe, float) - diag6(Fd, "Fd")) / (self.Kx + Ke)
 
+    def steady_force(self, Ke, Fd) -> np.ndarray:
+        r"""The contact wrench at rest where Eq. 4 holds against a spring of stiffness ``Ke``
+        whose rest pose is the impedance's ``x0``, per axis (``Kx``, ``Ke`` diagonal).
+
+        At rest Eq. 4 is ``Kx dx = Fe - Fd`` and the spring gives ``Fe = -Ke dx``, so
+        ``dx = -(Kx + Ke)^-1 Fd`` and
+
+        .. math:: F_e = K_e (K_x + K_e)^{-1} F_d,
+
+        not ``Fd``: the spring and the impedance share the desired wrench (Fig. 4's steady
+        force). ``Ke``, ``Fd``: a number (every axis) or 6 values; returns 6 values.
+        """
+        Ke = diag6(Ke, "Ke")
+        return Ke / (self.Kx + Ke) * diag6(Fd, "Fd")
+
     def response_z(self, Ke, Be, Fd, t) -> pd.DataFrame:
         r"""Eq. 4 along z against a spring-damper ``(Ke, Be)`` from rest (Fig. 4's prediction).
 
@@ -109,7 +124,8 @@ class ImpedanceModel:
 
         from rest at ``dz = 0`` at ``t = 0`` (the force step is applied at ``t = 0``),
         solved with python-control (``forced_response``, constant input ``-Fd_z``). It
-        settles at ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``. ``Ke``,
+        settles at ``dz = -Fd_z / (Kx + Ke)``, ``Fe_z = Ke / (Kx + Ke) Fd_z``
+        (:meth:`steady_force`). ``Ke``,
         ``Be``, ``Fd``: z values or 6-vectors; ``t``: increasing sample times ``>= 0``
         (equal steps are fastest; unequal ones are taken one interval at a time).
         Returns a DataFrame with columns ``t_s``, ``dz_m``, ``Fe_z_N``.

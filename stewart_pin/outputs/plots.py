@@ -32,6 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from stewart_pin import columns as col
+from stewart_pin.analysis.metrics import impedance_model_steady_force
 from stewart_pin.columns import AXES
 from stewart_pin.outputs.export import atomic_write
 from stewart_pin.simulation.case import LAW_LABELS
@@ -138,11 +139,9 @@ def fig3_motion(results: Iterable | Mapping, z0: float | None = None, ax=None) -
 
 
 def steady_contact_force(case) -> float:
-    """The steady contact force Eq. 4 predicts along z: ``Ke (Kx + Ke)^-1 Fd_z``."""
-    env = case.environment
-    K, _ = env.linearize(env.xe, np.zeros(6))
-    ke, kx = K[2, 2], float(case.impedance.Kx[2])
-    return float(ke / (kx + ke) * case.Fd[2])
+    """The steady contact force Eq. 4 predicts along z, ``Ke (Kx + Ke)^-1 Fd_z``:
+    :func:`stewart_pin.analysis.metrics.impedance_model_steady_force`."""
+    return impedance_model_steady_force(case)
 
 
 def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
