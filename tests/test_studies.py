@@ -156,8 +156,9 @@ def test_defaults_filled_in():
     np.testing.assert_array_equal(case.impedance.Mx, np.full(6, 50.0))
     np.testing.assert_array_equal(case.environment.Ke, np.full(6, 1e5))
     np.testing.assert_array_equal(case.environment.Be, np.full(6, 50.0))
-    np.testing.assert_array_equal(case.x_start, X0)
+    assert case.x_start is None  # at rest at the loaded model's nominal pose, as Case.make
     r = study.resolved
+    assert r["task"]["start"] == list(X0) == r["cases"][0]["x_start"]  # recorded: the nominal pose
     assert r["sensing"] == {"noise_l": 0.0, "noise_ld": 0.0, "noise_Fe": 0.0, "noise_x": 0.0,
                             "noise_xd": 0.0, "seed": 0}
     assert r["varying_stiffness"] == {"acceleration": "filtered", "cutoff_hz": 100.0,

@@ -45,6 +45,7 @@ import pandas as pd
 from stewart_pin import columns
 from stewart_pin.columns import AXES
 from stewart_pin.control.sensing import LegMeasurement, PoseMeasurement
+from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics, perturb_pose
 
@@ -59,6 +60,7 @@ TAU_SIGNALS = [f"tau{k}" for k in LEGS]
 """Outputs of every law's linear form: the six leg forces."""
 FD_STEP = 1e-6
 """Central-difference step of the linear form of Eq. 9 (m, rad, m/s; 1e3 times it in N)."""
+_IMPEDANCE = DEFAULTS["impedance"]
 
 
 def diag6(value, name: str = "value") -> np.ndarray:
@@ -86,8 +88,9 @@ class ImpedanceModel:
     Kx: np.ndarray
 
     @classmethod
-    def make(cls, Mx=50.0, Bx=1000.0, Kx=5000.0) -> "ImpedanceModel":
-        """The paper's values by default: ``Mx = 50``, ``Bx = 1000``, ``Kx = 5000`` per axis."""
+    def make(cls, Mx=_IMPEDANCE["Mx"], Bx=_IMPEDANCE["Bx"], Kx=_IMPEDANCE["Kx"]) -> "ImpedanceModel":
+        """The study format's defaults (:data:`stewart_pin.defaults.DEFAULTS`), the paper's
+        values: ``Mx = 50``, ``Bx = 1000``, ``Kx = 5000`` per axis."""
         return cls(diag6(Mx, "Mx"), diag6(Bx, "Bx"), diag6(Kx, "Kx"))
 
     def residual(self, dx, dxd, dxdd, dFe) -> np.ndarray:

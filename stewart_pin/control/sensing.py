@@ -23,6 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stewart_pin.defaults import DEFAULTS
+
+_SENSING = DEFAULTS["sensing"]
+
 
 @dataclass(frozen=True, slots=True)
 class LegMeasurement:
@@ -48,13 +52,14 @@ class PoseMeasurement:
 
 @dataclass(frozen=True)
 class SensorNoise:
-    """Standard deviations of the measurement noise (zero: exact measurements)."""
+    """Standard deviations of the measurement noise (zero: exact measurements); the
+    defaults are the study format's ``[sensing]`` (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
-    l: float = 0.0  # m
-    ld: float = 0.0  # m/s
-    Fe: float = 0.0  # N (and N m)
-    x: float = 0.0  # m and rad (Eq. 9 only)
-    xd: float = 0.0  # m/s and rad/s (Eq. 9 only)
+    l: float = _SENSING["noise_l"]  # m
+    ld: float = _SENSING["noise_ld"]  # m/s
+    Fe: float = _SENSING["noise_Fe"]  # N (and N m)
+    x: float = _SENSING["noise_x"]  # m and rad (Eq. 9 only)
+    xd: float = _SENSING["noise_xd"]  # m/s and rad/s (Eq. 9 only)
 
     @property
     def any(self) -> bool:

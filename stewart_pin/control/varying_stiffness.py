@@ -29,6 +29,7 @@ from stewart_pin.control.laws import (
     stiffness_gain,
 )
 from stewart_pin.control.sensing import LegMeasurement
+from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import Linearization
 
@@ -56,13 +57,15 @@ class VaryingStiffnessGains:
     ``H(s) = wc s / (s + wc)`` with ``wc = 2 pi cutoff_hz``, discretized by Tustin's rule at
     the control rate (``scipy.signal.bilinear``). ``"true"``: the simulator's value of the
     leg accelerations just before the sample (the paper's likely case; not a measurement).
+    The defaults are the study format's ``[varying_stiffness]``
+    (:data:`stewart_pin.defaults.DEFAULTS`).
     """
 
     Gp: np.ndarray
     GI: np.ndarray
-    acceleration: str = "filtered"
-    cutoff_hz: float = 100.0
-    error_space: str = "leg"
+    acceleration: str = DEFAULTS["varying_stiffness"]["acceleration"]
+    cutoff_hz: float = DEFAULTS["varying_stiffness"]["cutoff_hz"]
+    error_space: str = DEFAULTS["varying_stiffness"]["error_space"]
 
     def __post_init__(self):
         object.__setattr__(self, "Gp", diag6(self.Gp, "Gp"))

@@ -30,12 +30,14 @@ from typing import Callable, cast
 import numpy as np
 import pinocchio as pin
 
+from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import KinematicsError, SimulationError
 from stewart_pin.model.kinematics import Kinematics, rotation_vector_rate, skew
 from stewart_pin.model.loading import StewartModel, closure_residuals
 
-DEFAULT_DT = 1e-3
-"""Default integration step (s): one step per sample of the 1 kHz controller."""
+DEFAULT_DT: float = DEFAULTS["study"]["dt"]
+"""Default integration step (s): a study's default ``dt`` (:data:`stewart_pin.defaults.DEFAULTS`),
+one step per sample of the 1 kHz controller."""
 DRIFT_BOUND = 1e-9
 """Default largest closure residual (m) before a run stops."""
 

@@ -33,6 +33,7 @@ from stewart_pin.control.laws import Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceMo
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
 from stewart_pin.control.sensing import SensorNoise, Sensors
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.loading import StewartModel, apply_parameters
@@ -46,7 +47,7 @@ LAWS = tuple(LAW_LABELS)
 KERNELS = ("python", "pinocchio", "taskspace")
 """How a case is simulated: the Python reference, the compiled loop on
 ``pinocchio::constraintDynamics``, or the compiled task-space loop (:mod:`stewart_pin.simulation.kernel`)."""
-DEFAULT_KERNEL = "pinocchio"
+DEFAULT_KERNEL: str = DEFAULTS["study"]["kernel"]
 """The kernel a case runs on unless it says otherwise (the compiled constraintDynamics loop:
 the Python one's results to ~1e-12, many times faster)."""
 STATUSES = {
@@ -73,7 +74,9 @@ class Case:
     figures); ``may_fail`` marks a case expected to leave the valid region (its failure is
     reported, but does not make the command's exit code 3); ``reference`` names the case its
     RMS force difference is taken against (default: the study's reference); ``kernel``
-    which implementation simulates it (:data:`KERNELS`)."""
+    which implementation simulates it (:data:`KERNELS`); ``x_start = None`` starts at rest
+    at the model's nominal pose. The defaults are the study format's
+    (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
     name: str
     law: str
@@ -83,14 +86,14 @@ class Case:
     duration: float
     params_name: str = "exact"
     params: StewartParameters | None = None
-    dt: float = 1e-3
-    control_rate: float | None = 1000.0
+    dt: float = DEFAULTS["study"]["dt"]
+    control_rate: float | None = DEFAULTS["study"]["control_rate"]
     gains: VaryingStiffnessGains | None = None
     noise: SensorNoise = field(default_factory=SensorNoise)
-    seed: int = 0
+    seed: int = DEFAULTS["sensing"]["seed"]
     x_start: np.ndarray | None = None
-    group: str = "main"
-    may_fail: bool = False
+    group: str = DEFAULTS["case"]["group"]
+    may_fail: bool = DEFAULTS["case"]["may_fail"]
     reference: str | None = None
     kernel: str = DEFAULT_KERNEL
 
@@ -101,11 +104,14 @@ class Case:
         return self.dt * samples_per_period(self)
 
     @classmethod
-    def make(cls, law: str, Fd, duration: float = 1.0, *, name: str | None = None,
+    def make(cls, law: str, Fd, duration: float = DEFAULTS["study"]["duration"], *,
+             name: str | None = None,
              impedance: ImpedanceModel | None = None, environment: Environment | None = None,
              params: StewartParameters | None = None, params_name: str | None = None,
              gains=None, **options) -> "Case":
-        """A case from plain numbers, the paper's settings by default.
+        """A case from plain numbers, the study format's defaults
+        (:data:`stewart_pin.defaults.DEFAULTS`, the paper's settings) for what is not given:
+        the same case as a study file with the same keys.
 
         Parameters
         ----------

@@ -13,6 +13,14 @@ from typing import Protocol
 
 import numpy as np
 
+from stewart_pin.defaults import DEFAULTS
+from stewart_pin.model.parameters import ACTUAL
+
+NOMINAL_POSE = tuple(float(v) for v in ACTUAL.x0)
+"""The nominal tip pose of the actual parameters (m, rad): an environment's default rest
+pose (``[environment] location``); ``[0, 0, 0.5, 0, 0, 0]`` for the shipped model."""
+_ENV = DEFAULTS["environment"]
+
 
 class Environment(Protocol):
     """What the simulation and the stability analysis ask of an environment."""
@@ -43,7 +51,8 @@ class SpringDamper:
     """Six-axis spring-damper at ``xe`` (the paper's environment, Section 4).
 
     ``Fe = -Ke (x - xe) - Be x_dot`` with diagonal ``Ke`` [N/m; N m/rad] and ``Be``
-    [N s/m; N m s/rad]; the paper's values are ``Ke = 1e5``, ``Be = 50`` per axis. It acts in
+    [N s/m; N m s/rad]; the paper's values are ``Ke = 1e5``, ``Be = 50`` per axis (the
+    defaults, :data:`stewart_pin.defaults.DEFAULTS`, at :data:`NOMINAL_POSE`). It acts in
     all six axes and in both directions (it pulls as well as pushes).
     """
 
@@ -52,7 +61,7 @@ class SpringDamper:
     xe: np.ndarray
 
     @classmethod
-    def make(cls, Ke=1e5, Be=50.0, xe=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)) -> "SpringDamper":
+    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=NOMINAL_POSE) -> "SpringDamper":
         return cls(_diag6(Ke, "Ke"), _diag6(Be, "Be"), np.asarray(xe, float))
 
     def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
@@ -80,10 +89,10 @@ class UnilateralSurface:
     Ke: float
     Be: float
     xe: np.ndarray
-    side: str = "above"
+    side: str = _ENV["side"]
 
     @classmethod
-    def make(cls, Ke=1e5, Be=50.0, xe=(0.0, 0.0, 0.5, 0.0, 0.0, 0.0), side="above"):
+    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=NOMINAL_POSE, side=_ENV["side"]):
         if side not in ("above", "below"):
             raise ValueError("side must be 'above' or 'below'")
         return cls(float(_diag6(Ke, "Ke")[2]), float(_diag6(Be, "Be")[2]), np.asarray(xe, float), side)

@@ -17,8 +17,9 @@ Every section and key -- type, unit, default, range -- is in ``docs/study-files.
 format's reference, which ``tests/test_docs.py`` holds to this parser in both directions
 (every key the parser accepts is on the page and every key on the page is accepted, the
 defaults the page quotes are those a minimal study resolves to). The defaults themselves
-are :data:`DEFAULTS` and the key sets ``*_KEYS`` below; the size limits are
-:mod:`stewart_pin.studies.limits`.
+are one table, :data:`stewart_pin.defaults.DEFAULTS`, which the dataclasses of a case take
+theirs from too (:data:`DEFAULTS` below adds the default poses); the key sets are the
+``*_KEYS`` below; the size limits are :mod:`stewart_pin.studies.limits`.
 
 :attr:`Study.resolved` has one entry per section (``study``, ``impedance``,
 ``environment``, ``task``, ``varying_stiffness``, ``sensing``, ``estimates``) with the
@@ -44,24 +45,27 @@ import numpy as np
 from stewart_pin.control.laws import ImpedanceModel
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
+from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
 from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
-from stewart_pin.simulation.case import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
-from stewart_pin.simulation.environment import Environment, SpringDamper, UnilateralSurface
+from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
+from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import apply_overrides
 from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
 
-X0 = tuple(float(v) for v in ACTUAL.x0)
-"""The nominal tip pose ``[0, 0, 0.5, 0, 0, 0]`` (m, rad), default start and location."""
+X0 = NOMINAL_POSE
+"""The nominal tip pose of the actual parameters (m, rad): the default location (and the
+recorded default start: a case without ``start`` starts at the loaded model's own
+nominal pose, this one for the shipped model)."""
 
-DEFAULT_GROUP = "main"
+DEFAULT_GROUP: str = CASE_DEFAULTS["case"]["group"]
 EXACT = "exact"
 CONTINUOUS = "continuous"
 
 STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel")
-IMPEDANCE_DEFAULTS = {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0}
+IMPEDANCE_DEFAULTS = CASE_DEFAULTS["impedance"]
 ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
 SIDES = ("above", "below")
@@ -79,17 +83,12 @@ EXTENSION_SECTIONS = ("stability", "montecarlo")
 other commands ignore them."""
 
 DEFAULTS: dict[str, dict[str, Any]] = {
-    "study": {"description": "", "duration": 1.0, "dt": 1e-3, "control_rate": 1000.0,
-              "kernel": DEFAULT_KERNEL},
-    "impedance": dict(IMPEDANCE_DEFAULTS),
-    "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "location": list(X0),
-                    "side": "above"},
+    **CASE_DEFAULTS,
+    "environment": {**CASE_DEFAULTS["environment"], "location": list(X0)},
     "task": {"start": list(X0)},
-    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg"},
-    "sensing": {**{k: 0.0 for k in NOISE_KEYS}, "seed": 0},
-    "case": {"group": DEFAULT_GROUP},
 }
-"""Every default of the study format (the module docstring is the reference)."""
+"""Every default of the study format: :data:`stewart_pin.defaults.DEFAULTS` and the default
+poses (``docs/study-files.md`` is the reference)."""
 
 _PARAM_DEFAULTS = {f.name: getattr(ACTUAL, f.name) for f in dataclasses.fields(StewartParameters)}
 
@@ -137,7 +136,7 @@ class Settings:
     environment: Environment
     env_resolved: dict
     Fd: np.ndarray
-    x_start: np.ndarray
+    x_start: np.ndarray | None
     vs: dict
     noise: SensorNoise
     seed: int
@@ -210,6 +209,11 @@ def settings_case(settings: Settings, name: str, law: str, label: str,
 
 def _list(arr) -> list[float]:
     return [float(v) for v in np.asarray(arr, float).ravel()]
+
+
+def _start(x_start) -> list[float]:
+    """A start as recorded: the nominal pose when the file gives none."""
+    return _list(DEFAULTS["task"]["start"] if x_start is None else x_start)
 
 
 class _Parser(TableReader):
@@ -299,7 +303,8 @@ class _Parser(TableReader):
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
         Fd = self.vector6(task, "Fd", "[task]")
-        x_start = self.vector6(task, "start", "[task]", DEFAULTS["task"]["start"])
+        # no start: at rest at the loaded model's nominal pose, as a Case without x_start
+        x_start = self.vector6(task, "start", "[task]") if "start" in task else None
         vs_t = self.table(data, "varying_stiffness")
         self.check_keys(vs_t, GAIN_KEYS, "[varying_stiffness]")
         vs = self.gain_table(vs_t, "[varying_stiffness]")
@@ -313,7 +318,7 @@ class _Parser(TableReader):
                       "reference": reference, "kernel": kernel},
             "impedance": {k: _list(v) for k, v in imp.items()},
             "environment": env_resolved,
-            "task": {"Fd": _list(Fd), "start": _list(x_start)},
+            "task": {"Fd": _list(Fd), "start": _start(x_start)},
             "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
@@ -370,7 +375,7 @@ class _Parser(TableReader):
     def sensing(self, t: dict):
         where = "[sensing]"
         self.check_keys(t, SENSING_KEYS, where)
-        levels = {field: self.number(t, key, where, 0.0, "non-negative")
+        levels = {field: self.number(t, key, where, DEFAULTS["sensing"][key], "non-negative")
                   for key, field in NOISE_KEYS.items()}
         seed = t.get("seed", DEFAULTS["sensing"]["seed"])
         if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
@@ -437,7 +442,7 @@ class _Parser(TableReader):
                              f"(known: {known})")
         group = self.string(t, "group", label, DEFAULTS["case"]["group"])
         own_reference = self.string(t, "reference", label) if "reference" in t else None
-        may_fail = t.get("may_fail", False)
+        may_fail = t.get("may_fail", DEFAULTS["case"]["may_fail"])
         if not isinstance(may_fail, bool):
             self.fail(label, f"may_fail must be true or false, got {show(may_fail)}")
         Fd = self.vector6(t, "Fd", label, settings.Fd)
@@ -496,7 +501,7 @@ class _Parser(TableReader):
             "reference": reference,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
-            "x_start": _list(settings.x_start),
+            "x_start": _start(settings.x_start),
             "impedance": {"Mx": _list(imp.Mx), "Bx": _list(imp.Bx), "Kx": _list(imp.Kx)},
             "environment": settings.env_resolved,
             "gains": gains_resolved,
