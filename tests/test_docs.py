@@ -245,6 +245,18 @@ def test_stability_and_montecarlo_defaults():
             assert _same(value, mc[key.strip("`")]), key
 
 
+def test_montecarlo_laws_default_is_the_parsers_and_the_docstring_points_to_the_page():
+    """The page quotes the default of ``laws`` with a note (not a bare literal, which the test
+    above reads): its literal is the laws a study without the key runs; the module's
+    docstring does not restate the format, it names the page."""
+    import stewart_pin.montecarlo as mc
+
+    row = next(r for r in page_tables()["[montecarlo]"] if r[0] == "`laws`")
+    documented = tomllib.loads("v = " + re.match(r"`([^`]+)`", row[3]).group(1))["v"]
+    assert parse_montecarlo(copy.deepcopy(MINIMAL_MC)).laws == tuple(documented)
+    assert "docs/study-files.md" in mc.__doc__
+
+
 # --- the paper page ------------------------------------------------------------------------------
 def test_paper_page_defines_every_equation_the_library_cites():
     defined = {int(n) for n in re.findall(r"\(Eq\. (\d+)[a-c]?\)", PAPER)}

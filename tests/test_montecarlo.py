@@ -269,11 +269,82 @@ def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
     assert row["mean"] == pytest.approx(values.mean())
     assert row["std"] == pytest.approx(values.std(ddof=1))
     assert row.share_settled == pytest.approx(table[table.law == "eq13"].settled.mean())
+    # check_every = 50 (the default): trial 0 alone also has python-control's verdict
+    checked = table.verdict_check.notna()
+    assert (checked == (table.trial == 0)).all() and (table.verdict_check[checked] == "agree").all()
+    assert csv.verdict_check.isna().sum() == 4 * 3  # the rows not checked: empty cells
     envelope = pd.read_csv(out / "envelope.csv")
     e13 = envelope[envelope.law == "eq13"]
     assert len(e13) == 11 and e13.t_s.iloc[-1] == pytest.approx(0.05)  # every 5 ms over 0.05 s
     assert (e13.Fe_z_p5_N <= e13.Fe_z_p50_N).all() and (e13.Fe_z_p50_N <= e13.Fe_z_p95_N).all()
     assert (e13.n == 5).all()
+
+
+# --- the python-control check of the numpy verdict ---------------------------------------------
+
+def test_check_every_picks_trials_by_number_and_0_checks_none(tmp_path, capsys):
+    study = tiny(tmp_path, trials=3, laws='["eq10"]')
+    every2 = load_montecarlo(study, overrides=["montecarlo.check_every=2"])
+    assert [every2.checks(i) for i in range(5)] == [True, False, True, False, True]
+    assert every2.resolved["montecarlo"]["check_every"] == 2
+    off = load_montecarlo(study, overrides=["montecarlo.check_every=0"])
+    assert not any(off.checks(i) for i in range(100))
+    t2 = run_montecarlo(every2, tmp_path / "every2", workers=1).table
+    assert t2.verdict_check.tolist() == ["agree", pd.NA, "agree"]
+    t0 = run_montecarlo(off, tmp_path / "off", workers=1).table
+    assert t0.verdict_check.isna().all()
+    # the rows are those of the unchecked run but for the check
+    cols = [c for c in trial_columns() if c not in ("verdict_check", "wall_time_s")]
+    pd.testing.assert_frame_equal(t2[cols], t0[cols])
+    assert "python-control" not in capsys.readouterr().err  # every check agreed: no warning
+
+
+def test_a_verdict_at_the_stability_edge_disagrees_and_is_a_warning(sm):
+    """Two real verdicts of one loop: the numpy verdict of a case (stable), and
+    python-control's of the same loop with its poles moved to within the stability margin
+    (every eigenvalue shifted by one real number): they disagree, and the table's warning
+    counts it."""
+    import control as ct
+
+    from stewart_pin.analysis.linear_fast import (
+        AGREE,
+        DISAGREE,
+        compare_verdicts,
+        fast_linear_verdict,
+        loop_matrices,
+    )
+    from stewart_pin.analysis.stability import STABLE_MARGIN, ClosedLoop, verdict
+    from stewart_pin.montecarlo.summaries import verdict_check_warning
+    from stewart_pin.simulation.case import Case
+
+    case = Case.make("eq10", [0, 0, -500, 0, 0, 0], duration=0.05, control_rate=None)
+    fast = fast_linear_verdict(case, sm)
+    A, _ = loop_matrices(ClosedLoop(case, sm))
+    same = verdict(ct.ss(A, np.zeros((len(A), 1)), np.zeros((1, len(A))), 0.0))
+    assert fast.stable and compare_verdicts(fast, same) == AGREE
+    shift = -(fast.max_real_pole + STABLE_MARGIN / 2)  # max Re s = -STABLE_MARGIN / 2
+    edge = verdict(ct.ss(A + shift * np.eye(len(A)), np.zeros((len(A), 1)), np.zeros((1, len(A))), 0.0))
+    assert not edge.stable and edge.max_real_pole == pytest.approx(-STABLE_MARGIN / 2, abs=1e-6)
+    assert compare_verdicts(fast, edge) == DISAGREE
+    table = pd.DataFrame({"trial": [0, 0, 50], "law": ["eq9", "eq10", "eq10"],
+                          "verdict_check": pd.array([AGREE, compare_verdicts(fast, edge), None],
+                                                    dtype="string")})
+    line = verdict_check_warning(table)
+    assert line is not None and "in 1 of 2 checked rows" in line and "disagree 1" in line
+    assert "trial 0 eq10" in line and "\n" not in line
+    assert verdict_check_warning(table.iloc[[0, 2]]) is None
+
+
+def test_an_existing_study_file_keeps_its_hash_and_check_every_enters_it(tmp_path):
+    import hashlib
+
+    path = tiny(tmp_path)
+    before = load_montecarlo(path)
+    assert before.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()  # of the bytes, as before
+    assert before.check_every == 50
+    path.write_text(path.read_text().replace("chunk_size = 2", "chunk_size = 2\ncheck_every = 50"))
+    after = load_montecarlo(path)
+    assert after.check_every == 50 and after.sha256 != before.sha256
 
 
 # --- resume -----------------------------------------------------------------------------------
@@ -408,6 +479,10 @@ BAD = {
     "laws_wrong": ('[montecarlo]\ntrials = 3\nlaws = ["eq9", "eq11"]\n', ["[montecarlo]", "laws"]),
     "laws_string": ('[montecarlo]\ntrials = 3\nlaws = "eq9"\n', ["[montecarlo]", "laws"]),
     "chunk_zero": ('[montecarlo]\ntrials = 3\nchunk_size = 0\n', ["[montecarlo]", "chunk_size"]),
+    "check_every_negative": ('[montecarlo]\ntrials = 3\ncheck_every = -1\n',
+                             ["[montecarlo] check_every must be an integer >= 0, got -1"]),
+    "check_every_float": ('[montecarlo]\ntrials = 3\ncheck_every = 2.5\n',
+                          ["[montecarlo]", "check_every", "2.5"]),
     "low_wrong_type": ('[montecarlo]\ntrials = 3\n[montecarlo.errors.platform_mass]\n'
                        'distribution = "uniform"\nlow = "a"\nhigh = 0.1\n',
                        ["[montecarlo.errors.platform_mass]", "low"]),
@@ -496,8 +571,10 @@ def test_bad_study_files_through_the_installed_command(key, tmp_path):
 def test_every_error_name_is_documented_and_has_columns():
     import stewart_pin.montecarlo as mc
 
-    for name in ERROR_NAMES:
-        assert f"``{name}``" in mc.__doc__, name
+    page = (REPO / "docs" / "study-files.md").read_text()
+    for name in ERROR_NAMES:  # in the format's reference, which the docstring points to
+        assert f"| `{name}` |" in page, name
+    assert "docs/study-files.md" in mc.__doc__
     assert len(error_columns()) == len(set(error_columns())) == 6 + 3 + 2 + 36 + 3 + 6
 
 
@@ -821,10 +898,12 @@ def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_chang
         montecarlo_rows(out, sm)
     monkeypatch.chdir(tmp_path)
     added = [c for c in error_columns() if c.startswith("err_leg_offset")]
+    assert Store(out).read_chunks().verdict_check.tolist() == ["agree", pd.NA]
     for chunk in Store(out).chunk_files():
-        pd.read_parquet(chunk).drop(columns=added).to_parquet(chunk)
+        pd.read_parquet(chunk).drop(columns=added + ["verdict_check"]).to_parquet(chunk)
     table = Store(out).read_chunks()
     assert (table[added].to_numpy() == 0.0).all() and len(table) == 2
+    assert table.verdict_check.isna().all()  # written before the check: none checked
     assert montecarlo_rows(out, sm).equals(got)
     study.write_text(study.read_text().replace("duration = 0.05", "duration = 0.06"))
     with pytest.raises(StudyError, match="changed since the run"):

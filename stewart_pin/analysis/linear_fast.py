@@ -134,3 +134,27 @@ def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> Stabil
     verdict = disc if disc is not None else cont
     assert verdict is not None
     return verdict
+
+
+AGREE, DISAGREE, FAILED = "agree", "disagree", "failed"
+"""The values of a verdict check (:func:`check_verdict`): the two verdicts say the same,
+they do not, or the python-control verdict could not be computed."""
+
+
+def compare_verdicts(fast: StabilityVerdict, oracle: StabilityVerdict) -> str:
+    """:data:`AGREE` when the numpy verdict ``fast`` and python-control's ``oracle`` say the
+    same (both stable or both not, by :func:`~stewart_pin.analysis.stability.poles_verdict`'s
+    rule), else :data:`DISAGREE`. Their poles agree to rounding (``tests/test_linear_fast.py``),
+    so a disagreement is a loop at the stability edge or a defect of one path."""
+    return AGREE if fast.stable == oracle.stable else DISAGREE
+
+
+def check_verdict(fast: StabilityVerdict, case: Case, sm: StewartModel, controller=None) -> str:
+    """The numpy verdict ``fast`` of ``case`` checked against python-control's
+    (:meth:`ClosedLoop.linearize`, ``control.interconnect``, the loop as simulated):
+    :func:`compare_verdicts`, or :data:`FAILED` if python-control's verdict raised."""
+    try:
+        oracle = ClosedLoop(case, sm, controller).linearize().verdict()
+    except Exception:  # noqa: BLE001 -- a failed check is reported, not raised
+        return FAILED
+    return compare_verdicts(fast, oracle)

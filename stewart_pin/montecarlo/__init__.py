@@ -8,72 +8,21 @@ output folder, chunk by chunk, and (re)builds the tables and figures from the ch
 
 Study file
 ----------
-A TOML file with the closed-loop sections of a normal study, read, validated and
-defaulted by :mod:`stewart_pin.studies.reader` exactly as there -- ``[study]`` (``name``,
-``description``, ``duration``, ``dt``, ``control_rate``; no ``reference``: the reference
-is fixed, see below), ``[impedance]``, ``[environment]``, ``[task]``,
-``[varying_stiffness]`` (its gains are required when ``eq13`` is one of the laws),
-``[sensing]`` (the noise levels every trial uses unless ``[montecarlo.errors]`` draws
-them; no ``seed``: each trial's noise seed comes from its own stream) -- and no
-``[estimates]`` nor ``[[case]]`` (the estimates are drawn, the cases are the laws), plus:
+A TOML file with the closed-loop sections of a normal study (read, validated and
+defaulted by :mod:`stewart_pin.studies.reader` exactly as there, with the few differences
+the reference lists), no ``[estimates]`` nor ``[[case]]`` (the estimates are drawn, the
+cases are the laws), plus ``[montecarlo]`` (``trials``, ``seed``, ``laws``, ``chunk_size``,
+``check_every``) and one ``[montecarlo.errors.NAME]`` table per uncertain parameter. Every
+key, its type, unit, default and range, every error parameter and distribution, is in the
+format's one reference, ``docs/study-files.md`` ("Monte Carlo studies"), which
+``tests/test_docs.py`` holds to this parser (keys and defaults).
 
-``[montecarlo]`` (required)
-    ``trials``      integer > 0, required: the number of trials (``--trials`` overrides it).
-    ``seed``        integer >= 0; default ``0``: the master seed.
-    ``laws``        array of ``"eq9"``, ``"eq10"``, ``"eq13"``, non-empty, no repeats;
-                    default all three. Every trial runs every law with the same estimates.
-    ``chunk_size``  integer > 0; default ``10``: trials per stored chunk.
-
-``[montecarlo.errors.NAME]`` -- one table per uncertain parameter; a parameter not listed
-is exact (the estimate is the actual value). NAME and what the drawn value ``e`` means:
-
-    ``platform_mass``, ``upper_leg_mass``, ``lower_leg_mass``
-        relative error: estimate = actual x (1 + e) (each leg mass is one value shared by
-        the six legs).
-    ``platform_inertia``, ``upper_leg_inertia``, ``lower_leg_inertia``
-        relative error of the inertia: the ``*_inertia_scale`` of
-        :class:`~stewart_pin.model.parameters.StewartParameters` becomes ``1 + e``, on top of
-        the scaling with the (estimated) mass.
-    ``platform_com``
-        absolute offset of the platform's centre of mass, m, one draw per coordinate
-        ``x, y, z`` (platform axes).
-    ``upper_leg_com``, ``lower_leg_com``
-        absolute offset of the leg's centre of mass along the leg, m (one value shared by
-        the six legs).
-    ``base_anchors``, ``platform_anchors``
-        absolute offsets of the anchor points (universal / spherical joint centres), m,
-        one independent draw per leg and coordinate (6 x 3 values).
-    ``noise_l``, ``noise_ld``, ``noise_Fe``
-        the standard deviation of the sensor noise (m, m/s, N and N m) that every law of
-        the trial uses; ``fixed`` is the common case. A noise level given here must not
-        also be given in ``[sensing]``.
-    ``leg_length_offsets``
-        constant offsets ``b`` of the controller's six leg-length readings, m, one draw
-        per leg (6 values): the laws read ``l_i + b_i``
-        (:func:`~stewart_pin.simulation.case.reading_offsets`; Eq. 9 with the pose measured
-        does not read leg lengths); the plant is unchanged.
-
-Each table has ``distribution`` and its keys:
-
-    ``"uniform"``    ``low``, ``high`` (numbers, ``low < high``).
-    ``"normal"``     ``std`` (> 0), ``mean`` (default 0), ``truncate`` (> 0, in std units:
-                     draws outside ``mean +/- truncate std`` are redrawn). ``truncate`` is
-                     required for a mass or an inertia, with ``1 + mean - truncate std >
-                     0``, and for a noise level, with ``mean - truncate std >= 0``.
-    ``"lognormal"``  ``sigma`` (> 0), ``mu`` (default 0): a factor ``f = exp(N(mu,
-                     sigma))``; a relative error is ``e = f - 1``, a noise level is ``f``
-                     itself. Not for the offsets (they are signed lengths).
-    ``"fixed"``      ``value``: every trial the same.
-
-A distribution that can make a mass or an inertia non-positive (uniform ``low <= -1``,
-fixed ``value <= -1``, normal without ``truncate`` or with too wide a one) or a noise
-level negative is an error, like an unknown key, a wrong type or a non-positive trial
-count: one :class:`~stewart_pin.errors.StudyError` line naming the file and the key,
-before any trial runs, e.g. ``studies/x.toml: [montecarlo.errors.platform_mass] low must
-be > -1 (a mass cannot be non-positive), got -1.5``. So is a study above a size limit of
-:mod:`stewart_pin.studies.limits` (``docs/limits.md``): more than ``MAX_TRIALS`` trials (in the
-file or ``--trials``), a ``chunk_size`` above ``MAX_CHUNK_SIZE``, a run longer than
-``MAX_DURATION_S`` or of more than ``MAX_STEPS_PER_RUN`` steps.
+Any mistake -- an unknown key, a wrong type, a distribution that can make a mass or an
+inertia non-positive or a noise level negative, a study above a size limit of
+:mod:`stewart_pin.studies.limits` (``docs/limits.md``) -- is one
+:class:`~stewart_pin.errors.StudyError` line naming the file and the key, before any trial
+runs, e.g. ``studies/x.toml: [montecarlo.errors.platform_mass] low must be > -1 (a mass
+cannot be non-positive), got -1.5``.
 
 Trials and their streams
 ------------------------
@@ -95,7 +44,14 @@ Every law of ``laws`` then runs with those estimates (a :class:`~stewart_pin.sim
 per law, ``params_name = f"trial{i}"``), is reduced to the metrics of
 :func:`~stewart_pin.analysis.metrics.case_metrics` and gets the linear stability verdict of
 ``stewart_pin.analysis.linear_fast.fast_linear_verdict`` (``stewart_pin.analysis.stability.linear_verdict``
-assembled with numpy alone: the same verdicts and poles to rounding). The RMS force difference is taken against the
+assembled with numpy alone: the same verdicts and poles to rounding). Every
+``check_every``-th trial (``i % check_every == 0``, by trial number: the same trials
+whatever the workers and chunks; ``0``: none) also gets python-control's verdict, and
+column ``verdict_check`` says how the two compare
+(:func:`stewart_pin.analysis.linear_fast.check_verdict`): ``agree``, ``disagree`` (one says
+stable, the other not) or ``failed`` (python-control's raised); it is empty in the rows not
+checked. A run whose table holds a ``disagree`` or ``failed`` prints one warning line on
+stderr with their count. The RMS force difference is taken against the
 *reference*: Eq. 9 with the exact parameters and no noise, under the study's settings,
 simulated once per run by the main process. A law that diverges, raises, or whose verdict
 fails is a row with its status and reason; the study goes on. ``status`` is that of
@@ -202,6 +158,7 @@ from .executors import (
                         default_workers,
 )
 from .parsing import (
+                        DEFAULT_CHECK_EVERY,
                         DEFAULT_CHUNK_SIZE,
                         MC_STUDY_KEYS,
                         MONTECARLO_KEYS,
@@ -228,6 +185,7 @@ from .trial import (
                         RUN_OK,
                         SERIES_COLUMN,
                         TRIAL_COLUMNS,
+                        VERDICT_CHECK,
                         ModelFiles,
                         TrialRunner,
                         compute_reference,
@@ -238,10 +196,10 @@ from .trial import (
 )
 
 __all__ = [
-    "CHUNK_RE", "COORDS", "DEFAULT_CHUNK_SIZE", "DISTRIBUTIONS", "ERROR_NAMES",
+    "CHUNK_RE", "COORDS", "DEFAULT_CHECK_EVERY", "DEFAULT_CHUNK_SIZE", "DISTRIBUTIONS", "ERROR_NAMES",
     "ERROR_PARAMETERS", "FLUSH_SECONDS", "FORMAT", "MC_STUDY_KEYS", "MONTECARLO_KEYS",
     "RUN_OK", "SECTIONS", "SERIES_COLUMN", "SERIES_STEP_S",
-    "SUMMARY_METRICS", "TRIAL_COLUMNS", "DaskExecutor", "Distribution", "ErrorParameter",
+    "SUMMARY_METRICS", "TRIAL_COLUMNS", "VERDICT_CHECK", "DaskExecutor", "Distribution", "ErrorParameter",
     "ModelFiles", "MonteCarloRun", "MonteCarloStudy", "ProcessExecutor", "SerialExecutor",
     "Store", "TrialDraw", "TrialRunner", "build_outputs", "check_scheduler_address",
     "compute_reference", "dask_client", "default_workers", "envelope_table", "error_columns",

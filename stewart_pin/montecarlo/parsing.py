@@ -2,7 +2,7 @@
 closed-loop sections (through :func:`stewart_pin.studies.reader.parse_settings`).
 
 Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and the
-key (the messages are listed in :mod:`stewart_pin.montecarlo`); a study whose size is
+key (the format, every key with its default and range: ``docs/study-files.md``); a study whose size is
 above a limit of :mod:`stewart_pin.studies.limits` is refused here, before anything starts.
 """
 
@@ -39,8 +39,10 @@ from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
-MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors")
+MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors")
 DEFAULT_CHUNK_SIZE = 10
+DEFAULT_CHECK_EVERY = 50
+"""Every ``check_every``-th trial (by trial number) also gets python-control's verdict."""
 SERIES_STEP_S = 0.005
 """Sampling step of the stored ``Fe_z`` series (the control period if that is longer)."""
 
@@ -52,7 +54,8 @@ class MonteCarloStudy:
     ``cases``: one template :class:`~stewart_pin.simulation.case.Case` per law (exact
     parameters, the ``[sensing]`` noise); a trial replaces its name, parameters, noise and
     seed. ``trials`` is the count to run (the file's, or the ``--trials`` override in
-    ``trials_override``). ``sha256``: of the study file's bytes.
+    ``trials_override``). ``sha256``: of the study file's bytes. ``check_every``: the
+    trials ``i`` with ``i % check_every == 0`` also get python-control's verdict (0: none).
     """
 
     name: str
@@ -71,6 +74,12 @@ class MonteCarloStudy:
     noise: SensorNoise
     resolved: dict
     reference: pd.DataFrame | None = None
+    check_every: int = DEFAULT_CHECK_EVERY
+
+    def checks(self, trial: int) -> bool:
+        """Whether trial ``trial`` also gets python-control's verdict (by its number only,
+        so not by the workers or the chunks)."""
+        return self.check_every > 0 and trial % self.check_every == 0
 
     def with_reference(self, reference: pd.DataFrame | None) -> "MonteCarloStudy":
         """The study with the reference run's ``t, Fe_z`` (see :mod:`.trial`)."""
@@ -205,6 +214,8 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     chunk_size = integer(source, mc, "chunk_size", "[montecarlo]", default=DEFAULT_CHUNK_SIZE,
                          minimum=1)
     at_most(source, "[montecarlo]", "chunk_size", chunk_size, MAX_CHUNK_SIZE, "MAX_CHUNK_SIZE")
+    check_every = integer(source, mc, "check_every", "[montecarlo]", default=DEFAULT_CHECK_EVERY,
+                          minimum=0)
     laws = _laws(source, mc)
     check_trials_override(trials_override)
     errors = _errors(source, mc)
@@ -223,14 +234,15 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
     resolved["laws"] = laws_resolved
     resolved["montecarlo"] = {"trials": trials_in_file, "seed": seed, "laws": list(laws),
-                              "chunk_size": chunk_size,
+                              "chunk_size": chunk_size, "check_every": check_every,
                               "errors": {k: d.record() for k, d in errors.items()}}
     trials = trials_override if trials_override is not None else trials_in_file
     return MonteCarloStudy(
         name=settings.name, description=settings.description, path=path, source=source,
         sha256=sha256, trials=trials, trials_in_file=trials_in_file,
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
-        errors=errors, cases=cases, noise=settings.noise, resolved=resolved)
+        errors=errors, cases=cases, noise=settings.noise, resolved=resolved,
+        check_every=check_every)
 
 
 WHY_BOUNDED = {"mass": "a mass cannot be non-positive",

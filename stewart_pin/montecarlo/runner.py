@@ -34,7 +34,7 @@ from .executors import (
 )
 from .parsing import MonteCarloStudy
 from .store import FORMAT, FORMATS_READ, Store
-from .summaries import envelope_table, summary_table
+from .summaries import envelope_table, summary_table, verdict_check_warning
 from .trial import ModelFiles, TrialRunner, compute_reference, trial_columns
 
 FLUSH_SECONDS = 5.0
@@ -275,6 +275,9 @@ def _run_locked(store, study, model, workers, scheduler, resume, progress, start
     finally:
         executor.close()
     files_written, table, summary = build_outputs(store, study)
+    warning = verdict_check_warning(table)
+    if warning is not None:  # once per run, over every stored row
+        store.notify(warning)
     return MonteCarloRun(store.out, study.trials, len(stored), ran,
                          time.perf_counter() - started, table, summary, files_written, set_aside)
 

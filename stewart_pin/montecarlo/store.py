@@ -27,7 +27,7 @@ from stewart_pin.errors import StudyError
 from stewart_pin.outputs.export import atomic_write, write_json, write_text
 
 from .registry import error_columns
-from .trial import error_text, rows_frame, typed
+from .trial import VERDICT_CHECK, error_text, rows_frame, typed
 
 FORMAT = "stewart-pin-montecarlo/2"
 """Format tag of ``manifest.json`` (``/2``: chunk checksums, the model's files)."""
@@ -181,6 +181,8 @@ class Store:
         for c in error_columns():  # a kind added since the folder was written: it was exact then
             if c not in df.columns:
                 df[c] = 0.0
+        if VERDICT_CHECK not in df.columns:  # written before the check: no trial was checked
+            df[VERDICT_CHECK] = None
         return typed(df)
 
     @staticmethod

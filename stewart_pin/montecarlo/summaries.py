@@ -11,7 +11,7 @@ import pandas as pd
 
 from stewart_pin.columns import TIME
 
-from .trial import RUN_OK, SERIES_COLUMN
+from .trial import RUN_OK, SERIES_COLUMN, VERDICT_CHECK
 
 SUMMARY_METRICS = ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
                    "ss_impedance_error_N", "ss_impedance_error_Nm", "peak_leg_force_N",
@@ -85,6 +85,26 @@ def percent(share: float) -> str:
         return f"{100 * share:.0f}%"
     text = f"{100 * share:.1f}%"
     return {"100.0%": ">99.9%", "0.0%": "<0.1%"}.get(text, text)
+
+
+def verdict_check_warning(table: pd.DataFrame) -> str | None:
+    """One line when a row's check of the numpy verdict by python-control did not agree
+    (column ``verdict_check``: ``disagree`` or ``failed``), with the counts and the first
+    rows; None when every checked row agrees (or none was checked)."""
+    # imported on use: the check's values come with python-control, which the command
+    # does not load otherwise
+    from stewart_pin.analysis.linear_fast import AGREE
+
+    checked = table[table[VERDICT_CHECK].notna()]
+    bad = checked[checked[VERDICT_CHECK] != AGREE]
+    if bad.empty:
+        return None
+    counts = ", ".join(f"{value} {n}" for value, n in bad[VERDICT_CHECK].value_counts().sort_index().items())
+    first = ", ".join(f"trial {t} {law}" for t, law in zip(bad["trial"][:5], bad["law"][:5]))
+    more = ", ..." if len(bad) > 5 else ""
+    return (f"the numpy verdict was not confirmed by python-control's in {len(bad)} of "
+            f"{len(checked)} checked rows ({counts}: {first}{more}); see the column "
+            f"{VERDICT_CHECK} of trials.csv")
 
 
 def summary_text(run, laws: Iterable[str]) -> str:

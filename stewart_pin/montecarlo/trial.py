@@ -1,7 +1,9 @@
 """One trial: every law with the trial's drawn estimates, reduced to rows of the trials table.
 
 :func:`run_trial` never raises for a failed law: a law that diverges, raises, or whose
-linear verdict fails is a row with its status and reason. :class:`TrialRunner` is the
+linear verdict fails is a row with its status and reason. The verdict is the numpy one
+(:mod:`stewart_pin.analysis.linear_fast`); the trials the study checks
+(:meth:`MonteCarloStudy.checks`) also get python-control's, compared in ``verdict_check``. :class:`TrialRunner` is the
 picklable function a worker maps over trial numbers: it carries the study and the model's
 files (:class:`ModelFiles`), and loads that very model once per worker process.
 """
@@ -36,8 +38,12 @@ TRIAL_COLUMNS = (("trial", "law", "seed", "status", "reason", "settled")
                  + tuple(c for c in METRIC_COLUMNS
                          if c not in ("case", "law", "params", "group", "status", "reason",
                                       "settled", "reference_case"))
-                 + ("linear_stable", "max_real_pole_per_s"))
+                 + ("linear_stable", "max_real_pole_per_s", "verdict_check"))
 """The first columns of the trials table (then :func:`error_columns`)."""
+VERDICT_CHECK = "verdict_check"
+"""The column of the python-control check of the numpy verdict: empty where the trial is
+not checked (or has no numpy verdict), else ``agree``, ``disagree`` or ``failed``
+(:func:`stewart_pin.analysis.linear_fast.check_verdict`)."""
 
 SERIES_COLUMN = "Fe_z_series"
 """The stored contact-force series of a row (chunks only, not the tables)."""
@@ -169,11 +175,13 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
         try:
-            from stewart_pin.analysis.linear_fast import fast_linear_verdict
+            from stewart_pin.analysis.linear_fast import check_verdict, fast_linear_verdict
 
             verdict = fast_linear_verdict(case, sm, controller)
             row["linear_stable"] = bool(verdict.stable)
             row["max_real_pole_per_s"] = float(verdict.max_real_pole)
+            if study.checks(trial):
+                row[VERDICT_CHECK] = check_verdict(verdict, case, sm, controller)
         except Exception as err:
             text = f"linear verdict: {error_text(err)}"
             if row.get("status", "ok") == "ok":
@@ -220,6 +228,7 @@ def complete_row(row: dict) -> dict:
     out["reason"] = str(row.get("reason", ""))
     out["linear_stable"] = row.get("linear_stable")
     out["max_real_pole_per_s"] = row.get("max_real_pole_per_s", nan)
+    out[VERDICT_CHECK] = row.get(VERDICT_CHECK)
     # the metrics' one rule (stewart_pin.analysis.metrics.settling), and never with an unstable loop
     out["settled"] = bool(out["status"] in RUN_OK and row.get("settled") is True
                           and out["linear_stable"] is not False)
@@ -244,8 +253,10 @@ def typed(df: pd.DataFrame) -> pd.DataFrame:
     df["reason"] = df["reason"].fillna("").astype(str)
     df["settled"] = df["settled"].astype(bool)
     df["linear_stable"] = df["linear_stable"].astype("boolean")
+    df[VERDICT_CHECK] = df[VERDICT_CHECK].astype("string")
     for c in trial_columns():
-        if c not in ("trial", "seed", "law", "status", "reason", "settled", "linear_stable"):
+        if c not in ("trial", "seed", "law", "status", "reason", "settled", "linear_stable",
+                     VERDICT_CHECK):
             df[c] = df[c].astype("float64")
     order = {law: k for k, law in enumerate(LAWS)}
     df = df.assign(_law=df["law"].map(order)).sort_values(["trial", "_law"], kind="stable")
