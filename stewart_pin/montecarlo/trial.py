@@ -3,9 +3,10 @@
 :func:`run_trial` never raises for a failed law: a law that diverges, raises, or whose
 linear verdict fails is a row with its status and reason. The verdict is the numpy one
 (:mod:`stewart_pin.analysis.linear_fast`); the trials the study checks
-(:meth:`MonteCarloStudy.checks`) also get python-control's, compared in ``verdict_check``. :class:`TrialRunner` is the
-picklable function a worker maps over trial numbers: it carries the study and the model's
-files (:class:`ModelFiles`), and loads that very model once per worker process.
+(:meth:`MonteCarloStudy.checks`) also get python-control's, compared in ``verdict_check``.
+:class:`TrialRunner` is the picklable function a worker maps over trial numbers: it
+carries the study and the model's files (:class:`ModelFiles`), and loads that very model
+once per worker process.
 """
 
 from __future__ import annotations
