@@ -40,6 +40,8 @@ DEFAULT_DT: float = DEFAULTS["study"]["dt"]
 one step per sample of the 1 kHz controller."""
 DRIFT_BOUND = 1e-9
 """Default largest closure residual (m) before a run stops."""
+CLOSURE_CHECK_EVERY = 10
+"""Default number of integrator steps between two measurements of the closure residual."""
 
 
 @dataclass
@@ -90,7 +92,7 @@ class Plant:
     """
 
     def __init__(self, sm: StewartModel, dt: float = DEFAULT_DT, drift_bound: float = DRIFT_BOUND,
-                 closure_check_every: int = 10):
+                 closure_check_every: int = CLOSURE_CHECK_EVERY):
         if not dt > 0.0:
             raise SimulationError(f"integration step must be positive, got {dt}")
         self.sm = sm
