@@ -24,7 +24,7 @@ UNIT = re.compile(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad|per_s|pc
 UNITLESS = {"case", "law", "params", "group", "status", "reason", "settled", "reference_case",
             "reproducible", "sensitivity_note", "linear_stable", "steady_state_reason", "trial",
             "seed", "model", "stable", "stable_continuous", "min_damping_ratio",
-            "min_damping_ratio_continuous", "zeta", "n", "family", "trials"}
+            "min_damping_ratio_continuous", "zeta", "n", "family", "trials", "verdict_check"}
 """Labels, flags, counts and damping ratios: no unit."""
 RELATIVE = re.compile(r"^(err_[a-z_]+_(mass|inertia)|share_[a-z_0-9]+)$")
 """The Monte Carlo's relative errors of masses and inertias, shares of trials: no unit."""
