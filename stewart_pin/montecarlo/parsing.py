@@ -2,7 +2,7 @@
 closed-loop sections (through :func:`stewart_pin.studies.reader.parse_settings`).
 
 Every problem is one :class:`~stewart_pin.errors.StudyError` line naming the file and the
-key (the messages are listed in :mod:`stewart_pin.montecarlo`); a study whose size is
+key (the format, every key with its default and range: ``docs/study-files.md``); a study whose size is
 above a limit of :mod:`stewart_pin.studies.limits` is refused here, before anything starts.
 """
 
@@ -41,11 +41,14 @@ from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
-MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "errors", "vary", "method", "base_samples")
+MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors", "vary", "method",
+                   "base_samples")
 METHODS = ("random", "sobol")
 """``[montecarlo] method``: trials drawn from their streams, or the rows of Saltelli's scheme
 for Sobol indices (:mod:`.sobol`)."""
 DEFAULT_CHUNK_SIZE = 10
+DEFAULT_CHECK_EVERY = 50
+"""Every ``check_every``-th trial (by trial number) also gets python-control's verdict."""
 SERIES_STEP_S = 0.005
 """Sampling step of the stored ``Fe_z`` series (the control period if that is longer)."""
 
@@ -58,7 +61,8 @@ class MonteCarloStudy:
     parameters, the ``[sensing]`` noise); a trial replaces its name, parameters, noise and
     seed (and, with ``varies``, its drawn settings: :func:`trial_cases`). ``trials`` is the
     count to run (the file's, or the ``--trials`` override in ``trials_override``).
-    ``sha256``: of the study file's bytes.
+    ``sha256``: of the study file's bytes. ``check_every``: the trials ``i`` with
+    ``i % check_every == 0`` also get python-control's verdict (0: none).
     """
 
     name: str
@@ -88,6 +92,12 @@ class MonteCarloStudy:
     """Sobol: ``N`` of Saltelli's scheme (the study has ``N (G + 2)`` trials)."""
     sobol_rows: np.ndarray | None = None
     """Sobol: every trial's row of the unit cube (:func:`.sobol.sample_matrix`)."""
+    check_every: int = DEFAULT_CHECK_EVERY
+
+    def checks(self, trial: int) -> bool:
+        """Whether trial ``trial`` also gets python-control's verdict (by its number only,
+        so not by the workers or the chunks)."""
+        return self.check_every > 0 and trial % self.check_every == 0
 
     def with_reference(self, reference: pd.DataFrame | None) -> "MonteCarloStudy":
         """The study with the reference run's ``t, Fe_z`` (see :mod:`.trial`)."""
@@ -233,6 +243,8 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     chunk_size = integer(source, mc, "chunk_size", "[montecarlo]", default=DEFAULT_CHUNK_SIZE,
                          minimum=1)
     at_most(source, "[montecarlo]", "chunk_size", chunk_size, MAX_CHUNK_SIZE, "MAX_CHUNK_SIZE")
+    check_every = integer(source, mc, "check_every", "[montecarlo]", default=DEFAULT_CHECK_EVERY,
+                          minimum=0)
     laws = _laws(source, mc)
     check_trials_override(trials_override)
     errors = errors_early
@@ -251,7 +263,7 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
     resolved["laws"] = laws_resolved
     resolved["montecarlo"] = {"trials": trials_in_file, "seed": seed, "laws": list(laws),
-                              "chunk_size": chunk_size, "method": method,
+                              "chunk_size": chunk_size, "check_every": check_every, "method": method,
                               "errors": {k: d.record() for k, d in errors.items()}}
     if varies:
         resolved["montecarlo"]["vary"] = {v.key: {"distribution": v.kind, **v.params} for v in varies}
@@ -267,7 +279,8 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
         sha256=sha256, trials=trials, trials_in_file=trials_in_file,
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
         errors=errors, cases=cases, noise=settings.noise, resolved=resolved, varies=varies,
-        data=data if varies else None, method=method, base_samples=base_samples, sobol_rows=sobol_rows)
+        data=data if varies else None, method=method, base_samples=base_samples, sobol_rows=sobol_rows,
+        check_every=check_every)
 
 
 def _sobol_trials(source: str, mc: dict, errors: dict, trials_override) -> tuple[int, int]:
