@@ -23,7 +23,7 @@ import sys
 
 PROG = "stewart-pin"
 
-COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness")
+COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness", "studies")
 """Subcommand groups, each a module of this package with a ``register`` function."""
 
 EXIT_OK = 0

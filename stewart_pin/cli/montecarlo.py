@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from .progress import Progress, add_set_option
+from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 
 def _positive_int(text: str) -> int:
@@ -45,13 +46,13 @@ class _Progress(Progress):
 def register(sub) -> None:
     p = sub.add_parser(
         "montecarlo", help="run a Monte Carlo parameter-error study",
+        formatter_class=HelpFormatter,
         description="Run a Monte Carlo study file (TOML with a [montecarlo] section): every "
                     "trial draws the controller's estimates from the file's error "
                     "distributions and runs every law with them. Finished trials are stored "
-                    "as they come; --resume continues a stopped study. Size limits: "
-                    "docs/limits.md.",
-        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
-    p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/mass_errors.toml")
+                    "as they come; --resume continues a stopped study.",
+        epilog=study_files_epilog())
+    p.add_argument("study", help=STUDY_ARGUMENT.format(example="mass_errors"))
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--trials", type=_positive_int, default=None,
                    help="number of trials (overrides [montecarlo] trials)")
@@ -70,8 +71,9 @@ def register(sub) -> None:
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo import check_scheduler_address, load_montecarlo, run_montecarlo, summary_text
+    from stewart_pin.studies.shipped import find_study
 
-    study = load_montecarlo(args.study, trials=args.trials, overrides=args.overrides)
+    study = load_montecarlo(find_study(args.study), trials=args.trials, overrides=args.overrides)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)  # at once, before the model loads
     sm = load_model()

@@ -1,4 +1,4 @@
-"""``stewart-pin robustness STUDY.toml... [--montecarlo DIR...]``: the findings report.
+"""``stewart-pin robustness [STUDY ...] [--montecarlo DIR ...]``: the findings report.
 
 Runs every case of each study file (a *condition*: e.g. studies/asymmetric_wrench.toml,
 studies/rotated_start.toml), its steady state and its sensitivity to the start, reads the
@@ -16,17 +16,20 @@ import time
 from pathlib import Path
 
 from .progress import DEFAULT_OUT, Progress
+from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "robustness", help="findings report: where each law holds (issue 9)",
+        "robustness", help="findings report: where each law holds",
+        formatter_class=HelpFormatter,
         description="Run each study file as a condition (every case, its equilibrium and linear "
                     "verdict, its sensitivity to the start), read Monte Carlo output folders, "
                     "and write findings.md with the verdict of every law in every condition "
                     "and each law's boundary.",
-        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
-    p.add_argument("studies", type=Path, nargs="*", help="study files (TOML), the conditions")
+        epilog=study_files_epilog())
+    p.add_argument("studies", nargs="*", metavar="STUDY",
+                   help="the conditions: each a " + STUDY_ARGUMENT.format(example="asymmetric_wrench"))
     p.add_argument("--montecarlo", type=Path, nargs="*", default=[], metavar="DIR",
                    help="output folders of 'stewart-pin montecarlo' (for the boundaries)")
     p.add_argument("--out", type=Path, default=None,
@@ -44,11 +47,12 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.outputs.export import OutputFolder
     from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.run import total_samples
+    from stewart_pin.studies.shipped import find_study
 
     started = time.perf_counter()
     if not args.studies and not args.montecarlo:
         raise StudyError("robustness needs study files or --montecarlo folders (or both)")
-    studies = [load_study(p) for p in args.studies]
+    studies = [load_study(find_study(p)) for p in args.studies]
     for d in args.montecarlo:
         if not (d / "manifest.json").is_file():
             raise StudyError(f"{d}: not a Monte Carlo output folder (no manifest.json)")

@@ -19,22 +19,28 @@ import sys
 from pathlib import Path
 
 from .progress import DEFAULT_OUT, Progress, add_set_option
+from .reference import STUDY_ARGUMENT, HelpFormatter, reference_page, study_files_epilog
 
 
 def register(sub) -> None:
     sim = sub.add_parser("simulate", help="run a closed-loop study file",
+                         formatter_class=HelpFormatter,
                          description="Run every case of a study file (TOML) in closed loop on the "
                                      "Pinocchio plant and write tables, figures and the claims report.",
-                         epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
-    sim.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
+                         epilog=study_files_epilog())
+    sim.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
     _common(sim)
     sim.set_defaults(func=cmd_simulate)
-    paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (studies/paper.toml)",
-                           description="Run the shipped study studies/paper.toml: the four cases of "
-                                       "the paper's Section 4 and the claims (a)-(f).",
-                           epilog="The paper restated: docs/paper.md; study files: docs/study-files.md")
+    paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (the shipped study 'paper')",
+                           formatter_class=HelpFormatter,
+                           description="Run the shipped study 'paper' (studies/paper.toml): the "
+                                       "cases of the paper's Section 4 (Figs. 3-6) and of its claim "
+                                       "(f), and judge the claims (a)-(f). Like 'stewart-pin simulate "
+                                       "paper'.",
+                           epilog=f"The paper restated: {reference_page('paper.md')} ; "
+                                  + study_files_epilog())
     paper.add_argument("--press-down", action="store_true",
-                       help="run studies/paper_press_down.toml instead (the tip presses down)")
+                       help="run the shipped study 'paper_press_down' instead (the tip presses down)")
     _common(paper)
     paper.set_defaults(func=cmd_paper)
 
@@ -48,8 +54,9 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.shipped import find_study
 
-    return run_and_report(load_study(args.study, args.overrides), args.out, args.quiet)
+    return run_and_report(load_study(find_study(args.study), args.overrides), args.out, args.quiet)
 
 
 def cmd_paper(args: argparse.Namespace) -> int:

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from .progress import DEFAULT_OUT, Progress, add_set_option
+from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
           "simulate": ("simulate", "run")}
@@ -25,13 +26,14 @@ STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
 def register(sub) -> None:
     p = sub.add_parser(
         "stability", help="stability of the linearized closed loops (python-control)",
+        formatter_class=HelpFormatter,
         description="Linearize the closed loop of every case of a study file about its "
                     "equilibrium in contact and write its poles and verdict (stable when every "
                     "pole's real part is < 0). With a [stability] section in the file, also "
                     "sweep one Eq. 13 case over anchor errors, mass estimates and gains (a stability map) and "
                     "check some points by simulation.",
-        epilog="Study-file format (every key, unit, default, range): docs/study-files.md")
-    p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/stability_map.toml")
+        epilog=study_files_epilog())
+    p.add_argument("study", help=STUDY_ARGUMENT.format(example="stability_map"))
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -50,12 +52,14 @@ class _Progress(Progress):
 def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.outputs.stability_report import write_stability_report
     from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.shipped import find_study
     from stewart_pin.studies.stability_settings import parse_stability_settings
 
     started = time.perf_counter()
-    study = load_study(args.study, args.overrides)
+    path = find_study(args.study)
+    study = load_study(path, args.overrides)
     # every setting checked before anything runs or is written
-    settings = parse_stability_settings(study.extensions.get("stability"), study, str(args.study))
+    settings = parse_stability_settings(study.extensions.get("stability"), study, str(path))
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"
 
     from stewart_pin.model.loading import load_model

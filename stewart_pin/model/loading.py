@@ -22,7 +22,6 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import cast
 
@@ -31,6 +30,7 @@ import pinocchio as pin
 import yaml
 
 from stewart_pin.errors import ModelError
+from stewart_pin.shipped import shipped_path
 from stewart_pin.model.geometry import (
     TIP_FRAME,
     anchors,
@@ -81,16 +81,6 @@ class StewartModel:
     def total_mass(self) -> float:
         """Sum of all body masses (kg)."""
         return float(sum(i.mass for i in self.model.inertias))
-
-
-def shipped_path(folder: str, name: str) -> Path:
-    """A file of the repository's top-level ``folder`` (``urdf``, ``studies``) as installed.
-
-    An install maps those folders into the package (``stewart_pin/_data/urdf``, ...); an
-    editable install leaves them at the top of the checkout.
-    """
-    installed = Path(str(resources.files("stewart_pin"))) / "_data" / folder / name
-    return installed if installed.exists() else Path(__file__).resolve().parents[2] / folder / name
 
 
 def default_urdf_path() -> Path:

@@ -17,7 +17,8 @@ is fixed, see below), ``[impedance]``, ``[environment]``, ``[task]``,
 them; no ``seed``: each trial's noise seed comes from its own stream) -- and no
 ``[estimates]`` nor ``[[case]]`` (the estimates are drawn, the cases are the laws), plus:
 
-``[montecarlo]`` (required)
+``[montecarlo]`` (required)::
+
     ``trials``      integer > 0, required: the number of trials (``--trials`` overrides it).
     ``seed``        integer >= 0; default ``0``: the master seed.
     ``laws``        array of ``"eq9"``, ``"eq10"``, ``"eq13"``, non-empty, no repeats;
@@ -53,7 +54,7 @@ is exact (the estimate is the actual value). NAME and what the drawn value ``e``
         (:func:`~stewart_pin.simulation.case.reading_offsets`; Eq. 9 with the pose measured
         does not read leg lengths); the plant is unchanged.
 
-Each table has ``distribution`` and its keys:
+Each table has ``distribution`` and its keys::
 
     ``"uniform"``    ``low``, ``high`` (numbers, ``low < high``).
     ``"normal"``     ``std`` (> 0), ``mean`` (default 0), ``truncate`` (> 0, in std units:

@@ -41,7 +41,7 @@ Rules (thresholds are the module constants below):
 (f) performance depends on Gp, good when Gp is inversely proportional to Fd: from the
     group ``"claim_f"`` cases reference_250, reference_1000, eq13_250_scaled,
     eq13_1000_scaled, eq13_250_fixed, eq13_1000_fixed (``Fd_z`` = -250 N and -1000 N;
-    "scaled": Gp proportional to 1/|Fd|; "fixed": the 500 N gains). For each force the
+    "scaled": Gp proportional to ``1/|Fd|``; "fixed": the 500 N gains). For each force the
     normalized RMS force difference to that force's reference, ``rms(Fe_z - Fe_z,ref) / |Fd|``
     over the common samples, from the time series, for scaled and fixed. Supported if
     scaled <= fixed at both forces, partly at one, else not supported; "not tested" if the
@@ -61,9 +61,9 @@ from stewart_pin import columns as col
 from stewart_pin.analysis.metrics import rms_force_difference
 
 A_RMS_FRACTION = 0.10
-"""(a): RMS force difference to the reference allowed, as a fraction of |Fd|."""
+"""(a): RMS force difference to the reference allowed, as a fraction of ``|Fd|``."""
 A_FINAL_FRACTION = 0.01
-"""(a): final force difference to the reference allowed, as a fraction of |Fd|."""
+"""(a): final force difference to the reference allowed, as a fraction of ``|Fd|``."""
 D_EARLY_FRACTION = 0.10
 """(d): the "start" is this fraction of the run's time span."""
 D_PEAK_RATIO = 1.5

@@ -55,6 +55,8 @@ class OutputFolder:
         The folder the user named. It may exist (a previous run: replaced whole at
         :meth:`commit`); it must not be a file. Its parents are created.
 
+    Notes
+    -----
     ``path`` is where the run writes (a hidden sibling ``.NAME.partial-*``);
     :meth:`commit` puts it in place of ``out``; :meth:`discard` removes it.
     """

@@ -195,6 +195,8 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
         the reruns may still be running (the command line writes the time series and the
         figures there, which need neither the verdicts nor the reruns).
 
+    Notes
+    -----
     Each case's law is built once (:func:`~stewart_pin.simulation.case.build_controller`), for
     its run, its linear verdict and its reruns (a law does not depend on the start). A
     second thread works beside the runs, in this order: each case's linear verdict as soon

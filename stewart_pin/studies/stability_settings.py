@@ -21,11 +21,15 @@ The ``[stability]`` section (optional)
                         platform anchor errors, each a fixed draw (``anchor_seed``)
                         scaled by the value (:func:`~stewart_pin.model.parameters.with_anchor_errors`);
                         default ``[0.0]`` (the case's anchors).
+
 ``anchor_seed``         integer >= 0: the seed of that one draw; default ``0``.
+
 ``simulate``            integer >= 0: how many grid points (drawn without replacement,
                         seeded) are also simulated with the nonlinear plant to check the
                         linear verdict; default ``20`` (at most the grid size).
+
 ``seed``                integer >= 0: the seed of that draw; default ``0``.
+
 ``sim_duration``        number, s, > 0: the length of those simulations, a whole number of
                         control periods; default the case's duration (the study's, unless
                         the case overrides it).
