@@ -1,5 +1,6 @@
-"""Every column of every table carries its unit in its name (issue 11), and the README's
-table of the time-series columns is the code's list (a second source, read from the text)."""
+"""Every column of every table carries its unit in its name, and the table of the
+time-series columns on the outputs page (docs/outputs.md) is the code's list (a second
+source, read from the text); the unit suffixes the page lists are those the rule knows."""
 
 import dataclasses
 import re
@@ -18,9 +19,9 @@ from stewart_pin.simulation.case import COLUMNS
 from stewart_pin.studies.reader import load_study, study_path
 from stewart_pin.studies.run import run_study
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+OUTPUTS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "outputs.md"
 UNIT = re.compile(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad|per_s|pct)$")
-"""The unit suffixes the README lists."""
+"""The unit suffixes the outputs page lists."""
 UNITLESS = {"case", "law", "params", "group", "status", "reason", "settled", "reference_case",
             "reproducible", "sensitivity_note", "linear_stable", "steady_state_reason", "trial",
             "seed", "model", "stable", "stable_continuous", "min_damping_ratio",
@@ -34,9 +35,9 @@ def without_unit(names) -> list[str]:
     return [c for c in names if not (UNIT.search(c) or c in UNITLESS or RELATIVE.match(c))]
 
 
-def readme_timeseries_columns() -> list[str]:
-    """The names in the README's time-series table, ``a1_x``..``a6_x`` ranges expanded."""
-    text = README.read_text()
+def page_timeseries_columns() -> list[str]:
+    """The names in the page's time-series table, ``a1_x``..``a6_x`` ranges expanded."""
+    text = OUTPUTS_PAGE.read_text()
     table = text.split("`timeseries.csv` (one row per control sample")[1].split("\n\n")[1]
     names = []
     for line in table.splitlines()[2:]:
@@ -51,8 +52,15 @@ def readme_timeseries_columns() -> list[str]:
     return names
 
 
-def test_readme_lists_the_time_series_columns_in_order():
-    assert readme_timeseries_columns() == list(COLUMNS)
+def test_outputs_page_lists_the_time_series_columns_in_order():
+    assert page_timeseries_columns() == list(COLUMNS)
+
+
+def test_outputs_page_lists_the_unit_suffixes_of_the_rule():
+    text = OUTPUTS_PAGE.read_text()
+    listed = text.split("carries it at the end of its name:")[1].split(". A name without")[0]
+    suffixes = re.findall(r"`_([A-Za-z_]+)`", listed)
+    assert set(suffixes) == set(UNIT.pattern.split("(")[1].split(")")[0].split("|"))
 
 
 def test_every_column_of_the_tables_has_its_unit(sm):

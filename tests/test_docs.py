@@ -9,6 +9,11 @@
 * ``docs/paper.md`` defines every equation number the library cites.
 * The commands' ``--help`` names the reference page; the repository's documents point
   inside the repository.
+* ``README.md`` is a front door: at most 200 lines, the two install commands CI runs,
+  nothing of issues or sessions; the pages hold the rest.
+* ``docs/cli.md`` is what ``docs/make_cli_page.py`` writes from the parsers now, and names
+  every command and option of the parsers (walked here on their own).
+* ``LICENSE``, ``CITATION.cff`` and ``CHANGELOG.md`` say what ``pyproject.toml`` says.
 * ``studies/stability_map.toml``: the numbers its comments quote are its own values and
   what the linear analysis gives.
 """
@@ -78,7 +83,9 @@ def page_keys(section: str, column: int = 0) -> set[str]:
 
 
 def test_every_table_row_has_the_columns_of_its_header():
-    for name, text in (("study-files.md", STUDY_FILES), ("paper.md", PAPER)):
+    pages = [("study-files.md", STUDY_FILES), ("paper.md", PAPER)]
+    pages += [(p.name, p.read_text()) for p in sorted(DOCS.glob("*.md")) if p.name not in dict(pages)]
+    for name, text in pages + [("README.md", (REPO / "README.md").read_text())]:
         header = None
         for line in text.splitlines():
             if not line.startswith("|"):
@@ -368,3 +375,97 @@ def test_stability_map_comment_on_the_stable_band(sm):
 def test_studies_comments_name_the_format_page():
     for path in (REPO / "studies").glob("*.toml"):
         assert "docs/study-files.md" in path.read_text(), path.name
+
+
+# --- the front door and the site -----------------------------------------------------------------
+README = (REPO / "README.md").read_text()
+HISTORY = re.compile(r"\bissues? \d+|\bthis (session|machine|work)\b|\bthe end of this\b|\bsession\b",
+                     re.IGNORECASE)
+"""Development-log wording that documentation does not use."""
+
+
+def test_readme_is_a_front_door():
+    assert len(README.splitlines()) <= 200
+    assert not HISTORY.search(README), HISTORY.search(README)
+    for command in ('python -m venv .venv && . .venv/bin/activate && pip install . && stewart-pin paper',
+                    'python -m venv .venv && . .venv/bin/activate && pip install ".[test]" && pytest'):
+        assert command in README
+    ci = (REPO / ".ci" / "run").read_text()
+    assert 'pip install ".[test]"' in ci and "\npytest\n" in ci and "sphinx-build -W" in ci
+    figure = re.search(r"!\[[^]]*\]\((docs/[\w.-]+\.png)\)", README).group(1)
+    assert (REPO / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    import inspect
+
+    from stewart_pin.outputs.report import write_figures
+
+    assert f'out / "{Path(figure).name}"' in inspect.getsource(write_figures)  # one paper writes
+
+
+@pytest.mark.parametrize("path", sorted(DOCS.glob("*.md")), ids=lambda p: p.name)
+def test_pages_read_as_documentation(path):
+    match = HISTORY.search(path.read_text())
+    assert not match, match
+
+
+def _cli_page_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_cli_page", DOCS / "make_cli_page.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cli_page_is_the_parsers():
+    assert (DOCS / "cli.md").read_text() == _cli_page_module().cli_page(), \
+        "regenerate: python docs/make_cli_page.py"
+
+
+def test_cli_page_names_every_command_and_option():
+    import argparse
+
+    from stewart_pin.cli.main import build_parser
+
+    page = (DOCS / "cli.md").read_text()
+    headings = set(re.findall(r"^#{2,3} `([^`]+)`$", page, re.MULTILINE))
+
+    def walk(parser):
+        yield parser
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for child in action.choices.values():
+                    yield from walk(child)
+
+    parsers = list(walk(build_parser()))
+    assert headings == {p.prog for p in parsers}
+    for parser in parsers:
+        section = page.split(f"`{parser.prog}`\n", 1)[1].split("\n#", 1)[0]
+        for action in parser._actions:
+            for option in action.option_strings:
+                if option not in ("-h", "--help"):
+                    assert f"`{option}" in section or f", {option}" in section, (parser.prog, option)
+            if not action.option_strings and action.help and action.help != argparse.SUPPRESS:
+                assert " ".join(action.help.split())[:40].replace("|", "\\|") in section, \
+                    (parser.prog, action.dest)
+
+
+def test_licence_citation_and_changelog_agree_with_pyproject():
+    import yaml
+
+    with open(REPO / "pyproject.toml", "rb") as f:
+        project = tomllib.load(f)["project"]
+    assert project["license"] == {"text": "BSD-3-Clause"}
+    licence = (REPO / "LICENSE").read_text()
+    assert licence.startswith("BSD 3-Clause License\n\nCopyright (c) 2026, the stewart-pin developers\n")
+    assert licence.count("\n\n") >= 5 and "3. Neither the name of the copyright holder" in licence
+    cff = yaml.safe_load((REPO / "CITATION.cff").read_text())
+    assert cff["cff-version"] == "1.2.0" and cff["type"] == "software"
+    assert {"message", "title", "authors"} <= set(cff) and cff["version"] == project["version"]
+    assert cff["license"] == "BSD-3-Clause"
+    for ref in cff["references"]:  # the schema's required keys of a reference
+        assert {"type", "title", "authors"} <= set(ref) and ref["authors"]
+    paper = [r for r in cff["references"] if r["type"] == "conference-paper"]
+    assert len(paper) == 1
+    changelog = (REPO / "CHANGELOG.md").read_text()
+    assert "## [Unreleased]" in changelog and f"## [{project['version']}]" in changelog
+

@@ -30,7 +30,6 @@ import pinocchio as pin
 import yaml
 
 from stewart_pin.errors import ModelError
-from stewart_pin.shipped import shipped_path
 from stewart_pin.model.geometry import (
     TIP_FRAME,
     anchors,
@@ -42,6 +41,7 @@ from stewart_pin.model.geometry import (
     upper_leg_inertia,
 )
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
+from stewart_pin.shipped import shipped_path
 
 CLOSURE_TOLERANCE = 1e-9
 """Largest closure residual (m) accepted at the zero (nominal) configuration."""

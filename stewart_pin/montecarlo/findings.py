@@ -1,4 +1,4 @@
-r"""Findings beyond the paper: where each law holds, computed by stated rules (issue 9).
+r"""Findings beyond the paper: where each law holds, computed by stated rules.
 
 A *condition* is one closed-loop study file (e.g. ``studies/asymmetric_wrench.toml``: a
 desired wrench with every component non-zero; ``studies/rotated_start.toml``: a start
@@ -44,6 +44,7 @@ from stewart_pin.columns import FORCE_Z, WRENCH
 from stewart_pin.errors import StudyError
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.outputs.claims import evaluate_claims
+from stewart_pin.outputs.stamp import RunStamp, run_stamp
 from stewart_pin.studies.run import run_study
 
 if TYPE_CHECKING:
@@ -204,9 +205,14 @@ def _md_table(df: pd.DataFrame) -> list[str]:
 
 
 def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataFrame,
-                      bounds: pd.DataFrame, figures: Iterable[str] = ()) -> str:
-    """The findings page: the verdict table (conditions x laws), claims, Monte Carlo, boundaries."""
-    lines = ["# Findings: where each law holds", "",
+                      bounds: pd.DataFrame, figures: Iterable[str] = (),
+                      stamp: RunStamp | None = None) -> str:
+    """The findings page: the verdict table (conditions x laws), claims, Monte Carlo,
+    boundaries; under its title the ``stamp`` of the run (:mod:`~stewart_pin.outputs.stamp`)."""
+    lines = ["# Findings: where each law holds", ""]
+    if stamp is not None:
+        lines += [stamp.markdown(), ""]
+    lines += [
              "Every verdict below is computed by the rule stated with it (stewart_pin/montecarlo/findings.py), "
              "from the runs of this folder.", "",
              "## Laws x conditions", "",
@@ -269,7 +275,8 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     Writes ``verdicts.csv``, ``claims.csv``, ``metrics.csv`` (every case's metrics,
     :mod:`~stewart_pin.analysis.metrics`), ``steady_state.csv``, ``sensitivity.csv``
     (if run), ``montecarlo.csv``, ``boundaries.csv``, ``boundaries.png`` (if there are
-    Monte Carlo folders) and ``findings.md``. Returns the verdict table.
+    Monte Carlo folders) and ``findings.md``, stamped with the code, date, machine and load
+    of the run (:func:`~stewart_pin.outputs.stamp.run_stamp`). Returns the verdict table.
     """
     out = Path(out)
     verdicts, claims, steady, sens, metrics = [], [], [], [], []
@@ -294,5 +301,6 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
                      ("sensitivity", cat(sens)), ("montecarlo", mc), ("boundaries", bounds)):
         if len(df):
             df.to_csv(out / f"{name}.csv", index=False)
-    (out / "findings.md").write_text(findings_markdown(verdicts, claims, mc, bounds, figures))
+    text = findings_markdown(verdicts, claims, mc, bounds, figures, run_stamp())
+    (out / "findings.md").write_text(text)
     return verdicts
