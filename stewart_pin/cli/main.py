@@ -23,7 +23,8 @@ import sys
 
 PROG = "stewart-pin"
 
-COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness", "tune")
+COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness", "tune",
+                                   "studies")
 """Subcommand groups, each a module of this package with a ``register`` function."""
 
 EXIT_OK = 0

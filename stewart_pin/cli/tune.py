@@ -16,11 +16,13 @@ import time
 from pathlib import Path
 
 from .progress import DEFAULT_OUT, Progress, add_set_option
+from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "tune", help="gains of Eq. 12 for one case of a study (linear screen + simulation)",
+        formatter_class=HelpFormatter,
         description="Find the gains Gp and GI of Eq. 12 for one Eq. 13 case of a study file, in "
                     "any reading of Eq. 12: a grid of Gp |Fd| and GI |Fd| of both signs is screened "
                     "on the linearized loop as sampled (stable with the gains, with Gp doubled and "
@@ -28,8 +30,8 @@ def register(sub) -> None:
                     "reference (Eq. 9) on the same task, and of those whose final wrench is within 1 % "
                     "of the reference's and which settle, the one with the smallest RMS force "
                     "difference to the reference is chosen.",
-        epilog="The rule: stewart_pin.studies.tuning; study-file format: docs/study-files.md")
-    p.add_argument("study", type=Path, help="study file (TOML), e.g. studies/paper.toml")
+        epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
+    p.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
     p.add_argument("--case", required=True, help="the name of the Eq. 13 case to tune")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
@@ -42,12 +44,13 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from stewart_pin.model.loading import load_model
     from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
     from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.shipped import find_study
     from stewart_pin.studies.tuning import tune
 
     from .main import EXIT_CASES_FAILED
 
     started = time.perf_counter()
-    study = load_study(args.study, args.overrides)
+    study = load_study(find_study(args.study), args.overrides)
     out = args.out if args.out is not None else (
         DEFAULT_OUT / f"{safe_name(study.name, 'study name')}-tune-{safe_name(args.case, 'case name')}")
     folder = OutputFolder(out)  # checked before anything runs

@@ -22,7 +22,6 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import cast
 
@@ -42,6 +41,7 @@ from stewart_pin.model.geometry import (
     upper_leg_inertia,
 )
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
+from stewart_pin.shipped import shipped_path
 
 CLOSURE_TOLERANCE = 1e-9
 """Largest closure residual (m) accepted at the zero (nominal) configuration."""
@@ -81,16 +81,6 @@ class StewartModel:
     def total_mass(self) -> float:
         """Sum of all body masses (kg)."""
         return float(sum(i.mass for i in self.model.inertias))
-
-
-def shipped_path(folder: str, name: str) -> Path:
-    """A file of the repository's top-level ``folder`` (``urdf``, ``studies``) as installed.
-
-    An install maps those folders into the package (``stewart_pin/_data/urdf``, ...); an
-    editable install leaves them at the top of the checkout.
-    """
-    installed = Path(str(resources.files("stewart_pin"))) / "_data" / folder / name
-    return installed if installed.exists() else Path(__file__).resolve().parents[2] / folder / name
 
 
 def default_urdf_path() -> Path:

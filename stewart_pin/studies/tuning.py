@@ -96,7 +96,7 @@ class Tuning:
 COLUMNS = ("gp_times_fd", "gi_times_fd", "linear_stable", "linear_max_real_pole_per_s",
            "stable_with_twice_gp", "stable_with_twice_gi", "admissible", "status", "settled",
            "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds")
-"""The candidates table: the gains (N and N/s, times |Fd|), the linear loop's verdict and
+"""The candidates table: the gains (``Gp |Fd|`` and ``GI |Fd|``), the linear loop's verdict and
 largest real pole (1/s, the loop as simulated), the verdicts with each gain doubled,
 ``admissible`` (all three stable), then for simulated candidates only: the run's status,
 ``settled``, the final wrench's distance to the reference's (%) and the RMS difference of the
