@@ -211,3 +211,31 @@ def test_the_shipped_random_task_studies_load_with_their_stated_tasks(name, sign
     assert {"platform_mass", "upper_leg_mass", "lower_leg_mass", "base_anchors", "platform_anchors"} == set(s.errors)
     Fd = np.array([sample_tasks(s.varies, s.seed, i)["task.Fd"] for i in range(200)])
     assert np.all(sign * Fd[:, 2] >= 0.5 * np.linalg.norm(Fd[:, :3], axis=1) - 1e-9)  # within 60 deg
+
+
+@pytest.mark.slow
+def test_the_findings_judge_each_trial_against_its_own_reference(tmp_path):
+    """The share is the rule's (stable, ended ok, within 1 % of the trial's own reference),
+    recomputed here from the raw columns; the laws believing a platform 50 % heavier settle
+    away from Eq. 4's force in every trial, and the failures are listed with their task."""
+    import pandas as pd
+    from helpers import run
+
+    text = BASE.replace('laws = ["eq9"]', 'laws = ["eq9", "eq10"]').replace("trials = 10", "trials = 3")
+    text = text.replace('distribution = "uniform"\nlow = -0.5\nhigh = 0.5', 'distribution = "fixed"\nvalue = 0.5')
+    study = tmp_path / "tasks.toml"
+    study.write_text(text + CONE)
+    proc = run("montecarlo", study, "--out", tmp_path / "mc", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    proc = run("robustness", "--montecarlo", tmp_path / "mc", "--out", tmp_path / "f", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    trials = pd.read_csv(tmp_path / "mc" / "trials.csv")
+    summary = pd.read_csv(tmp_path / "f" / "tasks.csv").set_index("law")
+    for law, g in trials.groupby("law"):
+        holds = (g.linear_stable.astype(bool) & (g.status == "ok") & (g.final_to_reference_pct <= 1.0)).mean()
+        assert summary.loc[law, "share_holds"] == holds
+    eq10 = trials[trials.law == "eq10"]
+    assert (eq10.final_to_reference_pct > 1.0).all()
+    assert summary.loc["eq10", "share_holds"] == 0.0 and "trial 0" in summary.loc["eq10", "worst_failures"]
+    assert "## Random tasks" in (tmp_path / "f" / "findings.md").read_text()
+    assert (tmp_path / "f" / "tasks.png").stat().st_size > 0

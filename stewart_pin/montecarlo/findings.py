@@ -27,6 +27,15 @@ force ``Fe_z`` is within 1 % of the exact-model reference's (``Fe_z`` only: the 
 tables store z). A *boundary* (:func:`boundaries`) is, per family of folders (the same
 errors at several sizes: anchors, leg-length offsets, noise), the largest size with at least
 :data:`BOUNDARY_SHARE` of the trials doing both, every smaller size passing too.
+
+Random tasks (:func:`task_trials`, a folder whose study has ``[montecarlo.vary]`` tables):
+every trial has its own task and its own reference, so a trial *holds* for a law when its
+linearized loop is stable, its run ended ok and its final wrench is within
+:data:`FORCE_TOLERANCE` of its own reference's (``final_to_reference_pct <= 1``, six
+components). Per law, the share of trials that hold and the worst failures
+(:func:`task_summary`); the share against the force's size ``|Fd|``, the angle of ``Fd``
+from the axis of its cone, the environment's stiffness and the size of each drawn model
+error, and where each law fails over the drawn values (:func:`task_figure`).
 """
 
 from __future__ import annotations
@@ -147,11 +156,11 @@ def error_family(study) -> tuple[str, float]:
     return "+".join(names), float("nan")
 
 
-def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
-    """Per law of a Monte Carlo output folder: shares stable, within 1 %, both."""
+def _folder_study(folder):
+    """The study of a Monte Carlo output folder, checked against its manifest, and the manifest."""
     import json
 
-    from stewart_pin.montecarlo import Store, compute_reference, load_montecarlo
+    from stewart_pin.montecarlo import load_montecarlo
 
     manifest = json.loads((Path(folder) / "manifest.json").read_text())
     source = Path(manifest["study_file"])  # absolute; relative in folders made before 0.1
@@ -163,6 +172,17 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
         raise StudyError(f"{folder}: its study file {source} changed since the run (sha256 "
                          f"{str(manifest.get('study_sha256'))[:12]}... then, {study.sha256[:12]}... "
                          "now; or the run had --set overrides): the reference and the sizes would not be the run's")
+    return study, manifest
+
+
+def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
+    """Per law of a Monte Carlo output folder: shares stable, within 1 %, both (empty for a
+    folder of random tasks: :func:`task_trials`)."""
+    from stewart_pin.montecarlo import Store, compute_reference
+
+    study, manifest = _folder_study(folder)
+    if study.varies:
+        return pd.DataFrame()
     trials = Store(folder).read_chunks()
     trials = trials[trials["trial"] < manifest["trials"]]
     ref_final = float(compute_reference(study, sm)[FORCE_Z].values[-1])
@@ -177,6 +197,120 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
                      "trials": len(t), "share_stable": stable.mean(), "share_within_1pct": within.mean(),
                      "share_both": (stable & within).mean(), "reference_Fe_z_N": ref_final})
     return pd.DataFrame(rows)
+
+
+def task_trials(folder) -> pd.DataFrame:
+    """The rows of a folder of random tasks with ``holds`` and the task's features: ``Fd_N``
+    (``|Fd|`` of the force), ``angle_deg`` (of the force from its cone's axis, where ``Fd`` is
+    drawn in a cone), ``Ke_N_per_m`` (the drawn stiffness's first component) and, per drawn
+    model error, ``size_<name>`` (its largest absolute component)."""
+    from stewart_pin.montecarlo import Store
+    from stewart_pin.montecarlo.registry import ERROR_PARAMETERS
+
+    study, manifest = _folder_study(folder)
+    t = Store(folder).read_chunks()
+    t = t[t["trial"] < manifest["trials"]].drop(columns=["Fe_z_series"], errors="ignore").copy()
+    t["law"] = [law_name(study.cases[law]) for law in t["law"]]
+    stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
+    within = t["final_to_reference_pct"].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
+    t["holds"] = stable & within & (t["status"] == "ok").to_numpy()
+    t.insert(0, "study", study.name)
+    varies = {v.key: v for v in study.varies}
+    force_columns = [c for c in t.columns if c.startswith("vary_task_Fd_") and c.endswith("_N")]
+    if len(force_columns) == 3:
+        force = t[force_columns].to_numpy(float)
+        t["Fd_N"] = np.linalg.norm(force, axis=1)
+        cone = varies.get("task.Fd")
+        if cone is not None and cone.kind == "cone":
+            axis = np.asarray(cone.params["axis"], float) / np.linalg.norm(cone.params["axis"])
+            cos = np.clip(force @ axis / np.where(t["Fd_N"] > 0, t["Fd_N"], 1.0), -1.0, 1.0)
+            t["angle_deg"] = np.degrees(np.arccos(cos))
+    if "vary_environment_Ke_x_N_per_m" in t:
+        t["Ke_N_per_m"] = t["vary_environment_Ke_x_N_per_m"]
+    for name, p in ERROR_PARAMETERS.items():
+        columns = [c for c in p.columns if c in t]
+        if name in study.errors and columns and p.kind != "noise":
+            t[f"size_{name}"] = t[columns].abs().max(axis=1)
+    return t
+
+
+TASK_FEATURES = ("Fd_N", "angle_deg", "Ke_N_per_m")
+"""The task features the share of holding trials is shown against (:func:`task_figure`)."""
+
+
+def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
+    """Per study and law: trials, the shares stable, ended ok and holding, and the ``worst``
+    failures (the trials furthest from their reference's final wrench, or that did not end
+    ok, with their drawn force and stiffness)."""
+    rows = []
+    for (study, law), g in trials.groupby(["study", "law"], sort=False):
+        failed = g[~g["holds"]].copy()
+        failed["_key"] = failed["final_to_reference_pct"].fillna(np.inf)
+        failed = failed.sort_values("_key", ascending=False).head(worst)
+        notes = []
+        for r in failed.itertuples():
+            off = r.final_to_reference_pct
+            what = f"{off:.3g} % off" if r.status == "ok" and np.isfinite(off) else str(r.status)
+            task = ", ".join(f"{k} {getattr(r, k):.4g}" for k in TASK_FEATURES if k in g)
+            notes.append(f"trial {r.trial}: {what}" + (f" ({task})" if task else ""))
+        rows.append({"study": study, "law": law, "trials": len(g),
+                     "share_stable": g["linear_stable"].astype("boolean").fillna(False).mean(),
+                     "share_ok": (g["status"] == "ok").mean(), "share_holds": g["holds"].mean(),
+                     "worst_failures": "; ".join(notes)})
+    return pd.DataFrame(rows)
+
+
+def _binned_share(x: np.ndarray, holds: np.ndarray, edges: np.ndarray):
+    idx = np.clip(np.digitize(x, edges) - 1, 0, len(edges) - 2)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    share = np.array([holds[idx == k].mean() if np.any(idx == k) else np.nan for k in range(len(edges) - 1)])
+    return centres, share
+
+
+def task_figure(trials: pd.DataFrame, path, columns: int = 4) -> None:
+    """``tasks.png``: the share of trials that hold against each task feature and each drawn
+    error's size (eight bins, logarithmic for the stiffness and the errors), per law; then,
+    per law, the trials over the force's size and angle, those that fail marked."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+
+    from .plots import _save
+
+    features = [c for c in TASK_FEATURES if c in trials] + [c for c in trials.columns if c.startswith("size_")]
+    laws = list(dict.fromkeys(trials["law"]))
+    scatter = laws if "Fd_N" in trials and "angle_deg" in trials else []
+    rows_f, rows_s = -(-len(features) // columns), -(-len(scatter) // columns)
+    fig = Figure(figsize=(3.8 * columns, 3.2 * (rows_f + rows_s) + 0.4))
+    axes = fig.subplots(max(rows_f + rows_s, 1), columns, squeeze=False).ravel()
+    for ax in axes:
+        ax.set_visible(False)
+    for ax, feature in zip(axes, features):
+        x = trials[feature].to_numpy(float)
+        log = feature == "Ke_N_per_m" or feature.startswith("size_")
+        finite = x[np.isfinite(x) & ((x > 0) if log else True)]
+        if finite.size == 0 or finite.min() == finite.max():
+            continue
+        ax.set_visible(True)
+        edges = (np.geomspace(finite.min(), finite.max(), 9) if log else np.linspace(finite.min(), finite.max(), 9))
+        for law in laws:
+            g = trials[trials["law"] == law]
+            centres, share = _binned_share(g[feature].to_numpy(float), g["holds"].to_numpy(bool), edges)
+            ax.plot(centres, 100.0 * share, "o-", ms=3, label=law)
+        if log:
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set(xlabel=feature, ylabel="trials that hold [%]", ylim=(-5, 105))
+        ax.legend(fontsize=6)
+    for ax, law in zip(axes[rows_f * columns:], scatter):
+        ax.set_visible(True)
+        g = trials[trials["law"] == law]
+        ok = g["holds"].to_numpy(bool)
+        ax.scatter(g["Fd_N"][ok], g["angle_deg"][ok], s=6, c="tab:green", label="holds")
+        ax.scatter(g["Fd_N"][~ok], g["angle_deg"][~ok], s=14, c="tab:red", marker="x", label="fails")
+        ax.set(title=f"{law}: {100.0 * ok.mean():.1f} % of {len(g)} hold", xlabel="|Fd| [N]",
+               ylabel="angle of Fd from its axis [deg]")
+        ax.legend(fontsize=6)
+    _save(fig, path)
 
 
 def boundaries(mc: pd.DataFrame) -> pd.DataFrame:
@@ -206,7 +340,7 @@ def _md_table(df: pd.DataFrame) -> list[str]:
 
 def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataFrame,
                       bounds: pd.DataFrame, figures: Iterable[str] = (),
-                      stamp: RunStamp | None = None) -> str:
+                      stamp: RunStamp | None = None, tasks: pd.DataFrame | None = None) -> str:
     """The findings page: the verdict table (conditions x laws), claims, Monte Carlo,
     boundaries; under its title the ``stamp`` of the run (:mod:`~stewart_pin.outputs.stamp`)."""
     lines = ["# Findings: where each law holds", ""]
@@ -236,6 +370,10 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
         lines += ["## Monte Carlo", "", "Shares of trials: linear loop stable; final Fe_z within "
                   "1 % of the exact-model reference's; both.", ""]
         lines += _md_table(mc)
+    if tasks is not None and len(tasks):
+        lines += ["## Random tasks", "", "Share of trials that hold: linear loop stable, run ended ok, final "
+                  "wrench within 1 % of the trial's own exact-model reference's (six components).", ""]
+        lines += _md_table(tasks)
     if len(bounds):
         lines += ["## Boundaries", "", f"Largest error size with >= {100 * BOUNDARY_SHARE:g} % of "
                   "the trials stable and within 1 % (every smaller size passing too; sizes: "
@@ -275,8 +413,9 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     Writes ``verdicts.csv``, ``claims.csv``, ``metrics.csv`` (every case's metrics,
     :mod:`~stewart_pin.analysis.metrics`), ``steady_state.csv``, ``sensitivity.csv``
     (if run), ``montecarlo.csv``, ``boundaries.csv``, ``boundaries.png`` (if there are
-    Monte Carlo folders) and ``findings.md``, stamped with the code, date, machine and load
-    of the run (:func:`~stewart_pin.outputs.stamp.run_stamp`). Returns the verdict table.
+    Monte Carlo folders), ``tasks.csv`` (:func:`task_summary`), ``task_trials.csv`` and
+    ``tasks.png`` (if there are folders of random tasks) and ``findings.md``, stamped with the
+    code, date, machine and load of the run (:func:`~stewart_pin.outputs.stamp.run_stamp`). Returns the verdict table.
     """
     out = Path(out)
     verdicts, claims, steady, sens, metrics = [], [], [], [], []
@@ -291,16 +430,23 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     cat = lambda frames: pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()  # noqa: E731
     verdicts, claims = cat(verdicts), cat(claims)
     mc = cat([montecarlo_rows(f, sm) for f in folders])
+    tasks = cat([task_trials(f) for f in folders if _folder_study(f)[0].varies])
     bounds = boundaries(mc) if len(mc) else pd.DataFrame()
     figures = []
     if len(mc):
         boundary_figure(mc, out / "boundaries.png")
         figures.append("boundaries.png")
+    summary = task_summary(tasks) if len(tasks) else pd.DataFrame()
+    if len(tasks):
+        task_figure(tasks, out / "tasks.png")
+        figures.append("tasks.png")
+        tasks.to_csv(out / "task_trials.csv", index=False)
     for name, df in (("verdicts", verdicts), ("claims", claims), ("metrics", cat(metrics)),
                      ("steady_state", cat(steady)),
-                     ("sensitivity", cat(sens)), ("montecarlo", mc), ("boundaries", bounds)):
+                     ("sensitivity", cat(sens)), ("montecarlo", mc), ("boundaries", bounds),
+                     ("tasks", summary)):
         if len(df):
             df.to_csv(out / f"{name}.csv", index=False)
-    text = findings_markdown(verdicts, claims, mc, bounds, figures, run_stamp())
+    text = findings_markdown(verdicts, claims, mc, bounds, figures, run_stamp(), summary)
     (out / "findings.md").write_text(text)
     return verdicts

@@ -138,7 +138,7 @@ def sobol_figure(table: pd.DataFrame, laws, path, title: str = ""):
     from .plots import _save
 
     names = list(dict.fromkeys(table["source"]))
-    fig = Figure(figsize=(4.0 * len(laws) + 1.0, 3.2 * len(OUTPUTS) + 1.0), layout="constrained")
+    fig = Figure(figsize=(4.0 * len(laws) + 1.0, 3.2 * len(OUTPUTS) + 1.0))
     axes = fig.subplots(len(OUTPUTS), len(laws), squeeze=False, sharey="row")
     x = np.arange(len(names))
     for i, output in enumerate(OUTPUTS):
