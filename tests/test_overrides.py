@@ -54,3 +54,33 @@ def test_set_on_the_command_line_is_validated_like_the_file_and_recorded(tmp_pat
                              "--set", "study.speed=2")
     assert_one_line_error(unknown, "speed")
     assert not (tmp_path / "bad").exists()
+
+
+def test_a_bad_setting_is_blamed_on_the_setting_not_the_file(tmp_path, capsys):
+    """The file alone is valid; the message names the first --set that makes it invalid
+    (not the file); a file invalid by itself is still blamed."""
+    from helpers import assert_one_line_error, run_in_process, two_case_study
+
+    from stewart_pin.montecarlo import load_montecarlo
+    from stewart_pin.studies.reader import load_study, study_path
+
+    study = tmp_path / "short.toml"
+    study.write_text(two_case_study("short", 0.05) + "\n[environment]\nKe = 1e5\n")
+    for settings, blamed in ((["environment.Kee=3"], "environment.Kee=3"),
+                             (["study.duration=0.1", "study.duration=-1"], "study.duration=-1"),
+                             (["study.duration=-1", "environment.Ke=2e5"], "study.duration=-1")):
+        with pytest.raises(StudyError) as err:
+            load_study(study, settings)
+        assert str(err.value).startswith(f"--set {blamed}: "), str(err.value)
+        assert str(study) not in str(err.value)
+    with pytest.raises(StudyError, match="^--set montecarlo.errors.platform_mass.hgh=3: .*unknown key 'hgh'"):
+        load_montecarlo(study_path("mass_errors"), overrides=["montecarlo.errors.platform_mass.hgh=3"])
+    broken = tmp_path / "broken.toml"
+    broken.write_text(two_case_study("broken", 0.05) + "\n[environment]\nKee = 1e5\n")
+    with pytest.raises(StudyError, match=f"^{broken}: .*'Kee'"):
+        load_study(broken, ["study.duration=0.1"])
+    proc = run_in_process(capsys, "simulate", study, "--out", tmp_path / "o", "--set", "environment.Kee=3")
+    assert_one_line_error(proc, "--set environment.Kee=3: [environment]: unknown key 'Kee'")
+    stab = run_in_process(capsys, "stability", study, "--out", tmp_path / "s", "--set", "stability.grid=3")
+    assert_one_line_error(stab, "--set stability.grid=3: [stability]")
+    assert not (tmp_path / "o").exists() and not (tmp_path / "s").exists()

@@ -49,13 +49,16 @@ class _Progress(Progress):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.outputs.stability_report import write_stability_report
-    from stewart_pin.studies.reader import load_study
+    from stewart_pin.studies.overrides import parse_overridden
+    from stewart_pin.studies.reader import load_study, read_toml
     from stewart_pin.studies.stability_settings import parse_stability_settings
 
     started = time.perf_counter()
     study = load_study(args.study, args.overrides)
-    # every setting checked before anything runs or is written
-    settings = parse_stability_settings(study.extensions.get("stability"), study, str(args.study))
+    # every setting checked before anything runs or is written; a bad --set is blamed
+    source = str(args.study)
+    settings = parse_overridden(read_toml(args.study)[0], args.overrides, source,
+                                lambda d: parse_stability_settings(d.get("stability"), study, source))
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"
 
     from stewart_pin.model.loading import load_model

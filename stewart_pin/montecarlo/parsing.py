@@ -20,7 +20,7 @@ from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StudyError
 from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
-from stewart_pin.studies.overrides import apply_overrides
+from stewart_pin.studies.overrides import parse_overridden
 from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
 from stewart_pin.studies.validation import (
     at_most,
@@ -106,7 +106,8 @@ def load_montecarlo(path, trials: int | None = None, overrides=()) -> MonteCarlo
     path = Path(path)
     data, raw = read_toml(path)
     digest = hashlib.sha256(raw + (json.dumps(list(overrides)).encode() if overrides else b""))
-    study = _parse(apply_overrides(data, list(overrides)), str(path), path, digest.hexdigest(), trials)
+    study = parse_overridden(data, list(overrides), str(path),
+                             lambda d: _parse(d, str(path), path, digest.hexdigest(), trials))
     if overrides:
         study.resolved["overrides"] = list(overrides)
     return study

@@ -10,14 +10,22 @@ string (``--set varying_stiffness.acceleration=true`` is the boolean ``true``;
 Paths: ``SECTION.KEY`` (``varying_stiffness.gp_times_fd``), deeper tables with more dots
 (``estimates.table1.platform_mass``, ``montecarlo.errors.platform_mass.high``), and one
 case of the ``[[case]]`` array by its name: ``case.NAME.KEY`` (``case.eq13.Gp=0.5``).
+
+Blame. When the file alone is valid and a setting makes it invalid, the message names that
+setting instead of the file (``--set environment.Kee=3: [environment]: unknown key 'Kee'
+...``): :func:`parse_overridden` applies the settings one by one and blames the first after
+which validation fails.
 """
 
 from __future__ import annotations
 
 import copy
 import tomllib
+from typing import Callable, TypeVar
 
 from stewart_pin.errors import StudyError
+
+T = TypeVar("T")
 
 
 def parse_value(text: str):
@@ -60,3 +68,27 @@ def apply_overrides(data: dict, settings: list[str]) -> dict:
                 raise StudyError(f"--set {setting}: {key} is not a table in the study file")
         table[keys[-1]] = parse_value(text.strip())
     return out
+
+
+def parse_overridden(data: dict, settings: list[str], source: str, parse: Callable[[dict], T]) -> T:
+    """``parse(apply_overrides(data, settings))``; when that raises a :class:`StudyError` and
+    the file alone (``source``) is valid, the error names the first setting after which
+    ``parse`` fails instead of the file (module docstring)."""
+    merged = apply_overrides(data, settings)  # a malformed setting: its own message
+    try:
+        return parse(merged)
+    except StudyError as err:
+        blamed, text = settings[-1] if settings else None, str(err)
+        for k in range(len(settings)):
+            try:
+                parse(apply_overrides(data, settings[:k]))
+            except StudyError as earlier:
+                if k == 0:
+                    raise err from None  # the file itself is invalid: blame it
+                blamed, text = settings[k - 1], str(earlier)
+                break
+        if blamed is None:
+            raise
+        prefix = f"{source}: "
+        text = text[len(prefix):] if text.startswith(prefix) else text
+        raise StudyError(f"--set {blamed}: {text}") from None

@@ -50,7 +50,7 @@ from stewart_pin.model.parameters import ACTUAL, StewartParameters
 from stewart_pin.simulation.case import DEFAULT_KERNEL, KERNELS, LAWS, Case, samples_per_period
 from stewart_pin.simulation.environment import Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
-from stewart_pin.studies.overrides import apply_overrides
+from stewart_pin.studies.overrides import parse_overridden
 from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
 
 X0 = tuple(float(v) for v in ACTUAL.x0)
@@ -177,7 +177,7 @@ def load_study(path, overrides: Sequence[str] = ()) -> Study:
     recorded in :attr:`Study.resolved` under ``overrides``.
     """
     data, _ = read_toml(path)
-    study = _Parser(str(path)).study(apply_overrides(data, list(overrides)), Path(path))
+    study = parse_overridden(data, list(overrides), str(path), lambda d: _Parser(str(path)).study(d, Path(path)))
     if overrides:
         study.resolved["overrides"] = list(overrides)
     return study
