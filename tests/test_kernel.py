@@ -35,21 +35,19 @@ PERTURBED = {
     "reference": 2.25e-13, "eq9": 7.79e-13, "eq10": 6.76e-13, "eq13": 7.58e-13,
     "press_down_eq13": 4.91e-13, "eq10_500hz": 7.37e-13, "eq13_250hz_stops": 4.87e-11,
     "eq13_continuous": 7.58e-13, "eq13_true_acc": 4.04e-13, "eq13_noise": 6.58e-13,
-    "eq9_noise": 7.29e-13, "eq10_unilateral": 4.03e-13,
-    "eq9_fk": 7.31e-13, "press_down_eq9_fk": 1.45e-13, "eq9_fk_noise": 7.12e-13, "eq9_fk_500hz": 6.84e-13,
+    "eq9_noise": 7.29e-13, "eq10_unilateral": 4.03e-13, "eq9_fk": 7.31e-13,
+    "press_down_eq9_fk": 1.45e-13, "eq9_fk_noise": 7.12e-13, "eq9_fk_500hz": 6.84e-13,
     "eq13_task": 6.95e-13, "press_down_eq13_task": 5.08e-13, "eq13_task_noise": 5.16e-13,
-    "eq13_task_500hz": 6.15e-13, "eq13_normalized": 1.32e-12, "press_down_eq13_normalized": 3.43e-13,
-    "eq13_normalized_noise": 2.87e-12, "eq13_normalized_500hz": 1.05e-10, "eq13_projected": 6.97e-13,
+    "eq13_task_500hz": 6.15e-13, "eq13_normalized": 1.32e-12,
+    "press_down_eq13_normalized": 3.43e-13, "eq13_normalized_noise": 2.87e-12,
+    "eq13_normalized_500hz": 1.05e-10, "eq13_projected": 6.97e-13,
     "press_down_eq13_projected": 5.56e-13, "eq13_projected_noise": 4.66e-13,
-    "eq13_projected_500hz": 5.13e-13,
-    "eq10_offsets": 6.23e-13, "eq13_offsets": 8.62e-13, "eq13_offsets_noise": 8.90e-13,
-    "eq9_fk_offsets": 7.85e-13, "eq13_task_offsets": 7.81e-13, "eq13_normalized_offsets": 5.57e-13,
-    "eq13_projected_offsets": 5.91e-13,
+    "eq13_projected_500hz": 5.13e-13, "eq10_offsets": 6.23e-13, "eq13_offsets": 8.62e-13,
+    "eq13_offsets_noise": 8.9e-13, "eq13_normalized_offsets": 5.57e-13, "eq9_fk_offsets": 7.85e-13,
+    "eq13_task_offsets": 7.81e-13, "eq13_projected_offsets": 5.91e-13,
 }
-"""Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (measured; the
-world-axis readings' rows of the asymmetric wrench re-measured at the tuned gains 43.125 / 431.25
-of studies/asymmetric_wrench.toml: at 500 Hz that gain is near the sampled loop's edge and the
-normalized reading amplifies the perturbation to 1e-10)."""
+"""Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (printed by
+tests/perturbed_tolerances.py; a compiled kernel is allowed FACTOR times it)."""
 FACTOR = 10.0
 """Each scenario's tolerance is FACTOR times its PERTURBED value."""
 GROUPS = [slice(1, 7), slice(7, 13)] + [slice(13 + 6 * k, 19 + 6 * k) for k in range(6)]
