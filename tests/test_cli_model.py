@@ -443,3 +443,68 @@ def test_urdf_refuses_a_strangers_sidecar_and_writes_nothing(tmp_path, capsys):
     assert code == 1 and str(sidecar) in err and len(err.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new.closures.yaml"]
     assert sidecar.read_text() == "closures: []\n"
+
+
+def _older_header(text: str) -> str:
+    """``text`` with the header an earlier version wrote: the writer's old module name, no
+    parameters line."""
+    text = text.replace("stewart_pin.model.geometry.", "stewart_pin.geometry.")
+    return re.sub(r"\n\s*parameters: \{.*\} -->", " -->", text)
+
+
+def test_urdf_refuses_a_generated_file_of_other_parameters(tmp_path, capsys):
+    from stewart_pin.model.parameters import table1_estimates
+    from stewart_pin.outputs.model_files import write_urdf
+
+    theirs = tmp_path / "estimates.urdf"
+    write_urdf(theirs, params=table1_estimates())
+    before = theirs.read_bytes()
+    code, _, err = _main(capsys, "model", "urdf", "--out", theirs)
+    assert code == 1 and len(err.splitlines()) == 1 and str(theirs) in err
+    assert "other parameters" in err and "--force" in err
+    assert theirs.read_bytes() == before
+    # the same file as an earlier version wrote it: still this tool's, still refused
+    theirs.write_text(_older_header(before.decode()))
+    code, _, err = _main(capsys, "model", "urdf", "--out", theirs)
+    assert code == 1 and "other parameters" in err
+    code, _, err = _main(capsys, "model", "urdf", "--out", theirs, "--force")
+    assert code == 0, err
+    assert theirs.read_bytes() == COMMITTED_URDF.read_bytes()
+
+
+def test_urdf_replaces_an_earlier_versions_output_of_the_same_parameters(tmp_path, capsys):
+    old = tmp_path / "stewart.urdf"
+    old.write_text(_older_header(COMMITTED_URDF.read_text()))
+    (tmp_path / "stewart.closures.yaml").write_text(
+        COMMITTED_SIDECAR.read_text().replace("stewart_pin.model.geometry.", "stewart_pin.geometry."))
+    assert "stewart_pin.model.geometry" not in old.read_text()
+    code, _, err = _main(capsys, "model", "urdf", "--out", old)
+    assert code == 0, err
+    assert old.read_bytes() == COMMITTED_URDF.read_bytes()
+
+
+def test_a_loaded_model_knows_the_parameters_it_was_written_from(tmp_path):
+    from stewart_pin.model.parameters import table1_estimates
+    from stewart_pin.outputs.model_files import write_urdf
+
+    est = table1_estimates()
+    path, _ = write_urdf(tmp_path / "est.urdf", params=est)
+    sm = load_model(path)
+    assert sm.parameters == est
+    # the model is made of them: 10 + 6 (1.5 + 5) kg by hand, the masses the URDF holds
+    assert sm.total_mass() == pytest.approx(10.0 + 6 * (1.5 + 5.0), rel=1e-12)
+    assert load_model().parameters == ACTUAL
+    # edited by hand (a mass changed), or written by others: the parameters are not known
+    path.write_text(path.read_text().replace('<mass value="10.0"/>', '<mass value="11.0"/>', 1))
+    assert load_model(path).total_mass() == pytest.approx(50.0, rel=1e-12)
+    assert load_model(path).parameters is None
+    older = tmp_path / "old.urdf"
+    older.write_text(_older_header(COMMITTED_URDF.read_text()))
+    shutil.copy(COMMITTED_SIDECAR, tmp_path / "old.closures.yaml")
+    assert load_model(older).parameters is None
+
+
+def test_a_models_repr_is_one_line():
+    text = repr(load_model())
+    assert "\n" not in text and len(text) < 200, text
+    assert text.startswith("StewartModel(") and "nv=24" in text and "total_mass=68 kg" in text

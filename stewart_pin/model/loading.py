@@ -40,6 +40,7 @@ from stewart_pin.model.geometry import (
     sidecar_path_for,
     universal_frame,
     upper_leg_inertia,
+    written_from,
 )
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
 
@@ -61,7 +62,16 @@ class Leg:
 
 @dataclass
 class StewartModel:
-    """A loaded closed-chain manipulator: Pinocchio model, closures and leg structure."""
+    """A loaded closed-chain manipulator: Pinocchio model, closures and leg structure.
+
+    ``parameters`` is the :class:`~stewart_pin.model.parameters.StewartParameters` the model
+    is made of, where that is known: those given to :func:`apply_parameters` (or to
+    :func:`load_model`), or those a URDF written by this tool carries in its header
+    (:func:`stewart_pin.model.geometry.written_from`: the file is exactly what the writer
+    makes from them). It is None for a URDF from elsewhere or one edited by hand: the
+    model is then only what the file says, and its gravity 9.81 m/s^2 along -z (a URDF
+    holds no gravity; with known parameters, theirs).
+    """
 
     model: pin.Model
     constraints: list  # of pin.RigidConstraintModel, one per closure
@@ -81,6 +91,13 @@ class StewartModel:
     def total_mass(self) -> float:
         """Sum of all body masses (kg)."""
         return float(sum(i.mass for i in self.model.inertias))
+
+    def __repr__(self) -> str:
+        """One line: the file, the dimensions, the mass and whether the parameters are known."""
+        known = "known" if self.parameters is not None else "None"
+        return (f"StewartModel(urdf_path={str(self.urdf_path)!r}, nq={self.model.nq}, nv={self.model.nv}, "
+                f"closures={len(self.constraints)}, total_mass={self.total_mass():.6g} kg, "
+                f"parameters={known})")
 
 
 def shipped_path(folder: str, name: str) -> Path:
@@ -285,7 +302,9 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
     _check_urdf_file(urdf_path)
     side = _read_sidecar(sidecar_path)
     model = _build_tree(urdf_path)
-    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
+    written = written_from(urdf_path.read_text(errors="replace"))  # None: not this tool's file
+    gravity = written.gravity if written is not None else 9.81  # the URDF has no gravity
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity, 0.0, 0.0, 0.0]))
     tip = _frame_id(model, side.get("tip_frame", TIP_FRAME), f"{sidecar_path}: tip_frame")
     legs, constraints, names = [], [], []
     platform_joint = None
@@ -315,7 +334,7 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
     if model.frames[tip].parentJoint != platform_joint:
         raise ModelError(f"{sidecar_path}: tip_frame must be on the platform")
     sm = StewartModel(model, constraints, names, legs, platform_joint, tip,
-                      urdf_path, sidecar_path)
+                      urdf_path, sidecar_path, written)
     residuals = closure_residuals(sm, pin.neutral(model))
     worst = int(np.argmax(residuals))
     if residuals[worst] > CLOSURE_TOLERANCE:
