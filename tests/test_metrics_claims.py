@@ -71,6 +71,39 @@ def closed_form(t, Mx, Bx, Kx, Ke, Be, Fd_z):
     return dz, -Ke * dz - Be * dzd
 
 
+
+def test_no_infinite_figure_in_an_ok_row():
+    """Huge but finite logged residuals: their norm computed without overflow (3-4-5 scaled
+    to 1e300, by hand 5e300); one beyond the largest float (sqrt(3) 1.5e308 = 2.6e308):
+    the cell empty, the reason naming it, the status still ok (the run was finite)."""
+    big = make_result("big", imp_err_x=3e300, imp_err_y=4e300, imp_err_rx=1.5e308, imp_err_ry=1.5e308,
+                      imp_err_rz=1.5e308)
+    m = case_metrics(big)
+    assert m["status"] == "ok"
+    assert m["ss_impedance_error_N"] == pytest.approx(5e300, rel=1e-15)
+    assert math.isnan(m["ss_impedance_error_Nm"])
+    assert "ss_impedance_error_Nm" in m["reason"] and "ss_impedance_error_N," not in m["reason"]
+    assert not any(isinstance(v, float) and math.isinf(v) for v in m.values())
+    assert case_metrics(make_result("small", imp_err_x=3.0, imp_err_y=4.0))["reason"] == ""
+
+
+def test_an_impedance_mass_of_1e308_leaves_no_infinite_figure(sm):
+    """Mx = 1e308 with the exact model: the tip does not move, the run ends ok, and the
+    residual of Eq. 4 (1e308 times an acceleration of rounding size) is finite: the norm
+    of the logged components (math.hypot, an overflow-free second method)."""
+    from stewart_pin.simulation.case import run_case
+    from stewart_pin.studies.reader import load_study, study_path
+
+    case = load_study(study_path("paper"), ["study.duration=0.02", "impedance.Mx=1e308"]).case("reference")
+    r = run_case(case, sm)
+    m = case_metrics(r)
+    assert r.status == "ok" and m["status"] == "ok"
+    last = r.data.iloc[-1]
+    expected = math.hypot(*(float(last[c]) for c in col.IMPEDANCE_ERROR[:3]))
+    assert expected > 1e280 and m["ss_impedance_error_N"] == pytest.approx(expected, rel=1e-15)
+    assert not any(isinstance(v, float) and math.isinf(v) for v in m.values())
+
+
 # ---------------------------------------------------------------- impedance model
 
 

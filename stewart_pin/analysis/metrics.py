@@ -10,7 +10,9 @@ difference taken against one of them (the reference).
 The metrics, all from the case's time series (one row per control sample). A number means
 what its column says only for a run that ended ``ok``: for any other run the normal
 columns are empty (NaN) and what it reached before failing is in the ``*_failure`` /
-``failed_at_s`` columns.
+``failed_at_s`` columns. A row never holds an infinite figure: a run that ended ``ok``
+(its samples all finite) whose figure is beyond the largest float has that cell empty
+and ``reason`` naming it.
 
 ``case``, ``law``, ``params``, ``group``, ``status``, ``reason``
     The case's name, law (``eq9``, ``eq10``, ``eq13``), the name of the parameter set the
@@ -38,7 +40,9 @@ columns are empty (NaN) and what it reached before failing is in the ``*_failure
 ``ss_impedance_error_N``, ``ss_impedance_error_Nm``
     The residual of Eq. 4 at the last sample: the Euclidean norm of its three force
     components ``imp_err_x_N`` .. ``imp_err_z_N`` (N), and of its three torque components
-    ``imp_err_rx_Nm`` .. (N m).
+    ``imp_err_rx_Nm`` .. (N m) (:func:`euclidean_norm`: finite for finite components up
+    to the largest float; e.g. an impedance mass ``Mx = 1e308`` makes a residual of
+    ~1e293 N out of an acceleration of rounding size).
 ``peak_leg_force_N``
     ``max |tau_k|`` over all samples and the six legs (N).
 ``reference_case``
@@ -65,6 +69,7 @@ columns are empty (NaN) and what it reached before failing is in the ``*_failure
 
 from __future__ import annotations
 
+import math
 from typing import Iterable, Mapping
 
 import numpy as np
@@ -90,6 +95,15 @@ METRIC_COLUMNS = ("case", "law", "params", "group", "status", "reason", "t_end_s
                   "failed_at_s", "force_z_at_failure_N", "peak_leg_force_before_failure_N",
                   "wall_time_s")
 """Columns of :func:`metrics_table`, in order."""
+
+
+def euclidean_norm(v) -> float:
+    """``sqrt(sum v_i^2)``: ``numpy.linalg.norm``, or ``math.hypot`` (no overflow in the
+    squares) where the squares of finite components overflow; ``inf`` only when the norm
+    itself is beyond the largest float."""
+    with np.errstate(over="ignore"):  # the overflow is detected, not warned about
+        n = float(np.linalg.norm(v))
+    return math.hypot(*map(float, v)) if math.isinf(n) and np.isfinite(v).all() else n
 
 
 def impedance_model_prediction(case, t) -> pd.DataFrame:
@@ -214,14 +228,18 @@ def case_metrics(result, reference=None) -> dict:
     row["settled"], row["settling_time_s"] = settling(t, fz, SETTLING_BAND * abs(fz[-1]))
     row["final_z_m"] = float(values[-1, at[col.Z]])
     residual = values[-1, [at[c] for c in col.IMPEDANCE_ERROR]]
-    row["ss_impedance_error_N"] = float(np.linalg.norm(residual[:3]))
-    row["ss_impedance_error_Nm"] = float(np.linalg.norm(residual[3:]))
+    row["ss_impedance_error_N"] = euclidean_norm(residual[:3])
+    row["ss_impedance_error_Nm"] = euclidean_norm(residual[3:])
     row["peak_leg_force_N"] = float(np.max(taus))
     if row["reference_case"] and reference.status == "ok" and len(reference.data):
         row["rms_force_diff_to_reference_N"] = rms_force_difference(d, reference.data)
     kz = values[:, at[col.STIFFNESS_Z]]
     row["min_stiffness_z_N_per_m"] = float(np.min(kz))
     row["time_stiffness_negative_s"] = time_below(t, kz, 0.0)
+    infinite = [k for k, v in row.items() if isinstance(v, float) and math.isinf(v)]
+    if infinite:  # finite samples, a figure beyond the largest float: left empty, said why
+        row.update({k: nan for k in infinite})
+        row["reason"] = f"{', '.join(infinite)} beyond the largest float (left empty)"
     return row
 
 
