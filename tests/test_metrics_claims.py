@@ -524,3 +524,64 @@ def test_importing_the_library_leaves_the_users_backend_alone():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, "MPLBACKEND": "svg"})
     assert proc.returncode == 0, proc.stderr
+
+
+def _drawn(fig):
+    """``fig`` laid out and drawn as save_figure does (its boxes in pixels are then final)."""
+    fig.tight_layout()
+    fig.draw_without_rendering()
+    return fig
+
+
+def test_fig4_legend_is_off_the_axes():
+    rs = synthetic_cases()
+    fig = _drawn(fig4_force(rs, None, -500.0, steady_contact_force(rs[0].case)))
+    ax = fig.axes[0]
+    legend, box = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    assert legend.y1 <= box.y0  # wholly below the axes: it covers no curve
+
+
+def test_fig6_says_where_the_stiffness_is_negative_off_the_curve():
+    t = np.linspace(0.0, 1.0, 1001)
+    always = fig6_stiffness(make_result("eq13", "eq13", "table1", t=t, Kx_z=-1e5 * np.exp(-t) - 1e4))
+    title = always.axes[0].get_legend().get_title().get_text()
+    assert title.startswith("Kx_z < 0 throughout the run (0.000 to 1.000 s)"), title
+    ax = _drawn(always).axes[0]
+    assert ax.get_legend().get_window_extent().y1 <= ax.get_window_extent().y0  # below the panel
+    assert not [a for a in ax.texts if "Kx_z" in a.get_text()]  # no words on the curve
+    kz = 5000.0 - 1e5 * np.exp(-t / 0.1)  # negative until 0.1 ln(20) = 0.2996 s
+    part = fig6_stiffness(make_result("eq13", "eq13", "table1", t=t, Kx_z=kz))
+    words = part.axes[0].get_legend().get_title().get_text()
+    assert words.startswith("Kx_z < 0 during [0.000, 0.300] s (0.300 s of 1.000 s)"), words
+
+
+def test_fig_claim_f_draws_a_failed_run_at_its_value_not_at_zero():
+    """The paper's two 250 N runs failed; their RMS until they stopped (1153 %, 1356 % in
+    claims.md) is what is drawn, labelled with the time they stopped, never 0 %."""
+    points = [{"Fd_abs": 250.0, "variant": "scaled", "rms_pct": float("nan"), "status": "out_of_reach",
+               "rms_pct_before_failure": 1153.0, "failed_at_s": 0.056},
+              {"Fd_abs": 250.0, "variant": "fixed", "rms_pct": float("nan"), "status": "out_of_reach",
+               "rms_pct_before_failure": 1356.0, "failed_at_s": 0.077},
+              {"Fd_abs": 1000.0, "variant": "scaled", "rms_pct": 11.56, "status": "ok"},
+              {"Fd_abs": 1000.0, "variant": "fixed", "rms_pct": 9.868, "status": "ok"}]
+    ax = fig_claim_f(points).axes[0]
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()])
+    assert 0.0 not in ys and {1153.0, 1356.0, 11.56, 9.868} <= set(ys)
+    assert ax.get_yscale() == "log"
+    notes = [a.get_text() for a in ax.texts]
+    assert any("failed at 0.056 s" in n and "1153 %" in n for n in notes), notes
+    no_value = fig_claim_f([{"Fd_abs": 250.0, "variant": "fixed", "rms_pct": float("nan")}]).axes[0]
+    assert any("no value" in t for t in _legend(no_value))
+    cross = next(ln for ln in no_value.get_lines() if "no value" in ln.get_label())
+    assert list(cross.get_ydata()) == [1.0]  # the top edge in axes coordinates, not 0 %
+    assert cross.get_transform() != no_value.transData
+
+
+def test_claim_f_points_give_a_failed_runs_value_until_it_stopped():
+    res = claim_f_results()  # scaled at 250 N: 5 N off the reference, 2 % of 250 N
+    short = res["eq13_250_scaled"]
+    res["eq13_250_scaled"] = replace(short, data=short.data.iloc[:100], status="diverged")
+    point = next(p for p in C.claim_f_points(res) if p["Fd_abs"] == 250 and p["variant"] == "scaled")
+    assert math.isnan(point["rms_pct"]) and point["status"] == "diverged"
+    assert point["rms_pct_before_failure"] == pytest.approx(2.0)
+    assert point["failed_at_s"] == pytest.approx(short.data.t_s.iloc[99])

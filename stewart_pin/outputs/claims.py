@@ -342,7 +342,9 @@ def normalized_rms_to_reference(result, reference) -> float:
 def claim_f_points(results: Mapping) -> list[dict]:
     """Claim (f)'s figures per force of :data:`F_FORCES` present in ``results``: ``Fd_abs``,
     ``variant`` (``"scaled"``, ``"fixed"``), ``rms_pct`` (the normalized RMS difference to
-    ``reference_F`` in %, NaN where the Eq. 13 run did not end ok) and ``status``."""
+    ``reference_F`` in %, NaN where the Eq. 13 run did not end ok), ``status``, and for a
+    run that did not end ok ``rms_pct_before_failure`` (the same over the samples it kept,
+    as claims.md reports it; NaN for a run that ended ok) and ``failed_at_s``."""
     points = []
     for F in F_FORCES:
         ref = results.get(f"reference_{F}")
@@ -350,9 +352,13 @@ def claim_f_points(results: Mapping) -> list[dict]:
             run = results.get(f"eq13_{F}_{variant}")
             if ref is None or run is None:
                 continue
-            value = 100 * normalized_rms_to_reference(run, ref) if run.status == "ok" else float("nan")
-            points.append({"Fd_abs": float(F), "variant": variant, "rms_pct": value,
-                           "status": run.status})
+            ok = run.status == "ok"
+            value = 100 * normalized_rms_to_reference(run, ref)
+            end = float(run.data[col.TIME].iloc[-1]) if len(run.data) else 0.0
+            points.append({"Fd_abs": float(F), "variant": variant,
+                           "rms_pct": value if ok else float("nan"), "status": run.status,
+                           "rms_pct_before_failure": float("nan") if ok else value,
+                           "failed_at_s": float("nan") if ok else end})
     return points
 
 

@@ -43,6 +43,8 @@ STYLES = (("-", None, 2.6), ("--", None, 2.0), ("-.", "o", 1.6), (":", "s", 1.8)
 """Line style, marker and width per curve, in order: coinciding curves stay visible."""
 COINCIDE = 0.01
 """Two curves coincide (to the eye) when they differ by less than this fraction of their range."""
+FIG4_SIZE = (10.0, 6.5)
+"""Fig. 4's size (in): room for its legend below the axes."""
 FIG6_ZOOM = 0.1
 """Fig. 6's lower panel shows the first ``FIG6_ZOOM`` of the run, where the transient is."""
 
@@ -149,8 +151,12 @@ def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
                steady: float | None = None, ax=None) -> Figure:
     """Fig. 4: ``Fe_z`` of every case, ``Fd_z`` and the steady force ``steady`` (Eq. 4,
     :func:`steady_contact_force`) as horizontal lines, and the impedance-model response
-    (a DataFrame with ``t_s`` and ``Fe_z_N``, or None) thin dashed on top."""
+    (a DataFrame with ``t_s`` and ``Fe_z_N``, or None) thin dashed on top. The legend sits
+    below the axes, off the curves (a new Figure is made :data:`FIG4_SIZE` for it)."""
+    new = ax is None
     fig, (ax,) = _axes(ax)
+    if new:
+        fig.set_size_inches(*FIG4_SIZE)
     curves = [(_label(r), r.data[col.TIME].to_numpy(), r.data[col.FORCE_Z].to_numpy())
               for r in _as_list(results)]
     _plot_curves(ax, curves)
@@ -166,6 +172,7 @@ def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
                    label=f"steady force Ke (Kx + Ke)^-1 Fd = {steady:.1f} N")
     _finish(ax, f"Fig. 4 -- contact force (Fd_z = {Fd_z:g} N)", "time t [s]",
             "Fe_z [N]: the environment's force on the tip (paper: its magnitude)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")  # off the data
     return fig
 
 
@@ -220,6 +227,18 @@ def _negative_spans(t: np.ndarray, y: np.ndarray, crossings: np.ndarray) -> list
     return spans
 
 
+def _negative_words(t: np.ndarray, spans: list[tuple[float, float]]) -> str:
+    """Where ``Kx_z < 0``, in words: throughout the run, or during which intervals."""
+    if not spans:
+        return "Kx_z >= 0 throughout the run"
+    if len(spans) == 1 and len(t) and spans[0] == (float(t[0]), float(t[-1])):
+        return f"Kx_z < 0 throughout the run ({t[0]:.3f} to {t[-1]:.3f} s)"
+    total = sum(hi - lo for lo, hi in spans)
+    listed = ", ".join(f"[{lo:.3f}, {hi:.3f}] s" for lo, hi in spans[:3])
+    more = f" and {len(spans) - 3} more" if len(spans) > 3 else ""
+    return f"Kx_z < 0 during {listed}{more} ({total:.3f} s of {t[-1] - t[0]:.3f} s)"
+
+
 def fig6_stiffness(result, ax=None) -> Figure:
     """Fig. 6: the stiffness diagonal the law used (``Kx_hat`` of Eq. 12 under Eq. 13).
 
@@ -227,7 +246,8 @@ def fig6_stiffness(result, ax=None) -> Figure:
     negative excursion reads at its true size, and its first :data:`FIG6_ZOOM`, where the
     transient is. ``Kx_z`` thick, the other components thin (or one curve, said so, when
     all six coincide), ``Kx0`` dashed, zero solid; where ``Kx_z < 0`` is shaded, its sign
-    changes are marked with vertical lines, and the top panel states both in words.
+    changes are marked with vertical lines, and the top panel's legend, below it, states
+    both in words (throughout the run, or during which intervals).
     """
     d = result.data
     kx0 = float(result.case.impedance.Kx[2])
@@ -255,11 +275,9 @@ def fig6_stiffness(result, ax=None) -> Figure:
                       label="Kx_z changes sign" if j == 0 and i == 0 else None)
         a.grid(True, alpha=0.4)
         a.set_ylabel("stiffness [N/m; N m/rad]")
-    words = ("Kx_z < 0 during " + ", ".join(f"[{lo:.3f}, {hi:.3f}] s" for lo, hi in spans[:3])
-             if spans else "Kx_z >= 0 throughout")
+    words = _negative_words(t, spans)
     if len(kz):
         words += f"; min Kx_z = {np.nanmin(kz):.3g} = {np.nanmin(kz) / kx0:.3g} Kx0"
-    axes[0].annotate(words, xy=(0.02, 0.05), xycoords="axes fraction", fontsize="small")
     if len(axes) > 1 and len(t) > 1:
         end = t[0] + FIG6_ZOOM * (t[-1] - t[0])
         axes[1].set_xlim(t[0], end)
@@ -272,7 +290,9 @@ def fig6_stiffness(result, ax=None) -> Figure:
     axes[0].set_title(f"Fig. 6 -- varying stiffness Kx_hat (Eq. 12) under {law}, whole run")
     for a in axes[:2]:
         a.set_xlabel("time t [s]")
-    axes[0].legend(loc="center right", fontsize="small", ncol=2)
+    # below the top panel, off the curves, the words as its title
+    axes[0].legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize="small", ncol=3,
+                   title=words, title_fontsize="small")
     return fig
 
 
@@ -280,19 +300,48 @@ def fig_claim_f(points, ax=None) -> Figure:
     """Claim (f): the RMS ``Fe_z`` difference to the reference of the same force, in % of
     ``|Fd|``, against ``|Fd|`` (N), for Eq. 13 with ``Gp`` scaled as ``1/|Fd|`` and with the
     fixed gains. ``points``: rows with ``Fd_abs``, ``variant`` (``"scaled"``/``"fixed"``),
-    ``rms_pct`` (NaN where the run failed; drawn as a cross on the axis)."""
+    ``rms_pct`` (NaN where the run failed) and, for a failed run, ``rms_pct_before_failure``
+    and ``failed_at_s`` (:func:`stewart_pin.outputs.claims.claim_f_points`).
+
+    A failed run is drawn as a red cross at its RMS until it stopped, labelled with the
+    time it stopped; one without even that value, as a red cross on the top edge labelled
+    "no value": never at 0 %, which would read as a perfect score. The y axis is
+    logarithmic when every value drawn is positive (the failed runs' figures are
+    often a hundred times the others').
+    """
     fig, (ax,) = _axes(ax)
+    drawn: list[float] = []
+    notes: list[tuple[float, float, str]] = []
     for i, variant in enumerate(("scaled", "fixed")):
         rows = sorted((p for p in points if p["variant"] == variant), key=lambda p: p["Fd_abs"])
         xs = np.array([p["Fd_abs"] for p in rows], float)
         ys = np.array([p["rms_pct"] for p in rows], float)
+        before = np.array([p.get("rms_pct_before_failure", np.nan) for p in rows], float)
+        stopped = np.array([p.get("failed_at_s", np.nan) for p in rows], float)
         ok = np.isfinite(ys)
         ls, marker, _ = STYLES[2 + i]
         ax.plot(xs[ok], ys[ok], ls=ls, marker=marker, lw=1.6, ms=7,
                 label=f"Eq. 13, Gp {'scaled as 1/|Fd|' if variant == 'scaled' else 'fixed (500 N gains)'}")
-        if (~ok).any():
-            ax.plot(xs[~ok], np.zeros((~ok).sum()), "x", color="tab:red", ms=10, mew=2,
+        drawn += list(ys[ok])
+        failed = ~ok & np.isfinite(before)
+        if failed.any():
+            ax.plot(xs[failed], before[failed], ls="none", marker="X", color="tab:red", ms=11,
+                    mfc="none" if variant == "fixed" else "tab:red", mew=1.8,
+                    label=f"{variant}: run failed, RMS until it stopped")
+            notes += [(x, y, f"{variant}: failed at {t:.3g} s, {y:.4g} %")
+                      for x, y, t in zip(xs[failed], before[failed], stopped[failed])]
+            drawn += list(before[failed])
+        empty = ~ok & ~np.isfinite(before)
+        if empty.any():
+            ax.plot(xs[empty], np.ones(empty.sum()), ls="none", marker="X", color="tab:red", ms=11,
+                    transform=ax.get_xaxis_transform(), clip_on=False,
                     label=f"{variant}: run failed (no value)")
+    for x, y, text in notes:  # at one |Fd|, the lower value's words below the higher's
+        rank = sorted(v for u, v, _ in notes if u == x).index(y)
+        ax.annotate(text, xy=(x, y), xytext=(12, -14 + 14 * rank), textcoords="offset points",
+                    fontsize="small", color="tab:red", va="center")
+    if drawn and min(drawn) > 0.0:
+        ax.set_yscale("log")
     _finish(ax, "Claim (f) -- RMS force difference to the reference of the same force",
             "|Fd| [N]", "rms(Fe_z - Fe_z,ref) / |Fd| [%]")
     return fig
