@@ -56,6 +56,7 @@ def _value(text: str, label: str) -> str:
     return match.group(1)
 
 
+@pytest.mark.slow
 def test_check_degrees_of_freedom(check_output):
     nv, rows = int(_value(check_output, "tree velocity dimension nv")), \
         int(_value(check_output, "closure constraint rows"))
@@ -78,6 +79,7 @@ def test_check_degrees_of_freedom(check_output):
     assert mobility == 6 == nv - rank
 
 
+@pytest.mark.slow
 def test_check_masses(check_output):
     total = float(re.search(r"^\s*total\s+([\d.]+) kg$", check_output, re.MULTILINE).group(1))
     bodies = re.findall(r"^\s*(\w+)\s+(\w+)\s+([\d.]+) kg$", check_output, re.MULTILINE)
@@ -96,6 +98,7 @@ def test_check_masses(check_output):
         assert masses[f"leg{k}_cross"] == 0.0
 
 
+@pytest.mark.slow
 def test_check_closure_residual(check_output):
     worst = float(_value(check_output, "worst"))
     assert 0.0 <= worst < 1e-12
@@ -109,6 +112,7 @@ def test_check_closure_residual(check_output):
         assert np.allclose(data.oMf[leg.frame_leg].translation, a.platform[k] + tip, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_check_holding_forces(check_output):
     tau0 = np.array([float(v) for v in
                      re.findall(r"^\s*leg\d\s+(-?[\d.]+) N$", check_output, re.MULTILINE)])
@@ -129,6 +133,7 @@ def test_check_holding_forces(check_output):
     assert "x0 = [0 0 0.5 0 0 0]" in check_output
 
 
+@pytest.mark.slow
 def test_check_condition_number(check_output):
     cond = float(_value(check_output, "condition number"))
     # independently: J rows [u, r x u] from the parameters' anchors
@@ -141,11 +146,13 @@ def test_check_condition_number(check_output):
     assert cond == pytest.approx(2.64, abs=0.01)
 
 
+@pytest.mark.slow
 def test_check_names_the_files(check_output):
     assert str(COMMITTED_URDF.name) in _value(check_output, "URDF")
     assert "stewart.closures.yaml" in check_output
 
 
+@pytest.mark.slow
 def test_check_explicit_files(model_copy, tmp_path):
     proc = run("model", "check", "--urdf", model_copy,
                "--sidecar", model_copy.with_name("stewart.closures.yaml"), cwd=tmp_path)
@@ -164,6 +171,7 @@ def test_urdf_writes_the_committed_description(tmp_path):
     assert str(out) in proc.stdout and str(sidecar) in proc.stdout
 
 
+@pytest.mark.slow
 def test_plot_writes_png(tmp_path):
     out = tmp_path / "nominal.png"
     proc = run("model", "plot", "--out", out, cwd=tmp_path)
@@ -173,6 +181,7 @@ def test_plot_writes_png(tmp_path):
     assert len(data) > 20_000
 
 
+@pytest.mark.slow
 def test_plot_at_a_pose(tmp_path):
     out = tmp_path / "moved.png"
     proc = run("model", "plot", "--out", out, "--pose", "0.03", "-0.02", "0.52", "0.05",
@@ -201,6 +210,7 @@ def test_draw_manipulator_axes():
 
 
 # --- the command line itself ---------------------------------------------------------------
+@pytest.mark.slow
 def test_version_and_help(tmp_path):
     proc = run("--version", cwd=tmp_path)
     assert proc.returncode == 0 and re.fullmatch(r"stewart-pin \d+\.\d+\.\d+\n", proc.stdout)
@@ -230,11 +240,13 @@ def test_console_script(tmp_path):
 
 
 # --- bad input: one line on stderr, exit 1, no traceback -----------------------------------
+@pytest.mark.slow
 def test_missing_urdf(tmp_path):
     missing = tmp_path / "nowhere.urdf"
     assert_one_line_error(run("model", "check", "--urdf", missing, cwd=tmp_path), str(missing))
 
 
+@pytest.mark.slow
 def test_malformed_urdf(model_copy, tmp_path):
     broken = tmp_path / "broken.urdf"
     text = COMMITTED_URDF.read_text()
@@ -245,6 +257,7 @@ def test_malformed_urdf(model_copy, tmp_path):
     assert "malformed" in line
 
 
+@pytest.mark.slow
 def test_sidecar_with_unknown_frame(model_copy, tmp_path):
     odd = tmp_path / "odd.closures.yaml"
     text = COMMITTED_SIDECAR.read_text()
@@ -260,6 +273,7 @@ def _edit_urdf(path: Path, edit) -> None:
     tree.write(path, xml_declaration=True, encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_closure_that_does_not_close(model_copy, tmp_path):
     def shift_anchor(root):
         joint = next(j for j in root.iter("joint") if j.get("name") == "leg3_sphere_platform_fixed")
@@ -274,6 +288,7 @@ def test_closure_that_does_not_close(model_copy, tmp_path):
     assert "close" in line
 
 
+@pytest.mark.slow
 def test_non_positive_mass(model_copy, tmp_path):
     def negative_mass(root):
         link = next(k for k in root.iter("link") if k.get("name") == "leg2_lower")
@@ -285,6 +300,7 @@ def test_non_positive_mass(model_copy, tmp_path):
     assert "mass" in line
 
 
+@pytest.mark.slow
 def test_non_physical_inertia(model_copy, tmp_path):
     def negative_inertia(root):
         link = next(k for k in root.iter("link") if k.get("name") == "leg4_upper")
@@ -296,6 +312,7 @@ def test_non_physical_inertia(model_copy, tmp_path):
     assert "positive semi-definite" in line
 
 
+@pytest.mark.slow
 def test_urdf_that_the_urdf_parser_rejects(model_copy, tmp_path):
     # well-formed XML, but a joint names a link that does not exist: Pinocchio's URDF
     # parser prints several lines on stderr before it fails; the CLI folds them into one
@@ -308,6 +325,7 @@ def test_urdf_that_the_urdf_parser_rejects(model_copy, tmp_path):
                           str(model_copy), "leg2_nowhere")
 
 
+@pytest.mark.slow
 def test_pose_out_of_reach(tmp_path):
     out = tmp_path / "far.png"
     proc = run("model", "plot", "--out", out, "--pose", "0", "0", "1.5", "0", "0", "0",
@@ -322,6 +340,7 @@ def test_unwritable_output(tmp_path):
     assert_one_line_error(run("model", "urdf", "--out", out, cwd=tmp_path), str(out))
 
 
+@pytest.mark.slow
 def test_crosscheck_on_a_robot_written_by_others(tmp_path):
     proc = run("model", "crosscheck", "--robot", "ur5", "--configurations", "5", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -330,6 +349,7 @@ def test_crosscheck_on_a_robot_written_by_others(tmp_path):
 
 
 # --- the model check in the library --------------------------------------------------------
+@pytest.mark.slow
 def test_check_report_is_what_the_command_prints(check_output):
     from stewart_pin.model.check import check_report, format_check_report
 
@@ -369,6 +389,7 @@ def _printed_path(stdout: str, label: str) -> Path:
     return Path(match.group(1))
 
 
+@pytest.mark.slow
 def test_plot_without_extension_prints_the_file_it_writes(tmp_path, capsys):
     code, out, _ = _main(capsys, "model", "plot", "--out", tmp_path / "drawing")
     assert code == 0
@@ -377,6 +398,7 @@ def test_plot_without_extension_prints_the_file_it_writes(tmp_path, capsys):
     assert written.read_bytes()[:8] == PNG_SIGNATURE
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["again.png", "again.svg", "again.pdf"])
 def test_plot_replaces_its_own_previous_output(tmp_path, capsys, name):
     out = tmp_path / name
@@ -389,6 +411,7 @@ def test_plot_replaces_its_own_previous_output(tmp_path, capsys, name):
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]  # no temporary left
 
 
+@pytest.mark.slow
 def test_plot_refuses_a_strangers_file(tmp_path):
     notes = tmp_path / "notes.png"
     notes.write_text("my notes, not a drawing\n")
@@ -400,6 +423,7 @@ def test_plot_refuses_a_strangers_file(tmp_path):
     assert notes.read_bytes()[:8] == PNG_SIGNATURE
 
 
+@pytest.mark.slow
 def test_plot_in_a_format_without_a_mark_needs_force_to_replace(tmp_path, capsys):
     out = tmp_path / "drawing.jpg"
     assert _main(capsys, "model", "plot", "--out", out)[0] == 0
@@ -424,6 +448,7 @@ def test_urdf_replaces_its_own_previous_output(model_copy, tmp_path, capsys):
     assert model_copy.read_bytes() == COMMITTED_URDF.read_bytes()
 
 
+@pytest.mark.slow
 def test_urdf_refuses_a_strangers_file(tmp_path):
     mine = tmp_path / "mine.urdf"
     mine.write_text('<?xml version="1.0"?>\n<robot name="mine"/>\n')

@@ -48,6 +48,7 @@ def test_results_are_the_same_every_time(tmp_path):
     assert (tmp_path / "a" / "timeseries.csv").read_bytes() == (tmp_path / "b" / "timeseries.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_default_output_folder_is_under_the_current_directory(tmp_path):
     study = tmp_path / "short.toml"
     study.write_text(SHORT)
@@ -79,6 +80,7 @@ def test_shipped_studies_are_found():
     assert study_path("paper").is_file() and study_path("paper_press_down").is_file()
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     import signal
     import subprocess
@@ -103,6 +105,7 @@ def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     assert list(metrics.case) == ["reference"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("setting, failed", [
     ("task.Fd=[0, 0, -1e300, 0, 0, 0]", {"reference", "eq9", "eq10", "eq13"}),
     ("estimates.table1.platform_mass=1e308", {"eq9", "eq10", "eq13", "eq13_250_scaled", "eq13_250_fixed",

@@ -19,6 +19,7 @@ sim_duration = 0.2
 """
 
 
+@pytest.mark.slow
 def test_paper_study_tables_and_report(tmp_path):
     out = tmp_path / "out"
     proc = run("stability", study_path("paper"), "--out", out, "--quiet", cwd=tmp_path)
@@ -47,6 +48,7 @@ def test_paper_study_tables_and_report(tmp_path):
     assert "reference" in proc.stdout and str(out) in proc.stdout
 
 
+@pytest.mark.slow
 def test_sweep_writes_map_and_agreement(tmp_path):
     study = tmp_path / "tiny.toml"
     study.write_text(TINY)
@@ -67,6 +69,7 @@ def test_sweep_writes_map_and_agreement(tmp_path):
     assert "stability map" in proc.stderr  # progress lines when stderr is not a terminal
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("edit, names", [
     (lambda s: s.replace("simulate = 2", "simulations = 2"), ["[stability]", "simulations"]),
     (lambda s: s.replace("[0.5, 1.0]", "[-0.5, 1.0]"), ["[stability] platform_mass_ratio"]),
@@ -94,6 +97,7 @@ def test_bad_stability_settings(tmp_path, edit, names):
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
+@pytest.mark.slow
 def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm):
     """``analyse_stability`` writes nothing; ``report_markdown`` of its result is what
     ``write_stability_report`` writes."""

@@ -16,6 +16,7 @@ def test_every_example_is_listed():
     assert [p.name for p in EXAMPLES] == sorted(WRITES)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
     out = tmp_path / "out"

@@ -451,6 +451,7 @@ def check_png(path):
     assert len(data) > 10_000
 
 
+@pytest.mark.slow
 def test_plots_write_pngs(tmp_path):
     rs = synthetic_cases()
     pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data[col.TIME])
@@ -511,6 +512,7 @@ def test_fig6_has_two_linear_panels_and_marks_the_sign_change():
     assert top.get_ylim()[0] <= kz.min()  # the whole negative excursion is on the top panel
 
 
+@pytest.mark.slow
 def test_importing_the_library_leaves_the_users_backend_alone():
     """A notebook's backend (here ``svg``, set as a user would) survives importing the
     library; forcing Agg at import used to break inline plots."""

@@ -241,6 +241,7 @@ def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worke
     pd.testing.assert_frame_equal(rows(tmp_path / "dask"), reference)
 
 
+@pytest.mark.slow
 def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
     out, _ = one_worker
     for name in ("manifest.json", "trials.parquet", "trials.csv", "summary.csv", "envelope.csv",
@@ -315,6 +316,7 @@ def test_a_run_killed_with_sigkill_resumes_without_duplicates(tmp_path):
     pd.testing.assert_frame_equal(resumed_rows, rows(tmp_path / "straight"))
 
 
+@pytest.mark.slow
 def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_path, capsys):
     study = tiny(tmp_path, trials=1, laws='["eq10"]')
     out = tmp_path / "out"
@@ -342,6 +344,7 @@ def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_pa
 
 # --- failure isolation ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
     import stewart_pin.simulation.case as simulation
     from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
@@ -484,6 +487,7 @@ def test_each_bad_study_file_is_one_error_line_from_the_cli(key, tmp_path, capsy
         load_montecarlo(path)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key", ["trials_zero", "mass_uniform_low", "mass_normal_no_truncate",
                                  "unknown_key"])
 def test_bad_study_files_through_the_installed_command(key, tmp_path):
@@ -650,6 +654,7 @@ def stored(tmp_path, capsys):
     return study, out, capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(stored, capsys):
     import hashlib
     import json
@@ -683,6 +688,7 @@ def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(st
     pd.testing.assert_frame_equal(rows(out), before)  # the trial ran again, same rows
 
 
+@pytest.mark.slow
 def test_resume_with_fewer_trials_than_stored_is_refused(stored, capsys):
     study, out, _ = stored
     names = sorted(p.name for p in (out / "chunks").iterdir())
@@ -692,6 +698,7 @@ def test_resume_with_fewer_trials_than_stored_is_refused(stored, capsys):
     assert sorted(p.name for p in (out / "chunks").iterdir()) == names
 
 
+@pytest.mark.slow
 def test_a_second_run_on_a_locked_folder_fails_at_once(stored, capsys):
     from stewart_pin.montecarlo import Store
 
@@ -707,6 +714,7 @@ def test_a_second_run_on_a_locked_folder_fails_at_once(stored, capsys):
     assert len(list((out / "chunks").glob("chunk-*.parquet"))) == 4
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_folder_made_with_another_model(stored, capsys):
     import json
 
@@ -718,6 +726,7 @@ def test_resume_refuses_a_folder_made_with_another_model(stored, capsys):
     assert "made with another model" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_failed_start_leaves_no_folder_and_a_bare_manifest_does_not_block(tmp_path,
                                                                            monkeypatch):
     import stewart_pin.montecarlo.runner as runner
@@ -741,6 +750,7 @@ def test_a_failed_start_leaves_no_folder_and_a_bare_manifest_does_not_block(tmp_
     assert result.ran == 1 and len(result.table) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("address", ["tcp://::bad::", "foo://host:1", "tcp://127.0.0.1:x",
                                      "inproc://x"])
 def test_a_malformed_scheduler_address_is_one_line_at_once(address, tmp_path):
@@ -774,6 +784,7 @@ def test_box_plots_draw_the_points_of_a_law_with_few_trials():
         assert sorted(y) == sorted(t[t.law == "eq9"][metric])
 
 
+@pytest.mark.slow
 def test_building_the_tables_checks_the_chunks_too(stored):
     from stewart_pin.montecarlo import Store, build_outputs
 
@@ -791,6 +802,7 @@ def test_building_the_tables_checks_the_chunks_too(stored):
     assert summary.set_index(["law", "metric"]).loc[("eq10", "final_force_z_N")].n == 3
 
 
+@pytest.mark.slow
 def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_changed_study(
         tmp_path, monkeypatch):
     """``robustness --montecarlo`` reads a folder's study from the manifest's absolute path

@@ -31,6 +31,7 @@ def test_a_bad_output_path_fails_before_the_first_case(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["short.toml", "taken"]  # nothing left
 
 
+@pytest.mark.slow
 def test_a_rerun_replaces_the_old_folder_whole(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
@@ -45,6 +46,7 @@ def test_a_rerun_replaces_the_old_folder_whole(tmp_path):
     assert set(provenance["versions"]) >= {"stewart_pin", "pinocchio", "numpy", "control", "python"}
 
 
+@pytest.mark.slow
 def test_an_unsafe_study_name_is_refused(tmp_path):
     study = _study(tmp_path, SHORT.replace('name = "short"', 'name = "../../escape"'))
     work = tmp_path / "a" / "b"
@@ -110,6 +112,7 @@ def test_exit_code_3_when_a_case_fails_and_0_when_it_may(tmp_path):
     assert os.path.isfile(tmp_path / "o2" / "metrics.csv")
 
 
+@pytest.mark.slow
 def test_the_result_outputs_written_first_are_those_of_the_whole_report(tmp_path, sm):
     """The command line writes timeseries.csv and the figures while the reruns run
     (``write_result_outputs``), then the rest (``results_written=True``): the same files,

@@ -31,6 +31,7 @@ def test_malformed_settings_are_one_line_errors(bad, words):
     assert words in str(err.value) and "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_set_on_the_command_line_is_validated_like_the_file_and_recorded(tmp_path, capsys):
     import json
 

@@ -20,6 +20,7 @@ def tau0(sm):
     return TaskSpaceDynamics(sm).holding_forces(np.r_[0, 0, 0.5, 0, 0, 0])
 
 
+@pytest.mark.slow
 def test_closure_drift_after_one_second_of_free_motion(plant, tau0):
     y0 = rest_state(plant.kin.x0)
     y0[6:9] = [0.01, 0.0, 0.0]  # 0.01 m/s
