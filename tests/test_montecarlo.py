@@ -36,6 +36,7 @@ from stewart_pin.montecarlo import (
     trial_columns,
     trial_seed_sequence,
 )
+from stewart_pin.montecarlo.registry import Distribution
 from stewart_pin.studies.reader import load_study, study_path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -144,6 +145,26 @@ mu = -11.0
 """
 
 
+FALSE_ALARM = 1e-6
+"""Probability that a statistical check of the draws fails although they follow the study."""
+
+
+def _assert_normal(y, mu: float, sigma: float) -> None:
+    """``y`` (n draws) against N(mu, sigma), each check two-sided at FALSE_ALARM / 3: the mean
+    (``|mean - mu| <= z sigma / sqrt(n)``, z the normal quantile), the variance
+    (``(n - 1) s^2 / sigma^2`` inside the chi-square interval with n - 1 degrees of freedom)
+    and the median (the count below ``mu`` inside the Binomial(n, 1/2) interval)."""
+    from scipy import stats
+
+    y = np.asarray(y, float)
+    n, a = y.size, FALSE_ALARM / 3
+    assert abs(y.mean() - mu) <= stats.norm.ppf(1 - a / 2) * sigma / np.sqrt(n), y.mean()
+    q = (n - 1) * y.var(ddof=1) / sigma**2
+    assert stats.chi2.ppf(a / 2, n - 1) <= q <= stats.chi2.ppf(1 - a / 2, n - 1), np.sqrt(q / (n - 1)) * sigma
+    lo, hi = stats.binom.interval(1 - a, n, 0.5)
+    assert lo <= (y < mu).sum() <= hi, (y < mu).sum()
+
+
 def test_sampling_follows_the_distributions_and_applies_the_errors():
     study = parse_montecarlo(tomllib.loads(SAMPLING), "sampling.toml")
     draws = [sample_trial(study, i) for i in range(study.trials)]
@@ -154,7 +175,16 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     ul = cols["err_upper_leg_mass"]
     assert ul.between(0.1 - 2 * 0.2, 0.1 + 2 * 0.2).all() and abs(ul.mean() - 0.1) < 0.05
     assert (cols["err_lower_leg_mass"] == -0.25).all()
-    assert (cols["err_platform_inertia"] > -1).all() and cols["err_platform_inertia"].std() > 0.1
+    # lognormal: log(1 + e) ~ N(0, 0.3) for an inertia, log(noise) ~ N(-11, 0.5)
+    _assert_normal(np.log1p(cols["err_platform_inertia"]), mu=0.0, sigma=0.3)
+    _assert_normal(np.log(cols["noise_l_m"]), mu=-11.0, sigma=0.5)
+    # 300 draws bound sigma to about +/- 20 % at this false-alarm rate; the distribution
+    # itself, with 200 000 draws, to +/- 1 %
+    big = Distribution("lognormal", sigma=0.3, mu=0.2)
+    _assert_normal(np.log1p(big.sample(np.random.default_rng(8), 200_000)), mu=0.2, sigma=0.3)
+    _assert_normal(np.log(big.sample(np.random.default_rng(9), 200_000, lognormal_offset=0.0)), mu=0.2, sigma=0.3)
+    with pytest.raises(AssertionError):  # a sigma 2 % off is told apart
+        _assert_normal(np.log1p(big.sample(np.random.default_rng(8), 200_000)), mu=0.2, sigma=0.306)
     com = cols[["err_platform_com_x_m", "err_platform_com_y_m", "err_platform_com_z_m"]]
     assert com.std().between(0.007, 0.013).all()
     anchors = cols[[f"err_base_anchor{k}_{c}_m" for k in range(1, 7) for c in "xyz"]]
