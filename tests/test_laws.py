@@ -81,14 +81,53 @@ def test_eq10_exact_stays_close_to_eq9_exact(sm, paper):
     assert abs(lin.Fe_z_N.iloc[-1] - ref.Fe_z_N.iloc[-1]) <= 3.0
 
 
-def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(paper):
+def _tail_bound(t, signal, rate, window):
+    """What is left at the end of a transient whose modes decay at ``rate`` (1/s, < 0) or
+    faster: the largest ``|signal|`` over ``window`` (at least one period of the slowest
+    oscillation, so its envelope at the window's end is below that), times
+    ``exp(rate (t_end - window end))``."""
+    inside = (t >= window[0]) & (t <= window[1])
+    return np.abs(signal[inside]).max() * np.exp(rate * (t[-1] - window[1]))
+
+
+def test_eq13_with_estimates_settles_while_eq9_and_eq10_do_not(sm, paper):
+    """Eq. 13 against its equilibrium, found by the linearization (a second method): at it,
+    Eq. 11's leg-space error is zero (the integral), which leaves the world-axis residual of
+    Eq. 4 and the contact force off the reference's by second-order terms of Eq. 5 only
+    (``dl - J dx ~ |dx|^2 / l``: at most ``Kx |dx|^2 / l_min`` of force). The 1 s run
+    ends on the tail of its transient about that equilibrium, whose modes decay at least as
+    fast as the loop's slowest pole (-7.0 1/s, oscillating at 18.7 rad/s): at most the
+    largest deviation over one period from 0.5 s, times that decay from the period's end to
+    1 s. Measured at 1 s: impedance error z 0.023 N, the equilibrium's -0.045 N, the tail
+    0.068 N (bound 0.69 N); contact force 0.16 N from the equilibrium's (bound 1.8 N),
+    equilibrium 0.035 N from the reference's (second-order bound 0.18 N)."""
+    from stewart_pin.analysis.stability import ClosedLoop
+
+    case = paper["eq13"].case
+    loop = ClosedLoop(case, sm)
+    lin = loop.linearize()
+    x_eq = lin.equilibrium[:6]
+    fe_eq = loop.env.wrench(x_eq, np.zeros(6))[2]
+    dx = x_eq - loop.kin.x0
+    kz = float(case.impedance.Kx[2])
+    e_eq = kz * dx[2] - (fe_eq - case.Fd[2])  # Eq. 4 at rest, along z
+    v = lin.verdict()
+    dominant = max(v.poles, key=lambda p: p.real)
+    assert v.stable and dominant.imag != 0.0
+    window = (0.5, 0.5 + 2 * np.pi / abs(dominant.imag))
+    d = paper["eq13"].data
+    t, e_z, fz = d.t_s.to_numpy(), d.imp_err_z_N.to_numpy(), d.Fe_z_N.to_numpy()
+    assert paper["eq13"].status == "ok"
+    assert abs(e_z[-1] - e_eq) <= _tail_bound(t, e_z - e_eq, v.max_real_pole, window)
+    assert abs(fz[-1] - fe_eq) <= _tail_bound(t, fz - fe_eq, v.max_real_pole, window)
+    ref_final = paper["reference"].data.Fe_z_N.iloc[-1]
+    second_order = kz * float(dx @ dx) / float(loop.kin.leg_lengths(loop.kin.x0).min())
+    assert abs(e_eq) <= second_order and abs(fe_eq - ref_final) <= second_order
+    assert np.abs(d.iloc[-1][[c for c in d.columns if c.startswith("imp_err") and c != "imp_err_z_N"]]).max() < 1e-6
     err = {name: np.linalg.norm(r.data.iloc[-1][[c for c in r.data.columns if c.startswith("imp_err")]])
            for name, r in paper.items()}
-    assert all(r.status == "ok" for r in paper.values())
-    assert err["eq13"] <= 2.0  # N: the steady impedance error left by Eq. 13 with the estimates
     # Eq. 9 and Eq. 10 with the estimates leave the uncompensated weight, amplified (~345 N)
     assert err["eq9"] >= 300.0 and err["eq10"] >= 300.0
-    assert abs(paper["eq13"].data.Fe_z_N.iloc[-1] - paper["reference"].data.Fe_z_N.iloc[-1]) <= 2.0
     # the paper's account of Fig. 6: the stiffness goes large and negative
     assert paper["eq13"].data.Kx_z_N_per_m.min() < -5000.0
 
