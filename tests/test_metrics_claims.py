@@ -3,6 +3,7 @@
 import math
 import re
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -36,6 +37,21 @@ ENV = SpringDamper.make()
 FD = np.array([0, 0, -500.0, 0, 0, 0])
 GAINS = VaryingStiffnessGains(diag6(0.2), diag6(2.0))
 PNG = b"\x89PNG\r\n\x1a\n"
+
+
+PAPER = (Path(__file__).resolve().parents[1] / "docs" / "paper.md").read_text()
+FD_PAPER = float(re.search(r"`Fd,z = (\d+) N`", PAPER).group(1))
+"""|Fd| of the paper's Section 4 as docs/paper.md states it (500 N)."""
+F_PAPER = tuple(int(f) for f in re.search(r"claim_f` group[^)]*?(\d+) N and (\d+) N", PAPER).groups())
+"""Claim (f)'s two desired forces as docs/paper.md states them (250 N, 1000 N)."""
+
+
+def stated(claim, pattern: str) -> list[float]:
+    """The numbers of a claim's criterion, the rule as claims.md prints it (``pattern`` with
+    one group per number): a test's thresholds are the stated rule's, not the code's constants."""
+    found = re.findall(pattern, claim.criterion)
+    assert found, claim.criterion
+    return [float(v) for v in (found[0] if isinstance(found[0], tuple) else found)]
 
 
 SHORT = {re.sub(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad)$", "", c): c for c in COLUMNS}
@@ -300,7 +316,7 @@ def set_(m, case, **vals):
 
 def verdicts(m, results=None, groups=None):
     results = {"eq13": eq13_series()} if results is None else results
-    return {c.label: c.verdict for c in evaluate_claims(m, results, groups or {}, -500.0)}
+    return {c.label: c.verdict for c in evaluate_claims(m, results, groups or {}, -FD_PAPER)}
 
 
 def test_claims_all_supported_on_base_and_f_not_tested():
@@ -318,10 +334,14 @@ def test_claims_all_supported_on_base_and_f_not_tested():
 
 def test_claim_a_thresholds():
     m = base_metrics()
-    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=49.9))["a"] == "supported"
-    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=50.1))["a"] == "partly supported"
-    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 4.9))["a"] == "supported"
-    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 5.1))["a"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[0]
+    rms_pct, final_pct = stated(rule, r"<= ([\d.]+) % of \|Fd\|")[:1] + stated(rule, r"differ by <= ([\d.]+) %")
+    rms, final = rms_pct / 100 * FD_PAPER, final_pct / 100 * FD_PAPER  # of the paper's 500 N
+    ref_final = float(m.loc[m["case"] == "reference", "final_force_z_N"].iloc[0])
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=rms - 0.1))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=rms + 0.1))["a"] == "partly supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=ref_final + final - 0.1))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=ref_final + final + 0.1))["a"] == "not supported"
     assert verdicts(set_(m, "eq13", status="diverged"))["a"] == "not supported"
 
 
@@ -350,32 +370,40 @@ def test_claim_c_thresholds():
 
 def test_claim_d_thresholds():
     m = base_metrics()
-    assert verdicts(m, {"eq13": eq13_series(early_peak=151.0)})["d"] == "supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0)})["d"] == "partly supported"
-    # a peak after the first 10 % does not count
-    assert verdicts(m, {"eq13": eq13_series(t_peak=0.2)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(kmin=-4999.0)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-5001.0)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-4999.0)})["d"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[3]
+    early_pct, ratio = stated(rule, r"first ([\d.]+) % of the run's time span is >= ([\d.]+) x")
+    peak = ratio * 100.0  # eq13_series: 100 N at the last sample
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak + 1.0)})["d"] == "supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0)})["d"] == "partly supported"
+    # a peak after the start (the first early_pct % of the 1 s run) does not count
+    late = early_pct / 100 + 0.1
+    assert verdicts(m, {"eq13": eq13_series(t_peak=late)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(kmin=-4999.0)})["d"] == "partly supported"  # Kx0 = 5000
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0, kmin=-5001.0)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0, kmin=-4999.0)})["d"] == "not supported"
     assert verdicts(m, {})["d"] == "not tested"
 
 
 def test_claim_e_thresholds():
     m = base_metrics()
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.0))["e"] == "supported"  # 5 % of 300
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.1))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.0))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.1))["e"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[4]
+    supported, partly = (v / 100 for v in stated(rule, r"<= ([\d.]+) % of both"))
+    worst = 300.0  # eq9's steady impedance error in base_metrics (eq10's is 310)
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=supported * worst))["e"] == "supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=supported * worst + 0.1))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=partly * worst))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=partly * worst + 0.1))["e"] == "not supported"
     assert verdicts(set_(m, "eq13", status="diverged"))["e"] == "not supported"
     # a missing case makes the claim untested
     assert verdicts(m[m["case"] != "eq13"], {})["e"] == "not tested"
 
 
 def claim_f_results(d250=(5.0, 10.0), d1000=(20.0, 40.0)):
-    """References and eq13 runs at 250 N and 1000 N offset by known constants (scaled, fixed)."""
+    """References and eq13 runs at the paper's two forces of claim (f) (250 N and 1000 N)
+    offset by known constants (scaled, fixed)."""
     t = np.linspace(0.0, 1.0, 501)
     out = {}
-    for F, (ds, dfx) in ((250, d250), (1000, d1000)):
+    for F, (ds, dfx) in zip(F_PAPER, (d250, d1000)):
         base = -F * (1 - np.exp(-t / 0.05))
         Fd = np.array([0, 0, -float(F), 0, 0, 0])
         out[f"reference_{F}"] = make_result(f"reference_{F}", t=t, Fd=Fd, Fe_z=base)
@@ -392,9 +420,10 @@ def test_claim_f_thresholds():
     def f_of(res, groups=None):
         res = dict(res, eq13=eq13_series())
         g = groups if groups is not None else {n: "claim_f" for n in res if n != "eq13"}
-        cl = evaluate_claims(m, res, g, -500.0)[5]
+        cl = evaluate_claims(m, res, g, -FD_PAPER)[5]
         return cl
 
+    assert C.F_FORCES == F_PAPER  # the forces the claim is judged at are the paper's
     cl = f_of(claim_f_results())
     assert cl.verdict == "supported"
     assert cl.figures["Fd 250 N: rms diff / |Fd|, scaled Gp [%]"] == pytest.approx(2.0)
