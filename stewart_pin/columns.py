@@ -1,4 +1,4 @@
-"""The names of the time-series columns, each with its unit in its name (issue 11).
+"""The names of the time-series columns, each with its unit in its name.
 
 A case's time series (:attr:`~stewart_pin.simulation.case.CaseResult.data`, ``timeseries.csv``)
 has one row per control sample and the columns :data:`COLUMNS`. Every quantity is SI; a

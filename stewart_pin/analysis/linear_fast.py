@@ -3,7 +3,7 @@ r"""The linear verdict of a closed loop with numpy alone: one Monte Carlo trial'
 :mod:`stewart_pin.analysis.stability` builds the linear closed loop with python-control
 (``control.interconnect``, ``sample_system``, ``damp``): named signals, reports, and the
 oracle of this module. Here the same loop is a few matrix products, for the many trials of
-a Monte Carlo study (issue 10 item 5).
+a Monte Carlo study.
 
 Plant. At the equilibrium ``(x*, tau*)``, from :meth:`ClosedLoop.plant_matrices` (Eq. 3 of
 the actual model with the environment ``dFe = -Ke dx - Be dv`` inside it):

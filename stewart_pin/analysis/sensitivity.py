@@ -1,7 +1,7 @@
 r"""Sensitivity of a run to its start: is its result reproducible beyond rounding?
 
 One run is one number only when a loop forgets its start. Eq. 13 with
-``acceleration = "true"`` at 1 kHz is chaotic here (issue 9: a 1e-15 m change of the start
+``acceleration = "true"`` at 1 kHz is chaotic here (a 1e-15 m change of the start
 moves its final force by about 14 N). :func:`sensitivity_table` reruns each case with its
 start moved by :data:`PERTURBATION` along ``+z`` and ``-z`` (at rest, everything else the
 same) and reports the spread of the final contact force,

@@ -1,7 +1,7 @@
 r"""Steady state beside the final sample: each case's equilibrium and its linear verdict.
 
 A run's last sample is not its steady state: a loop with a slow unstable pole can look
-settled at 1 s and diverge later (issue 9: Eq. 13 on an asymmetric wrench reports "ok" at
+settled at 1 s and diverge later (Eq. 13 on an asymmetric wrench reports "ok" at
 1 s and diverges at about 3.9 s). :func:`steady_state_table` puts beside each case's final
 sample the closed loop's equilibrium in contact and the stability of its linearization
 there (:class:`~stewart_pin.analysis.stability.ClosedLoop`: the same equilibrium and poles as

@@ -20,7 +20,7 @@ from .progress import DEFAULT_OUT, Progress
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "robustness", help="findings report: where each law holds (issue 9)",
+        "robustness", help="findings report: where each law holds",
         description="Run each study file as a condition (every case, its equilibrium and linear "
                     "verdict, its sensitivity to the start), read Monte Carlo output folders, "
                     "and write findings.md with the verdict of every law in every condition "

@@ -1,4 +1,4 @@
-r"""Findings beyond the paper: where each law holds, computed by stated rules (issue 9).
+r"""Findings beyond the paper: where each law holds, computed by stated rules.
 
 A *condition* is one closed-loop study file (e.g. ``studies/asymmetric_wrench.toml``: a
 desired wrench with every component non-zero; ``studies/rotated_start.toml``: a start

@@ -71,7 +71,7 @@ ERROR_PARAMETERS = {p.name: p for p in (
     ErrorParameter("noise_l", "noise", (), "l", "m"),
     ErrorParameter("noise_ld", "noise", (), "ld", "m_per_s"),
     ErrorParameter("noise_Fe", "noise", (), "Fe", "N"),
-    # added later (issue 9): streams after the noise seed's (module docstring)
+    # added later: streams after the noise seed's (module docstring)
     ErrorParameter("leg_length_offsets", "offset", (N_LEGS,), "leg_length_offsets", "m",
                    stem="leg_offset"),
 )}
