@@ -3,6 +3,7 @@
 import math
 import re
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -38,6 +39,21 @@ GAINS = VaryingStiffnessGains(diag6(0.2), diag6(2.0))
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
+PAPER = (Path(__file__).resolve().parents[1] / "docs" / "paper.md").read_text()
+FD_PAPER = float(re.search(r"`Fd,z = (\d+) N`", PAPER).group(1))
+"""|Fd| of the paper's Section 4 as docs/paper.md states it (500 N)."""
+F_PAPER = tuple(int(f) for f in re.search(r"claim_f` group[^)]*?(\d+) N and (\d+) N", PAPER).groups())
+"""Claim (f)'s two desired forces as docs/paper.md states them (250 N, 1000 N)."""
+
+
+def stated(claim, pattern: str) -> list[float]:
+    """The numbers of a claim's criterion, the rule as claims.md prints it (``pattern`` with
+    one group per number): a test's thresholds are the stated rule's, not the code's constants."""
+    found = re.findall(pattern, claim.criterion)
+    assert found, claim.criterion
+    return [float(v) for v in (found[0] if isinstance(found[0], tuple) else found)]
+
+
 SHORT = {re.sub(r"_(s|m|rad|m_per_s|rad_per_s|N|Nm|N_per_m|Nm_per_rad)$", "", c): c for c in COLUMNS}
 """The time-series columns by their names without the unit: ``Fe_z`` -> ``Fe_z_N``."""
 
@@ -69,6 +85,39 @@ def closed_form(t, Mx, Bx, Kx, Ke, Be, Fd_z):
     dz = zinf * (1.0 - e * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t)))
     dzd = zinf * wn ** 2 / wd * e * np.sin(wd * t)
     return dz, -Ke * dz - Be * dzd
+
+
+
+def test_no_infinite_figure_in_an_ok_row():
+    """Huge but finite logged residuals: their norm computed without overflow (3-4-5 scaled
+    to 1e300, by hand 5e300); one beyond the largest float (sqrt(3) 1.5e308 = 2.6e308):
+    the cell empty, the reason naming it, the status still ok (the run was finite)."""
+    big = make_result("big", imp_err_x=3e300, imp_err_y=4e300, imp_err_rx=1.5e308, imp_err_ry=1.5e308,
+                      imp_err_rz=1.5e308)
+    m = case_metrics(big)
+    assert m["status"] == "ok"
+    assert m["ss_impedance_error_N"] == pytest.approx(5e300, rel=1e-15)
+    assert math.isnan(m["ss_impedance_error_Nm"])
+    assert "ss_impedance_error_Nm" in m["reason"] and "ss_impedance_error_N," not in m["reason"]
+    assert not any(isinstance(v, float) and math.isinf(v) for v in m.values())
+    assert case_metrics(make_result("small", imp_err_x=3.0, imp_err_y=4.0))["reason"] == ""
+
+
+def test_an_impedance_mass_of_1e308_leaves_no_infinite_figure(sm):
+    """Mx = 1e308 with the exact model: the tip does not move, the run ends ok, and the
+    residual of Eq. 4 (1e308 times an acceleration of rounding size) is finite: the norm
+    of the logged components (math.hypot, an overflow-free second method)."""
+    from stewart_pin.simulation.case import run_case
+    from stewart_pin.studies.reader import load_study, study_path
+
+    case = load_study(study_path("paper"), ["study.duration=0.02", "impedance.Mx=1e308"]).case("reference")
+    r = run_case(case, sm)
+    m = case_metrics(r)
+    assert r.status == "ok" and m["status"] == "ok"
+    last = r.data.iloc[-1]
+    expected = math.hypot(*(float(last[c]) for c in col.IMPEDANCE_ERROR[:3]))
+    assert expected > 1e280 and m["ss_impedance_error_N"] == pytest.approx(expected, rel=1e-15)
+    assert not any(isinstance(v, float) and math.isinf(v) for v in m.values())
 
 
 # ---------------------------------------------------------------- impedance model
@@ -267,7 +316,7 @@ def set_(m, case, **vals):
 
 def verdicts(m, results=None, groups=None):
     results = {"eq13": eq13_series()} if results is None else results
-    return {c.label: c.verdict for c in evaluate_claims(m, results, groups or {}, -500.0)}
+    return {c.label: c.verdict for c in evaluate_claims(m, results, groups or {}, -FD_PAPER)}
 
 
 def test_claims_all_supported_on_base_and_f_not_tested():
@@ -285,10 +334,14 @@ def test_claims_all_supported_on_base_and_f_not_tested():
 
 def test_claim_a_thresholds():
     m = base_metrics()
-    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=49.9))["a"] == "supported"
-    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=50.1))["a"] == "partly supported"
-    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 4.9))["a"] == "supported"
-    assert verdicts(set_(m, "eq13", final_force_z_N=-476.19 + 5.1))["a"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[0]
+    rms_pct, final_pct = stated(rule, r"<= ([\d.]+) % of \|Fd\|")[:1] + stated(rule, r"differ by <= ([\d.]+) %")
+    rms, final = rms_pct / 100 * FD_PAPER, final_pct / 100 * FD_PAPER  # of the paper's 500 N
+    ref_final = float(m.loc[m["case"] == "reference", "final_force_z_N"].iloc[0])
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=rms - 0.1))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", rms_force_diff_to_reference_N=rms + 0.1))["a"] == "partly supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=ref_final + final - 0.1))["a"] == "supported"
+    assert verdicts(set_(m, "eq13", final_force_z_N=ref_final + final + 0.1))["a"] == "not supported"
     assert verdicts(set_(m, "eq13", status="diverged"))["a"] == "not supported"
 
 
@@ -317,32 +370,40 @@ def test_claim_c_thresholds():
 
 def test_claim_d_thresholds():
     m = base_metrics()
-    assert verdicts(m, {"eq13": eq13_series(early_peak=151.0)})["d"] == "supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0)})["d"] == "partly supported"
-    # a peak after the first 10 % does not count
-    assert verdicts(m, {"eq13": eq13_series(t_peak=0.2)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(kmin=-4999.0)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-5001.0)})["d"] == "partly supported"
-    assert verdicts(m, {"eq13": eq13_series(early_peak=149.0, kmin=-4999.0)})["d"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[3]
+    early_pct, ratio = stated(rule, r"first ([\d.]+) % of the run's time span is >= ([\d.]+) x")
+    peak = ratio * 100.0  # eq13_series: 100 N at the last sample
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak + 1.0)})["d"] == "supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0)})["d"] == "partly supported"
+    # a peak after the start (the first early_pct % of the 1 s run) does not count
+    late = early_pct / 100 + 0.1
+    assert verdicts(m, {"eq13": eq13_series(t_peak=late)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(kmin=-4999.0)})["d"] == "partly supported"  # Kx0 = 5000
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0, kmin=-5001.0)})["d"] == "partly supported"
+    assert verdicts(m, {"eq13": eq13_series(early_peak=peak - 1.0, kmin=-4999.0)})["d"] == "not supported"
     assert verdicts(m, {})["d"] == "not tested"
 
 
 def test_claim_e_thresholds():
     m = base_metrics()
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.0))["e"] == "supported"  # 5 % of 300
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=15.1))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.0))["e"] == "partly supported"
-    assert verdicts(set_(m, "eq13", ss_impedance_error_N=150.1))["e"] == "not supported"
+    rule = evaluate_claims(m, {"eq13": eq13_series()}, {}, -FD_PAPER)[4]
+    supported, partly = (v / 100 for v in stated(rule, r"<= ([\d.]+) % of both"))
+    worst = 300.0  # eq9's steady impedance error in base_metrics (eq10's is 310)
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=supported * worst))["e"] == "supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=supported * worst + 0.1))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=partly * worst))["e"] == "partly supported"
+    assert verdicts(set_(m, "eq13", ss_impedance_error_N=partly * worst + 0.1))["e"] == "not supported"
     assert verdicts(set_(m, "eq13", status="diverged"))["e"] == "not supported"
     # a missing case makes the claim untested
     assert verdicts(m[m["case"] != "eq13"], {})["e"] == "not tested"
 
 
 def claim_f_results(d250=(5.0, 10.0), d1000=(20.0, 40.0)):
-    """References and eq13 runs at 250 N and 1000 N offset by known constants (scaled, fixed)."""
+    """References and eq13 runs at the paper's two forces of claim (f) (250 N and 1000 N)
+    offset by known constants (scaled, fixed)."""
     t = np.linspace(0.0, 1.0, 501)
     out = {}
-    for F, (ds, dfx) in ((250, d250), (1000, d1000)):
+    for F, (ds, dfx) in zip(F_PAPER, (d250, d1000)):
         base = -F * (1 - np.exp(-t / 0.05))
         Fd = np.array([0, 0, -float(F), 0, 0, 0])
         out[f"reference_{F}"] = make_result(f"reference_{F}", t=t, Fd=Fd, Fe_z=base)
@@ -359,9 +420,10 @@ def test_claim_f_thresholds():
     def f_of(res, groups=None):
         res = dict(res, eq13=eq13_series())
         g = groups if groups is not None else {n: "claim_f" for n in res if n != "eq13"}
-        cl = evaluate_claims(m, res, g, -500.0)[5]
+        cl = evaluate_claims(m, res, g, -FD_PAPER)[5]
         return cl
 
+    assert C.F_FORCES == F_PAPER  # the forces the claim is judged at are the paper's
     cl = f_of(claim_f_results())
     assert cl.verdict == "supported"
     assert cl.figures["Fd 250 N: rms diff / |Fd|, scaled Gp [%]"] == pytest.approx(2.0)
@@ -418,6 +480,7 @@ def check_png(path):
     assert len(data) > 10_000
 
 
+@pytest.mark.slow
 def test_plots_write_pngs(tmp_path):
     rs = synthetic_cases()
     pred = IMP.response_z(ENV.Ke, ENV.Be, FD, rs[0].data[col.TIME])
@@ -478,6 +541,7 @@ def test_fig6_has_two_linear_panels_and_marks_the_sign_change():
     assert top.get_ylim()[0] <= kz.min()  # the whole negative excursion is on the top panel
 
 
+@pytest.mark.slow
 def test_importing_the_library_leaves_the_users_backend_alone():
     """A notebook's backend (here ``svg``, set as a user would) survives importing the
     library; forcing Agg at import used to break inline plots."""
@@ -491,3 +555,64 @@ def test_importing_the_library_leaves_the_users_backend_alone():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, "MPLBACKEND": "svg"})
     assert proc.returncode == 0, proc.stderr
+
+
+def _drawn(fig):
+    """``fig`` laid out and drawn as save_figure does (its boxes in pixels are then final)."""
+    fig.tight_layout()
+    fig.draw_without_rendering()
+    return fig
+
+
+def test_fig4_legend_is_off_the_axes():
+    rs = synthetic_cases()
+    fig = _drawn(fig4_force(rs, None, -500.0, steady_contact_force(rs[0].case)))
+    ax = fig.axes[0]
+    legend, box = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    assert legend.y1 <= box.y0  # wholly below the axes: it covers no curve
+
+
+def test_fig6_says_where_the_stiffness_is_negative_off_the_curve():
+    t = np.linspace(0.0, 1.0, 1001)
+    always = fig6_stiffness(make_result("eq13", "eq13", "table1", t=t, Kx_z=-1e5 * np.exp(-t) - 1e4))
+    title = always.axes[0].get_legend().get_title().get_text()
+    assert title.startswith("Kx_z < 0 throughout the run (0.000 to 1.000 s)"), title
+    ax = _drawn(always).axes[0]
+    assert ax.get_legend().get_window_extent().y1 <= ax.get_window_extent().y0  # below the panel
+    assert not [a for a in ax.texts if "Kx_z" in a.get_text()]  # no words on the curve
+    kz = 5000.0 - 1e5 * np.exp(-t / 0.1)  # negative until 0.1 ln(20) = 0.2996 s
+    part = fig6_stiffness(make_result("eq13", "eq13", "table1", t=t, Kx_z=kz))
+    words = part.axes[0].get_legend().get_title().get_text()
+    assert words.startswith("Kx_z < 0 during [0.000, 0.300] s (0.300 s of 1.000 s)"), words
+
+
+def test_fig_claim_f_draws_a_failed_run_at_its_value_not_at_zero():
+    """The paper's two 250 N runs failed; their RMS until they stopped (1153 %, 1356 % in
+    claims.md) is what is drawn, labelled with the time they stopped, never 0 %."""
+    points = [{"Fd_abs": 250.0, "variant": "scaled", "rms_pct": float("nan"), "status": "out_of_reach",
+               "rms_pct_before_failure": 1153.0, "failed_at_s": 0.056},
+              {"Fd_abs": 250.0, "variant": "fixed", "rms_pct": float("nan"), "status": "out_of_reach",
+               "rms_pct_before_failure": 1356.0, "failed_at_s": 0.077},
+              {"Fd_abs": 1000.0, "variant": "scaled", "rms_pct": 11.56, "status": "ok"},
+              {"Fd_abs": 1000.0, "variant": "fixed", "rms_pct": 9.868, "status": "ok"}]
+    ax = fig_claim_f(points).axes[0]
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()])
+    assert 0.0 not in ys and {1153.0, 1356.0, 11.56, 9.868} <= set(ys)
+    assert ax.get_yscale() == "log"
+    notes = [a.get_text() for a in ax.texts]
+    assert any("failed at 0.056 s" in n and "1153 %" in n for n in notes), notes
+    no_value = fig_claim_f([{"Fd_abs": 250.0, "variant": "fixed", "rms_pct": float("nan")}]).axes[0]
+    assert any("no value" in t for t in _legend(no_value))
+    cross = next(ln for ln in no_value.get_lines() if "no value" in ln.get_label())
+    assert list(cross.get_ydata()) == [1.0]  # the top edge in axes coordinates, not 0 %
+    assert cross.get_transform() != no_value.transData
+
+
+def test_claim_f_points_give_a_failed_runs_value_until_it_stopped():
+    res = claim_f_results()  # scaled at 250 N: 5 N off the reference, 2 % of 250 N
+    short = res["eq13_250_scaled"]
+    res["eq13_250_scaled"] = replace(short, data=short.data.iloc[:100], status="diverged")
+    point = next(p for p in C.claim_f_points(res) if p["Fd_abs"] == 250 and p["variant"] == "scaled")
+    assert math.isnan(point["rms_pct"]) and point["status"] == "diverged"
+    assert point["rms_pct_before_failure"] == pytest.approx(2.0)
+    assert point["failed_at_s"] == pytest.approx(short.data.t_s.iloc[99])

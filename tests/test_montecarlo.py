@@ -36,6 +36,7 @@ from stewart_pin.montecarlo import (
     trial_columns,
     trial_seed_sequence,
 )
+from stewart_pin.montecarlo.registry import Distribution
 from stewart_pin.studies.reader import load_study, study_path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -144,6 +145,26 @@ mu = -11.0
 """
 
 
+FALSE_ALARM = 1e-6
+"""Probability that a statistical check of the draws fails although they follow the study."""
+
+
+def _assert_normal(y, mu: float, sigma: float) -> None:
+    """``y`` (n draws) against N(mu, sigma), each check two-sided at FALSE_ALARM / 3: the mean
+    (``|mean - mu| <= z sigma / sqrt(n)``, z the normal quantile), the variance
+    (``(n - 1) s^2 / sigma^2`` inside the chi-square interval with n - 1 degrees of freedom)
+    and the median (the count below ``mu`` inside the Binomial(n, 1/2) interval)."""
+    from scipy import stats
+
+    y = np.asarray(y, float)
+    n, a = y.size, FALSE_ALARM / 3
+    assert abs(y.mean() - mu) <= stats.norm.ppf(1 - a / 2) * sigma / np.sqrt(n), y.mean()
+    q = (n - 1) * y.var(ddof=1) / sigma**2
+    assert stats.chi2.ppf(a / 2, n - 1) <= q <= stats.chi2.ppf(1 - a / 2, n - 1), np.sqrt(q / (n - 1)) * sigma
+    lo, hi = stats.binom.interval(1 - a, n, 0.5)
+    assert lo <= (y < mu).sum() <= hi, (y < mu).sum()
+
+
 def test_sampling_follows_the_distributions_and_applies_the_errors():
     study = parse_montecarlo(tomllib.loads(SAMPLING), "sampling.toml")
     draws = [sample_trial(study, i) for i in range(study.trials)]
@@ -154,7 +175,16 @@ def test_sampling_follows_the_distributions_and_applies_the_errors():
     ul = cols["err_upper_leg_mass"]
     assert ul.between(0.1 - 2 * 0.2, 0.1 + 2 * 0.2).all() and abs(ul.mean() - 0.1) < 0.05
     assert (cols["err_lower_leg_mass"] == -0.25).all()
-    assert (cols["err_platform_inertia"] > -1).all() and cols["err_platform_inertia"].std() > 0.1
+    # lognormal: log(1 + e) ~ N(0, 0.3) for an inertia, log(noise) ~ N(-11, 0.5)
+    _assert_normal(np.log1p(cols["err_platform_inertia"]), mu=0.0, sigma=0.3)
+    _assert_normal(np.log(cols["noise_l_m"]), mu=-11.0, sigma=0.5)
+    # 300 draws bound sigma to about +/- 20 % at this false-alarm rate; the distribution
+    # itself, with 200 000 draws, to +/- 1 %
+    big = Distribution("lognormal", sigma=0.3, mu=0.2)
+    _assert_normal(np.log1p(big.sample(np.random.default_rng(8), 200_000)), mu=0.2, sigma=0.3)
+    _assert_normal(np.log(big.sample(np.random.default_rng(9), 200_000, lognormal_offset=0.0)), mu=0.2, sigma=0.3)
+    with pytest.raises(AssertionError):  # a sigma 2 % off is told apart
+        _assert_normal(np.log1p(big.sample(np.random.default_rng(8), 200_000)), mu=0.2, sigma=0.306)
     com = cols[["err_platform_com_x_m", "err_platform_com_y_m", "err_platform_com_z_m"]]
     assert com.std().between(0.007, 0.013).all()
     anchors = cols[[f"err_base_anchor{k}_{c}_m" for k in range(1, 7) for c in "xyz"]]
@@ -241,6 +271,7 @@ def test_results_are_identical_with_1_and_2_workers_and_a_dask_cluster(one_worke
     pd.testing.assert_frame_equal(rows(tmp_path / "dask"), reference)
 
 
+@pytest.mark.slow
 def test_outputs_hold_one_row_per_trial_and_law_and_their_summary(one_worker):
     out, _ = one_worker
     for name in ("manifest.json", "trials.parquet", "trials.csv", "summary.csv", "envelope.csv",
@@ -386,6 +417,7 @@ def test_a_run_killed_with_sigkill_resumes_without_duplicates(tmp_path):
     pd.testing.assert_frame_equal(resumed_rows, rows(tmp_path / "straight"))
 
 
+@pytest.mark.slow
 def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_path, capsys):
     study = tiny(tmp_path, trials=1, laws='["eq10"]')
     out = tmp_path / "out"
@@ -413,6 +445,7 @@ def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_pa
 
 # --- failure isolation ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
     import stewart_pin.simulation.case as simulation
     from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
@@ -559,6 +592,7 @@ def test_each_bad_study_file_is_one_error_line_from_the_cli(key, tmp_path, capsy
         load_montecarlo(path)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key", ["trials_zero", "mass_uniform_low", "mass_normal_no_truncate",
                                  "unknown_key"])
 def test_bad_study_files_through_the_installed_command(key, tmp_path):
@@ -727,6 +761,7 @@ def stored(tmp_path, capsys):
     return study, out, capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(stored, capsys):
     import hashlib
     import json
@@ -760,6 +795,7 @@ def test_chunks_have_checksums_and_a_changed_chunk_is_set_aside_and_run_again(st
     pd.testing.assert_frame_equal(rows(out), before)  # the trial ran again, same rows
 
 
+@pytest.mark.slow
 def test_resume_with_fewer_trials_than_stored_is_refused(stored, capsys):
     study, out, _ = stored
     names = sorted(p.name for p in (out / "chunks").iterdir())
@@ -769,6 +805,7 @@ def test_resume_with_fewer_trials_than_stored_is_refused(stored, capsys):
     assert sorted(p.name for p in (out / "chunks").iterdir()) == names
 
 
+@pytest.mark.slow
 def test_a_second_run_on_a_locked_folder_fails_at_once(stored, capsys):
     from stewart_pin.montecarlo import Store
 
@@ -784,6 +821,7 @@ def test_a_second_run_on_a_locked_folder_fails_at_once(stored, capsys):
     assert len(list((out / "chunks").glob("chunk-*.parquet"))) == 4
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_folder_made_with_another_model(stored, capsys):
     import json
 
@@ -795,6 +833,7 @@ def test_resume_refuses_a_folder_made_with_another_model(stored, capsys):
     assert "made with another model" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_failed_start_leaves_no_folder_and_a_bare_manifest_does_not_block(tmp_path,
                                                                            monkeypatch):
     import stewart_pin.montecarlo.runner as runner
@@ -818,6 +857,7 @@ def test_a_failed_start_leaves_no_folder_and_a_bare_manifest_does_not_block(tmp_
     assert result.ran == 1 and len(result.table) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("address", ["tcp://::bad::", "foo://host:1", "tcp://127.0.0.1:x",
                                      "inproc://x"])
 def test_a_malformed_scheduler_address_is_one_line_at_once(address, tmp_path):
@@ -851,6 +891,7 @@ def test_box_plots_draw_the_points_of_a_law_with_few_trials():
         assert sorted(y) == sorted(t[t.law == "eq9"][metric])
 
 
+@pytest.mark.slow
 def test_building_the_tables_checks_the_chunks_too(stored):
     from stewart_pin.montecarlo import Store, build_outputs
 
@@ -868,6 +909,7 @@ def test_building_the_tables_checks_the_chunks_too(stored):
     assert summary.set_index(["law", "metric"]).loc[("eq10", "final_force_z_N")].n == 3
 
 
+@pytest.mark.slow
 def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_changed_study(
         tmp_path, monkeypatch):
     """``robustness --montecarlo`` reads a folder's study from the manifest's absolute path
