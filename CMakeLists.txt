@@ -1,4 +1,4 @@
-# The compiled closed loop stewart_pin._kernel (issue 10), built by scikit-build-core.
+# The compiled closed loop stewart_pin._kernel, built by scikit-build-core.
 # Linked against the `pin` wheel's own libpinocchio_default (exact version pinned in
 # pyproject.toml); Eigen headers from cmeel-eigen. The extension does NOT carry an RPATH to
 # the wheel's library folder: stewart_pin/simulation/kernel.py imports pinocchio first, which loads
@@ -15,6 +15,8 @@ if(NOT CMAKE_CXX_COMPILER)
   message(FATAL_ERROR " stewart-pin: no C++ compiler found: install a C++17 compiler (e.g. `apt-get install g++`) to build the compiled kernel")
 endif()
 enable_language(CXX)
+# -Werror on top of the warnings below (.ci/run turns it on: SKBUILD_CMAKE_DEFINE)
+option(STEWART_PIN_WERROR "Treat the kernel's compiler warnings as errors" OFF)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
@@ -53,7 +55,12 @@ target_compile_definitions(_kernel PRIVATE
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
   PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION)
-target_compile_options(_kernel PRIVATE -Wno-deprecated-declarations)
+# our sources warning-clean at -Wall -Wextra -Wpedantic (Pinocchio, Eigen, Boost and nanobind's
+# headers are system includes: their warnings are not ours)
+target_compile_options(_kernel PRIVATE -Wall -Wextra -Wpedantic -Wno-deprecated-declarations)
+if(STEWART_PIN_WERROR)
+  target_compile_options(_kernel PRIVATE -Werror)
+endif()
 file(GLOB _boost_ser "${CMEEL_PREFIX}/lib/libboost_serialization.so.*")
 target_link_libraries(_kernel PRIVATE "${CMEEL_PREFIX}/lib/libpinocchio_default.so" ${_boost_ser})
 set_target_properties(_kernel PROPERTIES SKIP_BUILD_RPATH ON INSTALL_RPATH "")

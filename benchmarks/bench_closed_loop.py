@@ -22,7 +22,7 @@ from timing import best
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.loading import load_model
 from stewart_pin.model.plant import Plant, rest_state
-from stewart_pin.simulation.case import run_case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 
 

@@ -147,7 +147,7 @@ def verdict_paths(path, trials: int = VERDICT_TRIALS) -> None:
     from stewart_pin.analysis.stability import linear_verdict
     from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo.streams import sample_trial
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
 
     sm = load_model()
     study = load_montecarlo(path, trials=trials)

@@ -1,6 +1,7 @@
 #include "laws.hpp"
 
 #include <limits>
+#include <stdexcept>
 
 #include "solve.hpp"
 
@@ -24,7 +25,7 @@ Vec6 Law::nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe) {
   const Vec6 xdd = ((Fe - c_.Fd).array() - c_.Bx.array() * xd.array() - c_.Kx.array() * dx.array())
                    / c_.Mx.array();
   Vec6 tau;
-  if (!dyn_->leg_forces(x, xd, xdd, Fe, tau)) failure.code = LawFailure::singular_matrix;
+  if (!dyn_->leg_forces(x, xd, xdd, Fe, tau)) failure.code = LawFailureCode::singular_matrix;
   return tau;
 }
 
@@ -34,16 +35,16 @@ Vec6 Law::estimated_pose(const Measurement& m) {
   Vec6 x = s_.pose;
   const int fk = dyn_->kin.forward(m.l, x, c_.fk_tol, c_.fk_max_iter, failure.residual);
   if (fk != Kinematics::fk_converged) {
-    failure.code = fk == Kinematics::fk_singular ? LawFailure::fk_singular : LawFailure::fk_not_converged;
+    failure.code = fk == Kinematics::fk_singular ? LawFailureCode::fk_singular : LawFailureCode::fk_not_converged;
     return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
   }
   Vec6 xd;
   if (!solve6(dyn_->kin.jacobian(x, dyn_->kin.legs(x)), m.ld, xd)) {
-    failure.code = LawFailure::singular_matrix;
+    failure.code = LawFailureCode::singular_matrix;
     return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
   }
   const Vec6 tau = nonlinear(x, xd, m.Fe);
-  if (!failure.code) s_.pose = x;
+  if (failure.code == LawFailureCode::none) s_.pose = x;
   return tau;
 }
 
@@ -75,11 +76,12 @@ Vec6 Law::varying_stiffness(const Measurement& m, const Vec6& ldd_true) {
 
 Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
   switch (c_.kind) {
-    case LawConstants::eq9: return nonlinear(m.x, m.xd, m.Fe);
-    case LawConstants::eq9_fk: return estimated_pose(m);
-    case LawConstants::eq10: return linear(m, c_.Kp);
-    default: return varying_stiffness(m, ldd_true);
+    case LawKind::eq9: return nonlinear(m.x, m.xd, m.Fe);
+    case LawKind::eq9_fk: return estimated_pose(m);
+    case LawKind::eq10: return linear(m, c_.Kp);
+    case LawKind::eq13: return varying_stiffness(m, ldd_true);
   }
+  throw std::invalid_argument("LawConstants.kind: not a law of LawKind");  // validate() rejects it first
 }
 
 }  // namespace stewart

@@ -15,9 +15,12 @@ struct Measurement {
   Vec6 l, ld, Fe, x, xd;
 };
 
+// The laws with a twin here (bound as _kernel.LawKind; each Python law's compiled_constants()
+// names its kind).
+enum class LawKind { eq9, eq10, eq13, eq9_fk };
+
 struct LawConstants {
-  enum Kind { eq9 = 0, eq10 = 1, eq13 = 2, eq9_fk = 3 };
-  int kind = eq10;
+  LawKind kind = LawKind::eq10;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();
   Vec6 x0 = Vec6::Zero();                   // Eq. 9: the believed nominal pose
   double fk_tol = 1e-13;                    // Eq. 9 on forward kinematics: Newton's stop
@@ -44,10 +47,12 @@ struct LawState {
   Vec6 pose = Vec6::Zero();      // Eq. 9 on forward kinematics: the last estimate (warm start)
 };
 
-// Why a law could not give leg forces (the Python law raises; the texts are kernel.py's).
+// Why a law could not give leg forces (bound as _kernel.LawFailureCode; the Python law raises,
+// the texts are kernel.py's).
+enum class LawFailureCode { none, fk_singular, fk_not_converged, singular_matrix };
+
 struct LawFailure {
-  enum Code { none = 0, fk_singular = 1, fk_not_converged = 2, singular_matrix = 3 };
-  int code = none;
+  LawFailureCode code = LawFailureCode::none;
   double residual = 0.0;  // fk_not_converged: the leg-length residual (m)
 };
 
@@ -56,7 +61,7 @@ class Law {
   // believed: the controller's own dynamics (Eq. 9 only; may be null for the linear laws)
   Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed);
   // tau for the measurement; ldd_true: the simulator's leg accelerations (Eq. 13 "true").
-  // On failure (failure.code set) the result is meaningless and the state unchanged.
+  // On failure (failure.code not none) the result is meaningless and the state unchanged.
   Vec6 operator()(const Measurement& m, const Vec6& ldd_true);
   void start(const LawState& state);
   Vec6 stiffness;  // the stiffness diagonal used at the last sample (Kx, or Eq. 12's Kx_hat)

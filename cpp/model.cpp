@@ -1,13 +1,63 @@
 #include "model.hpp"
 
+#include <stdexcept>
+
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
 
 namespace stewart {
 
-std::shared_ptr<const pinocchio::Model> load_model(const std::string& text) {
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument(field + ": " + what);
+}
+
+bool in_range(int i, int size) { return i >= 0 && i < size; }
+
+// the kinematics' sizes and indices against the model, its arrays finite
+void check_kinematics(const KinematicsSpec& k, const pinocchio::Model& model, const std::string& field) {
+  require(k.nq == model.nq && k.nv == model.nv, field + ".nq",
+          "nq, nv = " + std::to_string(k.nq) + ", " + std::to_string(k.nv) + " but the model has "
+              + std::to_string(model.nq) + ", " + std::to_string(model.nv));
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j) {
+      require(in_range(k.iq[i][j], k.nq), field + ".iq", "an index outside 0.." + std::to_string(k.nq - 1));
+      require(in_range(k.iv[i][j], k.nv), field + ".iv", "an index outside 0.." + std::to_string(k.nv - 1));
+    }
+  require(k.iq_ff >= 0 && k.iq_ff + 7 <= k.nq, field + ".iq_ff", "the free flyer's 7 coordinates outside q");
+  require(k.iv_ff >= 0 && k.iv_ff + 6 <= k.nv, field + ".iv_ff", "the free flyer's 6 velocities outside v");
+  bool finite = k.aT.allFinite() && k.s.allFinite() && k.bT.allFinite() && k.R_ff0.allFinite()
+                && k.t_ff0.allFinite() && k.r_tip.allFinite() && k.x0.allFinite() && !k.stroke.hasNaN()
+                && !k.ulim.hasNaN();
+  for (const Mat3& R : k.Ru) finite = finite && R.allFinite();
+  require(finite, field, "a value is not finite (or a limit is NaN)");
+}
+
+}  // namespace
+
+std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field) {
   auto model = std::make_shared<pinocchio::Model>();
-  model->loadFromString(text);
+  require(!robot.model_text.empty(), field + ".model_text", "empty (pin.Model.saveToString() expected)");
+  try {
+    model->loadFromString(robot.model_text);
+  } catch (const std::exception& err) {
+    throw std::invalid_argument(field + ".model_text: not a serialized pinocchio model (" + err.what() + ")");
+  }
+  const int njoints = static_cast<int>(model->njoints), nframes = static_cast<int>(model->nframes);
+  for (const ClosureSpec& c : robot.closures) {
+    require(in_range(c.joint1, njoints) && in_range(c.joint2, njoints), field + ".closures",
+            "a joint index outside 0.." + std::to_string(njoints - 1));
+    require(c.placement1.allFinite() && c.placement2.allFinite(), field + ".closures",
+            "a placement is not finite");
+  }
+  for (int i = 0; i < 6; ++i) {
+    require(in_range(robot.frame_leg[i], nframes), field + ".frame_leg",
+            "a frame index outside 0.." + std::to_string(nframes - 1));
+    require(in_range(robot.frame_platform[i], nframes), field + ".frame_platform",
+            "a frame index outside 0.." + std::to_string(nframes - 1));
+  }
+  check_kinematics(robot.kin, *model, field + ".kin");
   return model;
 }
 

@@ -26,7 +26,10 @@ struct RobotSpec {
   KinematicsSpec kin;
 };
 
-// pinocchio::Model::loadFromString (the only translation unit with Boost serialization).
-std::shared_ptr<const pinocchio::Model> load_model(const std::string& text);
+// pinocchio::Model::loadFromString (the only translation unit with Boost serialization);
+// std::invalid_argument naming `field` if the text is not a model or the robot's indices
+// (closure joints, frames, the kinematics' q / v indices and sizes) do not fit it, or its
+// arrays are not finite.
+std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field);
 
 }  // namespace stewart

@@ -3,8 +3,12 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/array.h>
+#include <nanobind/stl/map.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
+
+#include <map>
+#include <string>
 
 #include "dynamics.hpp"
 #include "simulation.hpp"
@@ -14,14 +18,41 @@ using namespace stewart;
 
 namespace {
 nb::tuple to_python(CaseOutput&& o) {
-  const double residual = o.failure.code ? o.failure.residual : o.stop.residual;
+  const double residual = o.failure.code != LawFailureCode::none ? o.failure.residual : o.stop.residual;
   return nb::make_tuple(std::move(o.rows), o.k, o.stop.code, residual, o.stop.lengths,
                         o.stop.q1, o.stop.q2, o.failure.code);
 }
 }  // namespace
 
 NB_MODULE(_kernel, m) {
-  m.doc() = "The compiled closed loop of stewart-pin (issue 10); use stewart_pin.simulation.kernel.";
+  m.doc() = "The compiled closed loop of stewart-pin; use stewart_pin.simulation.kernel.";
+
+  // the contract with the Python side: the enums both sides use, and the shared constants
+  // (stewart_pin.simulation.kernel checks them once, when it loads this module)
+  nb::enum_<LawKind>(m, "LawKind")
+      .value("eq9", LawKind::eq9).value("eq10", LawKind::eq10).value("eq13", LawKind::eq13)
+      .value("eq9_fk", LawKind::eq9_fk);
+  nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
+  nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
+      .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral);
+  nb::enum_<StopCode>(m, "StopCode")
+      .value("none", StopCode::none).value("state_not_finite", StopCode::state_not_finite)
+      .value("tau_not_finite", StopCode::tau_not_finite).value("out_of_reach", StopCode::out_of_reach)
+      .value("closure_drift", StopCode::closure_drift).value("singular", StopCode::singular)
+      .value("row_not_finite", StopCode::row_not_finite).value("controller_failed", StopCode::controller_failed);
+  nb::enum_<LawFailureCode>(m, "LawFailureCode")
+      .value("none", LawFailureCode::none).value("fk_singular", LawFailureCode::fk_singular)
+      .value("fk_not_converged", LawFailureCode::fk_not_converged)
+      .value("singular_matrix", LawFailureCode::singular_matrix);
+  m.attr("COLUMNS") = kColumns;
+  m.attr("COLUMN_OFFSETS") = nb::cast(std::map<std::string, int>{
+      {"time", column::time}, {"pose", column::pose}, {"twist", column::twist},
+      {"leg_lengths", column::leg_lengths}, {"leg_rates", column::leg_rates},
+      {"leg_forces", column::leg_forces}, {"wrench", column::wrench}, {"stiffness", column::stiffness},
+      {"impedance_error", column::impedance_error}});
+  m.attr("NOISE_COLUMNS") = kNoiseColumns;
+  m.attr("SINGULAR_CONDITION") = kSingularCondition;
+  m.attr("PROXIMAL_SETTINGS") = nb::make_tuple(kProximalAccuracy, kProximalMu, kProximalMaxIter);
 
   nb::class_<KinematicsSpec>(m, "KinematicsSpec")
       .def(nb::init<>())
@@ -83,8 +114,6 @@ NB_MODULE(_kernel, m) {
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
       .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
 
-  m.attr("COLUMNS") = kColumns;
-
   m.def("run_case", [](const CaseSpec& spec) {
     CaseOutput o;
     {
@@ -108,7 +137,7 @@ NB_MODULE(_kernel, m) {
   // the task-space dynamics of one model, loaded once (the Monte Carlo verdicts' plant terms)
   nb::class_<TaskSpaceDynamics>(m, "TaskSpaceDynamics")
       .def("__init__", [](TaskSpaceDynamics* self, const RobotSpec& robot) {
-        new (self) TaskSpaceDynamics(robot.kin, load_model(robot.model_text));
+        new (self) TaskSpaceDynamics(robot.kin, load_model(robot, "robot"));
       }, nb::arg("robot"))
       .def("static_linearization", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& tau, double h) {
         Mat6 M, Gbar;
@@ -117,11 +146,10 @@ NB_MODULE(_kernel, m) {
       }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.");
 
   // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
-  m.def("tip_acceleration", [](const RobotSpec& robot, int kernel, const Vec6& x, const Vec6& xd,
+  // (dt and the drift bound do not enter the acceleration)
+  m.def("tip_acceleration", [](const RobotSpec& robot, Kernel kernel, const Vec6& x, const Vec6& xd,
                                const Vec6& tau, const Vec6& Fe) {
-    auto model = load_model(robot.model_text);
-    auto plant = kernel == 0 ? make_constrained_plant(robot, model, 1e-3, 1e-9)
-                             : make_taskspace_plant(robot, model, 1e-3, 1e-9);
+    auto plant = make_plant(kernel, robot, load_model(robot, "robot"), 1e-3, 1e-9);
     return Vec6(plant->tip_acceleration(x, xd, tau, Fe));
   });
 }

@@ -53,7 +53,7 @@ double Plant::closure_residual(const VecX& q) {
 
 bool Plant::check(const Vec12& y, bool closures, Stop& stop) {
   if (!y.allFinite()) {
-    stop.code = Stop::state_not_finite;
+    stop.code = StopCode::state_not_finite;
     return false;
   }
   const Vec6 x = y.head<6>();
@@ -72,13 +72,13 @@ bool Plant::check(const Vec12& y, bool closures, Stop& stop) {
           || q2 < k.ulim(i, 2) || q2 > k.ulim(i, 3);
   }
   if (bad) {
-    stop.code = Stop::out_of_reach;
+    stop.code = StopCode::out_of_reach;
     return false;
   }
   if (!closures) return true;
   const double r = closure_residual(q);
   if (!(r <= drift_bound)) {
-    stop.code = Stop::closure_drift;
+    stop.code = StopCode::closure_drift;
     stop.residual = r;
     return false;
   }
@@ -99,7 +99,7 @@ class ConstrainedPlant final : public Plant {
  public:
   ConstrainedPlant(const RobotSpec& spec, std::shared_ptr<const pinocchio::Model> model, double dt_,
                    double bound)
-      : Plant(spec, std::move(model), dt_, bound), data_(*model_), prox_(1e-12, 0.0, 1) {
+      : Plant(spec, std::move(model), dt_, bound), data_(*model_), prox_(kProximalAccuracy, kProximalMu, kProximalMaxIter) {
     for (const ClosureSpec& c : spec.closures)
       cms_.emplace_back(pinocchio::CONTACT_3D, *model_, c.joint1, se3(c.placement1), c.joint2,
                         se3(c.placement2), pinocchio::LOCAL);

@@ -9,10 +9,26 @@
 
 namespace stewart {
 
-// Why a run stopped (the reason text is written in Python from these fields).
+// Why a run stopped (bound as _kernel.StopCode; the reason text is written in Python from the
+// fields of Stop): the plant's checks, then the sample loop's (simulation.cpp).
+enum class StopCode {
+  none,
+  state_not_finite,
+  tau_not_finite,
+  out_of_reach,
+  closure_drift,
+  singular,
+  row_not_finite,     // a logged value is not finite
+  controller_failed,  // the law could not give leg forces (CaseOutput::failure says why)
+};
+
+// pinocchio::ProximalSettings of the exact plant (mu = 0: an exact KKT solve), as plant.py's
+constexpr double kProximalAccuracy = 1e-12;
+constexpr double kProximalMu = 0.0;
+constexpr int kProximalMaxIter = 1;
+
 struct Stop {
-  enum Code { none = 0, state_not_finite, tau_not_finite, out_of_reach, closure_drift, singular };
-  int code = none;
+  StopCode code = StopCode::none;
   double residual = 0.0;  // closure_drift: the residual (m)
   Vec6 lengths = Vec6::Zero(), q1 = Vec6::Zero(), q2 = Vec6::Zero();  // out_of_reach
 };

@@ -1,14 +1,84 @@
 #include "simulation.hpp"
 
+#include <algorithm>
 #include <atomic>
-#include <thread>
-
 #include <cmath>
+#include <exception>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "dynamics.hpp"
+
 namespace stewart {
+
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument("CaseSpec." + field + ": " + what);
+}
+
+template <typename T>
+bool finite(const T& a) { return a.allFinite(); }
+
+void validate_law(const LawConstants& c) {
+  const int kind = static_cast<int>(c.kind);
+  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq9_fk), "law.kind",
+          "not a law of LawKind (" + std::to_string(kind) + ")");
+  require(finite(c.Mx) && (c.Mx.array() != 0.0).all(), "law.Mx", "must be finite and non-zero");
+  require(finite(c.Bx) && finite(c.Kx) && finite(c.Fd) && finite(c.x0), "law", "Bx, Kx, Fd or x0 not finite");
+  require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
+  require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
+  require(finite(c.Kv) && finite(c.Kp) && finite(c.Kf) && finite(c.P) && finite(c.Dbar_inv)
+              && finite(c.J_inv) && finite(c.tau0) && finite(c.l0),
+          "law", "a gain of Eq. 10 (Kv, Kp, Kf, P, Dbar_inv, J_inv, tau0, l0) is not finite");
+  require(finite(c.Em) && finite(c.Eb) && finite(c.Ek) && finite(c.Ef) && finite(c.Gp) && finite(c.GI),
+          "law", "a constant of Eq. 13 (Em, Eb, Ek, Ef, Gp, GI) is not finite");
+  require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
+  require(std::isfinite(c.b0) && std::isfinite(c.b1) && std::isfinite(c.a1), "law", "b0, b1 or a1 not finite");
+}
+
+}  // namespace
+
+void validate(const CaseSpec& cs) {
+  const int kernel = static_cast<int>(cs.kernel);
+  require(kernel >= static_cast<int>(Kernel::pinocchio) && kernel <= static_cast<int>(Kernel::taskspace),
+          "kernel", "not a kernel of Kernel (" + std::to_string(kernel) + ")");
+  const int env = static_cast<int>(cs.env.kind);
+  require(env >= static_cast<int>(EnvironmentKind::spring_damper)
+              && env <= static_cast<int>(EnvironmentKind::unilateral),
+          "env.kind", "not an environment of EnvironmentKind (" + std::to_string(env) + ")");
+  require(finite(cs.env.Ke) && finite(cs.env.Be) && finite(cs.env.xe), "env", "Ke, Be or xe not finite");
+  require(std::isfinite(cs.dt) && cs.dt > 0.0, "dt", "the integration step must be positive");
+  require(cs.drift_bound > 0.0, "drift_bound", "must be positive");
+  require(cs.per >= 1, "per", "steps per sample must be at least 1");
+  require(cs.n >= 0, "n", "the number of samples must not be negative");
+  require(cs.closure_check_every >= 1, "closure_check_every", "must be at least 1");
+  require(finite(cs.y0), "y0", "the start state is not finite");
+  require(finite(cs.state0.integral) && finite(cs.state0.ld_prev) && finite(cs.state0.ldd_prev)
+              && finite(cs.state0.pose),
+          "state0", "the law's start state is not finite");
+  validate_law(cs.law);
+  require(finite(cs.Mx) && finite(cs.Bx) && finite(cs.Kx) && finite(cs.Fd), "Mx",
+          "Eq. 4's Mx, Bx, Kx or Fd not finite");
+  require(cs.noise.rows() == 0 || cs.noise.rows() == static_cast<Eigen::Index>(cs.n) + 1, "noise",
+          std::to_string(cs.noise.rows()) + " rows, expected 0 or samples + 1 = " + std::to_string(cs.n + 1));
+  require(finite(cs.noise), "noise", "a value is not finite");
+}
+
+std::unique_ptr<Plant> make_plant(Kernel kernel, const RobotSpec& robot,
+                                  std::shared_ptr<const pinocchio::Model> model, double dt,
+                                  double drift_bound) {
+  switch (kernel) {
+    case Kernel::pinocchio: return make_constrained_plant(robot, std::move(model), dt, drift_bound);
+    case Kernel::taskspace: return make_taskspace_plant(robot, std::move(model), dt, drift_bound);
+  }
+  throw std::invalid_argument("kernel: not a kernel of Kernel (" + std::to_string(static_cast<int>(kernel)) + ")");
+}
 
 namespace {
 
@@ -26,26 +96,27 @@ bool singular(const Mat6& J) {
 void log_row(Rows& rows, int k, double t, const Vec12& y, const Vec6& l, const Vec6& ld,
              const Vec6& tau, const Vec6& Fe, const Vec6& stiffness, const Vec6& imp_err) {
   auto r = rows.row(k);
-  r[0] = t;
-  r.segment<12>(1) = y.transpose();
-  r.segment<6>(13) = l.transpose();
-  r.segment<6>(19) = ld.transpose();
-  r.segment<6>(25) = tau.transpose();
-  r.segment<6>(31) = Fe.transpose();
-  r.segment<6>(37) = stiffness.transpose();
-  r.segment<6>(43) = imp_err.transpose();
+  static_assert(column::twist == column::pose + 6 && column::impedance_error + 6 == kColumns,
+                "the log's groups are contiguous");
+  r[column::time] = t;
+  r.segment<12>(column::pose) = y.transpose();  // pose, then twist
+  r.segment<6>(column::leg_lengths) = l.transpose();
+  r.segment<6>(column::leg_rates) = ld.transpose();
+  r.segment<6>(column::leg_forces) = tau.transpose();
+  r.segment<6>(column::wrench) = Fe.transpose();
+  r.segment<6>(column::stiffness) = stiffness.transpose();
+  r.segment<6>(column::impedance_error) = imp_err.transpose();
 }
 
 }  // namespace
 
 CaseOutput run_case(const CaseSpec& cs) {
-  auto model = load_model(cs.plant.model_text);
-  std::unique_ptr<Plant> plant = cs.kernel == 0
-      ? make_constrained_plant(cs.plant, model, cs.dt, cs.drift_bound)
-      : make_taskspace_plant(cs.plant, model, cs.dt, cs.drift_bound);
+  validate(cs);
+  auto model = load_model(cs.plant, "CaseSpec.plant");
+  std::unique_ptr<Plant> plant = make_plant(cs.kernel, cs.plant, model, cs.dt, cs.drift_bound);
   std::unique_ptr<TaskSpaceDynamics> believed;
-  if (cs.law.kind == LawConstants::eq9 || cs.law.kind == LawConstants::eq9_fk)
-    believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed.model_text));
+  if (cs.law.kind == LawKind::eq9 || cs.law.kind == LawKind::eq9_fk)
+    believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed, "CaseSpec.believed"));
   Law law(cs.law, std::move(believed));
   law.start(cs.state0);
   const Kinematics& kin = plant->kin;
@@ -64,7 +135,7 @@ CaseOutput run_case(const CaseSpec& cs) {
     const Legs g = kin.legs(x);
     const Mat6 J = kin.jacobian(x, g);
     if (singular(J)) {
-      out.stop.code = Stop::singular;
+      out.stop.code = StopCode::singular;
       break;
     }
     const Vec6 l = g.length, ld = J * xd;
@@ -78,13 +149,13 @@ CaseOutput run_case(const CaseSpec& cs) {
       m.xd += nz.segment<6>(24).transpose();
     }
     const Vec6 tau = law(m, ldd_true);
-    if (law.failure.code) {
-      out.stop.code = kControllerFailed;
+    if (law.failure.code != LawFailureCode::none) {
+      out.stop.code = StopCode::controller_failed;
       out.failure = law.failure;
       break;
     }
     if (!tau.allFinite()) {
-      out.stop.code = Stop::tau_not_finite;
+      out.stop.code = StopCode::tau_not_finite;
       break;
     }
     const Vec12 k1 = plant->derivative(y, tau, Fe);  // its acceleration part is the true x_dd
@@ -92,7 +163,7 @@ CaseOutput run_case(const CaseSpec& cs) {
                           + cs.Kx.array() * (x - ks.x0).array() - (Fe - cs.Fd).array()).matrix();
     log_row(rows, k, t, y, l, ld, tau, Fe, law.stiffness, imp_err);
     if (!rows.row(k).allFinite()) {  // the row is not kept
-      out.stop.code = kRowNotFinite;
+      out.stop.code = StopCode::row_not_finite;
       break;
     }
     if (k == cs.n) break;
@@ -111,10 +182,10 @@ CaseOutput run_case(const CaseSpec& cs) {
   }
   out.k = k > cs.n ? cs.n : k;
   // a stop before the sample's row was logged keeps rows 0..k-1, a stop in its steps 0..k
-  const int code = out.stop.code;
-  const bool before_row = code == Stop::singular || code == Stop::tau_not_finite || code == kRowNotFinite
-                          || code == kControllerFailed;
-  const int filled = code == Stop::none ? cs.n + 1 : (before_row ? k : k + 1);
+  const StopCode code = out.stop.code;
+  const bool before_row = code == StopCode::singular || code == StopCode::tau_not_finite
+                          || code == StopCode::row_not_finite || code == StopCode::controller_failed;
+  const int filled = code == StopCode::none ? cs.n + 1 : (before_row ? k : k + 1);
   out.rows = rows.topRows(filled);
   return out;
 }
@@ -122,14 +193,25 @@ CaseOutput run_case(const CaseSpec& cs) {
 std::vector<CaseOutput> run_cases(const std::vector<CaseSpec>& specs, int threads) {
   std::vector<CaseOutput> outs(specs.size());
   std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;  // the first exception of a worker, rethrown below
+  std::mutex error_mutex;
   auto work = [&]() {
-    for (size_t i = next++; i < specs.size(); i = next++) outs[i] = run_case(specs[i]);
+    for (size_t i = next++; i < specs.size() && !failed; i = next++) {
+      try {
+        outs[i] = run_case(specs[i]);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
   };
-  const int nt = std::max(1, std::min<int>(threads, static_cast<int>(specs.size())));
+  const size_t nt = std::min(static_cast<size_t>(std::max(1, threads)), specs.size());
   std::vector<std::thread> pool;
-  for (int i = 1; i < nt; ++i) pool.emplace_back(work);
-  work();
+  for (size_t i = 0; i < nt; ++i) pool.emplace_back(work);
   for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
   return outs;
 }
 

@@ -3,6 +3,7 @@
 // checks, the singular check per sample, and one row of the log per sample.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "laws.hpp"
@@ -10,15 +11,23 @@
 
 namespace stewart {
 
-constexpr int kColumns = 49;  // simulation.COLUMNS
-constexpr double kSingularCondition = 1e6;
-constexpr int kRowNotFinite = Stop::singular + 1;  // a stop code: a logged value is not finite
-constexpr int kControllerFailed = Stop::singular + 2;  // a stop code: the law failed (Law::failure)
+// The log's layout (stewart_pin/columns.py): the first column of each group, and the count
+// (bound as _kernel.COLUMNS and _kernel.COLUMN_OFFSETS; kernel.py checks them at import).
+namespace column {
+constexpr int time = 0, pose = 1, twist = 7, leg_lengths = 13, leg_rates = 19, leg_forces = 25,
+              wrench = 31, stiffness = 37, impedance_error = 43;
+}  // namespace column
+constexpr int kColumns = 49;
+constexpr double kSingularCondition = 1e6;  // case.py's SINGULAR_CONDITION (checked at import)
+constexpr int kNoiseColumns = 30;           // the noise rows: l, ld, Fe, x, xd (6 each)
+
+// How the plant's acceleration is computed (bound as _kernel.Kernel; kernel.py's KERNELS).
+enum class Kernel { pinocchio, taskspace };
 
 struct CaseSpec {
   RobotSpec plant;     // the actual model
   RobotSpec believed;  // the controller's model (Eq. 9 only)
-  int kernel = 0;      // 0: constraintDynamics, 1: task-space reduction
+  Kernel kernel = Kernel::pinocchio;  // constraintDynamics, or the task-space reduction
   double dt = 1e-3, drift_bound = 1e-9;
   int per = 1, n = 0, closure_check_every = 10;
   Vec12 y0 = Vec12::Zero();
@@ -27,7 +36,7 @@ struct CaseSpec {
   Environment env;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();  // Eq. 4
   // measurement noise, one row per sample: l, ld, Fe, x, xd (6 each; empty: none)
-  Eigen::Matrix<double, Eigen::Dynamic, 30, Eigen::RowMajor> noise;
+  Eigen::Matrix<double, Eigen::Dynamic, kNoiseColumns, Eigen::RowMajor> noise;
 };
 
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -35,12 +44,21 @@ using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMaj
 struct CaseOutput {
   Rows rows;      // the log, filled rows only
   int k = 0;      // the last sample index reached (the stop's time is k per dt)
-  Stop stop;      // stop.code == Stop::none: the run finished
-  LawFailure failure;  // stop.code == kControllerFailed: why
+  Stop stop;      // stop.code == StopCode::none: the run finished
+  LawFailure failure;  // stop.code == StopCode::controller_failed: why
 };
 
-CaseOutput run_case(const CaseSpec& spec);
-// many cases on `threads` threads (each case has its own Model, Data and settings)
+// std::invalid_argument ("CaseSpec.<field>: ...", Python's ValueError) unless every field of
+// the spec is usable: sizes, indices, kinds, finite values (the models are checked on loading)
+void validate(const CaseSpec& spec);
+// the plant of a kernel (std::invalid_argument for a kernel outside Kernel)
+std::unique_ptr<Plant> make_plant(Kernel kernel, const RobotSpec& robot,
+                                  std::shared_ptr<const pinocchio::Model> model, double dt,
+                                  double drift_bound);
+
+CaseOutput run_case(const CaseSpec& spec);  // validates the spec first
+// many cases on `threads` worker threads (each case has its own Model, Data and settings); the
+// first exception a worker meets is rethrown here once all have stopped
 std::vector<CaseOutput> run_cases(const std::vector<CaseSpec>& specs, int threads);
 
 }  // namespace stewart

@@ -36,12 +36,13 @@ _EXPORTS = {
     "table1_estimates": "model.parameters",
     "Kinematics": "model.kinematics", "TaskSpaceDynamics": "model.dynamics", "Plant": "model.plant",
     # controllers and their world
+    "LAW_REGISTRY": "control.registry",
     "ImpedanceModel": "control.laws", "Law": "control.laws", "Eq9NonlinearLaw": "control.laws",
     "Eq10LinearLaw": "control.laws", "SensorNoise": "control.sensing",
     "VaryingStiffnessGains": "control.varying_stiffness", "Eq13VaryingStiffnessLaw": "control.varying_stiffness",
     "SpringDamper": "simulation.environment", "UnilateralSurface": "simulation.environment",
     # simulation, studies
-    "Case": "simulation.case", "CaseResult": "simulation.case", "run_case": "simulation.case",
+    "Case": "simulation.case", "CaseResult": "simulation.case", "run_case": "simulation.dispatch",
     "build_controller": "simulation.case",
     "load_study": "studies.reader", "parse_study": "studies.reader", "study_path": "studies.reader",
     "Study": "studies.reader", "run_study": "studies.run", "StudyRun": "studies.run",

@@ -14,7 +14,7 @@ import numpy as np
 
 from stewart_pin.analysis.metrics import force_overshoot_pct
 from stewart_pin.model.loading import load_model
-from stewart_pin.simulation.case import run_case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 
 RATES = (("1 kHz", 1e-3, 1000.0), ("2 kHz", 5e-4, 2000.0), ("continuous", 2.5e-4, None))

@@ -66,7 +66,8 @@ from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffness
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.loading import load_model
 from stewart_pin.model.parameters import table1_estimates
-from stewart_pin.simulation.case import Case, build_controller, run_case
+from stewart_pin.simulation.case import Case, build_controller
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.environment import SpringDamper
 
 GP_TIMES_FD = (-400.0, -200.0, -100.0, -50.0, -10.0, 10.0, 50.0, 100.0, 200.0, 400.0)

@@ -25,10 +25,17 @@ import pytest
 from helpers import random_poses
 
 from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.errors import StewartPinError
 from stewart_pin.model.plant import Plant
-from stewart_pin.simulation.case import VaryingStiffnessGains, run_case
+from stewart_pin.simulation.case import VaryingStiffnessGains
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.environment import UnilateralSurface
-from stewart_pin.simulation.kernel import KERNELS, run_case_compiled, run_cases_compiled, tip_acceleration
+from stewart_pin.simulation.kernel import (
+    COMPILED_KERNELS,
+    run_case_compiled,
+    run_cases_compiled,
+    tip_acceleration,
+)
 from stewart_pin.studies.reader import load_study, study_path
 
 PERTURBED = {
@@ -53,7 +60,7 @@ normalized reading amplifies the perturbation to 1e-10)."""
 FACTOR = 10.0
 """Each scenario's tolerance is FACTOR times its PERTURBED value."""
 GROUPS = [slice(1, 7), slice(7, 13)] + [slice(13 + 6 * k, 19 + 6 * k) for k in range(6)]
-COMPILED = KERNELS[1:]
+COMPILED = COMPILED_KERNELS
 
 
 def disagreement(a, b) -> float:
@@ -218,10 +225,14 @@ def test_noise_changes_the_run(sm):
     assert disagreement(python_result("eq13_noise", sm), quiet) > 1e3 * PERTURBED["eq13_noise"]
 
 
-def test_python_kernel_name_is_run_case(sm):
+def test_python_kernel_name_is_the_python_loop(sm):
+    from stewart_pin.simulation.case import simulate
+
     case = _paper("eq10", 0.02)
-    a, b = run_case(case, sm, kernel="python"), run_case_compiled(case, sm, "python")
+    a, b = run_case(case, sm, kernel="python"), simulate(case, sm)
     assert a.data.equals(b.data)
+    with pytest.raises(StewartPinError, match="unknown kernel 'python'"):
+        run_case_compiled(case, sm, "python")  # not a compiled kernel: no silent fallback
 
 
 def test_batch_on_threads_equals_one_by_one(sm):
@@ -249,8 +260,6 @@ def test_taskspace_acceleration_matches_constraint_dynamics(sm):
 
 
 def test_unknown_kernel_is_one_line_error(sm):
-    from stewart_pin.errors import StewartPinError
-
     with pytest.raises(StewartPinError, match="unknown kernel 'fast'"):
         run_case_compiled(_paper("eq10", 0.01), sm, "fast")
 
@@ -282,16 +291,23 @@ def test_start_from_a_law_state(sm, kernel, label):
     assert disagreement(ref, got) <= FACTOR * PERTURBED[label]
 
 
-def test_every_law_and_reading_has_a_compiled_twin():
-    """Issue 10, item 4: every law of the simulation, and Eq. 13 in every reading of Eq. 12,
-    has its twin and its rows in the agreement test above."""
+def test_every_law_and_reading_has_a_compiled_twin(sm):
+    """Every registered law, and Eq. 13 in every reading of Eq. 12, has its twin (its kind a
+    ``_kernel.LawKind``) and its rows in the agreement test above."""
+    from stewart_pin.control.registry import LAW_REGISTRY
     from stewart_pin.control.varying_stiffness import ERROR_SPACES
-    from stewart_pin.simulation.case import LAWS
-    from stewart_pin.simulation.kernel import COMPILED_LAWS
+    from stewart_pin.simulation.case import build_controller
+    from stewart_pin.simulation.kernel import _extension
 
-    assert set(COMPILED_LAWS) == set(LAWS)
     covered = {c.law if c.law != "eq13" else f"eq13_{c.gains.error_space}" for c in SCENARIOS.values()}
-    assert covered == {law for law in LAWS if law != "eq13"} | {f"eq13_{e}" for e in ERROR_SPACES}
+    assert covered == {law for law in LAW_REGISTRY if law != "eq13"} | {f"eq13_{e}" for e in ERROR_SPACES}
+    kinds = {}
+    for case in SCENARIOS.values():
+        law = build_controller(case, sm)
+        assert isinstance(law, LAW_REGISTRY[case.law].law_class)
+        kinds[case.law] = law.compiled_constants().kind
+    assert set(kinds.values()) == set(_extension().LawKind.__members__)
+    assert len(set(kinds.values())) == len(LAW_REGISTRY)  # one twin per law
 
 
 @pytest.mark.parametrize("kernel", COMPILED)

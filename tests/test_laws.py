@@ -14,7 +14,8 @@ from stewart_pin.control.sensing import LegMeasurement, PoseMeasurement, Sensors
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.parameters import table1_estimates
-from stewart_pin.simulation.case import Case, run_case
+from stewart_pin.simulation.case import Case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.environment import SpringDamper, UnilateralSurface
 from stewart_pin.studies.reader import load_study, study_path
 

@@ -343,7 +343,7 @@ def test_resume_refuses_another_study_file_and_a_used_folder_needs_resume(tmp_pa
 # --- failure isolation ------------------------------------------------------------------------
 
 def test_a_diverging_or_raising_trial_is_a_row_and_the_others_complete(tmp_path, monkeypatch):
-    import stewart_pin.simulation.case as simulation
+    import stewart_pin.simulation.dispatch as simulation
     from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 
     real = simulation.run_case

@@ -7,7 +7,8 @@ import numpy as np
 
 from stewart_pin.columns import POSE, WRENCH
 from stewart_pin.control.sensing import LegMeasurement
-from stewart_pin.simulation.case import build_controller, run_case
+from stewart_pin.simulation.case import build_controller
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 
 

@@ -12,7 +12,7 @@ from stewart_pin.columns import POSE
 from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.model.dynamics import perturb_pose
 from stewart_pin.model.parameters import ACTUAL
-from stewart_pin.simulation.case import run_case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 
 AXES = ["x", "y", "z", "rx", "ry", "rz"]

@@ -7,7 +7,7 @@ import numpy as np
 from stewart_pin.analysis.sensitivity import sensitivity_table
 from stewart_pin.analysis.steady_state import steady_state_table
 from stewart_pin.columns import WRENCH
-from stewart_pin.simulation.case import run_case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 
 

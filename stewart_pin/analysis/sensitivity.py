@@ -28,7 +28,8 @@ import pandas as pd
 from stewart_pin import columns as col
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel
-from stewart_pin.simulation.case import Case, CaseResult, run_case
+from stewart_pin.simulation.case import Case, CaseResult
+from stewart_pin.simulation.dispatch import run_case, run_cases
 
 PERTURBATION = 1e-12
 """Change of the start's z (m), both signs."""
@@ -64,24 +65,10 @@ def perturbed_runs(result: CaseResult, sm: StewartModel, delta: float = PERTURBA
 def run_all(cases: list[Case], sm: StewartModel, threads: int = RERUN_THREADS,
             controllers: list | None = None) -> list[CaseResult]:
     """``run_case`` of every case, in order; the cases of a compiled kernel in one batch on
-    ``threads`` threads (:func:`~stewart_pin.simulation.kernel.run_cases_compiled`: each case its own
-    Pinocchio data, the same result as alone). ``controllers``: each case's law already
-    built (:func:`~stewart_pin.simulation.case.build_controller`), else built here."""
-    from stewart_pin.simulation.kernel import run_cases_compiled
-
-    laws = [None] * len(cases) if controllers is None else list(controllers)
-    out: list[CaseResult | None] = [None] * len(cases)
-    for kernel in sorted({c.kernel for c in cases}):
-        index = [i for i, c in enumerate(cases) if c.kernel == kernel]
-        if kernel == "python":
-            batch = [run_case(cases[i], sm, controller=laws[i]) for i in index]
-        else:  # overflow ends a run as diverged, not in warnings (as run_case)
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                batch = run_cases_compiled([cases[i] for i in index], sm, kernel, threads,
-                                           controllers=[laws[i] for i in index])
-        for i, r in zip(index, batch):
-            out[i] = r
-    return [r for r in out if r is not None]
+    ``threads`` threads (:func:`~stewart_pin.simulation.dispatch.run_cases`). ``controllers``:
+    each case's law already built (:func:`~stewart_pin.simulation.case.build_controller`),
+    else built here."""
+    return run_cases(cases, sm, threads, controllers)
 
 
 def sensitivity_row(result: CaseResult, sm: StewartModel, delta: float = PERTURBATION,

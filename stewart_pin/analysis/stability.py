@@ -523,7 +523,7 @@ def simulated_outcome(case: Case, sm: StewartModel) -> tuple[bool, str]:
     ended ok and the tip pose held within :data:`SETTLED_MOTION` of its final value over
     the last 20 % of the run (and 0.1 s)."""
     from stewart_pin.analysis.metrics import settle_hold, settling
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
 
     r = run_case(case, sm)
     if r.status != "ok":

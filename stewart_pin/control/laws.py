@@ -14,12 +14,15 @@ through the interface :class:`Law`:
 * ``linearize(op, T)`` is its own linear form about an :class:`OperatingPoint`, a
   ``control.StateSpace`` from the 30 measured signals :data:`MEASUREMENT_SIGNALS` to
   ``tau`` (continuous for ``T = None``, else sampled at ``T`` exactly as ``step`` runs);
+* ``compiled_constants()`` and ``compiled_state(state)`` are the law as its compiled twin
+  (``cpp/laws.cpp``) takes it (:class:`CompiledConstants`);
 * ``continuous(s, m)`` is its continuous-time form (the state ``s`` a vector named
   ``continuous_state_names``), which the stability analysis uses to find the closed
   loop's equilibrium, with ``rest_state`` (a first guess of ``s`` at rest) and
   ``sampled_state`` (the sampled state equal to ``s``).
 
-A new law is one new class with these members; the simulation
+A new law is one new class with these members and one entry of
+:mod:`stewart_pin.control.registry` (whose docstring has the recipe); the simulation
 (:mod:`stewart_pin.simulation.case`) and the stability analysis (:mod:`stewart_pin.analysis.stability`)
 use nothing else.
 
@@ -50,6 +53,8 @@ from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics, perturb
 
 if TYPE_CHECKING:
     import control as ct  # imported where used: simulating a case needs none of it
+
+    from stewart_pin.model.loading import StewartModel
 
 LEGS = tuple(range(1, 7))
 MEASUREMENT_SIGNALS = ([f"x_{a}" for a in AXES] + [f"v_{a}" for a in AXES]
@@ -151,6 +156,23 @@ Measurement = LegMeasurement | PoseMeasurement
 
 
 @dataclass(frozen=True)
+class CompiledConstants:
+    """A law as its compiled twin takes it (``cpp/laws.hpp``): ``kind``, the name of its
+    ``_kernel.LawKind``; ``values``, its constants by the names of ``_kernel.LawConstants``'
+    fields (arrays, numbers, flags); ``believed``, the controller's own model for a law that
+    evaluates its dynamics (Eq. 9), else ``None`` (the linear laws' model is in their gains)."""
+
+    kind: str
+    values: dict[str, Any]
+    believed: StewartModel | None = None
+
+
+def impedance_constants(imp: ImpedanceModel, Fd: np.ndarray) -> dict[str, Any]:
+    """Eq. 4's diagonals and the desired wrench, as every compiled law takes them."""
+    return {"Mx": imp.Mx, "Bx": imp.Bx, "Kx": imp.Kx, "Fd": Fd}
+
+
+@dataclass(frozen=True)
 class OperatingPoint:
     """Where a law is linearized: the closed loop at rest at one of its equilibria.
 
@@ -193,6 +215,10 @@ class Law(Protocol):
     def sampled_state(self, s: np.ndarray, m: Any) -> Any: ...
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace: ...
+
+    def compiled_constants(self) -> CompiledConstants: ...
+
+    def compiled_state(self, state: Any) -> dict[str, Any]: ...
 
 
 @dataclass(frozen=True)
@@ -239,6 +265,10 @@ class _StaticLaw:
     def sampled_state(self, s, m) -> Any:
         return self.initial_state()
 
+    def compiled_state(self, state: Any) -> dict[str, Any]:
+        """No state beyond ``Kx``: the compiled law starts from its constants."""
+        return {}
+
     def gain(self, op: OperatingPoint) -> np.ndarray:
         """``d tau / d(measured signals)`` at ``op``: 6 x 30."""
         raise NotImplementedError
@@ -272,6 +302,12 @@ class Eq9NonlinearLaw(_StaticLaw):
         self.dyn, self.imp = dyn, impedance
         self.Fd = diag6(Fd, "Fd")
         self.x0 = dyn.kin.x0 if x0 is None else np.asarray(x0, float)
+
+    def compiled_constants(self) -> CompiledConstants:
+        """Eq. 4, ``Fd`` and the believed ``x0``; the believed model, whose dynamics the
+        twin inverts."""
+        return CompiledConstants("eq9", {**impedance_constants(self.imp, self.Fd), "x0": self.x0},
+                                 self.dyn.sm)
 
     def output(self, m: PoseMeasurement) -> np.ndarray:
         dx = m.x - self.x0
@@ -367,6 +403,13 @@ class Eq10LinearLaw(_StaticLaw):
 
     def output(self, m: LegMeasurement) -> np.ndarray:
         return self.leg_forces(m, self.gains.Kp)
+
+    def compiled_constants(self) -> CompiledConstants:
+        """Eq. 4, ``Fd``, the gains of :class:`LinearGains` and ``l0``."""
+        g = self.gains
+        return CompiledConstants("eq10", {
+            **impedance_constants(self.imp, self.Fd), "Kv": g.Kv, "Kp": g.Kp, "Kf": g.Kf, "P": g.P,
+            "Dbar_inv": g.Dbar_inv, "J_inv": g.J_inv, "tau0": g.tau0, "l0": self.l0})
 
     def gain(self, op: OperatingPoint) -> np.ndarray:
         return self.static_gain(self.gains.Kp)

@@ -21,12 +21,15 @@ those signals about the operating point (:data:`~stewart_pin.control.laws.FD_STE
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from stewart_pin.control.laws import FD_STEP, Eq9NonlinearLaw, OperatingPoint
+from stewart_pin.control.laws import FD_STEP, CompiledConstants, Eq9NonlinearLaw, OperatingPoint
 from stewart_pin.control.sensing import LegMeasurement, PoseMeasurement
+from stewart_pin.model.kinematics import FK_MAX_ITER
 
 FK_LAW_TOLERANCE = 1e-13
 """Leg-length residual (m) at which the law's forward kinematics stops (Newton converges
@@ -53,6 +56,17 @@ class Eq9ForwardKinematicsLaw(Eq9NonlinearLaw):
 
     def stiffness(self, state: PoseEstimate) -> np.ndarray:  # type: ignore[override]
         return state.stiffness
+
+    def compiled_constants(self) -> CompiledConstants:
+        """Eq. 9's constants and Newton's tolerance and iteration count (the kinematics is
+        the believed model's)."""
+        eq9 = super().compiled_constants()
+        return dataclasses.replace(eq9, kind="eq9_fk", values={
+            **eq9.values, "fk_tol": FK_LAW_TOLERANCE, "fk_max_iter": FK_MAX_ITER})
+
+    def compiled_state(self, state: PoseEstimate) -> dict[str, Any]:
+        """The last pose estimate (the warm start)."""
+        return {"pose": np.asarray(state.x, float)}
 
     def estimate(self, l, ld, x_guess) -> tuple[np.ndarray, np.ndarray]:
         """``(x_hat, xd_hat)`` from leg lengths ``l`` and rates ``ld``, Newton from ``x_guess``."""

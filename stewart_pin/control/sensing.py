@@ -9,12 +9,15 @@ which adds the tip pose and twist (the paper's assumption for Eq. 9).
 
 Noise, when asked for, is zero-mean Gaussian with a standard deviation per signal, drawn
 from a ``numpy`` generator seeded by the study, so a run is the same for the same seed.
+:func:`noise_draws` alone fixes the order of the draws (sample after sample; in a sample
+the signals of :data:`NOISE_SIGNALS` in that order, each only if its deviation is
+positive): :class:`Sensors` draws one sample at a time with it, the compiled kernel every
+sample at once (:func:`stewart_pin.simulation.kernel.noise_array`), the same numbers.
 
 Leg-length offsets ``b`` (the controller's kinematic error of its length sensors,
 ``StewartParameters.leg_length_offsets``), when given, are constant: leg ``i`` reads
 ``l_i + (n_i + b_i)`` with ``n_i`` its noise (zero if noiseless), the same sum the compiled
-kernel adds (:func:`stewart_pin.simulation.kernel.noise_array`). Without offsets the readings are
-computed exactly as before (bit for bit).
+kernel adds. Without offsets the readings are ``l + n`` (or ``l`` itself, noiseless).
 """
 
 from __future__ import annotations
@@ -61,6 +64,27 @@ class SensorNoise:
         return any(v > 0.0 for v in (self.l, self.ld, self.Fe, self.x, self.xd))
 
 
+NOISE_SIGNALS = ("l", "ld", "Fe", "x", "xd")
+"""The measured signals with noise, in the order of the draws (6 values each; ``x``,
+``xd`` only for a law given the pose)."""
+
+
+def noise_draws(rng: np.random.Generator, noise: SensorNoise, with_pose: bool,
+                samples: int) -> dict[str, np.ndarray]:
+    """The noise of ``samples`` consecutive samples: ``{signal: samples x 6}`` for the
+    signals of :data:`NOISE_SIGNALS` with a positive deviation (``x``, ``xd`` only
+    ``with_pose``), drawn from ``rng`` in one call, sample after sample and, in a sample,
+    signal after signal: one sample at a time or all at once, the same numbers."""
+    stds = {"l": noise.l, "ld": noise.ld, "Fe": noise.Fe,
+            "x": noise.x if with_pose else 0.0, "xd": noise.xd if with_pose else 0.0}
+    active = [name for name in NOISE_SIGNALS if stds[name] > 0.0]
+    if not active:
+        return {}
+    scale = np.repeat([stds[name] for name in active], 6)
+    draws = rng.normal(0.0, np.broadcast_to(scale, (samples, scale.size)))
+    return {name: draws[:, 6 * j:6 * j + 6] for j, name in enumerate(active)}
+
+
 class Sensors:
     """Turns the plant's true signals into what a controller receives.
 
@@ -85,21 +109,18 @@ class Sensors:
         b = None if leg_length_offsets is None else np.asarray(leg_length_offsets, float)
         self.offsets = b if b is not None and np.any(b) else None
 
-    def _noisy(self, value: np.ndarray, std: float) -> np.ndarray:
-        return value + self.rng.normal(0.0, std, value.shape) if std > 0.0 else value.copy()
-
-    def _lengths(self, l: np.ndarray) -> np.ndarray:
-        """The leg-length readings: ``l + n`` without offsets, ``l + (n + b)`` with them."""
-        if self.offsets is None:
-            return self._noisy(l, self.noise.l)
-        std = self.noise.l
-        n = self.rng.normal(0.0, std, l.shape) if std > 0.0 else np.zeros(l.shape)
-        return l + (n + self.offsets)
-
     def measure(self, t: float, l, ld, Fe, x, xd) -> LegMeasurement | PoseMeasurement:
-        """One sample of the measured signals from the true ones."""
-        n = self.noise
-        legs = (float(t), self._lengths(l), self._noisy(ld, n.ld), self._noisy(Fe, n.Fe))
+        """One sample of the measured signals from the true ones (:func:`noise_draws`)."""
+        n = {k: v[0] for k, v in noise_draws(self.rng, self.noise, self.with_pose, 1).items()}
+
+        def read(name: str, value: np.ndarray) -> np.ndarray:
+            return value + n[name] if name in n else value.copy()
+
+        if self.offsets is None:  # l + n
+            lengths = read("l", l)
+        else:  # l + (n + b)
+            lengths = l + (n.get("l", np.zeros(l.shape)) + self.offsets)
+        legs = (float(t), lengths, read("ld", ld), read("Fe", Fe))
         if self.with_pose:
-            return PoseMeasurement(*legs, self._noisy(x, n.x), self._noisy(xd, n.xd))
+            return PoseMeasurement(*legs, read("x", x), read("xd", xd))
         return LegMeasurement(*legs)

@@ -4,7 +4,9 @@ The law of :class:`Eq13VaryingStiffnessLaw` implements :class:`~stewart_pin.cont
 the paper's other two laws (:mod:`stewart_pin.control.laws`, which holds the interface, Eq. 4's
 impedance model, Eq. 9 and Eq. 10); this module holds what only the varying stiffness
 needs: its gains and the readings of Eq. 12 (:data:`ERROR_SPACES`), its state (the
-integral of Eq. 12 and the derivative filter of Eq. 11), and its linear form.
+integral of Eq. 12 and the derivative filter of Eq. 11), and its linear form. It holds an
+:class:`~stewart_pin.control.laws.Eq10LinearLaw` (``eq10``) whose leg forces it evaluates with
+Eq. 14's gain: Eq. 13 is Eq. 10 composed with a varying stiffness, not a kind of it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.signal
@@ -22,6 +24,7 @@ from stewart_pin.control.laws import (
     LEGS,
     MEASUREMENT_SIGNALS,
     TAU_SIGNALS,
+    CompiledConstants,
     Eq10LinearLaw,
     ImpedanceModel,
     OperatingPoint,
@@ -86,7 +89,7 @@ class VaryingStiffnessState:
     ldd_prev: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
 
-class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
+class Eq13VaryingStiffnessLaw:
     r"""Eq. 10 with a stiffness that varies with the impedance error (Eq. 11-14).
 
     Impedance error in leg space (Eq. 11), with ``Ml = J^-T Mx J^-1`` etc. (Eq. 8) and
@@ -158,11 +161,14 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
     it is held at its value and left out of the linear form.
     """
 
+    needs_pose = False
     equation = "Eq. 13"
 
     def __init__(self, lin: Linearization, impedance: ImpedanceModel, Fd, l0,
                  gains: VaryingStiffnessGains, T: float):
-        super().__init__(lin, impedance, Fd, l0)
+        self.eq10 = Eq10LinearLaw(lin, impedance, Fd, l0)  # evaluated with Eq. 14's Kp_hat
+        self.lin, self.imp, self.gains = lin, impedance, self.eq10.gains
+        self.Fd, self.l0 = self.eq10.Fd, self.eq10.l0
         self.vs = gains
         self.T = T
         JinvT = self.gains.J_inv.T
@@ -225,6 +231,32 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
     def initial_state(self) -> VaryingStiffnessState:
         return VaryingStiffnessState(np.zeros(self.r), np.zeros(self.r), self.imp.Kx.copy())
 
+    def stiffness(self, state: VaryingStiffnessState) -> np.ndarray:
+        """Eq. 12's ``Kx_hat`` of the last sample."""
+        return state.stiffness
+
+    def compiled_constants(self) -> CompiledConstants:
+        """Eq. 10's constants, then ``P``, ``J^-1``, the matrices of the reading's error ``e =
+        Em ldd + Eb ld + Ek dl - Ef dFe`` (``"projected"``: its one row first, the others
+        zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period ``T``, the Tustin
+        coefficients of the filtered derivative and the acceleration mode."""
+        eq10 = self.eq10.compiled_constants()
+        return CompiledConstants("eq13", {
+            **eq10.values, "Em": _six_rows(self.Em), "Eb": _six_rows(self.Eb), "Ek": _six_rows(self.Ek),
+            "Ef": _six_rows(self.Ef), "scalar_error": self.U is not None,
+            "Gp": diag6(self.vs.Gp, "Gp"), "GI": diag6(self.vs.GI, "GI"), "T": float(self.T),
+            "b0": float(self.filter_b[0]), "b1": float(self.filter_b[1]), "a1": float(self.filter_a[1]),
+            "true_acceleration": bool(self.needs_true_acceleration)})
+
+    def compiled_state(self, state: VaryingStiffnessState) -> dict[str, Any]:
+        """The integral (padded to six) and the derivative filter's memory."""
+        out: dict[str, Any] = {
+            "integral": np.pad(np.asarray(state.integral, float), (0, 6 - len(state.integral))),
+            "has_prev": state.ld_prev is not None, "ldd_prev": np.asarray(state.ldd_prev, float)}
+        if state.ld_prev is not None:
+            out["ld_prev"] = np.asarray(state.ld_prev, float)
+        return out
+
     def filtered_acceleration(self, state: VaryingStiffnessState, ld: np.ndarray) -> np.ndarray:
         """Filtered derivative of the measured leg rates (one Tustin step)."""
         prev = ld if state.ld_prev is None else state.ld_prev
@@ -244,7 +276,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
             e, integral = self.U @ e, self.U @ integral
         return self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)
 
-    def output(self, m: LegMeasurement, ldd: np.ndarray | None = None,  # type: ignore[override]
+    def output(self, m: LegMeasurement, ldd: np.ndarray | None = None,
                integral: np.ndarray | None = None, e=None):
         """The law as a function: ``(tau, e, Kx_hat)`` for leg accelerations ``ldd`` and the
         integral of the impedance error ``integral`` (Eq. 11, 12, 13, 14). ``e``, if given,
@@ -254,7 +286,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         e = self.impedance_error(m, ldd) if e is None else e
         Kx_hat = self.varying_stiffness(e, integral)
         g = self.gains
-        return self.leg_forces(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat
+        return self.eq10.leg_forces(m, stiffness_gain(g.P, g.Kf, g.J_inv, Kx_hat)), e, Kx_hat
 
     def step(self, state: VaryingStiffnessState, m: LegMeasurement, ldd_true=None):
         """One sample of Eq. 13: filter (or the simulator's ``ldd_true``), Eq. 11, the
@@ -333,7 +365,7 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         KI = KI[:, iz]
         Sl, Sld, SF = (np.eye(30)[12:18], np.eye(30)[18:24], np.eye(30)[24:30])
         E_y = self.Eb @ Sld + self.Ek @ Sl - self.Ef @ SF  # de/dy without the ldd term
-        T_y = self.static_gain(Kp_hat)  # dtau/dy at fixed Kx_hat
+        T_y = self.eq10.static_gain(Kp_hat)  # dtau/dy at fixed Kx_hat
         Pz = np.eye(self.r)[iz]
         zs = self.integral_names(iz)
         if T is None:
@@ -369,3 +401,10 @@ class Eq13VaryingStiffnessLaw(Eq10LinearLaw):
         names = zs + [f"ldp{k}" for k in LEGS] + [f"lddp{k}" for k in LEGS]
         return ct.ss(A, B, C, D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS, states=names,
                      dt=T, name="controller")
+
+
+def _six_rows(E: np.ndarray) -> np.ndarray:
+    """An ``r x 6`` matrix (``r <= 6``) as 6 x 6, the rows below ``r`` zero."""
+    out = np.zeros((6, 6))
+    out[:E.shape[0]] = E
+    return out

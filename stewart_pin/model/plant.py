@@ -38,6 +38,19 @@ DEFAULT_DT = 1e-3
 """Default integration step (s): one step per sample of the 1 kHz controller."""
 DRIFT_BOUND = 1e-9
 """Default largest closure residual (m) before a run stops."""
+CLOSURE_CHECK_EVERY = 10
+"""Default number of steps between two measurements of the closure residual."""
+PROXIMAL_SETTINGS = (1e-12, 0.0, 1)
+"""``pin.ProximalSettings(accuracy, mu, max_iter)`` of ``constraintDynamics``: ``mu = 0``,
+an exact KKT solve (the compiled plant's ``kProximal*``, checked when it is loaded)."""
+
+STATE_NOT_FINITE = "state is no longer finite"
+"""The reason of a run whose state is no longer finite (status ``diverged``)."""
+
+
+def closure_drift_text(residual: float, bound: float) -> str:
+    """The reason of a run whose closure residual exceeds its bound (``closure_drift``)."""
+    return f"closure residual {residual:.3e} m exceeds the bound {bound:.1e} m"
 
 
 @dataclass
@@ -88,7 +101,7 @@ class Plant:
     """
 
     def __init__(self, sm: StewartModel, dt: float = DEFAULT_DT, drift_bound: float = DRIFT_BOUND,
-                 closure_check_every: int = 10):
+                 closure_check_every: int = CLOSURE_CHECK_EVERY):
         if not dt > 0.0:
             raise SimulationError(f"integration step must be positive, got {dt}")
         self.sm = sm
@@ -101,7 +114,7 @@ class Plant:
         for c in self.constraints:
             self.cdatas.append(c.createData())
         pin.initConstraintDynamics(self.model, self.data, self.constraints, self.cdatas)
-        self.prox = pin.ProximalSettings(1e-12, 0.0, 1)  # mu = 0: an exact KKT solve
+        self.prox = pin.ProximalSettings(*PROXIMAL_SETTINGS)  # mu = 0: an exact KKT solve
         self.kin = Kinematics(sm)
         self.dt = dt
         self.drift_bound = drift_bound
@@ -173,7 +186,7 @@ class Plant:
         """Raise :class:`PlantStop` if ``y`` is invalid; return the worst closure residual
         (measured only if ``closures``, else 0)."""
         if not np.all(np.isfinite(y)):
-            raise PlantStop("diverged", "state is no longer finite")
+            raise PlantStop("diverged", STATE_NOT_FINITE)
         q = self.kin.inverse(y[:6]).q
         iq = self.kin.iq
         try:
@@ -184,8 +197,7 @@ class Plant:
             return 0.0
         residual = float(closure_residuals(self.sm, q, self._fk_data).max())
         if not residual <= self.drift_bound:
-            raise PlantStop("closure_drift", f"closure residual {residual:.3e} m exceeds the "
-                                             f"bound {self.drift_bound:.1e} m")
+            raise PlantStop("closure_drift", closure_drift_text(residual, self.drift_bound))
         return residual
 
     def outputs(self, y: np.ndarray, tau: np.ndarray, wrench=None) -> PlantOutput:

@@ -138,7 +138,7 @@ def reference_case(study: MonteCarloStudy) -> Case:
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:
     """The reference's ``t_s`` and ``Fe_z_N`` on model ``sm`` (the RMS force difference is
     taken against it)."""
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
 
     result = run_case(reference_case(study), sm)
     return result.data[[TIME, FORCE_Z]].reset_index(drop=True)
@@ -150,7 +150,8 @@ def error_text(err: BaseException) -> str:
 
 
 def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed) -> dict:
-    from stewart_pin.simulation.case import believed_dynamics, build_controller, run_case
+    from stewart_pin.simulation.case import believed_dynamics, build_controller
+    from stewart_pin.simulation.dispatch import run_case
 
     row: dict = {"law": law}
     case = controller = None

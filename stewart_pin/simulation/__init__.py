@@ -2,5 +2,7 @@
 
 :mod:`~stewart_pin.simulation.environment` (the contact models) ->
 :mod:`~stewart_pin.simulation.case` (:class:`~stewart_pin.simulation.case.Case`, its result, the
-Python loop) and :mod:`~stewart_pin.simulation.kernel` (the same loop compiled, ``cpp/``).
+Python loop) -> :mod:`~stewart_pin.simulation.kernel` (the same loop compiled, ``cpp/``) ->
+:mod:`~stewart_pin.simulation.dispatch` (``run_case``, ``run_cases``: the Python loop or a
+compiled kernel, as a case says).
 """

@@ -1,9 +1,11 @@
 """Closed-loop simulation: the plant with the actual parameters, a controller with its own.
 
 A :class:`Case` is one run: a law, the parameter set the controller computes with, the
-environment, the desired wrench, the duration and the rates. :func:`run_case` builds the
-plant (always the loaded, actual model), the controller (from ``apply_parameters`` of the
-case's estimates, or the actual model for ``"exact"``), and the sensors, then steps:
+environment, the desired wrench, the duration and the rates. :func:`simulate` is the
+Python loop (the reference; :func:`stewart_pin.simulation.dispatch.run_case` chooses it or a
+compiled kernel): it builds the plant (always the loaded, actual model), the controller
+(from ``apply_parameters`` of the case's estimates, or the actual model for ``"exact"``),
+and the sensors, then steps:
 
 * at each control sample ``t_k`` (default 1 kHz) the sensors read the true ``l``,
   ``l_dot``, ``Fe`` (and ``x``, ``x_dot`` for Eq. 9), the law computes ``tau_k``;
@@ -17,7 +19,8 @@ contact wrench, the stiffness diagonal the law used (``Kx`` for Eq. 9 and Eq. 10
 ``Mx x_dd + Bx x_dot + Kx (x - x0) - (Fe - Fd)``, from the plant's true acceleration (zero
 when the impedance model is followed). A run that leaves the valid region (non-finite
 state, a leg out of its stroke, closure drift, a near-singular Jacobian, a controller that
-fails) ends with a status and a reason; the rows computed until then are kept.
+fails) ends with a status and a reason (the texts below, each written once); the rows
+computed until then are kept.
 """
 
 from __future__ import annotations
@@ -29,10 +32,10 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin import columns
-from stewart_pin.control.laws import Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law, diag6
-from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
+from stewart_pin.control.laws import ImpedanceModel, Law, diag6
+from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, law_entry
 from stewart_pin.control.sensing import SensorNoise, Sensors
-from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.loading import StewartModel, apply_parameters
@@ -40,12 +43,14 @@ from stewart_pin.model.parameters import StewartParameters
 from stewart_pin.model.plant import Plant, PlantStop, rest_state
 from stewart_pin.simulation.environment import Environment, SpringDamper
 
-LAW_LABELS = {"eq9": "Eq. 9", "eq10": "Eq. 10", "eq13": "Eq. 13", "eq9_fk": "Eq. 9 (FK)"}
-"""The laws a case may name, and how tables and figures label them."""
+LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
+"""The laws a case may name (:data:`~stewart_pin.control.registry.LAW_REGISTRY`), and how tables
+and figures label them."""
 LAWS = tuple(LAW_LABELS)
 KERNELS = ("python", "pinocchio", "taskspace")
-"""How a case is simulated: the Python reference, the compiled loop on
-``pinocchio::constraintDynamics``, or the compiled task-space loop (:mod:`stewart_pin.simulation.kernel`)."""
+"""How a case is simulated: the Python reference (:func:`simulate`), the compiled loop on
+``pinocchio::constraintDynamics``, or the compiled task-space loop (:mod:`stewart_pin.simulation.kernel`;
+:mod:`stewart_pin.simulation.dispatch` chooses)."""
 DEFAULT_KERNEL = "pinocchio"
 """The kernel a case runs on unless it says otherwise (the compiled constraintDynamics loop:
 the Python one's results to ~1e-12, many times faster)."""
@@ -60,6 +65,25 @@ STATUSES = {
 """How a run ends (``CaseResult.status``), with what each status means."""
 SINGULAR_CONDITION = 1e6
 """A leg Jacobian with a larger condition number stops the run as singular."""
+
+SINGULAR = f"leg Jacobian condition number above {SINGULAR_CONDITION:g}"
+"""The reason of a run stopped by a near-singular leg Jacobian (``singular``)."""
+TAU_NOT_FINITE = "leg forces are no longer finite"
+"""The reason of a run whose law gave non-finite leg forces (``diverged``)."""
+ROW_NOT_FINITE = "a logged value is no longer finite"
+"""The reason of a run with a non-finite value in its log (``diverged``)."""
+OUT_OF_REACH = STATUSES["out_of_reach"]
+"""The reason of a run out of reach when the leg or joint is not known (the plant names it)."""
+
+
+def controller_failed_text(err: object) -> str:
+    """The reason of a run whose law raised ``err`` (``controller_failed``)."""
+    return f"controller: {err}"
+
+
+def stop_reason(t: float, text: str) -> str:
+    """A run's reason: when it stopped, then why."""
+    return f"t = {t:.4f} s: {text}"
 
 COLUMNS = columns.COLUMNS
 """Columns of a case's time series, each name ending with its unit (:mod:`~stewart_pin.columns`)."""
@@ -143,8 +167,8 @@ class Case:
             raise StewartPinError(f"case {self.name}: unknown kernel {self.kernel!r} (one of {', '.join(KERNELS)})")
         if self.law not in LAWS:
             raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
-        if self.law == "eq13" and self.gains is None:
-            raise StewartPinError(f"case {self.name}: Eq. 13 needs Gp and GI")
+        if LAW_REGISTRY[self.law].needs_gains and self.gains is None:
+            raise StewartPinError(f"case {self.name}: {LAW_REGISTRY[self.law].label} needs Gp and GI")
         if not self.duration > 0 or not self.dt > 0:
             raise StewartPinError(f"case {self.name}: duration and dt must be positive")
 
@@ -196,53 +220,29 @@ def believed_dynamics(case: Case, sm: StewartModel) -> TaskSpaceDynamics:
 
 
 def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics | None = None) -> Law:
-    """The case's law, computed with the case's parameter set (not the plant's).
+    """The case's law, computed with the case's parameter set (not the plant's), built by its
+    entry of :data:`~stewart_pin.control.registry.LAW_REGISTRY`.
 
     ``believed``: :func:`believed_dynamics` of the case if already made (the laws of one
     Monte Carlo trial share one parameter set, hence one model and one Eq. 3 linearization).
     """
     dyn = believed_dynamics(case, sm) if believed is None else believed
-    x0 = dyn.kin.x0
-    if case.law == "eq9":
-        return Eq9NonlinearLaw(dyn, case.impedance, case.Fd, x0)
-    if case.law == "eq9_fk":
-        return Eq9ForwardKinematicsLaw(dyn, case.impedance, case.Fd, x0)
-    lin = dyn.nominal_linearization()
-    l0 = dyn.kin.leg_lengths(x0)
-    if case.law == "eq10":
-        return Eq10LinearLaw(lin, case.impedance, case.Fd, l0)
-    assert case.gains is not None  # checked by Case
-    return Eq13VaryingStiffnessLaw(lin, case.impedance, case.Fd, l0, case.gains, case.period)
+    settings = LawSettings(case.impedance, case.Fd, case.gains, case.period)
+    return law_entry(case.law).build(dyn, settings)
 
 
-def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None, kernel: str | None = None,
-             controller: Law | None = None) -> CaseResult:
-    """Simulate one case on the actual model ``sm``; never raises for a diverging run.
+def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
+             y0: np.ndarray | None = None, state0=None, controller: Law | None = None) -> CaseResult:
+    """Simulate one case on the actual model ``sm`` in Python (the reference of the compiled
+    kernels); never raises for a diverging run.
 
-    ``progress``, if given, is called with the number of samples done since its last call.
-    ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's with
-    an integral of the impedance error) start the run elsewhere than at rest at
-    ``x_start`` with the law's initial state (used to start near an equilibrium in the
-    stability checks). ``kernel`` (default: the case's own, :attr:`Case.kernel`) other than
-    ``"python"`` runs the case compiled (:func:`stewart_pin.simulation.kernel.run_case_compiled`, the
-    same result to ~1e-12). ``controller``: the case's law already built by
-    :func:`build_controller` (a Monte Carlo trial builds it once for the simulation and the
-    linear verdict); laws keep no state between calls, so it can be shared.
+    ``plant``: a :class:`~stewart_pin.model.plant.Plant` of ``sm`` to reuse (if its step is the
+    case's). ``progress``, if given, is called with the number of samples done since its
+    last call. ``y0`` (``[x; x_dot]``) and ``state0`` (a state of the case's law, e.g. Eq. 13's
+    with an integral of the impedance error) start the run elsewhere than at rest at
+    ``x_start`` with the law's initial state. ``controller``: the case's law already built by
+    :func:`build_controller` (laws keep no state between calls, so it can be shared).
     """
-    kernel = case.kernel if kernel is None else kernel
-    # overflow is detected (non-finite values end the run as diverged), not warned about
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        if kernel != "python":
-            from stewart_pin.simulation.kernel import run_case_compiled
-
-            return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0,
-                                     controller=controller)
-        return _simulate(case, sm, plant, progress, y0, state0, controller)
-
-
-def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0, controller=None) -> CaseResult:
-    """The sample loop of :func:`run_case`."""
     started = time.perf_counter()
     per = samples_per_period(case)
     plant = plant if plant is not None and plant.dt == case.dt else Plant(sm, dt=case.dt)
@@ -268,19 +268,19 @@ def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0, control
             Fe = env.wrench(x, xd)
             J = kin.jacobian(x)
             if np.linalg.cond(J) > SINGULAR_CONDITION:
-                raise PlantStop("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}")
+                raise PlantStop("singular", SINGULAR)
             l, ld = kin.leg_lengths(x), J @ xd
             try:
                 state, tau = law.step(state, sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
             except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
-                raise PlantStop("controller_failed", f"controller: {err}") from None
+                raise PlantStop("controller_failed", controller_failed_text(err)) from None
             if not np.all(np.isfinite(tau)):
-                raise PlantStop("diverged", "leg forces are no longer finite")
+                raise PlantStop("diverged", TAU_NOT_FINITE)
             k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
             row = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
                                   imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
             if not np.all(np.isfinite(row)):
-                raise PlantStop("diverged", "a logged value is no longer finite")
+                raise PlantStop("diverged", ROW_NOT_FINITE)
             rows[k] = row
             if k == n:
                 break
@@ -294,7 +294,7 @@ def _simulate(case: Case, sm: StewartModel, plant, progress, y0, state0, control
             if progress is not None:
                 progress(1)
     except PlantStop as stop:
-        status, reason = stop.status, f"t = {k * per * case.dt:.4f} s: {stop}"
+        status, reason = stop.status, stop_reason(k * per * case.dt, str(stop))
     filled = rows[~np.isnan(rows[:, 0])]
     return CaseResult(case, pd.DataFrame(filled, columns=COLUMNS), status, reason,
                       time.perf_counter() - started)

@@ -30,6 +30,11 @@ class Environment(Protocol):
         """``(K, B)``, 6 x 6, with ``dFe = -K dx - B dx_dot`` about ``(x, xd)``."""
         ...
 
+    def compiled_constants(self) -> tuple[str, dict]:
+        """Its compiled twin (``cpp/environment.hpp``): the name of its
+        ``_kernel.EnvironmentKind`` and its ``_kernel.Environment`` fields."""
+        ...
+
 
 def _diag6(value, name: str) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, float), (6,)).copy()
@@ -62,6 +67,10 @@ class SpringDamper:
     def linearize(self, x: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(K, B)`` with ``dFe = -K dx - B dx_dot`` (exact: the spring is linear)."""
         return np.diag(self.Ke), np.diag(self.Be)
+
+    def compiled_constants(self) -> tuple[str, dict]:
+        """Its ``_kernel.EnvironmentKind`` name and ``_kernel.Environment`` fields."""
+        return "spring_damper", {"Ke": self.Ke, "Be": self.Be, "xe": self.xe}
 
 
 @dataclass(frozen=True)
@@ -99,3 +108,9 @@ class UnilateralSurface:
         K, B = np.zeros((6, 6)), np.zeros((6, 6))
         K[2, 2], B[2, 2] = self.Ke, self.Be
         return K, B
+
+    def compiled_constants(self) -> tuple[str, dict]:
+        """Its ``_kernel.EnvironmentKind`` name and ``_kernel.Environment`` fields (the
+        twin reads ``Ke[2]``, ``Be[2]``)."""
+        return "unilateral", {"xe": self.xe, "above": self.side == "above",
+                              "Ke": np.full(6, self.Ke), "Be": np.full(6, self.Be)}

@@ -1,13 +1,14 @@
-r"""The compiled closed loop (issue 10): one whole case in C++, Pinocchio still the physics.
+r"""The compiled closed loop: one whole case in C++, Pinocchio still the physics.
 
 :func:`run_case_compiled` takes the same :class:`~stewart_pin.simulation.case.Case` as
-:func:`~stewart_pin.simulation.case.run_case` and returns the same
+:func:`~stewart_pin.simulation.case.simulate` and returns the same
 :class:`~stewart_pin.simulation.case.CaseResult` (same columns, status strings and reason texts);
-:func:`run_cases_compiled` runs many cases on threads with the GIL released. Kernels
+:func:`run_cases_compiled` runs many cases on threads with the GIL released
+(:mod:`stewart_pin.simulation.dispatch` chooses between them and the Python loop). Kernels
 (:data:`KERNELS`):
 
 ``"python"``
-    :func:`~stewart_pin.simulation.case.run_case` itself, the reference (the oracle of the tests).
+    :func:`~stewart_pin.simulation.case.simulate`, the reference (the oracle of the tests), not here.
 ``"pinocchio"``
     the same loop in C++: closed-form inverse kinematics at every RK4 stage,
     ``pinocchio::constraintDynamics`` (``mu = 0``, exact, the settings of
@@ -24,11 +25,20 @@ r"""The compiled closed loop (issue 10): one whole case in C++, Pinocchio still 
 What crosses to C++ is constant: the model as ``pin.Model.saveToString()``, the closures as
 (joint, placement) pairs read from ``sm.constraints``, the arrays of
 :class:`~stewart_pin.model.kinematics.Kinematics`, and each law's constant matrices
-(:func:`law_constants`). Sensor noise is drawn here beforehand from the case's own seeded
-generator in exactly the order :class:`~stewart_pin.control.sensing.Sensors` draws it (per sample:
-``l``, ``l_dot``, ``Fe``, then ``x``, ``x_dot`` for Eq. 9, each only if its deviation is
-positive), so a noisy run sees the same noise. The reason texts are written here from what
-the kernel reports, with the plant's own formatting.
+(each law's ``compiled_constants()``, :mod:`stewart_pin.control.registry`). Sensor noise is
+drawn here beforehand from the case's own seeded generator by
+:func:`~stewart_pin.control.sensing.noise_draws`, the function
+:class:`~stewart_pin.control.sensing.Sensors` draws with, so a noisy run sees the same noise.
+The reason texts are the Python loop's and the plant's (each written once), chosen here from
+the stop code the kernel reports.
+
+The contract between the two sides is explicit: the kinds (``_kernel.LawKind``,
+``Kernel``, ``EnvironmentKind``, ``StopCode``, ``LawFailureCode``) are C++ enums bound by
+nanobind and read here by name; the shared constants (the log's column count and offsets,
+the noise columns, the singular bound, the proximal settings) are checked once, when the
+extension is loaded (:func:`check_contract`: a stale build is a one-line error); the rest
+(step, drift bound, closure check period, Newton's settings) travels in each spec, which the
+C++ validates (``ValueError`` naming the field).
 
 The extension is linked against the ``pin`` wheel's ``libpinocchio_default.so`` without an
 RPATH: importing :mod:`pinocchio` first (below) loads that library, and the extension's
@@ -43,28 +53,39 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
 
-from stewart_pin.control.laws import Eq9NonlinearLaw, Eq10LinearLaw, diag6
-from stewart_pin.control.pose_estimation import FK_LAW_TOLERANCE, Eq9ForwardKinematicsLaw, PoseEstimate
-from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessState
+from stewart_pin import columns
+from stewart_pin.control.laws import diag6
+from stewart_pin.control.sensing import NOISE_SIGNALS, noise_draws
 from stewart_pin.errors import KinematicsError, StewartPinError
 from stewart_pin.model.kinematics import FK_MAX_ITER, FK_SINGULAR, Kinematics, forward_not_converged
 from stewart_pin.model.loading import StewartModel
-from stewart_pin.model.plant import DRIFT_BOUND, rest_state
+from stewart_pin.model.plant import (
+    CLOSURE_CHECK_EVERY,
+    DRIFT_BOUND,
+    PROXIMAL_SETTINGS,
+    STATE_NOT_FINITE,
+    closure_drift_text,
+    rest_state,
+)
 from stewart_pin.simulation.case import (
     COLUMNS,
     KERNELS,
+    OUT_OF_REACH,
+    ROW_NOT_FINITE,
+    SINGULAR,
     SINGULAR_CONDITION,
+    TAU_NOT_FINITE,
     Case,
     CaseResult,
     build_controller,
+    controller_failed_text,
     reading_offsets,
-    run_case,
     samples_per_period,
+    stop_reason,
 )
-from stewart_pin.simulation.environment import SpringDamper, UnilateralSurface
 
-CLOSURE_CHECK_EVERY = 10
-"""Steps between two closure-residual measurements (as :class:`~stewart_pin.model.plant.Plant`)."""
+COMPILED_KERNELS = KERNELS[1:]
+"""The kernels of this module (``_kernel.Kernel``'s names)."""
 PIN_VERSION = "4.1.0"
 """The ``pin`` version the extension is built against (its library name has no version)."""
 SINGULAR_MATRIX = "Singular matrix"
@@ -80,13 +101,60 @@ def _extension():
     except ImportError as err:
         raise StewartPinError(f"the compiled kernel is not available ({err}); reinstall stewart-pin "
                               "with a C++ compiler (pip install .)") from None
+    global _checked
+    if not _checked:
+        check_contract(_kernel)
+        _checked = True
     return _kernel
 
 
-def _kernel_index(kernel: str) -> int:
-    if kernel not in KERNELS[1:]:
-        raise StewartPinError(f"unknown kernel {kernel!r} (one of {', '.join(KERNELS)})")
-    return KERNELS.index(kernel) - 1
+_checked = False
+
+COLUMN_GROUPS = {"time": columns.TIME, "pose": columns.POSE[0], "twist": columns.TWIST[0],
+                 "leg_lengths": columns.LEG_LENGTHS[0], "leg_rates": columns.LEG_RATES[0],
+                 "leg_forces": columns.LEG_FORCES[0], "wrench": columns.WRENCH[0],
+                 "stiffness": columns.STIFFNESS[0], "impedance_error": columns.IMPEDANCE_ERROR[0]}
+"""The first column of each group of the log, by the names of ``_kernel.COLUMN_OFFSETS``."""
+
+
+def check_contract(ext) -> None:
+    """Raise a one-line error if the compiled module ``ext`` was built from other sources
+    than this Python code: its column count and offsets (:data:`COLUMN_GROUPS`), noise
+    columns, singular bound, proximal settings and enums must be this side's."""
+    expected = {
+        "COLUMNS": len(COLUMNS),
+        "COLUMN_OFFSETS": {group: COLUMNS.index(name) for group, name in COLUMN_GROUPS.items()},
+        "NOISE_COLUMNS": 6 * len(NOISE_SIGNALS),
+        "SINGULAR_CONDITION": SINGULAR_CONDITION,
+        "PROXIMAL_SETTINGS": tuple(PROXIMAL_SETTINGS),
+        "Kernel": set(COMPILED_KERNELS),
+        "EnvironmentKind": {"spring_damper", "unilateral"},
+        "StopCode": set(_STOPS) | {"none"},
+        "LawFailureCode": set(_FAILURES) | {"none"},
+    }
+    for name, want in expected.items():
+        got = getattr(ext, name, None)
+        if isinstance(want, set) and got is not None:
+            got = set(got.__members__)
+        elif isinstance(want, tuple) and got is not None:
+            got = tuple(got)
+        if got != want:
+            raise StewartPinError(f"the compiled kernel is stale: its {name} is {got!r}, this code's "
+                                  f"{want!r}; rebuild it (pip install .)")
+
+
+def _kernel_enum(kernel: str):
+    """``_kernel.Kernel`` of a compiled kernel's name, or a one-line error."""
+    if kernel not in COMPILED_KERNELS:
+        raise StewartPinError(f"unknown kernel {kernel!r} (the compiled ones: {', '.join(COMPILED_KERNELS)})")
+    return getattr(_extension().Kernel, kernel)
+
+
+def _fill(obj, values: dict):
+    """``obj`` (a spec of the extension) with its fields set from ``values``."""
+    for name, value in values.items():
+        setattr(obj, name, value)
+    return obj
 
 
 def robot_spec(sm: StewartModel):
@@ -153,116 +221,52 @@ def static_linearization(sm: StewartModel, x, tau, h: float) -> tuple[np.ndarray
     return np.asarray(M), np.asarray(G)
 
 
-COMPILED_LAWS = ("eq9", "eq9_fk", "eq10", "eq13")
-"""The laws with a C++ twin in ``cpp/laws.cpp`` (Eq. 13 in every reading of Eq. 12)."""
-
-
-def has_compiled_twin(case: Case) -> bool:
-    """Whether the case's law has its per-sample arithmetic in ``cpp/laws.cpp``
-    (:data:`COMPILED_LAWS`: every law of :data:`~stewart_pin.simulation.case.LAWS`). A case
-    whose law had none would run on the Python kernel whatever its setting (so that the
-    result never depends on the kernel)."""
-    return case.law in COMPILED_LAWS
-
-
 def law_constants(law):
-    """The constant matrices of a law built by :func:`~stewart_pin.simulation.case.build_controller`.
-
-    Returns ``(constants, believed)``: a ``_kernel.LawConstants`` and, for Eq. 9, the
-    believed :class:`~stewart_pin.model.loading.StewartModel` whose task-space dynamics the law
-    inverts (``None`` for the linear laws, whose model is in their gains); Eq. 9 on forward
-    kinematics adds Newton's tolerance and iteration count (its kinematics is the believed
-    model's). Eq. 10: ``Kv``, ``Kp``, ``Kf``, ``Dbar^-1``, ``tau0``, ``l0``, ``Fd``; Eq. 13
-    adds ``P``, ``J^-1``, the matrices of its reading's error ``e = Em ldd + Eb ld + Ek dl -
-    Ef dFe`` (all at ``x0``, as the Python law has them; ``"projected"``: its one row
-    first, the others zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period
-    ``T`` and the Tustin coefficients of its filtered derivative. Adding a law means a
-    branch here, its C++ twin in ``cpp/laws.cpp`` and its rows in ``tests/test_kernel.py``.
-    """
-    c = _extension().LawConstants()
-    imp = law.imp
-    c.Mx, c.Bx, c.Kx, c.Fd = imp.Mx, imp.Bx, imp.Kx, law.Fd
-    if isinstance(law, Eq9ForwardKinematicsLaw):
-        c.kind, c.x0 = 3, law.x0
-        c.fk_tol, c.fk_max_iter = FK_LAW_TOLERANCE, FK_MAX_ITER
-        return c, law.dyn.sm
-    if isinstance(law, Eq9NonlinearLaw):
-        c.kind, c.x0 = 0, law.x0
-        return c, law.dyn.sm
-    if not isinstance(law, Eq10LinearLaw):
-        raise StewartPinError(f"the compiled kernel has no twin of {type(law).__name__}")
-    g = law.gains
-    c.kind = 1
-    c.Kv, c.Kp, c.Kf, c.P = g.Kv, g.Kp, g.Kf, g.P
-    c.Dbar_inv, c.J_inv, c.tau0, c.l0 = g.Dbar_inv, g.J_inv, g.tau0, law.l0
-    if isinstance(law, Eq13VaryingStiffnessLaw):
-        c.kind = 2
-        c.Em, c.Eb, c.Ek, c.Ef = (_six_rows(E) for E in (law.Em, law.Eb, law.Ek, law.Ef))
-        c.scalar_error = law.U is not None
-        c.Gp, c.GI = diag6(law.vs.Gp, "Gp"), diag6(law.vs.GI, "GI")
-        c.T = float(law.T)
-        c.b0, c.b1, c.a1 = float(law.filter_b[0]), float(law.filter_b[1]), float(law.filter_a[1])
-        c.true_acceleration = bool(law.needs_true_acceleration)
-    return c, None
+    """``(constants, believed)``: the ``_kernel.LawConstants`` of a law built by
+    :func:`~stewart_pin.simulation.case.build_controller` (its ``compiled_constants()``) and
+    the believed model whose dynamics its twin evaluates (Eq. 9; ``None`` otherwise)."""
+    ext = _extension()
+    cc = law.compiled_constants()
+    kind = getattr(ext.LawKind, cc.kind, None)
+    if kind is None:
+        raise StewartPinError(f"the compiled kernel has no twin of {type(law).__name__} (kind {cc.kind!r})")
+    c = _fill(ext.LawConstants(), cc.values)
+    c.kind = kind
+    return c, cc.believed
 
 
-def _six_rows(E: np.ndarray) -> np.ndarray:
-    """An ``r x 6`` matrix (``r <= 6``) as 6 x 6, the rows below ``r`` zero."""
-    out = np.zeros((6, 6))
-    out[:E.shape[0]] = E
-    return out
-
-
-def law_state(state):
-    """A state of a Python law as the compiled law starts from it (``_kernel.LawState``):
-    Eq. 13's integral (padded to six) and derivative filter memory, Eq. 9 on forward
-    kinematics' last pose estimate (its warm start); the memoryless laws have none."""
-    s = _extension().LawState()
-    if isinstance(state, VaryingStiffnessState):
-        s.integral = np.pad(np.asarray(state.integral, float), (0, 6 - len(state.integral)))
-        s.has_prev = state.ld_prev is not None
-        if state.ld_prev is not None:
-            s.ld_prev = np.asarray(state.ld_prev, float)
-        s.ldd_prev = np.asarray(state.ldd_prev, float)
-    elif isinstance(state, PoseEstimate):
-        s.pose = np.asarray(state.x, float)
-    return s
+def law_state(law, state):
+    """A state of a Python law as its compiled twin starts from it (``_kernel.LawState``)."""
+    return _fill(_extension().LawState(), law.compiled_state(state))
 
 
 def environment_spec(env):
     """The environment as the kernel takes it (``_kernel.Environment``)."""
-    e = _extension().Environment()
-    if isinstance(env, SpringDamper):
-        e.kind, e.Ke, e.Be, e.xe = 0, env.Ke, env.Be, env.xe
-    elif isinstance(env, UnilateralSurface):
-        e.kind, e.xe, e.above = 1, env.xe, env.side == "above"
-        e.Ke, e.Be = np.full(6, env.Ke), np.full(6, env.Be)
-    else:
-        raise StewartPinError(f"the compiled kernel has no twin of {type(env).__name__}")
+    ext = _extension()
+    kind, values = env.compiled_constants()
+    e = _fill(ext.Environment(), values)
+    e.kind = getattr(ext.EnvironmentKind, kind)
     return e
 
 
 def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
-    """The measurement noise of samples ``0..n`` (rows: ``l, l_dot, Fe, x, x_dot``, 6 each).
-
-    Drawn in one call from ``default_rng(case.seed)``: the same numbers, in the same order,
-    as :class:`~stewart_pin.control.sensing.Sensors` draws sample by sample. The controller's
-    constant leg-length offsets ``b`` (:func:`~stewart_pin.simulation.case.reading_offsets`)
-    ride in the leg-length columns, ``n + b`` on every row, as ``Sensors`` adds them (the
-    kernel adds a row to what it measures). Empty if noiseless and without offsets.
+    """The measurement noise of samples ``0..n`` (columns: :data:`~stewart_pin.control.sensing.NOISE_SIGNALS`,
+    6 each), drawn by :func:`~stewart_pin.control.sensing.noise_draws` from
+    ``default_rng(case.seed)``, as :class:`~stewart_pin.control.sensing.Sensors` draws it. The
+    controller's constant leg-length offsets ``b``
+    (:func:`~stewart_pin.simulation.case.reading_offsets`) ride in the leg-length columns,
+    ``n + b`` on every row, as ``Sensors`` adds them (the kernel adds a row to what it
+    measures). Empty if noiseless and without offsets.
     """
     offsets = reading_offsets(case)
-    stds = [case.noise.l, case.noise.ld, case.noise.Fe]
-    stds += [case.noise.x, case.noise.xd] if with_pose else [0.0, 0.0]
-    active = [k for k, s in enumerate(stds) if s > 0.0]
-    if not active and offsets is None:
-        return np.zeros((0, 30))
-    out = np.zeros((n + 1, 30))
-    if active:
-        scale = np.repeat([stds[k] for k in active], 6)
-        draws = np.random.default_rng(case.seed).normal(0.0, np.broadcast_to(scale, (n + 1, scale.size)))
-        for j, k in enumerate(active):
-            out[:, 6 * k:6 * k + 6] = draws[:, 6 * j:6 * j + 6]
+    draws = noise_draws(np.random.default_rng(case.seed), case.noise, with_pose, n + 1)
+    width = 6 * len(NOISE_SIGNALS)
+    if not draws and offsets is None:
+        return np.zeros((0, width))
+    out = np.zeros((n + 1, width))
+    for j, name in enumerate(NOISE_SIGNALS):
+        if name in draws:
+            out[:, 6 * j:6 * j + 6] = draws[name]
     if offsets is not None:
         out[:, 0:6] += offsets
     return out
@@ -284,7 +288,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
     n = int(round(case.duration / (case.dt * per)))
     law = build_controller(case, sm) if controller is None else controller
     s = ext.CaseSpec()
-    s.kernel = _kernel_index(kernel)
+    s.kernel = _kernel_enum(kernel)
     s.plant = robot(sm)
     s.law, believed = law_constants(law)
     if believed is not None:
@@ -294,27 +298,23 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
     x0 = Kinematics(sm).x0
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
-    s.state0 = law_state(law.initial_state() if state0 is None else state0)
+    s.state0 = law_state(law, law.initial_state() if state0 is None else state0)
     imp = case.impedance
     s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
     s.noise = noise_array(case, n, law.needs_pose)
     return s
 
 
-_STOPS = {1: ("diverged", "state is no longer finite"), 2: ("diverged", "leg forces are no longer finite"),
-          5: ("singular", f"leg Jacobian condition number above {SINGULAR_CONDITION:g}"),
-          6: ("diverged", "a logged value is no longer finite")}
-CONTROLLER_FAILED = 7
-"""The kernel's stop code of a law that could not give leg forces (``cpp/simulation.hpp``)."""
-
-
-def _failure_text(failure: int, residual: float) -> str:
-    """What the Python law raises for the compiled law's failure code (``cpp/laws.hpp``)."""
-    if failure == 1:
-        return FK_SINGULAR
-    if failure == 2:
-        return str(forward_not_converged(FK_MAX_ITER, residual))
-    return SINGULAR_MATRIX
+_STOPS = {"state_not_finite": ("diverged", STATE_NOT_FINITE), "tau_not_finite": ("diverged", TAU_NOT_FINITE),
+          "singular": ("singular", SINGULAR), "row_not_finite": ("diverged", ROW_NOT_FINITE),
+          "closure_drift": ("closure_drift", None), "out_of_reach": ("out_of_reach", None),
+          "controller_failed": ("controller_failed", None)}
+"""Status and reason of each ``_kernel.StopCode`` but ``none`` (``None``: the reason has the
+stop's data)."""
+_FAILURES = {"fk_singular": lambda residual: FK_SINGULAR,
+             "fk_not_converged": lambda residual: str(forward_not_converged(FK_MAX_ITER, residual)),
+             "singular_matrix": lambda residual: SINGULAR_MATRIX}
+"""What the Python law raises for each ``_kernel.LawFailureCode`` but ``none``."""
 
 
 def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
@@ -322,34 +322,29 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
     law failure)."""
     rows, k, code, residual, lengths, q1, q2, failure = out
     status, reason = "ok", ""
-    if code:
-        if code in _STOPS:
-            status, text = _STOPS[code]
-        elif code == CONTROLLER_FAILED:
-            status, text = "controller_failed", f"controller: {_failure_text(failure, residual)}"
-        elif code == 4:
-            status = "closure_drift"
-            text = f"closure residual {residual:.3e} m exceeds the bound {DRIFT_BOUND:.1e} m"
-        else:
-            status, text = "out_of_reach", "a leg left its stroke or a universal joint its limits"
+    if code.name != "none":
+        status, text = _STOPS[code.name]
+        if code.name == "controller_failed":
+            text = controller_failed_text(_FAILURES[failure.name](residual))
+        elif code.name == "closure_drift":
+            text = closure_drift_text(residual, DRIFT_BOUND)
+        elif code.name == "out_of_reach":
+            text = OUT_OF_REACH
             try:
                 Kinematics(sm).check_reach(lengths, q1, q2)
             except KinematicsError as err:
                 text = str(err)
-        reason = f"t = {k * samples_per_period(case) * case.dt:.4f} s: {text}"
+        reason = stop_reason(k * samples_per_period(case) * case.dt, text)
     return CaseResult(case, pd.DataFrame(rows, columns=COLUMNS), status, reason, wall)
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
                       y0: np.ndarray | None = None, state0=None, controller=None) -> CaseResult:
-    """:func:`~stewart_pin.simulation.case.run_case` on a kernel of :data:`KERNELS`.
+    """:func:`~stewart_pin.simulation.case.simulate` on a compiled kernel (:data:`COMPILED_KERNELS`).
 
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.case.CaseResult`; never raises for a diverging run.
     """
-    if kernel == "python" or not has_compiled_twin(case):
-        return run_case(case, sm, progress=progress, y0=y0, state0=state0, kernel="python",
-                        controller=controller)
     started = time.perf_counter()
     out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller))
     if progress is not None:
@@ -359,18 +354,17 @@ def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", p
 
 def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinocchio",
                        threads: int = 2, controllers: list | None = None) -> list[CaseResult]:
-    """Many cases on ``threads`` threads, the GIL released while they run.
+    """Many cases on one compiled kernel, on ``threads`` threads, the GIL released.
 
     Each case has its own Pinocchio ``Data`` and settings in C++; the results are in the
     order of ``cases``, and each ``wall_time_s`` is the batch's wall time over its size.
-    ``controllers``: each case's law already built (as in :func:`run_case_compiled`).
+    ``controllers``: each case's law already built (as in :func:`run_case_compiled`). An
+    exception of a worker thread (e.g. a spec the C++ refuses) is raised here.
     """
     started = time.perf_counter()
     laws = [None] * len(cases) if controllers is None else list(controllers)
     if len(laws) != len(cases):
         raise StewartPinError(f"{len(laws)} controllers for {len(cases)} cases")
-    if kernel == "python" or not all(has_compiled_twin(c) for c in cases):
-        return [run_case(c, sm, kernel=kernel, controller=law) for c, law in zip(cases, laws)]
     robots: dict = {}
     specs = [case_spec(c, sm, kernel, robots=robots, controller=law) for c, law in zip(cases, laws)]
     outs = _extension().run_cases(specs, int(threads))
@@ -380,6 +374,6 @@ def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinoc
 
 def tip_acceleration(sm: StewartModel, kernel: str, x, xd, tau, Fe) -> np.ndarray:
     """The tip acceleration of a compiled kernel's plant at one state (for the tests)."""
-    return np.asarray(_extension().tip_acceleration(robot_spec(sm), _kernel_index(kernel),
+    return np.asarray(_extension().tip_acceleration(robot_spec(sm), _kernel_enum(kernel),
                                                     np.asarray(x, float), np.asarray(xd, float),
                                                     np.asarray(tau, float), np.asarray(Fe, float)))

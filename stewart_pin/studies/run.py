@@ -30,7 +30,8 @@ import pandas as pd
 from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.sensitivity import RERUN_THREADS, sensitivity_table
 from stewart_pin.model.loading import StewartModel
-from stewart_pin.simulation.case import Case, CaseResult, build_controller, run_case, samples_per_period
+from stewart_pin.simulation.case import Case, CaseResult, build_controller, samples_per_period
+from stewart_pin.simulation.dispatch import run_case
 
 if TYPE_CHECKING:
     from stewart_pin.studies.reader import Study

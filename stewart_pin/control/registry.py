@@ -1,0 +1,103 @@
+"""The registry of control laws: each law registered once, with how it is built.
+
+A case names its law (``Case.law``); :data:`LAW_REGISTRY` maps that name to a
+:class:`LawEntry`: the label of tables and figures, the Python class (the oracle), whether
+the law needs Eq. 12's gains, and how it is built from the controller's believed dynamics
+and the case's settings (:class:`LawSettings`). Everything else reads the registry:
+:class:`~stewart_pin.simulation.case.Case` checks a law's name and options against it,
+:func:`~stewart_pin.simulation.case.build_controller` builds it, the study files and the
+Monte Carlo studies list its names, the figures its labels.
+
+The compiled twin of a law (``cpp/laws.cpp``) is reached through the law itself: its
+``compiled_constants()`` returns a ``CompiledConstants`` (the name of its
+``_kernel.LawKind`` and its constant arrays by the field names of ``_kernel.LawConstants``),
+its ``compiled_state(state)`` a state as ``_kernel.LawState`` fields
+(:class:`~stewart_pin.control.laws.CompiledConstants`, re-exported here); the kernel
+(:mod:`stewart_pin.simulation.kernel`) copies them over without knowing the law.
+
+How to add a law
+----------------
+1. Its class (in :mod:`stewart_pin.control`), implementing
+   :class:`~stewart_pin.control.laws.Law`, with ``compiled_constants()`` and
+   ``compiled_state(state)``.
+2. Its C++ twin: a value of ``LawKind`` (``cpp/laws.hpp``, bound in ``cpp/module.cpp``), any
+   new constant as a field of ``LawConstants`` (and its ``def_rw`` binding), a member function
+   of ``Law`` for its per-sample arithmetic and its ``case`` in ``Law::operator()``
+   (``cpp/laws.cpp``), and the check of its constants in ``validate_law``
+   (``cpp/simulation.cpp``).
+3. One entry in :data:`LAW_REGISTRY` below: name, label, class, options, builder.
+4. Its tests: the law against an independent result (``tests/test_laws.py``), its rows in
+   ``tests/test_kernel.py``'s agreement test (compiled against the Python law).
+5. Its documentation (``docs/``: the equation and the study keys).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law
+from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
+from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
+from stewart_pin.errors import StewartPinError
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+
+
+@dataclass(frozen=True)
+class LawSettings:
+    """What a law is built with besides the believed dynamics: Eq. 4's impedance, the
+    desired wrench ``Fd``, Eq. 12's gains (``None`` for the laws without) and the control
+    period ``T`` (s)."""
+
+    impedance: ImpedanceModel
+    Fd: np.ndarray
+    gains: VaryingStiffnessGains | None = None
+    period: float = 1e-3
+
+
+@dataclass(frozen=True)
+class LawEntry:
+    """One registered law: its ``name`` (``Case.law``), ``label`` (tables, figures), Python
+    class, whether it ``needs_gains`` (Eq. 12's ``Gp``, ``GI``) and its ``build``."""
+
+    name: str
+    label: str
+    law_class: type
+    build: Callable[[TaskSpaceDynamics, LawSettings], Law] = field(repr=False)
+    needs_gains: bool = False
+
+
+def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple:
+    """``(lin, impedance, Fd, l0)``: the linear laws' arguments, Eq. 3 at the believed
+    ``x0`` and the leg lengths there."""
+    x0 = dyn.kin.x0
+    return dyn.nominal_linearization(), s.impedance, s.Fd, dyn.kin.leg_lengths(x0)
+
+
+def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:
+    if s.gains is None:
+        raise StewartPinError("Eq. 13 needs Gp and GI")
+    return Eq13VaryingStiffnessLaw(*_linear_terms(dyn, s), s.gains, s.period)
+
+
+__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_entry"]
+
+LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
+    LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
+             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
+    LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
+    LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True),
+    LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
+             lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
+)}
+"""Every law a case may name, in the order of tables and figures."""
+
+
+def law_entry(name: str) -> LawEntry:
+    """The registered law ``name``, or a one-line error listing the registered ones."""
+    entry = LAW_REGISTRY.get(name)
+    if entry is None:
+        raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)})")
+    return entry
