@@ -36,8 +36,9 @@ from timing import best
 from stewart_pin.analysis.sensitivity import sensitivity_table
 from stewart_pin.model.loading import load_model
 from stewart_pin.outputs.report import write_result_outputs, write_study_report
-from stewart_pin.simulation.case import build_controller
-from stewart_pin.simulation.kernel import KERNELS, run_case_compiled, run_cases_compiled
+from stewart_pin.simulation.case import KERNELS, build_controller
+from stewart_pin.simulation.dispatch import run_case
+from stewart_pin.simulation.kernel import run_cases_compiled
 from stewart_pin.studies.reader import load_study, study_path
 from stewart_pin.studies.run import RERUN_THREADS_BESIDE, StudyRun, linear_verdicts, run_study
 
@@ -70,7 +71,7 @@ def main():
     sm = load_model()
     study = load_study(study_path("paper"))
     case = study.case("eq13")
-    wall, cpu = best_interleaved({k: (lambda k=k: run_case_compiled(case, sm, k)) for k in KERNELS})
+    wall, cpu = best_interleaved({k: (lambda k=k: run_case(case, sm, kernel=k)) for k in KERNELS})
     law = best(lambda: build_controller(case, sm), 5)
     print(f"building the Eq. 13 law in Python (the same for every kernel): {law * 1e3:.1f} ms")
     for k in KERNELS:
@@ -81,7 +82,7 @@ def main():
     twins = load_study(study_path("asymmetric_wrench"))
     for name in ("eq9_fk", "eq13_task", "eq13_normalized", "eq13_projected"):
         c = dataclasses.replace(twins.case(name), duration=1.0)
-        wall, cpu = best_interleaved({k: (lambda k=k: run_case_compiled(c, sm, k)) for k in KERNELS}, repeat=3)
+        wall, cpu = best_interleaved({k: (lambda k=k: run_case(c, sm, kernel=k)) for k in KERNELS}, repeat=3)
         for k in KERNELS:
             print(f"{name:15s} (asymmetric wrench), 1 simulated s, kernel {k:9s}: wall {wall[k] * 1e3:7.1f} ms, "
                   f"CPU {cpu[k] * 1e3:7.1f} ms  ratio to python: wall {wall['python'] / wall[k]:5.1f}x, "
@@ -125,12 +126,12 @@ def paper_breakdown(sm, study):
     print(f"  model and study loading {time.perf_counter() - t0:.2f} s")
     for k in KERNELS:
         t0 = time.perf_counter()
-        [run_case_compiled(c, sm, k) for c in study.cases]
+        [run_case(c, sm, kernel=k) for c in study.cases]
         print(f"  simulation of the {len(study.cases)} cases, kernel {k:9s} {time.perf_counter() - t0:.2f} s")
     t0 = time.perf_counter()
     laws = [build_controller(c, sm) for c in study.cases]
     t1 = time.perf_counter()
-    results = [run_case_compiled(c, sm, "pinocchio", controller=law) for c, law in zip(study.cases, laws)]
+    results = [run_case(c, sm, kernel="pinocchio", controller=law) for c, law in zip(study.cases, laws)]
     t2 = time.perf_counter()
     linear = linear_verdicts(results, sm)
     t3 = time.perf_counter()

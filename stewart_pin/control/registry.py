@@ -42,7 +42,7 @@ from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10Lin
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
 from stewart_pin.errors import StewartPinError
-from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,8 @@ class LawEntry:
     needs_gains: bool = False
 
 
-def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple:
+def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
+                                                                    np.ndarray, np.ndarray]:
     """``(lin, impedance, Fd, l0)``: the linear laws' arguments, Eq. 3 at the believed
     ``x0`` and the leg lengths there."""
     x0 = dyn.kin.x0

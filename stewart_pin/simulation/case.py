@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -290,7 +291,7 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             if law.needs_true_acceleration:
                 xn, xdn = y[:6], y[6:]
                 acc = plant.tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn))
-                ldd_true = kin.motion(xn, xdn, acc).a[plant.iv_legs]
+                ldd_true = cast(np.ndarray, kin.motion(xn, xdn, acc).a)[plant.iv_legs]
             if progress is not None:
                 progress(1)
     except PlantStop as stop:

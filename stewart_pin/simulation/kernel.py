@@ -305,12 +305,13 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, r
     return s
 
 
-_STOPS = {"state_not_finite": ("diverged", STATE_NOT_FINITE), "tau_not_finite": ("diverged", TAU_NOT_FINITE),
-          "singular": ("singular", SINGULAR), "row_not_finite": ("diverged", ROW_NOT_FINITE),
-          "closure_drift": ("closure_drift", None), "out_of_reach": ("out_of_reach", None),
-          "controller_failed": ("controller_failed", None)}
-"""Status and reason of each ``_kernel.StopCode`` but ``none`` (``None``: the reason has the
-stop's data)."""
+_STOPS = {"state_not_finite": "diverged", "tau_not_finite": "diverged", "row_not_finite": "diverged",
+          "singular": "singular", "closure_drift": "closure_drift", "out_of_reach": "out_of_reach",
+          "controller_failed": "controller_failed"}
+"""The status of each ``_kernel.StopCode`` but ``none``."""
+_TEXTS = {"state_not_finite": STATE_NOT_FINITE, "tau_not_finite": TAU_NOT_FINITE,
+          "row_not_finite": ROW_NOT_FINITE, "singular": SINGULAR}
+"""The reason of each stop code without data (the others': :func:`_result`)."""
 _FAILURES = {"fk_singular": lambda residual: FK_SINGULAR,
              "fk_not_converged": lambda residual: str(forward_not_converged(FK_MAX_ITER, residual)),
              "singular_matrix": lambda residual: SINGULAR_MATRIX}
@@ -323,7 +324,7 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
     rows, k, code, residual, lengths, q1, q2, failure = out
     status, reason = "ok", ""
     if code.name != "none":
-        status, text = _STOPS[code.name]
+        status = _STOPS[code.name]
         if code.name == "controller_failed":
             text = controller_failed_text(_FAILURES[failure.name](residual))
         elif code.name == "closure_drift":
@@ -334,6 +335,8 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
                 Kinematics(sm).check_reach(lengths, q1, q2)
             except KinematicsError as err:
                 text = str(err)
+        else:
+            text = _TEXTS[code.name]
         reason = stop_reason(k * samples_per_period(case) * case.dt, text)
     return CaseResult(case, pd.DataFrame(rows, columns=COLUMNS), status, reason, wall)
 
