@@ -55,8 +55,8 @@ target_compile_definitions(_kernel PRIVATE
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
   PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION)
-# our sources warning-clean at -Wall -Wextra -Wpedantic (Pinocchio, Eigen, Boost and nanobind's
-# headers are system includes: their warnings are not ours)
+# our sources warning-clean at -Wall -Wextra -Wpedantic (Pinocchio's, Eigen's and Boost's headers
+# are system includes above: their warnings are not ours)
 target_compile_options(_kernel PRIVATE -Wall -Wextra -Wpedantic -Wno-deprecated-declarations)
 if(STEWART_PIN_WERROR)
   target_compile_options(_kernel PRIVATE -Werror)

@@ -48,6 +48,11 @@ STATE_NOT_FINITE = "state is no longer finite"
 """The reason of a run whose state is no longer finite (status ``diverged``)."""
 
 
+def stop_reason(t: float, text: str) -> str:
+    """A stopped run's reason: when it stopped, then why."""
+    return f"t = {t:.4f} s: {text}"
+
+
 def closure_drift_text(residual: float, bound: float) -> str:
     """The reason of a run whose closure residual exceeds its bound (``closure_drift``)."""
     return f"closure residual {residual:.3e} m exceeds the bound {bound:.1e} m"
@@ -236,7 +241,7 @@ class Plant:
                 closures = i % self.closure_check_every == 0 or i == n
                 run.max_closure_residual = max(run.max_closure_residual, self.check(y, closures))
         except PlantStop as stop:
-            run.status, run.reason = stop.status, f"t = {t[i]:.4f} s: {stop}"
+            run.status, run.reason = stop.status, stop_reason(t[i], str(stop))
         return run
 
 

@@ -41,7 +41,7 @@ from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.loading import StewartModel, apply_parameters
 from stewart_pin.model.parameters import StewartParameters
-from stewart_pin.model.plant import Plant, PlantStop, rest_state
+from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
 from stewart_pin.simulation.environment import Environment, SpringDamper
 
 LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
@@ -80,11 +80,6 @@ OUT_OF_REACH = STATUSES["out_of_reach"]
 def controller_failed_text(err: object) -> str:
     """The reason of a run whose law raised ``err`` (``controller_failed``)."""
     return f"controller: {err}"
-
-
-def stop_reason(t: float, text: str) -> str:
-    """A run's reason: when it stopped, then why."""
-    return f"t = {t:.4f} s: {text}"
 
 COLUMNS = columns.COLUMNS
 """Columns of a case's time series, each name ending with its unit (:mod:`~stewart_pin.columns`)."""

@@ -66,6 +66,7 @@ from stewart_pin.model.plant import (
     STATE_NOT_FINITE,
     closure_drift_text,
     rest_state,
+    stop_reason,
 )
 from stewart_pin.simulation.case import (
     COLUMNS,
@@ -81,7 +82,6 @@ from stewart_pin.simulation.case import (
     controller_failed_text,
     reading_offsets,
     samples_per_period,
-    stop_reason,
 )
 
 COMPILED_KERNELS = KERNELS[1:]
