@@ -25,7 +25,8 @@ How to add a law
    of ``Law`` for its per-sample arithmetic and its ``case`` in ``Law::operator()``
    (``cpp/laws.cpp``), and the check of its constants in ``validate_law``
    (``cpp/simulation.cpp``).
-3. One entry in :data:`LAW_REGISTRY` below: name, label, class, options, builder.
+3. One entry in :data:`LAW_REGISTRY` below: name, label, class, builder, options (its
+   builder gets only what its options ask for).
 4. Its tests: the law against an independent result (``tests/test_laws.py``), its rows in
    ``tests/test_kernel.py``'s agreement test (compiled against the Python law).
 5. Its documentation (``docs/``: the equation and the study keys).
@@ -48,25 +49,27 @@ from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
 @dataclass(frozen=True)
 class LawSettings:
     """What a law is built with besides the believed dynamics: Eq. 4's impedance, the
-    desired wrench ``Fd``, Eq. 12's gains (``None`` for the laws without) and the control
-    period ``T`` (s)."""
+    desired wrench ``Fd``, Eq. 12's gains and the control period (s), the last two ``None``
+    for a law without them."""
 
     impedance: ImpedanceModel
     Fd: np.ndarray
     gains: VaryingStiffnessGains | None = None
-    period: float = 1e-3
+    period: float | None = None
 
 
 @dataclass(frozen=True)
 class LawEntry:
     """One registered law: its ``name`` (``Case.law``), ``label`` (tables, figures), Python
-    class, whether it ``needs_gains`` (Eq. 12's ``Gp``, ``GI``) and its ``build``."""
+    class, its ``build``, and its options: whether it ``needs_gains`` (Eq. 12's ``Gp``,
+    ``GI``) and ``needs_period`` (the control period, in its discrete-time arithmetic)."""
 
     name: str
     label: str
     law_class: type
     build: Callable[[TaskSpaceDynamics, LawSettings], Law] = field(repr=False)
     needs_gains: bool = False
+    needs_period: bool = False
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -78,8 +81,8 @@ def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization
 
 
 def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:
-    if s.gains is None:
-        raise StewartPinError("Eq. 13 needs Gp and GI")
+    if s.gains is None or s.period is None:
+        raise StewartPinError("Eq. 13 needs Gp and GI and the control period")
     return Eq13VaryingStiffnessLaw(*_linear_terms(dyn, s), s.gains, s.period)
 
 
@@ -89,7 +92,7 @@ LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
              lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
     LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
-    LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True),
+    LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
              lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
 )}

@@ -236,10 +236,10 @@ class Eq13VaryingStiffnessLaw:
         return state.stiffness
 
     def compiled_constants(self) -> CompiledConstants:
-        """Eq. 10's constants, then ``P``, ``J^-1``, the matrices of the reading's error ``e =
-        Em ldd + Eb ld + Ek dl - Ef dFe`` (``"projected"``: its one row first, the others
-        zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period ``T``, the Tustin
-        coefficients of the filtered derivative and the acceleration mode."""
+        """Eq. 10's constants (``P`` and ``J^-1`` among them, for Eq. 14), the matrices of the
+        reading's error ``e = Em ldd + Eb ld + Ek dl - Ef dFe`` (``"projected"``: its one row
+        first, the others zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period
+        ``T``, the Tustin coefficients of the filtered derivative and the acceleration mode."""
         eq10 = self.eq10.compiled_constants()
         return CompiledConstants("eq13", {
             **eq10.values, "Em": _six_rows(self.Em), "Eb": _six_rows(self.Eb), "Ek": _six_rows(self.Ek),

@@ -223,8 +223,10 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     Monte Carlo trial share one parameter set, hence one model and one Eq. 3 linearization).
     """
     dyn = believed_dynamics(case, sm) if believed is None else believed
-    settings = LawSettings(case.impedance, case.Fd, case.gains, case.period)
-    return law_entry(case.law).build(dyn, settings)
+    entry = law_entry(case.law)
+    settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
+                           case.period if entry.needs_period else None)
+    return entry.build(dyn, settings)
 
 
 def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
