@@ -25,21 +25,16 @@ void require(bool ok, const std::string& field, const std::string& what) {
 template <typename T>
 bool finite(const T& a) { return a.allFinite(); }
 
+// The law's kind and settings. Its gains are not checked: they are results of the controller's
+// own model, and an extreme estimate (a mass of 1e308 kg) makes them overflow; the run then
+// ends as the Python law's does (diverged: the leg forces are not finite).
 void validate_law(const LawConstants& c) {
   const int kind = static_cast<int>(c.kind);
   require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq9_fk), "law.kind",
           "not a law of LawKind (" + std::to_string(kind) + ")");
-  require(finite(c.Mx) && (c.Mx.array() != 0.0).all(), "law.Mx", "must be finite and non-zero");
-  require(finite(c.Bx) && finite(c.Kx) && finite(c.Fd) && finite(c.x0), "law", "Bx, Kx, Fd or x0 not finite");
   require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
   require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
-  require(finite(c.Kv) && finite(c.Kp) && finite(c.Kf) && finite(c.P) && finite(c.Dbar_inv)
-              && finite(c.J_inv) && finite(c.tau0) && finite(c.l0),
-          "law", "a gain of Eq. 10 (Kv, Kp, Kf, P, Dbar_inv, J_inv, tau0, l0) is not finite");
-  require(finite(c.Em) && finite(c.Eb) && finite(c.Ek) && finite(c.Ef) && finite(c.Gp) && finite(c.GI),
-          "law", "a constant of Eq. 13 (Em, Eb, Ek, Ef, Gp, GI) is not finite");
   require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
-  require(std::isfinite(c.b0) && std::isfinite(c.b1) && std::isfinite(c.a1), "law", "b0, b1 or a1 not finite");
 }
 
 }  // namespace
@@ -52,7 +47,9 @@ void validate(const CaseSpec& cs) {
   require(env >= static_cast<int>(EnvironmentKind::spring_damper)
               && env <= static_cast<int>(EnvironmentKind::unilateral),
           "env.kind", "not an environment of EnvironmentKind (" + std::to_string(env) + ")");
-  require(finite(cs.env.Ke) && finite(cs.env.Be) && finite(cs.env.xe), "env", "Ke, Be or xe not finite");
+  require(finite(cs.env.Ke), "env.Ke", "not finite");
+  require(finite(cs.env.Be), "env.Be", "not finite");
+  require(finite(cs.env.xe), "env.xe", "not finite");
   require(std::isfinite(cs.dt) && cs.dt > 0.0, "dt", "the integration step must be positive");
   require(cs.drift_bound > 0.0, "drift_bound", "must be positive");
   require(cs.per >= 1, "per", "steps per sample must be at least 1");
@@ -63,8 +60,10 @@ void validate(const CaseSpec& cs) {
               && finite(cs.state0.pose),
           "state0", "the law's start state is not finite");
   validate_law(cs.law);
-  require(finite(cs.Mx) && finite(cs.Bx) && finite(cs.Kx) && finite(cs.Fd), "Mx",
-          "Eq. 4's Mx, Bx, Kx or Fd not finite");
+  require(finite(cs.Mx), "Mx", "Eq. 4's Mx is not finite");
+  require(finite(cs.Bx), "Bx", "Eq. 4's Bx is not finite");
+  require(finite(cs.Kx), "Kx", "Eq. 4's Kx is not finite");
+  require(finite(cs.Fd), "Fd", "the desired wrench is not finite");
   require(cs.noise.rows() == 0 || cs.noise.rows() == static_cast<Eigen::Index>(cs.n) + 1, "noise",
           std::to_string(cs.noise.rows()) + " rows, expected 0 or samples + 1 = " + std::to_string(cs.n + 1));
   require(finite(cs.noise), "noise", "a value is not finite");

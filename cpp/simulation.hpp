@@ -49,7 +49,8 @@ struct CaseOutput {
 };
 
 // std::invalid_argument ("CaseSpec.<field>: ...", Python's ValueError) unless every field of
-// the spec is usable: sizes, indices, kinds, finite values (the models are checked on loading)
+// the spec is usable: sizes, indices, kinds, finite values (the models are checked on loading;
+// the law's gains may overflow, see validate_law)
 void validate(const CaseSpec& spec);
 // the plant of a kernel (std::invalid_argument for a kernel outside Kernel)
 std::unique_ptr<Plant> make_plant(Kernel kernel, const RobotSpec& robot,

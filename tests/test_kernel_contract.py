@@ -59,9 +59,9 @@ def _bad(field):
         "drift_bound": lambda s: setattr(s, "drift_bound", 0.0),
         "y0": lambda s: setattr(s, "y0", np.r_[np.inf, np.zeros(11)]),
         "law.T": lambda s: _set_law(s, T=0.0),
-        "law": lambda s: _set_law(s, Kv=nan_row(s.law.Kv)),
-        "law.Mx": lambda s: _set_law(s, Mx=np.zeros(6)),
-        "env": lambda s: _set_env(s, Ke=nan_row(s.env.Ke)),
+        "law.fk_max_iter": lambda s: _set_law(s, fk_max_iter=0),
+        "Fd": lambda s: setattr(s, "Fd", nan_row(s.Fd)),
+        "env.Ke": lambda s: _set_env(s, Ke=nan_row(s.env.Ke)),
         "plant.model_text": lambda s: setattr(s, "plant", _robot_with(s.plant, model_text="not a model")),
         "plant.closures": lambda s: setattr(s, "plant", _robot_with(s.plant, closures=_closures(s.plant, 999))),
         "plant.frame_leg": lambda s: setattr(s, "plant", _robot_with(s.plant, frame_leg=[10 ** 6] * 6)),
@@ -91,8 +91,8 @@ def _closures(robot, joint):
     return closures
 
 
-FIELDS = ["noise", "n", "dt", "per", "closure_check_every", "drift_bound", "y0", "law.T", "law",
-          "law.Mx", "env", "plant.model_text", "plant.closures", "plant.frame_leg", "plant.kin.nq",
+FIELDS = ["noise", "n", "dt", "per", "closure_check_every", "drift_bound", "y0", "law.T",
+          "law.fk_max_iter", "Fd", "env.Ke", "plant.model_text", "plant.closures", "plant.frame_leg", "plant.kin.nq",
           "plant.kin.iq"]
 
 
@@ -103,6 +103,22 @@ def test_a_bad_spec_raises_value_error_naming_the_field(sm, ext, field):
     _bad(field)(spec)
     with pytest.raises(ValueError, match=rf"^CaseSpec\.{field.replace('.', '[.]')}: "):
         ext.run_case(spec)
+
+
+def test_overflowing_gains_are_a_run_that_diverges_as_in_python(sm):
+    """A law's gains are results of the controller's model, not checked: an estimate of
+    1e308 kg makes Eq. 10's overflow, and the compiled run ends as the Python one does."""
+    from stewart_pin.simulation.dispatch import run_case
+
+    case = _case("eq10", 0.02)
+    case = dataclasses.replace(case, params=case.params.replace(platform_mass=1e308))
+    with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the point
+        spec = kernel.case_spec(case, sm, "pinocchio")
+    assert not np.all(np.isfinite(spec.law.Kp))
+    ref = run_case(case, sm, kernel="python")
+    for k in kernel.COMPILED_KERNELS:
+        got = run_case(case, sm, kernel=k)
+        assert (got.status, got.reason) == (ref.status, ref.reason) and ref.status == "diverged"
 
 
 def test_eq9_without_the_believed_model_is_refused(sm, ext):
