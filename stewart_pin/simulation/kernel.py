@@ -326,7 +326,8 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
     if code.name != "none":
         status = _STOPS[code.name]
         if code.name == "controller_failed":
-            text = controller_failed_text(_FAILURES[failure.name](residual))
+            law_text = _FAILURES[failure.name]
+            text = controller_failed_text(law_text(residual))
         elif code.name == "closure_drift":
             text = closure_drift_text(residual, DRIFT_BOUND)
         elif code.name == "out_of_reach":
