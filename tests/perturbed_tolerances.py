@@ -30,7 +30,7 @@ import test_kernel  # noqa: E402
 
 from stewart_pin.model.loading import load_model  # noqa: E402
 from stewart_pin.model.plant import Plant, rest_state  # noqa: E402
-from stewart_pin.simulation.case import run_case  # noqa: E402
+from stewart_pin.simulation.dispatch import run_case  # noqa: E402
 
 NUDGE_M = 1e-15
 """How far the second run's start is moved along z (m)."""

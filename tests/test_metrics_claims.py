@@ -107,7 +107,7 @@ def test_an_impedance_mass_of_1e308_leaves_no_infinite_figure(sm):
     """Mx = 1e308 with the exact model: the tip does not move, the run ends ok, and the
     residual of Eq. 4 (1e308 times an acceleration of rounding size) is finite: the norm
     of the logged components (math.hypot, an overflow-free second method)."""
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
     from stewart_pin.studies.reader import load_study, study_path
 
     case = load_study(study_path("paper"), ["study.duration=0.02", "impedance.Mx=1e308"]).case("reference")

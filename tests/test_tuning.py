@@ -14,7 +14,7 @@ from helpers import assert_one_line_error, run, run_in_process
 from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.columns import FORCE_Z
 from stewart_pin.model.loading import load_model
-from stewart_pin.simulation.case import run_case
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
 from stewart_pin.studies.tuning import GI_GRID, GP_GRID, grid_scale, tune, with_gains
 

@@ -152,7 +152,7 @@ def _reference_of(templates: dict) -> Case:
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:
     """The reference's ``t_s`` and ``Fe_z_N`` on model ``sm`` (the RMS force difference is
     taken against it)."""
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
 
     result = run_case(reference_case(study), sm)
     return result.data[[TIME, FORCE_Z]].reset_index(drop=True)
@@ -165,7 +165,8 @@ def error_text(err: BaseException) -> str:
 
 def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, believed,
              templates: dict) -> dict:
-    from stewart_pin.simulation.case import believed_dynamics, build_controller, run_case
+    from stewart_pin.simulation.case import believed_dynamics, build_controller
+    from stewart_pin.simulation.dispatch import run_case
 
     row: dict = {"law": law}
     case = controller = None
@@ -219,7 +220,7 @@ def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
         if study.reference is not None and len(study.reference):
             reference = CaseResult(reference_case(study), study.reference)
         return study.cases, reference
-    from stewart_pin.simulation.case import run_case
+    from stewart_pin.simulation.dispatch import run_case
 
     values = sample_tasks(study.varies, study.seed, trial)
     base.update(vary_row(study.varies, values))

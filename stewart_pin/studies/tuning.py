@@ -53,7 +53,8 @@ from stewart_pin.control.laws import diag6
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel, apply_parameters
-from stewart_pin.simulation.case import Case, CaseResult, run_case
+from stewart_pin.simulation.case import Case, CaseResult
+from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import Study
 
 GP_GRID = (10.0, 20.0, 50.0, 100.0, 200.0, 400.0, 800.0)
