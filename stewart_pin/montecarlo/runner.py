@@ -337,7 +337,8 @@ def build_outputs(store: Store | str | Path, study: MonteCarloStudy):
                                                  reference=study.reference, Fd_z=fd_z,
                                                  title=study.name)
     if study.method == "sobol" and study.reference is not None and len(study.reference):
-        from .sobol import indices_table, sobol_figure
+        from .plots import sobol_figure
+        from .sobol import indices_table
 
         indices = indices_table(table, study.errors, study.base_samples, study.laws, study.seed,
                                 float(study.reference[FORCE_Z].to_numpy()[-1]))

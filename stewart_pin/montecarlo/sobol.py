@@ -25,7 +25,7 @@ interactions), each with its 95 % confidence interval (SALib's
 The estimator needs every trial: where a law has a trial without the output (a run that did
 not end ok, a loop without verdict), its indices are left empty and ``status`` says how many
 trials lacked it. The table is ``sobol.csv`` (:data:`SOBOL_COLUMNS`), the figure
-``sobol.png``.
+``sobol.png`` (:func:`stewart_pin.montecarlo.plots.sobol_figure`).
 """
 
 from __future__ import annotations
@@ -128,36 +128,3 @@ def indices_table(trials: pd.DataFrame, errors: dict, base_samples: int, laws, s
                              "S1_conf": float(result["S1_conf"][j]), "ST": float(result["ST"][j]),
                              "ST_conf": float(result["ST_conf"][j]), "trials": len(mine), "status": "ok"})
     return pd.DataFrame(rows, columns=list(SOBOL_COLUMNS))
-
-
-def sobol_figure(table: pd.DataFrame, laws, path, title: str = ""):
-    """``sobol.png``: per output (rows) and law (columns), bars of ``S1`` and ``ST`` per source
-    with their confidence intervals; a panel whose indices could not be computed says why."""
-    from matplotlib.figure import Figure
-
-    from .plots import _save
-
-    names = list(dict.fromkeys(table["source"]))
-    fig = Figure(figsize=(4.0 * len(laws) + 1.0, 3.2 * len(OUTPUTS) + 1.0))
-    axes = fig.subplots(len(OUTPUTS), len(laws), squeeze=False, sharey="row")
-    x = np.arange(len(names))
-    for i, output in enumerate(OUTPUTS):
-        for j, law in enumerate(laws):
-            ax = axes[i][j]
-            part = table[(table["law"] == law) & (table["output"] == output)].set_index("source").reindex(names)
-            if part.empty or (part["status"] != "ok").any():
-                why = part["status"].dropna().iloc[0] if not part.empty else "no trials"
-                ax.text(0.5, 0.5, f"no indices:\n{why}", ha="center", va="center", transform=ax.transAxes,
-                        wrap=True)
-            else:
-                ax.bar(x - 0.2, part["S1"], 0.4, yerr=part["S1_conf"], capsize=2, label="first order S1")
-                ax.bar(x + 0.2, part["ST"], 0.4, yerr=part["ST_conf"], capsize=2, label="total ST")
-                ax.axhline(0.0, color="0.5", lw=0.6)
-            ax.set_xticks(x, names, rotation=60, ha="right", fontsize=7)
-            ax.set_title(f"{law}: {output}", fontsize=9)
-            if j == 0:
-                ax.set_ylabel("share of the variance")
-    axes[0][0].legend(fontsize=7, loc="upper left")
-    if title:
-        fig.suptitle(f"{title}: Sobol indices of the error sources (95 % intervals)", fontsize=10)
-    return _save(fig, path)
