@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .progress import Progress, add_set_option
+from .progress import Progress, add_point_option, add_set_option
 from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 
@@ -62,34 +62,64 @@ def register(sub) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS", default=None,
                        help="run on an existing Dask distributed cluster, e.g. tcp://host:8786")
     p.add_argument("--resume", action="store_true",
-                   help="continue the study already in --out (same study file)")
+                   help="continue the study (or the sweep) already in --out (same study file)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     add_set_option(p)
+    add_point_option(p)
     p.set_defaults(func=cmd_montecarlo)
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.model.loading import load_model
-    from stewart_pin.montecarlo import check_scheduler_address, load_montecarlo, run_montecarlo, summary_text
+    from stewart_pin.montecarlo import Store, check_scheduler_address, load_montecarlo
     from stewart_pin.studies.shipped import find_study
 
-    study = load_montecarlo(find_study(args.study), trials=args.trials, overrides=args.overrides)
+    from .sweep import is_sweep, print_table, run_sweep
+
+    path = find_study(args.study)
+    if args.point is not None or not is_sweep(path):
+        study = load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=args.point)
+        if args.scheduler is not None:
+            check_scheduler_address(args.scheduler)  # at once, before the model loads
+        _run(study, args.out, load_model(), args, args.resume)
+        return 0
     if args.scheduler is not None:
-        check_scheduler_address(args.scheduler)  # at once, before the model loads
-    sm = load_model()
+        check_scheduler_address(args.scheduler)
+
+    def load(index: int):
+        return load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=index)
+
+    sm = []
+
+    def run(study, folder: Path) -> str:
+        if not sm:
+            sm.append(load_model())
+        _run(study, folder, sm[0], args, Store(folder).holds_study(), summary=False)
+        return "ok"
+
+    run_sweep("montecarlo", path, args.overrides, args.out, load, run, resume=args.resume,
+              quiet=args.quiet, trials=args.trials)
+    print_table(args.out)
+    return 0
+
+
+def _run(study, out: Path, sm, args: argparse.Namespace, resume: bool, summary: bool = True) -> None:
+    """Run one Monte Carlo study into ``out`` and print what it did."""
+    from stewart_pin.montecarlo import run_montecarlo, summary_text
+
     try:
-        run = run_montecarlo(study, args.out, model=sm, workers=args.workers,
-                             scheduler=args.scheduler, resume=args.resume,
+        run = run_montecarlo(study, out, model=sm, workers=args.workers,
+                             scheduler=args.scheduler, resume=resume,
                              progress=_Progress(args.quiet))
     except KeyboardInterrupt:
-        if any((args.out / "chunks").glob("chunk-*.parquet")):
-            print(f"stewart-pin: the finished trials are saved in {args.out}/chunks; "
+        if any((out / "chunks").glob("chunk-*.parquet")):
+            print(f"stewart-pin: the finished trials are saved in {out}/chunks; "
                   f"continue with --resume", file=sys.stderr)
         raise
-    print(summary_text(run, study.laws))
+    if summary:
+        print(summary_text(run, study.laws) + "\n")
     what = f"{run.ran} trials run"
     if run.resumed:
         what += f", {run.resumed} already done"
-    print(f"\n{study.name}: {run.trials} trials x {len(study.laws)} laws ({what}) in "
+    print(f"{study.name}: {run.trials} trials x {len(study.laws)} laws ({what}) in "
           f"{run.wall_time_s:.1f} s; outputs in {run.out}/")
-    return 0

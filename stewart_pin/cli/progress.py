@@ -25,6 +25,26 @@ def add_set_option(parser) -> None:
                              "(repeatable; checked like the file)")
 
 
+def _point(text: str) -> int:
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
+def add_point_option(parser) -> None:
+    """``--point N``: one point of a sweep file (a study file with ``[sweep]``), read as an
+    ordinary study: the file with the point's settings after ``--set``."""
+    parser.add_argument("--point", type=_point, default=None, metavar="N",
+                        help="a sweep file's point N (from 0) alone, as an ordinary study: the "
+                             "file with the point's settings applied after --set")
+
+
 class Progress:
     """Progress of one stage at a time: :meth:`stage` starts one, :meth:`update` counts."""
 

@@ -18,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .progress import DEFAULT_OUT, Progress, add_set_option
+from .progress import DEFAULT_OUT, Progress, add_point_option, add_set_option
 from .reference import STUDY_ARGUMENT, HelpFormatter, reference_page, study_files_epilog
 
 
@@ -30,6 +30,10 @@ def register(sub) -> None:
                          epilog=study_files_epilog())
     sim.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
     _common(sim)
+    add_point_option(sim)
+    sim.add_argument("--resume", action="store_true",
+                     help="continue the sweep already in --out (a sweep file: points that "
+                          "finished are not run again)")
     sim.set_defaults(func=cmd_simulate)
     paper = sub.add_parser("paper", help="reproduce the paper's Section 4 (the shipped study 'paper')",
                            formatter_class=HelpFormatter,
@@ -53,10 +57,33 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from stewart_pin.errors import StudyError
+    from stewart_pin.outputs.export import safe_name
     from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.shipped import find_study
 
-    return run_and_report(load_study(find_study(args.study), args.overrides), args.out, args.quiet)
+    from .main import EXIT_CASES_FAILED
+    from .sweep import is_sweep, print_table, run_sweep
+
+    path = find_study(args.study)
+    if args.point is not None or not is_sweep(path):
+        if args.resume:
+            raise StudyError(f"{path}: --resume continues a sweep (a study file with [sweep]); "
+                             "a study runs whole each time")
+        return run_and_report(load_study(path, args.overrides, args.point), args.out, args.quiet)
+
+    def load(index: int):
+        return load_study(path, args.overrides, index)
+
+    def run(study, folder: Path) -> str:
+        code = run_and_report(study, folder, args.quiet, summary=False)
+        return "ok" if code == 0 else "cases_failed"
+
+    out = args.out if args.out is not None else DEFAULT_OUT / safe_name(load(0).name, "study name")
+    statuses = run_sweep("simulate", path, args.overrides, out, load, run, resume=args.resume,
+                         quiet=args.quiet)
+    print_table(out)
+    return EXIT_CASES_FAILED if "cases_failed" in statuses else 0
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -66,8 +93,9 @@ def cmd_paper(args: argparse.Namespace) -> int:
                                      args.overrides), args.out, args.quiet)
 
 
-def run_and_report(study, out: Path | None, quiet: bool) -> int:
-    """Check the output folder, run every case, write the outputs whole, print a summary.
+def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -> int:
+    """Check the output folder, run every case, write the outputs whole, print a summary
+    (``summary``: the metrics and claims; else the last line only).
 
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
     when the run finished but a case not marked ``may_fail`` did not.
@@ -104,11 +132,12 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
         raise
     finally:
         progress.close()
-    summary = write_study_report(run, folder.path, results_written=True)
+    text = write_study_report(run, folder.path, results_written=True)
     folder.commit()
-    print(summary)
+    if summary:
+        print(text + "\n")
     failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]
-    print(f"\n{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
+    print(f"{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
     if failed:
         print(f"stewart-pin: {len(failed)} case(s) did not end ok: {', '.join(failed)}",
               file=sys.stderr)

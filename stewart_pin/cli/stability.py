@@ -16,7 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
-from .progress import DEFAULT_OUT, Progress, add_set_option
+from .progress import DEFAULT_OUT, Progress, add_point_option, add_set_option
 from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
 STAGES = {"cases": ("linearize", "case"), "map": ("stability map", "point"),
@@ -38,6 +38,7 @@ def register(sub) -> None:
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-stability)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     add_set_option(p)
+    add_point_option(p)
     p.set_defaults(func=cmd_stability)
 
 
@@ -55,14 +56,16 @@ def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.studies.reader import load_study, read_toml
     from stewart_pin.studies.shipped import find_study
     from stewart_pin.studies.stability_settings import parse_stability_settings
+    from stewart_pin.studies.sweep import select_point
 
     started = time.perf_counter()
     path = find_study(args.study)
-    study = load_study(path, args.overrides)
+    study = load_study(path, args.overrides, args.point)
     # every setting checked before anything runs or is written; a bad --set is blamed
     source = str(path)
-    settings = parse_overridden(read_toml(path)[0], args.overrides, source,
-                                lambda d: parse_stability_settings(d.get("stability"), study, source))
+    data, overrides, labels, _ = select_point(read_toml(path)[0], source, args.overrides, args.point)
+    settings = parse_overridden(data, overrides, source,
+                                lambda d: parse_stability_settings(d.get("stability"), study, source), labels)
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"
 
     from stewart_pin.model.loading import load_model

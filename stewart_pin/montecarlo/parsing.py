@@ -23,6 +23,7 @@ from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from stewart_pin.studies.overrides import apply_overrides, parse_overridden
 from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
+from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import (
     at_most,
     check_keys,
@@ -122,27 +123,33 @@ class MonteCarloStudy:
         return case.dt * samples_per_period(case) * self.series_every
 
 
-def load_montecarlo(path, trials: int | None = None, overrides=()) -> MonteCarloStudy:
+def load_montecarlo(path, trials: int | None = None, overrides=(), point: int | None = None) -> MonteCarloStudy:
     """Read and validate a Monte Carlo study file; ``trials`` overrides ``[montecarlo] trials``.
 
     ``overrides``: ``SECTION.KEY=VALUE`` settings (the command line's ``--set``) applied to
     the file's table before validation; they enter the study's hash, so ``--resume``
-    refuses a folder made with other settings. Every problem is one
+    refuses a folder made with other settings. ``point``: one point of the file's
+    ``[sweep]`` (required with one: :func:`stewart_pin.studies.sweep.select_point`), its
+    settings after ``overrides``. Every problem is one
     :class:`~stewart_pin.errors.StudyError` line naming the file and the key.
     """
     path = Path(path)
     data, raw = read_toml(path)
-    digest = hashlib.sha256(raw + (json.dumps(list(overrides)).encode() if overrides else b""))
-    study = parse_overridden(data, list(overrides), str(path),
-                             lambda d: _parse(d, str(path), path, digest.hexdigest(), trials))
-    if overrides:
-        study.resolved["overrides"] = list(overrides)
+    data, settings, labels, chosen = select_point(data, str(path), overrides, point)
+    digest = hashlib.sha256(raw + (json.dumps(settings).encode() if settings else b""))
+    study = parse_overridden(data, settings, str(path),
+                             lambda d: _parse(d, str(path), path, digest.hexdigest(), trials), labels)
+    if settings:
+        study.resolved["overrides"] = settings
+    if chosen is not None:
+        study.resolved["sweep_point"] = point_record(chosen)
     return study
 
 
 def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = None) -> MonteCarloStudy:
     """Validate an already parsed study (the ``dict`` of ``tomllib``); its hash is that of
     its canonical JSON."""
+    refuse_sweep(data, source)
     digest = hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
     return _parse(data, source, None, digest, trials)
 

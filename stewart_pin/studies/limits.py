@@ -31,3 +31,7 @@ table's ``num`` is checked against it before the grid is made."""
 
 MAX_SIMULATED_POINTS = 10_000
 """Most stability-map points simulated to check the linear verdict (``[stability] simulate``)."""
+
+MAX_SWEEP_POINTS = 1000
+"""Most points of a ``[sweep]`` table (the product of its axes), checked before a point is
+made: every point is read and checked before the first runs."""

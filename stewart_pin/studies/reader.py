@@ -53,6 +53,7 @@ from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
 from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import parse_overridden
+from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
 
 X0 = NOMINAL_POSE
@@ -168,22 +169,31 @@ def read_toml(path) -> tuple[dict, bytes]:
     return data, raw
 
 
-def load_study(path, overrides: Sequence[str] = ()) -> Study:
+def load_study(path, overrides: Sequence[str] = (), point: int | None = None) -> Study:
     """Read and resolve a study file; every problem is a one-line :class:`StudyError`.
 
     ``overrides``: ``SECTION.KEY=VALUE`` settings applied to the file's table before it is
     validated (:mod:`stewart_pin.studies.overrides`, the command line's ``--set``); they are
-    recorded in :attr:`Study.resolved` under ``overrides``.
+    recorded in :attr:`Study.resolved` under ``overrides``. A file with a ``[sweep]`` table
+    is refused unless ``point`` selects one of its points: the file without ``[sweep]``,
+    ``overrides`` then the point's settings (:mod:`stewart_pin.studies.sweep`), all recorded
+    under ``overrides`` and the point under ``sweep_point``.
     """
     data, _ = read_toml(path)
-    study = parse_overridden(data, list(overrides), str(path), lambda d: _Parser(str(path)).study(d, Path(path)))
-    if overrides:
-        study.resolved["overrides"] = list(overrides)
+    data, settings, labels, chosen = select_point(data, str(path), overrides, point)
+    study = parse_overridden(data, settings, str(path), lambda d: _Parser(str(path)).study(d, Path(path)),
+                             labels)
+    if settings:
+        study.resolved["overrides"] = settings
+    if chosen is not None:
+        study.resolved["sweep_point"] = point_record(chosen)
     return study
 
 
 def parse_study(data: dict, source: str = "<study>") -> Study:
-    """Resolve an already parsed study (the ``dict`` ``tomllib`` gives); ``path`` is None."""
+    """Resolve an already parsed study (the ``dict`` ``tomllib`` gives); ``path`` is None.
+    A ``[sweep]`` table is refused (:func:`~stewart_pin.studies.sweep.refuse_sweep`)."""
+    refuse_sweep(data, source)
     return _Parser(source).study(data, None)
 
 
