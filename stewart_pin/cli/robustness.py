@@ -2,7 +2,8 @@
 
 Runs every case of each study file (a *condition*: e.g. studies/asymmetric_wrench.toml,
 studies/rotated_start.toml), its steady state and its sensitivity to the start, reads the
-output folders of ``stewart-pin montecarlo`` given with ``--montecarlo``, and writes
+output folders of ``stewart-pin montecarlo`` given with ``--montecarlo`` (a study's folder, or a
+sweep's: its points' folders), and writes
 ``findings.md`` (the verdict table laws x conditions, the paper's claims per condition and
 Eq. 13 reading, the Monte Carlo shares and each law's boundary), the tables as CSV and
 ``boundaries.png`` into the output folder (:mod:`stewart_pin.montecarlo.findings`, its rules).
@@ -31,13 +32,40 @@ def register(sub) -> None:
     p.add_argument("studies", nargs="*", metavar="STUDY",
                    help="the conditions: each a " + STUDY_ARGUMENT.format(example="asymmetric_wrench"))
     p.add_argument("--montecarlo", type=Path, nargs="*", default=[], metavar="DIR",
-                   help="output folders of 'stewart-pin montecarlo' (for the boundaries)")
+                   help="output folders of 'stewart-pin montecarlo' (for the boundaries): a "
+                        "study's folder, or a sweep's (its points)")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/robustness)")
     p.add_argument("--no-sensitivity", action="store_true",
                    help="skip the reruns from a perturbed start (halves the time)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_robustness)
+
+
+def montecarlo_folders(folder: Path) -> list[Path]:
+    """The Monte Carlo output folders ``folder`` names: itself, or the points of a sweep of
+    ``stewart-pin montecarlo`` (every point must have run)."""
+    import json
+
+    from stewart_pin.errors import StudyError
+
+    from .sweep import MANIFEST
+
+    if (folder / "manifest.json").is_file():
+        return [folder]
+    if not (folder / MANIFEST).is_file():
+        raise StudyError(f"{folder}: not a Monte Carlo output folder nor a sweep of them (no "
+                         f"manifest.json, no {MANIFEST})")
+    sweep = json.loads((folder / MANIFEST).read_text())
+    if sweep.get("command") != "montecarlo":
+        raise StudyError(f"{folder}: a sweep of 'stewart-pin {sweep.get('command')}', not of "
+                         "Monte Carlo studies")
+    points = [folder / p["folder"] for p in sweep.get("points", [])]
+    missing = [p.name for p in points if not (p / "manifest.json").is_file()]
+    if missing:
+        raise StudyError(f"{folder}: {len(missing)} point(s) have not run ({missing[0]}, ...); "
+                         "continue the sweep with --resume")
+    return points
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
@@ -53,15 +81,13 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     if not args.studies and not args.montecarlo:
         raise StudyError("robustness needs study files or --montecarlo folders (or both)")
     studies = [load_study(find_study(p)) for p in args.studies]
-    for d in args.montecarlo:
-        if not (d / "manifest.json").is_file():
-            raise StudyError(f"{d}: not a Monte Carlo output folder (no manifest.json)")
+    folders = [f for d in args.montecarlo for f in montecarlo_folders(d)]
     out = args.out if args.out is not None else DEFAULT_OUT / "robustness"
     folder = OutputFolder(out)
     progress = Progress(args.quiet)
     progress.stage("simulate", sum(total_samples(s.cases) for s in studies), "sample")
     try:
-        verdicts = write_findings(studies, args.montecarlo, folder.path, load_model(),
+        verdicts = write_findings(studies, folders, folder.path, load_model(),
                                   not args.no_sensitivity, progress.update)
     except BaseException:
         folder.discard()

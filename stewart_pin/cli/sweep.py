@@ -186,6 +186,6 @@ def run_sweep(command: str, path, overrides, out: Path, load: Callable[[int], ob
 
 def print_table(out: Path) -> None:
     """The sweep's table on stdout, and where it is."""
-    table = pd.read_csv(out / TABLE)
+    table = pd.read_csv(out / TABLE, dtype=str, keep_default_na=False)
     print(table.to_string(index=False))
     print(f"\n{len(table)} points; sweep table in {out / TABLE}")

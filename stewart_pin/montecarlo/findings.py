@@ -167,12 +167,31 @@ def _folder_study(folder):
     if not source.is_file():
         raise StudyError(f"{folder}: its study file {source} is not found (a relative path is "
                          "taken from the current folder: run from the folder the study ran in)")
-    study = load_montecarlo(source)
+    overrides, point = recorded_settings(manifest)
+    study = load_montecarlo(source, overrides=overrides, point=point)
     if study.sha256 != manifest.get("study_sha256"):
         raise StudyError(f"{folder}: its study file {source} changed since the run (sha256 "
                          f"{str(manifest.get('study_sha256'))[:12]}... then, {study.sha256[:12]}... "
-                         "now; or the run had --set overrides): the reference and the sizes would not be the run's")
+                         "now): the reference and the sizes would not be the run's")
     return study, manifest
+
+
+def recorded_settings(manifest: dict) -> tuple[list[str], int | None]:
+    """The ``--set`` settings and the sweep point a Monte Carlo folder's manifest records
+    (its ``resolved``: ``overrides``, the point's settings last, and ``sweep_point``)."""
+    resolved = manifest.get("resolved") or {}
+    overrides = list(resolved.get("overrides") or [])
+    point = resolved.get("sweep_point")
+    if not isinstance(point, dict):
+        return overrides, None
+    own = len(point.get("settings") or [])
+    return overrides[:len(overrides) - own], point.get("index")
+
+
+def study_label(study) -> str:
+    """A Monte Carlo study's name, with its sweep point's folder for a point of a sweep."""
+    point = study.resolved.get("sweep_point")
+    return f"{study.name}/{point['folder']}" if point else study.name
 
 
 def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
@@ -193,7 +212,7 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
         stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
         within = (np.abs(t["final_force_z_N"].to_numpy(float) - ref_final)
                   <= FORCE_TOLERANCE * abs(ref_final)) & t["status"].isin(["ok", "verdict_failed"]).to_numpy()
-        rows.append({"study": study.name, "family": family, "size_m": size, "law": name,
+        rows.append({"study": study_label(study), "family": family, "size_m": size, "law": name,
                      "trials": len(t), "share_stable": stable.mean(), "share_within_1pct": within.mean(),
                      "share_both": (stable & within).mean(), "reference_Fe_z_N": ref_final})
     return pd.DataFrame(rows)
@@ -214,7 +233,7 @@ def task_trials(folder) -> pd.DataFrame:
     stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
     within = t["final_to_reference_pct"].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
     t["holds"] = stable & within & (t["status"] == "ok").to_numpy()
-    t.insert(0, "study", study.name)
+    t.insert(0, "study", study_label(study))
     varies = {v.key: v for v in study.varies}
     force_columns = [c for c in t.columns if c.startswith("vary_task_Fd_") and c.endswith("_N")]
     if len(force_columns) == 3:
