@@ -660,7 +660,7 @@ def test_every_limit_is_documented_with_its_value():
 
     doc = (REPO / "docs" / "limits.md").read_text()
     names = [n for n in dir(limits) if n.isupper()]
-    assert len(names) == 7
+    assert len(names) == 8
     for name in names:
         value = getattr(limits, name)
         row = next(line for line in doc.splitlines() if line.startswith(f"| `{name}` |"))

@@ -361,11 +361,17 @@ def test_robustness_refuses_a_simulate_sweep_and_points_not_run(tmp_path, capsys
     assert_one_line_error(proc, "not a Monte Carlo output folder nor a sweep of them")
 
 
-# --- the shipped sweep ---------------------------------------------------------------------------
-ANCHORS = REPO / "studies" / "robustness" / "anchor_sizes.toml"
-COPIES = [f"anchor_{size}_{reading}" for size in ("1um", "10um", "100um", "1mm")
-          for reading in ("leg", "normalized")]
-"""The copies anchor_sizes.toml replaces, in the order of its points."""
+# --- the shipped sweeps --------------------------------------------------------------------------
+ROBUSTNESS = REPO / "studies" / "robustness"
+SHIPPED = {
+    "anchor_sizes": [f"anchor_{size}_{reading}" for size in ("1um", "10um", "100um", "1mm")
+                     for reading in ("leg", "normalized")],
+    "leg_offset_sizes": [f"leg_offset_{size}_{reading}" for size in ("1um", "10um", "100um", "1mm")
+                         for reading in ("leg", "normalized")],
+    "noise_levels": [f"noise_{level}_{reading}" for level in ("low", "mid", "high")
+                     for reading in ("leg", "normalized")],
+}
+"""Each shipped sweep file and the copies it replaces, in the order of its points."""
 
 
 def _without_provenance(resolved: dict) -> dict:
@@ -376,20 +382,24 @@ def _without_provenance(resolved: dict) -> dict:
     return out
 
 
-@pytest.mark.parametrize("index, copy", list(enumerate(COPIES)))
-def test_each_point_of_anchor_sizes_resolves_as_its_copy(index, copy):
-    point = load_montecarlo(ANCHORS, point=index)
-    theirs = load_montecarlo(REPO / "studies" / "robustness" / f"{copy}.toml")
+@pytest.mark.parametrize("sweep, index, copy", [(s, i, c) for s, copies in SHIPPED.items()
+                                                for i, c in enumerate(copies)])
+def test_each_point_of_a_shipped_sweep_resolves_as_its_copy(sweep, index, copy):
+    path = ROBUSTNESS / f"{sweep}.toml"
+    assert parse_sweep(tomllib.loads(path.read_text())["sweep"], "x").size == len(SHIPPED[sweep])
+    point = load_montecarlo(path, point=index)
+    theirs = load_montecarlo(ROBUSTNESS / f"{copy}.toml")
     assert _without_provenance(point.resolved) == _without_provenance(theirs.resolved)
     assert (point.laws, point.seed, point.trials) == (theirs.laws, theirs.seed, theirs.trials)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [1, 6])
-def test_points_of_anchor_sizes_give_the_trial_rows_of_their_copies(index, tmp_path):
+@pytest.mark.parametrize("sweep, index", [("anchor_sizes", 1), ("anchor_sizes", 6), ("noise_levels", 5)])
+def test_points_of_a_shipped_sweep_give_the_trial_rows_of_their_copies(sweep, index, tmp_path):
     from stewart_pin.montecarlo import run_montecarlo
 
-    copy = REPO / "studies" / "robustness" / f"{COPIES[index]}.toml"
-    run_montecarlo(load_montecarlo(ANCHORS, trials=2, point=index), tmp_path / "point", workers=1)
+    copy = ROBUSTNESS / f"{SHIPPED[sweep][index]}.toml"
+    run_montecarlo(load_montecarlo(ROBUSTNESS / f"{sweep}.toml", trials=2, point=index),
+                   tmp_path / "point", workers=1)
     run_montecarlo(load_montecarlo(copy, trials=2), tmp_path / "copy", workers=1)
     pd.testing.assert_frame_equal(trials(tmp_path / "point"), trials(tmp_path / "copy"))
