@@ -89,7 +89,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     def load(index: int):
         return load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=index)
 
-    sm = []
+    sm: list = []  # the model, loaded once for the first point that runs
 
     def run(study, folder: Path) -> str:
         if not sm:

@@ -31,7 +31,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import pandas as pd
 
@@ -145,14 +145,14 @@ def run_sweep(command: str, path, overrides, out: Path, load: Callable[[int], ob
     points = sweep.points()
     studies = [load(p.index) for p in points]  # every point checked before anything runs
     now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-    record = {"format": FORMAT, "command": command, "study_file": str(Path(path).resolve()),
-              "study_sha256": sweep_digest(path, overrides), "overrides": list(overrides),
-              "trials_override": trials, "keys": list(sweep.values),
-              "axes": [list(a) for a in sweep.axes],
-              "points": [{"index": p.index, "folder": p.folder, "values": p.values,
-                          "settings": list(p.settings), "status": "pending", "wall_time_s": None}
-                         for p in points],
-              "created": now}
+    record: dict[str, Any] = {
+        "format": FORMAT, "command": command, "study_file": str(Path(path).resolve()),
+        "study_sha256": sweep_digest(path, overrides), "overrides": list(overrides),
+        "trials_override": trials, "keys": list(sweep.values), "axes": [list(a) for a in sweep.axes],
+        "points": [{"index": p.index, "folder": p.folder, "values": p.values,
+                    "settings": list(p.settings), "status": "pending", "wall_time_s": None}
+                   for p in points],
+        "created": now}
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
