@@ -301,6 +301,7 @@ def test_a_sweep_folder_is_refused_to_another_file_command_or_without_resume(tmp
     assert_one_line_error(proc, "a sweep of 'stewart-pin simulate', not of 'stewart-pin montecarlo'")
     proc = run_in_process(capsys, "montecarlo", mc, "--out", tmp_path / "none", "--resume")
     assert_one_line_error(proc, "no sweep.json, nothing to resume")
+    assert not (tmp_path / "none").exists()
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     proc = run_in_process(capsys, "simulate", path, "--out", tmp_path / "other")

@@ -28,6 +28,7 @@ import fcntl
 import hashlib
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -153,12 +154,18 @@ def run_sweep(command: str, path, overrides, out: Path, load: Callable[[int], ob
                     "settings": list(p.settings), "status": "pending", "wall_time_s": None}
                    for p in points],
         "created": now}
+    existed = out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise StewartPinError(f"{out}: cannot create the output folder ({err.strerror or err})") from None
     with _lock(out):
-        record = _start(out, record, resume)
+        try:
+            record = _start(out, record, resume)
+        except StewartPinError:
+            if not existed:  # a refused start leaves nothing behind
+                shutil.rmtree(out, ignore_errors=True)
+            raise
         _write(out, record)
         say = (lambda text: None) if quiet else (lambda text: print(text, file=sys.stderr, flush=True))
         for study, point in zip(studies, record["points"]):
