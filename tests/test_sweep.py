@@ -260,6 +260,10 @@ def test_a_simulate_sweep_point_is_the_study_run_by_hand_and_resumes(tmp_path, c
         pd.testing.assert_frame_equal(metrics(folder_of(whole, i)), metrics(tmp_path / f"hand{i}"))
         recorded = json.loads((folder_of(whole, i) / "study.json").read_text())["study"]["overrides"]
         assert recorded == settings
+    assert main(["simulate", str(path), "--point", "2", "--out", str(tmp_path / "point2"), "--quiet",
+                 "--set", "study.duration=0.01"]) == 0  # one point alone: an ordinary folder
+    assert not (tmp_path / "point2" / "sweep.csv").exists()
+    pd.testing.assert_frame_equal(metrics(folder_of(whole, 2)), metrics(tmp_path / "point2"))
     # Ctrl-C during the third point: the first two are kept, the sweep resumes from the third
     real, calls = simulate.run_and_report, []
 
@@ -327,6 +331,9 @@ def test_a_montecarlo_sweep_point_is_the_study_run_by_hand_resumes_and_reads_in_
     assert main(["montecarlo", str(by_hand), "--out", str(hand), "--workers", "1", "--quiet",
                  "--set", settings_of(whole, 1)[0]]) == 0
     pd.testing.assert_frame_equal(trials(folder_of(whole, 1)), trials(hand))
+    assert main(["montecarlo", str(path), "--point", "0", "--out", str(tmp_path / "point0"),
+                 "--workers", "1", "--quiet"]) == 0
+    pd.testing.assert_frame_equal(trials(folder_of(whole, 0)), trials(tmp_path / "point0"))
     # stopped after 2 of 3 trials per point, resumed: each point continues its own store
     resumed = tmp_path / "resumed"
     args = ["montecarlo", str(path), "--out", str(resumed), "--workers", "1", "--quiet"]
