@@ -135,7 +135,7 @@ def test_closed_loop_keys_are_the_parsers(heading, section):
 def test_closed_loop_sections_are_the_parsers():
     data = {**copy.deepcopy(MINIMAL), UNKNOWN: {}}
     known = known_from_error(lambda: parse_study(data), r"known sections: (.+)$")
-    documented = {h.replace(".NAME", "") for h in CLOSED_LOOP} | {"[stability]", "[montecarlo]"}
+    documented = {h.replace(".NAME", "") for h in CLOSED_LOOP} | {"[stability]", "[montecarlo]", "[plant]"}
     assert set(known) == documented
     for section in known:  # each one has its own heading or a paragraph of the page
         assert f"`{section}`" in STUDY_FILES
@@ -481,3 +481,11 @@ def test_licence_citation_and_changelog_agree_with_pyproject():
     changelog = (REPO / "CHANGELOG.md").read_text()
     assert "## [Unreleased]" in changelog and f"## [{project['version']}]" in changelog
 
+
+
+def test_plant_keys_are_the_parsers():
+    """[plant]: the file keys of its table and every [estimates.NAME] key but leg_length_offsets."""
+    known = set(study_known("plant"))
+    assert page_keys("[plant]") == {"urdf", "sidecar", "home"}
+    assert known == page_keys("[plant]") | (page_keys("[estimates.NAME]") - {"leg_length_offsets"})
+    assert "any\n`[estimates.NAME]` key but `leg_length_offsets`" in STUDY_FILES

@@ -69,14 +69,13 @@ def register(sub) -> None:
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
-    from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo import check_scheduler_address, load_montecarlo, run_montecarlo, summary_text
     from stewart_pin.studies.shipped import find_study
 
     study = load_montecarlo(find_study(args.study), trials=args.trials, overrides=args.overrides)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)  # at once, before the model loads
-    sm = load_model()
+    sm = study.plant.load()
     try:
         run = run_montecarlo(study, args.out, model=sm, workers=args.workers,
                              scheduler=args.scheduler, resume=args.resume,

@@ -42,7 +42,7 @@ def register(sub) -> None:
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.errors import StudyError
-    from stewart_pin.model.loading import load_model
+    from stewart_pin.model.source import PAPER
     from stewart_pin.montecarlo.findings import write_findings
     from stewart_pin.outputs.export import OutputFolder
     from stewart_pin.studies.reader import load_study
@@ -56,12 +56,15 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     for d in args.montecarlo:
         if not (d / "manifest.json").is_file():
             raise StudyError(f"{d}: not a Monte Carlo output folder (no manifest.json)")
+    plants = {s.plant for s in studies} or {PAPER}
+    if len(plants) > 1:
+        raise StudyError("robustness: the study files name different [plant]s; give studies of one manipulator")
     out = args.out if args.out is not None else DEFAULT_OUT / "robustness"
     folder = OutputFolder(out)
     progress = Progress(args.quiet)
     progress.stage("simulate", sum(total_samples(s.cases) for s in studies), "sample")
     try:
-        verdicts = write_findings(studies, args.montecarlo, folder.path, load_model(),
+        verdicts = write_findings(studies, args.montecarlo, folder.path, plants.pop().load(),
                                   not args.no_sensitivity, progress.update)
     except BaseException:
         folder.discard()

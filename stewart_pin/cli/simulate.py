@@ -72,7 +72,6 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
     when the run finished but a case not marked ``may_fail`` did not.
     """
-    from stewart_pin.model.loading import load_model
     from stewart_pin.outputs.export import OutputFolder, safe_name
     from stewart_pin.outputs.report import write_result_outputs, write_study_report
     from stewart_pin.studies.run import StudyInterrupted, run_study, total_samples
@@ -90,7 +89,7 @@ def run_and_report(study, out: Path | None, quiet: bool) -> int:
                   file=sys.stderr)
 
     try:  # the time series and figures are written while the reruns run
-        run = run_study(study, load_model(), progress=progress.update, on_case=finished,
+        run = run_study(study, study.plant.load(), progress=progress.update, on_case=finished,
                         meanwhile=lambda run: write_result_outputs(run, folder.path))
     except StudyInterrupted as stop:  # keep what finished, marked as interrupted
         progress.close()

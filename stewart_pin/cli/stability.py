@@ -65,9 +65,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
                                 lambda d: parse_stability_settings(d.get("stability"), study, source))
     out = args.out if args.out is not None else DEFAULT_OUT / f"{study.name}-stability"
 
-    from stewart_pin.model.loading import load_model
-
-    sm = load_model()
+    sm = study.plant.load()
     progress = _Progress(args.quiet)
     try:
         summary = write_stability_report(study, out, sm, progress=progress)

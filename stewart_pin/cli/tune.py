@@ -41,7 +41,6 @@ def register(sub) -> None:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    from stewart_pin.model.loading import load_model
     from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
     from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.shipped import find_study
@@ -65,7 +64,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         last[0] = done
 
     try:
-        result = tune(study, args.case, load_model(), progress=advance)
+        result = tune(study, args.case, study.plant.load(), progress=advance)
         write_csv(folder.path / "tuning.csv", result.table)
         write_text(folder.path / "snippet.toml", result.snippet())
     except BaseException:

@@ -132,7 +132,8 @@ class Kinematics:
         tip = m.frames[sm.tip_frame].placement
         self.r_tip, self.R_tip = tip.translation.copy(), tip.rotation.copy()  # in platform joint
         self.R0 = self.R_ff0 @ self.R_tip
-        self.x0 = np.r_[self.t_ff0 + self.R_ff0 @ self.r_tip, 0.0, 0.0, 0.0]
+        zero = np.r_[self.t_ff0 + self.R_ff0 @ self.r_tip, 0.0, 0.0, 0.0]
+        self.x0 = zero if sm.home is None else np.array(sm.home, float)  # the model's home
         lo = m.lowerPositionLimit[self.iq]
         hi = m.upperPositionLimit[self.iq]
         self.stroke = np.c_[self.s + lo[:, 2], self.s + hi[:, 2]]

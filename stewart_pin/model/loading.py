@@ -71,6 +71,11 @@ class StewartModel:
     makes from them). It is None for a URDF from elsewhere or one edited by hand: the
     model is then only what the file says, and its gravity 9.81 m/s^2 along -z (a URDF
     holds no gravity; with known parameters, theirs).
+
+    ``home`` is the tip pose ``[x, y, z, rx, ry, rz]`` (m, rad; rotation relative to the
+    tip's orientation at the zero configuration) a study puts the desired pose ``x0`` of
+    Eq. 4 at (``[plant] home``); None: the tip pose at the zero configuration, where the
+    project's URDFs close (:attr:`stewart_pin.model.kinematics.Kinematics.x0`).
     """
 
     model: pin.Model
@@ -82,6 +87,7 @@ class StewartModel:
     urdf_path: Path | None = None
     sidecar_path: Path | None = None
     parameters: StewartParameters | None = field(default=None, compare=False)
+    home: np.ndarray | None = field(default=None, compare=False)
 
     @property
     def actuated_v(self) -> np.ndarray:

@@ -19,6 +19,8 @@ import pandas as pd
 
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StudyError
+from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.model.source import PAPER, PlantSource
 from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from stewart_pin.studies.overrides import apply_overrides, parse_overridden
@@ -38,7 +40,7 @@ from stewart_pin.studies.validation import (
 from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
 from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 
-SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k != "reference")
 MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors", "vary", "method",
@@ -93,6 +95,10 @@ class MonteCarloStudy:
     sobol_rows: np.ndarray | None = None
     """Sobol: every trial's row of the unit cube (:func:`.sobol.sample_matrix`)."""
     check_every: int = DEFAULT_CHECK_EVERY
+    plant: PlantSource = PAPER
+    """The manipulator (``[plant]``)."""
+    plant_parameters: StewartParameters | None = ACTUAL
+    """The parameters it is made of, which the drawn errors apply to (None: not known)."""
 
     def checks(self, trial: int) -> bool:
         """Whether trial ``trial`` also gets python-control's verdict (by its number only,
@@ -252,6 +258,11 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     _check_shared(source, data, laws, errors)
 
     settings = parse_settings(data, source, MC_STUDY_KEYS)
+    if settings.plant_parameters is None:
+        model_errors = [k for k in errors if ERROR_PARAMETERS[k].kind != "noise"]
+        if model_errors:
+            fail(source, f"[montecarlo.errors.{model_errors[0]}]", "cannot apply: the [plant] URDF "
+                 "carries no parameters (only a URDF written by stewart-pin from parameters does)")
     varies = parse_vary(source, mc["vary"], settings.resolved) if "vary" in mc else ()
     if varies and method == "sobol":
         fail(source, "[montecarlo]", "a Sobol study draws the model errors only: vary applies to "
@@ -281,7 +292,7 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
         errors=errors, cases=cases, noise=settings.noise, resolved=resolved, varies=varies,
         data=data if varies else None, method=method, base_samples=base_samples, sobol_rows=sobol_rows,
-        check_every=check_every)
+        check_every=check_every, plant=settings.plant, plant_parameters=settings.plant_parameters)
 
 
 def _sobol_trials(source: str, mc: dict, errors: dict, trials_override) -> tuple[int, int]:

@@ -238,8 +238,6 @@ def run_montecarlo(study: MonteCarloStudy, out, *, model=None, workers: int | No
 
 
 def _run_locked(store, study, model, workers, scheduler, resume, progress, started):
-    from stewart_pin.model.loading import load_model
-
     created, m = None, {}
     if resume:
         study, m = _check_resume(store, study)
@@ -247,7 +245,7 @@ def _run_locked(store, study, model, workers, scheduler, resume, progress, start
     elif store.holds_study():
         raise StudyError(f"{store.out}: already holds a Monte Carlo study (manifest.json, "
                          "chunks/); pass --resume to continue it, or choose another --out")
-    sm = model if model is not None else load_model()
+    sm = model if model is not None else study.plant.load()
     files = ModelFiles.of(sm)
     _check_model(store, m, files)
     if resume:

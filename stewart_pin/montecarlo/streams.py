@@ -36,7 +36,7 @@ class TrialDraw:
     """What trial ``trial`` draws: the estimates, the noise levels and seed, the columns."""
 
     trial: int
-    params: StewartParameters
+    params: StewartParameters | None  # None: the plant's exact model (its parameters not known)
     noise: SensorNoise
     seed: int
     values: dict
@@ -61,6 +61,8 @@ def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
     children = trial_seed_sequence(study.seed, trial).spawn(len(ERROR_NAMES) + 1)
     values: dict[str, object] = {}
     changes: dict[str, object] = {}
+    known = study.plant_parameters  # the errors apply to the plant's values
+    plant = known if known is not None else ACTUAL  # not known: noise errors only (parsing)
     noise = {f: getattr(study.noise, f) for f in ("l", "ld", "Fe", "x", "xd")}
     rows = None
     if study.sobol_rows is not None:  # a Sobol study: the trial's row of Saltelli's scheme
@@ -83,7 +85,7 @@ def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
         if p.kind == "noise":
             noise[p.field] = float(value)
         elif dist is not None:
-            actual = getattr(ACTUAL, p.field)
+            actual = getattr(plant, p.field)
             if p.kind in ("mass", "inertia"):
                 changes[p.field] = float(actual * (1.0 + value))
             elif p.shape == ():
@@ -93,4 +95,5 @@ def sample_trial(study: MonteCarloStudy, trial: int) -> TrialDraw:
                 changes[p.field] = (tuple(float(v) for v in new) if new.ndim == 1
                                     else tuple(tuple(float(v) for v in row) for row in new))
     seed = int(children[FIRST_NAMES].generate_state(1)[0])
-    return TrialDraw(trial, ACTUAL.replace(**changes), SensorNoise(**noise), seed, values)
+    params = plant.replace(**changes) if known is not None else None
+    return TrialDraw(trial, params, SensorNoise(**noise), seed, values)

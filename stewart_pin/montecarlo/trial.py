@@ -72,6 +72,7 @@ class ModelFiles:
     urdf_sha256: str
     sidecar: str
     sidecar_sha256: str
+    home: tuple | None = None  # the model's home when not the zero configuration's ([plant] home)
 
     @classmethod
     def of(cls, sm) -> "ModelFiles | None":
@@ -79,11 +80,18 @@ class ModelFiles:
         urdf, sidecar = getattr(sm, "urdf_path", None), getattr(sm, "sidecar_path", None)
         if urdf is None or sidecar is None:
             return None
-        return cls(str(urdf), _sha256(urdf), str(sidecar), _sha256(sidecar))
+        home = getattr(sm, "home", None)
+        return cls(str(urdf), _sha256(urdf), str(sidecar), _sha256(sidecar),
+                   None if home is None else tuple(float(v) for v in home))
 
     def record(self) -> dict:
-        """As the manifest records it."""
-        return dataclasses.asdict(self)
+        """As the manifest records it (``home`` only when there is one)."""
+        out = dataclasses.asdict(self)
+        if self.home is None:
+            del out["home"]
+        else:
+            out["home"] = list(self.home)
+        return out
 
     def load(self):
         """Load this model, after checking that its files are still those of the study."""
@@ -93,7 +101,8 @@ class ModelFiles:
             if _sha256(Path(path)) != digest:
                 raise StewartPinError(f"{path}: the model file changed since the study "
                                       "started (its sha256 differs)")
-        return load_model(self.urdf, self.sidecar)
+        sm = load_model(self.urdf, self.sidecar)
+        return sm if self.home is None else dataclasses.replace(sm, home=np.array(self.home, float))
 
 
 _LOADED: dict = {}

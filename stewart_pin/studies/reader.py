@@ -38,7 +38,7 @@ import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -49,6 +49,7 @@ from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
 from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.model.source import PAPER, PlantSource, home_pose
 from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
 from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
@@ -75,7 +76,7 @@ ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
 CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
-SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
 """Sections kept raw in :attr:`Study.extensions` for the command that reads them
@@ -91,6 +92,12 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 poses (``docs/study-files.md`` is the reference)."""
 
 _PARAM_DEFAULTS = {f.name: getattr(ACTUAL, f.name) for f in dataclasses.fields(StewartParameters)}
+PLANT_FILE_KEYS = ("urdf", "sidecar", "home")
+PLANT_PARAMETER_KEYS = tuple(k for k in _PARAM_DEFAULTS if k != "leg_length_offsets")
+"""The ``[plant]`` keys: a URDF (and sidecar) or the parameters of the manipulator (every
+:class:`~stewart_pin.model.parameters.StewartParameters` field but ``leg_length_offsets``, an
+error of the controller's sensors, not of the manipulator), and its ``home``."""
+PLANT_KEYS = PLANT_FILE_KEYS + PLANT_PARAMETER_KEYS
 
 
 @dataclass(frozen=True)
@@ -105,6 +112,7 @@ class Study:
     reference: str | None
     resolved: dict
     extensions: dict = dataclasses.field(default_factory=dict)
+    plant: PlantSource = PAPER
 
     def case(self, name: str) -> Case:
         """The case called ``name`` (``KeyError`` if there is none)."""
@@ -141,6 +149,9 @@ class Settings:
     noise: SensorNoise
     seed: int
     resolved: dict
+    plant: PlantSource = PAPER
+    plant_parameters: StewartParameters | None = ACTUAL
+    home: tuple = X0
 
 
 def study_path(name: str) -> Path:
@@ -211,9 +222,9 @@ def _list(arr) -> list[float]:
     return [float(v) for v in np.asarray(arr, float).ravel()]
 
 
-def _start(x_start) -> list[float]:
-    """A start as recorded: the nominal pose when the file gives none."""
-    return _list(DEFAULTS["task"]["start"] if x_start is None else x_start)
+def _start(x_start, home=X0) -> list[float]:
+    """A start as recorded: the plant's home when the file gives none."""
+    return _list(home if x_start is None else x_start)
 
 
 class _Parser(TableReader):
@@ -241,7 +252,8 @@ class _Parser(TableReader):
                 raise StudyError(f"{self.source}: {what}{hint}; known sections: "
                                  f"{', '.join('[[case]]' if s == 'case' else f'[{s}]' for s in SECTIONS)}")
         settings = self.settings(data, STUDY_KEYS)
-        estimates, est_resolved = self.estimates(self.table(data, "estimates"))
+        estimates, est_resolved = self.estimates(self.table(data, "estimates"),
+                                                 settings.plant_parameters)
         cases_raw = data.get("case")
         if cases_raw is None or cases_raw == []:
             raise StudyError(f"{self.source}: no [[case]] given (a study needs at least one case)")
@@ -277,7 +289,7 @@ class _Parser(TableReader):
             if not isinstance(value, dict):
                 raise StudyError(f"{self.source}: [{key}] must be a table, got {show(value)}")
         return Study(settings.name, settings.description, path, tuple(cases), groups, reference,
-                     resolved, extensions)
+                     resolved, extensions, settings.plant)
 
     def settings(self, data: dict, study_keys) -> Settings:
         """The file-level sections ``[study]``, ``[impedance]``, ``[environment]``,
@@ -296,10 +308,14 @@ class _Parser(TableReader):
         reference = self.string(st, "reference", "[study]") if "reference" in st else None
         kernel = self.string(st, "kernel", "[study]", d["kernel"], choices=KERNELS)
 
+        plant, plant_parameters, home = self.plant(self.table(data, "plant"))
         imp_t = self.table(data, "impedance")
         self.check_keys(imp_t, tuple(IMPEDANCE_DEFAULTS), "[impedance]")
+        if not plant.is_paper and not imp_t:
+            self.fail("[impedance]", "a study of another manipulator than the paper's must give "
+                                     "Mx, Bx and Kx (the paper's 50, 1000, 5000 suit its 68 kg platform)")
         imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
-        environment, env_resolved = self.environment(self.table(data, "environment"))
+        environment, env_resolved = self.environment(self.table(data, "environment"), home)
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
         Fd = self.vector6(task, "Fd", "[task]")
@@ -318,14 +334,50 @@ class _Parser(TableReader):
                       "reference": reference, "kernel": kernel},
             "impedance": {k: _list(v) for k, v in imp.items()},
             "environment": env_resolved,
-            "task": {"Fd": _list(Fd), "start": _start(x_start)},
+            "task": {"Fd": _list(Fd), "start": _start(x_start, home)},
             "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
         }
+        if "plant" in data:  # recorded only when given: a study of the paper's records none
+            resolved = {"plant": plant.record(), **resolved}
         return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
-                        noise, seed, resolved)
+                        noise, seed, resolved, plant, plant_parameters, tuple(float(v) for v in home))
+
+    def plant(self, t: dict) -> tuple[PlantSource, StewartParameters | None, np.ndarray]:
+        """``[plant]``: the manipulator, the parameters it is made of (None: not known) and its
+        home; a URDF is loaded here (its home and parameters are in the file)."""
+        where = "[plant]"
+        self.check_keys(t, PLANT_KEYS, where)
+        home = tuple(float(v) for v in self.vector6(t, "home", where)) if "home" in t else None
+        given = [k for k in PLANT_PARAMETER_KEYS if k in t]
+        if "urdf" in t and given:
+            self.fail(where, f"urdf and the parameter {given[0]} are exclusive: give a URDF "
+                             "or the manipulator's parameters, not both")
+        if "sidecar" in t and "urdf" not in t:
+            self.fail(where, "sidecar needs urdf (the sidecar of the URDF it names)")
+        if given:
+            changes = {k: self.parameter(t[k], k, where) for k in given}
+            try:
+                params = ACTUAL.replace(**changes)
+            except ParameterError as err:
+                self.fail(where, str(err))
+            source = PlantSource(parameters=params, changes=changes, home=home)
+        elif "urdf" in t:
+            base = Path(self.source).parent if Path(self.source).is_file() else Path.cwd()
+            urdf = base / self.string(t, "urdf", where)
+            sidecar = base / self.string(t, "sidecar", where) if "sidecar" in t else None
+            source = PlantSource(urdf=urdf, sidecar=sidecar, home=home)
+        else:
+            source = PlantSource(home=home)
+        if source.is_paper:
+            return PAPER, ACTUAL, np.array(X0)
+        try:
+            sm = source.load()
+        except StewartPinError as err:
+            self.fail(where, str(err))
+        return source, sm.parameters, home_pose(sm)
 
     def within_limits(self, where: str, duration: float, dt: float | None) -> None:
         """The size limits of :mod:`stewart_pin.studies.limits` on a run's duration and step."""
@@ -337,14 +389,14 @@ class _Parser(TableReader):
             at_most(self.source, where, "duration / dt", duration / dt, MAX_STEPS_PER_RUN,
                     "MAX_STEPS_PER_RUN", "integrator steps")
 
-    def environment(self, t: dict):
+    def environment(self, t: dict, home=X0):
         where = "[environment]"
         self.check_keys(t, ENVIRONMENT_KEYS, where)
         d = DEFAULTS["environment"]
         kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
         Ke = self.diagonal(t, "Ke", where, d["Ke"], "positive")
         Be = self.diagonal(t, "Be", where, d["Be"], "non-negative")
-        xe = self.vector6(t, "location", where, d["location"])
+        xe = self.vector6(t, "location", where, list(home))
         if kind == "spring_damper":
             if "side" in t:
                 self.fail(where, "side applies only to kind = \"unilateral\"")
@@ -382,7 +434,9 @@ class _Parser(TableReader):
             self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
         return SensorNoise(**levels), int(seed)
 
-    def estimates(self, t: dict):
+    def estimates(self, t: dict, plant: StewartParameters | None = ACTUAL):
+        """``[estimates.NAME]``: each set is the plant's parameters with the set's fields
+        changed; a plant whose parameters are not known takes none."""
         sets: dict[str, StewartParameters | None] = {EXACT: None}
         resolved = {}
         for name, fields in t.items():
@@ -394,8 +448,11 @@ class _Parser(TableReader):
                           f"parameter fields, got {show(fields)}")
             self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
             changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
+            if plant is None and changes:
+                self.fail(where, f"{next(iter(changes))} cannot apply: the [plant] URDF carries no "
+                                 "parameters (only a URDF written by stewart-pin from parameters does)")
             try:
-                params = ACTUAL.replace(**changes)
+                params = cast(StewartParameters, plant).replace(**changes)
             except ParameterError as err:
                 self.fail(where, str(err))
             sets[name] = params
@@ -501,7 +558,7 @@ class _Parser(TableReader):
             "reference": reference,
             "Fd": _list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
-            "x_start": _start(settings.x_start),
+            "x_start": _start(settings.x_start, settings.home),
             "impedance": {"Mx": _list(imp.Mx), "Bx": _list(imp.Bx), "Kx": _list(imp.Kx)},
             "environment": settings.env_resolved,
             "gains": gains_resolved,
