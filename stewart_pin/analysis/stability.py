@@ -63,6 +63,8 @@ from stewart_pin.simulation.case import Case, build_controller, reading_offsets
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
 EQUILIBRIUM_TOLERANCE = 1e-6
+NO_EQUILIBRIUM_IN_REACH = "no equilibrium within reach"
+"""The start of the reason of a case whose equilibrium lies out of the stroke or joint limits."""
 """Largest state derivative accepted at an equilibrium (m/s^2, rad/s^2, N)."""
 
 
@@ -252,6 +254,24 @@ class ClosedLoop:
                                   f"(residual {residual:.3g} of the state derivative)")
         return X
 
+    def equilibrium_within_reach(self) -> np.ndarray:
+        """:meth:`equilibrium`, checked to lie within every leg's stroke and every universal
+        joint's limits (:meth:`~stewart_pin.model.kinematics.Kinematics.check_reach`): a
+        loop linearized about a pose the manipulator cannot take says nothing of a run.
+
+        Raises
+        ------
+        StewartPinError
+            ``no equilibrium within reach: REASON`` (the leg and its length or angle), or
+            the solver's ``no equilibrium found``.
+        """
+        X = self.equilibrium()
+        try:
+            self.kin.inverse(X[:6], check=True)
+        except StewartPinError as err:
+            raise StewartPinError(f"{NO_EQUILIBRIUM_IN_REACH}: {err}") from None
+        return X
+
     def _zero_error_pose(self, x_guess) -> np.ndarray:
         """The pose at rest where the law's equilibrium error vanishes (Newton)."""
         v0 = np.zeros(6)
@@ -413,20 +433,34 @@ def _wz(v: StabilityVerdict):
     return wn, zeta
 
 
-def stability_tables(cases, sm: StewartModel):
-    """``(stability, poles)`` DataFrames for every case; a case without equilibrium or
-    linear model gets a row with ``stable = False`` and the reason."""
+def stability_tables(cases, sm: StewartModel, equilibria: list | None = None):
+    """``(stability, poles)`` DataFrames for every case; a case without equilibrium within
+    reach (:meth:`ClosedLoop.equilibrium_within_reach`) or without linear model gets a row
+    with ``stable = False``, empty pole columns and the reason.
+
+    ``equilibria``: if given, a list that receives one record per case: ``case``, the
+    equilibrium pose ``x`` (m, rad) and the environment's wrench ``Fe`` there (N, N m), None
+    where there is none, and ``reason``.
+    """
     import pandas as pd
 
     rows, poles = [], []
     for case in cases:
+        X = None
         try:
-            cont, disc = ClosedLoop(case, sm).linearize().verdicts()
+            loop = ClosedLoop(case, sm)
+            X = loop.equilibrium_within_reach()
+            cont, disc = loop.linearize(X).verdicts()
         except (StewartPinError, np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
             rows.append({"case": case.name, "law": case.law, "params": case.params_name,
                          "model": "none", "max_real_pole_per_s": np.nan, "min_damping_ratio": np.nan,
                          "stable": False, "reason": str(err)})
+            if equilibria is not None:
+                equilibria.append({"case": case.name, "x": None, "Fe": None, "reason": str(err)})
             continue
+        if equilibria is not None:
+            equilibria.append({"case": case.name, "x": X[:6].copy(),
+                               "Fe": loop.env.wrench(X[:6], X[6:12]), "reason": ""})
         rows.append({**stability_row(case, cont, disc), "reason": ""})
         poles += pole_rows(case, cont) + (pole_rows(case, disc) if disc is not None else [])
     return pd.DataFrame(rows), pd.DataFrame(poles)

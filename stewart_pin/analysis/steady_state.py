@@ -33,6 +33,9 @@ from stewart_pin.errors import StewartPinError
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.simulation.case import CaseResult
 
+LOCAL_VERDICT = "the linear verdict is local"
+"""What the reason of a case adds when its linear loop is stable but its run failed: the
+verdict holds near the equilibrium only, the run went elsewhere."""
 SETTLED_TOLERANCE = 0.01
 """Relative distance of the final force to the equilibrium force accepted as settled."""
 
@@ -50,7 +53,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel, controller: Law | None
     try:  # overflow (a diverged case's model) ends in "no linear verdict", not in warnings
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             loop = ClosedLoop(case, sm, controller)
-            lin = loop.linearize()
+            lin = loop.linearize(loop.equilibrium_within_reach())
             X = lin.equilibrium
             Fe_eq = loop.env.wrench(X[:6], X[6:12])
             v = lin.verdict()
@@ -64,6 +67,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel, controller: Law | None
     within = gap <= SETTLED_TOLERANCE * max(float(np.linalg.norm(Fe_eq)), 1.0)
     settled = bool(result.status == "ok" and v.stable and within)
     reason = ("" if settled else
+              f"the run did not end ok ({LOCAL_VERDICT})" if result.status != "ok" and v.stable else
               "the run did not end ok" if result.status != "ok" else
               f"linear loop unstable (pole {v.max_real_pole:+.3g} 1/s)" if not v.stable else
               f"final force {gap:.3g} N from the equilibrium's")

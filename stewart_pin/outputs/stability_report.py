@@ -43,7 +43,7 @@ The work is in two steps: :func:`analyse_stability` computes a :class:`Stability
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import cast
 
@@ -196,6 +196,8 @@ class StabilityResult:
     estimate_label: str = ""
     gains: tuple[float, float] | None = None
     period: float | None = None
+    equilibria: list = field(default_factory=list)
+    """Per case: its equilibrium pose and wrench (:func:`~stewart_pin.analysis.stability.stability_tables`)."""
 
 
 def _groups(study) -> dict:
@@ -233,7 +235,8 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
 
     update = _update(progress)
     _stage(progress, "cases", len(study.cases))
-    table, poles = stability_tables(study.cases, sm)
+    equilibria: list = []
+    table, poles = stability_tables(study.cases, sm, equilibria)
     if update is not None:
         update(len(study.cases))
     table.insert(3, "group", [study.groups.get(n, DEFAULT_GROUP) for n in table["case"]])
@@ -241,7 +244,7 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
         table["reason"] = table["reason"].fillna("")
     model_path = getattr(sm, "urdf_path", None) or default_urdf_path()
     return StabilityResult(study.name, _study_source(study), str(model_path), _groups(study),
-                           table, poles, _modes(table, poles))
+                           table, poles, _modes(table, poles), equilibria=equilibria)
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
@@ -312,6 +315,7 @@ def _cases_lines(result: StabilityResult) -> list[str]:
     lines += [f"- {row['case']}: no verdict: {row['reason']}" for _, row in failed.iterrows()]
     if len(failed):
         lines.append("")
+    lines += _equilibrium_lines(result)
     lines += ["## Slowest modes", "",
               f"The {SLOWEST_MODES} slowest distinct modes of each case's loop as judged (largest "
               "real part first); a complex mode is a conjugate pair s = a +/- bj, `count` the "
@@ -408,6 +412,26 @@ def _disagreement_lines(agreement: pd.DataFrame) -> list[str]:
                            ["anchor std [m]", "platform ratio", "leg ratio", "Gp \\|Fd\\|", "GI \\|Fd\\| [1/s]",
                             "max Re s [1/s]", "slowest time constant [s]", "linear",
                             "simulation", "why (simulation)"]), ""]
+
+
+def _equilibrium_lines(result: StabilityResult) -> list[str]:
+    """Each case's equilibrium: the pose its loop is linearized about and the environment's
+    wrench on the tip there (or why there is none)."""
+    if not result.equilibria:
+        return []
+    rows = []
+    for e in result.equilibria:
+        if e["x"] is None:
+            rows.append({"case": e["case"], "x": "none", "Fe": "none"})
+        else:
+            rows.append({"case": e["case"], "x": "[" + ", ".join(f"{v:.6g}" for v in e["x"]) + "]",
+                         "Fe": "[" + ", ".join(f"{v:.6g}" for v in e["Fe"]) + "]"})
+    return ["## Equilibrium of each case", "",
+            "The pose `x*` each loop is linearized about (within every leg's stroke and every "
+            "universal joint's limits, else no verdict) and the environment's wrench `Fe*` on "
+            "the tip there.", "",
+            markdown_table(pd.DataFrame(rows), ["case", "x", "Fe"],
+                           ["case", "x* [m, rad]", "Fe* [N, N m]"]), ""]
 
 
 def report_markdown(result: StabilityResult) -> str:
