@@ -5,6 +5,7 @@ The public API, for scripts and notebooks (``import stewart_pin as sp``)::
     import stewart_pin as sp
 
     sm = sp.load_model()                                   # the committed URDF + closures
+    own = sp.load_plant(sp.load_study("my_hexapod.toml"))  # a study's [plant] (or parameters)
     case = sp.Case.make("eq13", Fd=[0, 0, -500, 0, 0, 0], params=sp.table1_estimates(),
                         gains=(0.4, 4.0))                  # plain numbers: Gp, GI per axis
     result = sp.run_case(case, sm)                         # result.data: a DataFrame
@@ -36,6 +37,7 @@ _EXPORTS = {
     "load_model": "model.loading", "StewartModel": "model.loading", "apply_parameters": "model.loading",
     "StewartParameters": "model.parameters", "ACTUAL": "model.parameters",
     "table1_estimates": "model.parameters",
+    "load_plant": "model.source", "PlantSource": "model.source",
     "Kinematics": "model.kinematics", "TaskSpaceDynamics": "model.dynamics", "Plant": "model.plant",
     # controllers and their world
     "LAW_REGISTRY": "control.registry",

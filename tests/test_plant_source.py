@@ -173,3 +173,25 @@ def test_an_equilibrium_out_of_reach_has_no_verdict(sm):
     assert "outside its stroke" in row["reason"]
     assert not row["stable"] and np.isnan(row["max_real_pole_per_s"]) and len(poles) == 0
     assert equilibria[0]["x"] is None
+
+
+def test_a_plant_whose_home_is_out_of_its_stroke_is_one_line():
+    """Twice the anchor radii at the paper's height: every leg sqrt(d^2 + 0.5^2) is longer than 0.80 m."""
+    with pytest.raises(StudyError, match=r"\[plant\] .*plant.urdf: the home pose is out of reach \(leg1: length"):
+        parse_study(study(plant={"base_radius": 1.2, "platform_radius": 1.2}))
+
+
+def test_load_plant_and_case_make_follow_the_model():
+    import stewart_pin as sp
+
+    s = parse_study(study())
+    sm = sp.load_plant(s)
+    assert sm.parameters == sp.load_plant(ACTUAL.replace(**BIG)).parameters == ACTUAL.replace(**BIG)
+    assert "\n" not in repr(sm)
+    with pytest.raises(sp.StewartPinError, match="needs an impedance"):
+        sp.Case.make("eq9", Fd=[0, 0, -4000, 0, 0, 0], model=sm)
+    case = sp.Case.make("eq9", Fd=[0, 0, -4000, 0, 0, 0], model=sm,
+                        impedance=sp.ImpedanceModel.make(**IMPEDANCE))
+    np.testing.assert_array_equal(case.environment.xe, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    paper = sp.Case.make("eq9", Fd=[0, 0, -500, 0, 0, 0], model=sp.load_plant())
+    np.testing.assert_array_equal(paper.environment.xe, [0.0, 0.0, 0.5, 0.0, 0.0, 0.0])

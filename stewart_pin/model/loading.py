@@ -103,7 +103,8 @@ class StewartModel:
         known = "known" if self.parameters is not None else "None"
         return (f"StewartModel(urdf_path={str(self.urdf_path)!r}, nq={self.model.nq}, nv={self.model.nv}, "
                 f"closures={len(self.constraints)}, total_mass={self.total_mass():.6g} kg, "
-                f"parameters={known})")
+                f"parameters={known}" + ("" if self.home is None else
+                                         f", home=[{', '.join(f'{v:.6g}' for v in self.home)}]") + ")")
 
 
 def default_urdf_path() -> Path:

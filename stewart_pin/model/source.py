@@ -28,7 +28,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from stewart_pin.errors import ModelError, StewartPinError
 from stewart_pin.model.geometry import parameters_json, sidecar_path_for, write_description
+from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel, load_model
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 
@@ -106,9 +108,13 @@ class PlantSource:
         """The loaded model, with ``home`` when given (:func:`stewart_pin.model.loading.load_model`)."""
         urdf, sidecar = self.files()
         sm = load_model(urdf, sidecar)
-        if self.home is None:
-            return sm
-        return dataclasses.replace(sm, home=np.array(self.home, float))
+        if self.home is not None:
+            sm = dataclasses.replace(sm, home=np.array(self.home, float))
+        try:
+            Kinematics(sm).inverse(home_pose(sm), check=True)
+        except StewartPinError as err:
+            raise ModelError(f"{urdf}: the home pose is out of reach ({err})") from None
+        return sm
 
     def record(self) -> dict:
         """As ``study.json`` and a Monte Carlo manifest record it: the files and their
@@ -131,3 +137,32 @@ def _lists(value):
 
 PAPER = PlantSource()
 """The paper's manipulator (no ``[plant]`` section)."""
+
+
+def is_paper_model(sm: StewartModel) -> bool:
+    """Whether ``sm`` is the paper's manipulator: made of ``ACTUAL``, at its own home."""
+    return sm.parameters == ACTUAL and sm.home is None
+
+
+def load_plant(what=None) -> StewartModel:
+    """The model of a study's plant, of a :class:`PlantSource`, or of parameters.
+
+    Parameters
+    ----------
+    what : Study, MonteCarloStudy, PlantSource, StewartParameters or None
+        A loaded study (its ``plant``, the ``[plant]`` section), a plant source, or a
+        parameter set (written to a URDF and sidecar by :func:`parameter_files` and loaded);
+        None: the paper's manipulator. The model carries the parameters it is made of
+        (``sm.parameters``) and its home (``sm.home``).
+    """
+    if what is None:
+        return PAPER.load()
+    if isinstance(what, StewartParameters):
+        return PlantSource(parameters=what).load()
+    if isinstance(what, PlantSource):
+        return what.load()
+    plant = getattr(what, "plant", None)
+    if not isinstance(plant, PlantSource):
+        raise ModelError(f"load_plant: expected a study, a PlantSource or StewartParameters, "
+                         f"got {type(what).__name__}")
+    return plant.load()

@@ -43,6 +43,7 @@ from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.loading import StewartModel, apply_parameters
 from stewart_pin.model.parameters import StewartParameters
 from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
+from stewart_pin.model.source import is_paper_model
 from stewart_pin.simulation.environment import Environment, SpringDamper
 
 LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
@@ -128,7 +129,7 @@ class Case:
              name: str | None = None,
              impedance: ImpedanceModel | None = None, environment: Environment | None = None,
              params: StewartParameters | None = None, params_name: str | None = None,
-             gains=None, **options) -> "Case":
+             gains=None, model: StewartModel | None = None, **options) -> "Case":
         """A case from plain numbers, the study format's defaults
         (:data:`stewart_pin.defaults.DEFAULTS`, the paper's settings) for what is not given:
         the same case as a study file with the same keys.
@@ -142,8 +143,13 @@ class Case:
         duration : float
             Simulated time (s).
         impedance, environment : optional
-            Default ``ImpedanceModel.make()`` (Mx 50, Bx 1000, Kx 5000) and
-            ``SpringDamper.make()`` (Ke 1e5, Be 50).
+            Default ``ImpedanceModel.make()`` (Mx 50, Bx 1000, Kx 5000: the paper's, for
+            the paper's manipulator only) and ``SpringDamper.make(model=model)`` (Ke 1e5,
+            Be 50, at the model's home).
+        model : StewartModel, optional
+            The plant the case runs on, whose home the environment's default rest pose is
+            (the paper's nominal pose without it). A model other than the paper's needs
+            ``impedance``.
         params : StewartParameters, optional
             What the controller believes (default: the exact model).
         gains : VaryingStiffnessGains or (Gp, GI), optional
@@ -154,8 +160,11 @@ class Case:
         """
         if gains is not None and not isinstance(gains, VaryingStiffnessGains):
             gains = VaryingStiffnessGains(*gains)
+        if impedance is None and model is not None and not is_paper_model(model):
+            raise StewartPinError(f"case {name or law}: a model other than the paper's needs an "
+                                  "impedance (the paper's 50, 1000, 5000 suit its 68 kg platform)")
         return cls(name or law, law, impedance or ImpedanceModel.make(),
-                   environment or SpringDamper.make(), Fd, duration,
+                   environment or SpringDamper.make(model=model), Fd, duration,
                    params_name or ("exact" if params is None else "estimates"), params,
                    gains=gains, **options)
 

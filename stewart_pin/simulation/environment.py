@@ -15,6 +15,7 @@ import numpy as np
 
 from stewart_pin.defaults import DEFAULTS
 from stewart_pin.model.parameters import ACTUAL
+from stewart_pin.model.source import home_pose
 
 NOMINAL_POSE = tuple(float(v) for v in ACTUAL.x0)
 """The nominal tip pose of the actual parameters (m, rad): an environment's default rest
@@ -44,6 +45,13 @@ class Environment(Protocol):
         ...
 
 
+def _rest_pose(xe, model) -> np.ndarray:
+    """``xe`` as given, else the home of ``model``, else :data:`NOMINAL_POSE`."""
+    if xe is not None:
+        return np.asarray(xe, float)
+    return home_pose(model) if model is not None else np.asarray(NOMINAL_POSE, float)
+
+
 def _diag6(value, name: str) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, float), (6,)).copy()
     if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
@@ -66,8 +74,11 @@ class SpringDamper:
     xe: np.ndarray
 
     @classmethod
-    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=NOMINAL_POSE) -> "SpringDamper":
-        return cls(_diag6(Ke, "Ke"), _diag6(Be, "Be"), np.asarray(xe, float))
+    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=None, model=None) -> "SpringDamper":
+        """From plain numbers; ``xe`` default: the home of ``model`` (a loaded
+        :class:`~stewart_pin.model.loading.StewartModel`, :func:`~stewart_pin.model.source.home_pose`),
+        without a model :data:`NOMINAL_POSE`."""
+        return cls(_diag6(Ke, "Ke"), _diag6(Be, "Be"), _rest_pose(xe, model))
 
     def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
         """``Fe`` on the tip, world axes."""
@@ -101,10 +112,11 @@ class UnilateralSurface:
     side: str = _ENV["side"]
 
     @classmethod
-    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=NOMINAL_POSE, side=_ENV["side"]):
+    def make(cls, Ke=_ENV["Ke"], Be=_ENV["Be"], xe=None, side=_ENV["side"], model=None):
+        """From plain numbers; ``xe`` default as :meth:`SpringDamper.make`."""
         if side not in ("above", "below"):
             raise ValueError("side must be 'above' or 'below'")
-        return cls(float(_diag6(Ke, "Ke")[2]), float(_diag6(Be, "Be")[2]), np.asarray(xe, float), side)
+        return cls(float(_diag6(Ke, "Ke")[2]), float(_diag6(Be, "Be")[2]), _rest_pose(xe, model), side)
 
     def wrench(self, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
         fz = -self.Ke * (x[2] - self.xe[2]) - self.Be * xd[2]
