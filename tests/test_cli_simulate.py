@@ -10,7 +10,7 @@ from stewart_pin.studies.reader import study_path
 SHORT = two_case_study("short", 0.05)
 
 OUTPUTS = ("timeseries.csv", "metrics.csv", "fig3_motion.png", "fig4_force.png",
-           "fig5_leg_force.png", "fig6_stiffness.png", "claims.md", "study.json")
+           "fig5_leg_force.png", "fig6_stiffness.png", "study.json")
 
 
 @pytest.mark.slow
@@ -23,6 +23,8 @@ def test_simulate_writes_every_output(tmp_path):
     for name in OUTPUTS:
         assert (out / name).stat().st_size > 0, name
     assert (out / "fig4_force.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (out / "claims.md").exists()  # not a study of the paper: no claims rated
+    assert "claims: not rated" in proc.stdout
     ts = pd.read_csv(out / "timeseries.csv")
     assert list(ts.case.unique()) == ["reference", "eq13"]
     assert len(ts) == 2 * 51  # 0.05 s at 1 kHz, both ends

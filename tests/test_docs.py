@@ -156,12 +156,13 @@ def test_stability_keys_are_the_parsers():
 def test_montecarlo_keys_are_the_parsers():
     assert page_keys("[montecarlo]") == set(mc_known("montecarlo"))
     # [study] as in a closed-loop study, without reference; [sensing] without seed
-    assert set(mc_known("study")) == page_keys("[study]") - {"reference"}
+    assert set(mc_known("study")) == page_keys("[study]") - {"reference", "claims"}
     data = copy.deepcopy(MINIMAL_MC)
     data["sensing"] = {"seed": 1}
     with pytest.raises(StudyError, match=r"\[sensing\] seed"):
         parse_montecarlo(data)
     assert "`[study]` has no `reference` key" in STUDY_FILES
+    assert "nor a `claims` key" in STUDY_FILES
     assert "`[sensing]` has no `seed` key" in STUDY_FILES
     data = {**copy.deepcopy(MINIMAL_MC), UNKNOWN: {}}
     sections = known_from_error(lambda: parse_montecarlo(data), r"known sections: (.+)$")

@@ -89,7 +89,8 @@ def test_an_interrupted_run_keeps_the_finished_cases_marked(tmp_path, monkeypatc
     monkeypatch.setattr(run_module, "run_case", interrupt_second)
     out = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
-        run_and_report(load_study(_study(tmp_path)), out, quiet=True)
+        run_and_report(load_study(_study(tmp_path, SHORT.replace('duration =', 'claims = "paper"\nduration =', 1))),
+                       out, quiet=True)
     provenance = json.loads((out / "study.json").read_text())
     assert provenance["interrupted"] is True
     assert provenance["cases_finished"] == ["reference"]

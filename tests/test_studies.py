@@ -108,7 +108,7 @@ def test_paper_resolved_is_json_and_complete(paper):
     r = json.loads(json.dumps(paper.resolved))
     assert r["study"] == {"name": "paper", "description": paper.description, "duration": 1.0,
                           "dt": 0.001, "control_rate": 1000.0, "reference": "reference",
-                          "kernel": "pinocchio"}
+                          "kernel": "pinocchio", "claims": "paper"}
     assert r["impedance"]["Kx"] == [5000.0] * 6
     assert r["environment"]["kind"] == "spring_damper" and r["environment"]["Ke"] == [1e5] * 6
     assert r["task"] == {"Fd": [0, 0, -500, 0, 0, 0], "start": X0}

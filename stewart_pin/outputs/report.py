@@ -132,7 +132,9 @@ def write_study_report(run: StudyRun, out: str | Path, results_written: bool = F
     write_json(out / "study.json", provenance(run))
     notes = figure_notes(run)
     Fd_z = float(_lead(run)[0].case.Fd[2])
-    if Fd_z != 0.0:
+    if getattr(study, "claims", "none") != "paper":
+        verdicts = "not rated (the study does not declare [study] claims = \"paper\")"
+    elif Fd_z != 0.0:
         found = claims_mod.evaluate_claims(metrics, by_name, study.groups, Fd_z)
         text = claims_mod.claims_markdown(found, f"Claims of the paper, measured: study {study.name}")
         if run.interrupted:

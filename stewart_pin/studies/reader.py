@@ -65,7 +65,10 @@ DEFAULT_GROUP: str = CASE_DEFAULTS["case"]["group"]
 EXACT = "exact"
 CONTINUOUS = "continuous"
 
-STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel")
+STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel", "claims")
+CLAIMS = ("paper", "none")
+"""``[study] claims``: ``"paper"``, the study reproduces the paper's Section 4 and its
+``claims.md`` rates claims (a)-(f); ``"none"`` (the default), no claims are rated."""
 IMPEDANCE_DEFAULTS = CASE_DEFAULTS["impedance"]
 ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
@@ -113,6 +116,7 @@ class Study:
     resolved: dict
     extensions: dict = dataclasses.field(default_factory=dict)
     plant: PlantSource = PAPER
+    claims: str = "none"
 
     def case(self, name: str) -> Case:
         """The case called ``name`` (``KeyError`` if there is none)."""
@@ -289,7 +293,8 @@ class _Parser(TableReader):
             if not isinstance(value, dict):
                 raise StudyError(f"{self.source}: [{key}] must be a table, got {show(value)}")
         return Study(settings.name, settings.description, path, tuple(cases), groups, reference,
-                     resolved, extensions, settings.plant)
+                     resolved, extensions, settings.plant,
+                     str(settings.resolved["study"].get("claims", "none")))
 
     def settings(self, data: dict, study_keys) -> Settings:
         """The file-level sections ``[study]``, ``[impedance]``, ``[environment]``,
@@ -307,6 +312,7 @@ class _Parser(TableReader):
         control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
         reference = self.string(st, "reference", "[study]") if "reference" in st else None
         kernel = self.string(st, "kernel", "[study]", d["kernel"], choices=KERNELS)
+        claims = self.string(st, "claims", "[study]", "none", choices=CLAIMS)
 
         plant, plant_parameters, home = self.plant(self.table(data, "plant"))
         imp_t = self.table(data, "impedance")
@@ -331,7 +337,8 @@ class _Parser(TableReader):
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
-                      "reference": reference, "kernel": kernel},
+                      "reference": reference, "kernel": kernel,
+                      **({"claims": claims} if "claims" in study_keys else {})},
             "impedance": {k: _list(v) for k, v in imp.items()},
             "environment": env_resolved,
             "task": {"Fd": _list(Fd), "start": _start(x_start, home)},
