@@ -26,6 +26,7 @@ from helpers import random_poses
 
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StewartPinError
+from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.plant import Plant
 from stewart_pin.simulation.case import VaryingStiffnessGains
 from stewart_pin.simulation.dispatch import run_case
@@ -316,3 +317,22 @@ def test_a_twin_runs_compiled(sm, kernel):
     a, b = run_case(case, sm, kernel=kernel), run_case(case, sm, kernel="python")
     assert not a.data.equals(b.data)
     assert disagreement(b, a) <= FACTOR * PERTURBED["eq13_projected"]
+
+
+@pytest.mark.parametrize("name", ["reference", "eq13"])
+def test_compiled_kernels_agree_on_the_motion_platform(name):
+    """The shipped 2633 kg platform (another model than ``sm``): each compiled kernel against
+    the Python kernel, within FACTOR times the Python kernel's disagreement with itself from
+    the start moved by 1e-15 m along z (measured here, as tests/perturbed_tolerances.py does)."""
+    study = load_study(study_path("hexapods/motion_platform"))
+    big = study.plant.load()
+    case = dataclasses.replace(study.case(name), duration=0.3)
+    ref = run_case(case, big, kernel="python")
+    x_start = Kinematics(big).x0 + np.r_[0.0, 0.0, 1e-15, 0.0, 0.0, 0.0]
+    perturbed = disagreement(ref, run_case(dataclasses.replace(case, x_start=x_start), big, kernel="python"))
+    assert 0.0 < perturbed < 1e-10
+    for kernel in COMPILED:
+        got = run_case_compiled(case, big, kernel)
+        assert (got.status, got.reason) == (ref.status, ref.reason) == ("ok", "")
+        assert got.data.shape == ref.data.shape
+        assert disagreement(ref, got) <= FACTOR * perturbed, (kernel, disagreement(ref, got), perturbed)
