@@ -26,7 +26,10 @@ theirs from too (:data:`DEFAULTS` below adds the default poses); the key sets ar
 values after defaults, diagonals as 6 lists, and ``cases``: one self-contained record per
 case (law, params, group, Fd, duration, dt, control_rate, x_start, impedance,
 environment, gains, noise, seed). ``estimates`` records, per set, the fields the file
-changes (every other field is that of ``ACTUAL``).
+changes (every other field is that of ``ACTUAL``, or of the plant's parameters), and,
+when the file has ``[plant]``, ``plant`` (:meth:`~stewart_pin.model.source.PlantSource.record`).
+:attr:`Study.plant` is the manipulator (:mod:`stewart_pin.model.source`): the paper's without
+``[plant]``; the default poses are its home.
 """
 
 from __future__ import annotations
