@@ -234,6 +234,22 @@ def _start(x_start, home=X0) -> list[float]:
     return _list(home if x_start is None else x_start)
 
 
+_PLANT_FACTS: dict = {}
+
+
+def _plant_facts(source: PlantSource) -> tuple[StewartParameters | None, np.ndarray]:
+    """The parameters and the home of a plant, loading it once per process and file
+    content (a Monte Carlo study with ``vary`` tables reads its sections once per trial)."""
+    urdf, sidecar = source.files()
+    key = (source,) + tuple(Path(f).read_bytes() if f is not None and Path(f).is_file() else None
+                            for f in (urdf, sidecar))
+    if key not in _PLANT_FACTS:
+        sm = source.load()
+        _PLANT_FACTS[key] = (sm.parameters, home_pose(sm))
+    parameters, home = _PLANT_FACTS[key]
+    return parameters, home.copy()
+
+
 class _Parser(TableReader):
     """Validation with messages that name the source file, the section and the key."""
 
@@ -384,10 +400,10 @@ class _Parser(TableReader):
         if source.is_paper:
             return PAPER, ACTUAL, np.array(X0)
         try:
-            sm = source.load()
+            parameters, home_found = _plant_facts(source)
         except StewartPinError as err:
             self.fail(where, str(err))
-        return source, sm.parameters, home_pose(sm)
+        return source, parameters, home_found
 
     def within_limits(self, where: str, duration: float, dt: float | None) -> None:
         """The size limits of :mod:`stewart_pin.studies.limits` on a run's duration and step."""
