@@ -135,7 +135,7 @@ def test_closed_loop_keys_are_the_parsers(heading, section):
 def test_closed_loop_sections_are_the_parsers():
     data = {**copy.deepcopy(MINIMAL), UNKNOWN: {}}
     known = known_from_error(lambda: parse_study(data), r"known sections: (.+)$")
-    documented = {h.replace(".NAME", "") for h in CLOSED_LOOP} | {"[stability]", "[montecarlo]"}
+    documented = {h.replace(".NAME", "") for h in CLOSED_LOOP} | {"[stability]", "[montecarlo]", "[plant]"}
     assert set(known) == documented
     for section in known:  # each one has its own heading or a paragraph of the page
         assert f"`{section}`" in STUDY_FILES
@@ -156,12 +156,13 @@ def test_stability_keys_are_the_parsers():
 def test_montecarlo_keys_are_the_parsers():
     assert page_keys("[montecarlo]") == set(mc_known("montecarlo"))
     # [study] as in a closed-loop study, without reference; [sensing] without seed
-    assert set(mc_known("study")) == page_keys("[study]") - {"reference"}
+    assert set(mc_known("study")) == page_keys("[study]") - {"reference", "claims"}
     data = copy.deepcopy(MINIMAL_MC)
     data["sensing"] = {"seed": 1}
     with pytest.raises(StudyError, match=r"\[sensing\] seed"):
         parse_montecarlo(data)
     assert "`[study]` has no `reference` key" in STUDY_FILES
+    assert "nor a `claims` key" in STUDY_FILES
     assert "`[sensing]` has no `seed` key" in STUDY_FILES
     data = {**copy.deepcopy(MINIMAL_MC), UNKNOWN: {}}
     sections = known_from_error(lambda: parse_montecarlo(data), r"known sections: (.+)$")
@@ -481,3 +482,11 @@ def test_licence_citation_and_changelog_agree_with_pyproject():
     changelog = (REPO / "CHANGELOG.md").read_text()
     assert "## [Unreleased]" in changelog and f"## [{project['version']}]" in changelog
 
+
+
+def test_plant_keys_are_the_parsers():
+    """[plant]: the file keys of its table and every [estimates.NAME] key but leg_length_offsets."""
+    known = set(study_known("plant"))
+    assert page_keys("[plant]") == {"urdf", "sidecar", "home"}
+    assert known == page_keys("[plant]") | (page_keys("[estimates.NAME]") - {"leg_length_offsets"})
+    assert "any\n`[estimates.NAME]` key but `leg_length_offsets`" in STUDY_FILES

@@ -70,7 +70,6 @@ def register(sub) -> None:
 
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
-    from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo import Store, check_scheduler_address, load_montecarlo
     from stewart_pin.studies.shipped import find_study
 
@@ -81,7 +80,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         study = load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=args.point)
         if args.scheduler is not None:
             check_scheduler_address(args.scheduler)  # at once, before the model loads
-        _run(study, args.out, load_model(), args, args.resume)
+        _run(study, args.out, study.plant.load(), args, args.resume)
         return 0
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
@@ -89,12 +88,12 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     def load(index: int):
         return load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=index)
 
-    sm: list = []  # the model, loaded once for the first point that runs
+    plants: dict = {}  # each point's plant, loaded once
 
     def run(study, folder: Path) -> str:
-        if not sm:
-            sm.append(load_model())
-        _run(study, folder, sm[0], args, Store(folder).holds_study(), summary=False)
+        if study.plant not in plants:
+            plants[study.plant] = study.plant.load()
+        _run(study, folder, plants[study.plant], args, Store(folder).holds_study(), summary=False)
         return "ok"
 
     run_sweep("montecarlo", path, args.overrides, args.out, load, run, resume=args.resume,

@@ -70,7 +70,7 @@ def montecarlo_folders(folder: Path) -> list[Path]:
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.errors import StudyError
-    from stewart_pin.model.loading import load_model
+    from stewart_pin.model.source import PAPER
     from stewart_pin.montecarlo.findings import write_findings
     from stewart_pin.outputs.export import OutputFolder
     from stewart_pin.studies.reader import load_study
@@ -82,12 +82,15 @@ def cmd_robustness(args: argparse.Namespace) -> int:
         raise StudyError("robustness needs study files or --montecarlo folders (or both)")
     studies = [load_study(find_study(p)) for p in args.studies]
     folders = [f for d in args.montecarlo for f in montecarlo_folders(d)]
+    plants = {s.plant for s in studies} or {PAPER}
+    if len(plants) > 1:
+        raise StudyError("robustness: the study files name different [plant]s; give studies of one manipulator")
     out = args.out if args.out is not None else DEFAULT_OUT / "robustness"
     folder = OutputFolder(out)
     progress = Progress(args.quiet)
     progress.stage("simulate", sum(total_samples(s.cases) for s in studies), "sample")
     try:
-        verdicts = write_findings(studies, folders, folder.path, load_model(),
+        verdicts = write_findings(studies, folders, folder.path, plants.pop().load(),
                                   not args.no_sensitivity, progress.update)
     except BaseException:
         folder.discard()
