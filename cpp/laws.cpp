@@ -74,12 +74,21 @@ Vec6 Law::varying_stiffness(const Measurement& m, const Vec6& ldd_true) {
   return tau;
 }
 
+// Eq. 10 with integral action on Eq. 11's error: Eq. 13's sample with Gp = GI = 0 (Kx_hat = Kx,
+// so Eq. 10's own gain) gives Eq. 10's tau and the integral of e (rectangle rule, this sample
+// included); then tau - KI int e dt
+Vec6 Law::integral_action(const Measurement& m, const Vec6& ldd_true) {
+  const Vec6 tau = varying_stiffness(m, ldd_true);
+  return tau - c_.KI * s_.integral;
+}
+
 Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
   switch (c_.kind) {
     case LawKind::eq9: return nonlinear(m.x, m.xd, m.Fe);
     case LawKind::eq9_fk: return estimated_pose(m);
     case LawKind::eq10: return linear(m, c_.Kp);
     case LawKind::eq13: return varying_stiffness(m, ldd_true);
+    case LawKind::eq10_integral: return integral_action(m, ldd_true);
   }
   throw std::invalid_argument("LawConstants.kind: not a law of LawKind");  // validate() rejects it first
 }

@@ -17,7 +17,7 @@ struct Measurement {
 
 // The laws with a twin here (bound as _kernel.LawKind; each Python law's compiled_constants()
 // names its kind).
-enum class LawKind { eq9, eq10, eq13, eq9_fk };
+enum class LawKind { eq9, eq10, eq13, eq9_fk, eq10_integral };
 
 struct LawConstants {
   LawKind kind = LawKind::eq10;
@@ -37,6 +37,9 @@ struct LawConstants {
   Vec6 Gp = Vec6::Zero(), GI = Vec6::Zero();
   double T = 1e-3, b0 = 0.0, b1 = 0.0, a1 = 0.0;  // control period, Tustin filter
   bool true_acceleration = false;
+  // Eq. 10 with integral action (eq10_integral): tau = Eq. 10 - KI int e dt, e of Eq. 11
+  // (the "leg" reading's Em .. Ef, Gp = GI = 0)
+  Mat6 KI = Mat6::Zero();
 };
 
 // A law's state as the Python twin holds it (a run may start from one).
@@ -72,6 +75,7 @@ class Law {
   Vec6 varying_stiffness(const Measurement& m, const Vec6& ldd_true);  // Eq. 11-14
   Vec6 nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe);       // Eq. 9
   Vec6 estimated_pose(const Measurement& m);                           // Eq. 9 on FK
+  Vec6 integral_action(const Measurement& m, const Vec6& ldd_true);    // Eq. 10 + integral
   LawConstants c_;
   std::unique_ptr<TaskSpaceDynamics> dyn_;
   LawState s_;

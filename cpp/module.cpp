@@ -31,7 +31,7 @@ NB_MODULE(_kernel, m) {
   // (stewart_pin.simulation.kernel checks them once, when it loads this module)
   nb::enum_<LawKind>(m, "LawKind")
       .value("eq9", LawKind::eq9).value("eq10", LawKind::eq10).value("eq13", LawKind::eq13)
-      .value("eq9_fk", LawKind::eq9_fk);
+      .value("eq9_fk", LawKind::eq9_fk).value("eq10_integral", LawKind::eq10_integral);
   nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
   nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
       .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral);
@@ -90,7 +90,8 @@ NB_MODULE(_kernel, m) {
       .def_rw("scalar_error", &LawConstants::scalar_error)
       .def_rw("Gp", &LawConstants::Gp).def_rw("GI", &LawConstants::GI).def_rw("T", &LawConstants::T)
       .def_rw("b0", &LawConstants::b0).def_rw("b1", &LawConstants::b1).def_rw("a1", &LawConstants::a1)
-      .def_rw("true_acceleration", &LawConstants::true_acceleration);
+      .def_rw("true_acceleration", &LawConstants::true_acceleration)
+      .def_rw("KI", &LawConstants::KI);
 
   nb::class_<LawState>(m, "LawState")
       .def(nb::init<>())

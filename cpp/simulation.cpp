@@ -30,11 +30,13 @@ bool finite(const T& a) { return a.allFinite(); }
 // ends as the Python law's does (diverged: the leg forces are not finite).
 void validate_law(const LawConstants& c) {
   const int kind = static_cast<int>(c.kind);
-  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq9_fk), "law.kind",
+  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq10_integral), "law.kind",
           "not a law of LawKind (" + std::to_string(kind) + ")");
   require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
   require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
   require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
+  require(c.kind != LawKind::eq10_integral || (c.Gp.isZero(0.0) && c.GI.isZero(0.0)), "law.Gp",
+          "Eq. 10 with integral action keeps Kx: Gp and GI must be zero");
 }
 
 }  // namespace

@@ -13,6 +13,8 @@ objects a case is made of take their defaults from it too:
   ``UnilateralSurface.make``); the default location, the nominal pose of the actual
   parameters, is :data:`stewart_pin.simulation.environment.NOMINAL_POSE`;
 * ``varying_stiffness``: :class:`~stewart_pin.control.varying_stiffness.VaryingStiffnessGains`;
+* ``integral``: :class:`~stewart_pin.control.integral.IntegralGains` (the integral
+  baseline ``eq10_integral``);
 * ``sensing``: :class:`~stewart_pin.control.sensing.SensorNoise` and ``Case.seed``;
 * ``case``: ``Case.group`` and ``Case.may_fail``.
 
@@ -32,6 +34,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "impedance": {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0},
     "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "side": "above"},
     "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg"},
+    "integral": {"rho": 1.0},
     "sensing": {"noise_l": 0.0, "noise_ld": 0.0, "noise_Fe": 0.0, "noise_x": 0.0,
                 "noise_xd": 0.0, "seed": 0},
     "case": {"group": "main", "may_fail": False},

@@ -15,7 +15,8 @@ compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins adde
 ``projected``) were measured the same way: 1.5e-13 to 2.2e-12, and 4.0e-11 for
 ``projected`` at 500 Hz. The rows with the controller's leg-length offsets on
 (:data:`LEG_OFFSETS`, ``*_offsets``) too: perturbed 5.6e-13 to 8.9e-13, compiled 4.3e-15
-to 2.6e-13.
+to 2.6e-13. The integral baseline's rows (``eq10_integral*``,
+:func:`integral_scenarios`): perturbed 1.5e-13 to 5.6e-13.
 """
 
 import dataclasses
@@ -24,6 +25,7 @@ import numpy as np
 import pytest
 from helpers import random_poses
 
+from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.plant import Plant
@@ -52,6 +54,8 @@ PERTURBED = {
     "eq13_projected_500hz": 5.13e-13, "eq10_offsets": 6.23e-13, "eq13_offsets": 8.62e-13,
     "eq13_offsets_noise": 8.9e-13, "eq13_normalized_offsets": 5.57e-13, "eq9_fk_offsets": 7.85e-13,
     "eq13_task_offsets": 7.81e-13, "eq13_projected_offsets": 5.91e-13,
+    "eq10_integral": 4.88e-13, "press_down_eq10_integral": 1.5e-13, "eq10_integral_true_acc": 4.62e-13,
+    "eq10_integral_noise": 3.35e-13, "eq10_integral_500hz": 4.75e-13, "eq10_integral_offsets": 5.64e-13,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (printed by
 tests/perturbed_tolerances.py; a compiled kernel is allowed FACTOR times it)."""
@@ -146,6 +150,24 @@ def offset_scenarios(noise):
         for label in ("eq9_fk", "eq13_task", "eq13_projected")]
 
 
+def integral_scenarios(noise):
+    """The integral baseline (``eq10_integral``) on the paper's Eq. 10 case (Table 1's
+    estimates): pushing up and down, the simulator's accelerations, noise on, another
+    control rate, the leg-length offsets."""
+    def integral(case, **changes):
+        return dataclasses.replace(case, law="eq10_integral", name="eq10_integral", integral=IntegralGains(),
+                                   **changes)
+
+    case = integral(_paper("eq10", 0.3))
+    return [("eq10_integral", case), ("press_down_eq10_integral", integral(_press_down("eq10", 0.3))),
+            ("eq10_integral_true_acc", dataclasses.replace(case, duration=0.2,
+                                                           integral=IntegralGains(acceleration="true"))),
+            ("eq10_integral_noise", dataclasses.replace(case, duration=0.2, noise=noise, seed=11)),
+            ("eq10_integral_500hz", dataclasses.replace(case, control_rate=500.0)),
+            ("eq10_integral_offsets", dataclasses.replace(
+                case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS), params_name="offsets"))]
+
+
 def scenarios():
     """(label, case) pairs: the paper's cases, both push directions, the unilateral surface,
     another control rate, the continuous mode, noise on, each law and acceleration mode."""
@@ -169,7 +191,7 @@ def scenarios():
         ("eq13_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
         ("eq9_noise", dataclasses.replace(_paper("eq9", 0.2), noise=noise, seed=3)),
         ("eq10_unilateral", dataclasses.replace(_paper("eq10", 0.3), environment=surface)),
-    ] + twin_scenarios(noise) + offset_scenarios(noise)
+    ] + twin_scenarios(noise) + offset_scenarios(noise) + integral_scenarios(noise)
 
 
 SCENARIOS = dict(scenarios())

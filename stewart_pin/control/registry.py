@@ -39,6 +39,7 @@ from typing import Callable
 
 import numpy as np
 
+from stewart_pin.control.integral import Eq10IntegralLaw, IntegralGains, integral_gain, slowest_decay_rate
 from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
@@ -50,19 +51,25 @@ from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
 class LawSettings:
     """What a law is built with besides the believed dynamics: Eq. 4's impedance, the
     desired wrench ``Fd``, Eq. 12's gains and the control period (s), the last two ``None``
-    for a law without them."""
+    for a law without them; for the integral baseline its settings (``integral``) and the
+    environment's stiffness and damping diagonals at rest in contact (``contact``, its
+    tuning rule's ``Ke``, ``Be``), else ``None``."""
 
     impedance: ImpedanceModel
     Fd: np.ndarray
     gains: VaryingStiffnessGains | None = None
     period: float | None = None
+    integral: IntegralGains | None = None
+    contact: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
 class LawEntry:
     """One registered law: its ``name`` (``Case.law``), ``label`` (tables, figures), Python
     class, its ``build``, and its options: whether it ``needs_gains`` (Eq. 12's ``Gp``,
-    ``GI``) and ``needs_period`` (the control period, in its discrete-time arithmetic)."""
+    ``GI``) and ``needs_period`` (the control period, in its discrete-time arithmetic) and
+    ``needs_integral`` (:class:`~stewart_pin.control.integral.IntegralGains` and the
+    environment's ``contact``)."""
 
     name: str
     label: str
@@ -70,6 +77,7 @@ class LawEntry:
     build: Callable[[TaskSpaceDynamics, LawSettings], Law] = field(repr=False)
     needs_gains: bool = False
     needs_period: bool = False
+    needs_integral: bool = False
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -86,6 +94,14 @@ def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:
     return Eq13VaryingStiffnessLaw(*_linear_terms(dyn, s), s.gains, s.period)
 
 
+def _eq10_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq10IntegralLaw:
+    if s.integral is None or s.contact is None or s.period is None:
+        raise StewartPinError("Eq. 10 + integral needs its settings, the environment and the control period")
+    lin, imp, Fd, l0 = _linear_terms(dyn, s)
+    KI = integral_gain(lin, imp, slowest_decay_rate(imp, *s.contact), s.integral.rho)
+    return Eq10IntegralLaw(lin, imp, Fd, l0, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
+
+
 __all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_entry"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
@@ -95,6 +111,8 @@ LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
              lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
+    LawEntry("eq10_integral", "Eq. 10 + integral", Eq10IntegralLaw, _eq10_integral, needs_period=True,
+             needs_integral=True),
 )}
 """Every law a case may name, in the order of tables and figures."""
 

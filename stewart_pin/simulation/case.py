@@ -25,6 +25,7 @@ computed until then are kept.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import cast
@@ -33,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin import columns
+from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel, Law, diag6
 from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, law_entry
 from stewart_pin.control.sensing import SensorNoise, Sensors
@@ -95,7 +97,8 @@ class Case:
     reported, but does not make the command's exit code 3); ``reference`` names the case its
     RMS force difference is taken against (default: the study's reference); ``kernel``
     which implementation simulates it (:data:`KERNELS`); ``x_start = None`` starts at rest
-    at the model's nominal pose. The defaults are the study format's
+    at the model's nominal pose; ``integral`` holds the settings of the integral baseline
+    (``eq10_integral``; its defaults if not given, ``None`` for the other laws). The defaults are the study format's
     (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
     name: str
@@ -116,6 +119,7 @@ class Case:
     may_fail: bool = DEFAULTS["case"]["may_fail"]
     reference: str | None = None
     kernel: str = DEFAULT_KERNEL
+    integral: IntegralGains | None = None
 
     @property
     def period(self) -> float:
@@ -135,8 +139,8 @@ class Case:
 
         Parameters
         ----------
-        law : {"eq9", "eq10", "eq13"}
-            The control law.
+        law : {"eq9", "eq10", "eq13", "eq9_fk", "eq10_integral"}
+            The control law (:data:`~stewart_pin.control.registry.LAW_REGISTRY`).
         Fd : sequence of 6 floats
             The desired wrench (the environment's wrench on the tip, N and N m).
         duration : float
@@ -149,11 +153,15 @@ class Case:
         gains : VaryingStiffnessGains or (Gp, GI), optional
             Eq. 13's gains; each a number (every axis) or six.
         **options
+            ``integral``: the integral baseline's
+            :class:`~stewart_pin.control.integral.IntegralGains`, or its ``rho`` alone.
             Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
             ``x_start``, ``group``, ``may_fail``).
         """
         if gains is not None and not isinstance(gains, VaryingStiffnessGains):
             gains = VaryingStiffnessGains(*gains)
+        if options.get("integral") is not None and not isinstance(options["integral"], IntegralGains):
+            options["integral"] = IntegralGains(options["integral"])
         return cls(name or law, law, impedance or ImpedanceModel.make(),
                    environment or SpringDamper.make(), Fd, duration,
                    params_name or ("exact" if params is None else "estimates"), params,
@@ -171,6 +179,8 @@ class Case:
             raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
         if LAW_REGISTRY[self.law].needs_gains and self.gains is None:
             raise StewartPinError(f"case {self.name}: {LAW_REGISTRY[self.law].label} needs Gp and GI")
+        if LAW_REGISTRY[self.law].needs_integral and self.integral is None:
+            object.__setattr__(self, "integral", IntegralGains())
         if not self.duration > 0 or not self.dt > 0:
             raise StewartPinError(f"case {self.name}: duration and dt must be positive")
 
@@ -232,6 +242,9 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     entry = law_entry(case.law)
     settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
                            case.period if entry.needs_period else None)
+    if entry.needs_integral:
+        K, B = case.environment.linearize(case.environment.xe, np.zeros(6))
+        settings = dataclasses.replace(settings, integral=case.integral, contact=(np.diag(K), np.diag(B)))
     return entry.build(dyn, settings)
 
 

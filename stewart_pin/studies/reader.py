@@ -42,7 +42,9 @@ from typing import Any
 
 import numpy as np
 
+from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel
+from stewart_pin.control.registry import LAW_REGISTRY
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
@@ -75,7 +77,8 @@ ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
 CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
-SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "sensing",
+INTEGRAL_KEYS = ("rho",)
+SECTIONS = ("study", "impedance", "environment", "task", "varying_stiffness", "integral", "sensing",
             "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
 """Sections kept raw in :attr:`Study.extensions` for the command that reads them
@@ -141,6 +144,7 @@ class Settings:
     noise: SensorNoise
     seed: int
     resolved: dict
+    rho: float = DEFAULTS["integral"]["rho"]
 
 
 def study_path(name: str) -> Path:
@@ -311,6 +315,9 @@ class _Parser(TableReader):
         vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
         vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
         vs.setdefault("error_space", DEFAULTS["varying_stiffness"]["error_space"])
+        integral_t = self.table(data, "integral")
+        self.check_keys(integral_t, INTEGRAL_KEYS, "[integral]")
+        rho = self.number(integral_t, "rho", "[integral]", DEFAULTS["integral"]["rho"])
         noise, seed = self.sensing(self.table(data, "sensing"))
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
@@ -323,9 +330,11 @@ class _Parser(TableReader):
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
         }
+        if integral_t:  # recorded when given (the studies without it resolve as before)
+            resolved["integral"] = {"rho": rho}
         return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
-                        noise, seed, resolved)
+                        noise, seed, resolved, rho)
 
     def within_limits(self, where: str, duration: float, dt: float | None) -> None:
         """The size limits of :mod:`stewart_pin.studies.limits` on a run's duration and step."""
@@ -476,13 +485,17 @@ class _Parser(TableReader):
         gains, gains_resolved = None, None
         if law == "eq13":
             gains, gains_resolved = self.gains(label, own_gains or {}, settings.vs, Fd)
+        integral = None
+        if LAW_REGISTRY[law].needs_integral:  # Eq. 11's acceleration estimate as Eq. 13's
+            integral = IntegralGains(settings.rho, settings.vs["acceleration"], settings.vs["cutoff_hz"])
         try:
             case = Case(name=name, law=law, impedance=settings.impedance,
                         environment=settings.environment, Fd=Fd, duration=duration,
                         params_name=params_name, params=params, dt=dt,
                         control_rate=control_rate, gains=gains, noise=settings.noise,
                         seed=settings.seed, x_start=settings.x_start, group=group,
-                        may_fail=may_fail, reference=reference, kernel=settings.kernel)
+                        may_fail=may_fail, reference=reference, kernel=settings.kernel,
+                        integral=integral)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -508,6 +521,9 @@ class _Parser(TableReader):
             "noise": {k: getattr(settings.noise, f) for k, f in NOISE_KEYS.items()},
             "seed": settings.seed,
         }
+        if integral is not None:
+            resolved["integral"] = {"rho": integral.rho, "acceleration": integral.acceleration,
+                                    "cutoff_hz": integral.cutoff_hz}
         return case, resolved
 
     def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
