@@ -123,7 +123,7 @@ def mc_known(section: str) -> list[str]:
 
 
 CLOSED_LOOP = {"[study]": "study", "[impedance]": "impedance", "[environment]": "environment",
-               "[task]": "task", "[varying_stiffness]": "varying_stiffness",
+               "[task]": "task", "[varying_stiffness]": "varying_stiffness", "[integral]": "integral",
                "[sensing]": "sensing", "[estimates.NAME]": "estimates", "[[case]]": "case"}
 
 
@@ -219,7 +219,9 @@ def _same(documented, used) -> bool:
 @pytest.mark.parametrize("heading, section", [(h, s) for h, s in CLOSED_LOOP.items()
                                               if s not in ("estimates", "case")])
 def test_closed_loop_defaults(heading, section):
-    resolved = parse_study(copy.deepcopy(MINIMAL)).resolved[section]
+    data = copy.deepcopy(MINIMAL)
+    data.setdefault(section, {})  # an empty section: its defaults (recorded only when present, as [integral])
+    resolved = parse_study(data).resolved[section]
     checked = 0
     for key, _type, _unit, default, *_ in page_tables()[heading]:
         value = _literal(default)

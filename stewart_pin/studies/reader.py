@@ -330,7 +330,7 @@ class _Parser(TableReader):
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
         }
-        if integral_t:  # recorded when given (the studies without it resolve as before)
+        if "integral" in data:  # recorded when given (the studies without it resolve as before)
             resolved["integral"] = {"rho": rho}
         return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
