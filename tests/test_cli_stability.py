@@ -116,3 +116,36 @@ def test_the_analysis_is_computed_apart_from_the_files(tmp_path, monkeypatch, sm
     assert (tmp_path / "out" / "report.md").read_text() == report_markdown(result)
     written = pd.read_csv(tmp_path / "out" / "stability_map.csv")
     assert np.allclose(written["max_real_pole_per_s"], result.grid["max_real_pole_per_s"])
+
+
+def test_the_integral_baseline_has_its_modes_in_the_report(tmp_path):
+    """An ``eq10_integral`` case through ``stewart-pin stability``: stable, and with the
+    exact model at ``Fd = 0`` (the loop rests at ``x0``) six continuous poles at
+    ``-rho sigma`` (``sigma = (Bx + Be) / (2 Mx) = 10.5 /s``), within the filtered
+    derivative's shift (~1e-3 at 100 Hz: tests/test_integral.py)."""
+    study = tmp_path / "integral.toml"
+    study.write_text(two_case_study("integral", 0.2) + """
+[integral]
+rho = 0.6
+
+[[case]]
+name = "integral"
+law = "eq10_integral"
+params = "table1"
+
+[[case]]
+name = "integral_exact"
+law = "eq10_integral"
+params = "exact"
+Fd = [0, 0, 0, 0, 0, 0]
+""")
+    out = tmp_path / "out"
+    proc = run("stability", study, "--out", out, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_csv(out / "stability.csv", keep_default_na=False).set_index("case")
+    assert table.loc["integral", "law"] == "eq10_integral"
+    assert str(table.loc["integral", "stable"]) == "True"
+    poles = pd.read_csv(out / "poles.csv")
+    exact = poles[(poles.case == "integral_exact") & (poles.model == "continuous")]
+    s = exact.real_per_s.to_numpy() + 1j * exact.imag_rad_per_s.to_numpy()
+    assert np.sum(np.abs(s + 0.6 * 10.5) < 1.2e-3 * 0.6 * 10.5) == 6

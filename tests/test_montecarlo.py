@@ -960,3 +960,20 @@ def test_the_terminal_summary_never_rounds_a_share_to_all_or_none():
     assert [percent(v) for v in (1.0, 0.0, 0.997, 0.9996, 0.0004, 0.5)] == [
         "100%", "0%", "99.7%", ">99.9%", "<0.1%", "50.0%"]
     assert percent(float("nan")) == ""
+
+
+def test_the_integral_baseline_runs_in_a_small_study(tmp_path):
+    """``eq10_integral`` beside Eq. 10 through the command line: a row per trial, the same
+    drawn estimates, a stable linear loop, python-control's verdict agreeing on trial 0; its
+    integral brings the contact force closer to Eq. 4's (476 N) than Eq. 10's, trial by trial."""
+    study = tiny(tmp_path, name="integral", trials=3, duration=0.3, laws='["eq10", "eq10_integral"]')
+    proc = run("montecarlo", study, "--out", tmp_path / "out", "--workers", "1", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_parquet(tmp_path / "out" / "trials.parquet")
+    assert list(zip(table.trial, table.law)) == [(i, law) for i in range(3) for law in ("eq10", "eq10_integral")]
+    assert (table.status == "ok").all() and table.linear_stable.all()
+    assert table.groupby("trial")[error_columns()].nunique().eq(1).all().all()
+    assert (table.verdict_check[table.trial == 0] == "agree").all()
+    force = table.pivot(index="trial", columns="law", values="final_force_z_N")
+    eq4 = 1e5 / (5000.0 + 1e5) * -500.0  # Ke (Kx + Ke)^-1 Fd_z
+    assert ((force.eq10_integral - eq4).abs() < (force.eq10 - eq4).abs()).all()
