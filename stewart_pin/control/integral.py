@@ -57,7 +57,7 @@ class IntegralGains:
         object.__setattr__(self, "rho", float(self.rho))
         if not (np.isfinite(self.rho) and self.rho > 0.0):
             raise ValueError("rho must be a positive number")
-        VaryingStiffnessGains(0.0, 0.0, self.acceleration, self.cutoff_hz)  # the same checks
+        VaryingStiffnessGains(np.zeros(6), np.zeros(6), self.acceleration, self.cutoff_hz)  # the same checks
 
 
 def slowest_decay_rate(imp: ImpedanceModel, Ke, Be) -> float:
@@ -147,7 +147,7 @@ class Eq10IntegralLaw:
 
     def __init__(self, lin: Linearization, impedance: ImpedanceModel, Fd, l0, KI: np.ndarray,
                  T: float, acceleration: str = _VS["acceleration"], cutoff_hz: float = _VS["cutoff_hz"]):
-        vs = VaryingStiffnessGains(0.0, 0.0, acceleration, cutoff_hz, "leg")
+        vs = VaryingStiffnessGains(np.zeros(6), np.zeros(6), acceleration, cutoff_hz, "leg")
         self.eq13 = Eq13VaryingStiffnessLaw(lin, impedance, Fd, l0, vs, T)  # Eq. 10 and Eq. 11's e
         self.eq10 = self.eq13.eq10
         self.imp, self.Fd, self.l0, self.T = impedance, self.eq13.Fd, self.eq13.l0, T
