@@ -104,7 +104,52 @@ def test_the_command_writes_the_table_and_a_snippet_that_the_study_file_takes(tm
 
 @pytest.mark.parametrize("args, message", [
     (["--case", "nope"], "no case 'nope' (cases: reference, eq9"),
-    (["--case", "eq10"], "case 'eq10' runs eq10: tune finds gains for eq13 only"),
+    (["--case", "eq10"], "case 'eq10' runs eq10: tune finds gains for eq13, eq10_integral only"),
 ])
 def test_a_case_it_cannot_tune_is_one_line(capsys, args, message):
     assert_one_line_error(run_in_process(capsys, "tune", str(study_path("paper")), *args), message)
+
+
+INTEGRAL_STUDY = """
+[study]
+name = "integral_tune"
+duration = 1.0
+
+[task]
+Fd = [0, 0, -500, 0, 0, 0]
+
+[estimates.table1]
+platform_mass = 10.0
+upper_leg_mass = 1.5
+lower_leg_mass = 5.0
+
+[[case]]
+name = "integral"
+law = "eq10_integral"
+params = "table1"
+"""
+
+
+def test_rho_of_the_integral_baseline_is_tuned_by_the_same_rule(tmp_path, sm):
+    """Every ``rho`` of the grid tried once, only the admissible simulated; the choice holds,
+    its final force is within 1 % of Eq. 4's ``Ke (Kx + Ke)^-1 Fd`` (476.19 N), python-control
+    confirms it stable at ``rho`` and ``2 rho``, and the snippet's ``--set`` reaches the case."""
+    from stewart_pin.studies.tuning import RHO_GRID, with_rho
+
+    path = tmp_path / "integral.toml"
+    path.write_text(INTEGRAL_STUDY)
+    study = load_study(path)
+    result = tune(study, "integral", sm)
+    assert list(result.table.rho) == list(RHO_GRID)
+    assert (result.table.status.notna() == result.table.admissible).all()
+    best = result.best
+    assert best is not None and best["holds"]
+    held = result.table[result.table.holds.fillna(False).astype(bool)]
+    assert best["rms_force_diff_to_reference_N"] == held.rms_force_diff_to_reference_N.min()
+    case = with_rho(study.case("integral"), best["rho"])
+    final = run_case(case, sm).data[FORCE_Z].iloc[-1]
+    assert abs(final - 1e5 / (5000.0 + 1e5) * -500.0) < 0.01 * 476.19
+    for factor in (1.0, 2.0):
+        assert linear_verdict(with_rho(case, factor * best["rho"]), sm).stable
+    setting = next(line for line in result.snippet().splitlines() if "--set" in line).split("--set ")[1]
+    assert load_study(path, [setting]).case("integral").integral.rho == best["rho"]

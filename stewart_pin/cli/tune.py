@@ -1,4 +1,5 @@
-"""``stewart-pin tune STUDY.toml --case NAME``: the gains of Eq. 12 for one case of a study.
+"""``stewart-pin tune STUDY.toml --case NAME``: the gains of Eq. 12 (or the integral baseline's
+``rho``) for one case of a study.
 
 Screens a grid of gains on the linearized loop (python-control, the loop as sampled, with
 each gain doubled as a margin), simulates the admissible ones against the exact-model
@@ -29,10 +30,12 @@ def register(sub) -> None:
                     "with GI doubled), the admissible candidates are simulated beside the exact-model "
                     "reference (Eq. 9) on the same task, and of those whose final wrench is within 1 % "
                     "of the reference's and which settle, the one with the smallest RMS force "
-                    "difference to the reference is chosen.",
+                    "difference to the reference is chosen. For an eq10_integral case (the integral "
+                    "baseline) the same rule tunes its one gain, [integral] rho, with rho doubled as "
+                    "the margin.",
         epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
     p.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
-    p.add_argument("--case", required=True, help="the name of the Eq. 13 case to tune")
+    p.add_argument("--case", required=True, help="the name of the Eq. 13 (or eq10_integral) case to tune")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -79,7 +82,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
     print(f"{len(table)} candidates, {int(table.admissible.sum())} admissible on the linear loop, "
           f"{len(held)} hold (grid scale {result.scale:.6g})")
     if not held.empty:
-        print(held.head(10)[["gp_times_fd", "gi_times_fd", "linear_max_real_pole_per_s",
+        gains = ["rho"] if "rho" in table.columns else ["gp_times_fd", "gi_times_fd"]
+        print(held.head(10)[[*gains, "linear_max_real_pole_per_s",
                              "final_to_reference_pct", "rms_force_diff_to_reference_N"]]
               .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print()

@@ -34,6 +34,15 @@ them for a study's own plant, task, impedance and environment by a stated rule:
 
 The result is a table of every candidate (:data:`COLUMNS`) and a study-file snippet that
 sets the chosen gains for the case.
+
+The integral baseline (``eq10_integral``, :mod:`stewart_pin.control.integral`) has one gain,
+``rho`` (``K_I = rho sigma A_hat^-1``), tuned by the same rule on a one-dimensional grid:
+``rho`` in :data:`RHO_GRID`, admissible when the sampled loop is stable at ``rho`` and at
+``2 rho`` (the numpy verdict of :mod:`stewart_pin.analysis.linear_fast`), simulated, held to
+the reference as in step 3, the smallest RMS difference chosen (ties: the smaller ``rho``)
+when python-control confirms both verdicts; its table has :data:`RHO_COLUMNS` and its
+snippet sets ``[integral] rho`` (a study-level key: every ``eq10_integral`` case of the
+file takes it).
 """
 
 from __future__ import annotations
@@ -63,7 +72,9 @@ GI_GRID = (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0)
 """Magnitudes of ``GI |Fd|`` (1/s) tried (before the grid scale), each with either sign."""
 WITHIN_PCT = 1.0
 """A candidate holds when its final wrench is within this share (%) of the reference's."""
-TUNABLE_LAWS = ("eq13",)
+RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
+"""Values of ``[integral] rho`` tried for the integral baseline."""
+TUNABLE_LAWS = ("eq13", "eq10_integral")
 """The laws :func:`tune` finds gains for."""
 
 
@@ -77,14 +88,21 @@ class Tuning:
     best: dict | None
     """The chosen candidate's row, None where no candidate holds."""
     scale: float
-    """The grid scale ``s`` of the reading."""
+    """The grid scale ``s`` of the reading (1 for ``rho``)."""
 
     def snippet(self) -> str:
-        """The study-file lines that set the chosen gains in the case's ``[[case]]`` table, and
-        the same as ``--set`` options (a comment saying so where no candidate holds)."""
+        """The study-file lines that set the chosen gains in the case's ``[[case]]`` table (or
+        ``[integral] rho``), and the same as ``--set`` options (a comment saying so where no
+        candidate holds)."""
         if self.best is None:
             return (f"# stewart-pin tune: no candidate gains hold for case {self.case!r} "
                     "(see the table of candidates)\n")
+        if "rho" in self.best:
+            rho = f"{self.best['rho']:.10g}"
+            return (f"# stewart-pin tune: the integral gain of case {self.case!r}; in the [integral]\n"
+                    f"# section (every eq10_integral case of the file takes it):\n"
+                    f"rho = {rho}\n"
+                    f"# or on the command line: --set integral.rho={rho}\n")
         gp, gi = f"{self.best['gp_times_fd']:.10g}", f"{self.best['gi_times_fd']:.10g}"
         return (f"# stewart-pin tune: the gains of case {self.case!r}; in its [[case]] table, in place of\n"
                 f"# any Gp / GI / gp_times_fd / gi_times_fd it has:\n"
@@ -102,6 +120,13 @@ largest real pole (1/s, the loop as simulated), the verdicts with each gain doub
 ``admissible`` (all three stable), then for simulated candidates only: the run's status,
 ``settled``, the final wrench's distance to the reference's (%) and the RMS difference of the
 contact force to the reference's (N), and ``holds`` (the rule of step 3)."""
+
+
+RHO_COLUMNS = ("rho", "linear_stable", "linear_max_real_pole_per_s", "stable_with_twice_rho",
+               "admissible", "status", "settled", "final_to_reference_pct",
+               "rms_force_diff_to_reference_N", "holds")
+"""The candidates table of the integral baseline: as :data:`COLUMNS` with ``rho`` for the
+two gains and one margin, the verdict at ``2 rho``."""
 
 
 def force_norm(Fd: np.ndarray) -> float:
@@ -156,10 +181,16 @@ def with_gains(case: Case, gp_times_fd: float, gi_times_fd: float) -> Case:
     return dataclasses.replace(case, gains=gains)
 
 
+def with_rho(case: Case, rho: float) -> Case:
+    """The integral baseline's ``case`` with ``[integral] rho = rho``."""
+    assert case.integral is not None
+    return dataclasses.replace(case, integral=dataclasses.replace(case.integral, rho=rho))
+
+
 def reference_case(case: Case) -> Case:
     """Eq. 9 with the exact model on the case's own task: what the tuned law is held to."""
     return dataclasses.replace(case, name=f"{case.name}-reference", law="eq9", params=None,
-                               params_name="exact", gains=None, reference=None)
+                               params_name="exact", gains=None, reference=None, integral=None)
 
 
 def _final_to_reference_pct(run: CaseResult, reference: CaseResult) -> float:
@@ -177,6 +208,52 @@ def _python_control_stable(case: Case, sm: StewartModel) -> bool:
         return False
 
 
+def _fast_verdict(case: Case, sm: StewartModel) -> tuple[bool, float]:
+    try:
+        v = fast_linear_verdict(case, sm)
+    except StewartPinError:  # no equilibrium within reach
+        return False, float("nan")
+    return bool(v.stable), float(v.max_real_pole)
+
+
+def _simulate(rows: list[dict], make: Callable[[dict], Case], case: Case, sm: StewartModel,
+              progress, done: int) -> None:
+    """Step 3 of the rule on the candidate ``rows`` (each run is ``make(row)``)."""
+    reference = run_case(reference_case(case), sm)
+    total = done + len(rows)
+    for row in rows:
+        run = run_case(make(row), sm)
+        m = metrics_table([reference, run], reference.case.name).iloc[1]
+        row["status"], row["settled"] = run.status, bool(m["settled"]) if run.status == "ok" else False
+        if run.status == "ok":
+            row["final_to_reference_pct"] = _final_to_reference_pct(run, reference)
+            row["rms_force_diff_to_reference_N"] = float(m["rms_force_diff_to_reference_N"])
+        row["holds"] = bool(row["settled"] and row.get("final_to_reference_pct", np.inf) <= WITHIN_PCT)
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
+
+def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
+    """``[integral] rho`` of an ``eq10_integral`` case (the module's rule, one dimension)."""
+    rows: list[dict] = []
+    for k, rho in enumerate(RHO_GRID):
+        (stable, pole), (twice, _) = _fast_verdict(with_rho(case, rho), sm), _fast_verdict(with_rho(case, 2 * rho), sm)
+        rows.append({"rho": rho, "linear_stable": stable, "linear_max_real_pole_per_s": pole,
+                     "stable_with_twice_rho": twice, "admissible": stable and twice})
+        if progress is not None:
+            progress(2 * (k + 1), 2 * len(RHO_GRID))
+    admissible = [r for r in rows if r["admissible"]]
+    _simulate(admissible, lambda r: with_rho(case, r["rho"]), case, sm, progress, 2 * len(RHO_GRID))
+    best = None
+    for row in sorted((r for r in admissible if r["holds"]),
+                      key=lambda r: (r["rms_force_diff_to_reference_N"], r["rho"])):
+        if all(_python_control_stable(with_rho(case, f * row["rho"]), sm) for f in (1.0, 2.0)):
+            best = row
+            break
+    return Tuning(case.name, pd.DataFrame(rows, columns=list(RHO_COLUMNS)), best, 1.0)
+
+
 def tune(study: Study, case_name: str, sm: StewartModel,
          progress: Callable[[int, int], None] | None = None) -> Tuning:
     """Gains of Eq. 12 for one case of ``study`` by the module's rule.
@@ -187,7 +264,8 @@ def tune(study: Study, case_name: str, sm: StewartModel,
         The loaded study file; its plant, task, impedance, environment and sampling are the
         case's.
     case_name : str
-        The case to tune (an ``eq13`` case, in any reading of Eq. 12).
+        The case to tune (an ``eq13`` case, in any reading of Eq. 12, or an
+        ``eq10_integral`` case: its ``rho``).
     sm : StewartModel
         The actual plant.
     progress : callable, optional
@@ -206,6 +284,8 @@ def tune(study: Study, case_name: str, sm: StewartModel,
     if case.law not in TUNABLE_LAWS:
         raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
                          f"{', '.join(TUNABLE_LAWS)} only")
+    if case.law == "eq10_integral":
+        return _tune_rho(case, sm, progress)
     if force_norm(case.Fd) == 0.0:
         raise StudyError(f"case {case_name!r}: tuning Gp |Fd| needs a non-zero desired force")
     scale = grid_scale(case, sm)
@@ -226,19 +306,7 @@ def tune(study: Study, case_name: str, sm: StewartModel,
                      "linear_max_real_pole_per_s": pole, "stable_with_twice_gp": twice_p,
                      "stable_with_twice_gi": twice_i, "admissible": stable and twice_p and twice_i})
     admissible = [r for r in rows if r["admissible"]]
-    reference = run_case(reference_case(case), sm)
-    total = done + len(admissible)
-    for row in admissible:
-        run = run_case(with_gains(case, row["gp_times_fd"], row["gi_times_fd"]), sm)
-        m = metrics_table([reference, run], reference.case.name).iloc[1]
-        row["status"], row["settled"] = run.status, bool(m["settled"]) if run.status == "ok" else False
-        if run.status == "ok":
-            row["final_to_reference_pct"] = _final_to_reference_pct(run, reference)
-            row["rms_force_diff_to_reference_N"] = float(m["rms_force_diff_to_reference_N"])
-        row["holds"] = bool(row["settled"] and row.get("final_to_reference_pct", np.inf) <= WITHIN_PCT)
-        done += 1
-        if progress is not None:
-            progress(done, total)
+    _simulate(admissible, lambda r: with_gains(case, r["gp_times_fd"], r["gi_times_fd"]), case, sm, progress, done)
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     best = None
     for row in sorted((r for r in admissible if r["holds"]),
