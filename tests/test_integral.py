@@ -170,3 +170,18 @@ def _toml(text):
     import tomllib
 
     return tomllib.loads(text)
+
+
+def test_the_compiled_twin_refuses_gains_of_eq12(sm):
+    """The twin runs Eq. 13's sample with ``Gp = GI = 0`` (so ``Kx_hat = Kx``); a spec with
+    another ``Gp`` is refused by the contract's check, naming the field."""
+    from stewart_pin.simulation import kernel
+
+    spec = kernel.case_spec(Case.make("eq10_integral", FD, 0.01), sm, "pinocchio")
+    ext = kernel._extension()
+    assert ext.run_case(spec) is not None  # as made, the spec is valid
+    law = spec.law
+    law.Gp = np.full(6, 0.1)
+    spec.law = law
+    with pytest.raises(ValueError, match=r"^CaseSpec\.law\.Gp: "):
+        ext.run_case(spec)
