@@ -48,6 +48,31 @@ Vec6 Law::estimated_pose(const Measurement& m) {
   return tau;
 }
 
+// Eq. 12 before the bounds: Kx_hat = Kx (1 + Gp U e + GI U int e dt), E = diag(U e) the error
+// itself, or (projected) its one component on every axis
+Vec6 Law::unbounded_stiffness(const Vec6& e, const Vec6& integral) const {
+  const Vec6 Ue = c_.scalar_error ? Vec6::Constant(e[0]) : e;
+  const Vec6 Uint = c_.scalar_error ? Vec6::Constant(integral[0]) : integral;
+  return (c_.Kx.array() * (1.0 + c_.Gp.array() * Ue.array() + c_.GI.array() * Uint.array())).matrix();
+}
+
+// Anti-windup by conditional integration: an integral coordinate keeps its last value where an
+// axis it feeds is beyond its bound with integral_new and the error drives it further out
+Vec6 Law::held_integral(const Vec6& e, const Vec6& integral_new) const {
+  const Vec6 Ue = c_.scalar_error ? Vec6::Constant(e[0]) : e;
+  const Vec6 K = unbounded_stiffness(e, integral_new);
+  const Vec6 push = (c_.Kx.array() * c_.GI.array() * Ue.array()).matrix();
+  Vec6 out = integral_new;
+  bool any = false;
+  for (int i = 0; i < 6; ++i) {
+    const bool held = (K[i] > c_.Kx_high[i] && push[i] > 0.0) || (K[i] < c_.Kx_low[i] && push[i] < 0.0);
+    any = any || held;
+    if (held && !c_.scalar_error) out[i] = s_.integral[i];
+  }
+  if (c_.scalar_error && any) out[0] = s_.integral[0];
+  return out;
+}
+
 // Eq. 11-14 on one sample: the filter (or the simulator's ldd_true), the reading's error, the
 // integral (rectangle rule, this sample included), Kx_hat, Kp_hat, Eq. 10
 Vec6 Law::varying_stiffness(const Measurement& m, const Vec6& ldd_true) {
@@ -57,13 +82,11 @@ Vec6 Law::varying_stiffness(const Measurement& m, const Vec6& ldd_true) {
   const Vec6 ldd_filtered = c_.b0 * m.ld + c_.b1 * prev - c_.a1 * s_.ldd_prev;
   const Vec6 ldd = c_.true_acceleration ? ldd_true : ldd_filtered;
   const Vec6 e = c_.Em * ldd + c_.Eb * m.ld + c_.Ek * (m.l - c_.l0) - c_.Ef * (m.Fe - c_.Fd);
-  const Vec6 integral_new = s_.integral + e * c_.T;
-  // E = diag(U e): the error itself, or (projected) its one component on every axis
-  const Vec6 Ue = c_.scalar_error ? Vec6::Constant(e[0]) : e;
-  const Vec6 Uint = c_.scalar_error ? Vec6::Constant(integral_new[0]) : integral_new;
-  // Eq. 12: Kx_hat = Kx (1 + Gp U e + GI U int e dt); Eq. 14: Kp_hat = P - Kf diag(Kx_hat) J^-1
-  const Vec6 Kx_hat = (c_.Kx.array() * (1.0 + c_.Gp.array() * Ue.array() + c_.GI.array() * Uint.array()))
-                          .matrix();
+  Vec6 integral_new = s_.integral + e * c_.T;
+  if (c_.bounded) integral_new = held_integral(e, integral_new);
+  Vec6 Kx_hat = unbounded_stiffness(e, integral_new);
+  if (c_.bounded) Kx_hat = Kx_hat.cwiseMax(c_.Kx_low).cwiseMin(c_.Kx_high);
+  // Eq. 14: Kp_hat = P - Kf diag(Kx_hat) J^-1
   const Mat6 Kp_hat = c_.P - c_.Kf * (Kx_hat.asDiagonal() * c_.J_inv);
   const Vec6 tau = linear(m, Kp_hat);
   stiffness = Kx_hat;

@@ -3,6 +3,7 @@
 // (stewart_pin.simulation.kernel.law_constants).
 #pragma once
 
+#include <limits>
 #include <memory>
 
 #include "dynamics.hpp"
@@ -37,6 +38,11 @@ struct LawConstants {
   Vec6 Gp = Vec6::Zero(), GI = Vec6::Zero();
   double T = 1e-3, b0 = 0.0, b1 = 0.0, a1 = 0.0;  // control period, Tustin filter
   bool true_acceleration = false;
+  // Eq. 13 bounded: Kx_hat clipped to [Kx_low, Kx_high] per axis (infinite where off), the
+  // integral held where the bound is passed and the error drives further out (anti-windup)
+  bool bounded = false;
+  Vec6 Kx_low = Vec6::Constant(-std::numeric_limits<double>::infinity());
+  Vec6 Kx_high = Vec6::Constant(std::numeric_limits<double>::infinity());
 };
 
 // A law's state as the Python twin holds it (a run may start from one).
@@ -70,6 +76,8 @@ class Law {
  private:
   Vec6 linear(const Measurement& m, const Mat6& Kp) const;  // Eq. 10 with gain Kp
   Vec6 varying_stiffness(const Measurement& m, const Vec6& ldd_true);  // Eq. 11-14
+  Vec6 unbounded_stiffness(const Vec6& e, const Vec6& integral) const;  // Eq. 12
+  Vec6 held_integral(const Vec6& e, const Vec6& integral_new) const;   // anti-windup
   Vec6 nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe);       // Eq. 9
   Vec6 estimated_pose(const Measurement& m);                           // Eq. 9 on FK
   LawConstants c_;

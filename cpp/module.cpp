@@ -90,7 +90,9 @@ NB_MODULE(_kernel, m) {
       .def_rw("scalar_error", &LawConstants::scalar_error)
       .def_rw("Gp", &LawConstants::Gp).def_rw("GI", &LawConstants::GI).def_rw("T", &LawConstants::T)
       .def_rw("b0", &LawConstants::b0).def_rw("b1", &LawConstants::b1).def_rw("a1", &LawConstants::a1)
-      .def_rw("true_acceleration", &LawConstants::true_acceleration);
+      .def_rw("true_acceleration", &LawConstants::true_acceleration)
+      .def_rw("bounded", &LawConstants::bounded).def_rw("Kx_low", &LawConstants::Kx_low)
+      .def_rw("Kx_high", &LawConstants::Kx_high);
 
   nb::class_<LawState>(m, "LawState")
       .def(nb::init<>())

@@ -35,6 +35,8 @@ void validate_law(const LawConstants& c) {
   require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
   require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
   require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
+  require(!c.bounded || (c.Kx_low.array() <= c.Kx_high.array()).all(), "law.Kx_low",
+          "the stiffness bounds must have Kx_low <= Kx_high");
 }
 
 }  // namespace

@@ -31,10 +31,13 @@ DEFAULTS: dict[str, dict[str, Any]] = {
               "kernel": "pinocchio"},
     "impedance": {"Mx": 50.0, "Bx": 1000.0, "Kx": 5000.0},
     "environment": {"kind": "spring_damper", "Ke": 1e5, "Be": 50.0, "side": "above"},
-    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg"},
+    "varying_stiffness": {"acceleration": "filtered", "cutoff_hz": 100.0, "error_space": "leg",
+                          "max_gain_ratio": None, "kx_min": None, "kx_max": None,
+                          "smooth_eps": 0.1},
     "sensing": {"noise_l": 0.0, "noise_ld": 0.0, "noise_Fe": 0.0, "noise_x": 0.0,
                 "noise_xd": 0.0, "seed": 0},
     "case": {"group": "main", "may_fail": False},
 }
 """Every default of a closed-loop case, by study-file section and key (SI units: s, Hz,
-kg, N/m, N s/m, N; the diagonals one value for the six axes)."""
+kg, N/m, N s/m, N; the diagonals one value for the six axes; ``None``: the key has no
+default value, the bound it sets is off)."""

@@ -146,6 +146,33 @@ def offset_scenarios(noise):
         for label in ("eq9_fk", "eq13_task", "eq13_projected")]
 
 
+def _small_axis_bias(name, duration):
+    return dataclasses.replace(load_study(study_path("robustness/small_axis_bias")).case(name), duration=duration)
+
+
+def bound_scenarios():
+    """Eq. 13's reading ``smooth`` (pushing up on the asymmetric wrench, pressing down, and on the
+    small-axis case with leg-length offsets) and the bounds of ``Kx_hat`` with anti-windup, active:
+    the literal reading on the paper's case within [-20, -10] Kx0 (its unbounded stiffness runs
+    from -42.6 to -8.7 Kx0, both bounds are met), ``projected`` (one integral) within [0.99, 1.01]
+    Kx0 on the asymmetric wrench, ``normalized`` with its ratio capped and its stiffness bounded on
+    the small-axis case."""
+    def bounded(case, low, high, **more):
+        return dataclasses.replace(case, gains=dataclasses.replace(case.gains, kx_min=low, kx_max=high, **more))
+
+    smooth = _asymmetric("eq13_normalized", 0.3)
+    smooth = dataclasses.replace(smooth, gains=dataclasses.replace(smooth.gains, error_space="smooth"))
+    down = _press_down("eq13", 0.3)
+    gp = 30.0 / 500.0
+    down = dataclasses.replace(down, gains=dataclasses.replace(down.gains, Gp=gp, GI=10.0 * gp,
+                                                               error_space="smooth"))
+    return [("eq13_smooth", smooth), ("press_down_eq13_smooth", down),
+            ("eq13_smooth_offsets", _small_axis_bias("eq13_smooth", 0.3)),
+            ("eq13_leg_bounded", bounded(_paper("eq13", 0.3), -20.0, -10.0)),
+            ("eq13_projected_bounded", bounded(_asymmetric("eq13_projected", 0.3), 0.99, 1.01)),
+            ("eq13_normalized_bounded", _small_axis_bias("eq13_normalized_bounded", 0.3))]
+
+
 def scenarios():
     """(label, case) pairs: the paper's cases, both push directions, the unilateral surface,
     another control rate, the continuous mode, noise on, each law and acceleration mode."""
@@ -169,7 +196,7 @@ def scenarios():
         ("eq13_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
         ("eq9_noise", dataclasses.replace(_paper("eq9", 0.2), noise=noise, seed=3)),
         ("eq10_unilateral", dataclasses.replace(_paper("eq10", 0.3), environment=surface)),
-    ] + twin_scenarios(noise) + offset_scenarios(noise)
+    ] + twin_scenarios(noise) + offset_scenarios(noise) + bound_scenarios()
 
 
 SCENARIOS = dict(scenarios())

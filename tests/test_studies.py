@@ -162,7 +162,8 @@ def test_defaults_filled_in():
     assert r["sensing"] == {"noise_l": 0.0, "noise_ld": 0.0, "noise_Fe": 0.0, "noise_x": 0.0,
                             "noise_xd": 0.0, "seed": 0}
     assert r["varying_stiffness"] == {"acceleration": "filtered", "cutoff_hz": 100.0,
-                                      "error_space": "leg"}
+                                      "error_space": "leg", "max_gain_ratio": None,
+                                      "kx_min": None, "kx_max": None, "smooth_eps": 0.1}
     json.dumps(r)
 
 

@@ -44,11 +44,15 @@ FEEDBACK_THRESHOLD = 1e-6
 feed back (a deflection under a millionth of the largest)."""
 
 
-ERROR_SPACES = ("leg", "task", "normalized", "projected")
+ERROR_SPACES = ("leg", "task", "normalized", "projected", "smooth")
 """The readings of Eq. 12's ``E`` (:class:`Eq13VaryingStiffnessLaw`): ``"leg"``, the
 paper's literal ``diag(e_1 .. e_6)``; ``"task"``, ``diag(J^T e)`` in world axes;
 ``"normalized"``, ``J^T e`` per axis divided by ``-Fd_i / |Fd[0:3]|``;
-``"projected"``, one scalar: ``J^T e`` projected on the desired wrench, times ``I``."""
+``"projected"``, one scalar: ``J^T e`` projected on the desired wrench, times ``I``;
+``"smooth"``, ``"normalized"`` with the division regularized (continuous in ``Fd``)."""
+
+RATIO_SPACES = ("normalized", "smooth")
+"""The readings with a per-axis gain ratio, the ones ``max_gain_ratio`` bounds."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,10 @@ class VaryingStiffnessGains:
     acceleration: str = DEFAULTS["varying_stiffness"]["acceleration"]
     cutoff_hz: float = DEFAULTS["varying_stiffness"]["cutoff_hz"]
     error_space: str = DEFAULTS["varying_stiffness"]["error_space"]
+    max_gain_ratio: float | None = DEFAULTS["varying_stiffness"]["max_gain_ratio"]
+    kx_min: float | None = DEFAULTS["varying_stiffness"]["kx_min"]
+    kx_max: float | None = DEFAULTS["varying_stiffness"]["kx_max"]
+    smooth_eps: float = DEFAULTS["varying_stiffness"]["smooth_eps"]
 
     def __post_init__(self):
         object.__setattr__(self, "Gp", diag6(self.Gp, "Gp"))
@@ -77,6 +85,19 @@ class VaryingStiffnessGains:
             raise ValueError("acceleration must be 'filtered' or 'true'")
         if self.error_space not in ERROR_SPACES:
             raise ValueError(f"error_space must be one of {', '.join(map(repr, ERROR_SPACES))}")
+        if self.max_gain_ratio is not None and not self.max_gain_ratio > 0.0:
+            raise StewartPinError(f"max_gain_ratio must be positive, got {self.max_gain_ratio!r}")
+        if not self.smooth_eps > 0.0:
+            raise StewartPinError(f"smooth_eps must be positive, got {self.smooth_eps!r}")
+        low = -np.inf if self.kx_min is None else self.kx_min
+        high = np.inf if self.kx_max is None else self.kx_max
+        if not low < high:
+            raise StewartPinError(f"kx_min must be below kx_max, got {self.kx_min!r} and {self.kx_max!r}")
+
+    @property
+    def bounded(self) -> bool:
+        """Whether ``Kx_hat`` has a bound (``kx_min`` or ``kx_max``)."""
+        return self.kx_min is not None or self.kx_max is not None
 
 
 @dataclass(frozen=True)
@@ -141,6 +162,32 @@ class Eq13VaryingStiffnessLaw:
     .. math:: s = -\frac{F_d^T e_x}{\lVert F_{d,0:3} \rVert}, \qquad
               \hat K_x = K_{x0}\big(1 + G_p s + G_I \textstyle\int s\, dt\big)
 
+    The reading ``error_space = "smooth"`` is ``"normalized"`` with the division by
+    ``Fd_i`` regularized (a Tikhonov inverse), continuous in ``Fd``:
+
+    .. math:: e_{s,i} = -\frac{\lVert F_{d,0:3}\rVert\, F_{d,i}}
+              {F_{d,i}^2 + \varepsilon^2 \lVert F_{d,0:3}\rVert^2}\, e_{x,i},
+              \qquad \Big|\frac{e_{s,i}}{e_{x,i}}\Big| \le \frac{1}{2 \varepsilon}
+
+    (``eps = smooth_eps``): ``"normalized"``'s ``-|Fd| / Fd_i`` where ``|Fd_i| >> eps |Fd|``,
+    at most ``1 / (2 eps)`` (at ``|Fd_i| = eps |Fd|``), and going to 0 with ``Fd_i``: an
+    axis with a small desired component is weighted down instead of up, and ``Fd_i = 0``
+    is ``"normalized"``'s ``0`` as its limit, not as an exception.
+
+    Bounds (all off by default, :data:`stewart_pin.defaults.DEFAULTS`). ``max_gain_ratio``
+    (``"normalized"``, ``"smooth"``) caps the per-axis factor: ``|e_i / e_{x,i}| <= rho``,
+    the sign kept. ``kx_min``, ``kx_max`` (every reading) keep the stiffness within
+    ``[kx_min, kx_max] Kx0`` per axis (a clip of Eq. 12's value), with anti-windup by
+    conditional integration: at sample ``k``, with ``z' = z_{k-1} + T e_k`` and ``K'`` Eq.
+    12's value with ``z'``, the integral coordinate ``j`` is held, ``z_k,j = z_{k-1},j``,
+    where an axis it feeds is beyond its bound and the step pushes further out
+    (``K'_i > kx_max Kx0_i`` and ``Kx0_i GI_i (U e_k)_i > 0``, or the same below
+    ``kx_min``); else ``z_k = z'``. The continuous form holds ``z_dot_j = 0`` on the same
+    condition. Where no bound is reached the law is the unbounded one, bit for bit. Its
+    linear form is the unbounded law's where the bounds are inactive at the operating point;
+    an axis at its bound has a constant stiffness there (its rows of ``dKx_hat`` zero), so
+    an integral feeding only such axes does not feed back.
+
     (``Gp``, ``GI`` per axis still allowed). The correction ``(Kx_hat - Kx0) dx`` then acts
     along ``Kx0 dx ~ -Kx0 (Kx0 + Ke)^-1 Fd``, the direction of the push, whose size is set
     by ``|Fd|`` and not by the smallest axis; the minus sign makes positive gains the
@@ -195,15 +242,38 @@ class Eq13VaryingStiffnessLaw:
             self.Em, self.Eb, self.Ek, self.Ef = (w @ E for E in (self.Em, self.Eb, self.Ek, self.Ef))
             self.U = np.ones((6, 1))
         self.active = np.ones(6, bool)  # error coordinates that can be non-zero
-        if gains.error_space == "normalized":  # e_n = diag(-|Fd| / Fd_i) e_x, 0 where Fd_i = 0
-            force = float(np.linalg.norm(self.Fd[:3]))
+        if gains.error_space in RATIO_SPACES:  # e_n = diag(n) e_x
             self.active = self.Fd != 0.0
-            n = np.where(self.active, -force / np.where(self.active, self.Fd, 1.0), 0.0)
+            n = self.axis_factors()
             self.Em, self.Eb, self.Ek, self.Ef = (n[:, None] * E for E in (self.Em, self.Eb, self.Ek, self.Ef))
+        Kx0 = impedance.Kx
+        self.Kx_low = np.full(6, -np.inf) if gains.kx_min is None else Kx0 * gains.kx_min
+        self.Kx_high = np.full(6, np.inf) if gains.kx_max is None else Kx0 * gains.kx_max
         self.r = self.Em.shape[0]
         self.wc = 2.0 * np.pi * gains.cutoff_hz
         b, a = scipy.signal.bilinear([self.wc, 0.0], [1.0, self.wc], fs=1.0 / T)
         self.filter_b, self.filter_a = b / a[0], a / a[0]
+
+    def axis_factors(self) -> np.ndarray:
+        r"""The per-axis factor ``n`` of ``e = diag(n) J^T e`` (``"normalized"``, ``"smooth"``).
+
+        ``"normalized"``: :math:`n_i = -\lVert F_{d,0:3}\rVert / F_{d,i}` (0 where
+        ``Fd_i = 0``); ``"smooth"``: :math:`n_i = -\lVert F_{d,0:3}\rVert F_{d,i} /
+        (F_{d,i}^2 + \varepsilon^2 \lVert F_{d,0:3}\rVert^2)`; then, with ``max_gain_ratio``
+        :math:`\rho`, :math:`|n_i|` capped at :math:`\rho`, its sign kept (the class's
+        docstring)."""
+        force = float(np.linalg.norm(self.Fd[:3]))
+        active = self.Fd != 0.0
+        if self.vs.error_space == "smooth":
+            if force == 0.0:
+                raise StewartPinError("error_space 'smooth' needs a non-zero desired force |Fd[0:3]|")
+            n = -force * self.Fd / (self.Fd ** 2 + (self.vs.smooth_eps * force) ** 2)
+        else:
+            n = np.where(active, -force / np.where(active, self.Fd, 1.0), 0.0)
+        rho = self.vs.max_gain_ratio
+        if rho is not None:
+            n = np.where(np.abs(n) > rho, np.sign(n) * rho, n)
+        return n
 
     @property
     def needs_true_acceleration(self) -> bool:
@@ -242,14 +312,16 @@ class Eq13VaryingStiffnessLaw:
         """Eq. 10's constants (``P`` and ``J^-1`` among them, for Eq. 14), the matrices of the
         reading's error ``e = Em ldd + Eb ld + Ek dl - Ef dFe`` (``"projected"``: its one row
         first, the others zero, and ``scalar_error``), Eq. 12's ``Gp``, ``GI``, the period
-        ``T``, the Tustin coefficients of the filtered derivative and the acceleration mode."""
+        ``T``, the Tustin coefficients of the filtered derivative, the acceleration mode, and the
+        bounds of ``Kx_hat`` (``Kx_low``, ``Kx_high``, absolute, infinite where off; ``bounded``)."""
         eq10 = self.eq10.compiled_constants()
         return CompiledConstants("eq13", {
             **eq10.values, "Em": _six_rows(self.Em), "Eb": _six_rows(self.Eb), "Ek": _six_rows(self.Ek),
             "Ef": _six_rows(self.Ef), "scalar_error": self.U is not None,
             "Gp": diag6(self.vs.Gp, "Gp"), "GI": diag6(self.vs.GI, "GI"), "T": float(self.T),
             "b0": float(self.filter_b[0]), "b1": float(self.filter_b[1]), "a1": float(self.filter_a[1]),
-            "true_acceleration": bool(self.needs_true_acceleration)})
+            "true_acceleration": bool(self.needs_true_acceleration),
+            "bounded": bool(self.vs.bounded), "Kx_low": self.Kx_low, "Kx_high": self.Kx_high})
 
     def compiled_state(self, state: VaryingStiffnessState) -> dict[str, Any]:
         """The integral (padded to six) and the derivative filter's memory."""
@@ -275,9 +347,27 @@ class Eq13VaryingStiffnessLaw:
     def varying_stiffness(self, e: np.ndarray, integral: np.ndarray) -> np.ndarray:
         """Eq. 12: ``Kx_hat = Kx0 (1 + Gp U e + GI U int e)`` (``leg``: leg errors scaling
         world axes)."""
+        Kx_hat = self.unbounded_stiffness(e, integral)
+        if self.vs.bounded:
+            Kx_hat = np.clip(Kx_hat, self.Kx_low, self.Kx_high)
+        return Kx_hat
+
+    def unbounded_stiffness(self, e: np.ndarray, integral: np.ndarray) -> np.ndarray:
+        """Eq. 12 before the bounds ``kx_min``, ``kx_max``."""
         if self.U is not None:
             e, integral = self.U @ e, self.U @ integral
         return self.imp.Kx * (1.0 + self.vs.Gp * e + self.vs.GI * integral)
+
+    def held_integrals(self, e: np.ndarray, integral: np.ndarray) -> np.ndarray:
+        """Anti-windup (conditional integration): the integral coordinates to hold, those
+        feeding an axis whose Eq. 12 value with ``integral`` is beyond its bound while the
+        error ``e`` drives it further out (the class's docstring); none without bounds."""
+        if not self.vs.bounded:
+            return np.zeros(self.r, bool)
+        K = self.unbounded_stiffness(e, integral)
+        push = self.imp.Kx * self.vs.GI * (e if self.U is None else self.U @ e)
+        out = ((K > self.Kx_high) & (push > 0.0)) | ((K < self.Kx_low) & (push < 0.0))
+        return out if self.U is None else np.array([bool(out.any())])
 
     def output(self, m: LegMeasurement, ldd: np.ndarray | None = None,
                integral: np.ndarray | None = None, e=None):
@@ -303,6 +393,8 @@ class Eq13VaryingStiffnessLaw:
             ldd = ldd_filtered
         e = self.impedance_error(m, ldd)
         integral = state.integral + e * self.T
+        if self.vs.bounded:
+            integral = np.where(self.held_integrals(e, integral), state.integral, integral)
         tau, e, Kx_hat = self.output(m, ldd, integral, e)
         return VaryingStiffnessState(integral, e, Kx_hat, m.ld.copy(), ldd_filtered), tau
 
@@ -318,7 +410,8 @@ class Eq13VaryingStiffnessLaw:
         z, r = self._split(s)
         ldd = self.wc * (m.ld - r)
         tau, e, _ = self.output(m, ldd, z)
-        return tau, np.concatenate([e[self.integrated_axes], ldd])
+        z_dot = np.where(self.held_integrals(e, z), 0.0, e)
+        return tau, np.concatenate([z_dot[self.integrated_axes], ldd])
 
     def equilibrium_error(self, m) -> np.ndarray | None:
         """With an integral on every axis, an equilibrium has ``e = 0`` (Eq. 11 at rest):
@@ -360,7 +453,9 @@ class Eq13VaryingStiffnessLaw:
         g = self.gains
         Kp_hat = stiffness_gain(g.P, g.Kf, g.J_inv, op.state.stiffness)
         TK = -g.Kf @ np.diag(g.J_inv @ (op.m.l - self.l0))  # d tau / d Kx_hat
-        Kx0 = self.imp.Kx
+        # an axis at its bound has a constant stiffness: no dKx_hat there
+        free = ~((op.state.stiffness <= self.Kx_low) | (op.state.stiffness >= self.Kx_high))
+        Kx0 = self.imp.Kx * free
         KG, KI = TK @ np.diag(Kx0 * self.vs.Gp), TK @ np.diag(Kx0 * self.vs.GI)
         if self.U is not None:
             KG, KI = KG @ self.U, KI @ self.U

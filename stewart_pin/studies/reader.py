@@ -70,7 +70,8 @@ ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
 SIDES = ("above", "below")
 TASK_KEYS = ("Fd", "start")
-GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space")
+BOUND_KEYS = ("max_gain_ratio", "kx_min", "kx_max", "smooth_eps")
+GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space") + BOUND_KEYS
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
@@ -311,6 +312,8 @@ class _Parser(TableReader):
         vs.setdefault("acceleration", DEFAULTS["varying_stiffness"]["acceleration"])
         vs.setdefault("cutoff_hz", DEFAULTS["varying_stiffness"]["cutoff_hz"])
         vs.setdefault("error_space", DEFAULTS["varying_stiffness"]["error_space"])
+        for key in BOUND_KEYS:
+            vs.setdefault(key, DEFAULTS["varying_stiffness"][key])
         noise, seed = self.sensing(self.table(data, "sensing"))
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
@@ -370,6 +373,15 @@ class _Parser(TableReader):
             out["cutoff_hz"] = self.number(t, "cutoff_hz", where, unit="Hz")
         if "error_space" in t:
             out["error_space"] = self.string(t, "error_space", where, choices=ERROR_SPACES)
+        for key in ("max_gain_ratio", "smooth_eps"):
+            if key in t:
+                out[key] = self.number(t, key, where)
+        for key in ("kx_min", "kx_max"):
+            if key in t:
+                out[key] = self.number(t, key, where, rng="any")
+        low, high = out.get("kx_min"), out.get("kx_max")
+        if low is not None and high is not None and not low < high:
+            self.fail(where, f"kx_min must be below kx_max, got {show(low)} and {show(high)}")
         return out
 
     def sensing(self, t: dict):
@@ -531,8 +543,12 @@ class _Parser(TableReader):
         acceleration = own.get("acceleration", vs["acceleration"])
         cutoff = own.get("cutoff_hz", vs["cutoff_hz"])
         space = own.get("error_space", vs["error_space"])
-        gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff, space)
+        bounds = {key: own.get(key, vs[key]) for key in BOUND_KEYS}
+        try:
+            gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff, space, **bounds)
+        except StewartPinError as exc:  # kx_min >= kx_max across the section and the case
+            self.fail(label, str(exc))
         record = {"Gp": _list(out["Gp"]), "GI": _list(out["GI"]), **record,
                   "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff,
-                  "error_space": space}
+                  "error_space": space, **bounds}
         return gains, record
