@@ -62,8 +62,10 @@ def test_max_gain_ratio_caps_the_factor_keeping_its_sign(sm):
 
 
 def test_bounds_never_reached_are_the_unbounded_law_bit_for_bit(sm):
-    """Bounds far from anything the run reaches: the same rows, Python and compiled."""
-    base = dataclasses.replace(_case("eq13_normalized"), duration=0.2)
+    """Bounds far from anything the run reaches (normalized on the asymmetric wrench, its
+    factors at most 126, its stiffness bounded by 1e6 Kx0 and never near it): the same rows,
+    Python and compiled."""
+    base = dataclasses.replace(load_study(study_path("asymmetric_wrench")).case("eq13_normalized"), duration=0.2)
     far = dataclasses.replace(base, gains=dataclasses.replace(base.gains, max_gain_ratio=1e6,
                                                               kx_min=-1e6, kx_max=1e6))
     for kernel in ("python", "pinocchio"):

@@ -15,7 +15,8 @@ compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins adde
 ``projected``) were measured the same way: 1.5e-13 to 2.2e-12, and 4.0e-11 for
 ``projected`` at 500 Hz. The rows with the controller's leg-length offsets on
 (:data:`LEG_OFFSETS`, ``*_offsets``) too: perturbed 5.6e-13 to 8.9e-13, compiled 4.3e-15
-to 2.6e-13.
+to 2.6e-13. The rows of Eq. 13's reading ``smooth`` and of its bounds (:func:`bound_scenarios`):
+perturbed 3.4e-13 to 1.2e-12, compiled 3.6e-15 to 2.1e-12.
 """
 
 import dataclasses
@@ -52,6 +53,8 @@ PERTURBED = {
     "eq13_projected_500hz": 5.13e-13, "eq10_offsets": 6.23e-13, "eq13_offsets": 8.62e-13,
     "eq13_offsets_noise": 8.9e-13, "eq13_normalized_offsets": 5.57e-13, "eq9_fk_offsets": 7.85e-13,
     "eq13_task_offsets": 7.81e-13, "eq13_projected_offsets": 5.91e-13,
+    "eq13_smooth": 8.3e-13, "press_down_eq13_smooth": 3.41e-13, "eq13_smooth_offsets": 1.24e-12,
+    "eq13_leg_bounded": 5.26e-13, "eq13_projected_bounded": 7.54e-13, "eq13_normalized_bounded": 1.01e-12,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (printed by
 tests/perturbed_tolerances.py; a compiled kernel is allowed FACTOR times it)."""

@@ -75,7 +75,26 @@ def test_linear_form_matches_the_simulators_one_sample_map(sm, study, name):
     2.5e-4 it is 2.5e-8 (RK4's fourth order: a modelling difference would not shrink)."""
     name, _, dt = name.partition("@")
     case = load_study(study_path(study)).case(name)
-    loop = ClosedLoop(dataclasses.replace(case, dt=float(dt)) if dt else case, sm)
+    _check_linear_form(ClosedLoop(dataclasses.replace(case, dt=float(dt)) if dt else case, sm))
+
+
+@pytest.mark.parametrize("name, gains", [
+    ("eq13_normalized", {"error_space": "smooth"}),
+    ("eq13_normalized", {"error_space": "smooth", "max_gain_ratio": 0.5}),
+    ("eq13_projected", {"kx_min": -20.0, "kx_max": 10.0}),
+    ("eq13_projected", {"kx_min": 0.5, "kx_max": 2.0})])
+def test_linear_form_of_the_bounded_and_smooth_readings(sm, name, gains):
+    """Eq. 13's reading ``smooth`` and the bounds, on the asymmetric wrench (dt = 2.5e-4 as for
+    ``normalized`` above); ``max_gain_ratio = 0.5`` caps every axis's factor. ``projected``'s
+    unbounded equilibrium has ``Kx_hat* = -13.1 Kx0``: within [-20, 10] Kx0 the bounds are
+    inactive there (the unbounded law's linear form); within [0.5, 2] Kx0 the stiffness sits
+    at 0.5 Kx0, constant, and its one integral is left out (an eigenvalue 1 of the map)."""
+    case = load_study(study_path("asymmetric_wrench")).case(name)
+    case = dataclasses.replace(case, dt=2.5e-4, gains=dataclasses.replace(case.gains, **gains))
+    _check_linear_form(ClosedLoop(case, sm))
+
+
+def _check_linear_form(loop: ClosedLoop) -> None:
     lin = loop.linearize()
     op = loop.operating_point(lin.equilibrium)
     F = one_sample_map(loop, op.state)
