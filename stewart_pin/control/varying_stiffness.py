@@ -346,7 +346,7 @@ class Eq13VaryingStiffnessLaw:
 
     def varying_stiffness(self, e: np.ndarray, integral: np.ndarray) -> np.ndarray:
         """Eq. 12: ``Kx_hat = Kx0 (1 + Gp U e + GI U int e)`` (``leg``: leg errors scaling
-        world axes)."""
+        world axes), clipped to ``[kx_min, kx_max] Kx0`` where those bounds are set."""
         Kx_hat = self.unbounded_stiffness(e, integral)
         if self.vs.bounded:
             Kx_hat = np.clip(Kx_hat, self.Kx_low, self.Kx_high)
