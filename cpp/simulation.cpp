@@ -37,6 +37,8 @@ void validate_law(const LawConstants& c) {
   require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
   require(c.kind != LawKind::eq10_integral || (c.Gp.isZero(0.0) && c.GI.isZero(0.0)), "law.Gp",
           "Eq. 10 with integral action keeps Kx: Gp and GI must be zero");
+  require(!c.bounded || (c.Kx_low.array() <= c.Kx_high.array()).all(), "law.Kx_low",
+          "the stiffness bounds must have Kx_low <= Kx_high");
 }
 
 }  // namespace

@@ -16,7 +16,9 @@ compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins adde
 ``projected`` at 500 Hz. The rows with the controller's leg-length offsets on
 (:data:`LEG_OFFSETS`, ``*_offsets``) too: perturbed 5.6e-13 to 8.9e-13, compiled 4.3e-15
 to 2.6e-13. The integral baseline's rows (``eq10_integral*``,
-:func:`integral_scenarios`): perturbed 1.5e-13 to 5.6e-13.
+:func:`integral_scenarios`): perturbed 1.5e-13 to 5.6e-13. The rows of Eq. 13's reading
+``smooth`` and of its bounds (:func:`bound_scenarios`): perturbed 3.4e-13 to 1.2e-12,
+compiled 3.6e-15 to 2.1e-12.
 """
 
 import dataclasses
@@ -57,6 +59,8 @@ PERTURBED = {
     "eq13_task_offsets": 7.81e-13, "eq13_projected_offsets": 5.91e-13,
     "eq10_integral": 4.88e-13, "press_down_eq10_integral": 1.5e-13, "eq10_integral_true_acc": 4.62e-13,
     "eq10_integral_noise": 3.35e-13, "eq10_integral_500hz": 4.75e-13, "eq10_integral_offsets": 5.64e-13,
+    "eq13_smooth": 8.3e-13, "press_down_eq13_smooth": 3.41e-13, "eq13_smooth_offsets": 1.24e-12,
+    "eq13_leg_bounded": 5.26e-13, "eq13_projected_bounded": 7.54e-13, "eq13_normalized_bounded": 1.01e-12,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (printed by
 tests/perturbed_tolerances.py; a compiled kernel is allowed FACTOR times it)."""
@@ -169,6 +173,33 @@ def integral_scenarios(noise):
                 case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS), params_name="offsets"))]
 
 
+def _small_axis_bias(name, duration):
+    return dataclasses.replace(load_study(study_path("robustness/small_axis_bias")).case(name), duration=duration)
+
+
+def bound_scenarios():
+    """Eq. 13's reading ``smooth`` (pushing up on the asymmetric wrench, pressing down, and on the
+    small-axis case with leg-length offsets) and the bounds of ``Kx_hat`` with anti-windup, active:
+    the literal reading on the paper's case within [-20, -10] Kx0 (its unbounded stiffness runs
+    from -42.6 to -8.7 Kx0, both bounds are met), ``projected`` (one integral) within [0.99, 1.01]
+    Kx0 on the asymmetric wrench, ``normalized`` with its ratio capped and its stiffness bounded on
+    the small-axis case."""
+    def bounded(case, low, high, **more):
+        return dataclasses.replace(case, gains=dataclasses.replace(case.gains, kx_min=low, kx_max=high, **more))
+
+    smooth = _asymmetric("eq13_normalized", 0.3)
+    smooth = dataclasses.replace(smooth, gains=dataclasses.replace(smooth.gains, error_space="smooth"))
+    down = _press_down("eq13", 0.3)
+    gp = 30.0 / 500.0
+    down = dataclasses.replace(down, gains=dataclasses.replace(down.gains, Gp=gp, GI=10.0 * gp,
+                                                               error_space="smooth"))
+    return [("eq13_smooth", smooth), ("press_down_eq13_smooth", down),
+            ("eq13_smooth_offsets", _small_axis_bias("eq13_smooth", 0.3)),
+            ("eq13_leg_bounded", bounded(_paper("eq13", 0.3), -20.0, -10.0)),
+            ("eq13_projected_bounded", bounded(_asymmetric("eq13_projected", 0.3), 0.99, 1.01)),
+            ("eq13_normalized_bounded", _small_axis_bias("eq13_normalized_bounded", 0.3))]
+
+
 def scenarios():
     """(label, case) pairs: the paper's cases, both push directions, the unilateral surface,
     another control rate, the continuous mode, noise on, each law and acceleration mode."""
@@ -192,7 +223,7 @@ def scenarios():
         ("eq13_noise", dataclasses.replace(eq13, duration=0.2, noise=noise, seed=7)),
         ("eq9_noise", dataclasses.replace(_paper("eq9", 0.2), noise=noise, seed=3)),
         ("eq10_unilateral", dataclasses.replace(_paper("eq10", 0.3), environment=surface)),
-    ] + twin_scenarios(noise) + offset_scenarios(noise) + integral_scenarios(noise)
+    ] + twin_scenarios(noise) + offset_scenarios(noise) + integral_scenarios(noise) + bound_scenarios()
 
 
 SCENARIOS = dict(scenarios())
