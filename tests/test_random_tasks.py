@@ -239,3 +239,20 @@ def test_the_findings_judge_each_trial_against_its_own_reference(tmp_path):
     assert summary.loc["eq10", "share_holds"] == 0.0 and "trial 0" in summary.loc["eq10", "worst_failures"]
     assert "## Random tasks" in (tmp_path / "f" / "findings.md").read_text()
     assert (tmp_path / "f" / "tasks.png").stat().st_size > 0
+
+
+def test_a_monte_carlo_study_takes_the_integral_baselines_rho_and_may_draw_it():
+    text = BASE.replace('laws = ["eq9"]', 'laws = ["eq10_integral"]') + "\n[integral]\nrho = 2.0\n"
+    s = parse_montecarlo(tomllib.loads(text), "tasks.toml")
+    assert s.cases["eq10_integral"].integral.rho == 2.0
+    varied = parse_montecarlo(tomllib.loads(text + """
+[montecarlo.vary."integral.rho"]
+distribution = "uniform"
+low = 0.5
+high = 3.0
+"""), "tasks.toml")
+    from stewart_pin.montecarlo.parsing import trial_cases
+
+    values = sample_tasks(varied.varies, varied.seed, 4)
+    assert 0.5 <= values["integral.rho"] <= 3.0
+    assert trial_cases(varied, values)["eq10_integral"].integral.rho == values["integral.rho"]

@@ -41,8 +41,8 @@ from stewart_pin.studies.validation import (
 from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
 from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 
-SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "sensing",
-            "montecarlo")
+SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",
+            "sensing", "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k not in ("reference", "claims"))
 MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors", "vary", "method",
                    "base_samples")

@@ -2,8 +2,8 @@ r"""Random tasks: ``[montecarlo.vary."KEY"]`` draws a study setting per trial.
 
 A Monte Carlo study draws the controller's model errors per trial
 (``[montecarlo.errors.NAME]``); a ``vary`` table draws the *task* too: any key that
-``--set`` accepts in ``[impedance]``, ``[environment]``, ``[task]`` or
-``[varying_stiffness]`` (``"task.Fd"``, ``"environment.Ke"``, ``"task.start"``, ...), one
+``--set`` accepts in ``[impedance]``, ``[environment]``, ``[task]``, ``[varying_stiffness]``
+or ``[integral]`` (``"task.Fd"``, ``"environment.Ke"``, ``"task.start"``, ...), one
 value per trial, from the trial's own stream. The trial's cases are then the study's with
 those settings (:func:`trial_overrides`, applied exactly as ``--set`` would), and so is its
 reference: Eq. 9 with the exact model on the trial's own task.
@@ -45,7 +45,7 @@ import numpy as np
 from stewart_pin.columns import AXES, WRENCH
 from stewart_pin.studies.validation import fail, is_number, show
 
-VARY_SECTIONS = ("impedance", "environment", "task", "varying_stiffness")
+VARY_SECTIONS = ("impedance", "environment", "task", "varying_stiffness", "integral")
 """The sections whose keys a trial may draw."""
 VARY_STREAMS = 1000
 """The first child index of a trial's stream that the vary tables take (module docstring)."""
@@ -62,7 +62,7 @@ UNITS = {
     "varying_stiffness.gp_times_fd": "", "varying_stiffness.gi_times_fd": "per_s",
     "varying_stiffness.Gp": "per_N", "varying_stiffness.GI": "per_N_s",
     "varying_stiffness.cutoff_hz": "Hz", "varying_stiffness.acceleration": "",
-    "varying_stiffness.error_space": "",
+    "varying_stiffness.error_space": "", "integral.rho": "",
 }
 """Every key a trial may draw, and the unit of its column(s): one unit for a scalar, a pair
 (translations, rotations) for a six-component key; ``""`` for a label or a ratio."""
