@@ -18,18 +18,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from .progress import Progress, add_point_option, add_set_option
+from .progress import Progress, add_point_option, add_set_option, integer_at_least
 from .reference import STUDY_ARGUMENT, HelpFormatter, study_files_epilog
 
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+_positive_int = integer_at_least(1)
 
 
 class _Progress(Progress):

@@ -25,16 +25,22 @@ def add_set_option(parser) -> None:
                              "(repeatable; checked like the file)")
 
 
-def _point(text: str) -> int:
-    import argparse
+def integer_at_least(minimum: int):
+    """An argparse ``type``: an integer of at least ``minimum``, else a usage error saying so."""
+    def parse(text: str) -> int:
+        import argparse
 
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+    return parse
+
+
+_point = integer_at_least(0)
 
 
 def add_point_option(parser) -> None:
