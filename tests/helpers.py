@@ -74,3 +74,21 @@ name = "eq13"
 law = "eq13"
 params = "table1"
 """
+
+
+def mc_study_head(name: str, duration: float) -> str:
+    """The closed-loop sections of a small Monte Carlo study on the paper's platform (task-space
+    kernel, the paper's push from the nominal pose); the tests add their own ``[montecarlo]``."""
+    return f"""
+[study]
+name = "{name}"
+duration = {duration}
+kernel = "taskspace"
+
+[environment]
+location = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+
+[task]
+Fd = [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]
+start = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+"""

@@ -10,6 +10,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from helpers import mc_study_head
 from scipy import stats
 
 from stewart_pin.errors import StudyError
@@ -17,19 +18,7 @@ from stewart_pin.model.loading import load_model
 from stewart_pin.montecarlo import parse_montecarlo, run_trial, sample_trial
 from stewart_pin.montecarlo.tasks import sample_tasks, trial_overrides
 
-BASE = """
-[study]
-name = "tasks"
-duration = 1.0
-kernel = "taskspace"
-
-[environment]
-location = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-
-[task]
-Fd = [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]
-start = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-
+BASE = mc_study_head("tasks", 1.0) + """
 [varying_stiffness]
 gp_times_fd = 200.0
 gi_times_fd = 2000.0

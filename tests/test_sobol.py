@@ -10,25 +10,13 @@ import tomllib
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import run
+from helpers import mc_study_head, run
 from scipy import stats
 
 from stewart_pin.errors import StudyError
 from stewart_pin.montecarlo import parse_montecarlo, sample_trial
 
-STUDY = """
-[study]
-name = "sobol"
-duration = 0.3
-kernel = "taskspace"
-
-[environment]
-location = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-
-[task]
-Fd = [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]
-start = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-
+STUDY = mc_study_head("sobol", 0.3) + """
 [montecarlo]
 method = "sobol"
 base_samples = 16
