@@ -34,7 +34,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     # model
-    "load_model": "model.loading", "StewartModel": "model.loading", "apply_parameters": "model.loading",
+    "load_model": "model.source", "StewartModel": "model.loading", "apply_parameters": "model.loading",
     "StewartParameters": "model.parameters", "ACTUAL": "model.parameters",
     "table1_estimates": "model.parameters",
     "load_plant": "model.source", "PlantSource": "model.source",

@@ -4,8 +4,9 @@
 and the YAML sidecar that lists the spherical loop closures, builds one
 ``pin.RigidConstraintModel`` (``CONTACT_3D``, ``LOCAL``) per closure, and checks that the
 tree has the 6-UPS structure the closed-form kinematics relies on: for every closure, the
-leg-side frame hangs on a prismatic-z joint, under a revolute-y joint, under a revolute-x
-joint fixed to the base, and the platform-side frame hangs on the free flyer.
+leg-side frame ends a leg base -> revolute -> revolute -> prismatic whose universal axes
+intersect at right angles and whose prismatic axis runs along the leg, in any convention
+(:mod:`stewart_pin.model.legs`), and the platform-side frame hangs on the free flyer.
 
 :func:`apply_parameters` gives the model a controller believes in: it copies a loaded
 model and replaces the mass properties and the anchor geometry with those of a
@@ -41,6 +42,7 @@ from stewart_pin.model.geometry import (
     upper_leg_inertia,
     written_from,
 )
+from stewart_pin.model.legs import express_in_universal_frames, is_written_in_universal_frames, recognise_leg
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
 from stewart_pin.shipped import shipped_path
 
@@ -245,25 +247,22 @@ def _joint_kind(model: pin.Model, joint: int) -> str:
     return model.joints[joint].shortname()
 
 
-def _is_z_translation(placement: pin.SE3) -> bool:
-    return (np.allclose(placement.rotation, np.eye(3), atol=1e-12)
-            and abs(placement.translation[0]) < 1e-12 and abs(placement.translation[1]) < 1e-12)
+def _zero_configuration(model: pin.Model) -> pin.Data:
+    """Pinocchio's data at the zero configuration: joint and frame placements, joint Jacobians."""
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q0)
+    pin.framesForwardKinematics(model, data, q0)
+    return data
 
 
-def _leg_structure(model: pin.Model, name: str, f_leg: int, f_plat: int, where: str) -> Leg:
-    pris = model.frames[f_leg].parentJoint
-    u2 = model.parents[pris]
-    u1 = model.parents[u2]
-    kinds = [_joint_kind(model, j) for j in (u1, u2, pris)]
-    if (kinds != ["JointModelRX", "JointModelRY", "JointModelPZ"] or model.parents[u1] != 0
-            or not np.allclose(model.jointPlacements[u2].homogeneous, np.eye(4), atol=1e-12)
-            or not _is_z_translation(model.jointPlacements[pris])
-            or not _is_z_translation(model.frames[f_leg].placement)):
-        raise ModelError(
-            f"{where}: the leg-side frame must end a chain base -> revolute x "
-            "-> revolute y (same origin) -> prismatic z (6-UPS leg), found "
-            f"{' -> '.join(k.replace('JointModel', '') for k in kinds)}")
-    return Leg(name, u1, u2, pris, f_leg, f_plat)
+def _check_masses(model: pin.Model, where: Path) -> None:
+    """Every moving subtree must carry mass (a massless one makes the dynamics singular)."""
+    data = model.createData()
+    pin.computeSubtreeMasses(model, data)
+    for j in range(1, model.njoints):
+        if not data.mass[j] > 0.0:
+            raise ModelError(f"{where}: joint {model.names[j]}: the moving subtree has no mass")
 
 
 def closure_residuals(sm: StewartModel, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
@@ -276,8 +275,15 @@ def closure_residuals(sm: StewartModel, q: np.ndarray, data: pin.Data | None = N
 
 
 def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | None = None,
-               parameters: StewartParameters | None = None) -> StewartModel:
+               parameters: StewartParameters | None = None,
+               home: np.ndarray | list | tuple | None = None) -> StewartModel:
     """Load the closed-chain manipulator from a URDF and its closure sidecar.
+
+    The URDF may be written in any convention (:mod:`stewart_pin.model.legs`): each closure's
+    first frame must end a 6-UPS leg, its second be on the floating platform. The legs are
+    given the joint frames of their universal frames (a change of joint coordinates, the
+    bodies unchanged); a leg already written that way (the project's own URDFs) is kept bit
+    for bit.
 
     Parameters
     ----------
@@ -287,23 +293,31 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
         The closure list; default: ``NAME.closures.yaml`` beside ``NAME.urdf``.
     parameters : StewartParameters, optional
         If given, applied to the loaded model (see :func:`apply_parameters`).
+    home : six numbers, optional
+        The tip pose ``[x, y, z, rx, ry, rz]`` the study's defaults follow (``[plant] home``).
+        Without it, the closures must close at the zero configuration, the home. With it,
+        they need not: :func:`stewart_pin.model.source.check_home` checks them at the home.
 
     Raises
     ------
     ModelError
-        Missing or malformed file, non-positive mass, unknown frame, a closure that is not
-        a 6-UPS leg or that does not close at the nominal (zero) configuration.
+        One line: a missing or malformed file, a non-positive mass, a moving subtree without
+        mass, an unknown frame, a closure that is not a 6-UPS leg (naming the joint and what
+        was expected), not six closures, or (without ``home``) a closure that does not close
+        at the zero configuration.
     """
     urdf_path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
     sidecar_path = Path(sidecar_path) if sidecar_path is not None else sidecar_path_for(urdf_path)
     _check_urdf_file(urdf_path)
     side = _read_sidecar(sidecar_path)
     model = _build_tree(urdf_path)
+    _check_masses(model, urdf_path)
     written = written_from(urdf_path.read_text(errors="replace"))  # None: not this tool's file
     gravity = written.gravity if written is not None else 9.81  # the URDF has no gravity
     model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity, 0.0, 0.0, 0.0]))
     tip = _frame_id(model, side.get("tip_frame", TIP_FRAME), f"{sidecar_path}: tip_frame")
-    legs, constraints, names = [], [], []
+    zero = _zero_configuration(model)
+    geometry, frames, names = [], [], []
     platform_joint = None
     for i, entry in enumerate(side["closures"]):
         where = f"{sidecar_path}: closure {i + 1}"
@@ -315,28 +329,45 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
             raise ModelError(f"{where}: unknown closure type {entry['type']!r} (only point3d)")
         f1 = _frame_id(model, entry["frame1"], f"{where}: frame1")
         f2 = _frame_id(model, entry["frame2"], f"{where}: frame2")
-        legs.append(_leg_structure(model, name, f1, f2, where))
+        leg = recognise_leg(model, zero, f1, f"{where}: frame1")
+        for other, g in zip(names, geometry):
+            if g.u1 == leg.u1:
+                raise ModelError(f"{where}: frame1 is on the leg of closure {other} "
+                                 f"(joint {model.names[leg.u1]})")
         pj = model.frames[f2].parentJoint
         if _joint_kind(model, pj) != "JointModelFreeFlyer":
             raise ModelError(f"{where}: frame2 must be on the floating platform")
         if platform_joint not in (None, pj):
             raise ModelError(f"{where}: frame2 is on a different body than the other closures")
         platform_joint = pj
-        constraints.append(pin.RigidConstraintModel(
-            pin.ContactType.CONTACT_3D, model, model.frames[f1].parentJoint,
-            model.frames[f1].placement, pj, model.frames[f2].placement, pin.ReferenceFrame.LOCAL))
+        geometry.append(leg)
+        frames.append((f1, f2))
         names.append(name)
-    if len(legs) != N_LEGS:
-        raise ModelError(f"{sidecar_path}: expected {N_LEGS} closures, found {len(legs)}")
+    if len(geometry) != N_LEGS:
+        raise ModelError(f"{sidecar_path}: expected {N_LEGS} closures (one per leg), "
+                         f"found {len(geometry)}")
     if model.frames[tip].parentJoint != platform_joint:
         raise ModelError(f"{sidecar_path}: tip_frame must be on the platform")
-    sm = StewartModel(model, constraints, names, legs, platform_joint, tip,
-                      urdf_path, sidecar_path, written)
-    residuals = closure_residuals(sm, pin.neutral(model))
-    worst = int(np.argmax(residuals))
-    if residuals[worst] > CLOSURE_TOLERANCE:
-        raise ModelError(f"{urdf_path}: closure {names[worst]} does not close at the nominal "
-                         f"pose (gap {residuals[worst]:.3e} m)")
+    if home is None:
+        gaps = [float(np.linalg.norm(zero.oMf[f1].translation - zero.oMf[f2].translation))
+                for f1, f2 in frames]
+        worst = int(np.argmax(gaps))
+        if gaps[worst] > CLOSURE_TOLERANCE:
+            raise ModelError(f"{urdf_path}: closure {names[worst]} does not close at the zero "
+                             f"configuration (gap {gaps[worst]:.3e} m): give the home pose "
+                             "([plant] home)")
+    reexpress = [g for g, (f1, _) in zip(geometry, frames)
+                 if not is_written_in_universal_frames(model, g, f1)]
+    if reexpress:
+        model = express_in_universal_frames(model, zero, reexpress)
+    legs = [Leg(name, g.u1, g.u2, g.prismatic, f1, f2)
+            for name, g, (f1, f2) in zip(names, geometry, frames)]
+    constraints = [pin.RigidConstraintModel(
+        pin.ContactType.CONTACT_3D, model, model.frames[f1].parentJoint, model.frames[f1].placement,
+        platform_joint, model.frames[f2].placement, pin.ReferenceFrame.LOCAL) for f1, f2 in frames]
+    sm = StewartModel(model, constraints, names, legs, cast(int, platform_joint), tip,
+                      urdf_path, sidecar_path, written,
+                      home=None if home is None else np.array(home, float))
     return apply_parameters(sm, parameters) if parameters is not None else sm
 
 

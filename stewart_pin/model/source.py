@@ -29,9 +29,10 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_pin.errors import ModelError, StewartPinError
+from stewart_pin.model import loading
 from stewart_pin.model.geometry import parameters_json, sidecar_path_for, write_description
 from stewart_pin.model.kinematics import Kinematics
-from stewart_pin.model.loading import StewartModel, load_model
+from stewart_pin.model.loading import CLOSURE_TOLERANCE, StewartModel, closure_residuals
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 
 PLANT_FOLDER = "stewart-pin-plants"
@@ -77,6 +78,41 @@ def home_pose(sm: StewartModel) -> np.ndarray:
     return np.r_[data.oMf[sm.tip_frame].translation, 0.0, 0.0, 0.0]
 
 
+def check_home(sm: StewartModel) -> None:
+    """Raise :class:`ModelError` unless the model's home is within reach (every leg within its
+    stroke and universal-joint limits) and the closures close there."""
+    try:
+        q = Kinematics(sm).inverse(home_pose(sm), check=True).q
+    except StewartPinError as err:
+        raise ModelError(f"{sm.urdf_path}: the home pose is out of reach ({err})") from None
+    gaps = closure_residuals(sm, q)
+    worst = int(np.argmax(gaps))
+    if gaps[worst] > CLOSURE_TOLERANCE:
+        raise ModelError(f"{sm.urdf_path}: closure {sm.closure_names[worst]} does not close at "
+                         f"the home pose (gap {gaps[worst]:.3e} m)")
+
+
+def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | None = None,
+               parameters: StewartParameters | None = None, home=None) -> StewartModel:
+    """:func:`stewart_pin.model.loading.load_model` (a URDF of any 6-UPS convention), then
+    :func:`check_home`: the model a study runs on (``stewart_pin.load_model``).
+
+    Parameters
+    ----------
+    urdf_path, sidecar_path : path, optional
+        The URDF (default: the shipped ``urdf/stewart.urdf``) and its closure sidecar
+        (default: ``NAME.closures.yaml`` beside it).
+    parameters : StewartParameters, optional
+        Applied to the loaded model (:func:`stewart_pin.model.loading.apply_parameters`).
+    home : six numbers, optional
+        The tip pose ``[x, y, z, rx, ry, rz]`` (m, rad) the defaults follow; required when
+        the closures do not close at the zero configuration.
+    """
+    sm = loading.load_model(urdf_path, sidecar_path, parameters, home=home)
+    check_home(sm)
+    return sm
+
+
 @dataclass(frozen=True)
 class PlantSource:
     """A study's manipulator: a URDF (and sidecar), or parameters, or neither (the paper's).
@@ -105,16 +141,9 @@ class PlantSource:
         return self.urdf, self.sidecar if self.sidecar is not None else sidecar_path_for(self.urdf)
 
     def load(self) -> StewartModel:
-        """The loaded model, with ``home`` when given (:func:`stewart_pin.model.loading.load_model`)."""
+        """The loaded model, with ``home`` when given, checked at its home (:func:`load_model`)."""
         urdf, sidecar = self.files()
-        sm = load_model(urdf, sidecar)
-        if self.home is not None:
-            sm = dataclasses.replace(sm, home=np.array(self.home, float))
-        try:
-            Kinematics(sm).inverse(home_pose(sm), check=True)
-        except StewartPinError as err:
-            raise ModelError(f"{urdf}: the home pose is out of reach ({err})") from None
-        return sm
+        return load_model(urdf, sidecar, home=self.home)
 
     def record(self) -> dict:
         """As ``study.json`` and a Monte Carlo manifest record it: the files and their

@@ -95,14 +95,13 @@ class ModelFiles:
 
     def load(self):
         """Load this model, after checking that its files are still those of the study."""
-        from stewart_pin.model.loading import load_model
+        from stewart_pin.model.source import load_model
 
         for path, digest in ((self.urdf, self.urdf_sha256), (self.sidecar, self.sidecar_sha256)):
             if _sha256(Path(path)) != digest:
                 raise StewartPinError(f"{path}: the model file changed since the study "
                                       "started (its sha256 differs)")
-        sm = load_model(self.urdf, self.sidecar)
-        return sm if self.home is None else dataclasses.replace(sm, home=np.array(self.home, float))
+        return load_model(self.urdf, self.sidecar, home=self.home)
 
 
 _LOADED: dict = {}
