@@ -372,12 +372,14 @@ def test_a_twin_runs_compiled(sm, kernel):
     assert disagreement(b, a) <= FACTOR * PERTURBED["eq13_projected"]
 
 
+@pytest.mark.parametrize("plant", ["motion_platform", "precision_hexapod"])
 @pytest.mark.parametrize("name", ["reference", "eq13"])
-def test_compiled_kernels_agree_on_the_motion_platform(name):
-    """The shipped 2633 kg platform (another model than ``sm``): each compiled kernel against
-    the Python kernel, within FACTOR times the Python kernel's disagreement with itself from
-    the start moved by 1e-15 m along z (measured here, as tests/perturbed_tolerances.py does)."""
-    study = load_study(study_path("hexapods/motion_platform"))
+def test_compiled_kernels_agree_on_the_shipped_hexapods(plant, name):
+    """The shipped 2633 kg platform and the 2.58 kg precision hexapod of a CAD-style URDF
+    (other models than ``sm``): each compiled kernel against the Python kernel, within FACTOR
+    times the Python kernel's disagreement with itself from the start moved by 1e-15 m along
+    z (measured here, as tests/perturbed_tolerances.py does)."""
+    study = load_study(study_path(f"hexapods/{plant}"))
     big = study.plant.load()
     case = dataclasses.replace(study.case(name), duration=0.3)
     ref = run_case(case, big, kernel="python")

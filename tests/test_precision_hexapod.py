@@ -1,0 +1,286 @@
+"""The shipped precision hexapod (studies/hexapods/precision_hexapod.toml): a URDF written the
+way a CAD exporter writes one (urdf/write_precision_hexapod.py), held to results computed
+here from its numbers alone, to the same platform given as parameters, and to the file as
+Pinocchio reads it before its legs are re-expressed."""
+
+import copy
+import importlib.util
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from stewart_pin.analysis.stability import ClosedLoop
+from stewart_pin.errors import ModelError
+from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.kinematics import Kinematics
+from stewart_pin.model.legs import recognise_leg
+from stewart_pin.model.source import load_model
+from stewart_pin.simulation.dispatch import run_case
+from stewart_pin.studies.reader import load_study, parse_study, read_toml, study_path
+
+REPO = Path(__file__).resolve().parents[1]
+URDF = REPO / "urdf" / "precision_hexapod.urdf"
+SIDECAR = REPO / "urdf" / "precision_hexapod.closures.yaml"
+PATH = study_path("hexapods/precision_hexapod")
+RAW = read_toml(PATH)[0]
+
+
+def _writer():
+    spec = importlib.util.spec_from_file_location("write_precision_hexapod",
+                                                  REPO / "urdf" / "write_precision_hexapod.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+WRITER = _writer()
+P = WRITER.PARAMETERS
+
+
+@pytest.fixture(scope="module")
+def study():
+    return load_study(PATH)
+
+
+@pytest.fixture(scope="module")
+def small(study):
+    return study.plant.load()
+
+
+@pytest.fixture(scope="module")
+def by_parameters(study):
+    """The same platform as ``[plant]`` parameters (written by the project's own writer)."""
+    data = copy.deepcopy(RAW)
+    data["plant"] = {k: (list(map(list, v)) if isinstance(v, tuple) and isinstance(v[0], tuple)
+                         else list(v) if isinstance(v, tuple) else v)
+                     for k, v in vars(P).items()
+                     if getattr(P, k) != getattr(type(P)(), k)}
+    twin = parse_study(data)
+    return twin, twin.plant.load()
+
+
+def test_the_committed_files_are_what_the_writer_writes():
+    assert URDF.read_text() == WRITER.urdf_text()
+    assert SIDECAR.read_text() == WRITER.sidecar_text()
+
+
+def test_the_file_is_not_in_the_projects_convention():
+    """What the loader has to recognise: world-aligned joint frames, unaligned axes, prismatic
+    axes both ways along the legs, the universal sign flipped on half the legs."""
+    model = pin.buildModelFromUrdf(str(URDF))
+    kinds = {model.joints[j].shortname() for j in range(1, model.njoints)}
+    assert kinds == {"JointModelFreeFlyer", "JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"}
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q0)
+    pin.framesForwardKinematics(model, data, q0)
+    legs = [recognise_leg(model, data, model.getFrameId(f"strut{k}_ball"), "test") for k in range(1, 7)]
+    assert [g.sigma2 for g in legs] == [1, -1] * 3 and [g.sigma3 for g in legs] == [1, -1] * 3
+    assert max(abs(g.beta) for g in legs) < 1e-12
+    for j in range(1, model.njoints):
+        assert np.allclose(data.oMi[j].rotation, np.eye(3)) or model.names[j] == "top_plate_float"
+
+
+def test_the_reexpressed_legs_keep_every_body_where_the_file_puts_it(small):
+    """At a pose away from home, the loaded model's configuration (closed-form kinematics)
+    mapped to the file's own coordinates (q2 = sigma2 (q2' - beta), q3 = sigma3 q3') puts every
+    link of Pinocchio's reading of the file where the loaded model has it, and both models
+    have the same kinetic energy for the mapped velocities."""
+    original = pin.buildModelFromUrdf(str(URDF))
+    zero = original.createData()
+    pin.computeJointJacobians(original, zero, pin.neutral(original))
+    pin.framesForwardKinematics(original, zero, pin.neutral(original))
+    kin = Kinematics(small)
+    x = kin.x0 + np.array([0.003, -0.002, 0.004, 0.02, -0.03, 0.05])
+    xd = np.array([0.01, -0.02, 0.015, 0.1, 0.2, -0.3])
+    motion = kin.motion(x, xd)
+    q, v = motion.q.copy(), motion.v.copy()
+    for leg in small.legs:
+        g = recognise_leg(original, zero, original.getFrameId(small.model.frames[leg.frame_leg].name), "test")
+        for joint, sign, shift in ((g.u2, g.sigma2, g.beta), (g.prismatic, g.sigma3, 0.0)):
+            iq, iv = small.model.idx_qs[joint], small.model.idx_vs[joint]
+            q[iq], v[iv] = sign * (q[iq] - shift), sign * v[iv]
+    a, b = small.model.createData(), original.createData()
+    pin.framesForwardKinematics(small.model, a, motion.q)
+    pin.framesForwardKinematics(original, b, q)
+    worst = 0.0
+    for f, frame in enumerate(original.frames):
+        if frame.type == pin.FrameType.BODY:
+            mine = a.oMf[small.model.getFrameId(frame.name)]
+            worst = max(worst, float(np.linalg.norm(mine.translation - b.oMf[f].translation)),
+                        float(np.linalg.norm(mine.rotation - b.oMf[f].rotation)))
+    assert worst < 1e-14
+    e1 = pin.computeKineticEnergy(small.model, a, motion.q, motion.v)
+    e2 = pin.computeKineticEnergy(original, b, q, v)
+    assert e1 == pytest.approx(e2, rel=1e-13) and e1 > 0.0
+
+
+def _static_leg_forces() -> np.ndarray:
+    """Leg forces holding the plant at home from the anchors and the masses alone (the leg's
+    moments about its universal joint give the ball's force across the leg; the top plate
+    balances the six leg forces; the rod balances its drive force along the leg), as in
+    tests/test_motion_platform.py."""
+    g = np.array([0.0, 0.0, -9.81])
+    tb, tp = np.radians(P.base_anchor_angles_deg), np.radians(P.platform_anchor_angles_deg)
+    a = np.c_[P.base_radius * np.cos(tb), P.base_radius * np.sin(tb), np.zeros(6)]
+    r = np.c_[P.platform_radius * np.cos(tp), P.platform_radius * np.sin(tp), np.zeros(6)]
+    d = r + [0.0, 0.0, P.tip_height] - a
+    length = np.linalg.norm(d, axis=1)
+    n = d / length[:, None]
+    moment = P.lower_leg_mass * P.lower_leg_length / 2 + P.upper_leg_mass * (length - P.upper_leg_length / 2)
+    f_perp = -(moment / length)[:, None] * (g - (n @ g)[:, None] * n)
+    A = np.vstack([n.T, np.cross(r, n).T])
+    rhs = np.r_[P.platform_mass * g - f_perp.sum(axis=0), -np.cross(r, f_perp).sum(axis=0)]
+    return -np.linalg.solve(A, rhs) - P.upper_leg_mass * (n @ g)
+
+
+def test_holding_forces_are_the_static_balance(small):
+    tau = TaskSpaceDynamics(small).holding_forces(Kinematics(small).x0)
+    expected = _static_leg_forces()
+    assert np.all(expected > 0.0)
+    np.testing.assert_allclose(tau, expected, rtol=1e-9)
+
+
+def test_home_is_the_tool_centre_point_at_the_zero_configuration(study, small):
+    np.testing.assert_allclose(Kinematics(small).x0, [0.0, 0.0, P.tip_height, 0.0, 0.0, 0.0], atol=1e-15)
+    assert study.resolved["environment"]["location"] == pytest.approx([0.0, 0.0, 0.11, 0.0, 0.0, 0.0])
+
+
+def test_every_case_simulates_and_is_stable(study, small):
+    for case in study.cases:
+        result = run_case(case, small)
+        assert result.status == "ok", (case.name, result.reason)
+        loop = ClosedLoop(case, small)
+        assert loop.linearize(loop.equilibrium_within_reach()).verdict().stable, case.name
+
+
+def test_eq9_exact_settles_at_the_impedance_models_force(study, small):
+    case = study.case("reference")
+    imp, env = case.impedance, case.environment
+    expected = env.Ke / (imp.Kx + env.Ke) * case.Fd
+    data = run_case(case, small).data
+    final = data[[c for c in data.columns if c.startswith("Fe_")]].to_numpy()[-1]
+    sigma = float(np.min((imp.Bx + env.Be) / (2 * imp.Mx)))
+    assert np.abs(final - expected).max() <= 2.0 * np.exp(-sigma * case.duration) * np.abs(expected).max()
+    assert expected[2] == pytest.approx(-20.0 * 4e4 / 4.2e4, rel=1e-12)
+
+
+def test_eq9_exact_poles_are_the_impedance_models(study, small):
+    case = study.case("reference")
+    imp, env = case.impedance, case.environment
+    poles = np.sort_complex(ct.poles(ClosedLoop(case, small).linearize().continuous))
+    expected = np.concatenate([np.roots([imp.Mx[i], imp.Bx[i] + env.Be[i], imp.Kx[i] + env.Ke[i]])
+                               for i in range(6)])
+    assert len(poles) == 12
+    for root in expected:
+        assert np.abs(poles - root).min() <= 1e-6 * abs(root), (root, poles)
+
+
+def test_the_cad_urdf_and_the_parameters_give_the_same_runs(study, small, by_parameters):
+    """The CAD-style file and the project's writer, from the same geometry and masses: the
+    same holding forces and, case by case, the same trajectories (to rounding; the two
+    models' joint frames differ, so their sums are made in another order)."""
+    twin, sm = by_parameters
+    assert sm.parameters == P
+    np.testing.assert_allclose(TaskSpaceDynamics(small).holding_forces(Kinematics(small).x0),
+                               TaskSpaceDynamics(sm).holding_forces(Kinematics(sm).x0), rtol=1e-12)
+    for case, other in zip(study.cases, twin.cases):
+        a, b = run_case(case, small), run_case(other, sm)
+        assert (a.status, b.status) == ("ok", "ok")
+        A, B = a.data.drop(columns="wall_time_s", errors="ignore"), b.data.drop(columns="wall_time_s", errors="ignore")
+        assert list(A.columns) == list(B.columns)
+        family = {"rad": "m", "Nm": "N"}  # positions and angles; forces and torques
+        kind = {c: family.get(c.rsplit("_", 1)[-1], c.rsplit("_", 1)[-1]) for c in B.columns}
+        for unit in set(kind.values()):  # each kind of quantity against its largest
+            cols = [c for c in B.columns if kind[c] == unit]
+            scale = max(float(np.abs(B[cols].to_numpy()).max()), 1e-300)
+            assert np.abs(A[cols].to_numpy() - B[cols].to_numpy()).max() <= 1e-9 * scale, (case.name, unit)
+
+
+# --- what is not a 6-UPS leg: one line naming the joint ---------------------------------
+
+def _mutated(tmp_path, old: str, new: str, sidecar: str | None = None) -> Path:
+    text = URDF.read_text()
+    assert old in text, old
+    (tmp_path / "h.urdf").write_text(text.replace(old, new, 1))
+    (tmp_path / "h.closures.yaml").write_text(sidecar if sidecar is not None else SIDECAR.read_text())
+    return tmp_path / "h.urdf"
+
+
+def _axis_line(joint: str) -> str:
+    text = URDF.read_text()
+    start = text.index(f'<joint name="{joint}"')
+    at = text.index("<axis", start)
+    return text[at:text.index("/>", at) + 2]
+
+
+def _tilted(line: str, by: float) -> str:
+    values = [float(v) for v in line.split('"')[1].split()]
+    values[0] += by
+    return '<axis xyz="' + " ".join(repr(v) for v in values) + '"/>'
+
+
+@pytest.mark.parametrize("case", ["orthogonal", "intersect", "prismatic", "no_prismatic", "massless"])
+def test_a_leg_that_is_not_6_ups_is_one_line_naming_its_joint(tmp_path, case):
+    if case == "orthogonal":
+        path, expect = _mutated(tmp_path, _axis_line("strut2_pivot_b"), _tilted(_axis_line("strut2_pivot_b"), 1e-3)), \
+            "strut2_pivot_a and strut2_pivot_b: the universal axes are not orthogonal"
+    elif case == "intersect":
+        old = '<child link="strut3_housing"/>\n    <origin xyz="0.0 0.0 0.0"'
+        path, expect = _mutated(tmp_path, old, old.replace('"0.0 0.0 0.0"', '"0.0 0.0 0.001"')), \
+            "strut3_pivot_a and strut3_pivot_b: the universal axes do not intersect"
+    elif case == "prismatic":
+        path, expect = _mutated(tmp_path, _axis_line("strut4_drive"), _tilted(_axis_line("strut4_drive"), 1e-3)), \
+            "joint strut4_drive: the prismatic axis is not along the leg"
+    elif case == "no_prismatic":
+        path, expect = _mutated(tmp_path, '<joint name="strut5_drive" type="prismatic">',
+                                '<joint name="strut5_drive" type="revolute">'), \
+            "a 6-UPS leg is base -> revolute -> revolute -> prismatic -> strut5_ball, found base -> " \
+            "strut5_pivot_a (revolute) -> strut5_pivot_b (revolute) -> strut5_drive (revolute)"
+    else:
+        text = URDF.read_text()
+        start = text.index('<link name="strut6_rod">')
+        block = text[start:text.index("</link>", start) + len("</link>")]
+        path, expect = _mutated(tmp_path, block, '<link name="strut6_rod"/>'), \
+            "joint strut6_drive: the moving subtree has no mass"
+    with pytest.raises(ModelError) as err:
+        load_model(path)
+    assert expect in str(err.value) and "\n" not in str(err.value)
+    out = subprocess.run([sys.executable, "-m", "stewart_pin", "model", "check", "--urdf", str(path)],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode != 0 and expect in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and "Traceback" not in out.stderr
+
+
+def test_five_closures_and_a_home_out_of_reach_are_one_line(tmp_path):
+    text = SIDECAR.read_text()
+    five = text[:text.index("  - name: strut6_ball_joint")]
+    path = _mutated(tmp_path, "<robot", "<robot", sidecar=five)
+    with pytest.raises(ModelError, match="expected 6 closures"):
+        load_model(path)
+    shutil.copy(SIDECAR, tmp_path / "h.closures.yaml")
+    with pytest.raises(ModelError, match=r"the home pose is out of reach \(strut\d: length .* outside its stroke"):
+        load_model(path, home=[0.0, 0.0, 0.11 + 0.03, 0.0, 0.0, 0.0])
+
+
+def test_a_zero_configuration_that_does_not_close_needs_a_home(tmp_path):
+    """The top plate's floating joint 5 mm higher: the zero configuration no longer closes
+    (a one-line error asking for the home); with the home given, the model loads and its
+    home is that pose, in reach and closed."""
+    path = _mutated(tmp_path, '<origin xyz="0.0 0.0 0.104" rpy="0.0 0.0 0.5235987755982988"/>',
+                    '<origin xyz="0.0 0.0 0.109" rpy="0.0 0.0 0.5235987755982988"/>')
+    with pytest.raises(ModelError, match="does not close at the zero configuration .*give the home pose"):
+        load_model(path)
+    sm = load_model(path, home=[0.0, 0.0, 0.11, 0.0, 0.0, 0.0])
+    kin = Kinematics(sm)
+    np.testing.assert_allclose(kin.x0, [0.0, 0.0, 0.11, 0.0, 0.0, 0.0])
+    reference = load_model(URDF)
+    np.testing.assert_allclose(TaskSpaceDynamics(sm).holding_forces(kin.x0),
+                               TaskSpaceDynamics(reference).holding_forces(Kinematics(reference).x0),
+                               rtol=1e-9)
