@@ -125,12 +125,26 @@ def test_urdf_route_is_the_parameter_route(tmp_path):
         assert a.data.equals(b.data)
 
 
-def test_a_urdf_without_parameters_takes_no_estimates(tmp_path):
+def test_a_urdf_without_parameters_takes_estimates_of_its_body_groups(tmp_path):
+    """A URDF from elsewhere (no parameter header): [estimates.light] platform_mass applies
+    to its platform group and the run is the parameter plant's with the same estimate (to
+    rounding: the group route scales the inertia, the parameter route recomputes it)."""
     urdf, _ = write_description(ACTUAL.replace(**BIG), tmp_path / "big.urdf")
     text = urdf.read_text()
     urdf.write_text(text.replace(PARAMETERS_TAG, "no parameters "))  # a URDF from elsewhere
     (tmp_path / "s.toml").write_text(toml_of(study(plant={"urdf": "big.urdf"})))
-    with pytest.raises(StudyError, match=r"\[estimates.light\] platform_mass cannot apply"):
+    by_groups, by_params = load_study(tmp_path / "s.toml"), parse_study(study())
+    assert by_groups.case("eq10").params.platform_mass == 80.0
+    sm_g, sm_p = by_groups.plant.load(), by_params.plant.load()
+    assert sm_g.parameters is None
+    a, b = simulate(by_groups.case("eq10"), sm_g), simulate(by_params.case("eq10"), sm_p)
+    assert a.status == b.status == "ok"
+    np.testing.assert_allclose(a.data["Fe_z_N"], b.data["Fe_z_N"], rtol=0, atol=1e-9 * 4000)
+    bad = study(plant={"urdf": "big.urdf"}, estimates={"wide": {"base_radius": 1.3}},
+                case=[{"name": "reference", "law": "eq9", "params": "exact"},
+                      {"name": "eq10", "law": "eq10", "params": "wide"}])
+    (tmp_path / "s.toml").write_text(toml_of(bad))
+    with pytest.raises(StudyError, match=r"\[estimates.wide\] base_radius cannot apply to a URDF plant"):
         load_study(tmp_path / "s.toml")
     data = study(plant={"urdf": "big.urdf"}, estimates={},
                  case=[{"name": "reference", "law": "eq9", "params": "exact"}])

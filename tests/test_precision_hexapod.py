@@ -4,6 +4,7 @@ here from its numbers alone, to the same platform given as parameters, and to th
 Pinocchio reads it before its legs are re-expressed."""
 
 import copy
+import dataclasses
 import importlib.util
 import shutil
 import subprocess
@@ -12,15 +13,19 @@ from pathlib import Path
 
 import control as ct
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import pytest
 
 from stewart_pin.analysis.stability import ClosedLoop
-from stewart_pin.errors import ModelError
+from stewart_pin.errors import ModelError, StudyError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.groups import believed_model, plant_values
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.legs import recognise_leg
 from stewart_pin.model.source import load_model
+from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
+from stewart_pin.montecarlo.streams import sample_trial
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, parse_study, read_toml, study_path
 
@@ -284,3 +289,42 @@ def test_a_zero_configuration_that_does_not_close_needs_a_home(tmp_path):
     np.testing.assert_allclose(TaskSpaceDynamics(sm).holding_forces(kin.x0),
                                TaskSpaceDynamics(reference).holding_forces(Kinematics(reference).x0),
                                rtol=1e-9)
+
+
+# --- estimates on a URDF plant: its body groups ------------------------------------------
+
+def test_the_groups_are_the_writers_bodies(small):
+    own = plant_values(small)
+    assert (own.platform_mass, own.lower_leg_mass, own.upper_leg_mass) == pytest.approx(
+        (P.platform_mass, P.lower_leg_mass, P.upper_leg_mass), rel=1e-12)
+    light = believed_model(small, own.replace(platform_mass=1.2, upper_leg_mass=0.03))
+    assert light.total_mass() == pytest.approx(small.total_mass() - 0.3 - 6 * 0.03, rel=1e-12)
+    # the upper legs' rotational inertia about their centres of mass scales with their mass
+    leg = small.legs[0]
+    np.testing.assert_allclose(light.model.inertias[leg.prismatic].inertia,
+                               0.5 * small.model.inertias[leg.prismatic].inertia, rtol=1e-12)
+
+
+def test_a_geometry_estimate_on_a_urdf_plant_is_one_line():
+    data = copy.deepcopy(RAW)
+    data["plant"] = {"urdf": str(URDF)}
+    data["estimates"] = {"wide": {"base_radius": 0.11}}
+    data["case"] = [{"name": "reference", "law": "eq9", "params": "exact"},
+                    {"name": "wide", "law": "eq10", "params": "wide"}]
+    with pytest.raises(StudyError, match=r"\[estimates.wide\] base_radius cannot apply to a URDF plant") as err:
+        parse_study(data)
+    assert "\n" not in str(err.value)
+
+
+def test_a_small_monte_carlo_study_draws_on_the_groups_masses(tmp_path, small):
+    mc = load_montecarlo(study_path("hexapods/precision_hexapod_masses"), trials=2)
+    draw = sample_trial(mc, 1)
+    assert draw.params.platform_mass == pytest.approx(P.platform_mass * (1 + draw.values["platform_mass"]))
+    assert draw.params.lower_leg_mass == pytest.approx(P.lower_leg_mass * (1 + draw.values["lower_leg_mass"]))
+    run_montecarlo(mc, tmp_path / "mc", workers=1)
+    trials = pd.read_parquet(tmp_path / "mc" / "trials.parquet")
+    assert len(trials) == 2 * 3 and (trials.status == "ok").all()
+    template = mc.cases["eq10"]
+    alone = run_case(dataclasses.replace(template, params=draw.params, params_name="trial1"), small)
+    row = trials[(trials.trial == 1) & (trials.law == "eq10")].iloc[0]
+    assert row.final_force_z_N == pytest.approx(alone.data["Fe_z_N"].iloc[-1], rel=1e-12)

@@ -475,12 +475,15 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     of ``anchor_seed`` (:func:`~stewart_pin.model.parameters.with_anchor_errors`; 0: as in the case)."""
     import dataclasses
 
-    from stewart_pin.model.parameters import ACTUAL, with_anchor_errors
+    from stewart_pin.model.parameters import ACTUAL, StewartParameters, with_anchor_errors
 
     if case.gains is None:
         raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
     base = case.params if case.params is not None else ACTUAL
+    if not isinstance(base, StewartParameters):
+        raise StewartPinError(f"case {case.name}: a stability map needs a plant made of parameters "
+                              "(its estimate ratios are of StewartParameters masses)")
     params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
                           upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
                           lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)

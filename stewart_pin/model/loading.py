@@ -42,7 +42,12 @@ from stewart_pin.model.geometry import (
     upper_leg_inertia,
     written_from,
 )
-from stewart_pin.model.legs import express_in_universal_frames, is_written_in_universal_frames, recognise_leg
+from stewart_pin.model.legs import (
+    LegGeometry,
+    express_in_universal_frames,
+    is_written_in_universal_frames,
+    recognise_leg,
+)
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
 from stewart_pin.shipped import shipped_path
 
@@ -317,7 +322,9 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
     model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity, 0.0, 0.0, 0.0]))
     tip = _frame_id(model, side.get("tip_frame", TIP_FRAME), f"{sidecar_path}: tip_frame")
     zero = _zero_configuration(model)
-    geometry, frames, names = [], [], []
+    geometry: list[LegGeometry] = []
+    frames: list[tuple[int, int]] = []
+    names: list[str] = []
     platform_joint = None
     for i, entry in enumerate(side["closures"]):
         where = f"{sidecar_path}: closure {i + 1}"
@@ -348,6 +355,11 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
                          f"found {len(geometry)}")
     if model.frames[tip].parentJoint != platform_joint:
         raise ModelError(f"{sidecar_path}: tip_frame must be on the platform")
+    structural = {0, platform_joint} | {j for g in geometry for j in (g.u1, g.u2, g.prismatic)}
+    extra = [j for j in range(1, model.njoints) if j not in structural]
+    if extra:
+        raise ModelError(f"{urdf_path}: joint {model.names[extra[0]]}: a moving joint outside the "
+                         "six legs and the platform (a 6-UPS model has no other)")
     if home is None:
         gaps = [float(np.linalg.norm(zero.oMf[f1].translation - zero.oMf[f2].translation))
                 for f1, f2 in frames]

@@ -19,7 +19,8 @@ import pandas as pd
 
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StudyError
-from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.model.groups import Estimates
+from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.model.source import PAPER, PlantSource
 from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
@@ -98,7 +99,7 @@ class MonteCarloStudy:
     check_every: int = DEFAULT_CHECK_EVERY
     plant: PlantSource = PAPER
     """The manipulator (``[plant]``)."""
-    plant_parameters: StewartParameters | None = ACTUAL
+    plant_parameters: Estimates | None = ACTUAL
     """The parameters it is made of, which the drawn errors apply to (None: not known)."""
 
     def checks(self, trial: int) -> bool:
@@ -265,11 +266,6 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     _check_shared(source, data, laws, errors)
 
     settings = parse_settings(data, source, MC_STUDY_KEYS)
-    if settings.plant_parameters is None:
-        model_errors = [k for k in errors if ERROR_PARAMETERS[k].kind != "noise"]
-        if model_errors:
-            fail(source, f"[montecarlo.errors.{model_errors[0]}]", "cannot apply: the [plant] URDF "
-                 "carries no parameters (only a URDF written by stewart-pin from parameters does)")
     varies = parse_vary(source, mc["vary"], settings.resolved) if "vary" in mc else ()
     if varies and method == "sobol":
         fail(source, "[montecarlo]", "a Sobol study draws the model errors only: vary applies to "

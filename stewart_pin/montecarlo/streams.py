@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_pin.control.sensing import SensorNoise
-from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.model.groups import Estimates
+from stewart_pin.model.parameters import ACTUAL
 
 from .parsing import MonteCarloStudy
 from .registry import ERROR_NAMES, ERROR_PARAMETERS, FIRST_NAMES
@@ -36,7 +37,7 @@ class TrialDraw:
     """What trial ``trial`` draws: the estimates, the noise levels and seed, the columns."""
 
     trial: int
-    params: StewartParameters | None  # None: the plant's exact model (its parameters not known)
+    params: Estimates | None  # None: the plant's exact model (no model errors drawn)
     noise: SensorNoise
     seed: int
     values: dict

@@ -42,8 +42,8 @@ from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
-from stewart_pin.model.loading import StewartModel, apply_parameters
-from stewart_pin.model.parameters import StewartParameters
+from stewart_pin.model.groups import Estimates, believed_model
+from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
 from stewart_pin.model.source import is_paper_model
 from stewart_pin.simulation.environment import Environment, SpringDamper
@@ -109,7 +109,7 @@ class Case:
     Fd: np.ndarray
     duration: float
     params_name: str = "exact"
-    params: StewartParameters | None = None
+    params: Estimates | None = None
     dt: float = DEFAULTS["study"]["dt"]
     control_rate: float | None = DEFAULTS["study"]["control_rate"]
     gains: VaryingStiffnessGains | None = None
@@ -132,7 +132,7 @@ class Case:
     def make(cls, law: str, Fd, duration: float = DEFAULTS["study"]["duration"], *,
              name: str | None = None,
              impedance: ImpedanceModel | None = None, environment: Environment | None = None,
-             params: StewartParameters | None = None, params_name: str | None = None,
+             params: Estimates | None = None, params_name: str | None = None,
              gains=None, model: StewartModel | None = None, **options) -> "Case":
         """A case from plain numbers, the study format's defaults
         (:data:`stewart_pin.defaults.DEFAULTS`, the paper's settings) for what is not given:
@@ -237,7 +237,7 @@ def reading_offsets(case: Case) -> np.ndarray | None:
 
 def believed_dynamics(case: Case, sm: StewartModel) -> TaskSpaceDynamics:
     """The dynamics the case's controller believes: ``sm`` with the case's parameter set."""
-    return TaskSpaceDynamics(sm if case.params is None else apply_parameters(sm, case.params))
+    return TaskSpaceDynamics(believed_model(sm, case.params))
 
 
 def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics | None = None) -> Law:

@@ -52,6 +52,7 @@ from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
+from stewart_pin.model.groups import Estimates, plant_values
 from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
@@ -162,7 +163,7 @@ class Settings:
     seed: int
     resolved: dict
     plant: PlantSource = PAPER
-    plant_parameters: StewartParameters | None = ACTUAL
+    plant_parameters: Estimates | None = ACTUAL
     home: tuple = X0
     rho: float = DEFAULTS["integral"]["rho"]
 
@@ -230,7 +231,7 @@ def parse_settings(data: dict, source: str = "<study>", study_keys=STUDY_KEYS) -
 
 
 def settings_case(settings: Settings, name: str, law: str, label: str,
-                  params_name: str = EXACT, params: StewartParameters | None = None):
+                  params_name: str = EXACT, params: Estimates | None = None):
     """The case of law ``law`` with the file-level settings only; returns ``(case,
     resolved record)``. A problem of the case itself is one :class:`StudyError` line
     naming ``label`` (e.g. ``"[montecarlo] laws (eq13):"``), of its timing ``[study]``."""
@@ -252,7 +253,7 @@ def _start(x_start, home=X0) -> list[float]:
 _PLANT_FACTS: dict = {}
 
 
-def _plant_facts(source: PlantSource) -> tuple[StewartParameters | None, np.ndarray]:
+def _plant_facts(source: PlantSource) -> tuple[Estimates, np.ndarray]:
     """The parameters and the home of a plant, loading it once per process and file
     content (a Monte Carlo study with ``vary`` tables reads its sections once per trial)."""
     urdf, sidecar = source.files()
@@ -260,7 +261,8 @@ def _plant_facts(source: PlantSource) -> tuple[StewartParameters | None, np.ndar
                             for f in (urdf, sidecar))
     if key not in _PLANT_FACTS:
         sm = source.load()
-        _PLANT_FACTS[key] = (sm.parameters, home_pose(sm))
+        _PLANT_FACTS[key] = (sm.parameters if sm.parameters is not None else plant_values(sm),
+                             home_pose(sm))
     parameters, home = _PLANT_FACTS[key]
     return parameters, home.copy()
 
@@ -393,7 +395,7 @@ class _Parser(TableReader):
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
                         noise, seed, resolved, plant, plant_parameters, tuple(float(v) for v in home), rho)
 
-    def plant(self, t: dict) -> tuple[PlantSource, StewartParameters | None, np.ndarray]:
+    def plant(self, t: dict) -> tuple[PlantSource, Estimates | None, np.ndarray]:
         """``[plant]``: the manipulator, the parameters it is made of (None: not known) and its
         home; a URDF is loaded here (its home and parameters are in the file)."""
         where = "[plant]"
@@ -491,10 +493,10 @@ class _Parser(TableReader):
             self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
         return SensorNoise(**levels), int(seed)
 
-    def estimates(self, t: dict, plant: StewartParameters | None = ACTUAL):
+    def estimates(self, t: dict, plant: Estimates | None = ACTUAL):
         """``[estimates.NAME]``: each set is the plant's parameters with the set's fields
         changed; a plant whose parameters are not known takes none."""
-        sets: dict[str, StewartParameters | None] = {EXACT: None}
+        sets: dict[str, Estimates | None] = {EXACT: None}
         resolved = {}
         for name, fields in t.items():
             where = f"[estimates.{name}]"
@@ -505,9 +507,6 @@ class _Parser(TableReader):
                           f"parameter fields, got {show(fields)}")
             self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
             changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
-            if plant is None and changes:
-                self.fail(where, f"{next(iter(changes))} cannot apply: the [plant] URDF carries no "
-                                 "parameters (only a URDF written by stewart-pin from parameters does)")
             try:
                 params = cast(StewartParameters, plant).replace(**changes)
             except ParameterError as err:

@@ -60,8 +60,9 @@ from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.control.laws import diag6
 from stewart_pin.errors import StewartPinError, StudyError
+from stewart_pin.model.groups import believed_model
 from stewart_pin.model.kinematics import Kinematics
-from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.loading import StewartModel
 from stewart_pin.simulation.case import Case, CaseResult
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import Study
@@ -139,7 +140,7 @@ def grid_scale(case: Case, sm: StewartModel) -> float:
     assert case.gains is not None
     if case.gains.error_space == "leg":
         return 1.0
-    believed = apply_parameters(sm, case.params) if case.params is not None else sm
+    believed = believed_model(sm, case.params)
     kin = Kinematics(believed)
     x = case.x_start if case.x_start is not None else kin.x0
     u = np.asarray(case.Fd[:3], float) / force_norm(case.Fd)

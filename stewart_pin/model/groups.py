@@ -1,0 +1,136 @@
+"""Estimates on a URDF plant: the body groups of a 6-UPS model and a controller's belief of them.
+
+A URDF from elsewhere carries no :class:`~stewart_pin.model.parameters.StewartParameters`;
+its bodies fall into groups by the structure (:mod:`stewart_pin.model.legs`): the
+**platform** (the free flyer's body, with every link fixed to it), the **lower legs** (the
+bodies between the universal joint and the prismatic joint: the cross link and the
+housing) and the **upper legs** (the body after the prismatic joint). :class:`GroupEstimates`
+holds the values a study's ``[estimates.NAME]`` and a Monte Carlo study's errors act on, with
+the meaning they have for a parameter plant:
+
+* ``platform_mass``, ``lower_leg_mass``, ``upper_leg_mass`` (kg): the group's mass, one
+  leg's for the legs (the plant's own is the mean over its six legs); each link of the
+  group is scaled to it, its rotational inertia with it;
+* ``*_inertia_scale``: each link's rotational inertia about its centre of mass times it;
+* ``platform_com_offset`` (m, world axes at the zero configuration) moves the platform's
+  centre of mass; ``lower_leg_com_offset`` and ``upper_leg_com_offset`` (m) move the
+  housing's and the upper leg's along the leg (the cross link's stays);
+* ``base_anchor_offsets`` (6 x 3, m, world) move the universal centres,
+  ``platform_anchor_offsets`` (6 x 3, m, world axes at the zero configuration) the
+  platform's closure points;
+* ``leg_length_offsets`` (6, m): the leg-length readings' offsets (a sensor error, not a
+  change of the model).
+
+:func:`plant_values` gives a model's own values; :func:`believed_model` makes the model a
+controller believes in from either kind of estimate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from stewart_pin.errors import ParameterError
+from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.parameters import N_LEGS, StewartParameters
+
+
+def _zeros63() -> tuple:
+    return tuple((0.0, 0.0, 0.0) for _ in range(N_LEGS))
+
+
+@dataclass(frozen=True)
+class GroupEstimates:
+    """A URDF plant's values that estimates change (module docstring); the plant's own from
+    :func:`plant_values`."""
+
+    platform_mass: float
+    lower_leg_mass: float
+    upper_leg_mass: float
+    platform_inertia_scale: float = 1.0
+    lower_leg_inertia_scale: float = 1.0
+    upper_leg_inertia_scale: float = 1.0
+    platform_com_offset: tuple = (0.0, 0.0, 0.0)
+    lower_leg_com_offset: float = 0.0
+    upper_leg_com_offset: float = 0.0
+    base_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
+    platform_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
+    leg_length_offsets: tuple = (0.0,) * N_LEGS
+    own: tuple = dataclasses.field(default=(), compare=False, repr=False)  # the plant's three masses
+
+    def replace(self, **changes) -> "GroupEstimates":
+        """These values with ``changes``; a key that cannot apply to a URDF plant (its geometry
+        is the file's) is a :class:`ParameterError` naming it."""
+        known = {f.name for f in dataclasses.fields(self)} - {"own"}
+        for key, value in changes.items():
+            if key not in known:
+                raise ParameterError(f"{key} cannot apply to a URDF plant (its geometry and "
+                                     f"sizes are the file's); the keys that do: {', '.join(sorted(known))}")
+            if key.endswith("_mass") and not (np.isfinite(value) and value > 0.0):
+                raise ParameterError(f"{key} must be positive, got {value!r}")
+            if key.endswith("_inertia_scale") and not (np.isfinite(value) and value > 0.0):
+                raise ParameterError(f"{key} must be positive, got {value!r}")
+        return replace(self, **changes)
+
+
+def plant_values(sm: StewartModel) -> GroupEstimates:
+    """The model's own group masses (no offsets, unit inertia scales)."""
+    m = sm.model.inertias
+    lower = float(np.mean([m[g.u1].mass + m[g.u2].mass for g in sm.legs]))
+    upper = float(np.mean([m[g.prismatic].mass for g in sm.legs]))
+    platform = float(m[sm.platform_joint].mass)
+    return GroupEstimates(platform, lower, upper, own=(platform, lower, upper))
+
+
+def _scaled(inertia: pin.Inertia, ratio: float, scale: float, shift=np.zeros(3)) -> pin.Inertia:
+    return pin.Inertia(inertia.mass * ratio, inertia.lever + shift, inertia.inertia * ratio * scale)
+
+
+def apply_group_estimates(sm: StewartModel, e: GroupEstimates) -> StewartModel:
+    """A copy of ``sm`` with the groups' masses, inertias, centres of mass and anchors of ``e``
+    (module docstring); its constraints rebuilt on the new model."""
+    own = e.own if e.own else (lambda v: (v.platform_mass, v.lower_leg_mass, v.upper_leg_mass))(plant_values(sm))
+    model = pin.Model(sm.model)
+    ff = sm.platform_joint
+    R_ff0 = model.jointPlacements[ff].rotation  # the platform's axes at the zero configuration
+    model.inertias[ff] = _scaled(model.inertias[ff], e.platform_mass / own[0], e.platform_inertia_scale,
+                                 R_ff0.T @ np.asarray(e.platform_com_offset, float))
+    along = np.array([0.0, 0.0, 1.0])  # the leg's axis in the housing's and upper leg's frames
+    for k, leg in enumerate(sm.legs):
+        model.inertias[leg.u1] = _scaled(model.inertias[leg.u1], e.lower_leg_mass / own[1],
+                                         e.lower_leg_inertia_scale)
+        model.inertias[leg.u2] = _scaled(model.inertias[leg.u2], e.lower_leg_mass / own[1],
+                                         e.lower_leg_inertia_scale, e.lower_leg_com_offset * along)
+        model.inertias[leg.prismatic] = _scaled(model.inertias[leg.prismatic], e.upper_leg_mass / own[2],
+                                                e.upper_leg_inertia_scale, e.upper_leg_com_offset * along)
+        placement = model.jointPlacements[leg.u1]
+        model.jointPlacements[leg.u1] = pin.SE3(placement.rotation, placement.translation
+                                                + np.asarray(e.base_anchor_offsets[k], float))
+        frame = model.frames[leg.frame_platform]
+        frame.placement = pin.SE3(frame.placement.rotation, frame.placement.translation
+                                  + R_ff0.T @ np.asarray(e.platform_anchor_offsets[k], float))
+        model.frames[leg.frame_platform] = frame
+    constraints = [
+        pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, leg.prismatic,
+                                 model.frames[leg.frame_leg].placement, ff,
+                                 model.frames[leg.frame_platform].placement, pin.ReferenceFrame.LOCAL)
+        for leg in sm.legs]
+    return replace(sm, model=model, constraints=constraints)
+
+
+Estimates = StewartParameters | GroupEstimates
+"""What a case's ``params`` may be: a parameter set, or a URDF plant's group estimates."""
+
+
+def believed_model(sm: StewartModel, estimates: Estimates | None) -> StewartModel:
+    """The model a controller believes in: ``sm`` itself (None, the exact model), ``sm`` made of
+    a parameter set (:func:`~stewart_pin.model.loading.apply_parameters`), or ``sm`` with the
+    group estimates of a URDF plant (:func:`apply_group_estimates`)."""
+    if estimates is None:
+        return sm
+    if isinstance(estimates, GroupEstimates):
+        return apply_group_estimates(sm, estimates)
+    return apply_parameters(sm, estimates)
