@@ -28,8 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
-from stewart_pin.model.geometry import (anchors, lower_leg_inertia, nominal_legs, platform_inertia,
-                                        universal_frame, upper_leg_inertia)
+from stewart_pin.model.geometry import (
+    anchors,
+    lower_leg_inertia,
+    nominal_legs,
+    platform_inertia,
+    universal_frame,
+    upper_leg_inertia,
+)
 from stewart_pin.model.parameters import StewartParameters
 
 HOME_LENGTH = 0.1237  # m, about the legs' length at home, 0.123724 m (the stroke is +/- 15 mm about it)
