@@ -32,7 +32,7 @@ every level, `--version` at the top. Bad input is one line on stderr,
 command: [outputs and columns](outputs.md). A `STUDY` argument is a path to a study file
 ([study files](study-files.md)); where no file is at that path, it is the name of a study
 shipped with the package, as `stewart-pin studies` lists them: its path under the shipped
-`studies/` folder without `.toml` (`paper`, `mass_errors`, `robustness/anchor_1um_leg`),
+`studies/` folder without `.toml` (`paper`, `mass_errors`, `robustness/anchor_sizes`),
 with or without `.toml`. A file at that path always wins.
 
 This page is generated from the parsers by `docs/make_cli_page.py`.

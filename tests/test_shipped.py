@@ -45,7 +45,7 @@ def test_a_name_finds_the_shipped_file_and_a_file_wins(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert find_study("paper") == study_path("paper")
     assert find_study("paper.toml") == study_path("paper")
-    assert find_study("robustness/anchor_1um_leg").name == "anchor_1um_leg.toml"
+    assert find_study("robustness/anchor_sizes").name == "anchor_sizes.toml"
     Path("paper").write_text("[study]\nname = 'mine'\n")  # a file of that path wins
     assert find_study("paper") == Path("paper")
     with pytest.raises(StudyError, match=r"^no_such: study file not found, and no shipped study"):

@@ -2,7 +2,7 @@
 
 A study argument of the command line is a path; where no file is at that path, it is the
 *name* of a shipped study: its path under the shipped ``studies/`` folder without
-``.toml`` (``paper``, ``mass_errors``, ``robustness/anchor_1um_leg``), given with or
+``.toml`` (``paper``, ``mass_errors``, ``robustness/anchor_sizes``), given with or
 without ``.toml``. A file always wins over a shipped study of the same name.
 """
 
