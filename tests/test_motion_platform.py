@@ -4,16 +4,19 @@ numbers alone."""
 
 import copy
 import dataclasses
+import re
 
 import control as ct
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import assert_one_line_error, run_in_process
 
 from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.geometry import write_description
 from stewart_pin.model.kinematics import Kinematics
+from stewart_pin.model.loading import load_model
 from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
 from stewart_pin.montecarlo.streams import sample_trial
 from stewart_pin.simulation.dispatch import run_case
@@ -43,11 +46,13 @@ def test_the_plant_is_the_files_numbers(study, big):
     assert study.resolved["environment"]["location"] == [0.0, 0.0, 2.0, 0.0, 0.0, 0.0]
 
 
-def _static_leg_forces() -> np.ndarray:
-    """Leg forces holding the plant at home, from the file's anchors and masses alone.
+def _static_leg_forces(pose=None) -> np.ndarray:
+    """Leg forces holding the plant at rest at ``pose`` (default: home), from the file's
+    anchors and masses alone.
 
-    Anchors ``a_k`` (base) and ``p_k`` (top, tip at ``h`` above the base centre); leg ``k``
-    along ``n_k = (p_k - a_k) / l_k``. The leg (lower body with centre of mass ``L_l / 2``
+    Anchors ``a_k`` (base) and ``R p_k`` about the tip (at ``t``; home: ``h`` above the base
+    centre, ``R = exp(theta)``); leg ``k`` along ``n_k = (t + R p_k - a_k) / l_k``. The leg
+    (lower body with centre of mass ``L_l / 2``
     from the universal joint, upper body ending at the sphere, centre of mass ``l - L_u / 2``)
     turns about the universal joint freely but about its own axis: the moments about it give
     the sphere's force on the leg across the leg, ``f_perp = -(M / l) (g - (g . n) n)``,
@@ -55,12 +60,16 @@ def _static_leg_forces() -> np.ndarray:
     (weight at the tip) balances ``sum f_k = m_p g`` and ``sum r_k x f_k = 0``: six equations
     for the six ``a_k``; the upper body along the leg, ``tau_k + f_k . n_k + m_u g . n_k = 0``.
     """
+    from scipy.spatial.transform import Rotation
+
     p = PLANT
+    pose = np.r_[0.0, 0.0, p["tip_height"], 0.0, 0.0, 0.0] if pose is None else np.asarray(pose, float)
     g = np.array([0.0, 0.0, -9.81])
     tb, tp = np.radians(p["base_anchor_angles_deg"]), np.radians(p["platform_anchor_angles_deg"])
     a = np.c_[p["base_radius"] * np.cos(tb), p["base_radius"] * np.sin(tb), np.zeros(6)]
     r = np.c_[p["platform_radius"] * np.cos(tp), p["platform_radius"] * np.sin(tp), np.zeros(6)]
-    d = r + [0.0, 0.0, p["tip_height"]] - a
+    r = r @ Rotation.from_rotvec(pose[3:]).as_matrix().T  # the top anchors about the tip, world axes
+    d = r + pose[:3] - a
     length = np.linalg.norm(d, axis=1)
     n = d / length[:, None]
     moment = p["lower_leg_mass"] * p["lower_leg_length"] / 2 + p["upper_leg_mass"] * (
@@ -141,3 +150,87 @@ def test_a_small_monte_carlo_study_draws_on_the_plants_masses(tmp_path):
                      load_study(PATH).plant.load())
     row = trials[(trials.trial == 1) & (trials.law == "eq9")].iloc[0]
     assert row.final_force_z_N == pytest.approx(alone.data["Fe_z_N"].iloc[-1], rel=1e-12)
+
+
+# --- the model commands on the plant (--plant STUDY) ------------------------------------------
+HOME = [0.05, -0.03, 2.1, 0.02, -0.01, 0.05]
+
+
+def _study_with(tmp_path, limit: float | None = None, home=None):
+    """The shipped study file with another effort limit and a [plant] home, in ``tmp_path``."""
+    text = PATH.read_text()
+    if limit is not None:
+        text = text.replace("actuator_effort_limit = 50000.0", f"actuator_effort_limit = {limit!r}")
+    if home is not None:
+        text = text.replace("\n[plant]\n", f"\n[plant]\nhome = {home!r}\n", 1)
+    path = tmp_path / "platform.toml"
+    path.write_text(text)
+    return path
+
+
+def test_model_check_reports_at_home_and_warns_above_the_effort_limit(tmp_path, capsys):
+    """At a [plant] home off the zero configuration the printed forces are the static balance
+    there; a 5000 N limit below them is a warning on stderr, the exit code stays 0."""
+    proc = run_in_process(capsys, "model", "check", "--plant", _study_with(tmp_path, 5000.0, HOME))
+    assert proc.returncode == 0, proc.stderr
+    printed = re.search(r"x0 = \[(.*)\] \(m, rad\)", proc.stdout).group(1)
+    np.testing.assert_allclose([float(v) for v in printed.split()], HOME, rtol=1e-6)
+    tau = np.array([float(v) for v in re.findall(r"^\s*leg\d\s+(-?[\d.]+) N$", proc.stdout, re.MULTILINE)])
+    expected = _static_leg_forces(HOME)
+    np.testing.assert_allclose(tau, expected, atol=1e-6, rtol=1e-9)
+    assert float(re.search(r"worst\s+(\S+) m", proc.stdout).group(1)) < 1e-12  # closed at home
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("stewart-pin: warning: "), proc.stderr
+    over = [k + 1 for k in range(6) if expected[k] > 5000.0]
+    assert 0 < len(over) < 6  # some legs above the limit at this pose, not all
+    assert re.findall(r"leg(\d) ([\d.]+) N", lines[0]) == [(str(k), f"{expected[k - 1]:.6g}") for k in over]
+    assert "effort limit (5000 N)" in lines[0]
+
+
+def test_model_check_of_the_shipped_plant_does_not_warn(capsys):
+    """The file's 50 kN limit is above the 5184 N that hold the plate at home."""
+    proc = run_in_process(capsys, "model", "check", "--plant", "hexapods/motion_platform")
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    assert "x0 = [0 0 2 0 0 0]" in proc.stdout
+    tau = [float(v) for v in re.findall(r"^\s*leg\d\s+(-?[\d.]+) N$", proc.stdout, re.MULTILINE)]
+    np.testing.assert_allclose(tau, _static_leg_forces(), atol=1e-6)
+    assert tau[0] == pytest.approx(5184.09, abs=0.01)
+
+
+def test_model_commands_refuse_plant_and_files_together(tmp_path, capsys):
+    for command in (["check", "--urdf", "x.urdf"], ["check", "--sidecar", "x.yaml"],
+                    ["plot", "--out", tmp_path / "x.png", "--urdf", "x.urdf"],
+                    ["crosscheck", "--urdf", "x.urdf"], ["crosscheck", "--robot", "ur5"]):
+        proc = run_in_process(capsys, "model", *command, "--plant", "hexapods/motion_platform")
+        assert_one_line_error(proc, "--plant", "exclusive")
+    assert_one_line_error(run_in_process(capsys, "model", "check", "--plant", tmp_path / "none.toml"),
+                          "none.toml")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_model_urdf_writes_the_plants_parameters(tmp_path, capsys, big):
+    out = tmp_path / "platform.urdf"
+    proc = run_in_process(capsys, "model", "urdf", "--out", out, "--plant", "hexapods/motion_platform")
+    assert proc.returncode == 0, proc.stderr
+    (tmp_path / "twin").mkdir()
+    write_description(big.parameters, tmp_path / "twin" / "platform.urdf")  # the writer, called directly
+    for name in ("platform.urdf", "platform.closures.yaml"):
+        assert (tmp_path / name).read_bytes() == (tmp_path / "twin" / name).read_bytes()
+    assert load_model(out).parameters == big.parameters
+    # a URDF plant: nothing to write
+    (tmp_path / "by_urdf.toml").write_text('[plant]\nurdf = "platform.urdf"\n')
+    assert_one_line_error(run_in_process(capsys, "model", "urdf", "--out", tmp_path / "again.urdf",
+                                         "--plant", tmp_path / "by_urdf.toml"),
+                          "platform.urdf", "nothing to write")
+    assert not (tmp_path / "again.urdf").exists()
+
+
+@pytest.mark.slow
+def test_model_plot_and_crosscheck_take_the_plant(tmp_path, capsys, big):
+    study_file = _study_with(tmp_path, home=HOME)
+    proc = run_in_process(capsys, "model", "plot", "--out", tmp_path / "home.png", "--plant", study_file)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "home.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    proc = run_in_process(capsys, "model", "crosscheck", "--plant", study_file, "--configurations", "3")
+    assert proc.returncode == 0, proc.stderr
+    assert str(big.urdf_path) in proc.stdout and proc.stdout.splitlines()[-1].split()[2] == "yes"

@@ -1,7 +1,10 @@
 """The model check: degrees of freedom, masses, closures, statics and a second parser.
 
 :func:`check_report` computes, for a loaded :class:`~stewart_pin.model.loading.StewartModel` at
-its nominal configuration (the URDF's zero configuration, the nominal pose ``x0``):
+its home (the tip pose ``x0`` of :attr:`~stewart_pin.model.kinematics.Kinematics.x0`: the model's
+``home`` when it has one, a study's ``[plant] home``, else the URDF's zero configuration) and
+the configuration of the tree there (the closed-form inverse kinematics; the zero
+configuration itself when the model has no ``home``):
 
 * the tree's velocity dimension ``nv``, the number of closure constraint rows and the
   rank of the constraint Jacobian ``Jc`` (Pinocchio's ``getConstraintsJacobian``); the
@@ -10,7 +13,9 @@ its nominal configuration (the URDF's zero configuration, the nominal pose ``x0`
 * the mass of every body and their total (68 kg for Table 1's actual manipulator);
 * the worst closure residual (distance between the two frames of a spherical closure);
 * the holding leg forces ``tau0 = D(x0)^-1 C(x0, 0)`` of Eq. 3 (the forces that hold the
-  platform still at ``x0``);
+  platform still at ``x0``) and the URDF's effort limits of the prismatic joints
+  (``model.effortLimit`` at their velocity indices); :meth:`CheckReport.over_effort` names
+  the legs whose holding force exceeds its limit (``stewart-pin model check`` warns);
 * the condition number of the leg Jacobian ``J(x0)`` of Eq. 5;
 * the largest differences between Pinocchio's and yourdfpy's reading of the URDF
   (:func:`stewart_pin.model.crosscheck.compare_parsers`).
@@ -42,7 +47,8 @@ class CheckReport:
     """The figures of the model check (see the module docstring).
 
     ``bodies`` holds ``(body name, joint name, mass in kg)`` per moving joint; ``x0`` is
-    the nominal pose (m, rad), ``tau0`` the holding leg forces (N) in the order of
+    the home pose (m, rad), ``tau0`` the holding leg forces (N) and ``effort_limits`` the
+    prismatic joints' effort limits (N, ``inf`` where the URDF gives none) in the order of
     ``leg_names``; ``crosscheck`` the second parser's comparison (None if not made).
     """
 
@@ -60,6 +66,14 @@ class CheckReport:
     tau0: np.ndarray
     condition: float
     crosscheck: CrossCheckReport | None = None
+    effort_limits: np.ndarray | None = None
+
+    def over_effort(self) -> list[tuple[str, float, float]]:
+        """``(leg, |tau0|, limit)`` of every leg whose holding force exceeds its effort limit."""
+        if self.effort_limits is None:
+            return []
+        return [(name, float(abs(f)), float(lim)) for name, f, lim
+                in zip(self.leg_names, self.tau0, self.effort_limits) if abs(f) > lim]
 
     @property
     def mobility(self) -> int:
@@ -115,7 +129,7 @@ def check_report(sm, n_configurations: int = 10) -> CheckReport:
     Returns
     -------
     CheckReport
-        Every figure at the nominal configuration (see the module docstring).
+        Every figure at the model's home (see the module docstring).
     """
     import pinocchio as pin
 
@@ -125,13 +139,14 @@ def check_report(sm, n_configurations: int = 10) -> CheckReport:
     from stewart_pin.model.loading import closure_residuals
 
     model = sm.model
-    q0 = pin.neutral(model)  # the nominal pose, by construction of the URDF
+    kin = Kinematics(sm)
+    # the zero configuration is the home of a model without one (its URDF closes there)
+    q0 = pin.neutral(model) if sm.home is None else kin.inverse(kin.x0, check=True).q
     rows, rank = _constraint_rank(sm, q0)
     bodies = [(_body_name(model, j), model.names[j], float(model.inertias[j].mass))
               for j in range(1, model.njoints)]
     residuals = closure_residuals(sm, q0)
     worst = int(np.argmax(residuals))
-    kin = Kinematics(sm)
     tau0 = TaskSpaceDynamics(sm).holding_forces(kin.x0)
     return CheckReport(
         urdf_path=sm.urdf_path, sidecar_path=sm.sidecar_path, nv=model.nv,
@@ -139,7 +154,8 @@ def check_report(sm, n_configurations: int = 10) -> CheckReport:
         worst_residual=float(residuals[worst]), worst_closure=sm.closure_names[worst],
         x0=kin.x0, leg_names=[leg.name.split("_")[0] for leg in sm.legs], tau0=tau0,
         condition=condition_number(kin.jacobian(kin.x0)),
-        crosscheck=compare_parsers(sm.urdf_path, n_configurations=n_configurations))
+        crosscheck=compare_parsers(sm.urdf_path, n_configurations=n_configurations),
+        effort_limits=np.array(model.effortLimit[sm.actuated_v], float))
 
 
 def _g(value: float) -> str:
@@ -164,7 +180,7 @@ def format_check_report(r: CheckReport) -> str:
         f"  {'URDF':<{w}}{r.urdf_path}",
         f"  {'closure sidecar':<{w}}{r.sidecar_path}",
         "",
-        "Degrees of freedom (nominal configuration)",
+        "Degrees of freedom (at home)",
         f"  {'tree velocity dimension nv':<{w}}{r.nv:>6d}",
         f"  {'closure constraint rows':<{w}}{r.closure_rows:>6d}",
         f"  {'constraint Jacobian rank':<{w}}{r.rank:>6d}",
@@ -172,20 +188,34 @@ def format_check_report(r: CheckReport) -> str:
         "",
         *_mass_lines(r),
         "",
-        "Closure residual at the nominal pose",
+        "Closure residual at home",
         f"  {'worst':<{w}}{r.worst_residual:.3e} m   ({r.worst_closure})",
         "",
-        f"Holding leg forces tau0 at the nominal pose x0 = [{pose}] (m, rad)",
+        f"Holding leg forces tau0 at the home pose x0 = [{pose}] (m, rad)",
     ]
     lines += [f"  {name:<{w}}{f:14.6f} N" for name, f in zip(r.leg_names, r.tau0)]
+    if r.effort_limits is not None:
+        lines.append(f"  {'smallest effort limit (URDF)':<{w}}{float(np.min(r.effort_limits)):14.6f} N")
     lines += [
         "",
-        "Leg Jacobian J at the nominal pose",
+        "Leg Jacobian J at home",
         f"  {'condition number':<{w}}{r.condition:.4f}",
     ]
     if r.crosscheck is not None:
         lines += ["", *crosscheck_lines(r.crosscheck, "Second parser (yourdfpy) against Pinocchio")]
     return "\n".join(lines)
+
+
+def effort_warning(r: CheckReport) -> str | None:
+    """One line naming the legs whose holding force at home exceeds the URDF's effort limit
+    of their prismatic joint (None if none does)."""
+    over = r.over_effort()
+    if not over:
+        return None
+    legs = ", ".join(f"{name} {force:.6g} N" for name, force, _ in over)
+    limits = sorted({limit for _, _, limit in over})
+    return (f"{r.urdf_path}: holding forces at home above the effort limit "
+            f"({', '.join(f'{v:.6g}' for v in limits)} N) of the prismatic joint: {legs}")
 
 
 def crosscheck_lines(c: CrossCheckReport, title: str) -> list[str]:

@@ -213,6 +213,16 @@ def load_study(path, overrides: Sequence[str] = (), point: int | None = None) ->
     return study
 
 
+def load_plant_section(path) -> PlantSource:
+    """The manipulator of any study file (simulate, stability, Monte Carlo): its ``[plant]``
+    section alone, validated as :func:`load_study` validates it (the other sections are not
+    read); :data:`~stewart_pin.model.source.PAPER` without one. ``--plant`` of the ``model``
+    commands."""
+    data, _ = read_toml(path)
+    parser = _Parser(str(path))
+    return parser.plant(parser.table(data, "plant"))[0]
+
+
 def parse_study(data: dict, source: str = "<study>") -> Study:
     """Resolve an already parsed study (the ``dict`` ``tomllib`` gives); ``path`` is None.
     A ``[sweep]`` table is refused (:func:`~stewart_pin.studies.sweep.refuse_sweep`)."""
