@@ -4,6 +4,7 @@ numbers alone."""
 
 import copy
 import dataclasses
+import json
 import re
 
 import control as ct
@@ -13,6 +14,7 @@ import pytest
 from helpers import assert_one_line_error, run_in_process
 
 from stewart_pin.analysis.stability import ClosedLoop
+from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.geometry import write_description
 from stewart_pin.model.kinematics import Kinematics
@@ -234,3 +236,123 @@ def test_model_plot_and_crosscheck_take_the_plant(tmp_path, capsys, big):
     proc = run_in_process(capsys, "model", "crosscheck", "--plant", study_file, "--configurations", "3")
     assert proc.returncode == 0, proc.stderr
     assert str(big.urdf_path) in proc.stdout and proc.stdout.splitlines()[-1].split()[2] == "yes"
+
+
+# --- no verdict where the equilibrium is out of reach ------------------------------------------
+def _leg_lengths(pose) -> np.ndarray:
+    """Leg lengths at a pose without rotation, from the file's anchors alone."""
+    p = PLANT
+    tb, tp = np.radians(p["base_anchor_angles_deg"]), np.radians(p["platform_anchor_angles_deg"])
+    a = np.c_[p["base_radius"] * np.cos(tb), p["base_radius"] * np.sin(tb), np.zeros(6)]
+    r = np.c_[p["platform_radius"] * np.cos(tp), p["platform_radius"] * np.sin(tp), np.zeros(6)]
+    return np.linalg.norm(r + np.asarray(pose, float)[:3] - a, axis=1)
+
+
+SWING_FD, FAR_FD = -2e5, -5e5
+"""The desired pushes (N, z) of the two cases below, against a soft spring ``Ke = Kx``."""
+
+
+def _reach_study(tmp_path) -> tuple:
+    """The platform against a soft spring (``Ke = Kx = 2e5``, no damping) under a lightly
+    damped impedance: ``swing`` settles (linearly) 0.5 m above home, within the stroke, but
+    overshoots out of it on the way; ``far``'s equilibrium, 1.25 m above home, is out of it."""
+    data = copy.deepcopy(RAW)
+    for key in ("estimates", "varying_stiffness"):
+        data.pop(key)
+    data["study"].update(name="reach", duration=0.3)
+    data["impedance"] = {"Mx": [2000.0] * 3 + [1000.0] * 3, "Bx": [4000.0] * 3 + [28284.0] * 3,
+                         "Kx": 200000.0}
+    data["environment"] = {"kind": "spring_damper", "Ke": 2e5, "Be": 0.0}
+    data["case"] = [{"name": "swing", "law": "eq9", "params": "exact", "Fd": [0, 0, SWING_FD, 0, 0, 0]},
+                    {"name": "far", "law": "eq9", "params": "exact", "Fd": [0, 0, FAR_FD, 0, 0, 0]}]
+    lines = []
+    for section, table in data.items():
+        if section == "case":
+            continue
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in table.items()]
+    for case in data["case"]:
+        lines += ["[[case]]", *(f"{k} = {json.dumps(v)}" for k, v in case.items())]
+    path = tmp_path / "reach.toml"
+    path.write_text("\n".join(lines) + "\n")
+    # Eq. 4 against the spring at home: (Kx + Ke) dz = -Fd_z
+    equilibria = {name: np.r_[0.0, 0.0, PLANT["tip_height"] - fd / 4e5, 0.0, 0.0, 0.0]
+                  for name, fd in (("swing", SWING_FD), ("far", FAR_FD))}
+    return path, equilibria
+
+
+def test_stability_reports_an_equilibrium_out_of_reach(tmp_path, capsys):
+    path, eq = _reach_study(tmp_path)
+    assert _leg_lengths(eq["swing"]).max() < PLANT["stroke_max"] < _leg_lengths(eq["far"]).max()
+    out = tmp_path / "out"
+    proc = run_in_process(capsys, "stability", path, "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_csv(out / "stability.csv", keep_default_na=False).set_index("case")
+    far = table.loc["far"]
+    assert far["reason"].startswith("no equilibrium within reach: leg") and "stroke" in far["reason"]
+    assert far["stable"] in (False, "False") and far["max_real_pole_per_s"] == ""
+    assert table.loc["swing", "reason"] == "" and table.loc["swing", "stable"] in (True, "True")
+    assert set(pd.read_csv(out / "poles.csv")["case"]) == {"swing"}
+    report = (out / "report.md").read_text()
+    assert "- far: no verdict: no equilibrium within reach: leg" in report
+    row = re.search(r"^\| swing \| \[(.*?)\] \| \[(.*?)\] \|$", report, re.MULTILINE)
+    np.testing.assert_allclose([float(v) for v in row.group(1).split(",")], eq["swing"], atol=1e-6)
+    np.testing.assert_allclose([float(v) for v in row.group(2).split(",")],
+                               [0, 0, 2e5 * SWING_FD / 4e5, 0, 0, 0], atol=1e-3)  # Ke dz = Ke (Kx + Ke)^-1 Fd
+    assert re.search(r"^\| far \| none \| none \|$", report, re.MULTILINE)
+
+
+def test_simulate_says_the_linear_verdict_is_local(tmp_path, capsys):
+    """``swing``'s loop is stable about its equilibrium, but its run leaves the stroke."""
+    path, _ = _reach_study(tmp_path)
+    proc = run_in_process(capsys, "simulate", path, "--out", tmp_path / "out", "--quiet")
+    assert proc.returncode == 3, proc.stderr  # both cases failed
+    metrics = pd.read_csv(tmp_path / "out" / "metrics.csv", keep_default_na=False).set_index("case")
+    swing, far = metrics.loc["swing"], metrics.loc["far"]
+    assert swing["status"] == "out_of_reach" and swing["linear_stable"] in (True, "True")
+    assert "the linear verdict is local" in swing["steady_state_reason"]
+    assert far["linear_stable"] == "" and "no equilibrium within reach" in far["steady_state_reason"]
+
+
+def _far(case):
+    """``case`` pushing with 5 MN against the file's stiff spring: (Kx + Ke) dz = 5e6 N puts
+    its equilibrium 1.19 m above home, every leg beyond its stroke."""
+    return dataclasses.replace(case, Fd=np.array([0.0, 0.0, -5e6, 0.0, 0.0, 0.0]))
+
+
+def test_a_stability_map_has_no_verdict_out_of_reach(study, big, tmp_path):
+    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, stability_map
+    from stewart_pin.outputs.stability_figure import _slice, stability_map_figure
+
+    dz = 5e6 / (2e5 + 4e6)
+    assert _leg_lengths([0.0, 0.0, 2.0 + dz]).min() > PLANT["stroke_max"]
+    case = _far(study.case("eq13"))
+    grid = stability_map(case, big, [0.8, 1.0], [1.0], [100.0, 200.0], [2000.0])
+    assert len(grid) == 4 and not grid["stable"].any() and not grid["stable_continuous"].any()
+    assert grid["reason"].str.startswith(NO_EQUILIBRIUM_IN_REACH + ": leg").all()
+    assert grid["max_real_pole_per_s"].isna().all()
+    *_, category = _slice(grid, "gp_times_fd", "gi_times_fd", {"platform_mass_ratio": 1.0, "leg_mass_ratio": 1.0})
+    assert (category == 2).all()  # drawn as "no equilibrium within reach"
+    stability_map_figure(grid, tmp_path / "map.png", case_name="eq13", gains=(100.0, 2000.0),
+                         estimate=(1.0, 1.0))
+    assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # in reach, the same map point has a verdict: the ratios are the plant's own masses'
+    near = stability_map(study.case("eq13"), big, [0.8], [0.9], [100.0], [2000.0])
+    assert (near["reason"] == "").all() and near["stable"].all()
+
+
+def test_tune_has_no_candidate_out_of_reach(study, big):
+    from stewart_pin.analysis.linear_fast import fast_linear_verdict
+    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
+    from stewart_pin.studies.tuning import _Screen, tune
+
+    case = _far(study.case("eq13"))
+    screen = _Screen(case, big)
+    stable, pole, reason = screen(100.0, 2000.0)
+    assert not stable and np.isnan(pole) and reason.startswith(NO_EQUILIBRIUM_IN_REACH)
+    with pytest.raises(StewartPinError, match=NO_EQUILIBRIUM_IN_REACH):
+        fast_linear_verdict(_far(study.case("eq9")), big)  # the numpy path, as a Monte Carlo trial's
+    far_study = dataclasses.replace(study, cases=(case,))
+    result = tune(far_study, "eq13", big)
+    assert result.best is None and not result.table.admissible.any()
+    assert result.table.reason.str.startswith(NO_EQUILIBRIUM_IN_REACH).all()

@@ -45,9 +45,10 @@ Closure. The measured signals feed the law and its forces the plant with a plus 
 log(z) / T`` and judged by the one stability rule of both paths,
 :func:`stewart_pin.analysis.stability.poles_verdict`.
 
-Equilibrium. :meth:`ClosedLoop.equilibrium` with ``reduced=True``: a law without states is
-solved for the pose alone (6 unknowns instead of the 12 of the whole state, the same root to
-the solver's tolerance). Every other step is the report path's, so both give the same
+Equilibrium. :meth:`ClosedLoop.equilibrium_within_reach` with ``reduced=True``: a law without
+states is solved for the pose alone (6 unknowns instead of the 12 of the whole state, the same
+root to the solver's tolerance); an equilibrium out of a leg's stroke or a universal joint's
+limits has no verdict (``no equilibrium within reach``). Every other step is the report path's, so both give the same
 verdicts and the same poles to rounding (``tests/test_linear_fast.py``).
 """
 
@@ -98,10 +99,11 @@ def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
 def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True
                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(A_continuous, A_discrete)``: the state matrices of ``loop`` closed about its
-    equilibrium ``X`` (found, reduced, if not given), states ``[dx, dv]`` then the law's.
+    equilibrium ``X`` (found, reduced, and checked to be within reach if not given:
+    :meth:`ClosedLoop.equilibrium_within_reach`), states ``[dx, dv]`` then the law's.
     ``A_discrete`` is ``None`` for a continuous case; ``A_continuous`` is ``None`` when not
     asked for (``continuous=False``) and the case is sampled."""
-    X = loop.equilibrium(reduced=True) if X is None else X
+    X = loop.equilibrium_within_reach(reduced=True) if X is None else X
     tau, _, _ = loop.control(X)
     A, B, C = plant_matrices(loop, X, tau)
     op = loop.operating_point(X)

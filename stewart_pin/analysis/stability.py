@@ -63,9 +63,11 @@ from stewart_pin.simulation.case import Case, build_controller, reading_offsets
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
 EQUILIBRIUM_TOLERANCE = 1e-6
-NO_EQUILIBRIUM_IN_REACH = "no equilibrium within reach"
-"""The start of the reason of a case whose equilibrium lies out of the stroke or joint limits."""
 """Largest state derivative accepted at an equilibrium (m/s^2, rad/s^2, N)."""
+NO_EQUILIBRIUM_IN_REACH = "no equilibrium within reach"
+"""The start of the reason of a case whose equilibrium lies out of the stroke or joint limits:
+such a loop has no verdict (never stable), wherever it is linearized (:meth:`ClosedLoop.linearize`,
+:class:`GainSweep`, :func:`stewart_pin.analysis.linear_fast.loop_matrices`)."""
 
 
 @dataclass(frozen=True)
@@ -254,10 +256,8 @@ class ClosedLoop:
                                   f"(residual {residual:.3g} of the state derivative)")
         return X
 
-    def equilibrium_within_reach(self) -> np.ndarray:
-        """:meth:`equilibrium`, checked to lie within every leg's stroke and every universal
-        joint's limits (:meth:`~stewart_pin.model.kinematics.Kinematics.check_reach`): a
-        loop linearized about a pose the manipulator cannot take says nothing of a run.
+    def equilibrium_within_reach(self, reduced: bool = False) -> np.ndarray:
+        """:meth:`equilibrium` (``reduced`` as there), checked by :meth:`check_within_reach`.
 
         Raises
         ------
@@ -265,7 +265,13 @@ class ClosedLoop:
             ``no equilibrium within reach: REASON`` (the leg and its length or angle), or
             the solver's ``no equilibrium found``.
         """
-        X = self.equilibrium()
+        return self.check_within_reach(self.equilibrium(reduced))
+
+    def check_within_reach(self, X: np.ndarray) -> np.ndarray:
+        """``X`` if its pose lies within every leg's stroke and every universal joint's
+        limits (:meth:`~stewart_pin.model.kinematics.Kinematics.check_reach`), else a
+        :class:`StewartPinError` ``no equilibrium within reach: REASON``: a loop linearized
+        about a pose the manipulator cannot take says nothing of a run."""
         try:
             self.kin.inverse(X[:6], check=True)
         except StewartPinError as err:
@@ -343,8 +349,9 @@ class ClosedLoop:
         return OperatingPoint(m, self.law.sampled_state(X[12:], m))
 
     def linearize(self, X: np.ndarray | None = None) -> LinearLoop:
-        """The linear closed loop about the equilibrium (found if ``X`` is not given)."""
-        X = self.equilibrium() if X is None else X
+        """The linear closed loop about the equilibrium (found and checked to be within
+        reach, :meth:`equilibrium_within_reach`, if ``X`` is not given)."""
+        X = self.equilibrium_within_reach() if X is None else X
         tau, _, _ = self.control(X)
         plant = self.plant_ss(X, tau)
         op = self.operating_point(X)
@@ -359,8 +366,9 @@ class ClosedLoop:
 
 
 def linearize(case: Case, sm: StewartModel) -> LinearLoop:
-    """The linear closed loop of ``case`` on the actual model ``sm`` about its equilibrium:
-    ``.continuous`` and, when sampled, ``.discrete`` are ``control.StateSpace`` systems."""
+    """The linear closed loop of ``case`` on the actual model ``sm`` about its equilibrium
+    (within reach, else a :class:`StewartPinError`): ``.continuous`` and, when sampled,
+    ``.discrete`` are ``control.StateSpace`` systems."""
     return ClosedLoop(case, sm).linearize()
 
 
@@ -383,6 +391,8 @@ class GainSweep:
     gain pair then costs the law's linear form with those gains
     (:meth:`Eq13VaryingStiffnessLaw.with_gains`), two ``control.feedback`` closures and
     their poles. ``ClosedLoop.linearize`` (``control.interconnect``) gives the same poles.
+    An equilibrium out of reach is a :class:`StewartPinError` (``no equilibrium within
+    reach: ...``): no gain has a verdict there.
     """
 
     def __init__(self, loop: ClosedLoop):
@@ -391,7 +401,7 @@ class GainSweep:
             raise StewartPinError(f"case {loop.case.name}: a gain sweep needs Eq. 13 with an "
                                   "integral gain on every axis")
         self.loop, self.law = loop, law
-        X = loop.equilibrium()
+        X = loop.equilibrium_within_reach()
         self.tau, _, _ = loop.control(X)
         self.op = loop.operating_point(X)
         self.plant = loop.plant_ss(X, self.tau)
@@ -467,23 +477,26 @@ def stability_tables(cases, sm: StewartModel, equilibria: list | None = None):
 
 
 def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times_fd: float,
-                   gi_times_fd: float, anchor_error_std: float = 0.0, anchor_seed: int = 0) -> Case:
+                   gi_times_fd: float, anchor_error_std: float = 0.0, anchor_seed: int = 0,
+                   actual=None) -> Case:
     """The Eq. 13 case at one point of a stability map: the controller's platform mass
     ``= platform_ratio x actual`` and both leg masses ``= leg_ratio x actual`` (the rest of
     its parameter set as in the case), ``Gp = gp_times_fd / |Fd|``, ``GI = gi_times_fd / |Fd|``,
     and its base and platform anchors off by ``anchor_error_std`` (m) times the fixed draw
-    of ``anchor_seed`` (:func:`~stewart_pin.model.parameters.with_anchor_errors`; 0: as in the case)."""
+    of ``anchor_seed`` (:func:`~stewart_pin.model.parameters.with_anchor_errors`; 0: as in the case).
+    ``actual``: the plant's parameters (:func:`plant_parameters`; default the paper's ``ACTUAL``)."""
     import dataclasses
 
     from stewart_pin.model.parameters import ACTUAL, with_anchor_errors
 
     if case.gains is None:
         raise StewartPinError(f"case {case.name}: a stability-map point needs Eq. 13's gains")
+    actual = ACTUAL if actual is None else actual
     Fd_norm = float(np.linalg.norm(case.Fd[:3]))
-    base = case.params if case.params is not None else ACTUAL
-    params = base.replace(platform_mass=ACTUAL.platform_mass * platform_ratio,
-                          upper_leg_mass=ACTUAL.upper_leg_mass * leg_ratio,
-                          lower_leg_mass=ACTUAL.lower_leg_mass * leg_ratio)
+    base = case.params if case.params is not None else actual
+    params = base.replace(platform_mass=actual.platform_mass * platform_ratio,
+                          upper_leg_mass=actual.upper_leg_mass * leg_ratio,
+                          lower_leg_mass=actual.lower_leg_mass * leg_ratio)
     params = with_anchor_errors(params, anchor_error_std, anchor_seed)
     gains = dataclasses.replace(case.gains, Gp=np.full(6, gp_times_fd / Fd_norm),
                                 GI=np.full(6, gi_times_fd / Fd_norm))
@@ -491,6 +504,16 @@ def map_point_case(case: Case, platform_ratio: float, leg_ratio: float, gp_times
     if anchor_error_std:
         name += f" anchors {anchor_error_std:g} m"
     return dataclasses.replace(case, params=params, gains=gains, params_name=name)
+
+
+def plant_parameters(sm: StewartModel):
+    """The parameters the plant ``sm`` is made of, which a stability map's mass ratios
+    multiply; a plant without known parameters (a URDF from elsewhere) is a one-line
+    :class:`StewartPinError`."""
+    if sm.parameters is None:
+        raise StewartPinError(f"{sm.urdf_path}: the stability map scales the plant's masses, and "
+                              "this URDF's parameters are not known (give the plant as [plant] parameters)")
+    return sm.parameters
 
 
 def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_times_fd,
@@ -503,7 +526,9 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
     each ``anchor_error_std`` (m) times one fixed seeded draw (:func:`map_point_case`).
     Returns a DataFrame, one row per point: the anchor-error size, the ratios and gains,
     the verdict of the loop as simulated (discrete if sampled) and of the continuous loop,
-    and ``reason`` when a point has no equilibrium. A reading with an integral on every
+    and ``reason`` when a point has no verdict: ``no equilibrium within reach: ...`` where
+    its equilibrium leaves a leg's stroke or a universal joint's limits (such a point is
+    never stable), or the solver's failure. A reading with an integral on every
     axis is swept with one equilibrium per estimate (:class:`GainSweep`), any other
     point by point. ``progress(n)`` is called after each estimate with its number of points.
     """
@@ -511,6 +536,7 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
 
     if case.law != "eq13":
         raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
+    plant_parameters(sm)
     gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]
     rows = []
     for std in anchor_error_std:
@@ -530,7 +556,7 @@ def _estimate_rows(case: Case, sm: StewartModel, point: dict, gains, anchor_seed
     std = point["anchor_error_std"]
 
     def point_case(gp, gi):
-        return map_point_case(case, *at, gp, gi, std, anchor_seed)
+        return map_point_case(case, *at, gp, gi, std, anchor_seed, plant_parameters(sm))
 
     nonzero = [g for g in gains if g[1] != 0.0]
     sweep, reason, every_axis = None, "", True
@@ -599,7 +625,8 @@ def map_agreement(case: Case, sm: StewartModel, grid, n: int, seed: int = 0,
     settled, why = [], []
     for _, row in out.iterrows():
         c = map_point_case(case, row.platform_mass_ratio, row.leg_mass_ratio, row.gp_times_fd,
-                           row.gi_times_fd, float(row.get("anchor_error_std", 0.0)), anchor_seed)
+                           row.gi_times_fd, float(row.get("anchor_error_std", 0.0)), anchor_seed,
+                           plant_parameters(sm))
         c = dataclasses.replace(c, duration=case.duration if duration is None else duration)
         ok, reason = simulated_outcome(c, sm)
         settled.append(ok)

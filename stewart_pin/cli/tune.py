@@ -44,6 +44,7 @@ def register(sub) -> None:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
     from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
     from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.shipped import find_study
@@ -80,6 +81,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     held = table[table.holds.fillna(False).astype(bool)].sort_values("rms_force_diff_to_reference_N")
     print(f"{len(table)} candidates, {int(table.admissible.sum())} admissible on the linear loop, "
           f"{len(held)} hold (grid scale {result.scale:.6g})")
+    unreachable = table[table.reason.fillna("").astype(str).str.startswith(NO_EQUILIBRIUM_IN_REACH)]
+    if len(unreachable):
+        print(f"{len(unreachable)} candidates without a verdict: {unreachable.reason.iloc[0]}")
     if not held.empty:
         gains = ["rho"] if "rho" in table.columns else ["gp_times_fd", "gi_times_fd"]
         print(held.head(10)[[*gains, "linear_max_real_pole_per_s",

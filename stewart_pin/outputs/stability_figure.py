@@ -14,10 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
 from stewart_pin.outputs.export import atomic_write
 
 DPI = 150
-
+NO_VERDICT_STYLES = {2: dict(facecolor="white", hatch="xx", edgecolor="tab:red"),
+                     4: dict(facecolor="white", hatch="..", edgecolor="tab:orange")}
+"""The cells without a verdict: no equilibrium within reach (2), no equilibrium found (4)."""
+NO_VERDICT_LABELS = {2: NO_EQUILIBRIUM_IN_REACH, 4: "no equilibrium found"}
 
 
 def _nearest(values, target: float) -> float:
@@ -37,7 +41,7 @@ def _edges(centers: np.ndarray) -> np.ndarray:
 def _slice(grid, xcol: str, ycol: str, fixed: dict):
     """The 2-D slice of the grid over ``(xcol, ycol)`` at the ``fixed`` values: the axes
     values and, per cell ``[iy, ix]``, the damping and a category (0 stable, 1 unstable,
-    2 no equilibrium, 3 not on the grid)."""
+    2 no equilibrium within reach, 3 not on the grid, 4 no equilibrium found)."""
     sel = np.ones(len(grid), bool)
     for col, v in fixed.items():
         sel &= np.isclose(grid[col].to_numpy(float), v, rtol=1e-12, atol=1e-12)
@@ -52,7 +56,8 @@ def _slice(grid, xcol: str, ycol: str, fixed: dict):
                                      part["min_damping_ratio"].to_numpy(float), stable, reason):
         ix, iy = int(np.searchsorted(xs, x)), int(np.searchsorted(ys, y))
         damping[iy, ix] = zeta
-        category[iy, ix] = 0 if ok else (2 if why else 1)
+        category[iy, ix] = (0 if ok else 1 if not why else
+                            2 if why.startswith(NO_EQUILIBRIUM_IN_REACH) else 4)
     return xs, ys, damping, category
 
 
@@ -69,8 +74,7 @@ def _draw_panel(ax, xs, ys, damping, category, norm, cmap):
             if c == 0:
                 continue
             style = {1: dict(facecolor="0.80", hatch="///", edgecolor="0.45"),
-                     2: dict(facecolor="white", hatch="xx", edgecolor="tab:red"),
-                     3: dict(facecolor="white", hatch="", edgecolor="white")}[c]
+                     3: dict(facecolor="white", hatch="", edgecolor="white"), **NO_VERDICT_STYLES}[c]
             ax.add_patch(Rectangle((xe[ix], ye[iy]), xe[ix + 1] - xe[ix], ye[iy + 1] - ye[iy],
                                    linewidth=0.0, **style))
     stable = category == 0
@@ -119,8 +123,9 @@ def stability_map_figure(grid, path, *, case_name: str, gains: tuple[float, floa
     starred. Right: over (``gp_times_fd``, ``gi_times_fd``) at the grid ratios nearest to
     ``estimate``, with the case's gains starred. A map over anchor errors is drawn at its
     smallest one (:func:`anchor_map_figure` draws that axis). Colour: the smallest damping ratio of a
-    stable point; grey hatched: unstable; red crosses: no equilibrium found. The file is
-    written atomically; returns its path.
+    stable point; grey hatched: unstable; red crosses: no equilibrium within reach (out of a
+    leg's stroke or a universal joint's limits: no verdict); orange dots: no equilibrium
+    found. The file is written atomically; returns its path.
     """
     import matplotlib
     from matplotlib.colors import Normalize
@@ -195,9 +200,9 @@ def _legend_and_notes(fig, panels, mesh, case_name: str, period: float | None) -
     handles = [Patch(facecolor="0.80", hatch="///", edgecolor="0.45",
                      label="unstable: a pole with Re s >= 0"),
                Line2D([], [], color="black", lw=2.2, label="edge of the stable region")]
-    if any(np.any(c == 2) for _, _, _, c in panels):
-        handles.insert(1, Patch(facecolor="white", hatch="xx", edgecolor="tab:red",
-                                label="no equilibrium found"))
+    for c in (4, 2):
+        if any(np.any(cat == c) for _, _, _, cat in panels):
+            handles.insert(1, Patch(**NO_VERDICT_STYLES[c], label=NO_VERDICT_LABELS[c]))
     handles.append(Line2D([], [], marker="*", markersize=14, markerfacecolor="red",
                           markeredgecolor="black", linestyle="none",
                           label="the case: its estimate (left), its gains (right)"))

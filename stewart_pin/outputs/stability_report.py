@@ -140,12 +140,11 @@ EXPLANATION = (
     "the tip moves less than 0.1 mm over its last 10 %).")
 
 
-def _estimate_ratios(case) -> tuple[float, float]:
-    from stewart_pin.model.parameters import ACTUAL
-
-    p = case.params if case.params is not None else ACTUAL
-    legs = (p.upper_leg_mass + p.lower_leg_mass) / (ACTUAL.upper_leg_mass + ACTUAL.lower_leg_mass)
-    return float(p.platform_mass / ACTUAL.platform_mass), float(legs)
+def _estimate_ratios(case, actual) -> tuple[float, float]:
+    """The case's mass estimates as the map's ratios to the plant's ``actual`` parameters."""
+    p = case.params if case.params is not None else actual
+    legs = (p.upper_leg_mass + p.lower_leg_mass) / (actual.upper_leg_mass + actual.lower_leg_mass)
+    return float(p.platform_mass / actual.platform_mass), float(legs)
 
 
 def _case_gains(case) -> tuple[float, float]:
@@ -250,7 +249,7 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
                 progress=None) -> StabilityResult:
     """Sweep the map of ``settings`` and check some points by simulation, into ``result``."""
-    from stewart_pin.analysis.stability import map_agreement, stability_map
+    from stewart_pin.analysis.stability import map_agreement, plant_parameters, stability_map
     from stewart_pin.simulation.case import samples_per_period
 
     update = _update(progress)
@@ -263,7 +262,7 @@ def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
     agreement = map_agreement(case, sm, grid, settings.simulated, settings.seed,
                               settings.sim_duration, progress=update, anchor_seed=settings.anchor_seed)
     result.settings, result.grid, result.agreement = settings, grid, agreement
-    result.estimate, result.gains = _estimate_ratios(case), _case_gains(case)
+    result.estimate, result.gains = _estimate_ratios(case, plant_parameters(sm)), _case_gains(case)
     result.estimate_label = ("Table 1 estimate" if case.params_name.lower() == "table1"
                              else f"estimate {case.params_name!r}")
     result.period = None if case.control_rate is None else case.dt * samples_per_period(case)
@@ -336,6 +335,13 @@ def _map_counts(result: StabilityResult) -> tuple[int, int, int, int]:
             len(agreement), int(agreement["agree"].astype(bool).sum()))
 
 
+def _out_of_reach(grid: pd.DataFrame) -> int:
+    """The map's points whose equilibrium is out of reach (no verdict)."""
+    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
+
+    return int(grid["reason"].fillna("").astype(str).str.startswith(NO_EQUILIBRIUM_IN_REACH).sum())
+
+
 def _shape(s: StabilitySettings) -> tuple[str, str]:
     """The grid's shape ``"10 x 10 x 10 x 10"`` and its axes; the anchor grid is named only
     when the map sweeps anchor errors."""
@@ -351,6 +357,16 @@ def _anchor_lines(s: StabilitySettings) -> list[str]:
             f"(the controller's base and platform anchors moved by the value times one fixed "
             f"draw of N(0, 1) per coordinate, seed {s.anchor_seed}: the same directions at every "
             "size)"]
+
+
+def _no_verdict_text(n_none: int, n_reach: int) -> str:
+    """The points without a verdict, counted unstable: those out of reach named apart."""
+    if not n_none:
+        return ""
+    if not n_reach:
+        return f"; {n_none} points without an equilibrium (counted unstable)"
+    return (f"; {n_none} points without an equilibrium (counted unstable), {n_reach} of them with "
+            "no equilibrium within reach (a leg out of its stroke or a universal joint out of its limits)")
 
 
 def _map_lines(result: StabilityResult) -> list[str]:
@@ -377,7 +393,7 @@ def _map_lines(result: StabilityResult) -> list[str]:
              f"Gp |Fd| = {gains[0]:.4g}, GI |Fd| = {gains[1]:.4g} 1/s",
              f"- stable points: {n_stable} of {s.grid_size} "
              f"({100.0 * n_stable / s.grid_size:.1f} %)"
-             + (f"; {n_none} points without an equilibrium (counted unstable)" if n_none else ""),
+             + _no_verdict_text(n_none, _out_of_reach(cast(pd.DataFrame, result.grid))),
              "- figure: `stability_map.png` (left: the mass estimates at the case's gains; "
              "right: the gains at the case's estimate"
              + (", at the smallest anchor error; `stability_map_anchor.png`: anchor-error std "

@@ -17,6 +17,8 @@ them for a study's own plant, task, impedance and environment by a stated rule:
 2. **Linear screen with a margin**: a candidate is admissible when the loop as simulated
    (sampled at the case's control rate, zero-order hold) is stable about its equilibrium in
    contact at the gains, at ``2 Gp`` and at ``2 GI``: the loop survives either gain doubled.
+   A candidate whose equilibrium leaves a leg's stroke or a universal joint's limits has no
+   verdict (``no equilibrium within reach``, in its ``reason``) and is not admissible.
    Where the reading integrates every axis the equilibrium does not depend on the gains and
    python-control's :class:`~stewart_pin.analysis.stability.GainSweep` gives the verdicts;
    otherwise (``projected``) the numpy verdict of :mod:`stewart_pin.analysis.linear_fast`,
@@ -57,7 +59,7 @@ import pandas as pd
 
 from stewart_pin.analysis.linear_fast import fast_linear_verdict
 from stewart_pin.analysis.metrics import metrics_table
-from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict
+from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.control.laws import diag6
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.kinematics import Kinematics
@@ -114,17 +116,19 @@ class Tuning:
 
 COLUMNS = ("gp_times_fd", "gi_times_fd", "linear_stable", "linear_max_real_pole_per_s",
            "stable_with_twice_gp", "stable_with_twice_gi", "admissible", "status", "settled",
-           "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds")
+           "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds", "reason")
 """The candidates table: the gains (``Gp |Fd|`` and ``GI |Fd|``), the linear loop's verdict and
 largest real pole (1/s, the loop as simulated), the verdicts with each gain doubled,
 ``admissible`` (all three stable), then for simulated candidates only: the run's status,
 ``settled``, the final wrench's distance to the reference's (%) and the RMS difference of the
-contact force to the reference's (N), and ``holds`` (the rule of step 3)."""
+contact force to the reference's (N), and ``holds`` (the rule of step 3); ``reason``: why a
+screen has no verdict (``no equilibrium within reach: ...`` where the loop's equilibrium
+leaves a leg's stroke or a universal joint's limits: not stable), empty otherwise."""
 
 
 RHO_COLUMNS = ("rho", "linear_stable", "linear_max_real_pole_per_s", "stable_with_twice_rho",
                "admissible", "status", "settled", "final_to_reference_pct",
-               "rms_force_diff_to_reference_N", "holds")
+               "rms_force_diff_to_reference_N", "holds", "reason")
 """The candidates table of the integral baseline: as :data:`COLUMNS` with ``rho`` for the
 two gains and one margin, the verdict at ``2 rho``."""
 
@@ -149,28 +153,32 @@ def grid_scale(case: Case, sm: StewartModel) -> float:
 
 class _Screen:
     """The sampled loop's verdict for many gains: a :class:`GainSweep` where the law
-    integrates every axis (one linearization of the plant), else the numpy verdict per
-    candidate."""
+    integrates every axis (one linearization of the plant, one equilibrium for every gain:
+    out of reach, no candidate has a verdict), else the numpy verdict per candidate."""
 
     def __init__(self, case: Case, sm: StewartModel):
         self.case, self.sm = case, sm
+        self.sweep: GainSweep | None = None
+        self.unreachable = ""
         try:
-            self.sweep: GainSweep | None = GainSweep(ClosedLoop(case, sm))
-        except StewartPinError:
-            self.sweep = None
+            loop = ClosedLoop(case, sm)
+            self.sweep = GainSweep(loop)
+        except StewartPinError as err:
+            if str(err).startswith(NO_EQUILIBRIUM_IN_REACH):
+                self.unreachable = str(err)
 
-    def __call__(self, cp: float, ci: float) -> tuple[bool, float]:
+    def __call__(self, cp: float, ci: float) -> tuple[bool, float, str]:
+        """``(stable, largest real pole, reason)`` of the loop at the gains (reason: why
+        there is no verdict, or empty)."""
+        if self.unreachable:
+            return False, float("nan"), self.unreachable
         case = with_gains(self.case, cp, ci)
         assert case.gains is not None
-        try:
-            if self.sweep is not None:
-                cont, disc = self.sweep.verdicts(case.gains.Gp, case.gains.GI)
-                v = disc if disc is not None else cont
-            else:
-                v = fast_linear_verdict(case, self.sm)
-        except StewartPinError:  # no equilibrium within reach at these gains
-            return False, float("nan")
-        return bool(v.stable), float(v.max_real_pole)
+        if self.sweep is None:
+            return _fast_verdict(case, self.sm)
+        cont, disc = self.sweep.verdicts(case.gains.Gp, case.gains.GI)
+        v = disc if disc is not None else cont
+        return bool(v.stable), float(v.max_real_pole), ""
 
 
 def with_gains(case: Case, gp_times_fd: float, gi_times_fd: float) -> Case:
@@ -208,12 +216,14 @@ def _python_control_stable(case: Case, sm: StewartModel) -> bool:
         return False
 
 
-def _fast_verdict(case: Case, sm: StewartModel) -> tuple[bool, float]:
+def _fast_verdict(case: Case, sm: StewartModel) -> tuple[bool, float, str]:
+    """``(stable, largest real pole, reason)``: the numpy verdict, or none (no equilibrium
+    within reach, or none found) and why."""
     try:
         v = fast_linear_verdict(case, sm)
-    except StewartPinError:  # no equilibrium within reach
-        return False, float("nan")
-    return bool(v.stable), float(v.max_real_pole)
+    except StewartPinError as err:
+        return False, float("nan"), str(err)
+    return bool(v.stable), float(v.max_real_pole), ""
 
 
 def _simulate(rows: list[dict], make: Callable[[dict], Case], case: Case, sm: StewartModel,
@@ -238,9 +248,11 @@ def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
     """``[integral] rho`` of an ``eq10_integral`` case (the module's rule, one dimension)."""
     rows: list[dict] = []
     for k, rho in enumerate(RHO_GRID):
-        (stable, pole), (twice, _) = _fast_verdict(with_rho(case, rho), sm), _fast_verdict(with_rho(case, 2 * rho), sm)
+        (stable, pole, why), (twice, _, why2) = (_fast_verdict(with_rho(case, rho), sm),
+                                                  _fast_verdict(with_rho(case, 2 * rho), sm))
         rows.append({"rho": rho, "linear_stable": stable, "linear_max_real_pole_per_s": pole,
-                     "stable_with_twice_rho": twice, "admissible": stable and twice})
+                     "stable_with_twice_rho": twice, "admissible": stable and twice,
+                     "reason": why or why2})
         if progress is not None:
             progress(2 * (k + 1), 2 * len(RHO_GRID))
     admissible = [r for r in rows if r["admissible"]]
@@ -301,10 +313,11 @@ def tune(study: Study, case_name: str, sm: StewartModel,
         done += 3
         if progress is not None:
             progress(done, total)
-        (stable, pole), (twice_p, _), (twice_i, _) = verdicts
+        (stable, pole, why), (twice_p, _, why_p), (twice_i, _, why_i) = verdicts
         rows.append({"gp_times_fd": cp, "gi_times_fd": ci, "linear_stable": stable,
                      "linear_max_real_pole_per_s": pole, "stable_with_twice_gp": twice_p,
-                     "stable_with_twice_gi": twice_i, "admissible": stable and twice_p and twice_i})
+                     "stable_with_twice_gi": twice_i, "admissible": stable and twice_p and twice_i,
+                     "reason": why or why_p or why_i})
     admissible = [r for r in rows if r["admissible"]]
     _simulate(admissible, lambda r: with_gains(case, r["gp_times_fd"], r["gi_times_fd"]), case, sm, progress, done)
     table = pd.DataFrame(rows, columns=list(COLUMNS))
