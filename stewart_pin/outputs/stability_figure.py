@@ -18,9 +18,9 @@ from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
 from stewart_pin.outputs.export import atomic_write
 
 DPI = 150
-NO_VERDICT_STYLES = {2: dict(facecolor="white", hatch="xx", edgecolor="tab:red"),
-                     4: dict(facecolor="white", hatch="..", edgecolor="tab:orange")}
-"""The cells without a verdict: no equilibrium within reach (2), no equilibrium found (4)."""
+NO_VERDICT_STYLES = {2: ("xx", "tab:red"), 4: ("..", "tab:orange")}
+"""Hatch and colour of the cells without a verdict: no equilibrium within reach (2), no
+equilibrium found (4)."""
 NO_VERDICT_LABELS = {2: NO_EQUILIBRIUM_IN_REACH, 4: "no equilibrium found"}
 
 
@@ -74,7 +74,9 @@ def _draw_panel(ax, xs, ys, damping, category, norm, cmap):
             if c == 0:
                 continue
             style = {1: dict(facecolor="0.80", hatch="///", edgecolor="0.45"),
-                     3: dict(facecolor="white", hatch="", edgecolor="white"), **NO_VERDICT_STYLES}[c]
+                     3: dict(facecolor="white", hatch="", edgecolor="white"),
+                     **{k: dict(facecolor="white", hatch=h, edgecolor=e)
+                        for k, (h, e) in NO_VERDICT_STYLES.items()}}[c]
             ax.add_patch(Rectangle((xe[ix], ye[iy]), xe[ix + 1] - xe[ix], ye[iy + 1] - ye[iy],
                                    linewidth=0.0, **style))
     stable = category == 0
@@ -202,7 +204,9 @@ def _legend_and_notes(fig, panels, mesh, case_name: str, period: float | None) -
                Line2D([], [], color="black", lw=2.2, label="edge of the stable region")]
     for c in (4, 2):
         if any(np.any(cat == c) for _, _, _, cat in panels):
-            handles.insert(1, Patch(**NO_VERDICT_STYLES[c], label=NO_VERDICT_LABELS[c]))
+            hatch, edge = NO_VERDICT_STYLES[c]
+            handles.insert(1, Patch(facecolor="white", hatch=hatch, edgecolor=edge,
+                                    label=NO_VERDICT_LABELS[c]))
     handles.append(Line2D([], [], marker="*", markersize=14, markerfacecolor="red",
                           markeredgecolor="black", linestyle="none",
                           label="the case: its estimate (left), its gains (right)"))
