@@ -19,6 +19,7 @@ import pytest
 
 from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.errors import ModelError, StudyError
+from stewart_pin.model.check import check_report
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.groups import believed_model, plant_values
 from stewart_pin.model.kinematics import Kinematics
@@ -92,12 +93,41 @@ def test_the_file_is_not_in_the_projects_convention():
         assert np.allclose(data.oMi[j].rotation, np.eye(3)) or model.names[j] == "top_plate_float"
 
 
-def test_the_reexpressed_legs_keep_every_body_where_the_file_puts_it(small):
+def _tilted_first_axes(tmp_path, angle: float = 0.3) -> Path:
+    """The file with each leg's first universal axis turned by ``angle`` towards its leg (still
+    orthogonal to the second axis and meeting it): the leg is no longer orthogonal to the
+    first axis at the zero configuration, its ``beta`` is ``angle``."""
+    text = URDF.read_text()
+    for k in range(6):
+        start = text.index(f'<joint name="strut{k + 1}_pivot_a"')
+        at = text.index('<axis xyz="', start) + len('<axis xyz="')
+        end = text.index('"', at)
+        e1 = np.array([float(v) for v in text[at:end].split()])
+        origin = text.index('<origin xyz="', start) + len('<origin xyz="')
+        a = np.array([float(v) for v in text[origin:text.index('"', origin)].split()])
+        top = text.index('<origin xyz="', text.index(f'<joint name="top_plate_socket{k + 1}_mount"')) + 13
+        # the leg's direction from its base anchor to its top anchor at home (world)
+        R = np.array([[np.cos(WRITER.PLATE_TURN), -np.sin(WRITER.PLATE_TURN), 0.0],
+                      [np.sin(WRITER.PLATE_TURN), np.cos(WRITER.PLATE_TURN), 0.0], [0.0, 0.0, 1.0]])
+        b = R @ np.array([float(v) for v in text[top:text.index('"', top)].split()]) + [0, 0, 0.104]
+        n = (b - a) / np.linalg.norm(b - a)
+        turned = np.cos(angle) * e1 + np.sin(angle) * n
+        text = text[:at] + " ".join(repr(float(v)) for v in turned) + text[end:]
+    (tmp_path / "tilted.urdf").write_text(text)
+    (tmp_path / "tilted.closures.yaml").write_text(SIDECAR.read_text())
+    return tmp_path / "tilted.urdf"
+
+
+@pytest.mark.parametrize("tilted", [False, True])
+def test_the_reexpressed_legs_keep_every_body_where_the_file_puts_it(tilted, tmp_path):
     """At a pose away from home, the loaded model's configuration (closed-form kinematics)
     mapped to the file's own coordinates (q2 = sigma2 (q2' - beta), q3 = sigma3 q3') puts every
     link of Pinocchio's reading of the file where the loaded model has it, and both models
-    have the same kinetic energy for the mapped velocities."""
-    original = pin.buildModelFromUrdf(str(URDF))
+    have the same kinetic energy for the mapped velocities; also with the first universal
+    axes tilted towards the legs (beta = 0.3 rad)."""
+    path = _tilted_first_axes(tmp_path) if tilted else URDF
+    small = load_model(path)
+    original = pin.buildModelFromUrdf(str(path))
     zero = original.createData()
     pin.computeJointJacobians(original, zero, pin.neutral(original))
     pin.framesForwardKinematics(original, zero, pin.neutral(original))
@@ -124,6 +154,12 @@ def test_the_reexpressed_legs_keep_every_body_where_the_file_puts_it(small):
     e1 = pin.computeKineticEnergy(small.model, a, motion.q, motion.v)
     e2 = pin.computeKineticEnergy(original, b, q, v)
     assert e1 == pytest.approx(e2, rel=1e-13) and e1 > 0.0
+    betas = [recognise_leg(original, zero, original.getFrameId(small.model.frames[g.frame_leg].name),
+                           "test").beta for g in small.legs]
+    np.testing.assert_allclose(betas, 0.3 if tilted else 0.0, atol=1e-9)
+    # the closures close at home, where the file's zero configuration puts the legs
+    report = check_report(small, n_configurations=1)
+    assert report.worst_residual < 1e-14
 
 
 def _static_leg_forces() -> np.ndarray:
