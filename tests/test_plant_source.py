@@ -209,3 +209,21 @@ def test_load_plant_and_case_make_follow_the_model():
     np.testing.assert_array_equal(case.environment.xe, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     paper = sp.Case.make("eq9", Fd=[0, 0, -500, 0, 0, 0], model=sp.load_plant())
     np.testing.assert_array_equal(paper.environment.xe, [0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+
+
+def test_the_papers_urdf_given_as_plant_reproduces_the_paper(tmp_path):
+    """studies/paper.toml with `[plant] urdf` naming the committed urdf/stewart.urdf: every
+    case's run is the paper study's, row for row (only the record of the plant differs)."""
+    from stewart_pin.model.loading import default_urdf_path
+    from stewart_pin.simulation.dispatch import run_case
+    from stewart_pin.studies.reader import read_toml, study_path
+
+    data = read_toml(study_path("paper"))[0]
+    data["plant"] = {"urdf": str(default_urdf_path())}
+    by_file, paper = parse_study(data), load_study(study_path("paper"))
+    assert not by_file.plant.is_paper and by_file.plant.load().parameters == ACTUAL
+    sm_file, sm_paper = by_file.plant.load(), paper.plant.load()
+    for a_case, b_case in zip(by_file.cases, paper.cases):
+        a, b = run_case(a_case, sm_file), run_case(b_case, sm_paper)
+        assert (a.status, a.reason) == (b.status, b.reason)
+        assert a.data.equals(b.data), a_case.name
