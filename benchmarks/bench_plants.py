@@ -6,14 +6,15 @@ Prints, measured in the same run:
    each compiled kernel (``pinocchio``: constraintDynamics; ``taskspace``), for Eq. 9 with
    the exact model and Eq. 13 with the study's estimates, on the paper's manipulator
    (``studies/paper.toml``) and on the motion platform
-   (``studies/hexapods/motion_platform.toml``: a [plant] of parameters); every run in turns
+   (``studies/hexapods/motion_platform.toml``: a [plant] of parameters) and on the precision
+   hexapod (``studies/hexapods/precision_hexapod.toml``: a CAD-style URDF); every run in turns
    (alternating rounds in this process, so that a change of the machine's load falls on all
-   of them alike), best of ``--rounds``; the ratio motion platform / paper per kernel and law
+   of them alike), best of ``--rounds``; the ratio other plant / paper per kernel and law
    (goal: within 10 %, 0.90-1.10);
 2. the wall time of :func:`stewart_pin.load_plant` on the motion platform's study (its URDF
    and sidecar written from the parameters to the temporary folder once, then loaded: the
    first call in a fresh folder and the best of ``--rounds`` after it), and on the shipped
-   paper URDF given as a ``[plant] urdf`` (goal: < 0.5 s).
+   paper URDF given as a ``[plant] urdf``, and on the precision hexapod's URDF (goal: < 0.5 s).
 
 The machine's load averages (as ``uptime``) are printed first and last.
 
@@ -35,8 +36,10 @@ from stewart_pin.studies.reader import load_study, study_path
 
 KERNELS = ("pinocchio", "taskspace")
 PLANTS = {"paper": ("paper", {"eq9": "reference", "eq13": "eq13"}),
-          "motion platform": ("hexapods/motion_platform", {"eq9": "reference", "eq13": "eq13"})}
-"""Each plant's study and, per law, the case timed."""
+          "motion platform": ("hexapods/motion_platform", {"eq9": "reference", "eq13": "eq13"}),
+          "precision hexapod": ("hexapods/precision_hexapod", {"eq9": "reference", "eq13": "eq13_light"})}
+"""Each plant's study and, per law, the case timed (every one at the paper's 1 ms step and
+1 kHz control rate, so that a simulated second is the same work)."""
 
 
 def uptime() -> str:
@@ -50,7 +53,7 @@ def kernel_rounds(rounds: int) -> dict:
         study = load_study(study_path(name))
         sm = study.plant.load()
         for law, case_name in cases.items():
-            case = dataclasses.replace(study.case(case_name), duration=1.0)
+            case = dataclasses.replace(study.case(case_name), duration=1.0, dt=0.001, control_rate=1000.0)
             for kernel in KERNELS:
                 runs[plant, law, kernel] = (case, sm, kernel)
     for case, sm, kernel in runs.values():  # warm: the extension, the robots' specs
@@ -78,7 +81,9 @@ def load_times(rounds: int) -> dict:
         finally:
             tempfile.tempdir = saved
     paper_urdf = PlantSource(urdf=default_urdf_path())
-    return {"motion platform, first call (URDF written)": cold,
+    cad = load_study(study_path("hexapods/precision_hexapod"))
+    return {"precision hexapod (CAD-style URDF, legs re-expressed)": best(lambda: load_plant(cad), rounds),
+            "motion platform, first call (URDF written)": cold,
             "motion platform": best(lambda: load_plant(study), rounds),
             "paper URDF as [plant] urdf": best(lambda: load_plant(paper_urdf), rounds)}
 
@@ -92,9 +97,10 @@ def main():
     print(f"CPU time per simulated second, whole case, best of {rounds} alternating rounds:")
     for law in ("eq9", "eq13"):
         for kernel in KERNELS:
-            paper, other = cpu["paper", law, kernel], cpu["motion platform", law, kernel]
-            print(f"  {law:4s} kernel {kernel:9s}: paper {paper * 1e3:6.1f} ms, motion platform "
-                  f"{other * 1e3:6.1f} ms, ratio {other / paper:.3f} (goal 0.90-1.10)")
+            paper = cpu["paper", law, kernel]
+            others = ", ".join(f"{plant} {cpu[plant, law, kernel] * 1e3:6.1f} ms (ratio "
+                               f"{cpu[plant, law, kernel] / paper:.3f})" for plant in PLANTS if plant != "paper")
+            print(f"  {law:4s} kernel {kernel:9s}: paper {paper * 1e3:6.1f} ms, {others} (goal 0.90-1.10)")
     print(f"load_plant, wall time (best of {rounds} after the first call; goal < 0.5 s):")
     for what, t in load_times(rounds).items():
         print(f"  {what:45s} {t * 1e3:7.1f} ms")
