@@ -364,3 +364,12 @@ def test_a_small_monte_carlo_study_draws_on_the_groups_masses(tmp_path, small):
     alone = run_case(dataclasses.replace(template, params=draw.params, params_name="trial1"), small)
     row = trials[(trials.trial == 1) & (trials.law == "eq10")].iloc[0]
     assert row.final_force_z_N == pytest.approx(alone.data["Fe_z_N"].iloc[-1], rel=1e-12)
+
+
+def test_yourdfpy_reads_the_cad_style_file_as_pinocchio_does():
+    """A second parser of the file: every link's pose at random configurations and every mass."""
+    from stewart_pin.model.crosscheck import compare_parsers
+
+    report = compare_parsers(URDF, n_configurations=5)
+    assert report.ok() and report.n_joints == 19
+    assert report.max_position_error < 1e-12 and report.max_mass_error == 0.0
