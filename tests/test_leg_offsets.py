@@ -240,12 +240,12 @@ def _old_layout(study, trial: int):
     return values, int(children[14].generate_state(1)[0])
 
 
-@pytest.mark.parametrize("path", ["full_errors", "robustness/anchor_mass_projected",
-                                  "robustness/noise_mid_leg"])
-def test_existing_studies_draw_what_they_drew(path):
+@pytest.mark.parametrize("path, point", [("full_errors", None), ("robustness/anchor_mass_projected", None),
+                                         ("robustness/noise_levels", 2)])  # point 2: mid noise, leg
+def test_existing_studies_draw_what_they_drew(path, point):
     from pathlib import Path
 
-    study = load_montecarlo(Path(study_path("paper")).parent / f"{path}.toml", trials=5)
+    study = load_montecarlo(Path(study_path("paper")).parent / f"{path}.toml", trials=5, point=point)
     for trial in range(5):
         draw = sample_trial(study, trial)
         values, seed = _old_layout(study, trial)
