@@ -226,8 +226,16 @@ def test_the_findings_judge_each_trial_against_its_own_reference(tmp_path):
     eq10 = trials[trials.law == "eq10"]
     assert (eq10.final_to_reference_pct > 1.0).all()
     assert summary.loc["eq10", "share_holds"] == 0.0 and "trial 0" in summary.loc["eq10", "worst_failures"]
+    # only a mass is wrong: no leg-sensing law has a floor, every trial is a law's to hold
+    per_trial = pd.read_csv(tmp_path / "f" / "task_trials.csv")
+    assert (per_trial.floor_pct < 1e-9).all()
+    assert (summary.share_floor_above_1pct == 0.0).all()
+    assert (summary.share_holds_floor_below_1pct == summary.share_holds).all()
+    assert (summary.holds_floor_above_1pct == 0).all()
+    assert summary.loc["eq10", "fails_floor_below_1pct"] == 3
     assert "## Random tasks" in (tmp_path / "f" / "findings.md").read_text()
     assert (tmp_path / "f" / "tasks.png").stat().st_size > 0
+    assert (tmp_path / "f" / "floor.png").stat().st_size > 0
 
 
 def test_a_monte_carlo_study_takes_the_integral_baselines_rho_and_may_draw_it():

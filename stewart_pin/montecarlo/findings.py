@@ -35,7 +35,10 @@ linearized loop is stable, its run ended ok and its final wrench is within
 components). Per law, the share of trials that hold and the worst failures
 (:func:`task_summary`); the share against the force's size ``|Fd|``, the angle of ``Fd``
 from the axis of its cone, the environment's stiffness and the size of each drawn model
-error, and where each law fails over the drawn values (:func:`task_figure`).
+error, and where each law fails over the drawn values (:func:`task_figure`). Beside them,
+each trial's floor of leg sensing (:mod:`~stewart_pin.montecarlo.floor`): the share of trials
+where no law that senses only leg lengths can hold, the share that holds among the others, and
+each law's distance to its reference against the floor (``floor.png``).
 """
 
 from __future__ import annotations
@@ -55,6 +58,8 @@ from stewart_pin.model.loading import StewartModel
 from stewart_pin.outputs.claims import evaluate_claims
 from stewart_pin.outputs.stamp import RunStamp, run_stamp
 from stewart_pin.studies.run import run_study
+
+from .floor import FLOOR, floor_figure, trial_floors
 
 if TYPE_CHECKING:
     from stewart_pin.studies.reader import Study
@@ -219,7 +224,8 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
 
 
 def task_trials(folder) -> pd.DataFrame:
-    """The rows of a folder of random tasks with ``holds`` and the task's features: ``Fd_N``
+    """The rows of a folder of random tasks with ``holds``, the trial's ``floor_pct``
+    (:func:`~stewart_pin.montecarlo.floor.trial_floors`) and the task's features: ``Fd_N``
     (``|Fd|`` of the force), ``angle_deg`` (of the force from its cone's axis, where ``Fd`` is
     drawn in a cone), ``Ke_N_per_m`` (the drawn stiffness's first component) and, per drawn
     model error, ``size_<name>`` (its largest absolute component)."""
@@ -234,6 +240,8 @@ def task_trials(folder) -> pd.DataFrame:
     within = t["final_to_reference_pct"].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
     t["holds"] = stable & within & (t["status"] == "ok").to_numpy()
     t.insert(0, "study", study_label(study))
+    floors = trial_floors(study, sorted(set(t["trial"])))
+    t = t.merge(floors, on="trial", how="left")
     varies = {v.key: v for v in study.varies}
     force_columns = [c for c in t.columns if c.startswith("vary_task_Fd_") and c.endswith("_N")]
     if len(force_columns) == 3:
@@ -260,7 +268,14 @@ TASK_FEATURES = ("Fd_N", "angle_deg", "Ke_N_per_m")
 def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
     """Per study and law: trials, the shares stable, ended ok and holding, and the ``worst``
     failures (the trials furthest from their reference's final wrench, or that did not end
-    ok, with their drawn force and stiffness)."""
+    ok, with their drawn force and stiffness).
+
+    With the trials' ``floor_pct``, also: ``share_floor_above_1pct``, the share of trials
+    whose floor of leg sensing exceeds :data:`FORCE_TOLERANCE` (no law that senses only leg
+    lengths can hold there); ``share_holds_floor_below_1pct``, the share that holds among the
+    others; ``fails_floor_below_1pct`` and ``holds_floor_above_1pct``, the trials (counts)
+    where the law's verdict is not the floor's (both zero: it fails exactly where the floor
+    is above 1 %)."""
     rows = []
     for (study, law), g in trials.groupby(["study", "law"], sort=False):
         failed = g[~g["holds"]].copy()
@@ -275,8 +290,20 @@ def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
         rows.append({"study": study, "law": law, "trials": len(g),
                      "share_stable": g["linear_stable"].astype("boolean").fillna(False).mean(),
                      "share_ok": (g["status"] == "ok").mean(), "share_holds": g["holds"].mean(),
-                     "worst_failures": "; ".join(notes)})
+                     **_floor_shares(g), "worst_failures": "; ".join(notes)})
     return pd.DataFrame(rows)
+
+
+def _floor_shares(g: pd.DataFrame) -> dict:
+    """The floor's columns of :func:`task_summary` for one study and law (none without floors)."""
+    if FLOOR not in g or not g[FLOOR].notna().any():
+        return {}
+    above = g[FLOOR].to_numpy(float) > 100.0 * FORCE_TOLERANCE  # NaN: not above
+    holds = g["holds"].to_numpy(bool)
+    return {"share_floor_above_1pct": above.mean(),
+            "share_holds_floor_below_1pct": holds[~above].mean() if (~above).any() else np.nan,
+            "fails_floor_below_1pct": int((~holds & ~above).sum()),
+            "holds_floor_above_1pct": int((holds & above).sum())}
 
 
 def _binned_share(x: np.ndarray, holds: np.ndarray, edges: np.ndarray):
@@ -392,6 +419,14 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
     if tasks is not None and len(tasks):
         lines += ["## Random tasks", "", "Share of trials that hold: linear loop stable, run ended ok, final "
                   "wrench within 1 % of the trial's own exact-model reference's (six components).", ""]
+        if "share_floor_above_1pct" in tasks:
+            lines += ["Floor of leg sensing (stewart_pin/analysis/floor.py): where an ideal law that reads "
+                      "only leg lengths, realizing Eq. 4 exactly in the pose its kinematic model "
+                      "believes, settles; `share_floor_above_1pct`: trials whose floor is more than 1 % "
+                      "from the reference (no leg-sensing law can hold there); "
+                      "`share_holds_floor_below_1pct`: the share that holds among the others; "
+                      "`fails_floor_below_1pct`, `holds_floor_above_1pct`: trials where the law's "
+                      "verdict differs from the floor's.", ""]
         lines += _md_table(tasks)
     if len(bounds):
         lines += ["## Boundaries", "", f"Largest error size with >= {100 * BOUNDARY_SHARE:g} % of "
@@ -433,7 +468,7 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     :mod:`~stewart_pin.analysis.metrics`), ``steady_state.csv``, ``sensitivity.csv``
     (if run), ``montecarlo.csv``, ``boundaries.csv``, ``boundaries.png`` (if there are
     Monte Carlo folders), ``tasks.csv`` (:func:`task_summary`), ``task_trials.csv`` and
-    ``tasks.png`` (if there are folders of random tasks) and ``findings.md``, stamped with the
+    ``tasks.png`` and ``floor.png`` (if there are folders of random tasks) and ``findings.md``, stamped with the
     code, date, machine and load of the run (:func:`~stewart_pin.outputs.stamp.run_stamp`). Returns the verdict table.
     """
     out = Path(out)
@@ -459,6 +494,9 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     if len(tasks):
         task_figure(tasks, out / "tasks.png")
         figures.append("tasks.png")
+        if tasks[FLOOR].notna().any():
+            floor_figure(tasks, out / "floor.png", 100.0 * FORCE_TOLERANCE)
+            figures.append("floor.png")
         tasks.to_csv(out / "task_trials.csv", index=False)
     for name, df in (("verdicts", verdicts), ("claims", claims), ("metrics", cat(metrics)),
                      ("steady_state", cat(steady)),
