@@ -218,6 +218,7 @@ def test_the_findings_judge_each_trial_against_its_own_reference(tmp_path):
     assert proc.returncode == 0, proc.stderr
     proc = run("robustness", "--montecarlo", tmp_path / "mc", "--out", tmp_path / "f", "--quiet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
+    assert "share_floor_above_1pct" in proc.stdout and "eq10" in proc.stdout  # the shares, printed
     trials = pd.read_csv(tmp_path / "mc" / "trials.csv")
     summary = pd.read_csv(tmp_path / "f" / "tasks.csv").set_index("law")
     for law, g in trials.groupby("law"):

@@ -5,8 +5,12 @@ studies/rotated_start.toml), its steady state and its sensitivity to the start, 
 output folders of ``stewart-pin montecarlo`` given with ``--montecarlo`` (a study's folder, or a
 sweep's: its points' folders), and writes
 ``findings.md`` (the verdict table laws x conditions, the paper's claims per condition and
-Eq. 13 reading, the Monte Carlo shares and each law's boundary), the tables as CSV and
-``boundaries.png`` into the output folder (:mod:`stewart_pin.montecarlo.findings`, its rules).
+Eq. 13 reading, the Monte Carlo shares and each law's boundary; for folders of random tasks,
+per law, the share of trials that hold, the share whose floor of leg sensing exceeds 1 % and
+the share that holds among the others), the tables as CSV and the figures
+(``boundaries.png``, ``tasks.png``, ``floor.png``) into the output folder
+(:mod:`stewart_pin.montecarlo.findings`, its rules); it prints the verdicts and the shares of
+the random tasks.
 ``--out`` defaults to ``./stewart-pin-out/robustness``.
 """
 
@@ -27,7 +31,9 @@ def register(sub) -> None:
         description="Run each study file as a condition (every case, its equilibrium and linear "
                     "verdict, its sensitivity to the start), read Monte Carlo output folders, "
                     "and write findings.md with the verdict of every law in every condition "
-                    "and each law's boundary.",
+                    "and each law's boundary; for folders of random tasks, the share of trials "
+                    "each law holds, and the shares above and below the floor of leg sensing "
+                    "(where an ideal law that reads only leg lengths settles).",
         epilog=study_files_epilog())
     p.add_argument("studies", nargs="*", metavar="STUDY",
                    help="the conditions: each a " + STUDY_ARGUMENT.format(example="asymmetric_wrench"))
@@ -68,6 +74,22 @@ def montecarlo_folders(folder: Path) -> list[Path]:
     return points
 
 
+TASK_SHARES = ("share_holds", "share_floor_above_1pct", "share_holds_floor_below_1pct",
+               "fails_floor_below_1pct", "holds_floor_above_1pct")
+"""The columns of ``tasks.csv`` the command prints per study and law."""
+
+
+def _print_tasks(path: Path) -> None:
+    """Per study and law, the shares of ``tasks.csv`` (:data:`TASK_SHARES`), if there is one."""
+    if not path.is_file():
+        return
+    import pandas as pd
+
+    tasks = pd.read_csv(path)
+    shown = ["study", "law", "trials"] + [c for c in TASK_SHARES if c in tasks]
+    print(tasks[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+
+
 def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.errors import StudyError
     from stewart_pin.model.source import PAPER
@@ -101,6 +123,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     if len(verdicts):
         print(verdicts.pivot_table(index="law", columns="condition", values="verdict",
                                    aggfunc="first", sort=False).to_string())
+    _print_tasks(Path(out) / "tasks.csv")
     print(f"\n{len(studies)} conditions in {time.perf_counter() - started:.1f} s; "
           f"findings in {out}/findings.md")
     return 0
