@@ -79,6 +79,8 @@ def floor_figure(trials: pd.DataFrame, path, tolerance_pct: float = 1.0, columns
         ok = g["holds"].to_numpy(bool)
         ax.scatter(x[shown & ok], y[shown & ok], s=6, c="tab:green", label="holds")
         ax.scatter(x[shown & ~ok], y[shown & ~ok], s=10, c="tab:red", marker="x", label="fails")
+        if not shown.any():
+            ax.text(0.5, 0.5, "no run ended ok", ha="center", va="center", transform=ax.transAxes)
         top = max(np.nanmax(y[shown]) if shown.any() else 10.0, 10.0) * 2.0
         ax.plot([lo, top], [lo, top], color="0.5", lw=0.7, ls="--", label="= floor")
         ax.axvline(tolerance_pct, color="0.3", lw=0.7, ls=":")
