@@ -75,17 +75,18 @@ def reference_steady_state(case: Case, sm: StewartModel) -> SteadyState:
     return SteadyState(x, env.wrench(x, np.zeros(6)))
 
 
-def leg_sensing_steady_state(case: Case, sm: StewartModel, believed: StewartModel | None = None,
-                             ) -> SteadyState:
+def leg_sensing_steady_state(case: Case, sm: StewartModel,
+                             believed: StewartModel | None = None) -> SteadyState:
     r"""Where an ideal leg-sensing law with the case's estimates comes to rest (module docstring).
 
     Solves ``r(x) = Kx (x_hat(x) - x0) + Ke (x - xe) + Fd = 0`` with
     ``x_hat(x) = FK_b(l(x) + b)``: the plant's inverse kinematics ``l`` (model ``sm``), the
     readings' offsets ``b`` of the case's estimates, the forward kinematics ``FK_b`` of the
     model the law believes in (``believed``, default made from ``sm`` and ``case.params``).
-    ``d r / d x = Kx d x_hat / d x + Ke`` differs from ``Kx + Ke`` by ``Kx`` times the
-    kinematic error's derivative (relative to one), so the iteration
-    ``x <- x - (Kx + Ke)^-1 r(x)``, from the reference's pose, contracts by that much per step.
+    With kinematic errors of relative size ``eps`` (offsets over the legs' lengths),
+    ``d x_hat / d x = I + O(eps)``, so ``d r / d x = Kx + Ke + O(Kx eps)``: the iteration
+    ``x <- x - (Kx + Ke)^-1 r(x)``, from the reference's pose, contracts by
+    ``O(eps Kx / (Kx + Ke))`` per step (a few steps to rounding at 0.1 mm).
     """
     env = _spring(case)
     ref = reference_steady_state(case, sm)
