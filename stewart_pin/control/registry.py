@@ -39,6 +39,7 @@ from typing import Callable
 
 import numpy as np
 
+from stewart_pin.control.believed import nominal_linearization
 from stewart_pin.control.integral import Eq10IntegralLaw, IntegralGains, integral_gain, slowest_decay_rate
 from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
@@ -83,9 +84,10 @@ class LawEntry:
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
                                                                     np.ndarray, np.ndarray]:
     """``(lin, impedance, Fd, l0)``: the linear laws' arguments, Eq. 3 at the believed
-    ``x0`` and the leg lengths there."""
+    ``x0`` (computed once per believed model, :func:`~stewart_pin.control.believed.nominal_linearization`)
+    and the leg lengths there."""
     x0 = dyn.kin.x0
-    return dyn.nominal_linearization(), s.impedance, s.Fd, dyn.kin.leg_lengths(x0)
+    return nominal_linearization(dyn), s.impedance, s.Fd, dyn.kin.leg_lengths(x0)
 
 
 def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -53,6 +54,24 @@ paper's literal ``diag(e_1 .. e_6)``; ``"task"``, ``diag(J^T e)`` in world axes;
 
 RATIO_SPACES = ("normalized", "smooth")
 """The readings with a per-axis gain ratio, the ones ``max_gain_ratio`` bounds."""
+
+
+def derivative_filter(wc: float, T: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""Eq. 11's filtered derivative ``H(s) = wc s / (s + wc)`` by Tustin's rule at the
+    period ``T``: ``(b, a)`` of ``ldd_k = b_0 ld_k + b_1 ld_{k-1} - a_1 ldd_{k-1}``,
+    ``a_0 = 1`` (``scipy.signal.bilinear``, whose result is kept per ``(wc, T)``, to the
+    bit: the same few pairs in every case). Read-only arrays."""
+    return _tustin(float(wc).hex(), (1.0 / T).hex())
+
+
+@functools.lru_cache(maxsize=64)
+def _tustin(wc_hex: str, fs_hex: str) -> tuple[np.ndarray, np.ndarray]:
+    wc, fs = float.fromhex(wc_hex), float.fromhex(fs_hex)
+    b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=fs)
+    b, a = b / a[0], a / a[0]
+    b.setflags(write=False)
+    a.setflags(write=False)
+    return b, a
 
 
 @dataclass(frozen=True)
@@ -251,8 +270,7 @@ class Eq13VaryingStiffnessLaw:
         self.Kx_high = np.full(6, np.inf) if gains.kx_max is None else Kx0 * gains.kx_max
         self.r = self.Em.shape[0]
         self.wc = 2.0 * np.pi * gains.cutoff_hz
-        b, a = scipy.signal.bilinear([self.wc, 0.0], [1.0, self.wc], fs=1.0 / T)
-        self.filter_b, self.filter_a = b / a[0], a / a[0]
+        self.filter_b, self.filter_a = derivative_filter(self.wc, T)
 
     def axis_factors(self) -> np.ndarray:
         r"""The per-axis factor ``n`` of ``e = diag(n) J^T e`` (``"normalized"``, ``"smooth"``).

@@ -34,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from stewart_pin import columns
+from stewart_pin.control.believed import believed_model
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel, Law, diag6
 from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, law_entry
@@ -42,7 +43,7 @@ from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
-from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.parameters import StewartParameters
 from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
 from stewart_pin.model.source import is_paper_model
@@ -236,8 +237,10 @@ def reading_offsets(case: Case) -> np.ndarray | None:
 
 
 def believed_dynamics(case: Case, sm: StewartModel) -> TaskSpaceDynamics:
-    """The dynamics the case's controller believes: ``sm`` with the case's parameter set."""
-    return TaskSpaceDynamics(sm if case.params is None else apply_parameters(sm, case.params))
+    """The dynamics the case's controller believes: ``sm`` with the case's parameter set (a
+    new object, of the model made once per parameter set,
+    :func:`~stewart_pin.control.believed.believed_model`)."""
+    return TaskSpaceDynamics(believed_model(sm, case.params))
 
 
 def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics | None = None) -> Law:

@@ -54,6 +54,7 @@ import pandas as pd
 import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
 
 from stewart_pin import columns
+from stewart_pin.control.believed import Kept
 from stewart_pin.control.laws import diag6
 from stewart_pin.control.sensing import NOISE_SIGNALS, noise_draws
 from stewart_pin.errors import KinematicsError, StewartPinError
@@ -186,30 +187,25 @@ def robot_spec(sm: StewartModel):
     return spec
 
 
-_DYNAMICS: dict[int, tuple] = {}
-_DYNAMICS_KEPT = 8
+_DYNAMICS = Kept()
+_SPECS = Kept()
 
 
-def _kept(sm: StewartModel) -> tuple:
-    """``(sm, robot_spec(sm), compiled dynamics)``, made once per actual model and kept for
-    the last :data:`_DYNAMICS_KEPT` models: a Monte Carlo worker simulates and linearizes
-    the same actual model in every trial (the controllers' believed models, new in every
-    trial, are not kept). A model is not changed in place once loaded
-    (:func:`~stewart_pin.model.loading.apply_parameters` makes a new one)."""
-    kept = _DYNAMICS.get(id(sm))
-    if kept is None or kept[0] is not sm:
-        if len(_DYNAMICS) >= _DYNAMICS_KEPT:
-            _DYNAMICS.pop(next(iter(_DYNAMICS)))
-        spec = robot_spec(sm)
-        kept = _DYNAMICS[id(sm)] = (sm, spec, _extension().TaskSpaceDynamics(spec))
-    return kept
+def kept_robot_spec(sm: StewartModel):
+    """:func:`robot_spec` of ``sm``, made once per model object and kept for the last
+    :data:`~stewart_pin.control.believed.KEPT` (the actual model, and the believed models
+    Eq. 9's twin evaluates, made once per parameter set by
+    :func:`~stewart_pin.control.believed.believed_model`). A model is not changed in place
+    once loaded (:func:`~stewart_pin.model.loading.apply_parameters` makes a new one)."""
+    return _SPECS.get(sm, None, lambda: robot_spec(sm))
 
 
 def compiled_dynamics(sm: StewartModel):
     """The compiled task-space dynamics of ``sm`` (``_kernel.TaskSpaceDynamics``, the twin of
-    :class:`~stewart_pin.model.dynamics.TaskSpaceDynamics`), kept per model (:func:`_kept`). Its
+    :class:`~stewart_pin.model.dynamics.TaskSpaceDynamics`), made once per model and kept: a
+    Monte Carlo worker simulates and linearizes the same actual model in every trial. Its
     methods hold the GIL, so threads may share it."""
-    return _kept(sm)[2]
+    return _DYNAMICS.get(sm, None, lambda: _extension().TaskSpaceDynamics(kept_robot_spec(sm)))
 
 
 def static_linearization(sm: StewartModel, x, tau, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -272,27 +268,19 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     return out
 
 
-def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, robots=None,
-              controller=None):
-    """The ``_kernel.CaseSpec`` of one case (``robots``: a cache of robot specs by model;
-    ``controller``: the case's law if already built)."""
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, controller=None):
+    """The ``_kernel.CaseSpec`` of one case (``controller``: the case's law if already built;
+    the models' robot specs are kept, :func:`kept_robot_spec`)."""
     ext = _extension()
-    robots = {} if robots is None else robots
-
-    def robot(m):
-        if id(m) not in robots:
-            robots[id(m)] = (m, _kept(m)[1] if m is sm else robot_spec(m))
-        return robots[id(m)][1]
-
     per = samples_per_period(case)
     n = int(round(case.duration / (case.dt * per)))
     law = build_controller(case, sm) if controller is None else controller
     s = ext.CaseSpec()
     s.kernel = _kernel_enum(kernel)
-    s.plant = robot(sm)
+    s.plant = kept_robot_spec(sm)
     s.law, believed = law_constants(law)
     if believed is not None:
-        s.believed = robot(believed)
+        s.believed = kept_robot_spec(believed)
     s.env = environment_spec(case.environment)
     s.dt, s.per, s.n = float(case.dt), int(per), int(n)
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
@@ -369,8 +357,7 @@ def run_cases_compiled(cases: list[Case], sm: StewartModel, kernel: str = "pinoc
     laws = [None] * len(cases) if controllers is None else list(controllers)
     if len(laws) != len(cases):
         raise StewartPinError(f"{len(laws)} controllers for {len(cases)} cases")
-    robots: dict = {}
-    specs = [case_spec(c, sm, kernel, robots=robots, controller=law) for c, law in zip(cases, laws)]
+    specs = [case_spec(c, sm, kernel, controller=law) for c, law in zip(cases, laws)]
     outs = _extension().run_cases(specs, int(threads))
     wall = (time.perf_counter() - started) / max(1, len(cases))
     return [_result(c, sm, o, wall) for c, o in zip(cases, outs)]

@@ -1,0 +1,96 @@
+r"""What a law is built from, made once per parameter set: the believed model and Eq. 3.
+
+Every law is built from the dynamics its controller believes in: the actual model ``sm``
+with the case's parameter set (:func:`~stewart_pin.model.loading.apply_parameters`), and,
+for the linear laws (Eq. 10, Eq. 13, the integral baseline), the terms of Eq. 3 at that
+model's nominal pose,
+
+.. math:: \bar M\, d\ddot x + \bar C\, d\dot x + \bar G\, dx = \bar D\, d\tau + F_e
+
+(:meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize`: central differences, 24
+inverse-dynamics passes, ~5 ms; the believed model ~0.5 ms; the gains of Eq. 8-10 and 14
+that follow are ~0.05 ms). Both are functions of the actual model and the parameter set
+alone, and the cases of a study share few parameter sets (the paper's seven Table 1 cases,
+the laws of one Monte Carlo trial, a benchmark's repeated case). So :func:`believed_model`
+makes the believed model once per ``(sm, params)`` and :func:`nominal_linearization`
+Eq. 3 once per believed model, both kept for the last :data:`KEPT`: a law built from kept
+values is the law built from scratch, bit for bit (the same computation on the same
+inputs, done once), in well under a millisecond.
+
+Only values are shared: each case still gets its own
+:class:`~stewart_pin.model.dynamics.TaskSpaceDynamics` (its own Pinocchio ``Data`` and
+kinematics, which two threads must not share), and the kept linearization's arrays are
+read-only. A model is never changed in place once loaded (``apply_parameters`` makes a new
+one), so an object's identity names its content; the parameter set is matched by its
+exact value (its pickle: every float to the bit).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+import threading
+from typing import Any, Callable
+
+import numpy as np
+
+from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
+from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.parameters import StewartParameters
+
+KEPT = 8
+"""How many believed models (and linearizations) are kept: the last ones made."""
+
+
+class Kept:
+    """Values made once per object ``owner`` (and an exact ``key``), the last ``size`` kept.
+
+    ``get(owner, key, make)`` returns the value made by ``make()`` for the same ``owner``
+    (the same object, not an equal one) and ``key``, or makes it. Safe for threads: two
+    threads asking at once for a value not yet kept may both make it (the same value)."""
+
+    def __init__(self, size: int = KEPT):
+        self.size = size
+        self._values: dict[tuple, tuple[Any, Any]] = {}
+        self._lock = threading.Lock()
+
+    def get(self, owner: Any, key: Any, make: Callable[[], Any]) -> Any:
+        with self._lock:
+            kept = self._values.get((id(owner), key))
+        if kept is not None and kept[0] is owner:
+            return kept[1]
+        value = make()
+        with self._lock:
+            if len(self._values) >= self.size:
+                self._values.pop(next(iter(self._values)))
+            self._values[(id(owner), key)] = (owner, value)  # the owner kept: its id not reused
+        return value
+
+
+_MODELS = Kept()
+_LINEARIZATIONS = Kept()
+
+
+def believed_model(sm: StewartModel, params: StewartParameters | None) -> StewartModel:
+    """The model a controller believes in: ``sm`` itself for ``params = None`` (the exact
+    model), else ``apply_parameters(sm, params)``, made once per ``sm`` and exact ``params``."""
+    if params is None:
+        return sm
+    return _MODELS.get(sm, pickle.dumps(params), lambda: apply_parameters(sm, params))
+
+
+def nominal_linearization(dyn: TaskSpaceDynamics) -> Linearization:
+    """Eq. 3 at the nominal pose of ``dyn``'s model under the holding forces
+    (:meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.nominal_linearization`), computed
+    once per model object and shared, read-only, by every ``TaskSpaceDynamics`` of it."""
+    return _LINEARIZATIONS.get(dyn.sm, None, lambda: _read_only(dyn.nominal_linearization()))
+
+
+def _read_only(lin: Linearization) -> Linearization:
+    """A copy of ``lin`` whose arrays cannot be written (it is shared)."""
+    def frozen(a: np.ndarray) -> np.ndarray:
+        out = np.array(a, float)
+        out.setflags(write=False)
+        return out
+
+    return Linearization(**{f.name: frozen(getattr(lin, f.name)) for f in dataclasses.fields(lin)})
