@@ -6,7 +6,9 @@ the law needs Eq. 12's gains, and how it is built from the controller's believed
 and the case's settings (:class:`LawSettings`). Everything else reads the registry:
 :class:`~stewart_pin.simulation.case.Case` checks a law's name and options against it,
 :func:`~stewart_pin.simulation.case.build_controller` builds it, the study files and the
-Monte Carlo studies list its names, the figures its labels.
+Monte Carlo studies list its names, the figures its labels. The linear laws' builders take
+Eq. 3's linearization from :func:`~stewart_pin.control.believed.nominal_linearization`, made
+once per believed model (:mod:`~stewart_pin.control.believed`).
 
 The compiled twin of a law (``cpp/laws.cpp``) is reached through the law itself: its
 ``compiled_constants()`` returns a ``CompiledConstants`` (the name of its
