@@ -81,7 +81,7 @@ def main():
     parts = {
         "believed model (apply_parameters)": lambda: apply_parameters(sm, template.params),
         "TaskSpaceDynamics of it (Data, kinematics)": lambda: TaskSpaceDynamics(believed),
-        "Eq. 3 linearization (24 inverse-dynamics passes)": lambda: TaskSpaceDynamics(believed).linearize(),
+        "Eq. 3 linearization (24 inverse-dynamics passes)": lambda: dyn.linearize(),
         "gains of Eq. 8-10 and 14 (LinearGains)": lambda: LinearGains.from_linearization(lin, template.impedance),
         "Tustin filter (scipy.signal.bilinear)": lambda: scipy_filter(wc, T),
         "the whole Eq. 13 law from scratch": lambda: from_scratch(template, sm),
