@@ -14,7 +14,7 @@ import pytest
 
 from stewart_pin.analysis.floor import floor_pct, leg_sensing_steady_state, reference_steady_state
 from stewart_pin.columns import WRENCH
-from stewart_pin.model.groups import believed_model
+from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.simulation.case import Case
@@ -39,7 +39,7 @@ def first_order(case: Case, sm) -> np.ndarray:
     """``Fe_floor - Fe_ref`` to first order: ``Ke Kx (Kx + Ke)^-1 J_b^-1 (l(x) + b - l_b(x))``
     at the reference's pose, from the two models' inverse kinematics and the believed Jacobian."""
     x = reference_steady_state(case, sm).x
-    believed = Kinematics(believed_model(sm, case.params))
+    believed = Kinematics(apply_estimates(sm, case.params))
     b = np.asarray(case.params.leg_length_offsets, float)
     delta = np.linalg.solve(believed.jacobian(x), Kinematics(sm).leg_lengths(x) + b - believed.leg_lengths(x))
     Ke = case.environment.Ke

@@ -21,7 +21,7 @@ from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.errors import ModelError, StudyError
 from stewart_pin.model.check import check_report
 from stewart_pin.model.dynamics import TaskSpaceDynamics
-from stewart_pin.model.groups import believed_model, plant_values
+from stewart_pin.model.groups import apply_estimates, plant_values
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.legs import recognise_leg
 from stewart_pin.model.source import load_model
@@ -333,7 +333,7 @@ def test_the_groups_are_the_writers_bodies(small):
     own = plant_values(small)
     assert (own.platform_mass, own.lower_leg_mass, own.upper_leg_mass) == pytest.approx(
         (P.platform_mass, P.lower_leg_mass, P.upper_leg_mass), rel=1e-12)
-    light = believed_model(small, own.replace(platform_mass=1.2, upper_leg_mass=0.03))
+    light = apply_estimates(small, own.replace(platform_mass=1.2, upper_leg_mass=0.03))
     assert light.total_mass() == pytest.approx(small.total_mass() - 0.3 - 6 * 0.03, rel=1e-12)
     # the upper legs' rotational inertia about their centres of mass scales with their mass
     leg = small.legs[0]

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_pin.errors import StewartPinError
-from stewart_pin.model.groups import believed_model
+from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.simulation.case import Case, reading_offsets
@@ -92,7 +92,7 @@ def leg_sensing_steady_state(case: Case, sm: StewartModel,
     ref = reference_steady_state(case, sm)
     true_kin = Kinematics(sm)
     kin = true_kin if case.params is None and believed is None else Kinematics(
-        believed if believed is not None else believed_model(sm, case.params))
+        believed if believed is not None else apply_estimates(sm, case.params))
     b = reading_offsets(case)
     offsets = np.zeros(6) if b is None else b
     Kx, x0 = case.impedance.Kx, true_kin.x0

@@ -6,7 +6,9 @@ the law needs Eq. 12's gains, and how it is built from the controller's believed
 and the case's settings (:class:`LawSettings`). Everything else reads the registry:
 :class:`~stewart_pin.simulation.case.Case` checks a law's name and options against it,
 :func:`~stewart_pin.simulation.case.build_controller` builds it, the study files and the
-Monte Carlo studies list its names, the figures its labels.
+Monte Carlo studies list its names, the figures its labels. The linear laws' builders take
+Eq. 3's linearization from :func:`~stewart_pin.control.believed.nominal_linearization`, made
+once per believed model (:mod:`~stewart_pin.control.believed`).
 
 The compiled twin of a law (``cpp/laws.cpp``) is reached through the law itself: its
 ``compiled_constants()`` returns a ``CompiledConstants`` (the name of its
@@ -39,6 +41,7 @@ from typing import Callable
 
 import numpy as np
 
+from stewart_pin.control.believed import nominal_linearization
 from stewart_pin.control.integral import Eq10IntegralLaw, IntegralGains, integral_gain, slowest_decay_rate
 from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
@@ -83,9 +86,10 @@ class LawEntry:
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
                                                                     np.ndarray, np.ndarray]:
     """``(lin, impedance, Fd, l0)``: the linear laws' arguments, Eq. 3 at the believed
-    ``x0`` and the leg lengths there."""
+    ``x0`` (computed once per believed model, :func:`~stewart_pin.control.believed.nominal_linearization`)
+    and the leg lengths there."""
     x0 = dyn.kin.x0
-    return dyn.nominal_linearization(), s.impedance, s.Fd, dyn.kin.leg_lengths(x0)
+    return nominal_linearization(dyn), s.impedance, s.Fd, dyn.kin.leg_lengths(x0)
 
 
 def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:

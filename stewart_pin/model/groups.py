@@ -21,7 +21,7 @@ the meaning they have for a parameter plant:
 * ``leg_length_offsets`` (6, m): the leg-length readings' offsets (a sensor error, not a
   change of the model).
 
-:func:`plant_values` gives a model's own values; :func:`believed_model` makes the model a
+:func:`plant_values` gives a model's own values; :func:`apply_estimates` makes the model a
 controller believes in from either kind of estimate.
 """
 
@@ -125,7 +125,7 @@ Estimates = StewartParameters | GroupEstimates
 """What a case's ``params`` may be: a parameter set, or a URDF plant's group estimates."""
 
 
-def believed_model(sm: StewartModel, estimates: Estimates | None) -> StewartModel:
+def apply_estimates(sm: StewartModel, estimates: Estimates | None) -> StewartModel:
     """The model a controller believes in: ``sm`` itself (None, the exact model), ``sm`` made of
     a parameter set (:func:`~stewart_pin.model.loading.apply_parameters`), or ``sm`` with the
     group estimates of a URDF plant (:func:`apply_group_estimates`)."""

@@ -26,7 +26,7 @@ import pandas as pd
 
 from stewart_pin.analysis.floor import floor_pct
 from stewart_pin.errors import StewartPinError
-from stewart_pin.model.groups import believed_model
+from stewart_pin.model.groups import apply_estimates
 
 from .parsing import MonteCarloStudy, trial_cases
 from .streams import sample_trial
@@ -43,7 +43,7 @@ def trial_floor(study: MonteCarloStudy, trial: int, sm) -> float:
         draw = sample_trial(study, trial)
         templates = trial_cases(study, sample_tasks(study.varies, study.seed, trial))
         case = dataclasses.replace(next(iter(templates.values())), params=draw.params)
-        return floor_pct(case, sm, believed_model(sm, draw.params))
+        return floor_pct(case, sm, apply_estimates(sm, draw.params))
     except (StewartPinError, ValueError, np.linalg.LinAlgError):
         return float("nan")
 
