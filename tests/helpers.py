@@ -92,3 +92,38 @@ location = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
 Fd = [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]
 start = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
 """
+
+
+def static_leg_forces(p, pose=None) -> np.ndarray:
+    """Leg forces holding a plant at rest at ``pose`` (default: home), from its anchors and
+    masses alone: ``p`` maps the StewartParameters keys of the plant (a study's ``[plant]``
+    table, or ``vars()`` of a parameter set) to their values.
+
+    Anchors ``a_k`` (base) and ``R p_k`` about the tip (at ``t``; home: ``h`` above the base
+    centre, ``R = exp(theta)``); leg ``k`` along ``n_k = (t + R p_k - a_k) / l_k``. The leg
+    (lower body with centre of mass ``L_l / 2``
+    from the universal joint, upper body ending at the sphere, centre of mass ``l - L_u / 2``)
+    turns about the universal joint freely but about its own axis: the moments about it give
+    the sphere's force on the leg across the leg, ``f_perp = -(M / l) (g - (g . n) n)``,
+    ``M = m_l L_l / 2 + m_u (l - L_u / 2)``. With ``f_k = a_k n_k + f_perp_k``, the top plate
+    (weight at the tip) balances ``sum f_k = m_p g`` and ``sum r_k x f_k = 0``: six equations
+    for the six ``a_k``; the upper body along the leg, ``tau_k + f_k . n_k + m_u g . n_k = 0``.
+    """
+    from scipy.spatial.transform import Rotation
+
+    pose = np.r_[0.0, 0.0, p["tip_height"], 0.0, 0.0, 0.0] if pose is None else np.asarray(pose, float)
+    g = np.array([0.0, 0.0, -9.81])
+    tb, tp = np.radians(p["base_anchor_angles_deg"]), np.radians(p["platform_anchor_angles_deg"])
+    a = np.c_[p["base_radius"] * np.cos(tb), p["base_radius"] * np.sin(tb), np.zeros(6)]
+    r = np.c_[p["platform_radius"] * np.cos(tp), p["platform_radius"] * np.sin(tp), np.zeros(6)]
+    r = r @ Rotation.from_rotvec(pose[3:]).as_matrix().T  # the top anchors about the tip, world axes
+    d = r + pose[:3] - a
+    length = np.linalg.norm(d, axis=1)
+    n = d / length[:, None]
+    moment = p["lower_leg_mass"] * p["lower_leg_length"] / 2 + p["upper_leg_mass"] * (
+        length - p["upper_leg_length"] / 2)
+    f_perp = -(moment / length)[:, None] * (g - (n @ g)[:, None] * n)
+    A = np.vstack([n.T, np.cross(r, n).T])
+    rhs = np.r_[p["platform_mass"] * g - f_perp.sum(axis=0), -np.cross(r, f_perp).sum(axis=0)]
+    along = np.linalg.solve(A, rhs)
+    return -along - p["upper_leg_mass"] * (n @ g)

@@ -11,7 +11,7 @@ import control as ct
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import assert_one_line_error, run_in_process
+from helpers import assert_one_line_error, run_in_process, static_leg_forces
 
 from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.errors import StewartPinError
@@ -48,44 +48,9 @@ def test_the_plant_is_the_files_numbers(study, big):
     assert study.resolved["environment"]["location"] == [0.0, 0.0, 2.0, 0.0, 0.0, 0.0]
 
 
-def _static_leg_forces(pose=None) -> np.ndarray:
-    """Leg forces holding the plant at rest at ``pose`` (default: home), from the file's
-    anchors and masses alone.
-
-    Anchors ``a_k`` (base) and ``R p_k`` about the tip (at ``t``; home: ``h`` above the base
-    centre, ``R = exp(theta)``); leg ``k`` along ``n_k = (t + R p_k - a_k) / l_k``. The leg
-    (lower body with centre of mass ``L_l / 2``
-    from the universal joint, upper body ending at the sphere, centre of mass ``l - L_u / 2``)
-    turns about the universal joint freely but about its own axis: the moments about it give
-    the sphere's force on the leg across the leg, ``f_perp = -(M / l) (g - (g . n) n)``,
-    ``M = m_l L_l / 2 + m_u (l - L_u / 2)``. With ``f_k = a_k n_k + f_perp_k``, the top plate
-    (weight at the tip) balances ``sum f_k = m_p g`` and ``sum r_k x f_k = 0``: six equations
-    for the six ``a_k``; the upper body along the leg, ``tau_k + f_k . n_k + m_u g . n_k = 0``.
-    """
-    from scipy.spatial.transform import Rotation
-
-    p = PLANT
-    pose = np.r_[0.0, 0.0, p["tip_height"], 0.0, 0.0, 0.0] if pose is None else np.asarray(pose, float)
-    g = np.array([0.0, 0.0, -9.81])
-    tb, tp = np.radians(p["base_anchor_angles_deg"]), np.radians(p["platform_anchor_angles_deg"])
-    a = np.c_[p["base_radius"] * np.cos(tb), p["base_radius"] * np.sin(tb), np.zeros(6)]
-    r = np.c_[p["platform_radius"] * np.cos(tp), p["platform_radius"] * np.sin(tp), np.zeros(6)]
-    r = r @ Rotation.from_rotvec(pose[3:]).as_matrix().T  # the top anchors about the tip, world axes
-    d = r + pose[:3] - a
-    length = np.linalg.norm(d, axis=1)
-    n = d / length[:, None]
-    moment = p["lower_leg_mass"] * p["lower_leg_length"] / 2 + p["upper_leg_mass"] * (
-        length - p["upper_leg_length"] / 2)
-    f_perp = -(moment / length)[:, None] * (g - (n @ g)[:, None] * n)
-    A = np.vstack([n.T, np.cross(r, n).T])
-    rhs = np.r_[p["platform_mass"] * g - f_perp.sum(axis=0), -np.cross(r, f_perp).sum(axis=0)]
-    along = np.linalg.solve(A, rhs)
-    return -along - p["upper_leg_mass"] * (n @ g)
-
-
 def test_holding_forces_are_the_static_balance(big):
     tau = TaskSpaceDynamics(big).holding_forces(Kinematics(big).x0)
-    expected = _static_leg_forces()
+    expected = static_leg_forces(PLANT)
     assert np.all(expected > 0.0)  # the legs push the plate up
     np.testing.assert_allclose(tau, expected, rtol=1e-9)
 
@@ -178,7 +143,7 @@ def test_model_check_reports_at_home_and_warns_above_the_effort_limit(tmp_path, 
     printed = re.search(r"x0 = \[(.*)\] \(m, rad\)", proc.stdout).group(1)
     np.testing.assert_allclose([float(v) for v in printed.split()], HOME, rtol=1e-6)
     tau = np.array([float(v) for v in re.findall(r"^\s*leg\d\s+(-?[\d.]+) N$", proc.stdout, re.MULTILINE)])
-    expected = _static_leg_forces(HOME)
+    expected = static_leg_forces(PLANT, HOME)
     np.testing.assert_allclose(tau, expected, atol=1e-6, rtol=1e-9)
     assert float(re.search(r"worst\s+(\S+) m", proc.stdout).group(1)) < 1e-12  # closed at home
     lines = proc.stderr.splitlines()
@@ -195,7 +160,7 @@ def test_model_check_of_the_shipped_plant_does_not_warn(capsys):
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     assert "x0 = [0 0 2 0 0 0]" in proc.stdout
     tau = [float(v) for v in re.findall(r"^\s*leg\d\s+(-?[\d.]+) N$", proc.stdout, re.MULTILINE)]
-    np.testing.assert_allclose(tau, _static_leg_forces(), atol=1e-6)
+    np.testing.assert_allclose(tau, static_leg_forces(PLANT), atol=1e-6)
     assert tau[0] == pytest.approx(5184.09, abs=0.01)
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 import pytest
+from helpers import static_leg_forces
 
 from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.errors import ModelError, StudyError
@@ -162,28 +163,9 @@ def test_the_reexpressed_legs_keep_every_body_where_the_file_puts_it(tilted, tmp
     assert report.worst_residual < 1e-14
 
 
-def _static_leg_forces() -> np.ndarray:
-    """Leg forces holding the plant at home from the anchors and the masses alone (the leg's
-    moments about its universal joint give the ball's force across the leg; the top plate
-    balances the six leg forces; the rod balances its drive force along the leg), as in
-    tests/test_motion_platform.py."""
-    g = np.array([0.0, 0.0, -9.81])
-    tb, tp = np.radians(P.base_anchor_angles_deg), np.radians(P.platform_anchor_angles_deg)
-    a = np.c_[P.base_radius * np.cos(tb), P.base_radius * np.sin(tb), np.zeros(6)]
-    r = np.c_[P.platform_radius * np.cos(tp), P.platform_radius * np.sin(tp), np.zeros(6)]
-    d = r + [0.0, 0.0, P.tip_height] - a
-    length = np.linalg.norm(d, axis=1)
-    n = d / length[:, None]
-    moment = P.lower_leg_mass * P.lower_leg_length / 2 + P.upper_leg_mass * (length - P.upper_leg_length / 2)
-    f_perp = -(moment / length)[:, None] * (g - (n @ g)[:, None] * n)
-    A = np.vstack([n.T, np.cross(r, n).T])
-    rhs = np.r_[P.platform_mass * g - f_perp.sum(axis=0), -np.cross(r, f_perp).sum(axis=0)]
-    return -np.linalg.solve(A, rhs) - P.upper_leg_mass * (n @ g)
-
-
 def test_holding_forces_are_the_static_balance(small):
     tau = TaskSpaceDynamics(small).holding_forces(Kinematics(small).x0)
-    expected = _static_leg_forces()
+    expected = static_leg_forces(vars(P))
     assert np.all(expected > 0.0)
     np.testing.assert_allclose(tau, expected, rtol=1e-9)
 
