@@ -105,6 +105,23 @@ Vec6 Law::integral_action(const Measurement& m, const Vec6& ldd_true) {
   return tau - c_.KI * s_.integral;
 }
 
+// Eq. 9 with integral action on the impedance error in the measured pose: one Tustin step of
+// the twist's derivative (its memory in ld_prev, ldd_prev), e = J^-T (Mx xdd + Bx xd + Kx dx -
+// dFe), its integral (rectangle rule, this sample included); then Eq. 9's tau - KI int e dt
+Vec6 Law::pose_integral_action(const Measurement& m) {
+  const Vec6 prev = s_.has_prev ? s_.ld_prev : m.xd;
+  const Vec6 xdd = c_.b0 * m.xd + c_.b1 * prev - c_.a1 * s_.ldd_prev;
+  const Vec6 e = c_.Em * xdd + c_.Eb * m.xd + c_.Ek * (m.x - c_.x0) - c_.Ef * (m.Fe - c_.Fd);
+  const Vec6 integral = s_.integral + e * c_.T;
+  const Vec6 tau = nonlinear(m.x, m.xd, m.Fe);
+  if (failure.code != LawFailureCode::none) return tau;
+  s_.integral = integral;
+  s_.ld_prev = m.xd;
+  s_.ldd_prev = xdd;
+  s_.has_prev = true;
+  return tau - c_.KI * integral;
+}
+
 Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
   switch (c_.kind) {
     case LawKind::eq9: return nonlinear(m.x, m.xd, m.Fe);
@@ -112,6 +129,7 @@ Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
     case LawKind::eq10: return linear(m, c_.Kp);
     case LawKind::eq13: return varying_stiffness(m, ldd_true);
     case LawKind::eq10_integral: return integral_action(m, ldd_true);
+    case LawKind::eq9_integral: return pose_integral_action(m);
   }
   throw std::invalid_argument("LawConstants.kind: not a law of LawKind");  // validate() rejects it first
 }

@@ -1,5 +1,5 @@
-// The impedance laws, per-sample arithmetic (twin of stewart_pin/control/laws.py, varying_stiffness.py
-// and pose_estimation.py). The constant matrices are computed in Python
+// The impedance laws, per-sample arithmetic (twin of stewart_pin/control/laws.py, varying_stiffness.py,
+// pose_estimation.py and integral.py). The constant matrices are computed in Python
 // (stewart_pin.simulation.kernel.law_constants).
 #pragma once
 
@@ -18,7 +18,7 @@ struct Measurement {
 
 // The laws with a twin here (bound as _kernel.LawKind; each Python law's compiled_constants()
 // names its kind).
-enum class LawKind { eq9, eq10, eq13, eq9_fk, eq10_integral };
+enum class LawKind { eq9, eq10, eq13, eq9_fk, eq10_integral, eq9_integral };
 
 struct LawConstants {
   LawKind kind = LawKind::eq10;
@@ -39,7 +39,9 @@ struct LawConstants {
   double T = 1e-3, b0 = 0.0, b1 = 0.0, a1 = 0.0;  // control period, Tustin filter
   bool true_acceleration = false;
   // Eq. 10 with integral action (eq10_integral): tau = Eq. 10 - KI int e dt, e of Eq. 11
-  // (the "leg" reading's Em .. Ef, Gp = GI = 0)
+  // (the "leg" reading's Em .. Ef, Gp = GI = 0); Eq. 9 with integral action (eq9_integral):
+  // tau = Eq. 9 - KI int e dt, e = Em xdd + Eb xd + Ek (x - x0) - Ef dFe in the measured pose
+  // (Em = J^-T Mx, Eb = J^-T Bx, Ek = J^-T Kx, Ef = J^-T), xdd the twist's filtered derivative
   Mat6 KI = Mat6::Zero();
   // Eq. 13 bounded: Kx_hat clipped to [Kx_low, Kx_high] per axis (infinite where off), the
   // integral held where the bound is passed and the error drives further out (anti-windup)
@@ -51,7 +53,7 @@ struct LawConstants {
 // A law's state as the Python twin holds it (a run may start from one).
 struct LawState {
   Vec6 integral = Vec6::Zero();  // Eq. 13: the integral of Eq. 12 (projected: [0] only)
-  bool has_prev = false;         // Eq. 13: the derivative filter's memory
+  bool has_prev = false;         // Eq. 13: the derivative filter's memory (eq9_integral: of the twist)
   Vec6 ld_prev = Vec6::Zero(), ldd_prev = Vec6::Zero();
   Vec6 pose = Vec6::Zero();      // Eq. 9 on forward kinematics: the last estimate (warm start)
 };
@@ -84,6 +86,7 @@ class Law {
   Vec6 nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe);       // Eq. 9
   Vec6 estimated_pose(const Measurement& m);                           // Eq. 9 on FK
   Vec6 integral_action(const Measurement& m, const Vec6& ldd_true);    // Eq. 10 + integral
+  Vec6 pose_integral_action(const Measurement& m);                     // Eq. 9 + integral
   LawConstants c_;
   std::unique_ptr<TaskSpaceDynamics> dyn_;
   LawState s_;

@@ -31,7 +31,8 @@ NB_MODULE(_kernel, m) {
   // (stewart_pin.simulation.kernel checks them once, when it loads this module)
   nb::enum_<LawKind>(m, "LawKind")
       .value("eq9", LawKind::eq9).value("eq10", LawKind::eq10).value("eq13", LawKind::eq13)
-      .value("eq9_fk", LawKind::eq9_fk).value("eq10_integral", LawKind::eq10_integral);
+      .value("eq9_fk", LawKind::eq9_fk).value("eq10_integral", LawKind::eq10_integral)
+      .value("eq9_integral", LawKind::eq9_integral);
   nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
   nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
       .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral);

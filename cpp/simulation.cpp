@@ -30,13 +30,15 @@ bool finite(const T& a) { return a.allFinite(); }
 // ends as the Python law's does (diverged: the leg forces are not finite).
 void validate_law(const LawConstants& c) {
   const int kind = static_cast<int>(c.kind);
-  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq10_integral), "law.kind",
+  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq9_integral), "law.kind",
           "not a law of LawKind (" + std::to_string(kind) + ")");
   require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
   require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
   require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
   require(c.kind != LawKind::eq10_integral || (c.Gp.isZero(0.0) && c.GI.isZero(0.0)), "law.Gp",
           "Eq. 10 with integral action keeps Kx: Gp and GI must be zero");
+  require(c.kind != LawKind::eq9_integral || !c.true_acceleration, "law.true_acceleration",
+          "Eq. 9 with integral action takes the filtered derivative of the measured twist");
   require(!c.bounded || (c.Kx_low.array() <= c.Kx_high.array()).all(), "law.Kx_low",
           "the stiffness bounds must have Kx_low <= Kx_high");
 }
@@ -118,7 +120,7 @@ CaseOutput run_case(const CaseSpec& cs) {
   auto model = load_model(cs.plant, "CaseSpec.plant");
   std::unique_ptr<Plant> plant = make_plant(cs.kernel, cs.plant, model, cs.dt, cs.drift_bound);
   std::unique_ptr<TaskSpaceDynamics> believed;
-  if (cs.law.kind == LawKind::eq9 || cs.law.kind == LawKind::eq9_fk)
+  if (cs.law.kind == LawKind::eq9 || cs.law.kind == LawKind::eq9_fk || cs.law.kind == LawKind::eq9_integral)
     believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed, "CaseSpec.believed"));
   Law law(cs.law, std::move(believed));
   law.start(cs.state0);

@@ -1,7 +1,8 @@
-"""The integral baseline ``eq10_integral`` (stewart_pin.control.integral) against independent
-results: the roots of Eq. 4's characteristic polynomial, Eq. 11 written out with a
-separately filtered derivative, Eq. 4's steady force and Eq. 7 at rest, the integral modes
-predicted from the actual model's Eq. 3, and the study file's keys."""
+"""The integral laws ``eq10_integral`` and ``eq9_integral`` (stewart_pin.control.integral)
+against independent results: the roots of Eq. 4's characteristic polynomial, Eq. 11 (and
+Eq. 4's residual in the measured pose) written out with a separately filtered derivative,
+Eq. 4's steady force and Eq. 7 at rest, Eq. 4 at rest in the true pose with wrong masses and
+anchors, the integral modes predicted from the actual model's Eq. 3, and the study file's keys."""
 
 import dataclasses
 
@@ -10,11 +11,12 @@ import pytest
 import scipy.signal
 
 from stewart_pin.analysis.stability import linearize
+from stewart_pin.columns import POSE
 from stewart_pin.control.integral import IntegralGains, integral_gain, slowest_decay_rate
 from stewart_pin.control.laws import ImpedanceModel
 from stewart_pin.control.registry import LAW_REGISTRY
-from stewart_pin.control.sensing import LegMeasurement
-from stewart_pin.errors import StudyError
+from stewart_pin.control.sensing import LegMeasurement, PoseMeasurement
+from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.parameters import table1_estimates
 from stewart_pin.simulation.case import Case, build_controller
@@ -109,13 +111,86 @@ def test_with_table1_estimates_it_settles_where_eq4_says_unlike_eq10(sm, kernel)
     assert abs(finals["eq10_integral", True] - reference) < tolerance
 
 
+def test_eq9_integral_takes_the_same_gain_rule(sm):
+    """``K_I`` of ``eq9_integral`` is that of ``eq10_integral`` for the same case: one rule."""
+    for params in (None, table1_estimates()):
+        laws = [build_controller(Case.make(law, FD, integral=0.7, params=params), sm)
+                for law in ("eq9_integral", "eq10_integral")]
+        assert np.array_equal(laws[0].KI, laws[1].KI)
+
+
+def test_an_eq9_integral_sample_is_eq9_minus_KI_times_the_integral_of_eq4s_residual(sm):
+    """Eq. 4's residual in the measured pose, ``Mx x_dd + Bx x_dot + Kx (x - x0) - dFe``,
+    mapped by ``J^-T`` (``J`` at the believed ``x0``), the twist's derivative filtered by
+    ``scipy.signal.lfilter`` over the whole sequence, the integral a cumulative sum; the
+    leg forces Eq. 9's with the same model minus ``K_I`` times it."""
+    case = Case.make("eq9_integral", FD, params=table1_estimates())
+    law = build_controller(case, sm)
+    eq9 = build_controller(dataclasses.replace(case, law="eq9", integral=None), sm)
+    rng = np.random.default_rng(5)
+    n, T = 12, case.period
+    x0 = TaskSpaceDynamics(sm).kin.x0
+    xs = x0 + np.array([1e-3] * 3 + [1e-2] * 3) * rng.standard_normal((n, 6))
+    xds = 1e-2 * rng.standard_normal((n, 6))
+    Fes = np.array(FD) + 20.0 * rng.standard_normal((n, 6))
+    J_inv = np.linalg.inv(TaskSpaceDynamics(sm).nominal_linearization().J)
+    imp = case.impedance
+    wc = 2 * np.pi * 100.0
+    b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=1.0 / T)
+    zi = scipy.signal.lfiltic(b, a, y=[0.0], x=[1.0])
+    xdds = np.column_stack([scipy.signal.lfilter(b, a, xds[:, k], zi=zi * xds[0, k])[0] for k in range(6)])
+    residual = imp.Mx * xdds + imp.Bx * xds + imp.Kx * (xs - x0) - (Fes - np.array(FD))
+    integral = np.cumsum(residual @ J_inv, axis=0) * T
+    state = law.initial_state()
+    for k in range(n):
+        m = PoseMeasurement(k * T, np.zeros(6), np.zeros(6), Fes[k], xs[k], xds[k])
+        state, tau = law.step(state, m)
+        expected = eq9.step(eq9.initial_state(), m)[1] - law.KI @ integral[k]
+        assert np.allclose(tau, expected, rtol=1e-10, atol=1e-9), k
+        assert np.allclose(state.integral, integral[k], rtol=1e-9, atol=1e-15)
+        assert np.array_equal(state.stiffness, imp.Kx)
+
+
+@pytest.mark.parametrize("kernel", ["python", "pinocchio", "taskspace"])
+def test_eq9_integral_settles_at_eq4_in_the_true_pose_with_wrong_masses_and_anchors(sm, kernel):
+    """Table 1's masses and 0.1 mm anchor errors: Eq. 9 misses Eq. 4's steady force by over
+    300 N; ``eq9_integral`` comes to rest with ``Kx (x - x0) = Fe - Fd`` in the simulated
+    pose (the six components, to 1e-4 of the force) and the contact force of the
+    exact-model reference, ``Ke (Kx + Ke)^-1 Fd``, with no floor of leg sensing."""
+    rng = np.random.default_rng(2)
+    anchors = {key: tuple(map(tuple, 1e-4 * rng.standard_normal((6, 3))))
+               for key in ("base_anchor_offsets", "platform_anchor_offsets")}
+    params = table1_estimates().replace(**anchors)
+    duration = 3.0
+    reference = ImpedanceModel.make().steady_force(1e5, FD)
+    finals = {}
+    for law in ("eq9", "eq9_integral"):
+        result = run_case(Case.make(law, FD, duration, params=params), sm, kernel=kernel)
+        assert result.status == "ok"
+        last = result.data.iloc[-1]
+        Fe = last[[c for c in result.data.columns if c.startswith("Fe_")]].to_numpy(float)
+        finals[law] = Fe
+        if law == "eq9_integral":
+            x = last[POSE].to_numpy(float)
+            eq4 = 5000.0 * (x - TaskSpaceDynamics(sm).kin.x0) - (Fe - FD)
+            assert np.abs(eq4).max() < 1e-4 * 500.0, eq4
+    assert abs(finals["eq9"][2] - reference[2]) > 300.0
+    assert np.abs(finals["eq9_integral"] - reference).max() < 1e-4 * 500.0, finals["eq9_integral"] - reference
+
+
+def test_eq9_integral_refuses_the_simulators_acceleration(sm):
+    with pytest.raises(StewartPinError, match="acceleration must be 'filtered'"):
+        build_controller(Case.make("eq9_integral", FD, integral=IntegralGains(acceleration="true")), sm)
+
+
+@pytest.mark.parametrize("law", ["eq10_integral", "eq9_integral"])
 @pytest.mark.parametrize("cutoff_hz, bound", [(100.0, 1.2e-3), (1e3, 1.2e-4), (1e4, 1.2e-5)])
-def test_exact_model_linear_poles_include_the_integral_modes(sm, cutoff_hz, bound):
+def test_exact_model_linear_poles_include_the_integral_modes(sm, law, cutoff_hz, bound):
     """``d tau_I / dt = -K_I A tau_I``: six poles at ``-eig(K_I A)``, ``A = J^-T Mx Mbar^-1
     J^T`` from the actual model's Eq. 3 at ``x0`` (``Fd = 0``: the loop rests at ``x0``,
     where Eq. 3 is that of the loop). The filtered derivative moves them by ``~ rate / wc``:
     the bound shrinks tenfold per decade of the cutoff."""
-    case = Case.make("eq10_integral", [0.0] * 6, integral=IntegralGains(0.8, cutoff_hz=cutoff_hz),
+    case = Case.make(law, [0.0] * 6, integral=IntegralGains(0.8, cutoff_hz=cutoff_hz),
                      control_rate=None)
     lin = TaskSpaceDynamics(sm).nominal_linearization()
     A = np.linalg.inv(lin.J).T @ np.diag(case.impedance.Mx) @ np.linalg.inv(lin.Mbar) @ lin.J.T
@@ -152,6 +227,9 @@ def test_study_file_rho_reaches_the_case_and_its_record():
     assert study.resolved["cases"][0]["integral"]["rho"] == 0.3
     assert parse_study(_toml(STUDY.format(integral=""))).case("baseline").integral == IntegralGains()
     assert "eq10_integral" in LAW_REGISTRY
+    eq9 = parse_study(_toml(STUDY.format(integral="[integral]\nrho = 0.3").replace('law = "eq10_integral"',
+                                                                                  'law = "eq9_integral"')))
+    assert eq9.case("baseline").integral == IntegralGains(0.3)
 
 
 @pytest.mark.parametrize("section, message", [

@@ -70,14 +70,16 @@ def _fd_jacobian(F, w0, h=1e-5):
                                          ("asymmetric_wrench", "eq13_normalized@2.5e-4"),
                                          ("asymmetric_wrench", "eq13_projected"),
                                          ("paper", "eq10>eq10_integral"),
-                                         ("paper_press_down", "eq10>eq10_integral")])
+                                         ("paper_press_down", "eq10>eq10_integral"),
+                                         ("paper", "eq9>eq9_integral"),
+                                         ("paper_press_down", "eq9>eq9_integral")])
 def test_linear_form_matches_the_simulators_one_sample_map(sm, study, name):
     """``name@dt``: the case with a finer integrator step. Eq. 13 "normalized" has gains
     up to 50 times the others on the torque axes (``-gp / Fd_i`` with ``Fd_rz = 4 N m``),
     which amplify RK4's difference to the exact hold to 4.3e-6 at dt = 1e-3; at dt =
     2.5e-4 it is 2.5e-8 (RK4's fourth order: a modelling difference would not shrink).
-    ``name>law``: the case with another law (the integral baseline, ``eq10_integral``, on
-    Eq. 10's case: Table 1's estimates, its default ``rho``)."""
+    ``name>law``: the case with another law (the integral laws, ``eq10_integral`` on Eq. 10's
+    case and ``eq9_integral`` on Eq. 9's: Table 1's estimates, the default ``rho``)."""
     name, _, dt = name.partition("@")
     name, _, law = name.partition(">")
     case = load_study(study_path(study)).case(name)

@@ -42,7 +42,13 @@ from typing import Callable
 import numpy as np
 
 from stewart_pin.control.believed import nominal_linearization
-from stewart_pin.control.integral import Eq10IntegralLaw, IntegralGains, integral_gain, slowest_decay_rate
+from stewart_pin.control.integral import (
+    Eq9IntegralLaw,
+    Eq10IntegralLaw,
+    IntegralGains,
+    integral_gain,
+    slowest_decay_rate,
+)
 from stewart_pin.control.laws import CompiledConstants, Eq9NonlinearLaw, Eq10LinearLaw, ImpedanceModel, Law
 from stewart_pin.control.pose_estimation import Eq9ForwardKinematicsLaw
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw, VaryingStiffnessGains
@@ -106,6 +112,14 @@ def _eq10_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq10IntegralLaw:
     return Eq10IntegralLaw(lin, imp, Fd, l0, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
+def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
+    if s.integral is None or s.contact is None or s.period is None:
+        raise StewartPinError("Eq. 9 + integral needs its settings, the environment and the control period")
+    lin, imp, Fd, _ = _linear_terms(dyn, s)
+    KI = integral_gain(lin, imp, slowest_decay_rate(imp, *s.contact), s.integral.rho)
+    return Eq9IntegralLaw(dyn, lin, imp, Fd, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
+
+
 __all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_entry"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
@@ -116,6 +130,8 @@ LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
              lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
     LawEntry("eq10_integral", "Eq. 10 + integral", Eq10IntegralLaw, _eq10_integral, needs_period=True,
+             needs_integral=True),
+    LawEntry("eq9_integral", "Eq. 9 + integral", Eq9IntegralLaw, _eq9_integral, needs_period=True,
              needs_integral=True),
 )}
 """Every law a case may name, in the order of tables and figures."""

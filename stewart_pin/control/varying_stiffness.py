@@ -489,34 +489,52 @@ class Eq13VaryingStiffnessLaw:
         return self._sampled_ss(T, E_y, T_y, KG, KI, Pz, Sld, zs)
 
     def _continuous_ss(self, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
-        import control as ct
-
-        wc, nz = self.wc, len(zs)
-        E_r = -wc * self.Em
-        E_y = E_y + wc * self.Em @ Sld
-        A = np.block([[np.zeros((nz, nz)), Pz @ E_r], [np.zeros((6, nz)), -wc * np.eye(6)]])
-        B = np.vstack([Pz @ E_y, wc * Sld])
-        return ct.ss(A, B, np.hstack([KI, KG @ E_r]), T_y + KG @ E_y, inputs=MEASUREMENT_SIGNALS,
-                     outputs=TAU_SIGNALS, states=zs + [f"r{k}" for k in LEGS], name="controller")
+        return error_integral_continuous_ss(self.Em, self.wc, E_y, T_y, KG, KI, Pz, Sld, zs,
+                                            [f"r{k}" for k in LEGS])
 
     def _sampled_ss(self, T, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
-        import control as ct
+        return error_integral_sampled_ss(self.Em, (self.filter_b, self.filter_a), T, E_y, T_y, KG, KI, Pz,
+                                         Sld, zs, [f"ldp{k}" for k in LEGS] + [f"lddp{k}" for k in LEGS])
 
-        nz = len(zs)
-        b0, b1, a1 = self.filter_b[0], self.filter_b[1], self.filter_a[1]
-        # ldd_k = b0 ld_k + b1 ld_{k-1} - a1 ldd_{k-1}
-        L_y, L_p, L_q = b0 * Sld, b1 * np.eye(6), -a1 * np.eye(6)
-        e_y, e_p, e_q = E_y + self.Em @ L_y, self.Em @ L_p, self.Em @ L_q
-        # z_k = z_{k-1} + T e_k (integrated axes); tau_k = T_y y + KG e_k + KI z_k
-        A = np.block([[np.eye(nz), T * Pz @ e_p, T * Pz @ e_q],
-                      [np.zeros((6, nz)), np.zeros((6, 6)), np.zeros((6, 6))],
-                      [np.zeros((6, nz)), L_p, L_q]])
-        B = np.vstack([T * Pz @ e_y, Sld, L_y])
-        C = np.hstack([KI, KG @ e_p + T * KI @ Pz @ e_p, KG @ e_q + T * KI @ Pz @ e_q])
-        D = T_y + KG @ e_y + T * KI @ Pz @ e_y
-        names = zs + [f"ldp{k}" for k in LEGS] + [f"lddp{k}" for k in LEGS]
-        return ct.ss(A, B, C, D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS, states=names,
-                     dt=T, name="controller")
+
+def error_integral_continuous_ss(Em, wc, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> ct.StateSpace:
+    r"""The continuous linear form of a law ``tau = T_y y + KG e + KI z`` with ``z_dot = Pz e``
+    and the error ``e = E_y y + Em a``, ``a = wc (S y - r)`` the filtered derivative of the
+    measured rates ``S y`` (``Sld``: leg rates, or the twist), ``r_dot = a``; states ``zs``
+    then ``filter_names`` (the six ``r``)."""
+    import control as ct
+
+    nz = len(zs)
+    E_r = -wc * Em
+    E_y = E_y + wc * Em @ Sld
+    A = np.block([[np.zeros((nz, nz)), Pz @ E_r], [np.zeros((6, nz)), -wc * np.eye(6)]])
+    B = np.vstack([Pz @ E_y, wc * Sld])
+    return ct.ss(A, B, np.hstack([KI, KG @ E_r]), T_y + KG @ E_y, inputs=MEASUREMENT_SIGNALS,
+                 outputs=TAU_SIGNALS, states=zs + list(filter_names), name="controller")
+
+
+def error_integral_sampled_ss(Em, filter_ba, T, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> ct.StateSpace:
+    r""":func:`error_integral_continuous_ss` as sampled at ``T``: the rates' Tustin derivative
+    ``a_k = b0 (S y)_k + b1 (S y)_{k-1} - a1 a_{k-1}`` (``filter_ba = (b, a)``), the rectangle
+    rule ``z_k = z_{k-1} + T Pz e_k`` (the current sample included); states ``zs``, then
+    ``filter_names`` (the previous rates and derivative, six each)."""
+    import control as ct
+
+    nz = len(zs)
+    b, a = filter_ba
+    b0, b1, a1 = b[0], b[1], a[1]
+    # ldd_k = b0 ld_k + b1 ld_{k-1} - a1 ldd_{k-1}
+    L_y, L_p, L_q = b0 * Sld, b1 * np.eye(6), -a1 * np.eye(6)
+    e_y, e_p, e_q = E_y + Em @ L_y, Em @ L_p, Em @ L_q
+    # z_k = z_{k-1} + T e_k (integrated axes); tau_k = T_y y + KG e_k + KI z_k
+    A = np.block([[np.eye(nz), T * Pz @ e_p, T * Pz @ e_q],
+                  [np.zeros((6, nz)), np.zeros((6, 6)), np.zeros((6, 6))],
+                  [np.zeros((6, nz)), L_p, L_q]])
+    B = np.vstack([T * Pz @ e_y, Sld, L_y])
+    C = np.hstack([KI, KG @ e_p + T * KI @ Pz @ e_p, KG @ e_q + T * KI @ Pz @ e_q])
+    D = T_y + KG @ e_y + T * KI @ Pz @ e_y
+    return ct.ss(A, B, C, D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS, states=zs + list(filter_names),
+                 dt=T, name="controller")
 
 
 def _six_rows(E: np.ndarray) -> np.ndarray:

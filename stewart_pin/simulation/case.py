@@ -99,8 +99,8 @@ class Case:
     reported, but does not make the command's exit code 3); ``reference`` names the case its
     RMS force difference is taken against (default: the study's reference); ``kernel``
     which implementation simulates it (:data:`KERNELS`); ``x_start = None`` starts at rest
-    at the model's nominal pose; ``integral`` holds the settings of the integral baseline
-    (``eq10_integral``; its defaults if not given, ``None`` for the other laws). The defaults are the study format's
+    at the model's nominal pose; ``integral`` holds the settings of the integral laws
+    (``eq10_integral``, ``eq9_integral``; its defaults if not given, ``None`` for the other laws). The defaults are the study format's
     (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
     name: str
@@ -141,7 +141,7 @@ class Case:
 
         Parameters
         ----------
-        law : {"eq9", "eq10", "eq13", "eq9_fk", "eq10_integral"}
+        law : {"eq9", "eq10", "eq13", "eq9_fk", "eq10_integral", "eq9_integral"}
             The control law (:data:`~stewart_pin.control.registry.LAW_REGISTRY`).
         Fd : sequence of 6 floats
             The desired wrench (the environment's wrench on the tip, N and N m).
@@ -160,7 +160,7 @@ class Case:
         gains : VaryingStiffnessGains or (Gp, GI), optional
             Eq. 13's gains; each a number (every axis) or six.
         **options
-            ``integral``: the integral baseline's
+            ``integral``: the integral laws'
             :class:`~stewart_pin.control.integral.IntegralGains`, or its ``rho`` alone.
             Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
             ``x_start``, ``group``, ``may_fail``).
