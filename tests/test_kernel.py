@@ -18,7 +18,8 @@ compiled kernels measured 3e-15 to 1.9e-13 on the same scenarios. The twins adde
 to 2.6e-13. The integral baseline's rows (``eq10_integral*``,
 :func:`integral_scenarios`): perturbed 1.5e-13 to 5.6e-13. The rows of Eq. 13's reading
 ``smooth`` and of its bounds (:func:`bound_scenarios`): perturbed 3.4e-13 to 1.2e-12,
-compiled 3.6e-15 to 2.1e-12.
+compiled 3.6e-15 to 2.1e-12. The rows of Eq. 9 with integral action (``eq9_integral*``,
+:func:`eq9_integral_scenarios`): perturbed 1.3e-13 to 5.5e-13, compiled 4.2e-15 to 4.3e-14.
 """
 
 import dataclasses
@@ -61,6 +62,8 @@ PERTURBED = {
     "eq10_integral_noise": 3.35e-13, "eq10_integral_500hz": 4.75e-13, "eq10_integral_offsets": 5.64e-13,
     "eq13_smooth": 8.3e-13, "press_down_eq13_smooth": 3.41e-13, "eq13_smooth_offsets": 1.24e-12,
     "eq13_leg_bounded": 5.26e-13, "eq13_projected_bounded": 7.54e-13, "eq13_normalized_bounded": 1.01e-12,
+    "eq9_integral": 5.54e-13, "press_down_eq9_integral": 1.34e-13, "eq9_integral_noise": 4.73e-13,
+    "eq9_integral_500hz": 4.81e-13,
 }
 """Disagreement of the Python kernel with itself, start moved by 1e-15 m along z (printed by
 tests/perturbed_tolerances.py; a compiled kernel is allowed FACTOR times it)."""
@@ -170,7 +173,21 @@ def integral_scenarios(noise):
             ("eq10_integral_noise", dataclasses.replace(case, duration=0.2, noise=noise, seed=11)),
             ("eq10_integral_500hz", dataclasses.replace(case, control_rate=500.0)),
             ("eq10_integral_offsets", dataclasses.replace(
-                case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS), params_name="offsets"))]
+                case, params=case.params.replace(leg_length_offsets=LEG_OFFSETS), params_name="offsets"))
+            ] + eq9_integral_scenarios(noise)
+
+
+def eq9_integral_scenarios(noise):
+    """Eq. 9 with integral action (``eq9_integral``) on the paper's Eq. 9 case (Table 1's
+    estimates): pushing up and down, noise on (the pose and twist too), another control rate."""
+    def integral(case, **changes):
+        return dataclasses.replace(case, law="eq9_integral", name="eq9_integral", integral=IntegralGains(),
+                                   **changes)
+
+    case = integral(_paper("eq9", 0.3))
+    return [("eq9_integral", case), ("press_down_eq9_integral", integral(_press_down("eq9", 0.3))),
+            ("eq9_integral_noise", dataclasses.replace(case, duration=0.2, noise=noise, seed=13)),
+            ("eq9_integral_500hz", dataclasses.replace(case, control_rate=500.0))]
 
 
 def _small_axis_bias(name, duration):

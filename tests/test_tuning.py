@@ -104,7 +104,7 @@ def test_the_command_writes_the_table_and_a_snippet_that_the_study_file_takes(tm
 
 @pytest.mark.parametrize("args, message", [
     (["--case", "nope"], "no case 'nope' (cases: reference, eq9"),
-    (["--case", "eq10"], "case 'eq10' runs eq10: tune finds gains for eq13, eq10_integral only"),
+    (["--case", "eq10"], "case 'eq10' runs eq10: tune finds gains for eq13, eq10_integral, eq9_integral only"),
 ])
 def test_a_case_it_cannot_tune_is_one_line(capsys, args, message):
     assert_one_line_error(run_in_process(capsys, "tune", str(study_path("paper")), *args), message)
@@ -130,14 +130,15 @@ params = "table1"
 """
 
 
-def test_rho_of_the_integral_baseline_is_tuned_by_the_same_rule(tmp_path, sm):
+@pytest.mark.parametrize("law", ["eq10_integral", "eq9_integral"])
+def test_rho_of_an_integral_law_is_tuned_by_the_same_rule(tmp_path, sm, law):
     """Every ``rho`` of the grid tried once, only the admissible simulated; the choice holds,
     its final force is within 1 % of Eq. 4's ``Ke (Kx + Ke)^-1 Fd`` (476.19 N), python-control
     confirms it stable at ``rho`` and ``2 rho``, and the snippet's ``--set`` reaches the case."""
     from stewart_pin.studies.tuning import RHO_GRID, with_rho
 
     path = tmp_path / "integral.toml"
-    path.write_text(INTEGRAL_STUDY)
+    path.write_text(INTEGRAL_STUDY.replace('law = "eq10_integral"', f'law = "{law}"'))
     study = load_study(path)
     result = tune(study, "integral", sm)
     assert list(result.table.rho) == list(RHO_GRID)

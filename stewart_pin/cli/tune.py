@@ -30,12 +30,12 @@ def register(sub) -> None:
                     "with GI doubled), the admissible candidates are simulated beside the exact-model "
                     "reference (Eq. 9) on the same task, and of those whose final wrench is within 1 % "
                     "of the reference's and which settle, the one with the smallest RMS force "
-                    "difference to the reference is chosen. For an eq10_integral case (the integral "
-                    "baseline) the same rule tunes its one gain, [integral] rho, with rho doubled as "
-                    "the margin.",
+                    "difference to the reference is chosen. For an eq10_integral or eq9_integral case "
+                    "(the integral laws) the same rule tunes its one gain, [integral] rho, with rho "
+                    "doubled as the margin.",
         epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
     p.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
-    p.add_argument("--case", required=True, help="the name of the Eq. 13 (or eq10_integral) case to tune")
+    p.add_argument("--case", required=True, help="the name of the Eq. 13 (or eq10_integral, eq9_integral) case to tune")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
     p.add_argument("--quiet", action="store_true", help="no progress output")

@@ -37,14 +37,14 @@ them for a study's own plant, task, impedance and environment by a stated rule:
 The result is a table of every candidate (:data:`COLUMNS`) and a study-file snippet that
 sets the chosen gains for the case.
 
-The integral baseline (``eq10_integral``, :mod:`stewart_pin.control.integral`) has one gain,
+The integral laws (``eq10_integral``, ``eq9_integral``, :mod:`stewart_pin.control.integral`) have one gain,
 ``rho`` (``K_I = rho sigma A_hat^-1``), tuned by the same rule on a one-dimensional grid:
 ``rho`` in :data:`RHO_GRID`, admissible when the sampled loop is stable at ``rho`` and at
 ``2 rho`` (the numpy verdict of :mod:`stewart_pin.analysis.linear_fast`), simulated, held to
 the reference as in step 3, the smallest RMS difference chosen (ties: the smaller ``rho``)
 when python-control confirms both verdicts; its table has :data:`RHO_COLUMNS` and its
-snippet sets ``[integral] rho`` (a study-level key: every ``eq10_integral`` case of the
-file takes it).
+snippet sets ``[integral] rho`` (a study-level key: every ``eq10_integral`` and
+``eq9_integral`` case of the file takes it).
 """
 
 from __future__ import annotations
@@ -76,8 +76,10 @@ GI_GRID = (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0)
 WITHIN_PCT = 1.0
 """A candidate holds when its final wrench is within this share (%) of the reference's."""
 RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
-"""Values of ``[integral] rho`` tried for the integral baseline."""
-TUNABLE_LAWS = ("eq13", "eq10_integral")
+"""Values of ``[integral] rho`` tried for the integral laws."""
+INTEGRAL_LAWS = ("eq10_integral", "eq9_integral")
+"""The laws whose one gain is ``[integral] rho``."""
+TUNABLE_LAWS = ("eq13",) + INTEGRAL_LAWS
 """The laws :func:`tune` finds gains for."""
 
 
@@ -103,7 +105,7 @@ class Tuning:
         if "rho" in self.best:
             rho = f"{self.best['rho']:.10g}"
             return (f"# stewart-pin tune: the integral gain of case {self.case!r}; in the [integral]\n"
-                    f"# section (every eq10_integral case of the file takes it):\n"
+                    f"# section (every eq10_integral and eq9_integral case of the file takes it):\n"
                     f"rho = {rho}\n"
                     f"# or on the command line: --set integral.rho={rho}\n")
         gp, gi = f"{self.best['gp_times_fd']:.10g}", f"{self.best['gi_times_fd']:.10g}"
@@ -191,7 +193,7 @@ def with_gains(case: Case, gp_times_fd: float, gi_times_fd: float) -> Case:
 
 
 def with_rho(case: Case, rho: float) -> Case:
-    """The integral baseline's ``case`` with ``[integral] rho = rho``."""
+    """The integral law's ``case`` with ``[integral] rho = rho``."""
     assert case.integral is not None
     return dataclasses.replace(case, integral=dataclasses.replace(case.integral, rho=rho))
 
@@ -246,7 +248,7 @@ def _simulate(rows: list[dict], make: Callable[[dict], Case], case: Case, sm: St
 
 
 def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
-    """``[integral] rho`` of an ``eq10_integral`` case (the module's rule, one dimension)."""
+    """``[integral] rho`` of an ``eq10_integral`` or ``eq9_integral`` case (the module's rule, one dimension)."""
     rows: list[dict] = []
     for k, rho in enumerate(RHO_GRID):
         (stable, pole, why), (twice, _, why2) = (_fast_verdict(with_rho(case, rho), sm),
@@ -278,7 +280,7 @@ def tune(study: Study, case_name: str, sm: StewartModel,
         case's.
     case_name : str
         The case to tune (an ``eq13`` case, in any reading of Eq. 12, or an
-        ``eq10_integral`` case: its ``rho``).
+        ``eq10_integral`` or ``eq9_integral`` case: its ``rho``).
     sm : StewartModel
         The actual plant.
     progress : callable, optional
@@ -297,7 +299,7 @@ def tune(study: Study, case_name: str, sm: StewartModel,
     if case.law not in TUNABLE_LAWS:
         raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
                          f"{', '.join(TUNABLE_LAWS)} only")
-    if case.law == "eq10_integral":
+    if case.law in INTEGRAL_LAWS:
         return _tune_rho(case, sm, progress)
     if force_norm(case.Fd) == 0.0:
         raise StudyError(f"case {case_name!r}: tuning Gp |Fd| needs a non-zero desired force")
