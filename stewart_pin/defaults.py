@@ -14,7 +14,7 @@ objects a case is made of take their defaults from it too:
   parameters, is :data:`stewart_pin.simulation.environment.NOMINAL_POSE`;
 * ``varying_stiffness``: :class:`~stewart_pin.control.varying_stiffness.VaryingStiffnessGains`;
 * ``integral``: :class:`~stewart_pin.control.integral.IntegralGains` (the integral
-  baseline ``eq10_integral``);
+  laws ``eq10_integral`` and ``eq9_integral``);
 * ``sensing``: :class:`~stewart_pin.control.sensing.SensorNoise` and ``Case.seed``;
 * ``case``: ``Case.group`` and ``Case.may_fail``.
 

@@ -31,7 +31,8 @@ def test_every_entry_builds_its_class(sm):
 
 
 def test_unknown_law_and_missing_gains_are_one_line_errors():
-    with pytest.raises(StewartPinError, match=r"unknown law 'eq99' \(one of eq9, eq10, eq13, eq9_fk, eq10_integral, eq9_integral\)"):
+    with pytest.raises(StewartPinError,
+                       match=r"unknown law 'eq99' \(one of eq9, eq10, eq13, eq9_fk, eq10_integral, eq9_integral\)"):
         law_entry("eq99")
     with pytest.raises(StewartPinError, match="case c: Eq. 13 needs Gp and GI"):
         Case.make("eq13", Fd=[0, 0, -500, 0, 0, 0], name="c")

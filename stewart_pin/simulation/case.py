@@ -100,8 +100,8 @@ class Case:
     RMS force difference is taken against (default: the study's reference); ``kernel``
     which implementation simulates it (:data:`KERNELS`); ``x_start = None`` starts at rest
     at the model's nominal pose; ``integral`` holds the settings of the integral laws
-    (``eq10_integral``, ``eq9_integral``; its defaults if not given, ``None`` for the other laws). The defaults are the study format's
-    (:data:`stewart_pin.defaults.DEFAULTS`)."""
+    (``eq10_integral``, ``eq9_integral``; their defaults if not given, ``None`` for the other
+    laws). The defaults are the study format's (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
     name: str
     law: str
