@@ -59,7 +59,9 @@ def trial_floors(study: MonteCarloStudy, trials, sm=None) -> pd.DataFrame:
 def floor_figure(trials: pd.DataFrame, path, tolerance_pct: float = 1.0, columns: int = 3) -> None:
     """``floor.png``: per law, each trial's ``final_to_reference_pct`` against its
     ``floor_pct`` (log axes; the trials that hold in green, the others red; the lines at
-    ``tolerance_pct`` and the diagonal, where a law is as close as the floor allows)."""
+    ``tolerance_pct`` and the diagonal, where a law is as close as the floor allows; each
+    panel's range reaches down to its law's closest trial, below the floors for a law that
+    measures the pose)."""
     from matplotlib.figure import Figure
 
     from .plots import _save
@@ -82,10 +84,11 @@ def floor_figure(trials: pd.DataFrame, path, tolerance_pct: float = 1.0, columns
         if not shown.any():
             ax.text(0.5, 0.5, "no run ended ok", ha="center", va="center", transform=ax.transAxes)
         top = max(np.nanmax(y[shown]) if shown.any() else 10.0, 10.0) * 2.0
-        ax.plot([lo, top], [lo, top], color="0.5", lw=0.7, ls="--", label="= floor")
+        low = min(lo, np.min(y[shown]) / 2.0) if shown.any() else lo
+        ax.plot([low, top], [low, top], color="0.5", lw=0.7, ls="--", label="= floor")
         ax.axvline(tolerance_pct, color="0.3", lw=0.7, ls=":")
         ax.axhline(tolerance_pct, color="0.3", lw=0.7, ls=":")
-        ax.set(xscale="log", yscale="log", xlim=(lo, top), ylim=(lo, top),
+        ax.set(xscale="log", yscale="log", xlim=(low, top), ylim=(low, top),
                xlabel="floor of leg sensing [%]", ylabel="final wrench to reference [%]",
                title=f"{law}: {100.0 * ok.mean():.1f} % of {len(g)} hold")
         ax.legend(fontsize=6, loc="upper left")
