@@ -10,7 +10,9 @@ in turns (calibration, paper, calibration, Monte Carlo, calibration, ...; best o
 * ``stewart-pin montecarlo mass_errors --trials 100`` (3 laws, ``--workers`` workers, into a
   temporary folder, no resume);
 
-each run as a user runs it, a command in a fresh process (Python's start and imports included).
+each run as a user runs it, a command in a fresh process (Python's start and imports
+included), and again in this process once its imports are done (``warm``: the command's own
+work alone).
 
 Printed: each wall time, the calibration's, and the ratios (goals: the paper within 8x,
 the 100 trials within 20x). The machine's load averages are printed first and last.
@@ -52,6 +54,19 @@ def calibration() -> float:
     return time.perf_counter() - t0
 
 
+def timed_warm(args: list[str]) -> float:
+    """Wall time (s) of ``stewart-pin ARGS`` run in this process (imports already done)."""
+    import contextlib
+    import io
+
+    from stewart_pin.cli.main import main as cli
+
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert cli(args) == 0, args
+    return time.perf_counter() - t0
+
+
 def timed(args: list[str]) -> float:
     """Wall time (s) of ``stewart-pin ARGS`` in a fresh process."""
     t0 = time.perf_counter()
@@ -65,19 +80,24 @@ def main():
     parser.add_argument("--workers", type=int, default=2)
     options = parser.parse_args()
     print(f"load (uptime): {uptime()}")
-    cal, paper, mc = [], [], []
+    cal, paper, mc, paper_warm, mc_warm = [], [], [], [], []
+    mc_args = ["montecarlo", "mass_errors", "--trials", "100", "--workers", str(options.workers), "--quiet"]
     with tempfile.TemporaryDirectory() as tmp:
+        timed_warm(["paper", "--out", f"{tmp}/warmup", "--quiet"])  # this process's imports
         for r in range(options.rounds):
             cal.append(calibration())
             paper.append(timed(["paper", "--out", f"{tmp}/paper{r}", "--quiet"]))
+            paper_warm.append(timed_warm(["paper", "--out", f"{tmp}/paper-warm{r}", "--quiet"]))
             cal.append(calibration())
-            mc.append(timed(["montecarlo", "mass_errors", "--trials", "100", "--workers",
-                             str(options.workers), "--out", f"{tmp}/mc{r}", "--quiet"]))
+            mc.append(timed(mc_args + ["--out", f"{tmp}/mc{r}"]))
+            mc_warm.append(timed_warm(mc_args + ["--out", f"{tmp}/mc-warm{r}"]))
     c = min(cal)
     print(f"calibration, {CALLS} x (crba + rnea), best of {len(cal)}: {c:.3f} s")
-    print(f"stewart-pin paper, best of {options.rounds}: {min(paper):.2f} s = {min(paper) / c:.1f}x (goal <= 8x)")
-    print(f"100 trials x 3 laws (mass_errors, {options.workers} workers), best of {options.rounds}: "
-          f"{min(mc):.2f} s = {min(mc) / c:.1f}x (goal <= 20x)")
+    runs = (("stewart-pin paper", paper, paper_warm, 8),
+            (f"100 trials x 3 laws (mass_errors, {options.workers} workers)", mc, mc_warm, 20))
+    for what, fresh, warm, goal in runs:
+        print(f"{what}, best of {options.rounds}: fresh process {min(fresh):.2f} s = {min(fresh) / c:.1f}x, "
+              f"warm {min(warm):.2f} s = {min(warm) / c:.1f}x (goal <= {goal}x)")
     print(f"load at the end (uptime): {uptime()}")
 
 
