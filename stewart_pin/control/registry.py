@@ -104,19 +104,24 @@ def _eq13(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq13VaryingStiffnessLaw:
     return Eq13VaryingStiffnessLaw(*_linear_terms(dyn, s), s.gains, s.period)
 
 
-def _eq10_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq10IntegralLaw:
+def _integral_terms(dyn: TaskSpaceDynamics, s: LawSettings, law: str):
+    """``(lin, impedance, Fd, l0, KI)`` of an integral law: the linear terms and the gain of the
+    stated rule (:func:`~stewart_pin.control.integral.integral_gain`, ``[integral] rho``)."""
     if s.integral is None or s.contact is None or s.period is None:
-        raise StewartPinError("Eq. 10 + integral needs its settings, the environment and the control period")
+        raise StewartPinError(f"{law} needs its settings, the environment and the control period")
     lin, imp, Fd, l0 = _linear_terms(dyn, s)
-    KI = integral_gain(lin, imp, slowest_decay_rate(imp, *s.contact), s.integral.rho)
+    return lin, imp, Fd, l0, integral_gain(lin, imp, slowest_decay_rate(imp, *s.contact), s.integral.rho)
+
+
+def _eq10_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq10IntegralLaw:
+    lin, imp, Fd, l0, KI = _integral_terms(dyn, s, "Eq. 10 + integral")
+    assert s.integral is not None and s.period is not None
     return Eq10IntegralLaw(lin, imp, Fd, l0, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
 def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
-    if s.integral is None or s.contact is None or s.period is None:
-        raise StewartPinError("Eq. 9 + integral needs its settings, the environment and the control period")
-    lin, imp, Fd, _ = _linear_terms(dyn, s)
-    KI = integral_gain(lin, imp, slowest_decay_rate(imp, *s.contact), s.integral.rho)
+    lin, imp, Fd, _, KI = _integral_terms(dyn, s, "Eq. 9 + integral")
+    assert s.integral is not None and s.period is not None
     return Eq9IntegralLaw(dyn, lin, imp, Fd, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
