@@ -85,14 +85,17 @@ def plant_values(sm: StewartModel) -> GroupEstimates:
     return GroupEstimates(platform, lower, upper, own=(platform, lower, upper))
 
 
-def _scaled(inertia: pin.Inertia, ratio: float, scale: float, shift=np.zeros(3)) -> pin.Inertia:
-    return pin.Inertia(inertia.mass * ratio, inertia.lever + shift, inertia.inertia * ratio * scale)
+def _scaled(inertia: pin.Inertia, ratio: float, scale: float, shift: np.ndarray | None = None) -> pin.Inertia:
+    """``inertia`` with its mass times ``ratio``, its rotational inertia times ``ratio scale``,
+    its centre of mass moved by ``shift`` (joint frame)."""
+    lever = inertia.lever if shift is None else inertia.lever + shift
+    return pin.Inertia(inertia.mass * ratio, lever, inertia.inertia * ratio * scale)
 
 
 def apply_group_estimates(sm: StewartModel, e: GroupEstimates) -> StewartModel:
     """A copy of ``sm`` with the groups' masses, inertias, centres of mass and anchors of ``e``
     (module docstring); its constraints rebuilt on the new model."""
-    own = e.own if e.own else (lambda v: (v.platform_mass, v.lower_leg_mass, v.upper_leg_mass))(plant_values(sm))
+    own = e.own or plant_values(sm).own  # the plant's own three masses
     model = pin.Model(sm.model)
     ff = sm.platform_joint
     R_ff0 = model.jointPlacements[ff].rotation  # the platform's axes at the zero configuration
