@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_pin.errors import ParameterError
-from stewart_pin.model.loading import StewartModel, apply_parameters
+from stewart_pin.model.loading import StewartModel, apply_parameters, closure_constraints
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
 
 
@@ -59,12 +59,11 @@ class GroupEstimates:
     base_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
     platform_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
     leg_length_offsets: tuple = (0.0,) * N_LEGS
-    own: tuple = dataclasses.field(default=(), compare=False, repr=False)  # the plant's three masses
 
     def replace(self, **changes) -> "GroupEstimates":
         """These values with ``changes``; a key that cannot apply to a URDF plant (its geometry
         is the file's) is a :class:`ParameterError` naming it."""
-        known = {f.name for f in dataclasses.fields(self)} - {"own"}
+        known = {f.name for f in dataclasses.fields(self)}
         for key, value in changes.items():
             if key not in known:
                 raise ParameterError(f"{key} cannot apply to a URDF plant (its geometry and "
@@ -82,7 +81,7 @@ def plant_values(sm: StewartModel) -> GroupEstimates:
     lower = float(np.mean([m[g.u1].mass + m[g.u2].mass for g in sm.legs]))
     upper = float(np.mean([m[g.prismatic].mass for g in sm.legs]))
     platform = float(m[sm.platform_joint].mass)
-    return GroupEstimates(platform, lower, upper, own=(platform, lower, upper))
+    return GroupEstimates(platform, lower, upper)
 
 
 def _scaled(inertia: pin.Inertia, ratio: float, scale: float, shift: np.ndarray | None = None) -> pin.Inertia:
@@ -95,7 +94,8 @@ def _scaled(inertia: pin.Inertia, ratio: float, scale: float, shift: np.ndarray 
 def apply_group_estimates(sm: StewartModel, e: GroupEstimates) -> StewartModel:
     """A copy of ``sm`` with the groups' masses, inertias, centres of mass and anchors of ``e``
     (module docstring); its constraints rebuilt on the new model."""
-    own = e.own or plant_values(sm).own  # the plant's own three masses
+    plant = plant_values(sm)  # the ratios are to the plant's own masses
+    own = (plant.platform_mass, plant.lower_leg_mass, plant.upper_leg_mass)
     model = pin.Model(sm.model)
     ff = sm.platform_joint
     R_ff0 = model.jointPlacements[ff].rotation  # the platform's axes at the zero configuration
@@ -116,12 +116,7 @@ def apply_group_estimates(sm: StewartModel, e: GroupEstimates) -> StewartModel:
         frame.placement = pin.SE3(frame.placement.rotation, frame.placement.translation
                                   + R_ff0.T @ np.asarray(e.platform_anchor_offsets[k], float))
         model.frames[leg.frame_platform] = frame
-    constraints = [
-        pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, leg.prismatic,
-                                 model.frames[leg.frame_leg].placement, ff,
-                                 model.frames[leg.frame_platform].placement, pin.ReferenceFrame.LOCAL)
-        for leg in sm.legs]
-    return replace(sm, model=model, constraints=constraints)
+    return replace(sm, model=model, constraints=closure_constraints(model, sm.legs, ff))
 
 
 Estimates = StewartParameters | GroupEstimates

@@ -270,6 +270,16 @@ def _check_masses(model: pin.Model, where: Path) -> None:
             raise ModelError(f"{where}: joint {model.names[j]}: the moving subtree has no mass")
 
 
+def closure_constraints(model: pin.Model, legs: list[Leg], platform_joint: int) -> list:
+    """One ``pin.RigidConstraintModel`` (``CONTACT_3D``, ``LOCAL``) per leg: its closure frame
+    on the upper leg against its closure frame on the platform."""
+    return [pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, leg.prismatic,
+                                     model.frames[leg.frame_leg].placement, platform_joint,
+                                     model.frames[leg.frame_platform].placement,
+                                     pin.ReferenceFrame.LOCAL)
+            for leg in legs]
+
+
 def closure_residuals(sm: StewartModel, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
     """Distance (m) between the two frames of each closure at configuration ``q``."""
     data = data if data is not None else sm.model.createData()
@@ -374,9 +384,7 @@ def load_model(urdf_path: str | Path | None = None, sidecar_path: str | Path | N
         model = express_in_universal_frames(model, zero, reexpress)
     legs = [Leg(name, g.u1, g.u2, g.prismatic, f1, f2)
             for name, g, (f1, f2) in zip(names, geometry, frames)]
-    constraints = [pin.RigidConstraintModel(
-        pin.ContactType.CONTACT_3D, model, model.frames[f1].parentJoint, model.frames[f1].placement,
-        platform_joint, model.frames[f2].placement, pin.ReferenceFrame.LOCAL) for f1, f2 in frames]
+    constraints = closure_constraints(model, legs, cast(int, platform_joint))
     sm = StewartModel(model, constraints, names, legs, cast(int, platform_joint), tip,
                       urdf_path, sidecar_path, written,
                       home=None if home is None else np.array(home, float))
@@ -416,10 +424,5 @@ def apply_parameters(sm: StewartModel, p: StewartParameters) -> StewartModel:
         frame.placement = pin.SE3(np.eye(3), a.platform[k])
         model.frames[leg.frame_platform] = frame
     model.gravity = pin.Motion(np.array([0.0, 0.0, -p.gravity, 0.0, 0.0, 0.0]))
-    constraints = [
-        pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, leg.prismatic,
-                                 model.frames[leg.frame_leg].placement, sm.platform_joint,
-                                 model.frames[leg.frame_platform].placement,
-                                 pin.ReferenceFrame.LOCAL)
-        for leg in sm.legs]
-    return replace(sm, model=model, constraints=constraints, parameters=p)
+    return replace(sm, model=model, constraints=closure_constraints(model, sm.legs, sm.platform_joint),
+                   parameters=p)
