@@ -1,5 +1,6 @@
 #include "dynamics.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -14,9 +15,63 @@
 
 namespace stewart {
 
+namespace {
+
+// The unit axis of joint j if it is a revolute of one coordinate (its motion subspace a pure
+// rotation about a unit axis), zero otherwise.
+Vec3 revolute_axis(const pinocchio::Model& m, pinocchio::JointIndex j) {
+  const pinocchio::JointModel& jm = m.joints[j];
+  if (jm.nq() != 1 || jm.nv() != 1) return Vec3::Zero();
+  pinocchio::JointData jd = jm.createData();
+  jm.calc(jd, VecX::Zero(1));
+  const Vec6 S = jd.S().matrix().col(0);
+  if (!S.head<3>().isZero(0.0) || S.tail<3>().norm() != 1.0) return Vec3::Zero();
+  return S.tail<3>();
+}
+
+// Joints j and j + 1 are one universal joint: two revolutes about orthogonal axes, j + 1 the
+// only child of j and placed at its origin, j carrying no inertia.
+bool universal_pair(const pinocchio::Model& m, pinocchio::JointIndex j) {
+  if (j + 1 >= static_cast<pinocchio::JointIndex>(m.njoints) || m.parents[j + 1] != j || m.children[j].size() != 1)
+    return false;
+  const Vec3 a1 = revolute_axis(m, j), a2 = revolute_axis(m, j + 1);
+  const pinocchio::SE3& X = m.jointPlacements[j + 1];
+  const pinocchio::Inertia& I = m.inertias[j];
+  return !a1.isZero(0.0) && !a2.isZero(0.0) && a1.dot(a2) == 0.0 && X.translation().isZero(0.0)
+         && (X.rotation().array() == Mat3::Identity().array()).all() && I.mass() == 0.0
+         && I.lever().isZero(0.0) && I.inertia().matrix().isZero(0.0);
+}
+
+}  // namespace
+
+std::shared_ptr<const pinocchio::Model> merged_universal_joints(const pinocchio::Model& m) {
+  auto out = std::make_shared<pinocchio::Model>();
+  out->gravity = m.gravity;
+  std::vector<pinocchio::JointIndex> id(m.njoints, 0);
+  for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(m.njoints); ++j) {
+    const pinocchio::JointIndex parent = id[m.parents[j]];
+    if (universal_pair(m, j)) {
+      const pinocchio::JointModelUniversal u(revolute_axis(m, j), revolute_axis(m, j + 1));
+      id[j] = id[j + 1] = out->addJoint(parent, u, m.jointPlacements[j], m.names[j]);
+      out->appendBodyToJoint(id[j], m.inertias[j + 1]);
+      ++j;
+    } else {
+      id[j] = out->addJoint(parent, m.joints[j], m.jointPlacements[j], m.names[j]);
+      out->appendBodyToJoint(id[j], m.inertias[j]);
+    }
+  }
+  bool same_layout = out->nq == m.nq && out->nv == m.nv;
+  for (pinocchio::JointIndex j = 1; same_layout && j < static_cast<pinocchio::JointIndex>(m.njoints); ++j)
+    same_layout = m.idx_vs[j] >= out->idx_vs[id[j]] && m.idx_vs[j] < out->idx_vs[id[j]] + out->nvs[id[j]]
+                  && m.idx_qs[j] >= out->idx_qs[id[j]] && m.idx_qs[j] < out->idx_qs[id[j]] + out->nqs[id[j]];
+  if (!same_layout) throw std::logic_error("merged_universal_joints: the q, v layout changed");
+  out->armature = m.armature;
+  return out;
+}
+
 TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
                                      std::shared_ptr<const pinocchio::Model> model)
-    : kin(spec), model_(std::move(model)), data_(std::make_unique<pinocchio::Data>(*model_)) {
+    : kin(spec), model_(merged_universal_joints(*model)), data_(std::make_unique<pinocchio::Data>(*model_)) {
   // the tree mass matrix is block diagonal if each leg and the free flyer are separate
   // subtrees of the base (stewart_pin.model.loading checks it when it loads a model)
   std::vector<int> block(model_->nv, -1);

@@ -1,6 +1,7 @@
 // Task-space dynamics of the closed chain (twin of stewart_pin/model/dynamics.py), Eq. 1:
 // M(x) x_dd + C(x, x_d) = D(x) tau + Fe with M = G^T M_t G (CRBA), C = G^T rnea(q, v, gamma),
-// D = J^T; G = dq/dx from the closed-form kinematics.
+// D = J^T; G = dq/dx from the closed-form kinematics. CRBA and RNEA run on the model of
+// merged_universal_joints: the same dynamics with one joint less per leg.
 #pragma once
 
 #include <memory>
@@ -9,6 +10,13 @@
 #include "plant.hpp"
 
 namespace stewart {
+
+// The same tree with each universal joint written as two revolutes (the first carrying no
+// inertia, the second at its origin, about orthogonal axes a1, a2) as one Pinocchio universal
+// joint (R = exp(q1 a1) exp(q2 a2)): the same q and v layout, so the same M and RNEA to
+// rounding, with six joints fewer for a hexapod (RNEA about a quarter faster). Other joints are
+// copied as they are.
+std::shared_ptr<const pinocchio::Model> merged_universal_joints(const pinocchio::Model& model);
 
 class TaskSpaceDynamics {
  public:

@@ -1,6 +1,9 @@
 #include "model.hpp"
 
+#include <list>
+#include <mutex>
 #include <stdexcept>
+#include <utility>
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
@@ -34,16 +37,38 @@ void check_kinematics(const KinematicsSpec& k, const pinocchio::Model& model, co
   require(finite, field, "a value is not finite (or a limit is NaN)");
 }
 
-}  // namespace
-
-std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field) {
+// The model of a serialized text, parsed once for the last kKept texts (compared whole): the
+// cases of a study share their plant, and parsing costs about half a millisecond. A loaded
+// model is never modified (each run has its own Data), so threads share it.
+std::shared_ptr<const pinocchio::Model> parsed(const std::string& text, const std::string& field) {
+  constexpr std::size_t kKept = 4;
+  static std::mutex mutex;
+  static std::list<std::pair<std::string, std::shared_ptr<const pinocchio::Model>>> recent;  // newest first
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (auto it = recent.begin(); it != recent.end(); ++it)
+      if (it->first == text) {
+        recent.splice(recent.begin(), recent, it);
+        return it->second;
+      }
+  }
   auto model = std::make_shared<pinocchio::Model>();
-  require(!robot.model_text.empty(), field + ".model_text", "empty (pin.Model.saveToString() expected)");
   try {
-    model->loadFromString(robot.model_text);
+    model->loadFromString(text);
   } catch (const std::exception& err) {
     throw std::invalid_argument(field + ".model_text: not a serialized pinocchio model (" + err.what() + ")");
   }
+  const std::lock_guard<std::mutex> lock(mutex);
+  recent.emplace_front(text, model);
+  if (recent.size() > kKept) recent.pop_back();
+  return model;
+}
+
+}  // namespace
+
+std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field) {
+  require(!robot.model_text.empty(), field + ".model_text", "empty (pin.Model.saveToString() expected)");
+  const std::shared_ptr<const pinocchio::Model> model = parsed(robot.model_text, field);
   const int njoints = static_cast<int>(model->njoints), nframes = static_cast<int>(model->nframes);
   for (const ClosureSpec& c : robot.closures) {
     require(in_range(c.joint1, njoints) && in_range(c.joint2, njoints), field + ".closures",

@@ -26,8 +26,8 @@ struct RobotSpec {
   KinematicsSpec kin;
 };
 
-// pinocchio::Model::loadFromString (the only translation unit with Boost serialization);
-// std::invalid_argument naming `field` if the text is not a model or the robot's indices
+// pinocchio::Model::loadFromString (the only translation unit with Boost serialization), once
+// for each of the last few texts (the model is shared, read-only); std::invalid_argument naming `field` if the text is not a model or the robot's indices
 // (closure joints, frames, the kinematics' q / v indices and sizes) do not fit it, or its
 // arrays are not finite.
 std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field);

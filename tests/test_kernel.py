@@ -328,6 +328,30 @@ def test_taskspace_acceleration_matches_constraint_dynamics(sm):
             assert np.allclose(got, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max()), (kernel, got - ref)
 
 
+def test_taskspace_acceleration_with_inertia_on_every_joint(sm):
+    """The task-space kernel writes each leg's two universal revolutes as one Pinocchio
+    universal joint where the first carries no inertia (the project's URDFs). With an inertia
+    on the first revolute of three legs, those legs keep their two joints: the same tip
+    acceleration as pin.constraintDynamics (Python plant) either way."""
+    import pinocchio as pin
+
+    model = sm.model.copy()
+    for leg in sm.legs[:3]:
+        model.inertias[leg.u1] = pin.Inertia(0.7, np.array([0.0, 0.01, 0.02]),
+                                             np.diag([3e-3, 2e-3, 1e-3]))
+    heavy = dataclasses.replace(sm, model=model)
+    assert heavy.total_mass() == pytest.approx(sm.total_mass() + 2.1)
+    rng = np.random.default_rng(8)
+    for x in random_poses(4, seed=9):
+        xd, tau, Fe = rng.normal(0.0, 0.3, 6), rng.normal(0.0, 300.0, 6), rng.normal(0.0, 100.0, 6)
+        for robot in (sm, heavy):
+            ref = Plant(robot).tip_acceleration(x, xd, tau, Fe)
+            got = tip_acceleration(robot, "taskspace", x, xd, tau, Fe)
+            assert np.allclose(got, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max()), got - ref
+        a, b = (tip_acceleration(robot, "taskspace", x, xd, tau, Fe) for robot in (heavy, sm))
+        assert np.abs(a - b).max() > 1e-5 * np.abs(b).max()  # the inertias matter
+
+
 def test_unknown_kernel_is_one_line_error(sm):
     with pytest.raises(StewartPinError, match="unknown kernel 'fast'"):
         run_case_compiled(_paper("eq10", 0.01), sm, "fast")
