@@ -89,7 +89,11 @@ TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
 TaskSpaceDynamics::~TaskSpaceDynamics() = default;
 
 // M = G^T M_t G with M_t the tree's (CRBA, upper triangle) block diagonal: the sum over the
-// six legs' 3 x 3 blocks and the free flyer's 6 x 6 block
+// six legs' 3 x 3 blocks B_i and the free flyer's 6 x 6 block, in 3 x 3 blocks.
+// Leg i's rows of G are A_i [I, -S_i] (A_i = W_i Ru_i^T, S_i = [c_i - p]x, S^T = -S): its term
+// is [N, -N S; S N, -S N S] with N = A^T B_i A. The free flyer's rows are [R^T, R^T T; 0, R^T]
+// (T = [R r_tip]x): with its block [B11, B12; B12^T, B22] rotated to world axes
+// (K = R B11 R^T, L = R B12 R^T, Q = R B22 R^T), its term is [K, K T + L; ., T^T (K T + L) + L^T T + Q].
 Mat6 TaskSpaceDynamics::reduced_mass(const Vec6& x, const Legs& g) const {
   const MatX& Mt = data_->M;
   const KinematicsSpec& k = kin.spec();
@@ -101,12 +105,26 @@ Mat6 TaskSpaceDynamics::reduced_mass(const Vec6& x, const Legs& g) const {
         const int ia = k.iv[i][a], ib = k.iv[i][b];
         B(a, b) = ia <= ib ? Mt(ia, ib) : Mt(ib, ia);
       }
-    const Mat36 Gi = kin.leg_velocity_map(x, g, i);
-    M.noalias() += Gi.transpose() * (B * Gi);
+    const Mat3 A = kin.leg_rate_map(g, i);
+    const Mat3 N = A.transpose() * (B * A);
+    const Mat3 S = skew(Vec3(g.c.col(i) - x.head<3>()));
+    const Mat3 NS = N * S;
+    M.topLeftCorner<3, 3>() += N;
+    M.topRightCorner<3, 3>() -= NS;
+    M.bottomLeftCorner<3, 3>() -= NS.transpose();
+    M.bottomRightCorner<3, 3>() -= S * NS;
   }
-  const Mat6 B = Mt.block<6, 6>(k.iv_ff, k.iv_ff).selfadjointView<Eigen::Upper>();
-  const Mat6 Gf = kin.platform_velocity_map(g);
-  M.noalias() += Gf.transpose() * (B * Gf);
+  const Mat6 Bf = Mt.block<6, 6>(k.iv_ff, k.iv_ff).selfadjointView<Eigen::Upper>();
+  const Mat3& R = g.R_j;
+  const Mat3 K = R * Bf.topLeftCorner<3, 3>() * R.transpose();
+  const Mat3 L = R * Bf.topRightCorner<3, 3>() * R.transpose();
+  const Mat3 Q = R * Bf.bottomRightCorner<3, 3>() * R.transpose();
+  const Mat3 T = skew(Vec3(R * k.r_tip));
+  const Mat3 KTL = K * T + L;
+  M.topLeftCorner<3, 3>() += K;
+  M.topRightCorner<3, 3>() += KTL;
+  M.bottomLeftCorner<3, 3>() += KTL.transpose();
+  M.bottomRightCorner<3, 3>() += T.transpose() * KTL + L.transpose() * T + Q;
   return M;
 }
 

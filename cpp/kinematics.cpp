@@ -148,7 +148,7 @@ void Kinematics::motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Le
   m.a.segment<3>(k_.iv_ff + 3) = g.R_j.transpose() * alpha;
 }
 
-Mat36 Kinematics::leg_velocity_map(const Vec6& x, const Legs& g, int i) const {
+Mat3 Kinematics::leg_rate_map(const Legs& g, int i) const {
   const Vec3 d = g.d.col(i);
   const double h2 = d[1] * d[1] + d[2] * d[2];
   const double h = std::sqrt(h2);
@@ -157,20 +157,7 @@ Mat36 Kinematics::leg_velocity_map(const Vec6& x, const Legs& g, int i) const {
   W << 0.0, -d[2] / h2, d[1] / h2,
        h / l2, -d[0] * d[1] / (h * l2), -d[0] * d[2] / (h * l2),
        d[0] / g.length[i], d[1] / g.length[i], d[2] / g.length[i];
-  const Mat3 WRt = W * k_.Ru[i].transpose();
-  Mat36 G;
-  G.leftCols<3>() = WRt;
-  G.rightCols<3>() = -WRt * skew(Vec3(g.c.col(i) - x.head<3>()));
-  return G;
-}
-
-Mat6 Kinematics::platform_velocity_map(const Legs& g) const {
-  const Mat3 Rt = g.R_j.transpose();
-  Mat6 G = Mat6::Zero();
-  G.topLeftCorner<3, 3>() = Rt;
-  G.topRightCorner<3, 3>() = Rt * skew(Vec3(g.R_j * k_.r_tip));
-  G.bottomRightCorner<3, 3>() = Rt;
-  return G;
+  return W * k_.Ru[i].transpose();
 }
 
 Vec6 Kinematics::velocity_map_transpose(const Vec6& x, const Legs& g, const VecX& y) const {

@@ -61,11 +61,9 @@ class Kinematics {
   // positions and velocities; accelerations too if xdd is given
   Motion motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g) const;
   void motion(const Vec6& x, const Vec6& xd, const Vec6* xdd, const Legs& g, Motion& m) const;  // into m
-  // the rows of G of leg i's joints (u1, u2, prismatic): W_i Ru_i^T [I, -[r_i]x] with W_i the
-  // joint-rate map of its leg vector (the orthogonal columns of dd/dq)
-  Mat36 leg_velocity_map(const Vec6& x, const Legs& g, int i) const;
-  // the rows of G of the free flyer: [R_j^T, R_j^T [r_tw]x; 0, R_j^T] (body-frame twist)
-  Mat6 platform_velocity_map(const Legs& g) const;
+  // A_i = W_i Ru_i^T, W_i the joint-rate map of leg i's vector (the orthogonal columns of
+  // dd/dq): the rows of G of its joints (u1, u2, prismatic) are A_i [I, -[c_i - p]x]
+  Mat3 leg_rate_map(const Legs& g, int i) const;
   // G^T y: the tip wrench equivalent to the tree generalized force y
   Vec6 velocity_map_transpose(const Vec6& x, const Legs& g, const VecX& y) const;
 
