@@ -325,5 +325,17 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     except PlantStop as stop:
         status, reason = stop.status, stop_reason(k * per * case.dt, str(stop))
     filled = rows[~np.isnan(rows[:, 0])]
-    return CaseResult(case, pd.DataFrame(filled, columns=COLUMNS), status, reason,
-                      time.perf_counter() - started)
+    return CaseResult(case, timeseries(filled), status, reason, time.perf_counter() - started)
+
+
+_COLUMN_INDEX: pd.Index | None = None
+
+
+def timeseries(rows: np.ndarray) -> pd.DataFrame:
+    """A case's time series: ``rows`` (one per control sample) under :data:`COLUMNS`. The
+    column labels are one ``pd.Index`` made once and shared (an ``Index`` is immutable; made
+    anew it costs about a quarter of a millisecond, a tenth of a short compiled case)."""
+    global _COLUMN_INDEX
+    if _COLUMN_INDEX is None:
+        _COLUMN_INDEX = pd.Index(COLUMNS)
+    return pd.DataFrame(rows, columns=_COLUMN_INDEX)

@@ -50,7 +50,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pandas as pd
 import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
 
 from stewart_pin import columns
@@ -83,6 +82,7 @@ from stewart_pin.simulation.case import (
     controller_failed_text,
     reading_offsets,
     samples_per_period,
+    timeseries,
 )
 
 COMPILED_KERNELS = KERNELS[1:]
@@ -327,7 +327,7 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
         else:
             text = _TEXTS[code.name]
         reason = stop_reason(k * samples_per_period(case) * case.dt, text)
-    return CaseResult(case, pd.DataFrame(rows, columns=COLUMNS), status, reason, wall)
+    return CaseResult(case, timeseries(rows), status, reason, wall)
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
