@@ -148,7 +148,11 @@ NB_MODULE(_kernel, m) {
         Mat6 M, Gbar;
         d.static_linearization(x, tau, h, M, Gbar);
         return nb::make_tuple(M, Gbar);
-      }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.");
+      }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.")
+      .def("tip_acceleration", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& xd, const Vec6& tau,
+                                  const Vec6& Fe) { return Vec6(d.tip_acceleration(x, xd, tau, Fe)); },
+           nb::arg("x"), nb::arg("xd"), nb::arg("tau"), nb::arg("Fe"),
+           "x_dd = M^-1 (D tau + Fe - C) at (x, x_dot) under leg forces tau and tip wrench Fe.");
 
   // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
   // (dt and the drift bound do not enter the acceleration)

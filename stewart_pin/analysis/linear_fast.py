@@ -45,7 +45,9 @@ Closure. The measured signals feed the law and its forces the plant with a plus 
 log(z) / T`` and judged by the one stability rule of both paths,
 :func:`stewart_pin.analysis.stability.poles_verdict`.
 
-Equilibrium. :meth:`ClosedLoop.equilibrium_within_reach` with ``reduced=True``: a law without
+Equilibrium. :meth:`ClosedLoop.equilibrium_within_reach` with ``reduced=True``, the plant's tip
+acceleration from the compiled task-space dynamics (the report path's is ``pin.constraintDynamics``:
+the same to rounding, the equilibrium the same to the solver's tolerance): a law without
 states is solved for the pose alone (6 unknowns instead of the 12 of the whole state, the same
 root to the solver's tolerance); an equilibrium out of a leg's stroke or a universal joint's
 limits has no verdict (``no equilibrium within reach``). Every other step is the report path's, so both give the same
@@ -131,8 +133,12 @@ def loop_verdicts(loop: ClosedLoop, X: np.ndarray | None = None, continuous: boo
 def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> StabilityVerdict:
     """The verdict of a case's loop as simulated (discrete if sampled), as
     :func:`stewart_pin.analysis.stability.linear_verdict` gives it, with numpy alone
-    (``controller``: the case's law if already built)."""
-    cont, disc = loop_verdicts(ClosedLoop(case, sm, controller), continuous=False)
+    (``controller``: the case's law if already built). The equilibrium is solved with the
+    compiled task-space dynamics' tip acceleration
+    (:func:`~stewart_pin.simulation.kernel.compiled_dynamics`)."""
+    from stewart_pin.simulation.kernel import compiled_dynamics
+
+    cont, disc = loop_verdicts(ClosedLoop(case, sm, controller, plant=compiled_dynamics(sm)), continuous=False)
     verdict = disc if disc is not None else cont
     assert verdict is not None
     return verdict

@@ -168,15 +168,20 @@ class ClosedLoop:
         The actual model (the plant).
     controller : Law, optional
         A law already built for ``case`` (:func:`build_controller`).
+    plant : optional
+        What gives the plant's tip acceleration ``tip_acceleration(x, xd, tau, Fe)`` in the
+        loop's right-hand side: by default a :class:`~stewart_pin.model.plant.Plant` of ``sm``
+        (``pin.constraintDynamics``); the Monte Carlo fast path passes the compiled task-space
+        dynamics of ``sm`` (the same acceleration to rounding, ~20x cheaper).
     """
 
-    def __init__(self, case: Case, sm: StewartModel, controller: Law | None = None):
+    def __init__(self, case: Case, sm: StewartModel, controller: Law | None = None, plant=None):
         self.case = case
         self.law = controller if controller is not None else build_controller(case, sm)
         refuse_true_acceleration(self.law, case.name)
-        self.plant = Plant(sm, dt=case.dt)
+        self.plant = Plant(sm, dt=case.dt) if plant is None else plant
         self.dyn = TaskSpaceDynamics(sm)
-        self.kin = self.plant.kin
+        self.kin = self.dyn.kin
         self.env = case.environment
         self.offsets = reading_offsets(case)
         self.state_names = ([f"x_{a}" for a in AX] + [f"v_{a}" for a in AX]
