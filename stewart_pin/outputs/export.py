@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import pandas as pd
 
 from stewart_pin.errors import StewartPinError
@@ -134,8 +135,53 @@ def write_text(path: str | Path, text: str) -> Path:
 
 
 def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
-    """Write a table as CSV (no index column) atomically."""
-    return atomic_write(path, lambda p: table.to_csv(p, index=False))
+    """Write a table as CSV (no index column) atomically: the bytes of
+    ``table.to_csv(path, index=False)``, a long table of numbers (a time series) about
+    twice as fast (:func:`plain_csv`)."""
+    text = plain_csv(table)
+    if text is None:
+        return atomic_write(path, lambda p: table.to_csv(p, index=False))
+    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8", newline=""))
+
+
+CSV_QUOTED = frozenset(',"\r\n')
+"""Characters that make the csv module quote a field (pandas' ``QUOTE_MINIMAL``)."""
+
+
+def plain_csv(table: pd.DataFrame) -> str | None:
+    """The text ``table.to_csv(index=False)`` writes, for a table of float and string
+    columns (at least two) whose names and strings need no quotes; None for any other table.
+
+    A float is written as its ``repr`` (the shortest text that reads back to the same float,
+    what pandas writes), a missing value as nothing: formatted here column by column and
+    joined, instead of pandas' conversion to text and the csv module's writer.
+    """
+    names = list(table.columns)
+    if len(names) < 2 or not all(isinstance(n, str) for n in names) or not _unquoted(names):
+        return None
+    columns = [_csv_column(table.iloc[:, i]) for i in range(len(names))]
+    if any(c is None for c in columns):
+        return None
+    lines = [",".join(names), *map(",".join, zip(*columns))]
+    return os.linesep.join(lines) + os.linesep
+
+
+def _csv_column(column: pd.Series) -> list[str] | None:
+    """The texts of a float64 or string column as pandas writes them (None for another
+    dtype, or for strings that would be quoted)."""
+    if column.dtype == np.float64:
+        values = column.to_numpy()
+        texts = list(map(repr, values.tolist()))
+        return ["" if t == "nan" else t for t in texts] if np.isnan(values).any() else texts
+    if isinstance(column.dtype, pd.StringDtype):
+        texts = column.fillna("").tolist()
+        return texts if _unquoted(set(texts)) else None
+    return None
+
+
+def _unquoted(texts) -> bool:
+    """Whether the csv module writes each of ``texts`` without quotes."""
+    return not any(CSV_QUOTED.intersection(t) for t in texts)
 
 
 def write_json(path: str | Path, data) -> Path:
