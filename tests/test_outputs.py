@@ -157,3 +157,19 @@ def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path):
         assert (tmp_path / f"{i}.csv").read_bytes() == (tmp_path / f"{i}.pandas.csv").read_bytes(), i
     assert [plain_csv(t) is None for t in others] == [True, True, True, True, False]
 
+
+def test_save_figure_draws_the_figure_once(tmp_path, monkeypatch):
+    """``save_figure`` lays the figure out and saves it with one draw (no dry-run draw
+    before it), the figure's other drawings unchanged."""
+    from matplotlib.figure import Figure
+
+    from stewart_pin.outputs.plots import save_figure
+
+    fig = Figure()
+    fig.subplots().plot([0.0, 1.0], [1.0, 0.0], label="a line")
+    fig.axes[0].legend(loc="best")
+    draws = []
+    draw = Figure.draw
+    monkeypatch.setattr(Figure, "draw", lambda self, renderer: draws.append(1) or draw(self, renderer))
+    save_figure(fig, tmp_path / "f.png")
+    assert len(draws) == 1 and (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -76,10 +76,16 @@ def _axes(ax, n: int = 1, sharex: bool = True):
 
 
 def save_figure(fig: Figure, path) -> Path:
-    """Save ``fig`` at the project's resolution (PNG, atomically); return the path."""
+    """Save ``fig`` at the project's resolution (PNG, atomically); return the path.
+
+    The figure is laid out once (``tight_layout``) and left without a layout engine, so
+    that ``savefig`` draws it once: with one, even the placeholder ``tight_layout`` leaves,
+    it first draws the whole figure without rendering it.
+    """
     with warnings.catch_warnings():  # extreme values: the layout is kept as it is
         warnings.filterwarnings("ignore", "Tight layout not applied", UserWarning)
         fig.tight_layout()
+    fig.set_layout_engine(None)
     return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 
 
