@@ -41,6 +41,23 @@ def test_eq9_exact_poles_are_those_of_the_impedance_model(sm, paper):
     assert isinstance(loop.continuous, ct.StateSpace)
 
 
+
+@pytest.mark.parametrize("name", ["eq9", "eq13"])
+def test_the_loop_as_simulated_alone_is_the_same_discrete_loop(sm, paper, name):
+    """``linearize(continuous=False)`` (the linear verdicts beside a run) builds the sampled
+    loop alone: the same matrices and verdict, no continuous loop."""
+    loop = ClosedLoop(paper.case(name), sm)
+    X = loop.equilibrium_within_reach()
+    both, alone = loop.linearize(X), loop.linearize(X, continuous=False)
+    assert alone.continuous is None and both.continuous is not None
+    for m in "ABCD":
+        assert np.array_equal(getattr(both.discrete, m), getattr(alone.discrete, m)), m
+    v, w = alone.verdict(), both.verdict()
+    assert (v.model, v.stable, v.max_real_pole) == ("discrete", w.stable, w.max_real_pole)
+    assert np.array_equal(v.poles, w.poles)
+    with pytest.raises(ValueError, match="continuous=False"):
+        alone.verdicts()
+
 def _fd_jacobian(loop, X, h=1e-7):
     cols = []
     for k in range(len(X)):

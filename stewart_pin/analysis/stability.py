@@ -85,24 +85,29 @@ class StabilityVerdict:
 
 @dataclass(frozen=True)
 class LinearLoop:
-    """The linearized closed loop of a case: continuous and, if sampled, discrete."""
+    """The linearized closed loop of a case: continuous and, if sampled, discrete (the
+    continuous one of a sampled case is None when not asked for,
+    :meth:`ClosedLoop.linearize`)."""
 
     case: Case
     equilibrium: np.ndarray  # nonlinear state [x, x_dot, z, r] at equilibrium
     tau: np.ndarray  # leg forces at equilibrium
-    continuous: ct.StateSpace
+    continuous: ct.StateSpace | None
     discrete: ct.StateSpace | None
     period: float | None
 
     def verdicts(self) -> tuple[StabilityVerdict, StabilityVerdict | None]:
         """The continuous verdict and, for a sampled loop, the discrete one."""
-        cont = verdict(self.continuous)
-        return cont, (verdict(self.discrete) if self.discrete is not None else None)
+        if self.continuous is None:
+            raise ValueError("the loop was linearized without its continuous form (continuous=False)")
+        return verdict(self.continuous), (verdict(self.discrete) if self.discrete is not None else None)
 
     def verdict(self) -> StabilityVerdict:
         """The verdict of the loop as simulated: discrete if sampled, else continuous."""
-        cont, disc = self.verdicts()
-        return disc if disc is not None else cont
+        if self.discrete is not None:
+            return verdict(self.discrete)
+        assert self.continuous is not None
+        return verdict(self.continuous)
 
 
 def s_plane(z, T: float) -> np.ndarray:
@@ -348,21 +353,24 @@ class ClosedLoop:
         m = self.measure(x, v, self.env.wrench(x, v))
         return OperatingPoint(m, self.law.sampled_state(X[12:], m))
 
-    def linearize(self, X: np.ndarray | None = None) -> LinearLoop:
+    def linearize(self, X: np.ndarray | None = None, continuous: bool = True) -> LinearLoop:
         """The linear closed loop about the equilibrium (found and checked to be within
-        reach, :meth:`equilibrium_within_reach`, if ``X`` is not given)."""
+        reach, :meth:`equilibrium_within_reach`, if ``X`` is not given). ``continuous=False``:
+        a sampled case's loop as simulated alone (the discrete one; ``.continuous`` None)."""
         X = self.equilibrium_within_reach() if X is None else X
         tau, _, _ = self.control(X)
         plant = self.plant_ss(X, tau)
         op = self.operating_point(X)
         period = sampled_period(self.case)
-        loops = []
-        for T in (None, period) if period is not None else (None,):
+
+        def closed(T: float | None) -> ct.StateSpace:
             p = plant if T is None else ct.sample_system(plant, T, method="zoh", name="plant")
-            loops.append(ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
-                                         outlist=list(p.output_labels),
-                                         name=f"{self.case.name} closed loop"))
-        return LinearLoop(self.case, X, tau, loops[0], loops[1] if len(loops) > 1 else None, period)
+            return ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
+                                   outlist=list(p.output_labels), name=f"{self.case.name} closed loop")
+
+        cont = closed(None) if continuous or period is None else None
+        disc = closed(period) if period is not None else None
+        return LinearLoop(self.case, X, tau, cont, disc, period)
 
 
 def linearize(case: Case, sm: StewartModel) -> LinearLoop:

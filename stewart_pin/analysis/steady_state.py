@@ -53,7 +53,7 @@ def equilibrium_row(result: CaseResult, sm: StewartModel, controller: Law | None
     try:  # overflow (a diverged case's model) ends in "no linear verdict", not in warnings
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             loop = ClosedLoop(case, sm, controller)
-            lin = loop.linearize(loop.equilibrium_within_reach())
+            lin = loop.linearize(loop.equilibrium_within_reach(), continuous=False)  # as simulated
             X = lin.equilibrium
             Fe_eq = loop.env.wrench(X[:6], X[6:12])
             v = lin.verdict()
