@@ -17,6 +17,7 @@ handlers, so ``--help`` and ``--version`` stay fast.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -81,11 +82,20 @@ threads keep spinning after a call and take the other core from the run's second
 or from a Monte Carlo run in this process (``--workers 1``)."""
 
 
+GC_THRESHOLD = 10_000
+"""Allocations between two collections of the youngest generation in the command's process
+(Python's default: 700). A command imports some 10^5 objects that live as long as it does
+(numpy, pandas, SciPy, Matplotlib, python-control), which the default thresholds traverse
+in full collections several times during the imports alone (~0.1 s of ``stewart-pin
+paper``); with this one a short command makes no full collection."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code."""
     if "numpy" not in sys.modules:  # only as a command (a test calling main has numpy loaded)
         for name in SINGLE_THREAD_BLAS:
             os.environ.setdefault(name, "1")
+        gc.set_threshold(GC_THRESHOLD)
     from stewart_pin.errors import StewartPinError
 
     parser = build_parser()
