@@ -146,10 +146,16 @@ def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
     return _verdict_columns(steady_state_table(results, sm))
 
 
+def _import_verdicts() -> None:
+    """Import :mod:`~stewart_pin.analysis.steady_state` (and so python-control): the first
+    task of :func:`run_study`'s second thread, which so imports them while the first case
+    runs (the verdicts are python-control's first user in a run)."""
+    import stewart_pin.analysis.steady_state  # noqa: F401
+
+
 def _equilibrium_row(result: CaseResult, sm: StewartModel, law) -> dict:
-    """:func:`~stewart_pin.analysis.steady_state.equilibrium_row`, imported on first use: the
-    verdicts are python-control's first user in a run, and :func:`run_study` finds them in
-    its second thread, which so imports python-control while the first runs the cases."""
+    """:func:`~stewart_pin.analysis.steady_state.equilibrium_row`, imported where used
+    (:func:`_import_verdicts`)."""
     from stewart_pin.analysis.steady_state import equilibrium_row
 
     return equilibrium_row(result, sm, law)
@@ -200,13 +206,14 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     -----
     Each case's law is built once (:func:`~stewart_pin.simulation.case.build_controller`), for
     its run, its linear verdict and its reruns (a law does not depend on the start). A
-    second thread works beside the runs, in this order: each case's linear verdict as soon
-    as the case has run (while this thread runs the next one), then the reruns, while this
-    thread calls ``meanwhile``. So a law is used by one thread at a time: its run's, then
-    the second (a law's kinematics remembers its last pose, which two threads must not
-    share at once). Compiled, the runs and the reruns hold the GIL only while their cases
-    are prepared; the reruns' batch has :data:`RERUN_THREADS_BESIDE` thread(s) beside
-    ``meanwhile``, so that each has a core, else :data:`~stewart_pin.analysis.sensitivity.RERUN_THREADS`.
+    second thread works beside the runs, in this order: the verdicts' imports (python-control,
+    while the first case runs), each case's linear verdict as soon as the case has run (while
+    this thread runs the next one), then the reruns, while this thread calls ``meanwhile``.
+    So a law is used by one thread at a time: its run's, then the second (a law's kinematics
+    remembers its last pose, which two threads must not share at once). Compiled, the runs
+    and the reruns hold the GIL only while their cases are prepared; the reruns' batch has
+    :data:`RERUN_THREADS_BESIDE` thread(s) beside ``meanwhile``, so that each has a core, else
+    :data:`~stewart_pin.analysis.sensitivity.RERUN_THREADS`.
 
     Returns
     -------
@@ -220,6 +227,8 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     laws, verdicts = [], []
     beside = ThreadPoolExecutor(max_workers=1)
     try:
+        if linear:
+            beside.submit(_import_verdicts)
         for case in study.cases:
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # as in run_case
                 laws.append(build_controller(case, sm))
