@@ -130,17 +130,19 @@ def test_extreme_finite_values_end_diverged_without_warnings(tmp_path, setting, 
     assert bad.final_force_z_N.isna().all() and bad.failed_at_s.notna().all()
 
 
-def test_the_command_process_collects_its_young_objects_less_often(tmp_path):
+def test_the_command_process_collects_less_often_and_freezes_its_objects_at_the_end(tmp_path):
     """As a command (numpy not loaded yet) ``main`` sets the youngest generation's threshold
-    to ``GC_THRESHOLD``; called where numpy is loaded (a test, a notebook) it leaves it."""
+    to ``GC_THRESHOLD`` and freezes every object at its end (its process exits without
+    collecting them); called where numpy is loaded (a test, a notebook) it does neither."""
     import gc
     import subprocess
     import sys
 
     from stewart_pin.cli.main import GC_THRESHOLD, main
 
-    code = "import gc; from stewart_pin.cli.main import main; main(['--version']); print(gc.get_threshold()[0])"
+    code = ("import gc; from stewart_pin.cli.main import main; main(['--version']); "
+            "print(gc.get_threshold()[0], gc.get_freeze_count() > 0)")
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert out.stdout.splitlines()[-1] == str(GC_THRESHOLD), out.stderr
-    before = gc.get_threshold()
-    assert main(["--version"]) == 0 and gc.get_threshold() == before
+    assert out.stdout.splitlines()[-1] == f"{GC_THRESHOLD} True", out.stderr
+    before = gc.get_threshold(), gc.get_freeze_count()
+    assert main(["--version"]) == 0 and (gc.get_threshold(), gc.get_freeze_count()) == before

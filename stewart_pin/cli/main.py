@@ -91,11 +91,28 @@ paper``); with this one a short command makes no full collection."""
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code."""
-    if "numpy" not in sys.modules:  # only as a command (a test calling main has numpy loaded)
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    As a command (numpy not loaded yet: not a test or a notebook calling it), the process is
+    set up for it first (:data:`SINGLE_THREAD_BLAS`, :data:`GC_THRESHOLD`), and at the end
+    every object is frozen out of the garbage collector (``gc.freeze``): the process then
+    exits without the collections Python's exit makes over them (~0.4 s after ``stewart-pin
+    paper``, whose process holds some 10^5 objects).
+    """
+    command = "numpy" not in sys.modules  # a test calling main has numpy loaded
+    if command:
         for name in SINGLE_THREAD_BLAS:
             os.environ.setdefault(name, "1")
         gc.set_threshold(GC_THRESHOLD)
+    try:
+        return _run(argv)
+    finally:
+        if command:
+            gc.freeze()
+
+
+def _run(argv: list[str] | None) -> int:
+    """:func:`main`'s work: parse ``argv``, run the command, turn its errors into exit codes."""
     from stewart_pin.errors import StewartPinError
 
     parser = build_parser()
