@@ -131,18 +131,18 @@ def test_extreme_finite_values_end_diverged_without_warnings(tmp_path, setting, 
 
 
 def test_the_command_process_collects_less_often_and_freezes_its_objects_at_the_end(tmp_path):
-    """As a command (numpy not loaded yet) ``main`` sets the youngest generation's threshold
-    to ``GC_THRESHOLD`` and freezes every object at its end (its process exits without
+    """As a command (numpy not loaded yet) ``main`` sets the collector's thresholds to
+    ``GC_THRESHOLDS`` and freezes every object at its end (its process exits without
     collecting them); called where numpy is loaded (a test, a notebook) it does neither."""
     import gc
     import subprocess
     import sys
 
-    from stewart_pin.cli.main import GC_THRESHOLD, main
+    from stewart_pin.cli.main import GC_THRESHOLDS, main
 
     code = ("import gc; from stewart_pin.cli.main import main; main(['--version']); "
-            "print(gc.get_threshold()[0], gc.get_freeze_count() > 0)")
+            "print(*gc.get_threshold(), gc.get_freeze_count() > 0)")
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
-    assert out.stdout.splitlines()[-1] == f"{GC_THRESHOLD} True", out.stderr
+    assert out.stdout.splitlines()[-1] == " ".join(map(str, GC_THRESHOLDS)) + " True", out.stderr
     before = gc.get_threshold(), gc.get_freeze_count()
     assert main(["--version"]) == 0 and (gc.get_threshold(), gc.get_freeze_count()) == before

@@ -82,19 +82,21 @@ threads keep spinning after a call and take the other core from the run's second
 or from a Monte Carlo run in this process (``--workers 1``)."""
 
 
-GC_THRESHOLD = 10_000
-"""Allocations between two collections of the youngest generation in the command's process
-(Python's default: 700). A command imports some 10^5 objects that live as long as it does
-(numpy, pandas, SciPy, Matplotlib, python-control), which the default thresholds traverse
-in full collections several times during the imports alone (~0.1 s of ``stewart-pin
-paper``); with this one a short command makes no full collection."""
+GC_THRESHOLDS = (10_000, 100, 10)
+"""The garbage collector's thresholds in the command's process (``gc.set_threshold``;
+Python's default: 700, 10, 10): allocations between two collections of the youngest
+generation, and young collections between two of the middle one. A command imports some
+10^5 objects that live as long as it does (numpy, pandas, SciPy, Matplotlib,
+python-control), which the default thresholds traverse again and again, in full
+collections several times during the imports alone (~0.15 s of ``stewart-pin paper``);
+with these a short command makes neither a full nor a middle collection."""
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     As a command (numpy not loaded yet: not a test or a notebook calling it), the process is
-    set up for it first (:data:`SINGLE_THREAD_BLAS`, :data:`GC_THRESHOLD`), and at the end
+    set up for it first (:data:`SINGLE_THREAD_BLAS`, :data:`GC_THRESHOLDS`), and at the end
     every object is frozen out of the garbage collector (``gc.freeze``): the process then
     exits without the collections Python's exit makes over them (~0.4 s after ``stewart-pin
     paper``, whose process holds some 10^5 objects).
@@ -103,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     if command:
         for name in SINGLE_THREAD_BLAS:
             os.environ.setdefault(name, "1")
-        gc.set_threshold(GC_THRESHOLD)
+        gc.set_threshold(*GC_THRESHOLDS)
     try:
         return _run(argv)
     finally:
