@@ -134,28 +134,28 @@ def test_the_result_outputs_written_first_are_those_of_the_whole_report(tmp_path
 
 
 def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path):
-    """A table of floats and strings is formatted by ``plain_csv``; the file holds exactly what
-    ``to_csv(index=False)`` writes (floats as their shortest repr, missing values empty); a
-    table it does not take (a quoted field, another dtype, one column) is pandas' own."""
+    """A table of floats and strings is formatted by ``plain_csv`` (rows a chunk at a time);
+    the file holds exactly what ``to_csv(index=False)`` writes (floats as their shortest repr,
+    missing values empty); a table it does not take (a quoted field, another dtype, one
+    column) is pandas' own."""
     import numpy as np
     import pandas as pd
 
-    from stewart_pin.outputs.export import plain_csv, write_csv
+    from stewart_pin.outputs.export import CSV_ROWS, plain_table, write_csv
 
     rng = np.random.default_rng(0)
     odd = [np.nan, -0.0, 0.0, np.inf, -np.inf, 1e16, 9999999999999998.0, 1e-4, 1e-5, 5e-324,
            1.7976931348623157e308, 0.1 + 0.2, 0.5630000000000001]
-    x = np.concatenate([odd, rng.standard_normal(200) * 10.0 ** rng.integers(-30, 30, 200)])
-    table = pd.DataFrame({"case": pd.array(["a", None, "b c", ""] * (len(x) // 4) + ["a"] * (len(x) % 4),
-                                           dtype="str"), "x": x, "y": x[::-1].copy()})
-    assert plain_csv(table) is not None
+    x = np.concatenate([odd, rng.standard_normal(2 * CSV_ROWS + 7) * 10.0 ** rng.integers(-30, 30, 2 * CSV_ROWS + 7)])
+    names = np.array(["a", None, "b c", ""], dtype=object)[np.arange(len(x)) % 4]
+    table = pd.DataFrame({"case": pd.array(names, dtype="str"), "x": x, "y": x[::-1].copy()})
     others = [table.assign(case=["a,b"] + ["a"] * (len(x) - 1)), table.rename(columns={"x": 'x"'}),
-              table.assign(n=1), table[["x"]], table.iloc[:0]]
-    for i, t in enumerate([table, *others]):
+              table.assign(n=1), table[["x"]]]
+    for i, t in enumerate([table, table.iloc[:0], table.iloc[:5], *others]):
         write_csv(tmp_path / f"{i}.csv", t)
         t.to_csv(tmp_path / f"{i}.pandas.csv", index=False)
         assert (tmp_path / f"{i}.csv").read_bytes() == (tmp_path / f"{i}.pandas.csv").read_bytes(), i
-    assert [plain_csv(t) is None for t in others] == [True, True, True, True, False]
+    assert plain_table(table) and not any(plain_table(t) for t in others)
 
 
 def test_save_figure_draws_the_figure_once(tmp_path, monkeypatch):

@@ -18,7 +18,7 @@ import re
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 import pandas as pd
@@ -138,45 +138,60 @@ def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
     """Write a table as CSV (no index column) atomically: the bytes of
     ``table.to_csv(path, index=False)``, a long table of numbers (a time series) about
     twice as fast (:func:`plain_csv`)."""
-    text = plain_csv(table)
-    if text is None:
+    if not plain_table(table):
         return atomic_write(path, lambda p: table.to_csv(p, index=False))
-    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8", newline=""))
+
+    def write(p: Path) -> None:
+        with open(p, "w", encoding="utf-8", newline="") as f:
+            f.writelines(plain_csv(table))
+
+    return atomic_write(path, write)
 
 
 CSV_QUOTED = frozenset(',"\r\n')
 """Characters that make the csv module quote a field (pandas' ``QUOTE_MINIMAL``)."""
+CSV_ROWS = 10_000
+"""Rows formatted at a time by :func:`plain_csv` (its memory stays that of a few MB)."""
 
 
-def plain_csv(table: pd.DataFrame) -> str | None:
-    """The text ``table.to_csv(index=False)`` writes, for a table of float and string
-    columns (at least two) whose names and strings need no quotes; None for any other table.
+def plain_table(table: pd.DataFrame) -> bool:
+    """Whether :func:`plain_csv` takes ``table``: float and string columns (at least two),
+    names and strings that need no quotes."""
+    names = list(table.columns)
+    if len(names) < 2 or not all(isinstance(n, str) for n in names) or not _unquoted(names):
+        return False
+    for i in range(len(names)):
+        column = table.iloc[:, i]
+        if isinstance(column.dtype, pd.StringDtype):
+            if not _unquoted(column.dropna().unique()):
+                return False
+        elif column.dtype != np.float64:
+            return False
+    return True
+
+
+def plain_csv(table: pd.DataFrame) -> Iterator[str]:
+    """The text ``table.to_csv(index=False)`` writes for a :func:`plain_table`, in pieces
+    (the header, then :data:`CSV_ROWS` rows at a time).
 
     A float is written as its ``repr`` (the shortest text that reads back to the same float,
     what pandas writes), a missing value as nothing: formatted here column by column and
     joined, instead of pandas' conversion to text and the csv module's writer.
     """
-    names = list(table.columns)
-    if len(names) < 2 or not all(isinstance(n, str) for n in names) or not _unquoted(names):
-        return None
-    columns = [_csv_column(table.iloc[:, i]) for i in range(len(names))]
-    if any(c is None for c in columns):
-        return None
-    lines = [",".join(names), *map(",".join, zip(*columns))]
-    return os.linesep.join(lines) + os.linesep
+    yield ",".join(table.columns) + os.linesep
+    for start in range(0, len(table), CSV_ROWS):
+        rows = table.iloc[start:start + CSV_ROWS]
+        columns = [_csv_column(rows.iloc[:, i]) for i in range(rows.shape[1])]
+        yield "".join(",".join(row) + os.linesep for row in zip(*columns))
 
 
-def _csv_column(column: pd.Series) -> list[str] | None:
-    """The texts of a float64 or string column as pandas writes them (None for another
-    dtype, or for strings that would be quoted)."""
+def _csv_column(column: pd.Series) -> list[str]:
+    """The texts of a float64 or string column as pandas writes them."""
     if column.dtype == np.float64:
         values = column.to_numpy()
         texts = list(map(repr, values.tolist()))
         return ["" if t == "nan" else t for t in texts] if np.isnan(values).any() else texts
-    if isinstance(column.dtype, pd.StringDtype):
-        texts = column.fillna("").tolist()
-        return texts if _unquoted(set(texts)) else None
-    return None
+    return column.fillna("").tolist()
 
 
 def _unquoted(texts) -> bool:
