@@ -88,7 +88,7 @@ Python's default: 700, 10, 10): allocations between two collections of the young
 generation, and young collections between two of the middle one. A command imports some
 10^5 objects that live as long as it does (numpy, pandas, SciPy, Matplotlib,
 python-control), which the default thresholds traverse again and again, in full
-collections several times during the imports alone (~0.15 s of ``stewart-pin paper``);
+collections several times during the imports alone (about 0.2 s of ``stewart-pin paper``);
 with these a short command makes neither a full nor a middle collection."""
 
 

@@ -151,7 +151,8 @@ def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
 CSV_QUOTED = frozenset(',"\r\n')
 """Characters that make the csv module quote a field (pandas' ``QUOTE_MINIMAL``)."""
 CSV_ROWS = 10_000
-"""Rows formatted at a time by :func:`plain_csv` (its memory stays that of a few MB)."""
+"""Rows formatted at a time by :func:`plain_csv`: the texts of that many rows are held at
+once, however long the table."""
 
 
 def plain_table(table: pd.DataFrame) -> bool:
