@@ -24,18 +24,28 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+# The Pinocchio the interpreter imports (its headers and library: the very one the Python side
+# loads), and Eigen's headers from the first cmeel prefix that has them: that one, else one on
+# sys.path. (In pip's isolated build into a venv that already holds `pin`, the venv's copy is
+# imported first, and cmeel-eigen, a build requirement only, is in the build environment.)
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -c
-          "import pathlib, pinocchio; print(pathlib.Path(pinocchio.__file__).resolve().parents[4])"
-  OUTPUT_VARIABLE _sp OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _pin_rc)
+          "import pathlib, sys, pinocchio
+pin = pathlib.Path(pinocchio.__file__).resolve().parents[4]
+prefixes = [pin] + [pathlib.Path(p) / 'cmeel.prefix' for p in sys.path]
+eigen = next((d / 'include' / 'eigen3' for d in prefixes if (d / 'include' / 'eigen3').is_dir()), 'none')
+print(f'{pin};{eigen}')"
+  OUTPUT_VARIABLE _found OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _pin_rc)
 if(NOT _pin_rc EQUAL 0)
   message(FATAL_ERROR " stewart-pin: the build needs the `pin` wheel (pip install pin==4.1.0)")
 endif()
 # pinocchio/__init__.py lives in site-packages/cmeel.prefix/lib/pythonX.Y/site-packages/pinocchio
-set(CMEEL_PREFIX "${_sp}")
-if(NOT EXISTS "${CMEEL_PREFIX}/include/pinocchio" OR NOT EXISTS "${CMEEL_PREFIX}/include/eigen3")
-  message(FATAL_ERROR " stewart-pin: Pinocchio or Eigen headers not found under ${CMEEL_PREFIX} (pip install pin==4.1.0 cmeel-eigen)")
+list(GET _found 0 CMEEL_PREFIX)
+list(GET _found 1 EIGEN_INCLUDE_DIR)
+if(NOT EXISTS "${CMEEL_PREFIX}/include/pinocchio" OR NOT EXISTS "${EIGEN_INCLUDE_DIR}/Eigen")
+  message(FATAL_ERROR " stewart-pin: Pinocchio or Eigen headers not found (Pinocchio under ${CMEEL_PREFIX}; pip install pin==4.1.0 cmeel-eigen)")
 endif()
+message(STATUS "Eigen headers: ${EIGEN_INCLUDE_DIR}")
 message(STATUS "cmeel prefix: ${CMEEL_PREFIX}")
 
 execute_process(
@@ -50,7 +60,7 @@ nanobind_add_module(_kernel NOMINSIZE NB_DOMAIN stewart_pin
   cpp/module.cpp cpp/kinematics.cpp cpp/model.cpp cpp/plant.cpp cpp/dynamics.cpp
   cpp/laws.cpp cpp/simulation.cpp)
 target_include_directories(_kernel SYSTEM PRIVATE
-  "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
+  "${CMEEL_PREFIX}/include" "${EIGEN_INCLUDE_DIR}")
 target_compile_definitions(_kernel PRIVATE
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12
