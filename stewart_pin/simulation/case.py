@@ -334,7 +334,7 @@ _COLUMN_INDEX: pd.Index | None = None
 def timeseries(rows: np.ndarray) -> pd.DataFrame:
     """A case's time series: ``rows`` (one per control sample) under :data:`COLUMNS`. The
     column labels are one ``pd.Index`` made once and shared (an ``Index`` is immutable; made
-    anew it costs about a quarter of a millisecond, a tenth of a short compiled case)."""
+    anew it cost about a quarter of a millisecond, some 1 % of a one-second compiled case)."""
     global _COLUMN_INDEX
     if _COLUMN_INDEX is None:
         _COLUMN_INDEX = pd.Index(COLUMNS)
