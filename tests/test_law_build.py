@@ -139,3 +139,17 @@ def test_the_kept_derivative_filter_is_scipys(cutoff_hz, T):
     got_b, got_a = derivative_filter(wc, T)
     assert got_b.tobytes() == b.tobytes() and got_a.tobytes() == a.tobytes()
     assert not got_b.flags.writeable
+
+
+def test_the_derivative_filter_is_scipys_bilinear_to_the_bit_over_cutoffs_and_periods():
+    """``derivative_filter`` computes Tustin's rule without ``scipy.signal``: its coefficients
+    must be ``scipy.signal.bilinear``'s, every bit, over five decades of cut-off and four of
+    period (random pairs), and the filter must be Tustin's (its DC gain 0, its gain at
+    Nyquist ``wc``, as ``H(s)``'s at ``s -> inf``)."""
+    rng = np.random.default_rng(11)
+    for wc, T in zip(10.0 ** rng.uniform(-1.0, 4.0, 300), 10.0 ** rng.uniform(-5.0, -1.0, 300)):
+        b, a = scipy_filter(float(wc), float(T))
+        got_b, got_a = derivative_filter(float(wc), float(T))
+        assert got_b.tobytes() == b.tobytes() and got_a.tobytes() == a.tobytes(), (wc, T)
+        assert abs(got_b.sum()) <= 1e-12 * abs(got_b[0])  # H(z = 1) = 0
+        assert (got_b[0] - got_b[1]) / (got_a[0] - got_a[1]) == pytest.approx(wc, rel=1e-9)  # z = -1

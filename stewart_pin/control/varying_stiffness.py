@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.signal
 
 from stewart_pin.control.laws import (
     AXES,
@@ -59,15 +58,32 @@ RATIO_SPACES = ("normalized", "smooth")
 def derivative_filter(wc: float, T: float) -> tuple[np.ndarray, np.ndarray]:
     r"""Eq. 11's filtered derivative ``H(s) = wc s / (s + wc)`` by Tustin's rule at the
     period ``T``: ``(b, a)`` of ``ldd_k = b_0 ld_k + b_1 ld_{k-1} - a_1 ldd_{k-1}``,
-    ``a_0 = 1`` (``scipy.signal.bilinear``, whose result is kept per ``(wc, T)``, to the
-    bit: the same few pairs in every case). Read-only arrays."""
+    ``a_0 = 1``, kept per ``(wc, T)`` (the same few pairs in every case). Read-only arrays.
+
+    With ``s = 2 f_s (z - 1) / (z + 1)``, ``f_s = 1 / T``:
+
+    .. math:: H(z) = \frac{2 f_s w_c (1 - z^{-1})}{(2 f_s + w_c) + (w_c - 2 f_s) z^{-1}}
+
+    computed as ``scipy.signal.bilinear([wc, 0], [1, wc], fs)`` computes it (the same numpy
+    polynomial operations, in the same order, then its normalization), so the coefficients
+    are scipy's to the bit (``tests/test_law_build.py`` compares them) without importing
+    ``scipy.signal``, which costs a process 0.6-1 s (a Monte Carlo worker, a command's start).
+    """
     return _tustin(float(wc).hex(), (1.0 / T).hex())
 
 
 @functools.lru_cache(maxsize=64)
 def _tustin(wc_hex: str, fs_hex: str) -> tuple[np.ndarray, np.ndarray]:
     wc, fs = float.fromhex(wc_hex), float.fromhex(fs_hex)
-    b, a = scipy.signal.bilinear([wc, 0.0], [1.0, wc], fs=fs)
+    # scipy.signal.bilinear's steps for b = [wc, 0], a = [1, wc] (N = 1)
+    Polynomial = np.polynomial.Polynomial
+    fac = np.sqrt(fs * 2)
+    zp1 = Polynomial((+1, 1)) / fac  # (z + 1) / fac
+    zm1 = Polynomial((-1, 1)) * fac  # (z - 1) * fac
+    numerator = sum(b_ * zp1 ** (1 - q) * zm1 ** q for q, b_ in enumerate((0.0, wc)))
+    denominator = sum(a_ * zp1 ** (1 - p) * zm1 ** p for p, a_ in enumerate((wc, 1.0)))
+    num, den = numerator.coef[::-1].copy(), denominator.coef[::-1].copy()
+    b, a = num / den[0], den / den[0]  # scipy.signal.normalize
     b, a = b / a[0], a / a[0]
     b.setflags(write=False)
     a.setflags(write=False)
@@ -81,7 +97,7 @@ class VaryingStiffnessGains:
 
     ``acceleration = "filtered"``: a filtered derivative of the measured leg rates,
     ``H(s) = wc s / (s + wc)`` with ``wc = 2 pi cutoff_hz``, discretized by Tustin's rule at
-    the control rate (``scipy.signal.bilinear``). ``"true"``: the simulator's value of the
+    the control rate (:func:`derivative_filter`). ``"true"``: the simulator's value of the
     leg accelerations just before the sample (the paper's likely case; not a measurement).
     The defaults are the study format's ``[varying_stiffness]``
     (:data:`stewart_pin.defaults.DEFAULTS`).
