@@ -37,8 +37,8 @@ refused with a clear error.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 from scipy.optimize import root
 
@@ -59,6 +59,9 @@ from stewart_pin.model.kinematics import rotation_vector_rate
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import Plant
 from stewart_pin.simulation.case import Case, build_controller, reading_offsets
+
+if TYPE_CHECKING:
+    import control as ct  # imported where used: a Monte Carlo trial's numpy verdict needs none of it
 
 STABLE_MARGIN = 1e-9
 """A loop is stable when every pole has a real part below ``-STABLE_MARGIN`` (1/s)."""
@@ -155,6 +158,8 @@ def poles_verdict(poles, T: float | None) -> StabilityVerdict:
 def verdict(sys: ct.StateSpace) -> StabilityVerdict:
     """The verdict of ``sys`` (:func:`poles_verdict` of ``control.poles``, discrete at
     ``sys.dt`` if ``sys`` is a discrete-time system)."""
+    import control as ct
+
     return poles_verdict(ct.poles(sys), sys.dt if sys.isdtime(strict=True) else None)
 
 
@@ -221,6 +226,8 @@ class ClosedLoop:
 
     def io_system(self) -> ct.NonlinearIOSystem:
         """The nonlinear closed loop as a python-control system (no inputs)."""
+        import control as ct
+
         return ct.nlsys(self.rhs, None, inputs=0, outputs=self.state_names, states=self.state_names,
                         name=f"closed loop {self.case.name}")
 
@@ -254,6 +261,8 @@ class ClosedLoop:
         elif reduced and not has_states:
             X[:6] = self._rest_pose(X[:6])
         else:
+            import control as ct
+
             if has_states:
                 X[12:] = self._rest_state(X[:6])
             options = ({"root_method": "lm", "root_kwargs": {"options": {"xtol": 1e-15, "ftol": 1e-15}}}
@@ -348,6 +357,8 @@ class ClosedLoop:
     def plant_ss(self, X, tau) -> ct.StateSpace:
         """The plant with the environment, linearized at rest at ``X`` under ``tau``:
         outputs :data:`~stewart_pin.control.laws.MEASUREMENT_SIGNALS`, inputs the leg forces."""
+        import control as ct
+
         A, B, C = self.plant_matrices(X, tau)
         return ct.ss(A, B, C, np.zeros((30, 6)), inputs=TAU_SIGNALS, outputs=MEASUREMENT_SIGNALS,
                      states=[f"x_{a}" for a in AX] + [f"v_{a}" for a in AX], name="plant")
@@ -362,6 +373,8 @@ class ClosedLoop:
         """The linear closed loop about the equilibrium (found and checked to be within
         reach, :meth:`equilibrium_within_reach`, if ``X`` is not given). ``continuous=False``:
         a sampled case's loop as simulated alone (the discrete one; ``.continuous`` None)."""
+        import control as ct
+
         X = self.equilibrium_within_reach() if X is None else X
         tau, _, _ = self.control(X)
         plant = self.plant_ss(X, tau)
@@ -409,6 +422,8 @@ class GainSweep:
     """
 
     def __init__(self, loop: ClosedLoop):
+        import control as ct
+
         law = loop.law
         if not isinstance(law, Eq13VaryingStiffnessLaw) or len(law.integrated_axes) < 6:
             raise StewartPinError(f"case {loop.case.name}: a gain sweep needs Eq. 13 with an "
@@ -424,6 +439,8 @@ class GainSweep:
 
     def verdicts(self, Gp, GI) -> tuple[StabilityVerdict, StabilityVerdict | None]:
         """Continuous verdict and, if sampled, the discrete one, for gains ``Gp``, ``GI``."""
+        import control as ct
+
         law = self.law.with_gains(Gp, GI)
         cont = verdict(ct.feedback(self.plant, law.linearize(self.op, None), sign=1))
         if self.plant_d is None:
