@@ -181,6 +181,15 @@ void TaskSpaceDynamics::static_linearization(const Vec6& x, const Vec6& tau, dou
   M = mass_matrix(x, kin.legs(x));
 }
 
+bool TaskSpaceDynamics::nominal_linearization(double h, Mat6& M, Mat6& Gbar, Mat6& J, Vec6& tau0) {
+  const Vec6& x0 = kin.spec().x0;
+  const Vec6 zero = Vec6::Zero();
+  if (!leg_forces(x0, zero, zero, zero, tau0)) return false;
+  static_linearization(x0, tau0, h, M, Gbar);
+  J = kin.jacobian(x0, kin.legs(x0));
+  return true;
+}
+
 namespace {
 class TaskSpacePlant final : public Plant {
  public:

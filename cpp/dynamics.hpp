@@ -36,6 +36,11 @@ class TaskSpaceDynamics {
   // velocity=False): M = M(x) and Gbar = d(C(x, 0) - D(x) tau)/dx by central differences of
   // step h, pose perturbations left ones (p + dp, R = exp(dtheta) R)
   void static_linearization(const Vec6& x, const Vec6& tau, double h, Mat6& M, Mat6& Gbar);
+  // Eq. 3 at rest at the nominal pose x0 under the holding forces tau0 = D(x0)^-1 C(x0, 0)
+  // (what a linear law is built from; twin of dynamics.TaskSpaceDynamics.linearize with
+  // velocity=False): M, Gbar as static_linearization, J = J(x0) (D = J^T); false if D has an
+  // exactly zero pivot
+  bool nominal_linearization(double h, Mat6& M, Mat6& Gbar, Mat6& J, Vec6& tau0);
 
   const Kinematics kin;
 

@@ -5,6 +5,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include <ostream>
+
+#include <boost/asio/streambuf.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
 
@@ -37,29 +40,33 @@ void check_kinematics(const KinematicsSpec& k, const pinocchio::Model& model, co
   require(finite, field, "a value is not finite (or a limit is NaN)");
 }
 
-// The model of a serialized text, parsed once for the last kKept texts (compared whole): the
-// cases of a study share their plant, and parsing costs about half a millisecond. A loaded
+// The model of a serialized model's bytes, read once for the last kKept (compared whole): the
+// cases of a study share their plant, a Monte Carlo trial its controllers' believed model.
+// Pinocchio's binary archive stores every double's bits (a read costs some 30 us, its text
+// archive some 0.5 ms). A loaded
 // model is never modified (each run has its own Data), so threads share it.
-std::shared_ptr<const pinocchio::Model> parsed(const std::string& text, const std::string& field) {
+std::shared_ptr<const pinocchio::Model> parsed(const std::string& bytes, const std::string& field) {
   constexpr std::size_t kKept = 4;
   static std::mutex mutex;
   static std::list<std::pair<std::string, std::shared_ptr<const pinocchio::Model>>> recent;  // newest first
   {
     const std::lock_guard<std::mutex> lock(mutex);
     for (auto it = recent.begin(); it != recent.end(); ++it)
-      if (it->first == text) {
+      if (it->first == bytes) {
         recent.splice(recent.begin(), recent, it);
         return it->second;
       }
   }
   auto model = std::make_shared<pinocchio::Model>();
   try {
-    model->loadFromString(text);
+    boost::asio::streambuf buffer;
+    std::ostream(&buffer).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    model->loadFromBinary(buffer);
   } catch (const std::exception& err) {
-    throw std::invalid_argument(field + ".model_text: not a serialized pinocchio model (" + err.what() + ")");
+    throw std::invalid_argument(field + ".model_binary: not a serialized pinocchio model (" + err.what() + ")");
   }
   const std::lock_guard<std::mutex> lock(mutex);
-  recent.emplace_front(text, model);
+  recent.emplace_front(bytes, model);
   if (recent.size() > kKept) recent.pop_back();
   return model;
 }
@@ -67,8 +74,8 @@ std::shared_ptr<const pinocchio::Model> parsed(const std::string& text, const st
 }  // namespace
 
 std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field) {
-  require(!robot.model_text.empty(), field + ".model_text", "empty (pin.Model.saveToString() expected)");
-  const std::shared_ptr<const pinocchio::Model> model = parsed(robot.model_text, field);
+  require(!robot.model_binary.empty(), field + ".model_binary", "empty (pin.Model.saveToBinary's bytes expected)");
+  const std::shared_ptr<const pinocchio::Model> model = parsed(robot.model_binary, field);
   const int njoints = static_cast<int>(model->njoints), nframes = static_cast<int>(model->nframes);
   for (const ClosureSpec& c : robot.closures) {
     require(in_range(c.joint1, njoints) && in_range(c.joint2, njoints), field + ".closures",

@@ -1,5 +1,5 @@
 // A loaded model as it crosses from Python (twin of stewart_pin/model/loading.py's StewartModel):
-// the Pinocchio model (serialized text), the loop closures, the leg frames, the kinematics.
+// the Pinocchio model (serialized, binary), the loop closures, the leg frames, the kinematics.
 #pragma once
 
 #include <array>
@@ -20,14 +20,14 @@ struct ClosureSpec {
 };
 
 struct RobotSpec {
-  std::string model_text;                  // pin.Model.saveToString()
+  std::string model_binary;                // pin.Model.saveToBinary(StreamBuffer): its bytes
   std::array<ClosureSpec, 6> closures{};
   std::array<int, 6> frame_leg{}, frame_platform{};  // closure frames (residual check)
   KinematicsSpec kin;
 };
 
-// pinocchio::Model::loadFromString (the only translation unit with Boost serialization), once
-// for each of the last few texts (the model is shared, read-only); std::invalid_argument naming `field` if the text is not a model or the robot's indices
+// pinocchio::Model::loadFromBinary (the only translation unit with Boost serialization), once
+// for each of the last few serialized models (the model is shared, read-only); std::invalid_argument naming `field` if the bytes are not a model or the robot's indices
 // (closure joints, frames, the kinematics' q / v indices and sizes) do not fit it, or its
 // arrays are not finite.
 std::shared_ptr<const pinocchio::Model> load_model(const RobotSpec& robot, const std::string& field);

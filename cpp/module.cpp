@@ -8,6 +8,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <map>
+#include <stdexcept>
 #include <string>
 
 #include "dynamics.hpp"
@@ -73,7 +74,10 @@ NB_MODULE(_kernel, m) {
 
   nb::class_<RobotSpec>(m, "RobotSpec")
       .def(nb::init<>())
-      .def_rw("model_text", &RobotSpec::model_text).def_rw("closures", &RobotSpec::closures)
+      .def_prop_rw("model_binary",
+                   [](const RobotSpec& r) { return nb::bytes(r.model_binary.data(), r.model_binary.size()); },
+                   [](RobotSpec& r, nb::bytes b) { r.model_binary.assign(b.c_str(), b.size()); })
+      .def_rw("closures", &RobotSpec::closures)
       .def_rw("frame_leg", &RobotSpec::frame_leg).def_rw("frame_platform", &RobotSpec::frame_platform)
       .def_rw("kin", &RobotSpec::kin);
 
@@ -149,6 +153,13 @@ NB_MODULE(_kernel, m) {
         d.static_linearization(x, tau, h, M, Gbar);
         return nb::make_tuple(M, Gbar);
       }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.")
+      .def("nominal_linearization", [](TaskSpaceDynamics& d, double h) {
+        Mat6 M, Gbar, J;
+        Vec6 tau0;
+        if (!d.nominal_linearization(h, M, Gbar, J, tau0))
+          throw std::domain_error("D(x0) is singular at the nominal pose");
+        return nb::make_tuple(M, Gbar, J, tau0);
+      }, nb::arg("h"), "(M, Gbar, J, tau0) of Eq. 3 at rest at the nominal pose under the holding forces.")
       .def("tip_acceleration", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& xd, const Vec6& tau,
                                   const Vec6& Fe) { return Vec6(d.tip_acceleration(x, xd, tau, Fe)); },
            nb::arg("x"), nb::arg("xd"), nb::arg("tau"), nb::arg("Fe"),

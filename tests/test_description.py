@@ -72,3 +72,18 @@ def test_anchor_and_com_errors_move_the_estimated_model(sm):
 def test_bad_parameters_are_refused(change):
     with pytest.raises(ParameterError, match=next(iter(change)).split("_inertia")[0]):
         ACTUAL.replace(**change)
+
+
+def test_the_universal_frames_cross_product_is_numpys_to_the_bit():
+    """``geometry._cross`` (the universal frames of a parameter set) takes the products and
+    differences of ``np.cross``: every bit the same, signed zeros included, on random
+    vectors with zero components; and ``a x b`` is orthogonal to both."""
+    from stewart_pin.model.geometry import _cross
+
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        a[rng.integers(0, 3)] = rng.choice([0.0, -0.0])
+        c = _cross(a, b)
+        assert c.tobytes() == np.cross(a, b).tobytes()
+        assert abs(c @ a) <= 1e-12 * np.linalg.norm(a) ** 2 * np.linalg.norm(b)

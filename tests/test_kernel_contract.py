@@ -62,7 +62,7 @@ def _bad(field):
         "law.fk_max_iter": lambda s: _set_law(s, fk_max_iter=0),
         "Fd": lambda s: setattr(s, "Fd", nan_row(s.Fd)),
         "env.Ke": lambda s: _set_env(s, Ke=nan_row(s.env.Ke)),
-        "plant.model_text": lambda s: setattr(s, "plant", _robot_with(s.plant, model_text="not a model")),
+        "plant.model_binary": lambda s: setattr(s, "plant", _robot_with(s.plant, model_binary=b"not a model")),
         "plant.closures": lambda s: setattr(s, "plant", _robot_with(s.plant, closures=_closures(s.plant, 999))),
         "plant.frame_leg": lambda s: setattr(s, "plant", _robot_with(s.plant, frame_leg=[10 ** 6] * 6)),
         "plant.kin.nq": lambda s: setattr(s, "plant", _robot_with(s.plant, kin_nq=s.plant.kin.nq + 1)),
@@ -92,7 +92,7 @@ def _closures(robot, joint):
 
 
 FIELDS = ["noise", "n", "dt", "per", "closure_check_every", "drift_bound", "y0", "law.T",
-          "law.fk_max_iter", "Fd", "env.Ke", "plant.model_text", "plant.closures", "plant.frame_leg", "plant.kin.nq",
+          "law.fk_max_iter", "Fd", "env.Ke", "plant.model_binary", "plant.closures", "plant.frame_leg", "plant.kin.nq",
           "plant.kin.iq"]
 
 
@@ -124,7 +124,7 @@ def test_overflowing_gains_are_a_run_that_diverges_as_in_python(sm):
 def test_eq9_without_the_believed_model_is_refused(sm, ext):
     spec = kernel.case_spec(_case("eq9"), sm, "pinocchio")
     spec.believed = ext.RobotSpec()
-    with pytest.raises(ValueError, match=r"^CaseSpec\.believed\.model_text: empty"):
+    with pytest.raises(ValueError, match=r"^CaseSpec\.believed\.model_binary: empty"):
         ext.run_case(spec)
 
 

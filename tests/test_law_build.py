@@ -3,12 +3,16 @@
 A case's law is built from its believed model and Eq. 3's linearization there, both made
 once per parameter set and kept, and from the Tustin filter of Eq. 11, kept per
 ``(wc, T)``. The oracle is the law built from scratch: a new believed model
-(``apply_parameters``), its own linearization (``TaskSpaceDynamics.linearize``) and
-``scipy.signal.bilinear``, as every law was built before the kept values. For every
+(``apply_parameters``), its own linearization (the compiled one,
+``compiled_nominal_linearization``, nothing kept) and ``scipy.signal.bilinear``. For every
 registered law and every reading of Eq. 13 (and its bounds, its true acceleration), on the
 paper's plant and on the shipped motion platform, the law built after other cases of the
 same parameter set have filled the kept values is the oracle's bit for bit: its compiled
 constants, its believed model and its leg forces for a measurement.
+
+The compiled linearization is itself held against its Python oracle
+(``TaskSpaceDynamics.linearize(velocity=False)``): the same central differences, equal to
+the rounding they carry.
 """
 
 import dataclasses
@@ -19,11 +23,13 @@ import pytest
 import scipy.signal
 
 from stewart_pin.control import registry, varying_stiffness
+from stewart_pin.control import believed
 from stewart_pin.control.believed import believed_model, nominal_linearization
 from stewart_pin.control.registry import LAW_REGISTRY
 from stewart_pin.control.sensing import PoseMeasurement
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, derivative_filter
-from stewart_pin.model.dynamics import TaskSpaceDynamics
+from stewart_pin.model.compiled import CompiledUnavailable, compiled_nominal_linearization
+from stewart_pin.model.dynamics import FD_STEP, TaskSpaceDynamics
 from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import apply_parameters
@@ -55,7 +61,7 @@ def scipy_filter(wc, T):
 def from_scratch(case, sm):
     """The oracle: the law built by its registry entry from a new believed model, its own
     Eq. 3 linearization and Tustin filter, nothing kept."""
-    with mock.patch.object(registry, "nominal_linearization", lambda dyn: dyn.linearize()), \
+    with mock.patch.object(registry, "nominal_linearization", compiled_nominal_linearization), \
             mock.patch.object(varying_stiffness, "derivative_filter", scipy_filter):
         return build_controller(case, sm, TaskSpaceDynamics(apply_estimates(sm, case.params)))
 
@@ -121,7 +127,7 @@ def test_the_kept_values_are_shared_read_only_and_exact(sm):
     assert nominal_linearization(two) is lin
     with pytest.raises(ValueError, match="read-only"):
         lin.Gbar[0, 0] = 0.0
-    fresh = TaskSpaceDynamics(apply_parameters(sm, case.params)).linearize()
+    fresh = compiled_nominal_linearization(TaskSpaceDynamics(apply_parameters(sm, case.params)))
     for field in dataclasses.fields(lin):
         assert getattr(lin, field.name).tobytes() == getattr(fresh, field.name).tobytes(), field.name
     # another parameter set, one ulp of the platform's mass apart: its own model and Eq. 3
@@ -153,3 +159,54 @@ def test_the_derivative_filter_is_scipys_bilinear_to_the_bit_over_cutoffs_and_pe
         assert got_b.tobytes() == b.tobytes() and got_a.tobytes() == a.tobytes(), (wc, T)
         assert abs(got_b.sum()) <= 1e-12 * abs(got_b[0])  # H(z = 1) = 0
         assert (got_b[0] - got_b[1]) / (got_a[0] - got_a[1]) == pytest.approx(wc, rel=1e-9)  # z = -1
+
+
+EPS = np.finfo(float).eps
+
+
+@pytest.mark.parametrize("plant", ["paper", "motion_platform", "precision_hexapod"])
+def test_the_compiled_nominal_linearization_is_the_python_one(plants, plant):
+    """Eq. 3 at the nominal pose as the laws get it (C++) against
+    ``TaskSpaceDynamics.nominal_linearization`` (Python, ``velocity=False``), on the actual
+    model and on the study's estimates: ``Mbar``, ``J``, ``Dbar`` and the holding forces
+    to rounding, ``Cbar = 0`` on both, ``Gbar`` within the rounding two evaluations of
+    ``f = C(x, 0) - D(x) tau0`` carry over the step, ``100 eps max|terms| / h``, a bound
+    a thousand times below the largest entry."""
+    template, sm = plants[plant]
+    for model in (sm, believed_model(sm, template.params)):
+        dyn = TaskSpaceDynamics(model)
+        got, want = compiled_nominal_linearization(dyn), dyn.nominal_linearization()
+        assert got.x0.tobytes() == want.x0.tobytes()
+        for name in ("Mbar", "J", "Dbar", "tau0"):
+            a, b = getattr(got, name), getattr(want, name)
+            assert np.abs(a - b).max() <= 100 * EPS * np.abs(b).max(), name
+        assert not got.Cbar.any() and not want.Cbar.any()
+        x0, zero = dyn.kin.x0, np.zeros(6)
+        terms = max(np.abs(dyn.bias(x0, zero)).max(), np.abs(dyn.D(x0) @ want.tau0).max())
+        bound = 100 * EPS * terms / FD_STEP
+        assert np.abs(got.Gbar - want.Gbar).max() <= bound
+        assert np.abs(want.Gbar).max() > 1e3 * bound
+
+
+def test_without_the_extension_the_laws_are_built_on_the_python_linearization(plants):
+    """Where the compiled module cannot be loaded, :func:`nominal_linearization` computes
+    Eq. 3 in Python (the oracle above): every linear law is then the law of the compiled
+    terms to the rounding of ``Gbar``, its leg forces within 1e-9 of their size."""
+    template, sm = plants["paper"]
+    m = measurement(sm)
+
+    asked = []
+
+    def unavailable(dyn, h=FD_STEP):
+        asked.append(dyn)
+        raise CompiledUnavailable("no extension here")
+
+    for name in ("eq10", "eq13", "eq10_integral"):
+        case = dataclasses.replace(template, name=name, law=name)
+        compiled = from_scratch(case, sm)
+        with mock.patch.object(believed, "compiled_nominal_linearization", unavailable):
+            python = build_controller(case, sm, TaskSpaceDynamics(apply_parameters(sm, case.params)))
+        _, tau_c = compiled.step(compiled.initial_state(), m, np.zeros(6))
+        _, tau_p = python.step(python.initial_state(), m, np.zeros(6))
+        assert np.abs(tau_c - tau_p).max() <= 1e-9 * np.abs(tau_p).max(), name
+    assert len(asked) == 3  # each law's new believed model went the Python way

@@ -4,6 +4,7 @@ import dataclasses
 
 import control as ct
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 import pytest
 from scipy.signal import find_peaks
 
@@ -90,10 +91,13 @@ def test_gain_sweep_matches_the_interconnected_loop(sm, paper):
         fast = sweep.verdicts(gp / 500, gi / 500)
         for a, b in zip(direct, fast):
             T = 1.0 if a.model == "continuous" else 1e-3
-            # compare in the z-plane for the sampled loop (log of z ~ 1e-16 is noise)
-            za, zb = (np.sort_complex(np.exp(v.poles * T)) if a.model == "discrete" else
-                      np.sort_complex(v.poles) for v in (a, b))
-            assert np.allclose(za, zb, rtol=1e-8, atol=1e-9)
+            # compare in the z-plane for the sampled loop (log of z ~ 1e-16 is noise), each
+            # pole with its match (a sort may put a conjugate pair whose real parts differ
+            # by rounding in either order)
+            za, zb = (np.exp(v.poles * T) if a.model == "discrete" else v.poles for v in (a, b))
+            assert len(za) == len(zb)
+            rows, cols = linear_sum_assignment(np.abs(za[:, None] - zb[None, :]))
+            assert np.allclose(za[rows], zb[cols], rtol=1e-8, atol=1e-9)
 
 
 def _start_along_slowest_mode(loop, lin, eps):

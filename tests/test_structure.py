@@ -4,7 +4,7 @@ Every ``import`` and ``from ... import`` of every module of ``stewart_pin`` is r
 :mod:`ast` (those inside functions too, and those under ``TYPE_CHECKING``), resolved to the
 module it names, and checked against the order of the stages:
 
-``errors``, ``columns``, ``defaults``, ``shipped`` (shared by all) -> ``model`` -> ``control`` -> ``simulation`` ->
+``errors``, ``columns``, ``defaults``, ``shipped``, ``kept`` (shared by all) -> ``model`` -> ``control`` -> ``simulation`` ->
 ``analysis`` -> ``studies`` -> ``outputs`` -> ``montecarlo`` -> ``cli``.
 
 A module may import from its own stage or an earlier one, never a later one; and the graph of
@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "stewart_pin"
-STAGES = ["errors", "columns", "defaults", "shipped", "model", "control", "simulation", "analysis", "studies",
+STAGES = ["errors", "columns", "defaults", "shipped", "kept", "model", "control", "simulation", "analysis", "studies",
           "outputs", "montecarlo", "cli"]
 """The stages in the order data flows through them (top-level modules and subpackages)."""
 ROOT_ONLY = {"stewart_pin", "stewart_pin.__init__", "stewart_pin.__main__", "stewart_pin._kernel"}

@@ -29,43 +29,14 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
-import threading
-from typing import Any, Callable
 
 import numpy as np
 
+from stewart_pin.kept import KEPT, Kept  # noqa: F401 -- KEPT: how many are kept, documented here
+from stewart_pin.model.compiled import CompiledUnavailable, compiled_nominal_linearization
 from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
 from stewart_pin.model.groups import Estimates, apply_estimates
 from stewart_pin.model.loading import StewartModel
-
-KEPT = 8
-"""How many believed models (and linearizations) are kept: the last ones made."""
-
-
-class Kept:
-    """Values made once per object ``owner`` (and an exact ``key``), the last ``size`` kept.
-
-    ``get(owner, key, make)`` returns the value made by ``make()`` for the same ``owner``
-    (the same object, not an equal one) and ``key``, or makes it. Safe for threads: two
-    threads asking at once for a value not yet kept may both make it (the same value)."""
-
-    def __init__(self, size: int = KEPT):
-        self.size = size
-        self._values: dict[tuple, tuple[Any, Any]] = {}
-        self._lock = threading.Lock()
-
-    def get(self, owner: Any, key: Any, make: Callable[[], Any]) -> Any:
-        with self._lock:
-            kept = self._values.get((id(owner), key))
-        if kept is not None and kept[0] is owner:
-            return kept[1]
-        value = make()
-        with self._lock:
-            if len(self._values) >= self.size:
-                self._values.pop(next(iter(self._values)))
-            self._values[(id(owner), key)] = (owner, value)  # the owner kept: its id not reused
-        return value
-
 
 _MODELS = Kept()
 _LINEARIZATIONS = Kept()
@@ -81,10 +52,19 @@ def believed_model(sm: StewartModel, params: Estimates | None) -> StewartModel:
 
 
 def nominal_linearization(dyn: TaskSpaceDynamics) -> Linearization:
-    """Eq. 3 at the nominal pose of ``dyn``'s model under the holding forces
-    (:meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.nominal_linearization`), computed
+    """Eq. 3 at the nominal pose of ``dyn``'s model, at rest, under the holding forces
+    (:func:`~stewart_pin.model.compiled.compiled_nominal_linearization`, in C++; where the
+    extension cannot be loaded, the same central differences in Python,
+    :meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.nominal_linearization`), computed
     once per model object and shared, read-only, by every ``TaskSpaceDynamics`` of it."""
-    return _LINEARIZATIONS.get(dyn.sm, None, lambda: _read_only(dyn.nominal_linearization()))
+    return _LINEARIZATIONS.get(dyn.sm, None, lambda: _read_only(_linearization(dyn)))
+
+
+def _linearization(dyn: TaskSpaceDynamics) -> Linearization:
+    try:
+        return compiled_nominal_linearization(dyn)
+    except CompiledUnavailable:
+        return dyn.nominal_linearization()
 
 
 def _read_only(lin: Linearization) -> Linearization:

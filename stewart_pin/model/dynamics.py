@@ -20,8 +20,10 @@ Linearization (Eq. 3) about ``(x0, x_d = 0, x_dd = 0, tau0)``:
 ``Mbar dx_dd + Cbar dx_d + Gbar dx = Dbar dtau + Fe`` with ``Mbar = M(x0)``,
 ``Cbar = df/dx_d``, ``Gbar = df/dx``, ``Dbar = D(x0)``, ``tau0 = D(x0)^-1 C(x0, 0)``,
 ``f = M x_dd + C - D tau - Fe`` (Eq. 2). ``Cbar`` and ``Gbar`` are central finite
-differences of ``f`` (step 1e-6); ``Cbar`` vanishes for this frictionless chain
-(``C`` is quadratic in ``x_d`` plus gravity), which the finite difference confirms.
+differences of ``f`` (step 1e-6); ``Cbar`` vanishes at rest for this frictionless chain
+(``C`` is quadratic in ``x_d`` plus gravity: its finite difference is rounding only), so the
+laws are built with ``Cbar = 0`` (:meth:`TaskSpaceDynamics.nominal_linearization`, and its
+compiled twin :func:`stewart_pin.model.compiled.compiled_nominal_linearization`).
 """
 
 from __future__ import annotations
@@ -69,10 +71,12 @@ class TaskSpaceDynamics:
         self._nominal: Linearization | None = None
 
     def nominal_linearization(self) -> Linearization:
-        """:meth:`linearize` at the nominal pose under the holding forces, computed once
-        per object (Eq. 10 and Eq. 13 built from one parameter set share it)."""
+        """:meth:`linearize` at the nominal pose under the holding forces, at rest
+        (``velocity=False``: ``Cbar = 0``, its exact value), computed once per object: the
+        oracle of :func:`~stewart_pin.model.compiled.compiled_nominal_linearization`, what
+        the laws are built from."""
         if self._nominal is None:
-            self._nominal = self.linearize()
+            self._nominal = self.linearize(velocity=False)
         return self._nominal
 
     def mass_matrix(self, x: np.ndarray) -> np.ndarray:

@@ -79,11 +79,19 @@ def universal_frame(direction: np.ndarray) -> np.ndarray:
     y axis completes the right-handed frame.
     """
     z = direction / np.linalg.norm(direction)
-    x = np.cross([0.0, 0.0, 1.0], z)
+    x = _cross(np.array([0.0, 0.0, 1.0]), z)
     if np.linalg.norm(x) < 1e-9:  # vertical leg: any horizontal axis will do
         x = np.array([1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    return np.column_stack([x, _cross(z, x), z])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors, the products and differences ``np.cross`` takes (the same
+    bits), without its cost on small arrays (some 10 us a call)."""
+    a0, a1, a2 = (float(v) for v in a)
+    b0, b1, b2 = (float(v) for v in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def cylinder_inertia(mass: float, radius: float, length: float) -> np.ndarray:

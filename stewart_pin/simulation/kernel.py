@@ -22,9 +22,9 @@ r"""The compiled closed loop: one whole case in C++, Pinocchio still the physics
     ``M(x) x_dd = D(x) tau + Fe - C(x, x_d)`` with ``M = G^T M_t G`` (CRBA) and
     ``C = G^T rnea(q, v, gamma)`` as :mod:`stewart_pin.model.dynamics` computes them.
 
-What crosses to C++ is constant: the model as ``pin.Model.saveToString()``, the closures as
-(joint, placement) pairs read from ``sm.constraints``, the arrays of
-:class:`~stewart_pin.model.kinematics.Kinematics`, and each law's constant matrices
+What crosses to C++ is constant: the model (:func:`~stewart_pin.model.compiled.robot_spec`:
+``pin.Model.saveToBinary``'s bytes, the closures as (joint, placement) pairs read from
+``sm.constraints``, the arrays of :class:`~stewart_pin.model.kinematics.Kinematics`), and each law's constant matrices
 (each law's ``compiled_constants()``, :mod:`stewart_pin.control.registry`). Sensor noise is
 drawn here beforehand from the case's own seeded generator by
 :func:`~stewart_pin.control.sensing.noise_draws`, the function
@@ -40,9 +40,8 @@ extension is loaded (:func:`check_contract`: a stale build is a one-line error);
 (step, drift bound, closure check period, Newton's settings) travels in each spec, which the
 C++ validates (``ValueError`` naming the field).
 
-The extension is linked against the ``pin`` wheel's ``libpinocchio_default.so`` without an
-RPATH: importing :mod:`pinocchio` first (below) loads that library, and the extension's
-dependency then resolves to it by its soname.
+The extension is loaded by :func:`stewart_pin.model.compiled.extension` (after
+:mod:`pinocchio`, whose library it links to).
 """
 
 from __future__ import annotations
@@ -50,13 +49,19 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pinocchio as pin  # loads libpinocchio_default.so before the extension (see above)
 
 from stewart_pin import columns
-from stewart_pin.control.believed import Kept
 from stewart_pin.control.laws import diag6
 from stewart_pin.control.sensing import NOISE_SIGNALS, noise_draws
 from stewart_pin.errors import KinematicsError, StewartPinError
+from stewart_pin.model.compiled import (  # noqa: F401 -- PIN_VERSION, compiled_dynamics, static_linearization: read here too
+    PIN_VERSION,
+    compiled_dynamics,
+    extension,
+    kept_robot_spec,
+    robot_spec,
+    static_linearization,
+)
 from stewart_pin.model.kinematics import FK_MAX_ITER, FK_SINGULAR, Kinematics, forward_not_converged
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import (
@@ -87,26 +92,19 @@ from stewart_pin.simulation.case import (
 
 COMPILED_KERNELS = KERNELS[1:]
 """The kernels of this module (``_kernel.Kernel``'s names)."""
-PIN_VERSION = "4.1.0"
-"""The ``pin`` version the extension is built against (its library name has no version)."""
 SINGULAR_MATRIX = "Singular matrix"
 """The text of ``numpy.linalg.LinAlgError`` for an exactly singular matrix (a law's solve)."""
 
 
 def _extension():
-    """The compiled module, or a one-line error saying how to get it."""
-    if pin.__version__ != PIN_VERSION:
-        raise StewartPinError(f"the compiled kernel needs pin=={PIN_VERSION}, found {pin.__version__}")
-    try:
-        from stewart_pin import _kernel
-    except ImportError as err:
-        raise StewartPinError(f"the compiled kernel is not available ({err}); reinstall stewart-pin "
-                              "with a C++ compiler (pip install .)") from None
+    """The compiled module (:func:`~stewart_pin.model.compiled.extension`), its contract
+    checked once, or a one-line error saying how to get it."""
+    ext = extension()
     global _checked
     if not _checked:
-        check_contract(_kernel)
+        check_contract(ext)
         _checked = True
-    return _kernel
+    return ext
 
 
 _checked = False
@@ -156,65 +154,6 @@ def _fill(obj, values: dict):
     for name, value in values.items():
         setattr(obj, name, value)
     return obj
-
-
-def robot_spec(sm: StewartModel):
-    """The constant data of a loaded model as the kernel takes it (``_kernel.RobotSpec``)."""
-    ext = _extension()
-    kin = Kinematics(sm)
-    ks = ext.KinematicsSpec()
-    ks.nq, ks.nv = kin.nq, kin.nv
-    ks.aT, ks.bT, ks.s = kin.aT, kin.bT, kin.s
-    ks.Ru = [np.ascontiguousarray(kin.Ru3[:, :, k]) for k in range(6)]
-    ks.iq = [[int(i) for i in row] for row in kin.iq]
-    ks.iv = [[int(i) for i in row] for row in kin.iv]
-    ks.iq_ff, ks.iv_ff = int(kin.iq_ff), int(kin.iv_ff)
-    ks.R_ff0, ks.t_ff0, ks.r_tip, ks.x0 = kin.R_ff0, kin.t_ff0, kin.r_tip, kin.x0
-    ks.stroke = kin.stroke
-    ks.ulim = kin.universal_limits.reshape(6, 4)  # q1 lo, q1 hi, q2 lo, q2 hi
-    closures = []
-    for cm in sm.constraints:
-        c = ext.ClosureSpec()
-        c.joint1, c.joint2 = int(cm.joint1_id), int(cm.joint2_id)
-        c.placement1, c.placement2 = cm.joint1_placement.homogeneous, cm.joint2_placement.homogeneous
-        closures.append(c)
-    spec = ext.RobotSpec()
-    spec.model_text = sm.model.saveToString()
-    spec.closures = closures
-    spec.frame_leg = [int(g.frame_leg) for g in sm.legs]
-    spec.frame_platform = [int(g.frame_platform) for g in sm.legs]
-    spec.kin = ks
-    return spec
-
-
-_DYNAMICS = Kept()
-_SPECS = Kept()
-
-
-def kept_robot_spec(sm: StewartModel):
-    """:func:`robot_spec` of ``sm``, made once per model object and kept for the last
-    :data:`~stewart_pin.control.believed.KEPT` (the actual model, and the believed models
-    Eq. 9's twin evaluates, made once per parameter set by
-    :func:`~stewart_pin.control.believed.believed_model`). A model is not changed in place
-    once loaded (:func:`~stewart_pin.model.loading.apply_parameters` makes a new one)."""
-    return _SPECS.get(sm, None, lambda: robot_spec(sm))
-
-
-def compiled_dynamics(sm: StewartModel):
-    """The compiled task-space dynamics of ``sm`` (``_kernel.TaskSpaceDynamics``, the twin of
-    :class:`~stewart_pin.model.dynamics.TaskSpaceDynamics`), made once per model and kept: a
-    Monte Carlo worker simulates and linearizes the same actual model in every trial. Its
-    methods hold the GIL, so threads may share it."""
-    return _DYNAMICS.get(sm, None, lambda: _extension().TaskSpaceDynamics(kept_robot_spec(sm)))
-
-
-def static_linearization(sm: StewartModel, x, tau, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(M, Gbar)`` of Eq. 3 at rest at pose ``x`` under leg forces ``tau``, compiled: what
-    :meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize` gives with ``velocity=False``
-    (the same central differences of step ``h``, to rounding)."""
-    M, G = compiled_dynamics(sm).static_linearization(np.asarray(x, float), np.asarray(tau, float),
-                                                       float(h))
-    return np.asarray(M), np.asarray(G)
 
 
 def law_constants(law):
