@@ -70,8 +70,9 @@ std::shared_ptr<const pinocchio::Model> merged_universal_joints(const pinocchio:
 }
 
 TaskSpaceDynamics::TaskSpaceDynamics(const KinematicsSpec& spec,
-                                     std::shared_ptr<const pinocchio::Model> model)
-    : kin(spec), model_(merged_universal_joints(*model)), data_(std::make_unique<pinocchio::Data>(*model_)) {
+                                     std::shared_ptr<const pinocchio::Model> model, bool merge)
+    : kin(spec), model_(merge ? merged_universal_joints(*model) : std::move(model)),
+      data_(std::make_unique<pinocchio::Data>(*model_)) {
   // the tree mass matrix is block diagonal if each leg and the free flyer are separate
   // subtrees of the base (stewart_pin.model.loading checks it when it loads a model)
   std::vector<int> block(model_->nv, -1);

@@ -20,7 +20,10 @@ std::shared_ptr<const pinocchio::Model> merged_universal_joints(const pinocchio:
 
 class TaskSpaceDynamics {
  public:
-  TaskSpaceDynamics(const KinematicsSpec& kin, std::shared_ptr<const pinocchio::Model> model);
+  // merge: CRBA and RNEA on merged_universal_joints(model) (a plant's many evaluations), or on
+  // the model as it is (one linearization: the merge would cost more than it saves)
+  TaskSpaceDynamics(const KinematicsSpec& kin, std::shared_ptr<const pinocchio::Model> model,
+                    bool merge = true);
   ~TaskSpaceDynamics();
   TaskSpaceDynamics(const TaskSpaceDynamics&) = delete;
   TaskSpaceDynamics& operator=(const TaskSpaceDynamics&) = delete;

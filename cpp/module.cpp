@@ -153,17 +153,22 @@ NB_MODULE(_kernel, m) {
         d.static_linearization(x, tau, h, M, Gbar);
         return nb::make_tuple(M, Gbar);
       }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.")
-      .def("nominal_linearization", [](TaskSpaceDynamics& d, double h) {
-        Mat6 M, Gbar, J;
-        Vec6 tau0;
-        if (!d.nominal_linearization(h, M, Gbar, J, tau0))
-          throw std::domain_error("D(x0) is singular at the nominal pose");
-        return nb::make_tuple(M, Gbar, J, tau0);
-      }, nb::arg("h"), "(M, Gbar, J, tau0) of Eq. 3 at rest at the nominal pose under the holding forces.")
+
       .def("tip_acceleration", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& xd, const Vec6& tau,
                                   const Vec6& Fe) { return Vec6(d.tip_acceleration(x, xd, tau, Fe)); },
            nb::arg("x"), nb::arg("xd"), nb::arg("tau"), nb::arg("Fe"),
            "x_dd = M^-1 (D tau + Fe - C) at (x, x_dot) under leg forces tau and tip wrench Fe.");
+
+  // Eq. 3 of a model at its nominal pose (a law's build: one use, so no kept object, no merge)
+  m.def("nominal_linearization", [](const RobotSpec& robot, double h) {
+    TaskSpaceDynamics d(robot.kin, load_model(robot, "robot"), false);
+    Mat6 M, Gbar, J;
+    Vec6 tau0;
+    if (!d.nominal_linearization(h, M, Gbar, J, tau0))
+      throw std::domain_error("D(x0) is singular at the nominal pose");
+    return nb::make_tuple(M, Gbar, J, tau0);
+  }, nb::arg("robot"), nb::arg("h"),
+     "(M, Gbar, J, tau0) of Eq. 3 at rest at the nominal pose under the holding forces.");
 
   // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
   // (dt and the drift bound do not enter the acceleration)

@@ -142,9 +142,9 @@ def compiled_nominal_linearization(dyn: TaskSpaceDynamics, h: float = FD_STEP) -
     A singular ``D(x0)`` raises ``numpy.linalg.LinAlgError`` as the Python path does;
     :class:`CompiledUnavailable` if the extension cannot be loaded.
     """
-    twin = compiled_dynamics(dyn.sm, dyn.kin)
+    spec = kept_robot_spec(dyn.sm, dyn.kin)  # kept: Eq. 9's twin of a believed model reads it too
     try:
-        M, Gbar, J, tau0 = twin.nominal_linearization(float(h))
+        M, Gbar, J, tau0 = extension().nominal_linearization(spec, float(h))
     except ValueError as err:
         raise np.linalg.LinAlgError("Singular matrix") from err
     J = np.asarray(J)

@@ -66,9 +66,17 @@ class TaskSpaceDynamics:
     def __init__(self, sm: StewartModel):
         self.sm = sm
         self.model = sm.model
-        self.data = sm.model.createData()
         self.kin = Kinematics(sm)
+        self._data: pin.Data | None = None
         self._nominal: Linearization | None = None
+
+    @property
+    def data(self) -> pin.Data:
+        """This object's own Pinocchio ``Data``, made at its first use (a law run by the
+        compiled kernel never evaluates its Python dynamics)."""
+        if self._data is None:
+            self._data = self.model.createData()
+        return self._data
 
     def nominal_linearization(self) -> Linearization:
         """:meth:`linearize` at the nominal pose under the holding forces, at rest

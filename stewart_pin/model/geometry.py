@@ -59,14 +59,15 @@ def anchors(p: StewartParameters) -> Anchors:
     """Base and platform anchor positions, including the parameter set's anchor offsets."""
     tb = np.radians(p.base_anchor_angles_deg)
     tp = np.radians(p.platform_anchor_angles_deg)
-    base = np.c_[p.base_radius * np.cos(tb), p.base_radius * np.sin(tb), np.zeros(N_LEGS)]
-    plat = np.c_[p.platform_radius * np.cos(tp), p.platform_radius * np.sin(tp), np.zeros(N_LEGS)]
+    base = np.column_stack([p.base_radius * np.cos(tb), p.base_radius * np.sin(tb), np.zeros(N_LEGS)])
+    plat = np.column_stack([p.platform_radius * np.cos(tp), p.platform_radius * np.sin(tp), np.zeros(N_LEGS)])
     return Anchors(base + np.asarray(p.base_anchor_offsets), plat + np.asarray(p.platform_anchor_offsets))
 
 
-def nominal_legs(p: StewartParameters) -> tuple[np.ndarray, np.ndarray]:
-    """Nominal leg vectors' unit directions (6 x 3) and lengths (6,) at the level nominal pose."""
-    a = anchors(p)
+def nominal_legs(p: StewartParameters, a: Anchors | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Nominal leg vectors' unit directions (6 x 3) and lengths (6,) at the level nominal pose
+    (``a``: the anchors of ``p``, if already computed)."""
+    a = anchors(p) if a is None else a
     d = a.platform + np.array([0.0, 0.0, p.tip_height]) - a.base
     lengths = np.linalg.norm(d, axis=1)
     return d / lengths[:, None], lengths
@@ -226,7 +227,7 @@ def urdf_text(p: StewartParameters) -> str:
     """The URDF of the manipulator described by ``p`` (deterministic text); its header
     carries ``p`` (module docstring)."""
     a = anchors(p)
-    directions, lengths = nominal_legs(p)
+    directions, lengths = nominal_legs(p, a)
     lo, up, pl = lower_leg_inertia(p), upper_leg_inertia(p), platform_inertia(p)
     ulim = p.universal_limit_rad
     out = ['<?xml version="1.0"?>\n',

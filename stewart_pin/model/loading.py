@@ -408,7 +408,7 @@ def apply_parameters(sm: StewartModel, p: StewartParameters) -> StewartModel:
     """
     model = pin.Model(sm.model)
     a = anchors(p)
-    directions, lengths = nominal_legs(p)
+    directions, lengths = nominal_legs(p, a)
     model.jointPlacements[sm.platform_joint] = pin.SE3(np.eye(3), np.array([0.0, 0.0, p.tip_height]))
     model.inertias[sm.platform_joint] = _pin_inertia(platform_inertia(p))
     for k, leg in enumerate(sm.legs):
