@@ -7,15 +7,15 @@ model's nominal pose,
 
 .. math:: \bar M\, d\ddot x + \bar C\, d\dot x + \bar G\, dx = \bar D\, d\tau + F_e
 
-(:meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize`: central differences, 24
-inverse-dynamics passes, ~5 ms; the believed model ~0.5 ms; the gains of Eq. 8-10 and 14
-that follow are ~0.05 ms). Both are functions of the actual model and the parameter set
-alone, and the cases of a study share few parameter sets (the paper's seven Table 1 cases,
-the laws of one Monte Carlo trial, a benchmark's repeated case). So :func:`believed_model`
-makes the believed model once per ``(sm, params)`` and :func:`nominal_linearization`
-Eq. 3 once per believed model, both kept for the last :data:`KEPT`: a law built from kept
-values is the law built from scratch, bit for bit (the same computation on the same
-inputs, done once), in well under a millisecond.
+(:func:`~stewart_pin.model.compiled.compiled_nominal_linearization`: central differences
+in C++, ~0.3 ms; the believed model ~0.3 ms; the gains of Eq. 8-10 and 14 that follow are
+~0.05 ms). Both are functions of the actual model and the parameter set alone, and the cases
+of a study share few parameter sets (the paper's seven Table 1 cases, the laws of one Monte
+Carlo trial, a benchmark's repeated case). So :func:`believed_model` makes the believed model
+once per ``(sm, params)`` and :func:`nominal_linearization` Eq. 3 once per believed model,
+both kept for the last :data:`KEPT`: a law built from kept values is the law built from
+scratch, bit for bit (the same computation on the same inputs, done once), in well under a
+millisecond.
 
 Only values are shared: each case still gets its own
 :class:`~stewart_pin.model.dynamics.TaskSpaceDynamics` (its own Pinocchio ``Data`` and
