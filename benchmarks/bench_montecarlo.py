@@ -142,7 +142,10 @@ def blas_threads(path, trials: int) -> None:
 
 
 def verdict_paths(path, trials: int = VERDICT_TRIALS) -> None:
-    """Part 0: each trial's linear verdict by python-control and by numpy, same cases."""
+    """Part 0: each trial's linear verdict by python-control and by numpy, same cases
+    (python-control imported first: its import is not a verdict's cost)."""
+    import control  # noqa: F401
+
     from stewart_pin.analysis.linear_fast import fast_linear_verdict
     from stewart_pin.analysis.stability import linear_verdict
     from stewart_pin.model.loading import load_model

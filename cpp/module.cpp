@@ -154,6 +154,14 @@ NB_MODULE(_kernel, m) {
         return nb::make_tuple(M, Gbar);
       }, nb::arg("x"), nb::arg("tau"), nb::arg("h"), "(M, Gbar) of Eq. 3 at rest at x under tau.")
 
+      .def("mass_matrix", [](TaskSpaceDynamics& d, const Vec6& x) { return Mat6(d.mass_matrix(x, d.kin.legs(x))); },
+           nb::arg("x"), "M(x) = G^T M_t G.")
+      .def("leg_forces", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& xd, const Vec6& xdd, const Vec6& Fe) {
+        Vec6 tau;
+        if (!d.leg_forces(x, xd, xdd, Fe, tau)) throw std::domain_error("D(x) is singular");
+        return tau;
+      }, nb::arg("x"), nb::arg("xd"), nb::arg("xdd"), nb::arg("Fe"),
+         "tau = D^-1 (M x_dd + C - Fe): the closed chain's inverse dynamics.")
       .def("tip_acceleration", [](TaskSpaceDynamics& d, const Vec6& x, const Vec6& xd, const Vec6& tau,
                                   const Vec6& Fe) { return Vec6(d.tip_acceleration(x, xd, tau, Fe)); },
            nb::arg("x"), nb::arg("xd"), nb::arg("tau"), nb::arg("Fe"),

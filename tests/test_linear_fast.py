@@ -130,7 +130,8 @@ def test_the_sample_covers_what_it_should(both):
     assert all(abs(v.max_real_pole + STABLE_MARGIN) > 1e-6 for v, _ in verdicts.values())
 
 
-@pytest.mark.parametrize("name", ["eq13", "eq13_gross_unstable", "trial0-eq9", "trial1-eq10"])
+@pytest.mark.parametrize("name", ["eq13", "eq13_gross_unstable", "trial0-eq9", "trial1-eq10", "eq9",
+                                  "eq9_surface"])
 def test_fast_linear_verdict_is_the_verdict_of_the_loop_as_simulated(sm, name):
     case = CASES[name]
     fast, oracle = fast_linear_verdict(case, sm), linear_verdict(case, sm)
@@ -163,6 +164,34 @@ def test_the_compiled_plant_terms_are_the_python_linearization():
         terms = max(np.abs(dyn.bias(x, np.zeros(6))).max(), np.abs(dyn.D(x) @ tau).max())
         assert np.abs(G - lin.Gbar).max() <= 100 * EPS * terms / FD_STEP
         assert np.abs(lin.Gbar).max() > 1e3 * 100 * EPS * terms / FD_STEP  # the bound is tight
+
+
+def test_the_compiled_inverse_dynamics_are_the_python_ones():
+    """``CompiledTaskSpaceDynamics`` (what the fast verdict evaluates Eq. 9 on) against
+    ``TaskSpaceDynamics`` at random states off the nominal pose, on the actual model and a
+    gross parameter set: ``M(x)`` and the leg forces of random accelerations and wrenches to
+    rounding (``100 eps`` of the terms), the holding forces too."""
+    from stewart_pin.model.compiled import CompiledTaskSpaceDynamics
+    from stewart_pin.model.dynamics import TaskSpaceDynamics
+    from stewart_pin.model.loading import apply_parameters, load_model
+
+    sm = load_model()
+    gross = apply_parameters(sm, ACTUAL.replace(platform_mass=6.0, upper_leg_mass=1.0, lower_leg_mass=3.0))
+    rng = np.random.default_rng(3)
+    for model in (sm, gross):
+        py, cc = TaskSpaceDynamics(model), CompiledTaskSpaceDynamics(model)
+        for _ in range(5):
+            x = py.kin.x0 + rng.uniform(-0.02, 0.02, 6)
+            xd, xdd = rng.normal(0.0, 0.3, 6), rng.normal(0.0, 3.0, 6)
+            Fe = rng.normal(0.0, 200.0, 6)
+            M = py.mass_matrix(x)
+            assert np.abs(cc.mass_matrix(x) - M).max() <= 100 * EPS * np.abs(M).max()
+            tau = py.leg_forces(x, xd, xdd, Fe)
+            terms = max(np.abs(py.wrench_for_acceleration(x, xd, xdd)).max(), np.abs(Fe).max())
+            scale = terms * np.abs(np.linalg.inv(py.D(x))).sum(axis=1).max()  # |D^-1| |rhs|
+            assert np.abs(cc.leg_forces(x, xd, xdd, Fe) - tau).max() <= 100 * EPS * scale
+            hold = py.holding_forces(x)
+            assert np.abs(cc.holding_forces(x) - hold).max() <= 100 * EPS * scale
 
 
 def test_a_pole_at_z_zero_is_a_stable_pure_delay_on_both_paths():

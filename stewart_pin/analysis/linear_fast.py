@@ -19,7 +19,7 @@ the actual model with the environment ``dFe = -Ke dx - Be dv`` inside it):
 ``Cbar = 0`` here, its exact value at rest (``C(x, x_d)`` is gravity plus a quadratic
 form of the twist), where the report path keeps its central difference (rounding, ~1e-8).
 ``Mbar`` and ``Gbar`` come from the compiled twin of the task-space dynamics
-(:func:`stewart_pin.simulation.kernel.static_linearization`: the same central differences as
+(:func:`stewart_pin.model.compiled.static_linearization`: the same central differences as
 :meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize`, in C++, ~30x faster; the Python
 method is its oracle in the tests).
 
@@ -90,7 +90,7 @@ def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C)`` of :meth:`ClosedLoop.plant_matrices` (``velocity=False``) with ``Mbar``
     and ``Gbar`` from the compiled task-space dynamics of the actual model."""
-    from stewart_pin.simulation.kernel import static_linearization
+    from stewart_pin.model.compiled import static_linearization
 
     x = np.asarray(X[:6], float)
     Mbar, Gbar = static_linearization(loop.dyn.sm, x, tau, FD_STEP)
@@ -135,9 +135,18 @@ def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> Stabil
     :func:`stewart_pin.analysis.stability.linear_verdict` gives it, with numpy alone
     (``controller``: the case's law if already built). The equilibrium is solved with the
     compiled task-space dynamics' tip acceleration
-    (:func:`~stewart_pin.simulation.kernel.compiled_dynamics`)."""
-    from stewart_pin.simulation.kernel import compiled_dynamics
+    (:func:`~stewart_pin.model.compiled.compiled_dynamics`); a law that evaluates its believed
+    dynamics (Eq. 9's family, :attr:`~stewart_pin.control.registry.LawEntry.evaluates_dynamics`)
+    is built again on their compiled evaluation
+    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`): the same law to
+    rounding, its 100-200 evaluations some 20 times faster."""
+    from stewart_pin.control.believed import believed_model
+    from stewart_pin.control.registry import law_entry
+    from stewart_pin.model.compiled import CompiledTaskSpaceDynamics, compiled_dynamics
+    from stewart_pin.simulation.case import build_controller
 
+    if law_entry(case.law).evaluates_dynamics:  # Eq. 9's family: its inverse dynamics compiled
+        controller = build_controller(case, sm, CompiledTaskSpaceDynamics(believed_model(sm, case.params)))
     cont, disc = loop_verdicts(ClosedLoop(case, sm, controller, plant=compiled_dynamics(sm)), continuous=False)
     verdict = disc if disc is not None else cont
     assert verdict is not None

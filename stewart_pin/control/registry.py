@@ -78,7 +78,10 @@ class LawEntry:
     class, its ``build``, and its options: whether it ``needs_gains`` (Eq. 12's ``Gp``,
     ``GI``) and ``needs_period`` (the control period, in its discrete-time arithmetic) and
     ``needs_integral`` (:class:`~stewart_pin.control.integral.IntegralGains` and the
-    environment's ``contact``)."""
+    environment's ``contact``); and whether it ``evaluates_dynamics``: its output calls
+    the believed dynamics it is built with (Eq. 9's inverse dynamics, at every sample), so
+    that a law built on other dynamics of the same model
+    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster."""
 
     name: str
     label: str
@@ -87,6 +90,7 @@ class LawEntry:
     needs_gains: bool = False
     needs_period: bool = False
     needs_integral: bool = False
+    evaluates_dynamics: bool = False
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -129,15 +133,15 @@ __all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
-             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
+             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True),
     LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
     LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
-             lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0)),
+             lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True),
     LawEntry("eq10_integral", "Eq. 10 + integral", Eq10IntegralLaw, _eq10_integral, needs_period=True,
              needs_integral=True),
     LawEntry("eq9_integral", "Eq. 9 + integral", Eq9IntegralLaw, _eq9_integral, needs_period=True,
-             needs_integral=True),
+             needs_integral=True, evaluates_dynamics=True),
 )}
 """Every law a case may name, in the order of tables and figures."""
 

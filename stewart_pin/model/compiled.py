@@ -150,3 +150,32 @@ def compiled_nominal_linearization(dyn: TaskSpaceDynamics, h: float = FD_STEP) -
     J = np.asarray(J)
     return Linearization(np.array(dyn.kin.x0, float), np.asarray(M), np.zeros((6, 6)), np.asarray(Gbar),
                          J.T.copy(), np.asarray(tau0), J)
+
+
+class CompiledTaskSpaceDynamics(TaskSpaceDynamics):
+    """:class:`~stewart_pin.model.dynamics.TaskSpaceDynamics` whose inverse dynamics and
+    mass matrix are evaluated by the compiled twin of its model (:func:`compiled_dynamics`):
+    ``mass_matrix``, ``leg_forces`` and ``holding_forces`` the same maths to rounding, some 20 times faster a call; every other method (``D``,
+    ``bias``, ``linearize``, the kinematics ``kin``) is the Python one. What the Monte
+    Carlo fast verdict evaluates Eq. 9's family on (:mod:`stewart_pin.analysis.linear_fast`:
+    the law at every step of its equilibrium's solve and of its linear form); the Python
+    class stays its oracle (``tests/test_linear_fast.py``)."""
+
+    def __init__(self, sm: StewartModel):
+        super().__init__(sm)
+        self.twin = compiled_dynamics(sm, self.kin)
+
+    def mass_matrix(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(self.twin.mass_matrix(np.asarray(x, float)))
+
+    def leg_forces(self, x, xd, xdd, wrench=None) -> np.ndarray:
+        Fe = np.zeros(6) if wrench is None else np.asarray(wrench, float)
+        try:
+            return np.asarray(self.twin.leg_forces(np.asarray(x, float), np.asarray(xd, float),
+                                                   np.asarray(xdd, float), Fe))
+        except ValueError as err:  # D(x) singular: numpy's error, as the Python method raises
+            raise np.linalg.LinAlgError("Singular matrix") from err
+
+    def holding_forces(self, x: np.ndarray) -> np.ndarray:
+        zero = np.zeros(6)
+        return self.leg_forces(x, zero, zero)
