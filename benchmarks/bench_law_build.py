@@ -78,7 +78,7 @@ def _unavailable(dyn, h=None):
 def in_python(case, sm):
     """A new parameter set with Eq. 3 in Python (the fallback where the extension cannot be loaded)."""
     with mock.patch.object(believed_values, "compiled_nominal_linearization", _unavailable):
-        believed_values._LINEARIZATIONS._values.clear()
+        believed_values._LINEARIZATIONS.clear()
         return build_controller(case, sm, TaskSpaceDynamics(apply_parameters(sm, case.params)))
 
 
@@ -128,7 +128,7 @@ def main():
     for case in cases.values():  # imports and first calls done
         for _, build in ways:
             build(case, sm)
-    believed_values._LINEARIZATIONS._values.clear()
+    believed_values._LINEARIZATIONS.clear()
     for case in cases.values():  # the parameter set seen (its compiled Eq. 3 kept)
         build_controller(case, sm)
     times: dict = {(name, way): [] for name in cases for way, _ in ways}

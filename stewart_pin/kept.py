@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import atexit
 import threading
 from typing import Any, Callable
 
@@ -20,6 +21,12 @@ class Kept:
         self.size = size
         self._values: dict[tuple, tuple[Any, Any]] = {}
         self._lock = threading.Lock()
+        atexit.register(self.clear)  # compiled objects freed before the extension is torn down
+
+    def clear(self) -> None:
+        """Forget every kept value."""
+        with self._lock:
+            self._values.clear()
 
     def get(self, owner: Any, key: Any, make: Callable[[], Any]) -> Any:
         with self._lock:
