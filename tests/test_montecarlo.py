@@ -378,6 +378,17 @@ def test_an_existing_study_file_keeps_its_hash_and_check_every_enters_it(tmp_pat
     assert after.check_every == 50 and after.sha256 != before.sha256
 
 
+@pytest.mark.slow
+def test_a_run_on_worker_processes_ends_without_leaked_compiled_objects(tmp_path):
+    """The workers keep compiled twins (the believed models' specs and dynamics, kept per
+    model): they must be freed before the extension at each worker's exit, or nanobind
+    reports them leaked on stderr."""
+    study = tiny(tmp_path, name="workers", trials=4, duration=0.05)
+    done = run("montecarlo", study, "--out", tmp_path / "out", "--workers", "2", "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "leaked" not in done.stderr and "nanobind" not in done.stderr, done.stderr
+
+
 # --- resume -----------------------------------------------------------------------------------
 
 @pytest.mark.slow
