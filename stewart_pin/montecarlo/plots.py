@@ -25,7 +25,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from stewart_pin.columns import FORCE_Z, TIME
-from stewart_pin.outputs.export import atomic_write
+from stewart_pin.outputs.plots import DPI, save_figure  # noqa: F401 -- DPI: the resolution of these figures too
 from stewart_pin.simulation.case import LAW_LABELS
 
 from .summaries import ENVELOPE
@@ -33,7 +33,6 @@ from .trial import RUN_OK
 
 LAW_LABEL = LAW_LABELS
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
-DPI = 150
 FEW_TRIALS = 20
 """Below this many values of a law, a box plot also draws every value as a point."""
 BOX_METRICS = (
@@ -97,8 +96,8 @@ def _few_points(ax, data: list[np.ndarray], laws, box: dict) -> None:
 
 
 def _save(fig: Figure, path) -> Path:
-    fig.tight_layout()
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
+    """:func:`~stewart_pin.outputs.plots.save_figure`: laid out once, drawn once."""
+    return save_figure(fig, path)
 
 
 def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=None,

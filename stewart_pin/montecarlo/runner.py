@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import shutil
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -262,6 +263,7 @@ def _run_locked(store, study, model, workers, scheduler, resume, progress, start
         if progress is not None:
             progress.stage("montecarlo", study.trials, "trial", initial=len(stored))
         try:
+            _import_figures_meanwhile(executor)
             ran, set_aside = execute_trials(store, study, runner, executor, stored, progress), []
             for _ in range(2):  # chunks changed while running: set aside, run again
                 moved = store.verify()
@@ -280,6 +282,20 @@ def _run_locked(store, study, model, workers, scheduler, resume, progress, start
         store.notify(warning)
     return MonteCarloRun(store.out, study.trials, len(stored), ran,
                          time.perf_counter() - started, table, summary, files_written, set_aside)
+
+
+def _import_figures_meanwhile(executor) -> None:
+    """Import the figures' module (Matplotlib: some 0.4-0.7 s) on a thread of this process
+    while the trials run in other processes, so that the outputs, built once the last trial
+    is in, start without it (this process mostly waits for the workers meanwhile). Not for
+    trials run in this process: the thread would only take their turns."""
+    if isinstance(executor, SerialExecutor):
+        return
+
+    def load() -> None:
+        import stewart_pin.montecarlo.plots  # noqa: F401
+
+    threading.Thread(target=load, name="import figures", daemon=True).start()
 
 
 def _pending(trials: int, done: set[int]) -> Iterator[int]:
