@@ -23,8 +23,9 @@ form of the twist), where the report path keeps its central difference (rounding
 :meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize`, in C++, ~30x faster; the Python
 method is its oracle in the tests).
 
-Controller. The law's own linear form ``law.linearize(op, T)`` (continuous, or sampled at
-``T`` exactly as ``step`` runs it), read as plain arrays ``(Ac, Bc, Cc, Dc)``:
+Controller. The law's own linear form ``law.linear_form(op, T)`` (continuous, or sampled at
+``T`` exactly as ``step`` runs it; the matrices of what ``law.linearize`` gives the report
+path as a python-control system), plain arrays ``(Ac, Bc, Cc, Dc)``:
 ``xc' = Ac xc + Bc y``, ``tau = Cc xc + Dc y``.
 
 Sampled loop (``T`` = control period). The plant under a zero-order hold,
@@ -57,7 +58,6 @@ verdicts and the same poles to rounding (``tests/test_linear_fast.py``).
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 from stewart_pin.analysis.stability import (
     ClosedLoop,
@@ -76,6 +76,8 @@ def zero_order_hold(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray,
     n, m = B.shape
     aug = np.zeros((n + m, n + m))
     aug[:n, :n], aug[:n, n:] = A, B
+    from scipy.linalg import expm  # imported where used: importing this module stays cheap
+
     E = expm(T * aug)
     return E[:n, :n], E[:n, n:]
 
@@ -112,11 +114,11 @@ def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: boo
     T = sampled_period(loop.case)
     cont = disc = None
     if continuous or T is None:
-        k = loop.law.linearize(op, None)
+        k = loop.law.linear_form(op, None)
         cont = closed_loop_matrix(A, B, C, k.A, k.B, k.C, k.D)
     if T is not None:
         Ad, Bd = zero_order_hold(A, B, T)
-        k = loop.law.linearize(op, T)
+        k = loop.law.linear_form(op, T)
         disc = closed_loop_matrix(Ad, Bd, C, k.A, k.B, k.C, k.D)
     return cont, disc
 

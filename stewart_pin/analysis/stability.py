@@ -40,7 +40,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import root
 
 from stewart_pin import columns as col
 from stewart_pin.control.laws import AXES as AX
@@ -304,6 +303,8 @@ class ClosedLoop:
         def error(x):
             return self.law.equilibrium_error(self.measure(x, v0, self.env.wrench(x, v0)))
 
+        from scipy.optimize import root  # imported where used (some 0.25 s)
+
         sol = root(error, x_guess, method="hybr", options={"xtol": 1e-14})
         return np.asarray(sol.x, float)
 
@@ -325,6 +326,8 @@ class ClosedLoop:
             if np.abs(step).max() <= 1e-14 * max(np.abs(x).max(), 1.0):
                 return x
             g = acc(x)
+        from scipy.optimize import root
+
         sol = root(acc, x, method="hybr", options={"xtol": 1e-14})
         return np.asarray(sol.x, float)
 

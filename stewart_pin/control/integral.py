@@ -31,6 +31,7 @@ from stewart_pin.control.laws import (
     CompiledConstants,
     Eq9NonlinearLaw,
     ImpedanceModel,
+    LinearForm,
     OperatingPoint,
     diag6,
     impedance_constants,
@@ -41,8 +42,8 @@ from stewart_pin.control.varying_stiffness import (
     VaryingStiffnessGains,
     VaryingStiffnessState,
     derivative_filter,
-    error_integral_continuous_ss,
-    error_integral_sampled_ss,
+    error_integral_continuous_form,
+    error_integral_sampled_form,
 )
 from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
@@ -222,6 +223,10 @@ class Eq10IntegralLaw:
 
     # --- linear form --------------------------------------------------------------------
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """:meth:`linear_form` as a python-control system."""
+        return self.linear_form(op, T).statespace()
+
+    def linear_form(self, op: OperatingPoint, T: float | None) -> LinearForm:
         """Exact (the law is affine): ``tau = G y - K_I z`` with Eq. 10's gain ``G`` and
         ``z`` integrating ``e``; continuous (states ``z``, ``r``) or, for ``T``, as
         :meth:`step` runs it (states ``z_{k-1}``, ``ld_{k-1}``, ``ldd_{k-1}``)."""
@@ -231,8 +236,8 @@ class Eq10IntegralLaw:
         T_y = self.eq10.static_gain(self.eq10.gains.Kp)
         KG, Pz, zs = np.zeros((6, 6)), np.eye(6), [f"z{k}" for k in LEGS]
         if T is None:
-            return eq13._continuous_ss(E_y, T_y, KG, -self.KI, Pz, Sld, zs)
-        return eq13._sampled_ss(T, E_y, T_y, KG, -self.KI, Pz, Sld, zs)
+            return eq13._continuous_form(E_y, T_y, KG, -self.KI, Pz, Sld, zs)
+        return eq13._sampled_form(T, E_y, T_y, KG, -self.KI, Pz, Sld, zs)
 
 
 class Eq9IntegralLaw:
@@ -277,7 +282,7 @@ class Eq9IntegralLaw:
     Linear form: Eq. 9's (:meth:`Eq9NonlinearLaw.gain`) plus ``-K_I`` times the integral, its
     error's pose columns a central difference of ``x - x0`` in the pose (left perturbations),
     assembled as Eq. 13's with ``Gp = 0`` (the state-space of
-    :func:`~stewart_pin.control.varying_stiffness.error_integral_sampled_ss`). The state is a
+    :func:`~stewart_pin.control.varying_stiffness.error_integral_sampled_form`). The state is a
     :class:`~stewart_pin.control.varying_stiffness.VaryingStiffnessState` whose filter memory
     (``ld_prev``, ``ldd_prev``) holds the twist and its derivative. Only the filtered
     derivative: the simulators give no tip acceleration to a law.
@@ -383,6 +388,10 @@ class Eq9IntegralLaw:
                                 for e in np.eye(6) * FD_STEP])
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """:meth:`linear_form` as a python-control system."""
+        return self.linear_form(op, T).statespace()
+
+    def linear_form(self, op: OperatingPoint, T: float | None) -> LinearForm:
         """``tau = G y - K_I z`` with Eq. 9's gain ``G`` at ``op`` and ``z`` integrating ``e``
         (affine in the twist, its derivative and the wrench; in the pose through ``x - x0``):
         continuous (states ``z``, ``r``) or, for ``T``, as :meth:`step` runs it (states
@@ -392,7 +401,7 @@ class Eq9IntegralLaw:
         T_y = self.eq9.gain(op)
         KG, Pz, zs = np.zeros((6, 6)), np.eye(6), [f"z{k}" for k in LEGS]
         if T is None:
-            return error_integral_continuous_ss(self.Em, self.wc, E_y, T_y, KG, -self.KI, Pz, Sv, zs,
+            return error_integral_continuous_form(self.Em, self.wc, E_y, T_y, KG, -self.KI, Pz, Sv, zs,
                                                 [f"r_{a}" for a in AXES])
-        return error_integral_sampled_ss(self.Em, (self.filter_b, self.filter_a), T, E_y, T_y, KG, -self.KI, Pz,
+        return error_integral_sampled_form(self.Em, (self.filter_b, self.filter_a), T, E_y, T_y, KG, -self.KI, Pz,
                                          Sv, zs, [f"vp_{a}" for a in AXES] + [f"ap_{a}" for a in AXES])

@@ -11,9 +11,11 @@ through the interface :class:`Law`:
 * ``step(state, m) -> (state, tau)`` is the law as the simulator samples it: a pure
   function of the state and one measurement, returning the six leg forces ``tau`` (N,
   positive extends the leg) and the next state;
-* ``linearize(op, T)`` is its own linear form about an :class:`OperatingPoint`, a
-  ``control.StateSpace`` from the 30 measured signals :data:`MEASUREMENT_SIGNALS` to
-  ``tau`` (continuous for ``T = None``, else sampled at ``T`` exactly as ``step`` runs);
+* ``linear_form(op, T)`` is its own linear form about an :class:`OperatingPoint`, the
+  matrices of a state-space system (:class:`LinearForm`) from the 30 measured signals
+  :data:`MEASUREMENT_SIGNALS` to ``tau`` (continuous for ``T = None``, else sampled at
+  ``T`` exactly as ``step`` runs); ``linearize(op, T)`` the same as a python-control
+  ``StateSpace`` with its signals named (:meth:`LinearForm.statespace`);
 * ``compiled_constants()`` and ``compiled_state(state)`` are the law as its compiled twin
   (``cpp/laws.cpp``) takes it (:class:`CompiledConstants`);
 * ``continuous(s, m)`` is its continuous-time form (the state ``s`` a vector named
@@ -192,6 +194,36 @@ def impedance_constants(imp: ImpedanceModel, Fd: np.ndarray) -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
+class LinearForm:
+    """A law's linear form: ``xc' = A xc + B y`` (or ``xc_k = A xc_{k-1} + B y_k`` sampled
+    at ``dt``), ``tau = C xc + D y``, ``y`` the 30 :data:`MEASUREMENT_SIGNALS`, ``tau`` the
+    six :data:`TAU_SIGNALS`; ``states`` names ``xc``; ``dt`` is ``None`` for a continuous
+    form. Plain arrays: the Monte Carlo fast verdict reads them without python-control."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple[str, ...] = ()
+    dt: float | None = None
+
+    @classmethod
+    def static(cls, D: np.ndarray, dt: float | None) -> "LinearForm":
+        """A static gain ``tau = D y`` (no state)."""
+        return cls(np.zeros((0, 0)), np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0)), D, (), dt)
+
+    def statespace(self) -> ct.StateSpace:
+        """As a python-control system named ``controller``, its signals named."""
+        import control as ct
+
+        if not self.states:
+            return ct.ss([], [], [], self.D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS,
+                         dt=0 if self.dt is None else self.dt, name="controller")
+        return ct.ss(self.A, self.B, self.C, self.D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS,
+                     states=list(self.states), dt=0 if self.dt is None else self.dt, name="controller")
+
+
+@dataclass(frozen=True)
 class OperatingPoint:
     """Where a law is linearized: the closed loop at rest at one of its equilibria.
 
@@ -232,6 +264,8 @@ class Law(Protocol):
     def equilibrium_error(self, m: Any) -> np.ndarray | None: ...
 
     def sampled_state(self, s: np.ndarray, m: Any) -> Any: ...
+
+    def linear_form(self, op: OperatingPoint, T: float | None) -> LinearForm: ...
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace: ...
 
@@ -292,12 +326,13 @@ class _StaticLaw:
         """``d tau / d(measured signals)`` at ``op``: 6 x 30."""
         raise NotImplementedError
 
-    def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+    def linear_form(self, op: OperatingPoint, T: float | None) -> LinearForm:
         """A static gain: ``tau = gain(op) y`` (continuous, or sampled at ``T``)."""
-        import control as ct
+        return LinearForm.static(self.gain(op), T)
 
-        return ct.ss([], [], [], self.gain(op), inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS,
-                     dt=0 if T is None else T, name="controller")
+    def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """:meth:`linear_form` as a python-control system."""
+        return self.linear_form(op, T).statespace()
 
 
 class Eq9NonlinearLaw(_StaticLaw):

@@ -23,6 +23,7 @@ from stewart_pin.control.laws import (
     AXES,
     LEGS,
     MEASUREMENT_SIGNALS,
+    LinearForm,
     TAU_SIGNALS,
     CompiledConstants,
     Eq10LinearLaw,
@@ -481,6 +482,10 @@ class Eq13VaryingStiffnessLaw:
         return iz[norms > FEEDBACK_THRESHOLD * scale] if scale > 0 else iz[:0]
 
     def linearize(self, op: OperatingPoint, T: float | None) -> ct.StateSpace:
+        """:meth:`linear_form` as a python-control system."""
+        return self.linear_form(op, T).statespace()
+
+    def linear_form(self, op: OperatingPoint, T: float | None) -> LinearForm:
         """Eq. 13 about ``op`` (its stiffness ``Kx_hat*`` and deflection ``dl*``):
         continuous (states ``z``, ``r``) or, for ``T``, as :meth:`step` runs it (states
         ``z_{k-1}``, ``ld_{k-1}``, ``ldd_{k-1}``)."""
@@ -501,41 +506,36 @@ class Eq13VaryingStiffnessLaw:
         Pz = np.eye(self.r)[iz]
         zs = self.integral_names(iz)
         if T is None:
-            return self._continuous_ss(E_y, T_y, KG, KI, Pz, Sld, zs)
-        return self._sampled_ss(T, E_y, T_y, KG, KI, Pz, Sld, zs)
+            return self._continuous_form(E_y, T_y, KG, KI, Pz, Sld, zs)
+        return self._sampled_form(T, E_y, T_y, KG, KI, Pz, Sld, zs)
 
-    def _continuous_ss(self, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
-        return error_integral_continuous_ss(self.Em, self.wc, E_y, T_y, KG, KI, Pz, Sld, zs,
+    def _continuous_form(self, E_y, T_y, KG, KI, Pz, Sld, zs) -> LinearForm:
+        return error_integral_continuous_form(self.Em, self.wc, E_y, T_y, KG, KI, Pz, Sld, zs,
                                             [f"r{k}" for k in LEGS])
 
-    def _sampled_ss(self, T, E_y, T_y, KG, KI, Pz, Sld, zs) -> ct.StateSpace:
-        return error_integral_sampled_ss(self.Em, (self.filter_b, self.filter_a), T, E_y, T_y, KG, KI, Pz,
+    def _sampled_form(self, T, E_y, T_y, KG, KI, Pz, Sld, zs) -> LinearForm:
+        return error_integral_sampled_form(self.Em, (self.filter_b, self.filter_a), T, E_y, T_y, KG, KI, Pz,
                                          Sld, zs, [f"ldp{k}" for k in LEGS] + [f"lddp{k}" for k in LEGS])
 
 
-def error_integral_continuous_ss(Em, wc, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> ct.StateSpace:
+def error_integral_continuous_form(Em, wc, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> LinearForm:
     r"""The continuous linear form of a law ``tau = T_y y + KG e + KI z`` with ``z_dot = Pz e``
     and the error ``e = E_y y + Em a``, ``a = wc (S y - r)`` the filtered derivative of the
     measured rates ``S y`` (``Sld``: leg rates, or the twist), ``r_dot = a``; states ``zs``
     then ``filter_names`` (the six ``r``)."""
-    import control as ct
-
     nz = len(zs)
     E_r = -wc * Em
     E_y = E_y + wc * Em @ Sld
     A = np.block([[np.zeros((nz, nz)), Pz @ E_r], [np.zeros((6, nz)), -wc * np.eye(6)]])
     B = np.vstack([Pz @ E_y, wc * Sld])
-    return ct.ss(A, B, np.hstack([KI, KG @ E_r]), T_y + KG @ E_y, inputs=MEASUREMENT_SIGNALS,
-                 outputs=TAU_SIGNALS, states=zs + list(filter_names), name="controller")
+    return LinearForm(A, B, np.hstack([KI, KG @ E_r]), T_y + KG @ E_y, tuple(zs) + tuple(filter_names))
 
 
-def error_integral_sampled_ss(Em, filter_ba, T, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> ct.StateSpace:
-    r""":func:`error_integral_continuous_ss` as sampled at ``T``: the rates' Tustin derivative
+def error_integral_sampled_form(Em, filter_ba, T, E_y, T_y, KG, KI, Pz, Sld, zs, filter_names) -> LinearForm:
+    r""":func:`error_integral_continuous_form` as sampled at ``T``: the rates' Tustin derivative
     ``a_k = b0 (S y)_k + b1 (S y)_{k-1} - a1 a_{k-1}`` (``filter_ba = (b, a)``), the rectangle
     rule ``z_k = z_{k-1} + T Pz e_k`` (the current sample included); states ``zs``, then
     ``filter_names`` (the previous rates and derivative, six each)."""
-    import control as ct
-
     nz = len(zs)
     b, a = filter_ba
     b0, b1, a1 = b[0], b[1], a[1]
@@ -549,8 +549,7 @@ def error_integral_sampled_ss(Em, filter_ba, T, E_y, T_y, KG, KI, Pz, Sld, zs, f
     B = np.vstack([T * Pz @ e_y, Sld, L_y])
     C = np.hstack([KI, KG @ e_p + T * KI @ Pz @ e_p, KG @ e_q + T * KI @ Pz @ e_q])
     D = T_y + KG @ e_y + T * KI @ Pz @ e_y
-    return ct.ss(A, B, C, D, inputs=MEASUREMENT_SIGNALS, outputs=TAU_SIGNALS, states=zs + list(filter_names),
-                 dt=T, name="controller")
+    return LinearForm(A, B, C, D, tuple(zs) + tuple(filter_names), T)
 
 
 def _six_rows(E: np.ndarray) -> np.ndarray:
