@@ -147,9 +147,13 @@ def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
 
 
 def _import_verdicts() -> None:
-    """Import :mod:`~stewart_pin.analysis.steady_state` (and so python-control): the first
-    task of :func:`run_study`'s second thread, which so imports them while the first case
-    runs (the verdicts are python-control's first user in a run)."""
+    """Import :mod:`~stewart_pin.analysis.steady_state`, python-control and
+    ``scipy.optimize`` (which the verdicts import where they use them): the first task of
+    :func:`run_study`'s second thread, which so imports them while the first cases run (the
+    verdicts are python-control's first user in a run)."""
+    import control  # noqa: F401
+    import scipy.optimize  # noqa: F401
+
     import stewart_pin.analysis.steady_state  # noqa: F401
 
 
