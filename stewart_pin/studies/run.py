@@ -147,13 +147,11 @@ def linear_verdicts(results, sm: StewartModel) -> pd.DataFrame:
 
 
 def _import_verdicts() -> None:
-    """Import :mod:`~stewart_pin.analysis.steady_state`, python-control and
-    ``scipy.optimize`` (which the verdicts import where they use them): the first task of
-    :func:`run_study`'s second thread, which so imports them while the first cases run (the
-    verdicts are python-control's first user in a run)."""
-    import control  # noqa: F401
-    import scipy.optimize  # noqa: F401
-
+    """Import :mod:`~stewart_pin.analysis.steady_state`: the first task of
+    :func:`run_study`'s second thread, while the first case runs. Python-control is imported
+    by the first verdict that uses it, on that thread, while the next cases run (importing it
+    here, at once, made ``stewart-pin paper`` some 0.8 s slower on this 2-core machine: both
+    threads then hold the interpreter in turns while the first case is prepared)."""
     import stewart_pin.analysis.steady_state  # noqa: F401
 
 
