@@ -150,8 +150,8 @@ def _import_verdicts() -> None:
     """Import :mod:`~stewart_pin.analysis.steady_state`: the first task of
     :func:`run_study`'s second thread, while the first case runs. Python-control is imported
     by the first verdict that uses it, on that thread, while the next cases run (importing it
-    here, at once, made ``stewart-pin paper`` some 0.8 s slower on this 2-core machine: both
-    threads then hold the interpreter in turns while the first case is prepared)."""
+    here first made ``stewart-pin paper`` some 0.8 s slower: three alternating runs each on
+    this 2-core machine)."""
     import stewart_pin.analysis.steady_state  # noqa: F401
 
 
@@ -208,8 +208,8 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
     -----
     Each case's law is built once (:func:`~stewart_pin.simulation.case.build_controller`), for
     its run, its linear verdict and its reruns (a law does not depend on the start). A
-    second thread works beside the runs, in this order: the verdicts' imports (python-control,
-    while the first case runs), each case's linear verdict as soon as the case has run (while
+    second thread works beside the runs, in this order: the verdicts' imports (while the first
+    case runs; python-control with the first verdict), each case's linear verdict as soon as the case has run (while
     this thread runs the next one), then the reruns, while this thread calls ``meanwhile``.
     So a law is used by one thread at a time: its run's, then the second (a law's kinematics
     remembers its last pose, which two threads must not share at once). Compiled, the runs
