@@ -223,7 +223,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, c
     s.env = environment_spec(case.environment)
     s.dt, s.per, s.n = float(case.dt), int(per), int(n)
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
-    x0 = Kinematics(sm).x0
+    x0 = np.array(s.plant.kin.x0, float)  # the kept spec's: Kinematics(sm).x0
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     s.state0 = law_state(law, law.initial_state() if state0 is None else state0)
     imp = case.impedance
