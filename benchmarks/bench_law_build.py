@@ -110,7 +110,8 @@ def main():
         "Eq. 3, compiled (its spec, the model read, 12 passes)":
             lambda: compiled_nominal_linearization(TaskSpaceDynamics(apply_parameters(sm, template.params)))
             and None,
-        "  of which the believed model and its dynamics": lambda: TaskSpaceDynamics(apply_parameters(sm, template.params)),
+        "  of which the believed model and its dynamics":
+            lambda: TaskSpaceDynamics(apply_parameters(sm, template.params)),
         "Eq. 3 in Python (12 passes, the oracle)": lambda: TaskSpaceDynamics(believed).nominal_linearization(),
         "gains of Eq. 8-10 and 14 (LinearGains)": lambda: LinearGains.from_linearization(lin, template.impedance),
         "Tustin filter (scipy.signal.bilinear)": lambda: scipy_filter(wc, T),

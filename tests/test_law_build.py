@@ -22,8 +22,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from stewart_pin.control import registry, varying_stiffness
-from stewart_pin.control import believed
+from stewart_pin.control import believed, registry, varying_stiffness
 from stewart_pin.control.believed import believed_model, nominal_linearization
 from stewart_pin.control.registry import LAW_REGISTRY
 from stewart_pin.control.sensing import PoseMeasurement

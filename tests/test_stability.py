@@ -4,8 +4,8 @@ import dataclasses
 
 import control as ct
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 import pytest
+from scipy.optimize import linear_sum_assignment
 from scipy.signal import find_peaks
 
 from stewart_pin.analysis.stability import ClosedLoop, GainSweep, linear_verdict, stability_tables

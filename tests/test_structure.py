@@ -4,8 +4,8 @@ Every ``import`` and ``from ... import`` of every module of ``stewart_pin`` is r
 :mod:`ast` (those inside functions too, and those under ``TYPE_CHECKING``), resolved to the
 module it names, and checked against the order of the stages:
 
-``errors``, ``columns``, ``defaults``, ``shipped``, ``kept`` (shared by all) -> ``model`` -> ``control`` -> ``simulation`` ->
-``analysis`` -> ``studies`` -> ``outputs`` -> ``montecarlo`` -> ``cli``.
+``errors``, ``columns``, ``defaults``, ``shipped``, ``kept`` (shared by all) -> ``model`` -> ``control`` ->
+``simulation`` -> ``analysis`` -> ``studies`` -> ``outputs`` -> ``montecarlo`` -> ``cli``.
 
 A module may import from its own stage or an earlier one, never a later one; and the graph of
 modules has no cycle.

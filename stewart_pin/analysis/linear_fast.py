@@ -141,7 +141,7 @@ def fast_linear_verdict(case: Case, sm: StewartModel, controller=None) -> Stabil
     dynamics (Eq. 9's family, :attr:`~stewart_pin.control.registry.LawEntry.evaluates_dynamics`)
     is built again on their compiled evaluation
     (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`): the same law to
-    rounding, its 100-200 evaluations some 20 times faster."""
+    rounding, its 100-200 evaluations 40-100 times faster."""
     from stewart_pin.control.believed import believed_model
     from stewart_pin.control.registry import law_entry
     from stewart_pin.model.compiled import CompiledTaskSpaceDynamics, compiled_dynamics

@@ -22,12 +22,10 @@ import numpy as np
 from stewart_pin.control.laws import (
     AXES,
     LEGS,
-    MEASUREMENT_SIGNALS,
-    LinearForm,
-    TAU_SIGNALS,
     CompiledConstants,
     Eq10LinearLaw,
     ImpedanceModel,
+    LinearForm,
     OperatingPoint,
     diag6,
     stiffness_gain,

@@ -155,11 +155,13 @@ def compiled_nominal_linearization(dyn: TaskSpaceDynamics, h: float = FD_STEP) -
 class CompiledTaskSpaceDynamics(TaskSpaceDynamics):
     """:class:`~stewart_pin.model.dynamics.TaskSpaceDynamics` whose inverse dynamics and
     mass matrix are evaluated by the compiled twin of its model (:func:`compiled_dynamics`):
-    ``mass_matrix``, ``leg_forces`` and ``holding_forces`` the same maths to rounding, some 20 times faster a call; every other method (``D``,
-    ``bias``, ``linearize``, the kinematics ``kin``) is the Python one. What the Monte
-    Carlo fast verdict evaluates Eq. 9's family on (:mod:`stewart_pin.analysis.linear_fast`:
-    the law at every step of its equilibrium's solve and of its linear form); the Python
-    class stays its oracle (``tests/test_linear_fast.py``)."""
+    ``mass_matrix``, ``leg_forces`` and ``holding_forces`` the same maths to rounding, 40-100
+    times faster a call (4.3 against 159 us, 2.8 against 270 us on a 2-core Intel Xeon at
+    load about 1); every other method (``D``, ``bias``, ``linearize``, the
+    kinematics ``kin``) is the Python one. What the Monte Carlo fast verdict evaluates Eq. 9's
+    family on (:mod:`stewart_pin.analysis.linear_fast`: the law at every step of its
+    equilibrium's solve and of its linear form); the Python class stays its oracle
+    (``tests/test_linear_fast.py``)."""
 
     def __init__(self, sm: StewartModel):
         super().__init__(sm)
