@@ -138,7 +138,8 @@ def compiled_nominal_linearization(dyn: TaskSpaceDynamics, h: float = FD_STEP) -
     is its exact value at rest (``C`` is gravity plus a quadratic form of the twist; a central
     difference of it is rounding only). What
     :meth:`~stewart_pin.model.dynamics.TaskSpaceDynamics.linearize` computes with
-    ``velocity=False`` (its oracle in ``tests/test_law_build.py``), some 20 times faster.
+    ``velocity=False`` (its oracle in ``tests/test_law_build.py``): some 0.3 ms with the
+    model's crossing, against 2.8 ms.
     A singular ``D(x0)`` raises ``numpy.linalg.LinAlgError`` as the Python path does;
     :class:`CompiledUnavailable` if the extension cannot be loaded.
     """
