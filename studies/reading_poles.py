@@ -1,4 +1,4 @@
-"""Which poles of Eq. 13 go unstable, per reading of Eq. 12, and why (issue 9).
+"""Which poles of Eq. 13 go unstable, per reading of Eq. 12, and why.
 
 For each reading (``error_space``) with its study gains and each condition (the paper's
 push; the asymmetric wrench ``[40, -25, -500, 10, -6, 4]``; the paper's push with base and

@@ -3,7 +3,7 @@
 The paper gives no values; it says only that Gp works well inversely proportional to the
 desired force and that GI removes the steady-state impedance error. This study searches,
 for every reading of Eq. 12 (``error_space``: leg, task, normalized, projected), both push
-directions (and, with ``--directions ... asymmetric``, issue 9's asymmetric wrench) and both signs, the
+directions (and, with ``--directions ... asymmetric``, an asymmetric wrench) and both signs, the
 products ``Gp |Fd|`` and ``GI |Fd|`` on a grid, running Eq. 13 with the Table 1 estimates against the
 exact-model reference (Eq. 9)
 of the same push, 1 s, 1 kHz, and ranks the settled runs (ended ok, steady impedance
@@ -21,7 +21,7 @@ difference keeps falling as the gains grow (80.3 N at ``Gp |Fd| = 400``,
 Pressing down (Fd_z = +500 N) only negative gains compensate: with margin
 ``Gp |Fd| = -200``, ``GI |Fd| = -2000`` (33.0 N).
 
-Issue 9 (run 2026-12-16, ``--readings normalized --directions asymmetric``, the
+On an asymmetric wrench (run 2026-12-16, ``--readings normalized --directions asymmetric``, the
 asymmetric wrench ``[40, -25, -500, 10, -6, 4]``): only positive gains settle (Gp |Fd| =
 50 or 100 with GI |Fd| in 0..2000, and 10 with 0 or 500); best 77.4 N at ``Gp |Fd| = 100``,
 ``GI |Fd| = 500``, best with margin 91.6 N at ``50, 500``. But ``stewart-pin stability``
@@ -37,7 +37,7 @@ equilibrium) none gives a stable linear loop for ``leg`` or ``task``, 12 for
 ``projected`` are ``task`` on z alone with the sign of the push taken out (positive gains
 in both directions).
 
-Issue 9, item 3 (run 2026-12-16, each reading on its own, ``--readings R --directions push_up
+Each reading on its own (run 2026-12-16, ``--readings R --directions push_up
 press_down asymmetric``; a pair now also needs a stable linearized loop, and the grid of the
 world-axis readings is divided by ``(J^T 1)_z = 4.6377``, :func:`grid_scale`): ``leg`` as
 above (200 / 2000 and -200 / -2000 with margin; nothing settles on the asymmetric wrench);
@@ -46,7 +46,7 @@ above (200 / 2000 and -200 / -2000 with margin; nothing settles on the asymmetri
 (asymmetric: 93.7 N, largest pole -6.67 1/s); ``projected`` 43.125 / 431.25 pushing up and
 pressing down, nothing on the asymmetric wrench by the 5 N rule (linearly stable, but a steady
 impedance error of 106-109 N in the lateral components it does not integrate). The study files
-use 43.125 / 431.25 for every world-axis reading (the ``normalized`` files not rerun this session,
+use 43.125 / 431.25 for every world-axis reading (the ``normalized`` files not rerun then,
 ``anchor_*_normalized``, ``anchor_mass_normalized``, ``stability_map_normalized``, keep the 30 / 300
 they were run with).
 """
@@ -104,7 +104,7 @@ def linear_stability(case, sm, sweep):
 
 DIRECTIONS = {"push_up": [0, 0, -500.0, 0, 0, 0], "press_down": [0, 0, 500.0, 0, 0, 0],
               "asymmetric": [40.0, -25.0, -500.0, 10.0, -6.0, 4.0]}
-"""The desired wrenches tuned for (N, N m): the paper's two pushes and issue 9's asymmetric one."""
+"""The desired wrenches tuned for (N, N m): the paper's two pushes and an asymmetric one."""
 
 
 def tune(sm, imp, env, est, space, direction, Fd, duration) -> list[dict]:
