@@ -89,10 +89,10 @@ def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     import sys
 
     study = tmp_path / "long.toml"
-    # long enough (about 5 s per case compiled) that the signal lands inside the second
+    # long enough (about 4 s per case compiled) that the signal lands inside the second
     # case even on a loaded machine (at 30 s simulated, about 2 s a case, a run beside a
     # second test suite once finished its second case before the signal came)
-    study.write_text(SHORT.replace("duration = 0.05", "duration = 90.0"))
+    study.write_text(SHORT.replace("duration = 0.05", "duration = 60.0"))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "stewart_pin.cli.main", "simulate", study,
                              "--out", out], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
