@@ -140,15 +140,15 @@ def test_fast_linear_verdict_is_the_verdict_of_the_loop_as_simulated(sm, name):
 
 
 def test_the_compiled_plant_terms_are_the_python_linearization():
-    """``kernel.static_linearization`` (C++, what the fast verdict uses) against
+    """``compiled.static_linearization`` (C++, what the fast verdict uses) against
     ``TaskSpaceDynamics.linearize(velocity=False)`` (Python, its oracle) away from the
     nominal pose, under forces other than the holding ones, on the actual and on a gross
     parameter set. ``Mbar`` to rounding; ``Gbar`` (central differences of step ``h`` of
     ``f = C(x, 0) - D(x) tau``) within the rounding the two evaluations of ``f`` carry
     over the step, ``100 eps max|terms| / h`` (the terms: ``C`` and ``D tau``)."""
+    from stewart_pin.model.compiled import static_linearization
     from stewart_pin.model.dynamics import FD_STEP, TaskSpaceDynamics
     from stewart_pin.model.loading import apply_parameters, load_model
-    from stewart_pin.simulation.kernel import static_linearization
 
     sm = load_model()
     gross = apply_parameters(sm, ACTUAL.replace(platform_mass=6.0, upper_leg_mass=1.0,
