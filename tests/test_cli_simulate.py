@@ -89,13 +89,16 @@ def test_an_interrupted_run_keeps_the_finished_cases(tmp_path):
     import sys
 
     study = tmp_path / "long.toml"
-    # long enough (about 4 s per case compiled) that the signal lands inside the second
-    # case even on a loaded machine (at 30 s simulated, about 2 s a case, a run beside a
-    # second test suite once finished its second case before the signal came)
-    study.write_text(SHORT.replace("duration = 0.05", "duration = 60.0"))
+    # long enough (about 2 s per case compiled) that the signal lands inside the second
+    # case even on a loaded machine (at 2 s simulated the run could finish first)
+    study.write_text(SHORT.replace("duration = 0.05", "duration = 30.0"))
     out = tmp_path / "out"
+    # Ctrl-C as a terminal sends it, whatever this suite inherited: a suite started in the
+    # background of a non-interactive shell ignores SIGINT, its children too, and Python
+    # then installs no KeyboardInterrupt handler (the run would end 0, not interrupted)
     proc = subprocess.Popen([sys.executable, "-m", "stewart_pin.cli.main", "simulate", study,
-                             "--out", out], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+                             "--out", out], cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     line = proc.stderr.readline()  # progress lines, then "case reference: ok (...)"
     while line and not line.startswith("case "):
         line = proc.stderr.readline()
