@@ -54,14 +54,7 @@ from stewart_pin import columns
 from stewart_pin.control.laws import diag6
 from stewart_pin.control.sensing import NOISE_SIGNALS, noise_draws
 from stewart_pin.errors import KinematicsError, StewartPinError
-from stewart_pin.model.compiled import (  # noqa: F401 -- PIN_VERSION, compiled_dynamics, static_linearization: read here too
-    PIN_VERSION,
-    compiled_dynamics,
-    extension,
-    kept_robot_spec,
-    robot_spec,
-    static_linearization,
-)
+from stewart_pin.model.compiled import extension, kept_robot_spec, robot_spec
 from stewart_pin.model.kinematics import FK_MAX_ITER, FK_SINGULAR, Kinematics, forward_not_converged
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import (
