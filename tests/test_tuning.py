@@ -16,7 +16,18 @@ from stewart_pin.columns import FORCE_Z
 from stewart_pin.model.loading import load_model
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
-from stewart_pin.studies.tuning import GI_GRID, GP_GRID, grid_scale, tune, with_gains
+from stewart_pin.studies.tuning import GI_GRID, GP_GRID, TIE_PCT, grid_scale, tune, with_gains
+
+
+def _chosen_as_step_4_says(best: dict, table) -> None:
+    """The choice is, of the candidates that hold, one within ``TIE_PCT`` of the smallest RMS
+    difference, and of those the one whose slowest mode decays fastest."""
+    held = table[table.holds.fillna(False).astype(bool)]
+    assert sorted(held["rank"]) == list(range(1, len(held) + 1)) and table["rank"].notna().sum() == len(held)
+    rms = held.rms_force_diff_to_reference_N
+    ties = held[rms <= rms.min() * (1.0 + TIE_PCT / 100.0)]
+    assert best["rms_force_diff_to_reference_N"] in set(ties.rms_force_diff_to_reference_N)
+    assert best["linear_max_real_pole_per_s"] == ties.linear_max_real_pole_per_s.min()
 
 
 def _diagonal(m) -> np.ndarray:
@@ -63,8 +74,16 @@ def test_every_candidate_is_tried_once_and_only_admissible_ones_are_simulated(pa
     assert table.loc[admissible, "status"].notna().all()
     held = table[table.holds.fillna(False).astype(bool)]
     assert (held.final_to_reference_pct <= 1.0).all() and held.settled.astype(bool).all()
+    _chosen_as_step_4_says(paper_tuning.best, table)
+
+
+@pytest.mark.slow
+def test_the_paper_studys_gains_are_the_ones_tune_picks(paper_tuning):
+    """``studies/paper.toml`` sets Eq. 13's gains to what the command finds for it."""
+    case = load_study(study_path("paper")).case("eq13")
     best = paper_tuning.best
-    assert best["rms_force_diff_to_reference_N"] == held.rms_force_diff_to_reference_N.min()
+    assert _diagonal(case.gains.Gp) == pytest.approx(np.full(6, best["gp_times_fd"] / 500.0), rel=1e-12)
+    assert _diagonal(case.gains.GI) == pytest.approx(np.full(6, best["gi_times_fd"] / 500.0), rel=1e-12)
 
 
 @pytest.mark.slow
@@ -145,8 +164,7 @@ def test_rho_of_an_integral_law_is_tuned_by_the_same_rule(tmp_path, sm, law):
     assert (result.table.status.notna() == result.table.admissible).all()
     best = result.best
     assert best is not None and best["holds"]
-    held = result.table[result.table.holds.fillna(False).astype(bool)]
-    assert best["rms_force_diff_to_reference_N"] == held.rms_force_diff_to_reference_N.min()
+    _chosen_as_step_4_says(best, result.table)
     case = with_rho(study.case("integral"), best["rho"])
     final = run_case(case, sm).data[FORCE_Z].iloc[-1]
     assert abs(final - 1e5 / (5000.0 + 1e5) * -500.0) < 0.01 * 476.19

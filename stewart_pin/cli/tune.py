@@ -3,7 +3,8 @@
 
 Screens a grid of gains on the linearized loop (python-control, the loop as sampled, with
 each gain doubled as a margin), simulates the admissible ones against the exact-model
-reference and picks the one that holds closest to it (the rule:
+reference and picks, of those that hold about as close to it as the closest, the one whose
+slowest mode decays fastest (the rule:
 :mod:`stewart_pin.studies.tuning`). Prints the chosen gains as a study-file snippet and writes
 ``tuning.csv`` (every candidate) and ``snippet.toml`` into the output folder (default
 ``./stewart-pin-out/STUDY_NAME-tune-CASE``).
@@ -29,8 +30,9 @@ def register(sub) -> None:
                     "on the linearized loop as sampled (stable with the gains, with Gp doubled and "
                     "with GI doubled), the admissible candidates are simulated beside the exact-model "
                     "reference (Eq. 9) on the same task, and of those whose final wrench is within 1 % "
-                    "of the reference's and which settle, the one with the smallest RMS force "
-                    "difference to the reference is chosen. For an eq10_integral or eq9_integral case "
+                    "of the reference's and which settle, those within 1 % of the smallest RMS force "
+                    "difference to the reference are ties, and of them the one whose linear loop's "
+                    "slowest mode decays fastest is chosen. For an eq10_integral or eq9_integral case "
                     "(the integral laws) the same rule tunes its one gain, [integral] rho, with rho "
                     "doubled as the margin.",
         epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
@@ -48,7 +50,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
     from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.shipped import find_study
-    from stewart_pin.studies.tuning import tune
+    from stewart_pin.studies.tuning import TIE_PCT, tune
 
     from .main import EXIT_CASES_FAILED
 
@@ -78,7 +80,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         progress.close()
     folder.commit()
     table = result.table
-    held = table[table.holds.fillna(False).astype(bool)].sort_values("rms_force_diff_to_reference_N")
+    held = table[table["rank"].notna()].sort_values("rank")
     print(f"{len(table)} candidates, {int(table.admissible.sum())} admissible on the linear loop, "
           f"{len(held)} hold (grid scale {result.scale:.6g})")
     unreachable = table[table.reason.fillna("").astype(str).str.startswith(NO_EQUILIBRIUM_IN_REACH)]
@@ -86,7 +88,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
         print(f"{len(unreachable)} candidates without a verdict: {unreachable.reason.iloc[0]}")
     if not held.empty:
         gains = ["rho"] if "rho" in table.columns else ["gp_times_fd", "gi_times_fd"]
-        print(held.head(10)[[*gains, "linear_max_real_pole_per_s",
+        print("the candidates that hold, in the order of choice (those within "
+              f"{TIE_PCT:g} % of the smallest RMS difference first, by their slowest mode):")
+        print(held.head(10)[["rank", *gains, "linear_max_real_pole_per_s",
                              "final_to_reference_pct", "rms_force_diff_to_reference_N"]]
               .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print()

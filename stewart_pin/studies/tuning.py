@@ -29,10 +29,14 @@ them for a study's own plant, task, impedance and environment by a stated rule:
    (:func:`stewart_pin.analysis.metrics.settling`) and ends with its wrench within
    :data:`WITHIN_PCT` of the reference's final wrench (the norm of the six-component
    difference over the norm of the reference's).
-4. **The choice.** Of the candidates that hold, the smallest RMS difference of the contact
-   force to the reference's over the run (ties: the smaller gains), whose three verdicts
+4. **The choice.** Of the candidates that hold, those whose RMS difference of the contact
+   force to the reference's over the run is within :data:`TIE_PCT` of the smallest follow
+   the reference equally well (a difference that small is the run's transient, not the
+   gains); of them, the one whose sampled loop's slowest mode decays fastest (the most
+   negative largest real pole; ties: the smaller gains), whose three verdicts
    python-control's own linearization of the loop
-   (:func:`~stewart_pin.analysis.stability.linear_verdict`) confirms.
+   (:func:`~stewart_pin.analysis.stability.linear_verdict`) confirms (where it does not,
+   the next in that order, then the others by RMS difference).
 
 The result is a table of every candidate (:data:`COLUMNS`) and a study-file snippet that
 sets the chosen gains for the case.
@@ -41,7 +45,7 @@ The integral laws (``eq10_integral``, ``eq9_integral``, :mod:`stewart_pin.contro
 ``rho`` (``K_I = rho sigma A_hat^-1``), tuned by the same rule on a one-dimensional grid:
 ``rho`` in :data:`RHO_GRID`, admissible when the sampled loop is stable at ``rho`` and at
 ``2 rho`` (the numpy verdict of :mod:`stewart_pin.analysis.linear_fast`), simulated, held to
-the reference as in step 3, the smallest RMS difference chosen (ties: the smaller ``rho``)
+the reference as in step 3, and chosen as in step 4 (ties: the smaller ``rho``)
 when python-control confirms both verdicts; its table has :data:`RHO_COLUMNS` and its
 snippet sets ``[integral] rho`` (a study-level key: every ``eq10_integral`` and
 ``eq9_integral`` case of the file takes it).
@@ -75,6 +79,9 @@ GI_GRID = (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0)
 """Magnitudes of ``GI |Fd|`` (1/s) tried (before the grid scale), each with either sign."""
 WITHIN_PCT = 1.0
 """A candidate holds when its final wrench is within this share (%) of the reference's."""
+TIE_PCT = 1.0
+"""RMS force differences to the reference within this share (%) of the smallest are ties,
+decided by the sampled loop's slowest mode (step 4)."""
 RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
 """Values of ``[integral] rho`` tried for the integral laws."""
 INTEGRAL_LAWS = ("eq10_integral", "eq9_integral")
@@ -119,19 +126,20 @@ class Tuning:
 
 COLUMNS = ("gp_times_fd", "gi_times_fd", "linear_stable", "linear_max_real_pole_per_s",
            "stable_with_twice_gp", "stable_with_twice_gi", "admissible", "status", "settled",
-           "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds", "reason")
+           "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds", "rank", "reason")
 """The candidates table: the gains (``Gp |Fd|`` and ``GI |Fd|``), the linear loop's verdict and
 largest real pole (1/s, the loop as simulated), the verdicts with each gain doubled,
 ``admissible`` (all three stable), then for simulated candidates only: the run's status,
 ``settled``, the final wrench's distance to the reference's (%) and the RMS difference of the
-contact force to the reference's (N), and ``holds`` (the rule of step 3); ``reason``: why a
+contact force to the reference's (N), ``holds`` (the rule of step 3) and ``rank``, the place
+in step 4's order of those that hold (1 first; empty for the others); ``reason``: why a
 screen has no verdict (``no equilibrium within reach: ...`` where the loop's equilibrium
 leaves a leg's stroke or a universal joint's limits: not stable), empty otherwise."""
 
 
 RHO_COLUMNS = ("rho", "linear_stable", "linear_max_real_pole_per_s", "stable_with_twice_rho",
                "admissible", "status", "settled", "final_to_reference_pct",
-               "rms_force_diff_to_reference_N", "holds", "reason")
+               "rms_force_diff_to_reference_N", "holds", "rank", "reason")
 """The candidates table of the integral baseline: as :data:`COLUMNS` with ``rho`` for the
 two gains and one margin, the verdict at ``2 rho``."""
 
@@ -247,6 +255,31 @@ def _simulate(rows: list[dict], make: Callable[[dict], Case], case: Case, sm: St
             progress(done, total)
 
 
+def _table(rows: list[dict], columns: tuple[str, ...]) -> pd.DataFrame:
+    table = pd.DataFrame(rows, columns=list(columns))
+    table["rank"] = table["rank"].astype("Int64")
+    return table
+
+
+def _in_order_of_choice(held: list[dict], gains: tuple[str, ...]) -> list[dict]:
+    """The candidates that hold in the order of step 4, each given its ``rank``: the ties
+    (RMS difference within :data:`TIE_PCT` of the smallest) by largest real pole, then the
+    smaller gains; then the others by RMS difference."""
+    if not held:
+        return []
+    rms = "rms_force_diff_to_reference_N"
+    edge = min(r[rms] for r in held) * (1.0 + TIE_PCT / 100.0)
+
+    def key(r: dict) -> tuple:
+        tie = r[rms] <= edge
+        return (not tie, r["linear_max_real_pole_per_s"] if tie else r[rms], *(abs(r[g]) for g in gains))
+
+    ordered = sorted(held, key=key)
+    for rank, row in enumerate(ordered, 1):
+        row["rank"] = rank
+    return ordered
+
+
 def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
     """``[integral] rho`` of an ``eq10_integral`` or ``eq9_integral`` case (the module's rule, one dimension)."""
     rows: list[dict] = []
@@ -261,12 +294,11 @@ def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
     admissible = [r for r in rows if r["admissible"]]
     _simulate(admissible, lambda r: with_rho(case, r["rho"]), case, sm, progress, 2 * len(RHO_GRID))
     best = None
-    for row in sorted((r for r in admissible if r["holds"]),
-                      key=lambda r: (r["rms_force_diff_to_reference_N"], r["rho"])):
+    for row in _in_order_of_choice([r for r in admissible if r["holds"]], ("rho",)):
         if all(_python_control_stable(with_rho(case, f * row["rho"]), sm) for f in (1.0, 2.0)):
             best = row
             break
-    return Tuning(case.name, pd.DataFrame(rows, columns=list(RHO_COLUMNS)), best, 1.0)
+    return Tuning(case.name, _table(rows, RHO_COLUMNS), best, 1.0)
 
 
 def tune(study: Study, case_name: str, sm: StewartModel,
@@ -323,14 +355,11 @@ def tune(study: Study, case_name: str, sm: StewartModel,
                      "reason": why or why_p or why_i})
     admissible = [r for r in rows if r["admissible"]]
     _simulate(admissible, lambda r: with_gains(case, r["gp_times_fd"], r["gi_times_fd"]), case, sm, progress, done)
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
     best = None
-    for row in sorted((r for r in admissible if r["holds"]),
-                      key=lambda r: (r["rms_force_diff_to_reference_N"], abs(r["gp_times_fd"]),
-                                     abs(r["gi_times_fd"]))):
+    for row in _in_order_of_choice([r for r in admissible if r["holds"]], ("gp_times_fd", "gi_times_fd")):
         cp, ci = row["gp_times_fd"], row["gi_times_fd"]
         doubled = ((cp, ci), (2.0 * cp, ci), (cp, 2.0 * ci))
         if all(_python_control_stable(with_gains(case, p, i), sm) for p, i in doubled):
             best = row
             break
-    return Tuning(case_name, table, best, scale)
+    return Tuning(case_name, _table(rows, COLUMNS), best, scale)
