@@ -2,6 +2,7 @@
 // stewart_pin/simulation/kernel.py fills the spec objects from the Python model and laws.
 #include <nanobind/nanobind.h>
 #include <nanobind/eigen/dense.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/map.h>
 #include <nanobind/stl/string.h>
@@ -12,6 +13,7 @@
 #include <string>
 
 #include "dynamics.hpp"
+#include "export.hpp"
 #include "simulation.hpp"
 
 namespace nb = nanobind;
@@ -177,6 +179,37 @@ NB_MODULE(_kernel, m) {
     return nb::make_tuple(M, Gbar, J, tau0);
   }, nb::arg("robot"), nb::arg("h"),
      "(M, Gbar, J, tau0) of Eq. 3 at rest at the nominal pose under the holding forces.");
+
+  // a long table of numbers as CSV (stewart_pin/outputs/export.py: write_csv), the GIL released
+  m.def("write_csv", [](const std::string& path, const std::vector<std::string>& names,
+                        nb::list columns, std::size_t rows, const std::string& eol) {
+    using Floats = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+    if (columns.size() != names.size()) throw std::invalid_argument("one name per column");
+    std::vector<Floats> floats;
+    std::vector<std::vector<std::string>> texts;
+    floats.reserve(columns.size());
+    texts.reserve(columns.size());
+    std::vector<CsvColumn> cols;
+    for (nb::handle c : columns) {
+      CsvColumn col;
+      if (nb::isinstance<nb::list>(c)) {
+        texts.push_back(nb::cast<std::vector<std::string>>(c));
+        if (texts.back().size() != rows) throw std::invalid_argument("a text column's length is not rows");
+        col.texts = &texts.back();
+      } else {
+        floats.push_back(nb::cast<Floats>(c));
+        if (floats.back().shape(0) != rows) throw std::invalid_argument("a float column's length is not rows");
+        col.values = floats.back().data();
+      }
+      cols.push_back(col);
+    }
+    nb::gil_scoped_release release;
+    write_csv(path, names, cols, rows, eol);
+  }, nb::arg("path"), nb::arg("names"), nb::arg("columns"), nb::arg("rows"), nb::arg("eol"),
+     "Write a table of float64 arrays and lists of texts as CSV, floats as Python's repr, NaN empty.");
+
+  m.def("float_repr", [](double v) { std::string s; append_float_repr(s, v); return s; }, nb::arg("value"),
+        "A float as Python's repr writes it (NaN: empty).");
 
   // tip acceleration of one kernel at a state (for the tests: task space vs constraintDynamics)
   // (dt and the drift bound do not enter the acceleration)

@@ -133,15 +133,22 @@ def test_the_result_outputs_written_first_are_those_of_the_whole_report(tmp_path
         assert (whole / name).read_bytes() == (parts / name).read_bytes(), name
 
 
-def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path):
-    """A table of floats and strings is formatted by ``plain_csv`` (rows a chunk at a time);
-    the file holds exactly what ``to_csv(index=False)`` writes (floats as their shortest repr,
-    missing values empty); a table it does not take (a quoted field, another dtype, one
-    column) is pandas' own."""
+@pytest.mark.parametrize("formatter", ["compiled", "python"])
+def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path, monkeypatch, formatter):
+    """A table of floats and strings is formatted in C++ or by ``plain_csv`` (rows a chunk at
+    a time); either way the file holds exactly what ``to_csv(index=False)`` writes (floats as
+    their shortest repr, missing values empty); a table it does not take (a quoted field,
+    another dtype, one column) is pandas' own."""
     import numpy as np
     import pandas as pd
 
+    from stewart_pin.outputs import export
     from stewart_pin.outputs.export import CSV_ROWS, plain_table, write_csv
+
+    if formatter == "python":
+        monkeypatch.setattr(export, "_compiled", lambda: None)
+    else:
+        assert export._compiled() is not None
 
     rng = np.random.default_rng(0)
     odd = [np.nan, -0.0, 0.0, np.inf, -np.inf, 1e16, 9999999999999998.0, 1e-4, 1e-5, 5e-324,
@@ -156,6 +163,24 @@ def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path):
         t.to_csv(tmp_path / f"{i}.pandas.csv", index=False)
         assert (tmp_path / f"{i}.csv").read_bytes() == (tmp_path / f"{i}.pandas.csv").read_bytes(), i
     assert plain_table(table) and not any(plain_table(t) for t in others)
+
+
+def test_the_compiled_float_text_is_pythons_repr():
+    """``_kernel.float_repr`` (the C++ CSV's floats) against Python's ``repr`` on a million
+    random bit patterns (every exponent) and on decimal numbers of up to 12 digits."""
+    import numpy as np
+
+    from stewart_pin.model.compiled import extension
+
+    ext = extension()
+    rng = np.random.default_rng(7)
+    bits = rng.integers(0, 2**64 - 1, 1_000_000, dtype=np.uint64, endpoint=True)
+    x = bits.view(np.float64)
+    decimal = [round(v, int(d)) for v, d in zip((rng.standard_normal(200_000) * 10.0 ** rng.integers(
+        -20, 20, 200_000)).tolist(), rng.integers(0, 12, 200_000).tolist())]
+    for v in [*x[np.isfinite(x)].tolist(), *decimal, 0.0, -0.0, np.inf, -np.inf, 1e16, 1e15, 1e-4, 1e-5]:
+        assert ext.float_repr(v) == repr(v), repr(v)
+    assert ext.float_repr(np.nan) == ""
 
 
 def test_save_figure_draws_the_figure_once(tmp_path, monkeypatch):

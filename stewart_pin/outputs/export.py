@@ -136,16 +136,36 @@ def write_text(path: str | Path, text: str) -> Path:
 
 def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
     """Write a table as CSV (no index column) atomically: the bytes of
-    ``table.to_csv(path, index=False)``, a long table of numbers (a time series) about
-    twice as fast (:func:`plain_csv`)."""
+    ``table.to_csv(path, index=False)``. A long table of numbers (a time series,
+    :func:`plain_table`) is formatted in C++ (``_kernel.write_csv``, the GIL released;
+    ``benchmarks/bench_csv.py`` measures it against :func:`plain_csv`, itself about twice
+    pandas' speed) where the compiled extension loads, else by :func:`plain_csv`: the same
+    bytes (``tests/test_outputs.py``)."""
     if not plain_table(table):
         return atomic_write(path, lambda p: table.to_csv(p, index=False))
+    ext = _compiled()
 
     def write(p: Path) -> None:
+        if ext is not None:
+            columns = [np.ascontiguousarray(c.to_numpy(), dtype=np.float64) if c.dtype == np.float64
+                       else c.fillna("").tolist() for _, c in table.items()]
+            ext.write_csv(str(p), list(table.columns), columns, len(table), os.linesep)
+            return
         with open(p, "w", encoding="utf-8", newline="") as f:
             f.writelines(plain_csv(table))
 
     return atomic_write(path, write)
+
+
+def _compiled():
+    """The compiled extension, or None where it does not load (:func:`write_csv` then
+    formats in Python)."""
+    from stewart_pin.model.compiled import CompiledUnavailable, extension
+
+    try:
+        return extension()
+    except CompiledUnavailable:
+        return None
 
 
 CSV_QUOTED = frozenset(',"\r\n')
