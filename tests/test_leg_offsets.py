@@ -240,7 +240,7 @@ def _old_layout(study, trial: int):
     return values, int(children[14].generate_state(1)[0])
 
 
-@pytest.mark.parametrize("path, point", [("full_errors", None), ("robustness/anchor_mass_projected", None),
+@pytest.mark.parametrize("path, point", [("full_errors", None), ("robustness/anchor_mass", 2),
                                          ("robustness/noise_levels", 2)])  # point 2: mid noise, leg
 def test_existing_studies_draw_what_they_drew(path, point):
     from pathlib import Path

@@ -230,6 +230,13 @@ def test_stability_reads_one_point_and_refuses_the_whole_sweep(tmp_path, capsys)
                  *[a for s in settings_of_point(path, 3) for a in ("--set", s)]]) == 0
     a, b = (pd.read_csv(tmp_path / d / "poles.csv") for d in ("st", "hand"))
     pd.testing.assert_frame_equal(a, b)
+    # each report names what it read over the file: the point, or the --set options
+    point = load_study(path, point=3).resolved["sweep_point"]
+    report = (tmp_path / "st" / "report.md").read_text()
+    assert f"- sweep point 3 (`{point['folder']}`)" in report
+    assert all(f"`{setting}`" in report for setting in point["settings"])
+    by_hand_report = (tmp_path / "hand" / "report.md").read_text()
+    assert "sweep point" not in by_hand_report and f"`{point['settings'][0]}`" in by_hand_report
 
 
 def settings_of_point(path: Path, index: int) -> list[str]:

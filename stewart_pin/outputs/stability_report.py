@@ -197,6 +197,10 @@ class StabilityResult:
     period: float | None = None
     equilibria: list = field(default_factory=list)
     """Per case: its equilibrium pose and wrench (:func:`~stewart_pin.analysis.stability.stability_tables`)."""
+    overrides: list = field(default_factory=list)
+    """The settings applied over the file's (``--set``, then a sweep point's), as ``KEY=VALUE``."""
+    sweep_point: dict | None = None
+    """The sweep point read (``index``, ``folder``, ``settings``), None for an ordinary study."""
 
 
 def _groups(study) -> dict:
@@ -242,8 +246,11 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
     if "reason" in table:
         table["reason"] = table["reason"].fillna("")
     model_path = getattr(sm, "urdf_path", None) or default_urdf_path()
+    resolved = getattr(study, "resolved", {}) or {}
     return StabilityResult(study.name, _study_source(study), str(model_path), _groups(study),
-                           table, poles, _modes(table, poles), equilibria=equilibria)
+                           table, poles, _modes(table, poles), equilibria=equilibria,
+                           overrides=list(resolved.get("overrides", [])),
+                           sweep_point=resolved.get("sweep_point"))
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
@@ -455,6 +462,10 @@ def report_markdown(result: StabilityResult) -> str:
     groups = "; ".join(f"{g} ({', '.join(names)})" for g, names in result.groups.items())
     lines = [f"# Stability of the linearized closed loop: study {result.study_name}", "",
              f"- study file: `{result.source}`",
+             *([f"- sweep point {result.sweep_point['index']} (`{result.sweep_point['folder']}`)"]
+               if result.sweep_point else []),
+             *([f"- settings over the file's: {', '.join(f'`{o}`' for o in result.overrides)}"]
+               if result.overrides else []),
              f"- model (the plant, actual parameters): `{result.model_path}`",
              f"- cases: {len(result.table)}, by group: {groups}", ""]
     lines += _analysed_lines(result) + _cases_lines(result)
