@@ -361,6 +361,21 @@ def test_a_montecarlo_sweep_point_is_the_study_run_by_hand_resumes_and_reads_in_
     assert bounds["sizes_tested_m"].tolist() == ["1e-06, 0.001"] * 2
 
 
+@pytest.mark.slow
+def test_a_sweep_file_gives_robustness_one_condition_per_point(tmp_path, capsys):
+    """Each point is a condition named after it, with the verdicts of the study written by
+    hand with the point's value."""
+    path = write(tmp_path, "s.toml", SIMULATE + '[sweep]\n"varying_stiffness.gp_times_fd" = [150.0, 250.0]\n')
+    by_hand = write(tmp_path, "plain.toml", SIMULATE.replace("gp_times_fd = 200.0", "gp_times_fd = 250.0"))
+    for study, out in ((path, "rob"), (by_hand, "hand")):
+        assert main(["robustness", str(study), "--out", str(tmp_path / out), "--quiet",
+                     "--no-sensitivity"]) == 0
+    verdicts, hand = (pd.read_csv(tmp_path / d / "verdicts.csv") for d in ("rob", "hand"))
+    assert verdicts["condition"].unique().tolist() == ["sw/00-gp_times_fd=150", "sw/01-gp_times_fd=250"]
+    point = verdicts[verdicts["condition"] == "sw/01-gp_times_fd=250"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(point.drop(columns="condition"), hand.drop(columns="condition"))
+
+
 def test_robustness_refuses_a_simulate_sweep_and_points_not_run(tmp_path, capsys):
     path = write(tmp_path, "s.toml", SIMULATE + '[sweep]\n"study.duration" = [0.01]\n')
     assert main(["simulate", str(path), "--out", str(tmp_path / "sim"), "--quiet"]) == 0

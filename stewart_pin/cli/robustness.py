@@ -1,9 +1,9 @@
 """``stewart-pin robustness [STUDY ...] [--montecarlo DIR ...]``: the findings report.
 
 Runs every case of each study file (a *condition*: e.g. studies/asymmetric_wrench.toml,
-studies/rotated_start.toml), its steady state and its sensitivity to the start, reads the
-output folders of ``stewart-pin montecarlo`` given with ``--montecarlo`` (a study's folder, or a
-sweep's: its points' folders), and writes
+studies/rotated_start.toml; a sweep file gives one condition per point), its steady state
+and its sensitivity to the start, reads the output folders of ``stewart-pin montecarlo``
+given with ``--montecarlo`` (a study's folder, or a sweep's: its points' folders), and writes
 ``findings.md`` (the verdict table laws x conditions, the paper's claims per condition and
 Eq. 13 reading, the Monte Carlo shares and each law's boundary; for folders of random tasks,
 per law, the share of trials that hold, the share whose floor of leg sensing exceeds 1 % and
@@ -36,7 +36,8 @@ def register(sub) -> None:
                     "(where an ideal law that reads only leg lengths settles).",
         epilog=study_files_epilog())
     p.add_argument("studies", nargs="*", metavar="STUDY",
-                   help="the conditions: each a " + STUDY_ARGUMENT.format(example="asymmetric_wrench"))
+                   help="the conditions: each a " + STUDY_ARGUMENT.format(example="asymmetric_wrench")
+                        + "; a sweep file gives one condition per point")
     p.add_argument("--montecarlo", type=Path, nargs="*", default=[], metavar="DIR",
                    help="output folders of 'stewart-pin montecarlo' (for the boundaries): a "
                         "study's folder, or a sweep's (its points)")
@@ -79,6 +80,25 @@ TASK_SHARES = ("share_holds", "share_floor_above_1pct", "share_holds_floor_below
 """The columns of ``tasks.csv`` the command prints per study and law."""
 
 
+def condition_studies(path: Path) -> list:
+    """The conditions a study file gives: its study, or one per point of a sweep file, each
+    named ``NAME/FOLDER`` after the point (``environment_stiffness/00-Ke=10000``) so that the verdict
+    table tells them apart."""
+    import dataclasses
+
+    from stewart_pin.studies.reader import load_study, read_toml
+    from stewart_pin.studies.sweep import sweep_of
+
+    sweep = sweep_of(read_toml(path)[0], str(path))
+    if sweep is None:
+        return [load_study(path)]
+    studies = []
+    for point in sweep.points():
+        study = load_study(path, point=point.index)
+        studies.append(dataclasses.replace(study, name=f"{study.name}/{point.folder}"))
+    return studies
+
+
 def _print_tasks(path: Path) -> None:
     """Per study and law, the shares of ``tasks.csv`` (:data:`TASK_SHARES`), if there is one."""
     if not path.is_file():
@@ -95,14 +115,13 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.model.source import PAPER
     from stewart_pin.montecarlo.findings import write_findings
     from stewart_pin.outputs.export import OutputFolder
-    from stewart_pin.studies.reader import load_study
     from stewart_pin.studies.run import total_samples
     from stewart_pin.studies.shipped import find_study
 
     started = time.perf_counter()
     if not args.studies and not args.montecarlo:
         raise StudyError("robustness needs study files or --montecarlo folders (or both)")
-    studies = [load_study(find_study(p)) for p in args.studies]
+    studies = [s for p in args.studies for s in condition_studies(find_study(p))]
     folders = [f for d in args.montecarlo for f in montecarlo_folders(d)]
     plants = {s.plant for s in studies} or {PAPER}
     if len(plants) > 1:
