@@ -1,7 +1,9 @@
 #include "export.hpp"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -60,11 +62,11 @@ void append_float_repr(std::string& out, double value) {
 void write_csv(const std::string& path, const std::vector<std::string>& names,
                const std::vector<CsvColumn>& columns, std::size_t rows, const std::string& eol) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "wb"), std::fclose);
-  if (!f) throw std::runtime_error("cannot open " + path + " for writing");
+  if (!f) throw std::runtime_error(path + ": " + std::strerror(errno));
   std::string text;
   auto flush = [&] {
     if (std::fwrite(text.data(), 1, text.size(), f.get()) != text.size())
-      throw std::runtime_error("writing " + path + " failed");
+      throw std::runtime_error(path + ": " + std::strerror(errno));
     text.clear();
   };
   for (std::size_t j = 0; j < names.size(); ++j) {
@@ -84,7 +86,7 @@ void write_csv(const std::string& path, const std::vector<std::string>& names,
     if (text.size() > (1u << 20)) flush();
   }
   flush();
-  if (std::fflush(f.get()) != 0) throw std::runtime_error("writing " + path + " failed");
+  if (std::fflush(f.get()) != 0) throw std::runtime_error(path + ": " + std::strerror(errno));
 }
 
 }  // namespace stewart

@@ -19,8 +19,8 @@ struct CsvColumn {
 // the 16th before it, else fixed with at least one digit after the point); NaN appends nothing.
 void append_float_repr(std::string& out, double value);
 
-// Write the header and the rows to `path` (an open failure or a short write throws
-// std::runtime_error naming the path), `eol` after each line.
+// Write the header and the rows to `path`, `eol` after each line; an open or write failure
+// throws std::runtime_error "PATH: the system's reason".
 void write_csv(const std::string& path, const std::vector<std::string>& names,
                const std::vector<CsvColumn>& columns, std::size_t rows, const std::string& eol);
 

@@ -165,6 +165,23 @@ def test_write_csv_writes_the_bytes_of_pandas_to_csv(tmp_path, monkeypatch, form
     assert plain_table(table) and not any(plain_table(t) for t in others)
 
 
+def test_the_compiled_csv_writer_fails_as_an_oserror_naming_the_file(tmp_path):
+    """A full device (``/dev/full``) or a folder that does not exist: an ``OSError`` with the
+    path and the system's reason, which the command line prints as one line."""
+    import numpy as np
+    import pandas as pd
+
+    from stewart_pin.model.compiled import extension
+    from stewart_pin.outputs.export import compiled_csv
+
+    table = pd.DataFrame({"a": np.arange(50_000.0), "b": np.ones(50_000)})
+    with pytest.raises(OSError, match="/dev/full: No space left on device"):
+        compiled_csv(extension(), "/dev/full", table)
+    missing = tmp_path / "no" / "t.csv"
+    with pytest.raises(OSError, match=f"{missing}: No such file or directory"):
+        compiled_csv(extension(), missing, table)
+
+
 def test_the_compiled_float_text_is_pythons_repr():
     """``_kernel.float_repr`` (the C++ CSV's floats) against Python's ``repr`` on a million
     random bit patterns (every exponent) and on decimal numbers of up to 12 digits."""

@@ -147,14 +147,23 @@ def write_csv(path: str | Path, table: pd.DataFrame) -> Path:
 
     def write(p: Path) -> None:
         if ext is not None:
-            columns = [np.ascontiguousarray(c.to_numpy(), dtype=np.float64) if c.dtype == np.float64
-                       else c.fillna("").tolist() for _, c in table.items()]
-            ext.write_csv(str(p), list(table.columns), columns, len(table), os.linesep)
+            compiled_csv(ext, p, table)
             return
         with open(p, "w", encoding="utf-8", newline="") as f:
             f.writelines(plain_csv(table))
 
     return atomic_write(path, write)
+
+
+def compiled_csv(ext, path: str | Path, table: pd.DataFrame) -> None:
+    """Write a :func:`plain_table` to ``path`` with the compiled writer (``ext``: the
+    extension); a failure to open or write is an ``OSError`` naming the file, as Python's."""
+    columns = [np.ascontiguousarray(c.to_numpy(), dtype=np.float64) if c.dtype == np.float64
+               else c.fillna("").tolist() for _, c in table.items()]
+    try:
+        ext.write_csv(str(path), list(table.columns), columns, len(table), os.linesep)
+    except RuntimeError as err:  # the C++ writer's "PATH: reason"
+        raise OSError(str(err)) from None
 
 
 def _compiled():
