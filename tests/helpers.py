@@ -127,3 +127,40 @@ def static_leg_forces(p, pose=None) -> np.ndarray:
     rhs = np.r_[p["platform_mass"] * g - f_perp.sum(axis=0), -np.cross(r, f_perp).sum(axis=0)]
     along = np.linalg.solve(A, rhs)
     return -along - p["upper_leg_mass"] * (n @ g)
+
+
+NUMBER = r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?"
+DESCRIPTION_RTOL = 1e-12
+"""How far apart two writers' numbers may be in a generated description (URDF, sidecar):
+the float library's last digit differs between CPUs (about 2e-16 relative), a real change
+of the model is many orders of magnitude larger."""
+DESCRIPTION_ATOL = 1e-15
+"""The absolute floor of that comparison, for numbers at rounding level about zero (m, kg)."""
+
+
+def description_difference(a: str, b: str, rtol: float = DESCRIPTION_RTOL) -> str | None:
+    """Where two generated description texts differ, or ``None`` when they are the same text
+    but for numbers within ``rtol`` of each other (relative to the larger magnitude, plus
+    :data:`DESCRIPTION_ATOL` for numbers at rounding level about zero). The texts are cut into their numbers and
+    the text between them; the text between must be equal, token for token."""
+    import re
+
+    pattern = re.compile(NUMBER)
+    text_a, text_b = pattern.split(a), pattern.split(b)
+    nums_a, nums_b = pattern.findall(a), pattern.findall(b)
+    if len(nums_a) != len(nums_b) or len(text_a) != len(text_b):
+        return f"{len(nums_a)} numbers against {len(nums_b)}"
+    for i, (ta, tb) in enumerate(zip(text_a, text_b)):
+        if ta != tb:
+            return f"text {ta[:60]!r} against {tb[:60]!r} (after number {i})"
+    for i, (na, nb) in enumerate(zip(nums_a, nums_b)):
+        va, vb = float(na), float(nb)
+        if abs(va - vb) > rtol * max(abs(va), abs(vb)) + DESCRIPTION_ATOL:
+            return f"number {i}: {na} against {nb}"
+    return None
+
+
+def assert_same_description(a: str, b: str, what: str = "") -> None:
+    """``a`` and ``b`` are the same description (:func:`description_difference`)."""
+    diff = description_difference(a, b)
+    assert diff is None, f"{what}: {diff}"

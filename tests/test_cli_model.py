@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import assert_one_line_error, run
+from helpers import assert_one_line_error, assert_same_description, run
 
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.geometry import anchors
@@ -165,9 +165,9 @@ def test_urdf_writes_the_committed_description(tmp_path):
     out = tmp_path / "stewart.urdf"
     proc = run("model", "urdf", "--out", out, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert out.read_bytes() == COMMITTED_URDF.read_bytes()
+    assert_same_description(out.read_text(), COMMITTED_URDF.read_text(), str(out))
     sidecar = tmp_path / "stewart.closures.yaml"
-    assert sidecar.read_bytes() == COMMITTED_SIDECAR.read_bytes()
+    assert_same_description(sidecar.read_text(), COMMITTED_SIDECAR.read_text(), str(sidecar))
     assert str(out) in proc.stdout and str(sidecar) in proc.stdout
 
 
@@ -445,7 +445,7 @@ def test_urdf_replaces_its_own_previous_output(model_copy, tmp_path, capsys):
     assert code == 0, err
     assert _printed_path(out, "URDF") == model_copy
     assert _printed_path(out, "sidecar") == model_copy.with_name("stewart.closures.yaml")
-    assert model_copy.read_bytes() == COMMITTED_URDF.read_bytes()
+    assert_same_description(model_copy.read_text(), COMMITTED_URDF.read_text(), str(model_copy))
 
 
 @pytest.mark.slow
@@ -458,7 +458,7 @@ def test_urdf_refuses_a_strangers_file(tmp_path):
     assert not (tmp_path / "mine.closures.yaml").exists()
     proc = run("model", "urdf", "--out", mine, "--force", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert mine.read_bytes() == COMMITTED_URDF.read_bytes()
+    assert_same_description(mine.read_text(), COMMITTED_URDF.read_text(), str(mine))
 
 
 def test_urdf_refuses_a_strangers_sidecar_and_writes_nothing(tmp_path, capsys):
@@ -494,7 +494,7 @@ def test_urdf_refuses_a_generated_file_of_other_parameters(tmp_path, capsys):
     assert code == 1 and "other parameters" in err
     code, _, err = _main(capsys, "model", "urdf", "--out", theirs, "--force")
     assert code == 0, err
-    assert theirs.read_bytes() == COMMITTED_URDF.read_bytes()
+    assert_same_description(theirs.read_text(), COMMITTED_URDF.read_text(), str(theirs))
 
 
 def test_urdf_replaces_an_earlier_versions_output_of_the_same_parameters(tmp_path, capsys):
@@ -505,7 +505,7 @@ def test_urdf_replaces_an_earlier_versions_output_of_the_same_parameters(tmp_pat
     assert "stewart_pin.model.geometry" not in old.read_text()
     code, _, err = _main(capsys, "model", "urdf", "--out", old)
     assert code == 0, err
-    assert old.read_bytes() == COMMITTED_URDF.read_bytes()
+    assert_same_description(old.read_text(), COMMITTED_URDF.read_text(), str(old))
 
 
 def test_a_loaded_model_knows_the_parameters_it_was_written_from(tmp_path):

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import assert_same_description
 
 from stewart_pin.errors import ParameterError
 from stewart_pin.model.geometry import anchors, nominal_legs, sidecar_text, urdf_text
@@ -18,9 +19,12 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_committed_urdf_is_generated():
     committed = REPO / "urdf" / "stewart.urdf"
-    assert committed.read_text() == urdf_text(ACTUAL), "regenerate: stewart-pin model urdf --out urdf/stewart.urdf"
-    assert (REPO / "urdf" / "stewart.closures.yaml").read_text() == sidecar_text(ACTUAL)
-    assert default_urdf_path().read_text() == urdf_text(ACTUAL)  # what the install ships
+    # the same numbers to DESCRIPTION_RTOL: another CPU's float text may differ in its last digit
+    assert_same_description(committed.read_text(), urdf_text(ACTUAL),
+                            "regenerate: stewart-pin model urdf --out urdf/stewart.urdf")
+    assert_same_description((REPO / "urdf" / "stewart.closures.yaml").read_text(), sidecar_text(ACTUAL),
+                            "stewart.closures.yaml")
+    assert default_urdf_path().read_text() == committed.read_text()  # what the install ships: a copy
 
 
 def test_urdf_holds_table1(sm):

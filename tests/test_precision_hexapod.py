@@ -6,6 +6,7 @@ Pinocchio reads it before its legs are re-expressed."""
 import copy
 import dataclasses
 import importlib.util
+import re
 import shutil
 import subprocess
 import sys
@@ -16,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 import pytest
-from helpers import static_leg_forces
+from helpers import NUMBER, assert_same_description, description_difference, static_leg_forces
 
 from stewart_pin.analysis.stability import ClosedLoop
 from stewart_pin.errors import ModelError, StudyError
@@ -73,8 +74,35 @@ def by_parameters(study):
 
 
 def test_the_committed_files_are_what_the_writer_writes():
-    assert URDF.read_text() == WRITER.urdf_text()
-    assert SIDECAR.read_text() == WRITER.sidecar_text()
+    assert_same_description(URDF.read_text(), WRITER.urdf_text(), "precision_hexapod.urdf")
+    assert_same_description(SIDECAR.read_text(), WRITER.sidecar_text(), "precision_hexapod.closures.yaml")
+
+
+def _last_digit_changed(text: str) -> str:
+    """``text`` with every number of more than 12 significant digits one unit off in its
+    last digit (as another CPU's float library may write it)."""
+    def bump(match):
+        token = match.group(0)
+        mantissa, _, exponent = token.lower().partition("e")
+        digits = mantissa.lstrip("-+").replace(".", "").lstrip("0")
+        if len(digits) <= 12:
+            return token
+        last = int(mantissa[-1])
+        return mantissa[:-1] + str(last - 1 if last else 1) + (token[len(mantissa):] if exponent else "")
+    return re.sub(NUMBER, bump, text)
+
+
+def test_the_committed_file_check_passes_when_the_last_digit_differs_and_fails_on_a_real_change():
+    """The comparison above holds across CPUs whose float text differs in its last digit, and
+    still catches a change of the model (a millimetre, a gram)."""
+    text = WRITER.urdf_text()
+    other_cpu = _last_digit_changed(text)
+    assert other_cpu != text and sum(a != b for a, b in zip(other_cpu, text)) > 50
+    assert description_difference(other_cpu, text) is None
+    moved = text.replace(repr(WRITER.PARAMETERS.platform_mass), repr(WRITER.PARAMETERS.platform_mass + 1e-3), 1)
+    assert moved != text and description_difference(moved, text) is not None
+    renamed = text.replace("strut1_pivot_a", "strut1_pivot_b", 1)
+    assert description_difference(renamed, text) is not None
 
 
 def test_the_file_is_not_in_the_projects_convention():
