@@ -15,7 +15,7 @@ import argparse
 from pathlib import Path
 
 from stewart_pin.cli.main import build_parser
-from stewart_pin.shipped import reference_page
+from stewart_pin.data_files import reference_page
 
 PAGE = Path(__file__).resolve().parent / "cli.md"
 WIDTH = 88

@@ -17,8 +17,9 @@ loading, kinematics, dynamics, plant) -> :mod:`~stewart_pin.control` (sensing an
 -> :mod:`~stewart_pin.simulation` (environment, a case, its run on a kernel) ->
 :mod:`~stewart_pin.analysis` (metrics, stability, steady state, sensitivity) ->
 :mod:`~stewart_pin.studies` (study files and their runs) -> :mod:`~stewart_pin.outputs`
-(tables, reports, figures) -> :mod:`~stewart_pin.montecarlo` (Monte Carlo studies and the
-findings) -> :mod:`~stewart_pin.cli` (the command line). Below them all, three modules that
+(tables, reports, figures) -> :mod:`~stewart_pin.montecarlo` (Monte Carlo studies) ->
+:mod:`~stewart_pin.robustness` (where each law holds: the findings) -> :mod:`~stewart_pin.cli`
+(the command line). Below them all, three modules that
 import nothing of the package: :mod:`~stewart_pin.errors`, :mod:`~stewart_pin.columns` and
 :mod:`~stewart_pin.defaults` (the one table of a case's defaults).
 

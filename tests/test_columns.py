@@ -12,9 +12,9 @@ import pandas as pd
 from stewart_pin import columns as col
 from stewart_pin.analysis.stability import stability_tables
 from stewart_pin.montecarlo import SUMMARY_METRICS, trial_columns
-from stewart_pin.montecarlo.findings import boundaries
 from stewart_pin.montecarlo.summaries import envelope_table
 from stewart_pin.montecarlo.trial import SERIES_COLUMN
+from stewart_pin.robustness.findings import boundaries
 from stewart_pin.simulation.case import COLUMNS
 from stewart_pin.studies.reader import load_study, study_path
 from stewart_pin.studies.run import run_study

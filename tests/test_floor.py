@@ -1,4 +1,4 @@
-"""The floor of leg sensing (stewart_pin.analysis.floor, stewart_pin.montecarlo.floor): zero
+"""The floor of leg sensing (stewart_pin.analysis.sensing_floor, stewart_pin.montecarlo.trial_floors): zero
 without kinematic errors whatever the mass estimates; against the first-order formula
 ``Ke Kx (Kx + Ke)^-1 J_b^-1 (l(x) + b - l_b(x))`` for one anchor error and for one reading
 offset, its remainder shrinking as the square of the error; the reference's steady state
@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stewart_pin.analysis.floor import floor_pct, leg_sensing_steady_state, reference_steady_state
+from stewart_pin.analysis.sensing_floor import floor_pct, leg_sensing_steady_state, reference_steady_state
 from stewart_pin.columns import WRENCH
 from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
@@ -107,8 +107,8 @@ def test_the_integral_baseline_settles_at_the_floor(sm):
 
 def test_a_trials_floor_is_its_drawn_estimates_on_its_drawn_task(sm):
     from stewart_pin.montecarlo import load_montecarlo, sample_trial
-    from stewart_pin.montecarlo.floor import FLOOR, trial_floors
     from stewart_pin.montecarlo.tasks import sample_tasks
+    from stewart_pin.montecarlo.trial_floors import FLOOR, trial_floors
     from stewart_pin.studies.reader import study_path
 
     study = load_montecarlo(study_path("tasks_press_down"))
@@ -126,7 +126,7 @@ def test_a_trials_floor_is_its_drawn_estimates_on_its_drawn_task(sm):
 def test_the_summary_splits_each_laws_trials_at_the_floor():
     import pandas as pd
 
-    from stewart_pin.montecarlo.findings import task_summary
+    from stewart_pin.robustness.findings import task_summary
 
     trials = pd.DataFrame({"study": "s", "law": "eq10_integral", "trial": range(5), "status": "ok",
                            "linear_stable": True, "final_to_reference_pct": [0.6, 2.1, 0.9, 1.5, 0.3],

@@ -24,7 +24,7 @@ from stewart_pin.errors import ParameterError, StudyError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.parameters import ACTUAL
 from stewart_pin.montecarlo import ERROR_NAMES, error_columns, load_montecarlo, parse_montecarlo, sample_trial
-from stewart_pin.montecarlo.findings import boundaries, error_family
+from stewart_pin.robustness.findings import boundaries, error_family
 from stewart_pin.simulation.case import build_controller, reading_offsets
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.kernel import noise_array

@@ -36,7 +36,7 @@ from stewart_pin.montecarlo import (
     trial_columns,
     trial_seed_sequence,
 )
-from stewart_pin.montecarlo.registry import Distribution
+from stewart_pin.montecarlo.error_parameters import Distribution
 from stewart_pin.studies.reader import load_study, study_path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -930,8 +930,8 @@ def test_findings_read_a_folder_from_anywhere_an_older_folder_and_refuse_a_chang
 
     from stewart_pin.model.loading import load_model
     from stewart_pin.montecarlo import Store
-    from stewart_pin.montecarlo.findings import montecarlo_rows
-    from stewart_pin.montecarlo.registry import error_columns
+    from stewart_pin.montecarlo.error_parameters import error_columns
+    from stewart_pin.robustness.findings import montecarlo_rows
 
     study = tiny(tmp_path, trials=2, laws='["eq10"]')
     out = tmp_path / "out"

@@ -10,7 +10,7 @@ import pytest
 
 from stewart_pin.cli.main import main
 from stewart_pin.columns import WRENCH
-from stewart_pin.montecarlo.findings import (
+from stewart_pin.robustness.findings import (
     BOUNDARY_SHARE,
     FORCE_TOLERANCE,
     ConditionRun,

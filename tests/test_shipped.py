@@ -2,7 +2,7 @@
 pages the help names, and the stamp of a generated page.
 
 The shipped files are found the way an installed package finds them
-(:func:`stewart_pin.shipped.shipped_path`); the lists they are held to are read here from
+(:func:`stewart_pin.data_files.shipped_path`); the lists they are held to are read here from
 the repository's own folders, so a study or a page the install does not ship fails.
 """
 
@@ -21,8 +21,8 @@ import pytest
 from stewart_pin.cli.main import main
 from stewart_pin.errors import StudyError
 from stewart_pin.outputs.stamp import cpu_model, run_stamp
+from stewart_pin.studies.catalogue import find_study, shipped_studies
 from stewart_pin.studies.reader import load_study, study_path
-from stewart_pin.studies.shipped import find_study, shipped_studies
 
 REPO = Path(__file__).resolve().parents[1]
 REPO_STUDIES = sorted((REPO / "studies").rglob("*.toml"))

@@ -4,8 +4,8 @@ Every ``import`` and ``from ... import`` of every module of ``stewart_pin`` is r
 :mod:`ast` (those inside functions too, and those under ``TYPE_CHECKING``), resolved to the
 module it names, and checked against the order of the stages:
 
-``errors``, ``columns``, ``defaults``, ``shipped``, ``kept`` (shared by all) -> ``model`` -> ``control`` ->
-``simulation`` -> ``analysis`` -> ``studies`` -> ``outputs`` -> ``montecarlo`` -> ``cli``.
+``errors``, ``columns``, ``defaults``, ``data_files``, ``memo`` (shared by all) -> ``model`` -> ``control`` ->
+``simulation`` -> ``analysis`` -> ``studies`` -> ``outputs`` -> ``montecarlo`` -> ``robustness`` -> ``cli``.
 
 A module may import from its own stage or an earlier one, never a later one; and the graph of
 modules has no cycle.
@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "stewart_pin"
-STAGES = ["errors", "columns", "defaults", "shipped", "kept", "model", "control", "simulation", "analysis", "studies",
-          "outputs", "montecarlo", "cli"]
+STAGES = ["errors", "columns", "defaults", "data_files", "memo", "model", "control", "simulation", "analysis",
+          "studies", "outputs", "montecarlo", "robustness", "cli"]
 """The stages in the order data flows through them (top-level modules and subpackages)."""
 ROOT_ONLY = {"stewart_pin", "stewart_pin.__init__", "stewart_pin.__main__", "stewart_pin._kernel"}
 """The package itself (its lazy public names, ``__version__``), ``python -m`` and the compiled

@@ -327,7 +327,7 @@ def test_a_sweep_folder_is_refused_to_another_file_command_or_without_resume(tmp
 def test_a_montecarlo_sweep_point_is_the_study_run_by_hand_resumes_and_reads_in_robustness(
         tmp_path, capsys):
     from stewart_pin.model.loading import load_model
-    from stewart_pin.montecarlo.findings import montecarlo_rows
+    from stewart_pin.robustness.findings import montecarlo_rows
 
     path = write(tmp_path, "m.toml", MONTECARLO + MC_SWEEP)
     whole = tmp_path / "whole"

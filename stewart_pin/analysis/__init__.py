@@ -5,5 +5,5 @@
 :mod:`~stewart_pin.analysis.linear_fast` (the same verdict in numpy, for Monte Carlo trials),
 :mod:`~stewart_pin.analysis.steady_state` (each case's equilibrium),
 :mod:`~stewart_pin.analysis.sensitivity` (reruns under a small change of the start),
-:mod:`~stewart_pin.analysis.floor` (where an ideal law that senses only leg lengths settles).
+:mod:`~stewart_pin.analysis.sensing_floor` (where an ideal law that senses only leg lengths settles).
 """

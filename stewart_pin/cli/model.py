@@ -132,8 +132,8 @@ def plant_source(args: argparse.Namespace):
     """The :class:`~stewart_pin.model.source.PlantSource` of ``--plant`` (None without it);
     ``--plant`` with ``--urdf`` or ``--sidecar`` is a one-line :class:`StewartPinError`."""
     from stewart_pin.errors import StewartPinError
+    from stewart_pin.studies.catalogue import find_study
     from stewart_pin.studies.reader import load_plant_section
-    from stewart_pin.studies.shipped import find_study
 
     if args.plant is None:
         return None

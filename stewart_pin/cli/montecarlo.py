@@ -63,7 +63,7 @@ def register(sub) -> None:
 
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.montecarlo import Store, check_scheduler_address, load_montecarlo
-    from stewart_pin.studies.shipped import find_study
+    from stewart_pin.studies.catalogue import find_study
 
     from .sweep import is_sweep, print_table, run_sweep
 

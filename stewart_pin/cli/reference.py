@@ -1,6 +1,6 @@
 """What the commands' ``--help`` says of study arguments and of the reference pages.
 
-The reference pages are installed with the package (:func:`stewart_pin.shipped.reference_page`),
+The reference pages are installed with the package (:func:`stewart_pin.data_files.reference_page`),
 so ``--help`` prints the path of the page on this install; the help text keeps that path
 whole on its line (:class:`HelpFormatter`).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import textwrap
 
-from stewart_pin.shipped import reference_page
+from stewart_pin.data_files import reference_page
 
 STUDY_ARGUMENT = ("study file (TOML), or the name of a shipped study ('stewart-pin studies' "
                   "lists them), e.g. {example}; a file at that path wins over a shipped study")

@@ -9,7 +9,7 @@ Eq. 13 reading, the Monte Carlo shares and each law's boundary; for folders of r
 per law, the share of trials that hold, the share whose floor of leg sensing exceeds 1 % and
 the share that holds among the others), the tables as CSV and the figures
 (``boundaries.png``, ``tasks.png``, ``floor.png``) into the output folder
-(:mod:`stewart_pin.montecarlo.findings`, its rules); it prints the verdicts and the shares of
+(:mod:`stewart_pin.robustness.findings`, its rules); it prints the verdicts and the shares of
 the random tasks.
 ``--out`` defaults to ``./stewart-pin-out/robustness``.
 """
@@ -113,10 +113,10 @@ def _print_tasks(path: Path) -> None:
 def cmd_robustness(args: argparse.Namespace) -> int:
     from stewart_pin.errors import StudyError
     from stewart_pin.model.source import PAPER
-    from stewart_pin.montecarlo.findings import write_findings
     from stewart_pin.outputs.export import OutputFolder
+    from stewart_pin.robustness.findings import write_findings
+    from stewart_pin.studies.catalogue import find_study
     from stewart_pin.studies.run import total_samples
-    from stewart_pin.studies.shipped import find_study
 
     started = time.perf_counter()
     if not args.studies and not args.montecarlo:

@@ -59,8 +59,8 @@ def _common(p: argparse.ArgumentParser) -> None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from stewart_pin.errors import StudyError
     from stewart_pin.outputs.export import safe_name
+    from stewart_pin.studies.catalogue import find_study
     from stewart_pin.studies.reader import load_study
-    from stewart_pin.studies.shipped import find_study
 
     from .main import EXIT_CASES_FAILED
     from .sweep import is_sweep, print_table, run_sweep

@@ -52,9 +52,9 @@ class _Progress(Progress):
 
 def cmd_stability(args: argparse.Namespace) -> int:
     from stewart_pin.outputs.stability_report import write_stability_report
+    from stewart_pin.studies.catalogue import find_study
     from stewart_pin.studies.overrides import parse_overridden
     from stewart_pin.studies.reader import load_study, read_toml
-    from stewart_pin.studies.shipped import find_study
     from stewart_pin.studies.stability_settings import parse_stability_settings
     from stewart_pin.studies.sweep import select_point
 

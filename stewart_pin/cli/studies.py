@@ -1,7 +1,7 @@
 """``stewart-pin studies``: the shipped study files, by name, with their descriptions.
 
 Every command that reads a study file also takes the name of a shipped study
-(:mod:`stewart_pin.studies.shipped`: a file at that path wins), e.g.
+(:mod:`stewart_pin.studies.catalogue`: a file at that path wins), e.g.
 ``stewart-pin simulate paper``.
 """
 
@@ -29,8 +29,8 @@ def register(sub) -> None:
 
 def listing(width: int) -> str:
     """The listing :func:`cmd_studies` prints, ``width`` columns wide."""
-    from stewart_pin.shipped import shipped_path
-    from stewart_pin.studies.shipped import describe, shipped_studies
+    from stewart_pin.data_files import shipped_path
+    from stewart_pin.studies.catalogue import describe, shipped_studies
 
     lines = [f"Shipped studies ({shipped_path('studies', '')}); run one by name, "
              "e.g. 'stewart-pin simulate paper'.", ""]

@@ -48,8 +48,8 @@ def register(sub) -> None:
 def cmd_tune(args: argparse.Namespace) -> int:
     from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
     from stewart_pin.outputs.export import OutputFolder, safe_name, write_csv, write_text
+    from stewart_pin.studies.catalogue import find_study
     from stewart_pin.studies.reader import load_study
-    from stewart_pin.studies.shipped import find_study
     from stewart_pin.studies.tuning import TIE_PCT, tune
 
     from .main import EXIT_CASES_FAILED

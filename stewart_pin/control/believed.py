@@ -32,7 +32,7 @@ import pickle
 
 import numpy as np
 
-from stewart_pin.kept import KEPT, Kept  # noqa: F401 -- KEPT: how many are kept, documented here
+from stewart_pin.memo import KEPT, Kept  # noqa: F401 -- KEPT: how many are kept, documented here
 from stewart_pin.model.compiled import CompiledUnavailable, compiled_nominal_linearization
 from stewart_pin.model.dynamics import Linearization, TaskSpaceDynamics
 from stewart_pin.model.groups import Estimates, apply_estimates

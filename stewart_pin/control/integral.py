@@ -14,7 +14,7 @@ acceleration estimate (filtered derivative or the simulator's value). Its gain r
 its error is Eq. 4's residual in the measured pose and twist, mapped to leg space by ``J^-T``
 as Eq. 11 maps it, with the gain of the same rule. Its equilibrium is Eq. 4 in the true pose
 whatever the controller's model: it has no floor of leg sensing
-(:mod:`stewart_pin.analysis.floor`).
+(:mod:`stewart_pin.analysis.sensing_floor`).
 """
 
 from __future__ import annotations
@@ -266,7 +266,7 @@ class Eq9IntegralLaw:
     integral's value there, ``K_I z = tau_9 - tau``, not the pose): against the spring
     ``Fe = -Ke (x - x0)`` the contact force settles at ``Ke (Kx + Ke)^-1 Fd``, where the
     exact-model reference settles. A leg-sensing law rests where its believed kinematics put
-    the pose (:mod:`stewart_pin.analysis.floor`); this one has no such floor.
+    the pose (:mod:`stewart_pin.analysis.sensing_floor`); this one has no such floor.
 
     **The integral's dynamics with the exact model.** With ``tau_I = -K_I z`` Eq. 9 in Eq. 1
     (``M x_dd + C = D tau + Fe``) leaves ``M dx_dd = M Mx^-1 (dFe - Bx dx_d - Kx dx) + D tau_I``:

@@ -33,7 +33,7 @@ import pinocchio as pin  # loads libpinocchio_default.so before the extension (s
 from pinocchio.pinocchio_pywrap_default import serialization as pin_serialization
 
 from stewart_pin.errors import StewartPinError
-from stewart_pin.kept import Kept
+from stewart_pin.memo import Kept
 from stewart_pin.model.dynamics import FD_STEP, Linearization, TaskSpaceDynamics
 from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel
@@ -102,7 +102,7 @@ _SPECS = Kept()
 
 def kept_robot_spec(sm: StewartModel, kin: Kinematics | None = None):
     """:func:`robot_spec` of ``sm``, made once per model object and kept for the last
-    :data:`~stewart_pin.kept.KEPT` (the actual model, and the believed models the laws are
+    :data:`~stewart_pin.memo.KEPT` (the actual model, and the believed models the laws are
     built from, made once per parameter set by
     :func:`~stewart_pin.control.believed.believed_model`). A model is not changed in place
     once loaded (:func:`~stewart_pin.model.loading.apply_parameters` makes a new one)."""

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from stewart_pin.data_files import shipped_path
 from stewart_pin.errors import ModelError
 from stewart_pin.model.geometry import (
     TIP_FRAME,
@@ -49,7 +50,6 @@ from stewart_pin.model.legs import (
     recognise_leg,
 )
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
-from stewart_pin.shipped import shipped_path
 
 CLOSURE_TOLERANCE = 1e-9
 """Largest closure residual (m) accepted at the zero (nominal) configuration."""

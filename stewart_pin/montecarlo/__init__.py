@@ -149,6 +149,15 @@ the row schema), :mod:`.store` (the folder: manifest, chunks, checksums, lock),
 """
 
 
+from .error_parameters import (
+                        COORDS,
+                        DISTRIBUTIONS,
+                        ERROR_NAMES,
+                        ERROR_PARAMETERS,
+                        Distribution,
+                        ErrorParameter,
+                        error_columns,
+)
 from .executors import (
                         DaskExecutor,
                         ProcessExecutor,
@@ -167,15 +176,6 @@ from .parsing import (
                         MonteCarloStudy,
                         load_montecarlo,
                         parse_montecarlo,
-)
-from .registry import (
-                        COORDS,
-                        DISTRIBUTIONS,
-                        ERROR_NAMES,
-                        ERROR_PARAMETERS,
-                        Distribution,
-                        ErrorParameter,
-                        error_columns,
 )
 from .runner import FLUSH_SECONDS, MonteCarloRun, build_outputs, execute_trials, manifest, run_montecarlo
 from .store import CHUNK_RE, FORMAT, Store

@@ -39,7 +39,7 @@ from stewart_pin.studies.validation import (
     table,
 )
 
-from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
+from .error_parameters import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution, ErrorParameter
 from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 
 SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",

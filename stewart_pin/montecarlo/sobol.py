@@ -8,7 +8,7 @@ streams: they are the rows of Saltelli's sampling scheme (SALib's
 *source*, a group of its components (one for a mass, three for a centre of mass, eighteen
 for an anchor set): ``G`` sources and ``base_samples = N`` give ``N (G + 2)`` trials. A
 row's component ``u`` in ``[0, 1)`` becomes the error through its table's inverse
-distribution function (:meth:`~stewart_pin.montecarlo.registry.Distribution.quantile`), so
+distribution function (:meth:`~stewart_pin.montecarlo.error_parameters.Distribution.quantile`), so
 every source keeps the distribution its table states.
 
 After the trials, per law and per output, the first-order index ``S1`` (the share of the
@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .registry import ERROR_PARAMETERS
+from .error_parameters import ERROR_PARAMETERS
 
 OUTPUTS = ("final_force_error_N", "max_real_pole_per_s")
 """The outputs whose variance is apportioned."""

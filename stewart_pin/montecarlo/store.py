@@ -26,7 +26,7 @@ import pandas as pd
 from stewart_pin.errors import StudyError
 from stewart_pin.outputs.export import atomic_write, write_json, write_text
 
-from .registry import error_columns
+from .error_parameters import error_columns
 from .trial import VERDICT_CHECK, error_text, rows_frame, typed
 
 FORMAT = "stewart-pin-montecarlo/2"

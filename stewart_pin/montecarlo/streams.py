@@ -2,9 +2,9 @@
 
 Trial ``i`` draws from ``numpy.random.SeedSequence(seed, spawn_key=(i,))`` -- the ``i``-th
 child of ``SeedSequence(seed).spawn(n)`` for any ``n > i`` -- split again into one child
-per entry of :data:`~stewart_pin.montecarlo.registry.ERROR_NAMES` and one child whose
+per entry of :data:`~stewart_pin.montecarlo.error_parameters.ERROR_NAMES` and one child whose
 first 32-bit word is the trial's noise seed. The first
-:data:`~stewart_pin.montecarlo.registry.FIRST_NAMES` (14) parameters take children ``0 ..
+:data:`~stewart_pin.montecarlo.error_parameters.FIRST_NAMES` (14) parameters take children ``0 ..
 13``, the noise seed child 14 (the layout before any parameter was added), and the
 parameters added since (``leg_length_offsets``) children 15 on: a child of a
 ``SeedSequence`` depends on its index only, so adding a parameter changes no draw of an
@@ -22,8 +22,8 @@ from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.model.groups import Estimates
 from stewart_pin.model.parameters import ACTUAL
 
+from .error_parameters import ERROR_NAMES, ERROR_PARAMETERS, FIRST_NAMES
 from .parsing import MonteCarloStudy
-from .registry import ERROR_NAMES, ERROR_PARAMETERS, FIRST_NAMES
 
 
 def trial_seed_sequence(master_seed: int, trial: int) -> np.random.SeedSequence:

@@ -28,8 +28,8 @@ from stewart_pin.errors import StewartPinError
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
 from stewart_pin.studies.validation import one_line
 
+from .error_parameters import error_columns
 from .parsing import MonteCarloStudy, trial_cases
-from .registry import error_columns
 from .streams import sample_trial
 from .tasks import FINAL, REFERENCE_FINAL, TASK_COLUMNS, sample_tasks, vary_columns, vary_row
 

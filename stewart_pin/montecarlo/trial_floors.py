@@ -4,14 +4,14 @@ Each trial of a study with ``[montecarlo.vary]`` tables draws its estimates
 (:func:`~stewart_pin.montecarlo.streams.sample_trial`) and its task
 (:func:`~stewart_pin.montecarlo.tasks.sample_tasks`); :func:`trial_floors` draws them again
 and computes the trial's ``floor_pct``
-(:func:`~stewart_pin.analysis.floor.floor_pct`): how far from the trial's own reference an
+(:func:`~stewart_pin.analysis.sensing_floor.floor_pct`): how far from the trial's own reference an
 ideal law that senses only leg lengths settles with the trial's kinematic estimates (its
 anchors and leg-length offsets),
 
 .. math:: \mathrm{floor\_pct} = 100\, \frac{|F_e^{floor} - F_e^{ref}|}{|F_e^{ref}|},
           \qquad F_e^{floor} - F_e^{ref} \approx K_e K_x (K_x + K_e)^{-1} J_b^{-1}(l(x) + b - l_b(x)).
 
-Where it exceeds :data:`~stewart_pin.montecarlo.findings.FORCE_TOLERANCE` (1 %), no
+Where it exceeds :data:`~stewart_pin.robustness.findings.FORCE_TOLERANCE` (1 %), no
 leg-sensing law can hold; the findings report the share of trials there and, per law, the
 share that holds among the others (the trials a law is responsible for).
 :func:`floor_figure` draws each law's distance to its reference against the floor.
@@ -24,7 +24,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from stewart_pin.analysis.floor import floor_pct
+from stewart_pin.analysis.sensing_floor import floor_pct
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.groups import apply_estimates
 

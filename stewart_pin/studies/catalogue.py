@@ -12,8 +12,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from stewart_pin.data_files import shipped_path
 from stewart_pin.errors import StudyError
-from stewart_pin.shipped import shipped_path
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ components). Per law, the share of trials that hold and the worst failures
 (:func:`task_summary`); the share against the force's size ``|Fd|``, the angle of ``Fd``
 from the axis of its cone, the environment's stiffness and the size of each drawn model
 error, and where each law fails over the drawn values (:func:`task_figure`). Beside them,
-each trial's floor of leg sensing (:mod:`~stewart_pin.montecarlo.floor`): the share of trials
+each trial's floor of leg sensing (:mod:`~stewart_pin.montecarlo.trial_floors`): the share of trials
 where no law that senses only leg lengths can hold, the share that holds among the others, and
 each law's distance to its reference against the floor (``floor.png``).
 """
@@ -55,11 +55,10 @@ from stewart_pin.analysis.steady_state import steady_state_table
 from stewart_pin.columns import FORCE_Z, WRENCH
 from stewart_pin.errors import StudyError
 from stewart_pin.model.loading import StewartModel
+from stewart_pin.montecarlo.trial_floors import FLOOR, floor_figure, trial_floors
 from stewart_pin.outputs.claims import evaluate_claims
 from stewart_pin.outputs.stamp import RunStamp, run_stamp
 from stewart_pin.studies.run import run_study
-
-from .floor import FLOOR, floor_figure, trial_floors
 
 if TYPE_CHECKING:
     from stewart_pin.studies.reader import Study
@@ -225,12 +224,12 @@ def montecarlo_rows(folder, sm: StewartModel) -> pd.DataFrame:
 
 def task_trials(folder) -> pd.DataFrame:
     """The rows of a folder of random tasks with ``holds``, the trial's ``floor_pct``
-    (:func:`~stewart_pin.montecarlo.floor.trial_floors`) and the task's features: ``Fd_N``
+    (:func:`~stewart_pin.montecarlo.trial_floors.trial_floors`) and the task's features: ``Fd_N``
     (``|Fd|`` of the force), ``angle_deg`` (of the force from its cone's axis, where ``Fd`` is
     drawn in a cone), ``Ke_N_per_m`` (the drawn stiffness's first component) and, per drawn
     model error, ``size_<name>`` (its largest absolute component)."""
     from stewart_pin.montecarlo import Store
-    from stewart_pin.montecarlo.registry import ERROR_PARAMETERS
+    from stewart_pin.montecarlo.error_parameters import ERROR_PARAMETERS
 
     study, manifest = _folder_study(folder)
     t = Store(folder).read_chunks()
@@ -320,7 +319,7 @@ def task_figure(trials: pd.DataFrame, path, columns: int = 4) -> None:
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
-    from .plots import _save
+    from stewart_pin.montecarlo.plots import _save
 
     features = [c for c in TASK_FEATURES if c in trials] + [c for c in trials.columns if c.startswith("size_")]
     laws = list(dict.fromkeys(trials["law"]))
@@ -393,7 +392,7 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
     if stamp is not None:
         lines += [stamp.markdown(), ""]
     lines += [
-             "Every verdict below is computed by the rule stated with it (stewart_pin/montecarlo/findings.py), "
+             "Every verdict below is computed by the rule stated with it (stewart_pin/robustness/findings.py), "
              "from the runs of this folder.", "",
              "## Laws x conditions", "",
              "`holds`: linear loop stable, settled within 1 % of its equilibrium, final wrench within "
@@ -420,7 +419,7 @@ def findings_markdown(verdicts: pd.DataFrame, claims: pd.DataFrame, mc: pd.DataF
         lines += ["## Random tasks", "", "Share of trials that hold: linear loop stable, run ended ok, final "
                   "wrench within 1 % of the trial's own exact-model reference's (six components).", ""]
         if "share_floor_above_1pct" in tasks:
-            lines += ["Floor of leg sensing (stewart_pin/analysis/floor.py): where an ideal law that reads "
+            lines += ["Floor of leg sensing (stewart_pin/analysis/sensing_floor.py): where an ideal law that reads "
                       "only leg lengths, realizing Eq. 4 exactly in the pose its kinematic model "
                       "believes, settles; `share_floor_above_1pct`: trials whose floor is more than 1 % "
                       "from the reference (no leg-sensing law can hold there); "
