@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from stewart_pin.analysis.stability import ClosedLoop, stability_map
+from stewart_pin.analysis.stability import ClosedLoop
+from stewart_pin.analysis.stability_map import stability_map
 from stewart_pin.model.loading import load_model
 from stewart_pin.studies.reader import load_study, study_path
 

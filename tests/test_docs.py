@@ -371,7 +371,7 @@ def test_stability_map_comments_quote_its_values():
 def test_stability_map_comment_on_the_stable_band(sm):
     """The comment names the grid's Gp |Fd| values that are linearly stable at the case's
     own estimates and GI |Fd|; the linear analysis of those points must say the same."""
-    from stewart_pin.analysis.stability import stability_map
+    from stewart_pin.analysis.stability_map import stability_map
 
     data = tomllib.loads(MAP_FILE.read_text())
     study = parse_study(data)

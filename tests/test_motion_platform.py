@@ -286,7 +286,8 @@ def _far(case):
 
 
 def test_a_stability_map_has_no_verdict_out_of_reach(study, big, tmp_path):
-    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, stability_map
+    from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH
+    from stewart_pin.analysis.stability_map import stability_map
     from stewart_pin.outputs.stability_figure import _slice, stability_map_figure
 
     dz = 5e6 / (2e5 + 4e6)

@@ -214,7 +214,7 @@ def test_anchor_errors_are_one_seeded_draw_scaled():
 def test_anchor_map_point_grows_at_its_linear_pole(sm, paper):
     """The literal reading with 0.1 mm anchor errors: the map's largest real pole (from the
     gain sweep) is the growth rate of a simulation started along that mode."""
-    from stewart_pin.analysis.stability import map_point_case, stability_map
+    from stewart_pin.analysis.stability_map import map_point_case, stability_map
 
     case = paper.case("eq13")
     row = stability_map(case, sm, [0.5], [0.8125], [200.0], [2000.0],
@@ -262,7 +262,7 @@ def test_leg_offsets_make_the_literal_reading_grow_at_its_linear_pole(sm, paper)
 def test_anchor_map_agrees_with_simulation(sm, paper):
     """At 0.1 mm anchor errors the literal reading is unstable and the projected one (one
     integral along Fd) stable; simulations of those map points say the same."""
-    from stewart_pin.analysis.stability import map_agreement, stability_map
+    from stewart_pin.analysis.stability_map import map_agreement, stability_map
 
     case = paper.case("eq13")
     for space, gp, stable in (("leg", 200.0, False), ("projected", 43.125, True)):

@@ -1,7 +1,7 @@
 """The figure of ``stewart-pin stability``: the stability map, two slices of the grid.
 
 :func:`stability_map_figure` draws ``stability_map.png`` from a
-:func:`~stewart_pin.analysis.stability.stability_map` grid: the controller's mass estimates at the
+:func:`~stewart_pin.analysis.stability_map.stability_map` grid: the controller's mass estimates at the
 case's gains (left) and the gains of Eq. 12 at the case's estimate (right), coloured by
 the smallest damping ratio of the stable points, the edge of the stable region drawn.
 It uses Matplotlib's object interface (no pyplot, no backend switched), so importing
@@ -118,7 +118,7 @@ def _mark(ax, x, y, label, xe, ye):
 def stability_map_figure(grid, path, *, case_name: str, gains: tuple[float, float],
                          estimate: tuple[float, float], estimate_label: str = "Table 1 estimate",
                          period: float | None = None):
-    """Draw ``stability_map.png`` from a :func:`~stewart_pin.analysis.stability.stability_map` grid.
+    """Draw ``stability_map.png`` from a :func:`~stewart_pin.analysis.stability_map.stability_map` grid.
 
     Left: over (platform mass ratio, leg mass ratio) at the grid gains nearest to the
     case's ``gains = (Gp |Fd|, GI |Fd|)``, with ``estimate`` (the case's own ratios)

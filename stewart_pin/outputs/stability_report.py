@@ -19,9 +19,9 @@ file atomically (:mod:`stewart_pin.outputs.export`):
 
 With a ``[stability]`` section in the study file it also sweeps one Eq. 13 case over the
 controller's mass estimates and the gains of Eq. 12
-(:func:`stewart_pin.analysis.stability.stability_map`), simulates some of the grid points with
+(:func:`stewart_pin.analysis.stability_map.stability_map`), simulates some of the grid points with
 the nonlinear plant to check the linear verdict
-(:func:`stewart_pin.analysis.stability.map_agreement`) and writes ``stability_map.csv`` (one row
+(:func:`stewart_pin.analysis.stability_map.map_agreement`) and writes ``stability_map.csv`` (one row
 per grid point), ``map_agreement.csv`` (one row per simulated point: the grid row and
 ``simulation_settled``, ``simulation_reason``, ``agree``) and ``stability_map.png``
 (:func:`~stewart_pin.outputs.stability_figure.stability_map_figure`).

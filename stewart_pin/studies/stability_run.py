@@ -3,8 +3,8 @@ r"""The stability analysis of a study: every case's linearized loop, and a stabi
 :func:`analyse_stability` linearizes the closed loop of every case of a study
 (:func:`~stewart_pin.analysis.stability.stability_tables`) and, with a ``[stability]``
 section, sweeps one case over the controller's mass estimates and the gains of Eq. 12
-(:func:`~stewart_pin.analysis.stability.stability_map`) and simulates some grid points to
-check the linear verdict (:func:`~stewart_pin.analysis.stability.map_agreement`). It returns a
+(:func:`~stewart_pin.analysis.stability_map.stability_map`) and simulates some grid points to
+check the linear verdict (:func:`~stewart_pin.analysis.stability_map.map_agreement`). It returns a
 :class:`StabilityResult` and writes nothing: :mod:`stewart_pin.outputs.stability_report` writes
 it (the tables, ``report.md``, the figure). The twin of :mod:`stewart_pin.studies.run` (a
 study's simulations), in the studies stage because it reads a study's cases and groups.
@@ -169,7 +169,7 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
                 progress=None) -> StabilityResult:
     """Sweep the map of ``settings`` and check some points by simulation, into ``result``."""
-    from stewart_pin.analysis.stability import map_agreement, plant_parameters, stability_map
+    from stewart_pin.analysis.stability_map import map_agreement, plant_parameters, stability_map
     from stewart_pin.simulation.case import samples_per_period
 
     update = _update(progress)
