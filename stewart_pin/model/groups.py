@@ -28,42 +28,35 @@ controller believes in from either kind of estimate.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, replace
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from stewart_pin.errors import ParameterError
 from stewart_pin.model.loading import StewartModel, apply_parameters, closure_constraints
-from stewart_pin.model.parameters import N_LEGS, StewartParameters
+from stewart_pin.model.parameters import StewartParameters
+
+GROUP_KEYS = ("platform_mass", "lower_leg_mass", "upper_leg_mass",
+              "platform_inertia_scale", "lower_leg_inertia_scale", "upper_leg_inertia_scale",
+              "platform_com_offset", "lower_leg_com_offset", "upper_leg_com_offset",
+              "base_anchor_offsets", "platform_anchor_offsets", "leg_length_offsets")
+"""The :class:`~stewart_pin.model.parameters.StewartParameters` fields that apply to a URDF
+plant (module docstring); :class:`GroupEstimates` takes their types and defaults from there."""
 
 
-def _zeros63() -> tuple:
-    return tuple((0.0, 0.0, 0.0) for _ in range(N_LEGS))
+class _GroupValues:
+    """The behaviour of :class:`GroupEstimates` (its fields are made from ``GROUP_KEYS``)."""
 
-
-@dataclass(frozen=True)
-class GroupEstimates:
-    """A URDF plant's values that estimates change (module docstring); the plant's own from
-    :func:`plant_values`."""
-
-    platform_mass: float
-    lower_leg_mass: float
-    upper_leg_mass: float
-    platform_inertia_scale: float = 1.0
-    lower_leg_inertia_scale: float = 1.0
-    upper_leg_inertia_scale: float = 1.0
-    platform_com_offset: tuple = (0.0, 0.0, 0.0)
-    lower_leg_com_offset: float = 0.0
-    upper_leg_com_offset: float = 0.0
-    base_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
-    platform_anchor_offsets: tuple = dataclasses.field(default_factory=_zeros63)
-    leg_length_offsets: tuple = (0.0,) * N_LEGS
+    if TYPE_CHECKING:  # the fields, made at import, are StewartParameters' (floats and tuples)
+        def __init__(self, *values: Any, **named: Any) -> None: ...
+        def __getattr__(self, name: str) -> Any: ...
 
     def replace(self, **changes) -> "GroupEstimates":
         """These values with ``changes``; a key that cannot apply to a URDF plant (its geometry
         is the file's) is a :class:`ParameterError` naming it."""
-        known = {f.name for f in dataclasses.fields(self)}
+        known = {f.name for f in dataclasses.fields(self)}  # type: ignore[arg-type]
         for key, value in changes.items():
             if key not in known:
                 raise ParameterError(f"{key} cannot apply to a URDF plant (its geometry and "
@@ -72,7 +65,33 @@ class GroupEstimates:
                 raise ParameterError(f"{key} must be positive, got {value!r}")
             if key.endswith("_inertia_scale") and not (np.isfinite(value) and value > 0.0):
                 raise ParameterError(f"{key} must be positive, got {value!r}")
-        return replace(self, **changes)
+        return replace(self, **changes)  # type: ignore[type-var]
+
+
+def _group_fields() -> list[tuple]:
+    """``GROUP_KEYS`` as ``StewartParameters`` declares them (type, default), but the three
+    masses, which have no default: a URDF plant's own come from :func:`plant_values`."""
+    declared = {f.name: f for f in dataclasses.fields(StewartParameters)}
+    out: list[tuple] = []
+    for name in GROUP_KEYS:
+        f = declared[name]
+        if name.endswith("_mass"):
+            out.append((name, f.type))
+        elif f.default_factory is not dataclasses.MISSING:
+            out.append((name, f.type, dataclasses.field(default_factory=f.default_factory)))
+        else:
+            out.append((name, f.type, dataclasses.field(default=f.default)))
+    return out
+
+
+if TYPE_CHECKING:  # the type checker sees the fields' behaviour; the fields are made below
+    GroupEstimates = _GroupValues
+else:
+    GroupEstimates = dataclasses.make_dataclass("GroupEstimates", _group_fields(), bases=(_GroupValues,),
+                                                frozen=True, namespace={"__module__": __name__})
+GroupEstimates.__doc__ = """A URDF plant's values that estimates change (module docstring), the
+fields ``GROUP_KEYS`` of :class:`~stewart_pin.model.parameters.StewartParameters` with their
+types and defaults there (the masses required); the plant's own from :func:`plant_values`."""
 
 
 def plant_values(sm: StewartModel) -> GroupEstimates:

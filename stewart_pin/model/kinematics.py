@@ -294,14 +294,6 @@ class Kinematics:
         return np.r_[force, moment]
 
     # --- forward kinematics -------------------------------------------------------------
-    def tip_from_platform(self, q: np.ndarray) -> np.ndarray:
-        """Tip pose ``x`` from the free flyer's configuration in ``q``."""
-        t = q[self.iq_ff:self.iq_ff + 3]
-        qx, qy, qz, qw = q[self.iq_ff + 3:self.iq_ff + 7]
-        R_j = self.R_ff0 @ pin.Quaternion(qw, qx, qy, qz).normalized().matrix()
-        p_j = self.R_ff0 @ t + self.t_ff0
-        return np.r_[p_j + R_j @ self.r_tip, log3(R_j @ self.R_tip @ self.R0.T)]
-
     def forward(self, lengths: np.ndarray, x_guess: np.ndarray | None = None,
                 tol: float = FK_TOLERANCE, max_iter: int = FK_MAX_ITER) -> np.ndarray:
         """Tip pose from leg lengths by Newton's method on ``l(x) = lengths``.
