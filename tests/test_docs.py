@@ -310,18 +310,31 @@ OWN_DOCUMENTS = [REPO / "README.md", *DOCS.glob("*.md"), *(REPO / "studies").glo
 """The documents and sources this test holds to point inside the repository."""
 
 
+def _pointing_outside(path: Path) -> list[str]:
+    """What ``path`` names outside the repository: a path of the machine it was written on, or
+    a relative Markdown link whose target does not exist (no exemption: every page it links to
+    is in the repository)."""
+    text = path.read_text()
+    wrong = [outside for outside in ("READING.md", "/work/", "shared/paper", "shared/notes") if outside in text]
+    for link in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text):
+        if not re.match(r"^[a-z]+://", link) and not (path.parent / link).resolve().exists():
+            wrong.append(link)
+    return wrong
+
+
 @pytest.mark.parametrize("path", OWN_DOCUMENTS, ids=lambda p: p.relative_to(REPO).as_posix())
 def test_documents_point_inside_the_repository(path):
-    text = path.read_text()
-    for outside in ("READING.md", "/work/", "shared/paper", "shared/notes"):
-        assert outside not in text, outside
-    for link in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text):
-        if re.match(r"^[a-z]+://", link):
-            continue
-        target = (path.parent / link).resolve()
-        if target.name == "limits.md" and not target.exists():
-            continue  # docs/limits.md is written on another branch (the limits of a study)
-        assert target.exists(), link
+    assert _pointing_outside(path) == []
+
+
+def test_a_link_to_a_missing_page_is_found(tmp_path):
+    """The check itself: a link to a page that is not there (``limits.md`` included), a
+    machine's path; an existing page, an anchor and a web address pass."""
+    (tmp_path / "here.md").write_text("x")
+    page = tmp_path / "page.md"
+    page.write_text("[a](here.md) [b](here.md#part) [c](https://example.org/x.md) [d](limits.md)"
+                    " [e](sub/gone.md#y) see /work/notes")
+    assert _pointing_outside(page) == ["/work/", "limits.md", "sub/gone.md"]
 
 
 # --- studies/stability_map.toml: its comments are true -------------------------------------------
