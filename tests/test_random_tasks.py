@@ -177,6 +177,8 @@ high = 2e5
     ('[montecarlo.vary."environment.kind"]\ndistribution = "uniform"\nlow = 0\nhigh = 1\n', "is a label"),
     ('[montecarlo.vary."environment.Ke"]\ndistribution = "normal"\nsigma = 1\n', "unknown key 'sigma'"),
     ('[montecarlo.vary."environment.Ke"]\ndistribution = "uniform"\nlow = -2\nhigh = -1\n',
+     "outside its domain (environment.Ke > 0)"),
+    ('[montecarlo.vary."environment.kind"]\ndistribution = "choice"\nvalues = ["rubber"]\n',
      "[montecarlo.vary] (trial 0 draws"),
 ])
 def test_a_bad_vary_table_is_one_error_line(table, message):

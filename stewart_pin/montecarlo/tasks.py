@@ -66,6 +66,14 @@ UNITS = {
 }
 """Every key a trial may draw, and the unit of its column(s): one unit for a scalar, a pair
 (translations, rotations) for a six-component key; ``""`` for a label or a ratio."""
+DOMAINS = {"impedance.Mx": "positive", "impedance.Bx": "positive", "impedance.Kx": "positive",
+           "environment.Ke": "positive", "environment.Be": "non-negative",
+           "varying_stiffness.cutoff_hz": "positive", "integral.rho": "positive"}
+"""The keys a trial may draw whose values are bounded, as their sections read them
+(:mod:`stewart_pin.studies.reader`); every other key takes any number (or one of its labels).
+A vary table whose distribution can draw outside the key's domain is refused when the file is
+read (:func:`check_domain`), not when a trial happens to draw there."""
+BOUNDS = {"positive": "> 0", "non-negative": ">= 0"}
 FINAL = [f"final_{c}" for c in WRENCH]
 REFERENCE_FINAL = [f"reference_final_{c}" for c in WRENCH]
 TASK_COLUMNS = tuple(FINAL + REFERENCE_FINAL + ["final_to_reference_pct"])
@@ -256,4 +264,40 @@ def _vary(source: str, where: str, key: str, t: dict, value) -> Vary:
         if not 0 < params["magnitude_low"] <= params["magnitude_high"]:
             fail(source, where, "magnitude_low must be > 0 and at most magnitude_high, got "
                                 f"{show(t['magnitude_low'])} and {show(t['magnitude_high'])}")
-    return Vary(key, kind, value, params)
+    vary = Vary(key, kind, value, params)
+    check_domain(source, where, vary)
+    return vary
+
+
+def _inside(values, domain: str) -> bool:
+    v = np.asarray(values, float)
+    return bool(np.all(v > 0.0) if domain == "positive" else np.all(v >= 0.0))
+
+
+def check_domain(source: str, where: str, vary: Vary) -> None:
+    """Refuse a distribution whose support leaves the key's domain (:data:`DOMAINS`), one line
+    naming the key, the distribution and the domain. The supports: ``uniform`` ``[low, high]``;
+    ``loguniform`` within ``(0, inf)`` (``low > 0``); ``normal`` the whole line, or the file's
+    value ``+/- truncate std`` (a draw beyond is drawn again); ``choice`` its values."""
+    domain = DOMAINS.get(vary.key)
+    if domain is None:
+        return
+    p, kind, bound = vary.params, vary.kind, BOUNDS[domain]
+    if kind == "uniform" and not _inside(p["low"], domain):
+        fail(source, where, f"distribution \"uniform\" draws {vary.key} down to low = "
+                            f"{show(p['low'])}, outside its domain ({vary.key} {bound})")
+    if kind == "normal" and vary.value is not None:
+        if p.get("truncate") is None:
+            fail(source, where, f"distribution \"normal\" without truncate draws {vary.key} from "
+                                f"-inf to inf, outside its domain ({vary.key} {bound}); give truncate "
+                                f"(in std) with value - truncate*std {bound}")
+        lowest = np.asarray(vary.value, float) - p["truncate"] * np.asarray(p["std"], float)
+        if not _inside(lowest, domain):
+            fail(source, where, f"distribution \"normal\" draws {vary.key} down to value - "
+                                f"truncate*std = {show(lowest.tolist())}, "
+                                f"outside its domain ({vary.key} {bound})")
+    if kind == "choice":
+        numbers = [x for v in p["values"] for x in (v if isinstance(v, list) else [v]) if is_number(x)]
+        if not _inside(numbers, domain):
+            fail(source, where, f"distribution \"choice\" has values {show(p['values'])} outside "
+                                f"the domain of {vary.key} ({vary.key} {bound})")
