@@ -137,15 +137,35 @@ def test_eq10_equilibrium_moves_by_the_first_order_prediction(sm, paper, leg):
 
 def test_eq13_equilibrium_is_the_zero_error_pose_of_the_biased_readings(sm, paper):
     """Eq. 13 with an integral on every axis rests where its error (Eq. 11) vanishes for the
-    readings ``l + b``: with the gains at ``x0``, ``Kx J^-1 (J dx + b) = dFe = -Ke dx`` to
-    first order, so ``dx = -(Kx + Ke)^-1 Kx J^-1 b`` (per axis; measured within 0.6 %)."""
+    readings ``l + b``. Its gains are taken at ``x0`` (``J0 = J(x0)``) while the legs move
+    about the unbiased rest ``X0`` (``J1 = J(X0)``, pushed 4.8 mm from ``x0``), so to first
+    order in ``b``: ``Kx J0^-1 (J1 dx + b) = dFe = -Ke dx``, i.e.
+    ``dx = -(Kx J0^-1 J1 + Ke)^-1 Kx J0^-1 b``. What this leaves out is second order: the
+    legs' curvature, relative ``|dx| / l`` to the first-order terms (``l``: the shortest leg),
+    which bounds the difference (measured 7e-8 relative, the bound 1.2e-5). With ``J1 = J0``
+    (``dx = -(Kx + Ke)^-1 Kx J0^-1 b``, per axis) the neglected first-order term is
+    ``(Kx J0^-1 J1 + Ke)^-1 Kx (J0^-1 J1 - I) dx``: at most ``max Kx / (Kx + Ke)`` times
+    ``||J0^-1 J1 - I||`` relative, plus the second-order part (measured 2.70e-4, the bound
+    2.82e-4)."""
+    from stewart_pin.model.kinematics import Kinematics
+    from stewart_pin.studies.reader import X0 as NOMINAL
+
     case = paper.case("eq13")  # Table 1 estimates, the literal reading
     loop0, loop1 = ClosedLoop(case, sm), ClosedLoop(with_offsets(case, B), sm)
     X0, X1 = loop0.equilibrium(), loop1.equilibrium()
+    shift = X1[:6] - X0[:6]
+    kin = Kinematics(sm)
+    J0_inv, J1 = loop0.law.gains.J_inv, kin.jacobian(X0[:6])
+    assert np.allclose(np.linalg.inv(J0_inv), kin.jacobian(np.asarray(NOMINAL)), rtol=0, atol=1e-12)
     Kx = case.impedance.Kx
     Ke = np.diag(case.environment.linearize(X0[:6], np.zeros(6))[0])
-    predicted = -(Kx / (Kx + Ke)) * (loop0.law.gains.J_inv @ np.asarray(B))
-    assert np.abs(X1[:6] - X0[:6] - predicted).max() <= 0.02 * np.abs(predicted).max()
+    second_order = np.abs(shift).max() / kin.leg_lengths(X0[:6]).min()
+    b = np.asarray(B)
+    first_order = -np.linalg.solve(np.diag(Kx) @ J0_inv @ J1 + np.diag(Ke), np.diag(Kx) @ J0_inv @ b)
+    assert np.abs(shift - first_order).max() <= second_order * np.abs(first_order).max()
+    per_axis = -(Kx / (Kx + Ke)) * (J0_inv @ b)
+    jacobian_change = np.max(Kx / (Kx + Ke)) * np.linalg.norm(J0_inv @ J1 - np.eye(6), 2)
+    assert np.abs(shift - per_axis).max() <= (jacobian_change + second_order) * np.abs(per_axis).max()
 
 
 # --- study files -----------------------------------------------------------------------------
