@@ -16,18 +16,56 @@ from stewart_pin.columns import FORCE_Z
 from stewart_pin.model.loading import load_model
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study, study_path
-from stewart_pin.studies.tuning import GI_GRID, GP_GRID, TIE_PCT, grid_scale, tune, with_gains
+from stewart_pin.studies.tuning import GI_GRID, GP_GRID, grid_scale, tune, with_gains
+
+TIE = 0.01
+"""The documented tie band of step 4, written here from the documentation, not read from the
+code: "those within 1 % of the smallest RMS force difference to the reference are ties"
+(docs/closed-loop.md, ``stewart-pin tune --help``)."""
 
 
 def _chosen_as_step_4_says(best: dict, table) -> None:
-    """The choice is, of the candidates that hold, one within ``TIE_PCT`` of the smallest RMS
-    difference, and of those the one whose slowest mode decays fastest."""
+    """The choice is, of the candidates that hold, one within 1 % (:data:`TIE`) of the
+    smallest RMS difference, and of those the one whose slowest mode decays fastest."""
     held = table[table.holds.fillna(False).astype(bool)]
     assert sorted(held["rank"]) == list(range(1, len(held) + 1)) and table["rank"].notna().sum() == len(held)
     rms = held.rms_force_diff_to_reference_N
-    ties = held[rms <= rms.min() * (1.0 + TIE_PCT / 100.0)]
+    ties = held[rms <= rms.min() * (1.0 + TIE)]
     assert best["rms_force_diff_to_reference_N"] in set(ties.rms_force_diff_to_reference_N)
     assert best["linear_max_real_pole_per_s"] == ties.linear_max_real_pole_per_s.min()
+
+
+def _candidate(name: str, rms: float, pole: float, gp: float = 100.0, gi: float = 1000.0) -> dict:
+    return {"name": name, "rms_force_diff_to_reference_N": rms, "linear_max_real_pole_per_s": pole,
+            "gp_times_fd": gp, "gi_times_fd": gi}
+
+
+def _order(rows: list[dict]) -> list[str]:
+    from stewart_pin.studies.tuning import _in_order_of_choice
+
+    ordered = _in_order_of_choice(rows, ("gp_times_fd", "gi_times_fd"))
+    assert [r["rank"] for r in ordered] == list(range(1, len(rows) + 1))
+    return [r["name"] for r in ordered]
+
+
+def test_step_4_on_a_hand_made_table():
+    """Smallest RMS 10.0 N, so the ties are RMS <= 10.1 N: ``a`` (10.0) and ``b`` (10.09, the
+    faster slowest mode: first); ``c`` (10.2) decays fastest of all but is no tie, so it
+    comes after them, then ``d`` (12.0), the non-ties by RMS; ``e`` ties ``a``'s RMS and pole
+    with smaller gains, so it comes before ``a``."""
+    rows = [_candidate("d", 12.0, -30.0), _candidate("a", 10.0, -5.0), _candidate("c", 10.2, -50.0),
+            _candidate("b", 10.09, -8.0), _candidate("e", 10.0, -5.0, gp=50.0)]
+    assert _order(rows) == ["b", "e", "a", "c", "d"]
+
+
+@pytest.mark.parametrize("factor, first", [(1.0 + 0.9 * TIE, "fast"), (1.0 + 1.1 * TIE, "best_rms"),
+                                           (1.0 + 0.1 * TIE, "fast"), (1.0 + 5 * TIE, "best_rms")])
+def test_moving_a_candidate_across_the_tie_band_changes_the_pick(factor, first):
+    """A candidate whose loop decays much faster than the best-following one is picked while its
+    RMS difference is within 1 % of the smallest, and not once it is beyond."""
+    rows = [_candidate("best_rms", 80.0, -2.0), _candidate("fast", 80.0 * factor, -9.0),
+            _candidate("far", 100.0, -20.0)]
+    assert _order(rows)[0] == first and _order(rows)[-1] == "far"
 
 
 def _diagonal(m) -> np.ndarray:
