@@ -111,6 +111,19 @@ def test_a_support_inside_the_domain_is_read(key, body):
     assert [v.key for v in study.varies] == [key]
 
 
+def test_a_key_of_a_section_the_file_does_not_give_is_drawn_about_its_default():
+    """``integral.rho`` in a study without ``[integral]``: ``normal`` draws about the default
+    rho (1.0), truncated at 3 std of 0.1 (within [0.7, 1.3]); a truncation reaching 0 refused."""
+    base = BASE.replace("[integral]\nrho = 1.0\n", "")
+    assert "[integral]" not in base
+    table = '[montecarlo.vary."integral.rho"]\ndistribution = "normal"\nstd = 0.1\ntruncate = {t}\n'
+    study = parse_montecarlo(tomllib.loads(base + table.format(t=3.0)), "x.toml")
+    draws = np.array([sample_tasks(study.varies, study.seed, trial)["integral.rho"] for trial in range(200)])
+    assert np.all(np.abs(draws - 1.0) <= 0.3) and abs(draws.mean() - 1.0) < 0.05
+    with pytest.raises(StudyError, match=r"integral\.rho > 0"):
+        parse_montecarlo(tomllib.loads(base + table.format(t=10.0)), "x.toml")
+
+
 def test_a_refused_table_draws_outside_in_some_trial_not_necessarily_the_first():
     """The uniform on ``[-1e5, 1e6]`` for Ke (the first refused above): with a master seed
     whose trial 0 draws a positive stiffness, the sampler itself, run on the table as the file

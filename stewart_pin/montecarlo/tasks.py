@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_pin.columns import AXES, WRENCH
+from stewart_pin.defaults import DEFAULTS
 from stewart_pin.studies.validation import fail, is_number, show
 
 VARY_SECTIONS = ("impedance", "environment", "task", "varying_stiffness", "integral")
@@ -200,6 +201,8 @@ def parse_vary(source: str, tables: dict, resolved: dict) -> tuple[Vary, ...]:
             fail(source, where, f"must be a table with a distribution, got {show(t)}")
         section, name = key.split(".")
         value = resolved.get(section, {}).get(name)
+        if value is None:  # a section the file does not give (``[integral]``): the key's default
+            value = DEFAULTS.get(section, {}).get(name)
         out.append(_vary(source, where, key, t, value))
     return tuple(out)
 
