@@ -14,8 +14,8 @@ Distributions (``distribution = ...``), for a number, a diagonal or a six-vector
     absolute values. With scalar ``low`` / ``high`` one draw applies to every component;
     with six of each, each component is drawn on its own.
 ``"normal"`` (``std``: a number or six; optional ``truncate``, in std)
-    the file's value plus the draw, each component drawn on its own; a draw beyond
-    ``truncate`` std is drawn again.
+    the file's value (the key's default where the file does not give it) plus the draw,
+    each component drawn on its own; a draw beyond ``truncate`` std is drawn again.
 ``"choice"`` (``values``: a list of values the key takes)
     one of the values, each equally likely.
 ``"cone"`` (``task.Fd`` only: ``axis`` (3), ``cone_deg``, ``magnitude_low``, ``magnitude_high``, ``torque_std``)
