@@ -1,5 +1,6 @@
 #include "laws.hpp"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -7,8 +8,49 @@
 
 namespace stewart {
 
-Law::Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed)
-    : stiffness(c.Kx), c_(c), dyn_(std::move(believed)) {
+namespace {
+
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void require(bool ok, const std::string& prefix, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument(prefix + field + ": " + what);
+}
+
+bool reads_pose(LawKind k) { return k == LawKind::eq9 || k == LawKind::eq9_fk || k == LawKind::eq9_integral; }
+
+bool filters(LawKind k) { return k == LawKind::eq13 || k == LawKind::eq10_integral || k == LawKind::eq9_integral; }
+
+}  // namespace
+
+void validate(const LawConstants& c, const std::string& prefix) {
+  const int kind = static_cast<int>(c.kind);
+  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::python), prefix, "kind",
+          "not a law of LawKind (" + std::to_string(kind) + ")");
+  // Eq. 4, which every law reads (Eq. 9 and Eq. 10's gains divide by Mx)
+  require(c.Mx.allFinite() && (c.Mx.array() > 0.0).all(), prefix, "Mx",
+          "Eq. 4's inertia must be positive and finite on every axis");
+  require(c.Bx.allFinite(), prefix, "Bx", "Eq. 4's damping is not finite");
+  require(c.Kx.allFinite(), prefix, "Kx", "Eq. 4's stiffness is not finite");
+  require(c.Fd.allFinite(), prefix, "Fd", "the desired wrench is not finite");
+  require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, prefix, "fk_tol", "must be positive");
+  require(c.fk_max_iter >= 1, prefix, "fk_max_iter", "must be at least 1");
+  require(std::isfinite(c.T) && c.T > 0.0, prefix, "T", "the control period must be positive");
+  if (reads_pose(c.kind)) require(c.x0.allFinite(), prefix, "x0", "the believed nominal pose is not finite");
+  if (filters(c.kind)) {
+    require(std::isfinite(c.b0) && std::isfinite(c.b1) && std::isfinite(c.a1), prefix, "b0",
+            "the derivative filter's coefficients (b0, b1, a1) are not finite");
+    require(c.Gp.allFinite() && c.GI.allFinite(), prefix, "Gp", "Eq. 12's gains (Gp, GI) are not finite");
+  }
+  require(c.kind != LawKind::eq10_integral || (c.Gp.isZero(0.0) && c.GI.isZero(0.0)), prefix, "Gp",
+          "Eq. 10 with integral action keeps Kx: Gp and GI must be zero");
+  require(c.kind != LawKind::eq9_integral || !c.true_acceleration, prefix, "true_acceleration",
+          "Eq. 9 with integral action takes the filtered derivative of the measured twist");
+  require(!c.bounded || (c.Kx_low.array() <= c.Kx_high.array()).all(), prefix, "Kx_low",
+          "the stiffness bounds must have Kx_low <= Kx_high");
+}
+
+Law::Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed, std::shared_ptr<ExternalStep> step)
+    : stiffness(c.Kx), c_(c), dyn_(std::move(believed)), step_(std::move(step)) {
   s_.pose = c.x0;
 }
 
@@ -25,7 +67,10 @@ Vec6 Law::nonlinear(const Vec6& x, const Vec6& xd, const Vec6& Fe) {
   const Vec6 xdd = ((Fe - c_.Fd).array() - c_.Bx.array() * xd.array() - c_.Kx.array() * dx.array())
                    / c_.Mx.array();
   Vec6 tau;
-  if (!dyn_->leg_forces(x, xd, xdd, Fe, tau)) failure.code = LawFailureCode::singular_matrix;
+  if (!dyn_->leg_forces(x, xd, xdd, Fe, tau)) {
+    failure.code = LawFailureCode::singular_matrix;
+    return Vec6::Constant(kNaN);
+  }
   return tau;
 }
 
@@ -36,12 +81,12 @@ Vec6 Law::estimated_pose(const Measurement& m) {
   const int fk = dyn_->kin.forward(m.l, x, c_.fk_tol, c_.fk_max_iter, failure.residual);
   if (fk != Kinematics::fk_converged) {
     failure.code = fk == Kinematics::fk_singular ? LawFailureCode::fk_singular : LawFailureCode::fk_not_converged;
-    return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
+    return Vec6::Constant(kNaN);
   }
   Vec6 xd;
   if (!solve6(dyn_->kin.jacobian(x, dyn_->kin.legs(x)), m.ld, xd)) {
     failure.code = LawFailureCode::singular_matrix;
-    return Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
+    return Vec6::Constant(kNaN);
   }
   const Vec6 tau = nonlinear(x, xd, m.Fe);
   if (failure.code == LawFailureCode::none) s_.pose = x;
@@ -122,6 +167,14 @@ Vec6 Law::pose_integral_action(const Measurement& m) {
   return tau - c_.KI * integral;
 }
 
+// A law stepped outside (a Python callable): its leg forces and the stiffness it reports
+Vec6 Law::external(const Measurement& m) {
+  if (!step_) throw std::invalid_argument("LawConstants.kind python: no step to call");  // validate() rejects it first
+  Vec6 tau = Vec6::Constant(kNaN);
+  (*step_)(m, tau, stiffness);
+  return tau;
+}
+
 Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
   switch (c_.kind) {
     case LawKind::eq9: return nonlinear(m.x, m.xd, m.Fe);
@@ -130,6 +183,7 @@ Vec6 Law::operator()(const Measurement& m, const Vec6& ldd_true) {
     case LawKind::eq13: return varying_stiffness(m, ldd_true);
     case LawKind::eq10_integral: return integral_action(m, ldd_true);
     case LawKind::eq9_integral: return pose_integral_action(m);
+    case LawKind::python: return external(m);
   }
   throw std::invalid_argument("LawConstants.kind: not a law of LawKind");  // validate() rejects it first
 }

@@ -5,21 +5,34 @@
 
 #include <limits>
 #include <memory>
+#include <string>
 
 #include "dynamics.hpp"
 #include "types.hpp"
 
 namespace stewart {
 
-// What a controller receives at one sample (Eq. 9 also reads x and xd).
+// What a controller receives at one sample (Eq. 9 also reads x and xd), at time t (s).
 struct Measurement {
   Vec6 l, ld, Fe, x, xd;
+  double t = 0.0;
 };
 
 // The laws with a twin here (bound as _kernel.LawKind; each Python law's compiled_constants()
-// names its kind).
-enum class LawKind { eq9, eq10, eq13, eq9_fk, eq10_integral, eq9_integral };
+// names its kind); python: a law stepped by a Python callable (cpp/python_law.hpp), no twin.
+enum class LawKind { eq9, eq10, eq13, eq9_fk, eq10_integral, eq9_integral, python };
 
+// A law's step computed outside this file (LawKind::python: a Python callable, PythonStep of
+// cpp/python_law.hpp), called once per control sample: the leg forces tau and the stiffness
+// diagonal to log. It may throw: the run stops and the exception leaves run_case as it is.
+class ExternalStep {
+ public:
+  virtual ~ExternalStep() = default;
+  virtual void operator()(const Measurement& m, Vec6& tau, Vec6& stiffness) = 0;
+};
+
+// Every law's constants (the fields a kind does not read keep their defaults); validate()
+// checks those of its kind that are settings.
 struct LawConstants {
   LawKind kind = LawKind::eq10;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();
@@ -67,12 +80,22 @@ struct LawFailure {
   double residual = 0.0;  // fk_not_converged: the leg-length residual (m)
 };
 
+// std::invalid_argument ("<prefix><field>: ...", Python's ValueError) unless the constants'
+// settings of c's kind are usable: the kind one of LawKind, Eq. 4's Mx > 0 and finite, Bx, Kx,
+// Fd finite, the control period positive, the filter's coefficients, Eq. 12's gains, the
+// stiffness bounds and the believed pose of the kinds that read them. The gains are not
+// checked: they are results of the controller's own model (an extreme estimate may make them
+// overflow; the run then ends as the Python law's does, diverged).
+void validate(const LawConstants& c, const std::string& prefix);
+
 class Law {
  public:
-  // believed: the controller's own dynamics (Eq. 9 only; may be null for the linear laws)
-  Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed);
+  // believed: the controller's own dynamics (Eq. 9 only; may be null for the linear laws);
+  // step: the law's step (LawKind::python only)
+  Law(const LawConstants& c, std::unique_ptr<TaskSpaceDynamics> believed,
+      std::shared_ptr<ExternalStep> step = nullptr);
   // tau for the measurement; ldd_true: the simulator's leg accelerations (Eq. 13 "true").
-  // On failure (failure.code not none) the result is meaningless and the state unchanged.
+  // On failure (failure.code not none) the result is NaN and the state unchanged.
   Vec6 operator()(const Measurement& m, const Vec6& ldd_true);
   void start(const LawState& state);
   Vec6 stiffness;  // the stiffness diagonal used at the last sample (Kx, or Eq. 12's Kx_hat)
@@ -87,8 +110,10 @@ class Law {
   Vec6 estimated_pose(const Measurement& m);                           // Eq. 9 on FK
   Vec6 integral_action(const Measurement& m, const Vec6& ldd_true);    // Eq. 10 + integral
   Vec6 pose_integral_action(const Measurement& m);                     // Eq. 9 + integral
+  Vec6 external(const Measurement& m);                                 // LawKind::python
   LawConstants c_;
   std::unique_ptr<TaskSpaceDynamics> dyn_;
+  std::shared_ptr<ExternalStep> step_;
   LawState s_;
 };
 

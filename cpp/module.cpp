@@ -14,6 +14,7 @@
 
 #include "dynamics.hpp"
 #include "export.hpp"
+#include "python_law.hpp"
 #include "simulation.hpp"
 
 namespace nb = nanobind;
@@ -35,7 +36,7 @@ NB_MODULE(_kernel, m) {
   nb::enum_<LawKind>(m, "LawKind")
       .value("eq9", LawKind::eq9).value("eq10", LawKind::eq10).value("eq13", LawKind::eq13)
       .value("eq9_fk", LawKind::eq9_fk).value("eq10_integral", LawKind::eq10_integral)
-      .value("eq9_integral", LawKind::eq9_integral);
+      .value("eq9_integral", LawKind::eq9_integral).value("python", LawKind::python);
   nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
   nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
       .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral);
@@ -122,6 +123,19 @@ NB_MODULE(_kernel, m) {
       .def_rw("n", &CaseSpec::n).def_rw("closure_check_every", &CaseSpec::closure_check_every)
       .def_rw("y0", &CaseSpec::y0).def_rw("state0", &CaseSpec::state0)
       .def_rw("law", &CaseSpec::law).def_rw("env", &CaseSpec::env)
+      .def_prop_rw("python_step",
+                   [](const CaseSpec& s) -> nb::object {
+                     auto* p = dynamic_cast<const PythonStep*>(s.python_step.get());
+                     return p ? p->callable() : nb::none();
+                   },
+                   [](CaseSpec& s, nb::object f) {
+                     if (f.is_none()) {
+                       s.python_step.reset();
+                       return;
+                     }
+                     if (!PyCallable_Check(f.ptr())) throw nb::type_error("CaseSpec.python_step: not callable");
+                     s.python_step = std::make_shared<PythonStep>(std::move(f));
+                   }, nb::for_setter(nb::arg("f").none()), "LawKind.python: f(t, l, ld, Fe, x, xd) -> 12 floats (None: none).")
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
       .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
 

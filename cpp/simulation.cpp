@@ -25,24 +25,6 @@ void require(bool ok, const std::string& field, const std::string& what) {
 template <typename T>
 bool finite(const T& a) { return a.allFinite(); }
 
-// The law's kind and settings. Its gains are not checked: they are results of the controller's
-// own model, and an extreme estimate (a mass of 1e308 kg) makes them overflow; the run then
-// ends as the Python law's does (diverged: the leg forces are not finite).
-void validate_law(const LawConstants& c) {
-  const int kind = static_cast<int>(c.kind);
-  require(kind >= static_cast<int>(LawKind::eq9) && kind <= static_cast<int>(LawKind::eq9_integral), "law.kind",
-          "not a law of LawKind (" + std::to_string(kind) + ")");
-  require(std::isfinite(c.fk_tol) && c.fk_tol > 0.0, "law.fk_tol", "must be positive");
-  require(c.fk_max_iter >= 1, "law.fk_max_iter", "must be at least 1");
-  require(std::isfinite(c.T) && c.T > 0.0, "law.T", "the control period must be positive");
-  require(c.kind != LawKind::eq10_integral || (c.Gp.isZero(0.0) && c.GI.isZero(0.0)), "law.Gp",
-          "Eq. 10 with integral action keeps Kx: Gp and GI must be zero");
-  require(c.kind != LawKind::eq9_integral || !c.true_acceleration, "law.true_acceleration",
-          "Eq. 9 with integral action takes the filtered derivative of the measured twist");
-  require(!c.bounded || (c.Kx_low.array() <= c.Kx_high.array()).all(), "law.Kx_low",
-          "the stiffness bounds must have Kx_low <= Kx_high");
-}
-
 }  // namespace
 
 void validate(const CaseSpec& cs) {
@@ -65,7 +47,8 @@ void validate(const CaseSpec& cs) {
   require(finite(cs.state0.integral) && finite(cs.state0.ld_prev) && finite(cs.state0.ldd_prev)
               && finite(cs.state0.pose),
           "state0", "the law's start state is not finite");
-  validate_law(cs.law);
+  validate(cs.law, "CaseSpec.law.");  // the law's settings, per kind (laws.hpp)
+  require(cs.law.kind != LawKind::python || cs.python_step, "python_step", "a Python law needs its step");
   require(finite(cs.Mx), "Mx", "Eq. 4's Mx is not finite");
   require(finite(cs.Bx), "Bx", "Eq. 4's Bx is not finite");
   require(finite(cs.Kx), "Kx", "Eq. 4's Kx is not finite");
@@ -122,7 +105,7 @@ CaseOutput run_case(const CaseSpec& cs) {
   std::unique_ptr<TaskSpaceDynamics> believed;
   if (cs.law.kind == LawKind::eq9 || cs.law.kind == LawKind::eq9_fk || cs.law.kind == LawKind::eq9_integral)
     believed = std::make_unique<TaskSpaceDynamics>(cs.believed.kin, load_model(cs.believed, "CaseSpec.believed"));
-  Law law(cs.law, std::move(believed));
+  Law law(cs.law, std::move(believed), cs.python_step);
   law.start(cs.state0);
   const Kinematics& kin = plant->kin;
   const KinematicsSpec& ks = kin.spec();
@@ -144,7 +127,7 @@ CaseOutput run_case(const CaseSpec& cs) {
       break;
     }
     const Vec6 l = g.length, ld = J * xd;
-    Measurement m{l, ld, Fe, x, xd};
+    Measurement m{l, ld, Fe, x, xd, t};
     if (noisy) {
       const auto nz = cs.noise.row(k);
       m.l += nz.segment<6>(0).transpose();

@@ -33,6 +33,7 @@ struct CaseSpec {
   Vec12 y0 = Vec12::Zero();
   LawState state0;     // the law's starting state (Eq. 13's integral and filter, Eq. 9 FK's pose)
   LawConstants law;
+  std::shared_ptr<ExternalStep> python_step;  // LawKind::python: the law's step (a Python callable)
   Environment env;
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();  // Eq. 4
   // measurement noise, one row per sample: l, ld, Fe, x, xd (6 each; empty: none)

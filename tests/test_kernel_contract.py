@@ -158,10 +158,13 @@ def test_a_stale_build_is_a_one_line_error(ext):
     """The constants shared with the Python side are checked when the module is loaded."""
     kernel.check_contract(ext)  # this build matches
     names = ["COLUMNS", "COLUMN_OFFSETS", "NOISE_COLUMNS", "SINGULAR_CONDITION", "PROXIMAL_SETTINGS",
-             "Kernel", "EnvironmentKind", "StopCode", "LawFailureCode"]
+             "Kernel", "EnvironmentKind", "StopCode", "LawFailureCode", "LawKind"]
+    built_in_kinds = types.SimpleNamespace(__members__={k: v for k, v in ext.LawKind.__members__.items()
+                                                        if k != "python"})
     for name, wrong in [("COLUMNS", ext.COLUMNS + 1), ("SINGULAR_CONDITION", 1e7),
                         ("COLUMN_OFFSETS", {**ext.COLUMN_OFFSETS, "wrench": 30}),
-                        ("PROXIMAL_SETTINGS", (1e-10, 0.0, 1)), ("StopCode", None)]:
+                        ("PROXIMAL_SETTINGS", (1e-10, 0.0, 1)), ("StopCode", None),
+                        ("LawKind", None), ("LawKind", built_in_kinds)]:
         stale = types.SimpleNamespace(**{n: getattr(ext, n) for n in names})
         setattr(stale, name, wrong)
         with pytest.raises(StewartPinError, match=rf"compiled kernel is stale: its {name} is"):
@@ -196,3 +199,59 @@ def test_noise_is_drawn_once_in_one_order(noise, with_pose):
         for j, value in enumerate(got):
             want = truth[j] + plain[k, 6 * j:6 * j + 6] if stds[j] > 0.0 else truth[j]
             assert np.array_equal(value, want), (k, j)
+
+
+@pytest.mark.parametrize("law", ["eq9", "eq10", "eq13"])
+@pytest.mark.parametrize("Mx", [0.0, -50.0, np.nan, np.inf])
+def test_a_law_whose_inertia_is_not_positive_is_refused(sm, ext, law, Mx):
+    """Eq. 4's ``Mx`` divides in every law (Eq. 9's desired acceleration, Eq. 10's gains): a
+    law's spec with one axis of ``Mx`` zero, negative or not finite is refused before the run,
+    naming ``law.Mx``."""
+    spec = kernel.case_spec(_case(law), sm, "pinocchio")
+    ext.run_case(spec)  # the spec as made is valid
+    _set_law(spec, Mx=np.r_[np.full(5, 50.0), Mx])
+    with pytest.raises(ValueError, match=r"^CaseSpec\.law\.Mx: .*positive and finite"):
+        ext.run_case(spec)
+
+
+@pytest.mark.parametrize("law,field,value,match", [
+    ("eq13", "b0", np.nan, "law.b0"), ("eq13", "Gp", np.full(6, np.inf), "law.Gp"),
+    ("eq9", "x0", np.r_[np.nan, np.zeros(5)], "law.x0"), ("eq10", "Fd", np.full(6, np.nan), "law.Fd"),
+    ("eq10", "Kx", np.full(6, np.inf), "law.Kx"), ("eq10", "Bx", np.full(6, np.nan), "law.Bx")])
+def test_a_law_setting_of_its_kind_is_checked(sm, ext, law, field, value, match):
+    spec = kernel.case_spec(_case(law), sm, "pinocchio")
+    _set_law(spec, **{field: value})
+    with pytest.raises(ValueError, match=rf"^CaseSpec\.{match.replace('.', '[.]')}: "):
+        ext.run_case(spec)
+
+
+def test_a_failing_solve_of_eq9_ends_as_the_python_law_does(sm, ext):
+    """Eq. 9's leg forces solve ``D(x)^T``-systems: a believed geometry that is planar (every
+    anchor, the tip offset and the base at z = 0, no frame rotation) with the pose measured at
+    the origin makes every leg horizontal, so ``D = J^T`` has a zero row and its solve fails
+    at the first sample. The run ends as the Python law's does for that matrix: numpy's
+    ``LinAlgError`` text as ``controller_failed``, at t = 0, no row logged (no forces of an
+    unfinished solve)."""
+    from stewart_pin.model.plant import stop_reason
+    from stewart_pin.simulation.case import controller_failed_text
+
+    case = _case("eq9")
+    spec = kernel.case_spec(case, sm, "pinocchio")
+    ks = spec.believed.kin
+    aT, bT = np.array(ks.aT), np.array(ks.bT)
+    aT[2], bT[2] = 0.0, 0.0
+    r_tip = np.array(ks.r_tip)
+    r_tip[2] = 0.0
+    spec.believed = _robot_with(spec.believed, kin_aT=aT, kin_bT=bT, kin_r_tip=r_tip, kin_R_ff0=np.eye(3),
+                                kin_t_ff0=np.zeros(3))
+    noise = np.zeros((spec.n + 1, 30))
+    noise[0, 18:24] = -np.asarray(spec.y0)[:6]  # the pose measured at the origin
+    spec.noise = noise
+    D = np.zeros((6, 6))  # D = J^T at that pose: its row of the z translation is zero
+    D[[0, 1, 3, 4, 5]] = np.random.default_rng(0).normal(size=(5, 6))
+    with pytest.raises(np.linalg.LinAlgError) as err:
+        np.linalg.solve(D, np.ones(6))
+    out = ext.run_case(spec)
+    got = kernel._result(case, sm, out, 0.0)
+    assert (got.status, got.reason) == ("controller_failed", stop_reason(0.0, controller_failed_text(err.value)))
+    assert len(got.data) == 0

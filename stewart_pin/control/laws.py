@@ -42,7 +42,7 @@ Eq. 9 needs the tip pose and twist; the two linear laws receive only
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 import numpy as np
 import pandas as pd
@@ -181,11 +181,14 @@ class CompiledConstants:
     """A law as its compiled twin takes it (``cpp/laws.hpp``): ``kind``, the name of its
     ``_kernel.LawKind``; ``values``, its constants by the names of ``_kernel.LawConstants``'
     fields (arrays, numbers, flags); ``believed``, the controller's own model for a law that
-    evaluates its dynamics (Eq. 9), else ``None`` (the linear laws' model is in their gains)."""
+    evaluates its dynamics (Eq. 9), else ``None`` (the linear laws' model is in their gains);
+    ``step``, unused by the built-in laws (a law of kind ``"python"`` gives its step by its
+    ``compiled_step(state)``, :mod:`stewart_pin.simulation.kernel`)."""
 
     kind: str
     values: dict[str, Any]
     believed: StewartModel | None = None
+    step: Callable | None = None
 
 
 def impedance_constants(imp: ImpedanceModel, Fd: np.ndarray) -> dict[str, Any]:

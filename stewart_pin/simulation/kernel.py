@@ -16,7 +16,9 @@ r"""The compiled closed loop: one whole case in C++, Pinocchio still the physics
     the singular check per sample, the law at the control rate (zero-order hold) or at every
     step (continuous mode), Eq. 13's true leg accelerations; every law of
     :data:`~stewart_pin.simulation.case.LAWS` (Eq. 9 with the pose measured or on Newton's
-    forward kinematics, Eq. 10, Eq. 13 in every reading of Eq. 12).
+    forward kinematics, Eq. 10, Eq. 13 in every reading of Eq. 12), and a law written in
+    Python (kind ``"python"``: no twin; the C++ calls its step once per control sample,
+    the GIL taken for that call only).
 ``"taskspace"``
     the same, the plant's acceleration from the task-space reduction (Eq. 1)
     ``M(x) x_dd = D(x) tau + Fe - C(x, x_d)`` with ``M = G^T M_t G`` (CRBA) and
@@ -25,7 +27,14 @@ r"""The compiled closed loop: one whole case in C++, Pinocchio still the physics
 What crosses to C++ is constant: the model (:func:`~stewart_pin.model.compiled.robot_spec`:
 ``pin.Model.saveToBinary``'s bytes, the closures as (joint, placement) pairs read from
 ``sm.constraints``, the arrays of :class:`~stewart_pin.model.kinematics.Kinematics`), and each law's constant matrices
-(each law's ``compiled_constants()``, :mod:`stewart_pin.control.registry`). Sensor noise is
+(each law's ``compiled_constants()``, :mod:`stewart_pin.control.registry`); a law of kind
+``"python"`` sends instead its step, ``law.compiled_step(state0)``: a callable
+``f(t, l, ld, Fe, x, xd)`` of the measured signals (float64 arrays of shape (6,), copies)
+returning 12 float64 values, the six leg forces and the stiffness diagonal logged in the
+``Kx_*`` columns, bound to a fresh copy of the law started at the case's start state (each
+spec its own: the cases of a batch run on threads). An exception it raises leaves
+:func:`run_case_compiled` and :func:`run_cases_compiled` as it is (same type and message), a
+result of another shape is a ``TypeError``. Sensor noise is
 drawn here beforehand from the case's own seeded generator by
 :func:`~stewart_pin.control.sensing.noise_draws`, the function
 :class:`~stewart_pin.control.sensing.Sensors` draws with, so a noisy run sees the same noise.
@@ -87,6 +96,10 @@ COMPILED_KERNELS = KERNELS[1:]
 """The kernels of this module (``_kernel.Kernel``'s names)."""
 SINGULAR_MATRIX = "Singular matrix"
 """The text of ``numpy.linalg.LinAlgError`` for an exactly singular matrix (a law's solve)."""
+PYTHON_KIND = "python"
+"""The ``_kernel.LawKind`` of a law written in Python, called back once per control sample."""
+_PYTHON_FIELDS = {"Kx": "Kx", "period": "T"}
+"""The ``_kernel.LawConstants`` field of each value of a Python law's ``compiled_constants()``."""
 
 
 def _extension():
@@ -133,6 +146,12 @@ def check_contract(ext) -> None:
         if got != want:
             raise StewartPinError(f"the compiled kernel is stale: its {name} is {got!r}, this code's "
                                   f"{want!r}; rebuild it (pip install .)")
+    # the built-in laws' kinds are checked where a law names its kind (law_constants)
+    kinds = getattr(ext, "LawKind", None)
+    got = None if kinds is None else set(kinds.__members__)
+    if got is None or PYTHON_KIND not in got:
+        raise StewartPinError(f"the compiled kernel is stale: its LawKind is {got!r}, without this code's "
+                              f"{PYTHON_KIND!r}; rebuild it (pip install .)")
 
 
 def _kernel_enum(kernel: str):
@@ -152,13 +171,18 @@ def _fill(obj, values: dict):
 def law_constants(law):
     """``(constants, believed)``: the ``_kernel.LawConstants`` of a law built by
     :func:`~stewart_pin.simulation.case.build_controller` (its ``compiled_constants()``) and
-    the believed model whose dynamics its twin evaluates (Eq. 9; ``None`` otherwise)."""
+    the believed model whose dynamics its twin evaluates (Eq. 9; ``None`` otherwise). A law
+    of kind :data:`PYTHON_KIND` gives its stiffness ``Kx`` and control ``period``
+    (:data:`_PYTHON_FIELDS`)."""
     ext = _extension()
     cc = law.compiled_constants()
     kind = getattr(ext.LawKind, cc.kind, None)
     if kind is None:
         raise StewartPinError(f"the compiled kernel has no twin of {type(law).__name__} (kind {cc.kind!r})")
-    c = _fill(ext.LawConstants(), cc.values)
+    values = cc.values
+    if cc.kind == PYTHON_KIND:
+        values = {_PYTHON_FIELDS.get(name, name): value for name, value in values.items()}
+    c = _fill(ext.LawConstants(), values)
     c.kind = kind
     return c, cc.believed
 
@@ -218,7 +242,11 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, c
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
     x0 = np.array(s.plant.kin.x0, float)  # the kept spec's: Kinematics(sm).x0
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
-    s.state0 = law_state(law, law.initial_state() if state0 is None else state0)
+    start = law.initial_state() if state0 is None else state0
+    if s.law.kind == ext.LawKind.python:  # its state stays in Python, bound to its step
+        s.python_step = law.compiled_step(start)
+    else:
+        s.state0 = law_state(law, start)
     imp = case.impedance
     s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
     s.noise = noise_array(case, n, law.needs_pose)
