@@ -135,7 +135,8 @@ NB_MODULE(_kernel, m) {
                      }
                      if (!PyCallable_Check(f.ptr())) throw nb::type_error("CaseSpec.python_step: not callable");
                      s.python_step = std::make_shared<PythonStep>(std::move(f));
-                   }, nb::for_setter(nb::arg("f").none()), "LawKind.python: f(t, l, ld, Fe, x, xd) -> 12 floats (None: none).")
+                   }, nb::for_setter(nb::arg("f").none()),
+                   "LawKind.python: f(t, l, ld, Fe, x, xd) -> 12 floats (None: none).")
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
       .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
 

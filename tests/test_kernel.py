@@ -386,11 +386,12 @@ def test_start_from_a_law_state(sm, kernel, label):
 
 def test_every_law_and_reading_has_a_compiled_twin(sm):
     """Every registered law, and Eq. 13 in every reading of Eq. 12, has its twin (its kind a
-    ``_kernel.LawKind``) and its rows in the agreement test above."""
+    ``_kernel.LawKind``) and its rows in the agreement test above; the one other kind is that
+    of a law written in Python (called back, no twin: tests/test_python_law_kernel.py)."""
     from stewart_pin.control.registry import LAW_REGISTRY
     from stewart_pin.control.varying_stiffness import ERROR_SPACES
     from stewart_pin.simulation.case import build_controller
-    from stewart_pin.simulation.kernel import _extension
+    from stewart_pin.simulation.kernel import PYTHON_KIND, _extension
 
     covered = {c.law if c.law != "eq13" else f"eq13_{c.gains.error_space}" for c in SCENARIOS.values()}
     assert covered == {law for law in LAW_REGISTRY if law != "eq13"} | {f"eq13_{e}" for e in ERROR_SPACES}
@@ -399,7 +400,8 @@ def test_every_law_and_reading_has_a_compiled_twin(sm):
         law = build_controller(case, sm)
         assert isinstance(law, LAW_REGISTRY[case.law].law_class)
         kinds[case.law] = law.compiled_constants().kind
-    assert set(kinds.values()) == set(_extension().LawKind.__members__)
+    assert set(kinds.values()) | {PYTHON_KIND} == set(_extension().LawKind.__members__)
+    assert PYTHON_KIND not in kinds.values()
     assert len(set(kinds.values())) == len(LAW_REGISTRY)  # one twin per law
 
 

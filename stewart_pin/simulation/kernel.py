@@ -56,6 +56,7 @@ The extension is loaded by :func:`stewart_pin.model.compiled.extension` (after
 from __future__ import annotations
 
 import time
+from typing import Any, Callable, Protocol, cast
 
 import numpy as np
 
@@ -100,6 +101,15 @@ PYTHON_KIND = "python"
 """The ``_kernel.LawKind`` of a law written in Python, called back once per control sample."""
 _PYTHON_FIELDS = {"Kx": "Kx", "period": "T"}
 """The ``_kernel.LawConstants`` field of each value of a Python law's ``compiled_constants()``."""
+
+
+class PythonLaw(Protocol):
+    """What a law of kind :data:`PYTHON_KIND` has beyond :class:`~stewart_pin.control.laws.Law`."""
+
+    def compiled_step(self, state: Any) -> Callable[..., np.ndarray]:
+        """``f(t, l, ld, Fe, x, xd) -> 12 floats``, bound to a fresh copy of the law started at
+        ``state``."""
+        ...
 
 
 def _extension():
@@ -172,8 +182,8 @@ def law_constants(law):
     """``(constants, believed)``: the ``_kernel.LawConstants`` of a law built by
     :func:`~stewart_pin.simulation.case.build_controller` (its ``compiled_constants()``) and
     the believed model whose dynamics its twin evaluates (Eq. 9; ``None`` otherwise). A law
-    of kind :data:`PYTHON_KIND` gives its stiffness ``Kx`` and control ``period``
-    (:data:`_PYTHON_FIELDS`)."""
+    of kind :data:`PYTHON_KIND` gives its stiffness ``Kx`` and control ``period`` (the
+    field ``T``)."""
     ext = _extension()
     cc = law.compiled_constants()
     kind = getattr(ext.LawKind, cc.kind, None)
@@ -244,7 +254,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, c
     s.y0 = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     start = law.initial_state() if state0 is None else state0
     if s.law.kind == ext.LawKind.python:  # its state stays in Python, bound to its step
-        s.python_step = law.compiled_step(start)
+        s.python_step = cast(PythonLaw, law).compiled_step(start)
     else:
         s.state0 = law_state(law, start)
     imp = case.impedance
