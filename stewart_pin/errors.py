@@ -27,3 +27,7 @@ class SimulationError(StewartPinError):
 
 class StudyError(StewartPinError):
     """A study file has an unknown key, a wrong type or a value out of range."""
+
+
+class PluginError(StewartPinError):
+    """A user's law or environment failed: its file, class and the sample time named."""

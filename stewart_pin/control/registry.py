@@ -37,7 +37,7 @@ How to add a law
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -70,6 +70,8 @@ class LawSettings:
     period: float | None = None
     integral: IntegralGains | None = None
     contact: tuple[np.ndarray, np.ndarray] | None = None
+    options: dict | None = None
+    environment: Any = None
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,10 @@ class LawEntry:
     environment's ``contact``); and whether it ``evaluates_dynamics``: its output calls
     the believed dynamics it is built with (Eq. 9's inverse dynamics, at every sample), so
     that a law built on other dynamics of the same model
-    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster."""
+    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster. A
+    law of one's own (:mod:`~stewart_pin.control.plugin`) has its ``source`` (a
+    :class:`~stewart_pin.control.plugin.PluginSource`: file, sha256, text; ``None`` for a
+    built-in law) and the options ``tune`` may vary with their ranges (``tunable``)."""
 
     name: str
     label: str
@@ -91,6 +96,8 @@ class LawEntry:
     needs_period: bool = False
     needs_integral: bool = False
     evaluates_dynamics: bool = False
+    source: Any = None
+    tunable: dict = field(default_factory=dict)
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -129,7 +136,7 @@ def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
     return Eq9IntegralLaw(dyn, lin, imp, Fd, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
-__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_entry"]
+__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUGIN_ENTRIES", "law_entry", "law_label"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
@@ -146,9 +153,54 @@ LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
 """Every law a case may name, in the order of tables and figures."""
 
 
-def law_entry(name: str) -> LawEntry:
-    """The registered law ``name``, or a one-line error listing the registered ones."""
+PLUGIN_ENTRIES: dict[str, LawEntry] = {}
+"""The laws of one's own named so far in this process, by the name they were given
+(:mod:`stewart_pin.control.plugin`): entered when first named, like the built-ins after."""
+
+
+def law_entry(name, base=None) -> LawEntry:
+    """The law ``name``: a registered one, or a law of one's own (a class, ``FILE.py:CLASS``
+    relative to ``base`` (default: the working directory), ``package.module:CLASS``, or an
+    installed entry point of ``stewart_pin.laws``), loaded once and entered in
+    :data:`PLUGIN_ENTRIES`. An unknown name is a one-line error listing the registered ones.
+    """
+    from stewart_pin.control import plugin
+
+    if isinstance(name, type):
+        key = class_key(name)
+        if key not in PLUGIN_ENTRIES:
+            PLUGIN_ENTRIES[key] = plugin.plugin_law_entry(
+                plugin.LoadedPlugin(name, plugin._source_of(name, key)))
+        return PLUGIN_ENTRIES[key]
     entry = LAW_REGISTRY.get(name)
+    if entry is not None:
+        return entry
+    if not isinstance(name, str) or not name:
+        raise StewartPinError(f"a law is a name or a class, got {name!r}")
+    entry = PLUGIN_ENTRIES.get(name)
+    if entry is not None and base is None:
+        return entry
+    if not plugin.is_plugin_spec(name) and entry is None:
+        from importlib.metadata import entry_points
+
+        if not any(ep.name == name for ep in entry_points(group=plugin.LAW_GROUP)):
+            raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)}, "
+                                  "FILE.py:CLASS, package.module:CLASS or an installed plug-in)")
+    loaded = plugin.load_plugin_class(name, base, plugin.LAW_GROUP)
+    if entry is not None and entry.source is not None and entry.source.sha256 != loaded.source.sha256:
+        raise StewartPinError(f"law {name!r} names two different files in one run "
+                              f"({entry.source.path}, {loaded.source.path})")
     if entry is None:
-        raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)})")
+        entry = PLUGIN_ENTRIES[name] = plugin.plugin_law_entry(loaded)
     return entry
+
+
+def class_key(cls: type) -> str:
+    """The name of a law class given from Python: ``module:qualified name``."""
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def law_label(name: str) -> str:
+    """The label of law ``name`` in tables and figures (the name itself if it is not known)."""
+    entry = LAW_REGISTRY.get(name) or PLUGIN_ENTRIES.get(name)
+    return name if entry is None else entry.label

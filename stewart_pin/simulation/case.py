@@ -37,11 +37,11 @@ from stewart_pin import columns
 from stewart_pin.control.believed import believed_model
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel, Law, diag6
-from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, law_entry
+from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, class_key, law_entry
 from stewart_pin.control.sensing import SensorNoise, Sensors
 from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS
-from stewart_pin.errors import StewartPinError
+from stewart_pin.errors import PluginError, StewartPinError
 from stewart_pin.model.dynamics import TaskSpaceDynamics
 from stewart_pin.model.groups import Estimates
 from stewart_pin.model.loading import StewartModel
@@ -101,7 +101,10 @@ class Case:
     which implementation simulates it (:data:`KERNELS`); ``x_start = None`` starts at rest
     at the model's nominal pose; ``integral`` holds the settings of the integral laws
     (``eq10_integral``, ``eq9_integral``; their defaults if not given, ``None`` for the other
-    laws). The defaults are the study format's (:data:`stewart_pin.defaults.DEFAULTS`)."""
+    laws). ``law`` is a registered name or a law of one's own (a class, ``FILE.py:CLASS``,
+    ``package.module:CLASS`` or an installed plug-in's name, :mod:`stewart_pin.control.plugin`;
+    a class is kept as its name ``module:class``), ``law_options`` the keyword options its
+    class is built with. The defaults are the study format's (:data:`stewart_pin.defaults.DEFAULTS`)."""
 
     name: str
     law: str
@@ -122,6 +125,7 @@ class Case:
     reference: str | None = None
     kernel: str = DEFAULT_KERNEL
     integral: IntegralGains | None = None
+    law_options: dict = field(default_factory=dict)
 
     @property
     def period(self) -> float:
@@ -141,8 +145,13 @@ class Case:
 
         Parameters
         ----------
-        law : {"eq9", "eq10", "eq13", "eq9_fk", "eq10_integral", "eq9_integral"}
-            The control law (:data:`~stewart_pin.control.registry.LAW_REGISTRY`).
+        law : str or class
+            The control law: a registered name (``"eq9"``, ``"eq10"``, ``"eq13"``, ``"eq9_fk"``,
+            ``"eq10_integral"``, ``"eq9_integral"``,
+            :data:`~stewart_pin.control.registry.LAW_REGISTRY`) or a law of one's own: its
+            class, ``"FILE.py:CLASS"`` (relative to the working directory),
+            ``"package.module:CLASS"`` or an installed plug-in's name
+            (:mod:`stewart_pin.control.plugin`).
         Fd : sequence of 6 floats
             The desired wrench (the environment's wrench on the tip, N and N m).
         duration : float
@@ -163,13 +172,16 @@ class Case:
             ``integral``: the integral laws'
             :class:`~stewart_pin.control.integral.IntegralGains`, or its ``rho`` alone.
             Any other :class:`Case` field (``dt``, ``control_rate``, ``noise``, ``seed``,
-            ``x_start``, ``group``, ``may_fail``).
+            ``x_start``, ``group``, ``may_fail``); ``law_options``: the keyword options of a
+            law of one's own.
         """
         if gains is not None and not isinstance(gains, VaryingStiffnessGains):
             gains = VaryingStiffnessGains(*gains)
         if impedance is None and model is not None and not is_paper_model(model):
             raise StewartPinError(f"case {name or law}: a model other than the paper's needs an "
                                   "impedance (the paper's 50, 1000, 5000 suit its 68 kg platform)")
+        if isinstance(law, type):
+            name = name or law.__name__
         if options.get("integral") is not None and not isinstance(options["integral"], IntegralGains):
             options["integral"] = IntegralGains(options["integral"])
         return cls(name or law, law, impedance or ImpedanceModel.make(),
@@ -185,11 +197,19 @@ class Case:
             object.__setattr__(self, "x_start", np.array(self.x_start, float))
         if self.kernel not in KERNELS:
             raise StewartPinError(f"case {self.name}: unknown kernel {self.kernel!r} (one of {', '.join(KERNELS)})")
-        if self.law not in LAWS:
-            raise StewartPinError(f"case {self.name}: unknown law {self.law!r} (one of {', '.join(LAWS)})")
-        if LAW_REGISTRY[self.law].needs_gains and self.gains is None:
-            raise StewartPinError(f"case {self.name}: {LAW_REGISTRY[self.law].label} needs Gp and GI")
-        if LAW_REGISTRY[self.law].needs_integral and self.integral is None:
+        try:
+            entry = law_entry(self.law)
+        except StewartPinError as err:
+            raise StewartPinError(f"case {self.name}: {err}") from None
+        if isinstance(self.law, type):
+            object.__setattr__(self, "law", class_key(self.law))
+        if self.law_options and entry.source is None:
+            raise StewartPinError(f"case {self.name}: options apply only to a law of one's own "
+                                  f"({entry.label} takes its settings from the study's sections)")
+        object.__setattr__(self, "law_options", dict(self.law_options))
+        if entry.needs_gains and self.gains is None:
+            raise StewartPinError(f"case {self.name}: {entry.label} needs Gp and GI")
+        if entry.needs_integral and self.integral is None:
             object.__setattr__(self, "integral", IntegralGains())
         if not self.duration > 0 or not self.dt > 0:
             raise StewartPinError(f"case {self.name}: duration and dt must be positive")
@@ -254,6 +274,8 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     entry = law_entry(case.law)
     settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
                            case.period if entry.needs_period else None)
+    if entry.source is not None:  # a law of one's own: its options and the believed environment
+        settings = dataclasses.replace(settings, options=case.law_options, environment=case.environment)
     if entry.needs_integral:
         K, B = case.environment.linearize(case.environment.xe, np.zeros(6))
         settings = dataclasses.replace(settings, integral=case.integral, contact=(np.diag(K), np.diag(B)))
@@ -301,6 +323,8 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             l, ld = kin.leg_lengths(x), J @ xd
             try:
                 state, tau = law.step(state, sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
+            except PluginError:  # a law of one's own that fails: a one-line error, not a status
+                raise
             except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
                 raise PlantStop("controller_failed", controller_failed_text(err)) from None
             if not np.all(np.isfinite(tau)):
