@@ -83,7 +83,9 @@ class LawEntry:
     environment's ``contact``); and whether it ``evaluates_dynamics``: its output calls
     the believed dynamics it is built with (Eq. 9's inverse dynamics, at every sample), so
     that a law built on other dynamics of the same model
-    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster. A
+    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster;
+    whether it is a study's ``default_reference`` (its exact-model case is the reference of
+    the RMS differences when the study names none: Eq. 9, the paper's reference). A
     law of one's own (:mod:`~stewart_pin.control.plugin`) has its ``source`` (a
     :class:`~stewart_pin.control.plugin.PluginSource`: file, sha256, text; ``None`` for a
     built-in law) and the options ``tune`` may vary with their ranges (``tunable``)."""
@@ -96,6 +98,7 @@ class LawEntry:
     needs_period: bool = False
     needs_integral: bool = False
     evaluates_dynamics: bool = False
+    default_reference: bool = False
     source: Any = None
     tunable: dict = field(default_factory=dict)
 
@@ -140,7 +143,8 @@ __all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUG
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
-             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True),
+             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True,
+             default_reference=True),
     LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
     LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from stewart_pin.control.registry import LAW_REGISTRY
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StudyError
 from stewart_pin.model.groups import Estimates
@@ -25,6 +26,7 @@ from stewart_pin.model.source import PAPER, PlantSource
 from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from stewart_pin.studies.overrides import apply_overrides, parse_overridden
+from stewart_pin.studies.plugins import montecarlo_law_options, resolve_law
 from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import (
@@ -46,7 +48,7 @@ SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiff
             "sensing", "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k not in ("reference", "claims"))
 MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors", "vary", "method",
-                   "base_samples")
+                   "base_samples", "options")
 METHODS = ("random", "sobol")
 """``[montecarlo] method``: trials drawn from their streams, or the rows of Saltelli's scheme
 for Sobol indices (:mod:`.sobol`)."""
@@ -101,6 +103,8 @@ class MonteCarloStudy:
     """The manipulator (``[plant]``)."""
     plant_parameters: Estimates | None = ACTUAL
     """The parameters it is made of, which the drawn errors apply to (None: not known)."""
+    law_options: dict = dataclasses.field(default_factory=dict)
+    """The keyword options of each law of one's own (``[montecarlo.options.CLASS]``), by law."""
 
     def checks(self, trial: int) -> bool:
         """Whether trial ``trial`` also gets python-control's verdict (by its number only,
@@ -180,8 +184,15 @@ def _check_sections(data, source: str) -> None:
 
 def _laws(source: str, mc: dict) -> tuple[str, ...]:
     laws = mc.get("laws", list(LAWS))
-    if (not isinstance(laws, list) or not laws or not all(isinstance(v, str) for v in laws)
-            or any(v not in LAWS for v in laws)):
+    plugins_named = isinstance(laws, list) and all(isinstance(v, str) for v in laws)
+    try:  # a law of one's own: FILE.py:CLASS (relative to the study file), module:CLASS, a plug-in
+        laws = [v if v in LAWS else resolve_law(source, v, "[montecarlo]", "laws") for v in laws] \
+            if plugins_named else laws
+    except StudyError:
+        if any(":" in v for v in laws if v not in LAWS):
+            raise
+        plugins_named = False
+    if not plugins_named or not laws:
         fail(source, "[montecarlo]", f"laws must be a non-empty array of "
              f"{', '.join(repr(v) for v in LAWS)}, got {show(laws)}")
     if len(set(laws)) != len(laws):
@@ -227,10 +238,10 @@ def _check_shared(source: str, data: dict, laws, errors: dict) -> None:
             fail(source, f"[montecarlo.errors.{key}]", f"{key} is also given in [sensing]; "
                  "give it in one place")
     vs = data.get("varying_stiffness")
-    if "eq13" in laws and vs is None:
+    if any(LAW_REGISTRY[law].needs_gains for law in laws if law in LAW_REGISTRY) and vs is None:
         fail(source, "[varying_stiffness]", "section is required: eq13 (one of the "
              "[montecarlo] laws) needs Gp (or gp_times_fd) and GI (or gi_times_fd)")
-    if "eq13" in laws and isinstance(vs, dict):
+    if any(LAW_REGISTRY[law].needs_gains for law in laws if law in LAW_REGISTRY) and isinstance(vs, dict):
         for direct, scaled in (("Gp", "gp_times_fd"), ("GI", "gi_times_fd")):
             if direct not in vs and scaled not in vs:
                 fail(source, "[varying_stiffness]", f"eq13 (one of the [montecarlo] laws) "
@@ -270,9 +281,10 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
     if varies and method == "sobol":
         fail(source, "[montecarlo]", "a Sobol study draws the model errors only: vary applies to "
                                      "method = \"random\"")
-    cases, laws_resolved = _law_cases(settings, laws)
+    options = montecarlo_law_options(source, mc, laws)
+    cases, laws_resolved = _law_cases(settings, laws, options)
     if varies:  # a drawn setting the sections refuse is one line now, not a failed trial later
-        _law_cases(_settings_with(data, source, sample_tasks(varies, seed, 0), "trial 0"), laws)
+        _law_cases(_settings_with(data, source, sample_tasks(varies, seed, 0), "trial 0"), laws, options)
     resolved = dict(settings.resolved)
     resolved["study"] = {k: v for k, v in resolved["study"].items() if k != "reference"}
     resolved["sensing"] = {k: v for k, v in resolved["sensing"].items() if k != "seed"}
@@ -295,7 +307,8 @@ def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -
         trials_override=trials_override, seed=seed, laws=laws, chunk_size=chunk_size,
         errors=errors, cases=cases, noise=settings.noise, resolved=resolved, varies=varies,
         data=data if varies else None, method=method, base_samples=base_samples, sobol_rows=sobol_rows,
-        check_every=check_every, plant=settings.plant, plant_parameters=settings.plant_parameters)
+        check_every=check_every, plant=settings.plant, plant_parameters=settings.plant_parameters,
+        law_options=options)
 
 
 def _sobol_trials(source: str, mc: dict, errors: dict, trials_override) -> tuple[int, int]:
@@ -319,11 +332,13 @@ def _sobol_trials(source: str, mc: dict, errors: dict, trials_override) -> tuple
     return trials, n
 
 
-def _law_cases(settings, laws) -> tuple[dict, dict]:
-    """One template case per law, and its resolved record."""
+def _law_cases(settings, laws, options: dict | None = None) -> tuple[dict, dict]:
+    """One template case per law, and its resolved record (``options``: of the laws of
+    one's own, by law)."""
     cases, resolved = {}, {}
     for law in laws:
-        case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):")
+        case, record = settings_case(settings, law, law, f"[montecarlo] laws ({law}):",
+                                     options=(options or {}).get(law))
         cases[law] = case
         resolved[law] = {k: v for k, v in record.items()
                          if k not in ("name", "params", "group", "may_fail", "reference", "noise", "seed")}
@@ -341,7 +356,8 @@ def _settings_with(data: dict, source: str, values: dict, what: str):
 def trial_cases(study: MonteCarloStudy, values: dict) -> dict:
     """The law templates of a trial whose ``vary`` settings drew ``values``."""
     assert study.data is not None
-    return _law_cases(_settings_with(study.data, study.source, values, "a trial"), study.laws)[0]
+    return _law_cases(_settings_with(study.data, study.source, values, "a trial"), study.laws,
+                      study.law_options)[0]
 
 
 WHY_BOUNDED = {"mass": "a mass cannot be non-positive",

@@ -25,6 +25,7 @@ from stewart_pin import __version__
 from stewart_pin.columns import FORCE_Z
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.outputs.export import atomic_write, write_csv
+from stewart_pin.studies.plugins import check_plugins, plugin_records
 
 from .executors import (
     DaskExecutor,
@@ -141,6 +142,7 @@ def manifest(study: MonteCarloStudy, files: ModelFiles | None, created: str | No
         "chunk_size": study.chunk_size, "series_step_s": study.series_step,
         "resolved": study.resolved,
         "model": files.record() if files is not None else None,
+        "plugins": plugin_records(study.laws),
         "stewart_pin_version": __version__, "numpy_version": np.__version__,
         "created": created or now, "updated": now,
     }
@@ -157,6 +159,7 @@ def _check_resume(store: Store, study: MonteCarloStudy):
             f"{store.out}: made by a different study file (sha256 "
             f"{str(m.get('study_sha256'))[:12]}... of {m.get('study_file')}, "
             f"{study.source} has {study.sha256[:12]}...); refusing to resume")
+    check_plugins(store.out, m.get("plugins"), study.laws)
     if study.trials_override is None and isinstance(m.get("trials"), int):
         # resuming without --trials: the count the study was started with
         study = dataclasses.replace(study, trials=m["trials"],

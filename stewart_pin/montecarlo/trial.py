@@ -119,7 +119,10 @@ class TrialRunner:
     """``runner(trial) -> outcome``: :func:`run_trial` on the study's model.
 
     In the process that made it, it uses the model given; pickled to a worker, it carries
-    the study and :class:`ModelFiles` only, and loads that model once per process.
+    the study and :class:`ModelFiles` only, and loads that model once per process, and the
+    source text of every law of one's own the study names
+    (:func:`~stewart_pin.control.plugin.plugin_sources`): a worker (a spawned process, a Dask
+    worker on another machine) installs them from that text, without the user's files.
     """
 
     def __init__(self, study: MonteCarloStudy, model, files: ModelFiles | None):
@@ -129,9 +132,14 @@ class TrialRunner:
         if self.files is None:
             raise StewartPinError("a model built without files (no urdf_path) can run the "
                                   "trials only in this process (workers = 1)")
-        return {"study": self.study, "files": self.files}
+        from stewart_pin.control.plugin import plugin_sources
+
+        return {"study": self.study, "files": self.files, "plugins": plugin_sources(self.study.laws)}
 
     def __setstate__(self, state: dict) -> None:
+        from stewart_pin.control.plugin import install_sources
+
+        install_sources(state.get("plugins", ()))
         self.study, self.files, self._model = state["study"], state["files"], None
 
     def model(self):

@@ -56,10 +56,11 @@ from stewart_pin.model.groups import Estimates, plant_values
 from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
-from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
+from stewart_pin.simulation.case import KERNELS, Case, samples_per_period
 from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import parse_overridden
+from stewart_pin.studies.plugins import law_options, plugin_record, resolve_law
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
 
@@ -86,7 +87,8 @@ GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_h
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
 SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
-CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
+CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate",
+             "options") + GAIN_KEYS
 INTEGRAL_KEYS = ("rho",)
 SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",
             "sensing", "estimates", "case", "stability", "montecarlo")
@@ -241,12 +243,12 @@ def parse_settings(data: dict, source: str = "<study>", study_keys=STUDY_KEYS) -
 
 
 def settings_case(settings: Settings, name: str, law: str, label: str,
-                  params_name: str = EXACT, params: Estimates | None = None):
+                  params_name: str = EXACT, params: Estimates | None = None, options: dict | None = None):
     """The case of law ``law`` with the file-level settings only; returns ``(case,
     resolved record)``. A problem of the case itself is one :class:`StudyError` line
     naming ``label`` (e.g. ``"[montecarlo] laws (eq13):"``), of its timing ``[study]``."""
     return _Parser(settings.source).make_case(settings, label, name, law, params_name, params,
-                                              control_rate=settings.control_rate)
+                                              control_rate=settings.control_rate, options=options)
 
 
 # --- helpers -----------------------------------------------------------------------------
@@ -329,7 +331,8 @@ class _Parser(TableReader):
             self.fail("[study]", f"reference {reference!r} names no case"
                                  f"{did_you_mean(reference, groups)}")
         if reference is None:
-            reference = next((c.name for c in cases if c.law == "eq9" and c.params_name == EXACT),
+            reference = next((c.name for c in cases if c.law in LAW_REGISTRY
+                              and LAW_REGISTRY[c.law].default_reference and c.params_name == EXACT),
                              None)
         resolved = {"source": self.source, **settings.resolved,
                     "estimates": est_resolved, "cases": case_resolved}
@@ -557,7 +560,8 @@ class _Parser(TableReader):
             label = f"[[case]] {i} ({t['name']})"
         self.check_keys(t, CASE_KEYS, f"{label}")
         name = self.string(t, "name", label)
-        law = self.string(t, "law", label, choices=LAWS)
+        law = resolve_law(self.source, t.get("law"), label) if "law" in t else self.string(t, "law", label)
+        options = law_options(self.source, t, law, label)
         params_name = self.string(t, "params", label)
         if params_name not in estimates:
             known = ", ".join(estimates)
@@ -575,7 +579,7 @@ class _Parser(TableReader):
         control_rate = self.rate(t, "control_rate", label, settings.control_rate) \
             if "control_rate" in t else settings.control_rate
         own = self.gain_table(t, label)
-        if law != "eq13" and own:
+        if own and not (law in LAW_REGISTRY and LAW_REGISTRY[law].needs_gains):
             self.fail(label, f"{next(iter(own))} applies only to eq13 cases (law is {law!r})")
         rate_where = label if "control_rate" in t else "[study]"
         duration_where = label if ("duration" in t or "control_rate" in t) else "[study]"
@@ -584,23 +588,25 @@ class _Parser(TableReader):
                                         control_rate=control_rate, own_gains=own,
                                         group=group, may_fail=may_fail,
                                         reference=own_reference, rate_where=rate_where,
-                                        duration_where=duration_where)
+                                        duration_where=duration_where, options=options)
         return case, group, resolved
 
     def make_case(self, settings: Settings, label: str, name: str, law: str, params_name: str,
                   params, *, Fd=None, duration=None, control_rate=None, own_gains=None,
                   group: str = DEFAULT_GROUP, may_fail: bool = False,
-                  reference: str | None = None, rate_where: str = "[study]", duration_where: str = "[study]"):
+                  reference: str | None = None, rate_where: str = "[study]", duration_where: str = "[study]",
+                  options: dict | None = None):
         """A :class:`Case` from the settings (and a case's own overrides); messages about
         the case itself name ``label``, about its timing ``rate_where`` / ``duration_where``."""
         Fd = settings.Fd if Fd is None else Fd
         duration = settings.duration if duration is None else duration
         dt = settings.dt
         gains, gains_resolved = None, None
-        if law == "eq13":
+        entry = LAW_REGISTRY.get(law)
+        if entry is not None and entry.needs_gains:
             gains, gains_resolved = self.gains(label, own_gains or {}, settings.vs, Fd)
         integral = None
-        if LAW_REGISTRY[law].needs_integral:  # Eq. 11's acceleration estimate as Eq. 13's
+        if entry is not None and entry.needs_integral:  # Eq. 11's acceleration estimate as Eq. 13's
             integral = IntegralGains(settings.rho, settings.vs["acceleration"], settings.vs["cutoff_hz"])
         try:
             case = Case(name=name, law=law, impedance=settings.impedance,
@@ -609,7 +615,7 @@ class _Parser(TableReader):
                         control_rate=control_rate, gains=gains, noise=settings.noise,
                         seed=settings.seed, x_start=settings.x_start, group=group,
                         may_fail=may_fail, reference=reference, kernel=settings.kernel,
-                        integral=integral)
+                        integral=integral, law_options=options or {})
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -635,6 +641,8 @@ class _Parser(TableReader):
             "noise": {k: getattr(settings.noise, f) for k, f in NOISE_KEYS.items()},
             "seed": settings.seed,
         }
+        if law not in LAW_REGISTRY:  # a law of one's own: its file, sha256 and options
+            resolved["plugin"] = {**(plugin_record(law) or {}), "options": dict(options or {})}
         if integral is not None:
             resolved["integral"] = {"rho": integral.rho, "acceleration": integral.acceleration,
                                     "cutoff_hz": integral.cutoff_hz}
