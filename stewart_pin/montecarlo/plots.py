@@ -25,13 +25,12 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from stewart_pin.columns import FORCE_Z, TIME
+from stewart_pin.control.registry import law_label
 from stewart_pin.outputs.plots import DPI, save_figure  # noqa: F401 -- DPI: the resolution of these figures too
-from stewart_pin.simulation.case import LAW_LABELS
 
 from .summaries import ENVELOPE
 from .trial import RUN_OK
 
-LAW_LABEL = LAW_LABELS
 LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
 FEW_TRIALS = 20
 """Below this many values of a law, a box plot also draws every value as a point."""
@@ -63,7 +62,7 @@ def boxplot_figure(table: pd.DataFrame, laws: Iterable[str], title: str = "") ->
             v = d[metric].to_numpy(float)
             v = v[np.isfinite(v)]
             data.append(v if v.size else np.array([np.nan]))
-            names.append(f"{LAW_LABEL.get(law, law)}\n(n={v.size})")
+            names.append(f"{law_label(law)}\n(n={v.size})")
         box = ax.boxplot(data, whis=(5, 95), patch_artist=True, showfliers=True,
                          medianprops={"color": "black"},
                          flierprops={"markersize": 2, "alpha": 0.5})
@@ -119,7 +118,7 @@ def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=
                     label="reference (Eq. 9, exact)")
         if Fd_z is not None:
             ax.axhline(Fd_z, color="gray", linestyle=":", linewidth=0.9, label="Fd_z")
-        ax.set_title(f"{LAW_LABEL.get(law, law)} (n = {n} ok trials)")
+        ax.set_title(f"{law_label(law)} (n = {n} ok trials)")
         ax.set_xlabel("time t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="best")

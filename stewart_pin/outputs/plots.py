@@ -34,8 +34,8 @@ from matplotlib.figure import Figure
 from stewart_pin import columns as col
 from stewart_pin.analysis.metrics import impedance_model_steady_force
 from stewart_pin.columns import AXES
+from stewart_pin.control.registry import law_label
 from stewart_pin.outputs.export import atomic_write
-from stewart_pin.simulation.case import LAW_LABELS
 
 DPI = 150
 FIGSIZE = (8.0, 5.0)
@@ -60,7 +60,7 @@ def _as_list(results) -> list:
 
 def _label(result) -> str:
     c = result.case
-    text = f"{c.name} ({LAW_LABELS.get(c.law, c.law)}, {c.params_name} params)"
+    text = f"{c.name} ({law_label(c.law)}, {c.params_name} params)"
     if result.status != "ok":
         text += f" [{result.status}]"
     return text
@@ -208,7 +208,7 @@ def fig5_leg_force(result, legs: Iterable[int] = range(1, 7), holding=None,
         ax.set_ylim(bottom=0.0)
     elif values.size and np.nanmax(values) <= 0.0:
         ax.set_ylim(top=0.0)
-    law = LAW_LABELS.get(result.case.law, result.case.law)
+    law = law_label(result.case.law)
     _finish(ax, f"Fig. 5 -- leg forces under {law} ({result.case.name})", "time t [s]",
             "leg force tau_k [N]")
     return fig
@@ -291,7 +291,7 @@ def fig6_stiffness(result, ax=None) -> Figure:
         pad = 0.05 * (hi - lo if hi > lo else 1.0)
         axes[1].set_ylim(lo - pad, hi + pad)
         axes[1].set_title(f"the first {FIG6_ZOOM:.0%} of the run", fontsize="small")
-    law = LAW_LABELS.get(result.case.law, result.case.law)
+    law = law_label(result.case.law)
     axes[0].set_title(f"Fig. 6 -- varying stiffness Kx_hat (Eq. 12) under {law}, whole run")
     for a in axes[:2]:
         a.set_xlabel("time t [s]")

@@ -22,6 +22,7 @@ from stewart_pin.analysis.metrics import impedance_model_prediction
 from stewart_pin.outputs import claims as claims_mod
 from stewart_pin.outputs.export import write_csv, write_json, write_text
 from stewart_pin.simulation.case import CaseResult
+from stewart_pin.studies.plugins import plugin_lines
 from stewart_pin.studies.run import StudyRun, relative_path
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
@@ -146,4 +147,7 @@ def write_study_report(run: StudyRun, out: str | Path, results_written: bool = F
         verdicts = "Fd_z = 0: claims not evaluated"
     table = metrics[[c for c in SUMMARY_COLUMNS if c in metrics.columns]]
     lines = [table.to_string(index=False, float_format=lambda v: f"{v:.4g}"), "", f"claims: {verdicts}"]
+    own = plugin_lines(study.cases)
+    if own:  # laws of one's own: the file and sha256 that ran (also in study.json)
+        lines += ["", "laws of one's own:", *(line[2:] for line in own)]
     return "\n".join(lines + notes)

@@ -52,6 +52,7 @@ import pandas as pd
 
 from stewart_pin.outputs.export import write_csv, write_text
 from stewart_pin.outputs.stability_figure import anchor_map_figure, stability_map_figure
+from stewart_pin.studies.plugins import plugin_lines
 from stewart_pin.studies.reader import DEFAULT_GROUP
 from stewart_pin.studies.stability_settings import StabilitySettings, parse_stability_settings
 
@@ -201,6 +202,8 @@ class StabilityResult:
     """The settings applied over the file's (``--set``, then a sweep point's), as ``KEY=VALUE``."""
     sweep_point: dict | None = None
     """The sweep point read (``index``, ``folder``, ``settings``), None for an ordinary study."""
+    plugins: list = field(default_factory=list)
+    """One line per case whose law is one's own (:func:`~stewart_pin.studies.plugins.plugin_lines`)."""
 
 
 def _groups(study) -> dict:
@@ -250,7 +253,8 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
     return StabilityResult(study.name, _study_source(study), str(model_path), _groups(study),
                            table, poles, _modes(table, poles), equilibria=equilibria,
                            overrides=list(resolved.get("overrides", [])),
-                           sweep_point=resolved.get("sweep_point"))
+                           sweep_point=resolved.get("sweep_point"),
+                           plugins=plugin_lines(study.cases, stability=True))
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
@@ -468,6 +472,8 @@ def report_markdown(result: StabilityResult) -> str:
                if result.overrides else []),
              f"- model (the plant, actual parameters): `{result.model_path}`",
              f"- cases: {len(result.table)}, by group: {groups}", ""]
+    if result.plugins:  # laws of one's own: what ran, and how their linear form was taken
+        lines += ["## Laws of one's own", "", *result.plugins, ""]
     lines += _analysed_lines(result) + _cases_lines(result)
     if result.settings is not None:
         lines += _map_lines(result)

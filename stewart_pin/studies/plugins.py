@@ -96,3 +96,24 @@ def check_plugins(out, recorded, laws) -> None:
             raise StudyError(f"{out}: made with another {law} ({was.get('file')}, sha256 "
                              f"{str(was.get('sha256'))[:12]}...; now {now['file']}, "
                              f"{now['sha256'][:12]}...); refusing to resume")
+
+
+def plugin_lines(cases, stability: bool = False) -> list[str]:
+    """One Markdown line per case whose law is one's own: its file, class and sha256 (and,
+    for the stability report, the route of its linear form); ``[]`` without any."""
+    lines = []
+    for case in cases:
+        if case.law in LAW_REGISTRY:
+            continue
+        entry = law_entry(case.law)
+        src = entry.source
+        text = (f"- case {case.name}: law `{case.law}` ({entry.label}), class `{src.class_name}` of "
+                f"`{src.path or 'an installed module'}` (sha256 `{src.sha256 or 'not known'}`)")
+        if case.law_options:
+            text += f", options {case.law_options}"
+        if stability:
+            own = callable(getattr(entry.law_class, "linear_form", None))
+            text += ("; linear form: the law's own (`linear_form`)" if own else
+                     "; linear form: central differences of its `step` about the equilibrium")
+        lines.append(text)
+    return lines
