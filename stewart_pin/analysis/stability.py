@@ -228,7 +228,7 @@ class ClosedLoop:
         import control as ct
 
         return ct.nlsys(self.rhs, None, inputs=0, outputs=self.state_names, states=self.state_names,
-                        name=f"closed loop {self.case.name}")
+                        name=f"closed loop {self.case.name}".replace(".", "_"))  # python-control: no '.'
 
     def holding_forces(self, x) -> np.ndarray:
         """The leg forces that hold the plant at rest at ``x`` against the environment."""
@@ -387,7 +387,8 @@ class ClosedLoop:
         def closed(T: float | None) -> ct.StateSpace:
             p = plant if T is None else ct.sample_system(plant, T, method="zoh", name="plant")
             return ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
-                                   outlist=list(p.output_labels), name=f"{self.case.name} closed loop")
+                                   outlist=list(p.output_labels),
+                                   name=f"{self.case.name} closed loop".replace(".", "_"))
 
         cont = closed(None) if continuous or period is None else None
         disc = closed(period) if period is not None else None
