@@ -7,11 +7,16 @@ group, write ``cli/NAME.py`` and add ``"NAME"`` to :data:`COMMAND_MODULES`.
 
 Errors. Bad input (any :class:`~stewart_pin.errors.StewartPinError`, or an ``OSError`` on
 a file) is reported as one line ``stewart-pin: error: <message>`` on stderr with exit
-code 1; argparse usage errors exit with code 2; no traceback is shown for bad input. A
+code 1 (a law of one's own that fails too, naming its file, class and the sample time);
+argparse usage errors exit with code 2; no traceback is shown for bad input. A
 study that ran to its end but some of whose cases failed exits with code 3; Ctrl-C, 130.
 
 Subcommand modules import their heavy dependencies (Pinocchio, Matplotlib) inside their
 handlers, so ``--help`` and ``--version`` stay fast.
+
+Every command takes ``--no-plugins``: a study file naming a law of one's own
+(:mod:`stewart_pin.control.plugin`) runs its code, and whoever runs study files they did not
+write refuses that (as does ``STEWART_PIN_NO_PLUGINS=1``).
 """
 
 from __future__ import annotations
@@ -56,7 +61,24 @@ def build_parser() -> argparse.ArgumentParser:
     package = __package__ or "stewart_pin.cli"
     for name in COMMAND_MODULES:
         importlib.import_module(f"{package}.{name}").register(sub)
+    for leaf in _leaf_parsers(sub):
+        leaf.add_argument("--no-plugins", action="store_true", help=NO_PLUGINS_HELP)
     return parser
+
+
+NO_PLUGINS_HELP = ("refuse laws of one's own (a study's law = \"FILE.py:CLASS\", module:CLASS or an "
+                   "installed plug-in): a study naming one runs its code, as make runs a Makefile's "
+                   "commands; for study files you did not write (also: STEWART_PIN_NO_PLUGINS=1)")
+"""The help of ``--no-plugins``, an option of every command."""
+
+
+def _leaf_parsers(sub) -> list:
+    """Every parser under the subparsers action ``sub`` that has no subcommands of its own."""
+    out = []
+    for p in dict.fromkeys(sub.choices.values()):
+        nested = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        out += _leaf_parsers(nested[0]) if nested else [p]
+    return out
 
 
 def error_message(err: BaseException) -> str:
@@ -122,6 +144,10 @@ def _run(argv: list[str] | None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as stop:  # --help, --version (0) or a usage error (2)
         return stop.code if isinstance(stop.code, int) else EXIT_USAGE
+    if getattr(args, "no_plugins", False):
+        from stewart_pin.control.plugin import refuse_plugins
+
+        refuse_plugins()
     try:
         code = args.func(args)
         sys.stdout.flush()
