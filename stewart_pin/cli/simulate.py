@@ -100,9 +100,10 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
     when the run finished but a case not marked ``may_fail`` did not.
     """
+    from stewart_pin.errors import PluginError
     from stewart_pin.outputs.export import OutputFolder, safe_name
     from stewart_pin.outputs.report import write_result_outputs, write_study_report
-    from stewart_pin.studies.run import StudyInterrupted, run_study, total_samples
+    from stewart_pin.studies.run import PluginStopped, StudyInterrupted, run_study, total_samples
 
     from .main import EXIT_CASES_FAILED
 
@@ -126,6 +127,11 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
         print(f"stewart-pin: interrupted; the {len(stop.run.results)} finished cases are "
               f"written to {out}/ (marked interrupted in study.json and claims.md)", file=sys.stderr)
         raise
+    except PluginStopped as stop:  # a law of one's own failed: keep what finished, then the error
+        progress.close()
+        write_study_report(stop.run, folder.path)
+        folder.commit()
+        raise PluginError(f"{stop}; the {len(stop.run.results)} finished cases are written to {out}/") from None
     except BaseException:
         folder.discard()
         raise

@@ -356,8 +356,8 @@ class PluginLaw:
         try:
             return self.cls(self.context, **self.options)
         except Exception as err:
-            raise PluginError(f"{self.where}: {self.cls.__name__}(context, "
-                              f"{', '.join(f'{k}={v!r}' for k, v in self.options.items())}) raised "
+            args = ", ".join(["context"] + [f"{k}={v!r}" for k, v in self.options.items()])
+            raise PluginError(f"{self.where}: {self.cls.__name__}({args}) raised "
                               f"{type(err).__name__}: {err}") from None
 
     def _read_state(self, obj, t: float) -> np.ndarray:

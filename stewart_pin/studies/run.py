@@ -29,6 +29,7 @@ import pandas as pd
 
 from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.sensitivity import RERUN_THREADS, sensitivity_table
+from stewart_pin.errors import PluginError
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.simulation.case import Case, CaseResult, build_controller, samples_per_period
 from stewart_pin.simulation.dispatch import run_case
@@ -102,6 +103,15 @@ class StudyInterrupted(KeyboardInterrupt):
 
     def __init__(self, run: StudyRun):
         super().__init__(f"interrupted after {len(run.results)} cases")
+        self.run = run
+
+
+class PluginStopped(PluginError):
+    """A law of one's own failed during :func:`run_study` (its one-line message); ``run``
+    holds the cases finished before it, which the command writes before it stops."""
+
+    def __init__(self, err: PluginError, run: StudyRun):
+        super().__init__(str(err))
         self.run = run
 
 
@@ -248,6 +258,11 @@ def run_study(study: Study, sm: StewartModel, progress: Callable[[int], None] | 
             meanwhile(run)
         if reruns is not None:
             run.sensitivity = reruns.result()
+    except PluginError as err:  # a law of one's own failed: the cases finished are kept
+        run.interrupted = True
+        run.wall_time_s = time.perf_counter() - started
+        run.versions = versions()
+        raise PluginStopped(err, run) from None
     except KeyboardInterrupt:  # the cases finished are kept; a table not finished is left out
         run.interrupted = True
         run.wall_time_s = time.perf_counter() - started
