@@ -144,10 +144,11 @@ def _run(argv: list[str] | None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as stop:  # --help, --version (0) or a usage error (2)
         return stop.code if isinstance(stop.code, int) else EXIT_USAGE
-    if getattr(args, "no_plugins", False):
+    refuse = bool(getattr(args, "no_plugins", False))
+    if refuse or "stewart_pin.control.plugin" in sys.modules:  # for this command (main may run again)
         from stewart_pin.control.plugin import refuse_plugins
 
-        refuse_plugins()
+        refuse_plugins(refuse)
     try:
         code = args.func(args)
         sys.stdout.flush()
