@@ -130,10 +130,7 @@ def test_shipped_eq10_law_montecarlo_every_trial(sm, tmp_path):
     sets = ["study.kernel=python", "study.duration=0.1"]
     study = load_montecarlo(folder / SHIPPED_MC.name, trials=2, overrides=sets)
     text = (folder / LAW_FILE.name).read_bytes()
-    (folder / LAW_FILE.name).unlink()  # the workers must use the text shipped with the task
-    PLUGIN_ENTRIES.pop("eq10_law.py:Eq10", None)  # (the study keeps its loaded entry meanwhile)
-    law_entry_of_study = load_plugin_class(str(folder / "eq10_law.py") + ":Eq10") if False else None
-    del law_entry_of_study
+    (folder / LAW_FILE.name).unlink()  # the spawned workers must use the text shipped with the task
     out = tmp_path / "mc"
     run = run_montecarlo(study, out, model=sm, workers=2)
     table = run.table.set_index(["trial", "law"])
@@ -141,7 +138,7 @@ def test_shipped_eq10_law_montecarlo_every_trial(sm, tmp_path):
     for trial in range(2):
         a, b = table.loc[(trial, "eq10")], table.loc[(trial, "eq10_law.py:Eq10")]
         for col in table.columns:
-            if isinstance(a[col], (float, np.floating)) and np.isfinite(a[col]):
+            if "wall" not in col and isinstance(a[col], (float, np.floating)) and np.isfinite(a[col]):
                 scale = 500.0 if col.endswith(("_N", "_Nm")) else abs(a[col])  # |Fd| for wrenches
                 assert abs(a[col] - b[col]) <= RTOL * max(scale, abs(a[col])), (trial, col, a[col], b[col])
     manifest = json.loads((out / "manifest.json").read_text())

@@ -194,8 +194,8 @@ def law_entry(name, base=None) -> LawEntry:
     if entry is not None and entry.source is not None and entry.source.sha256 != loaded.source.sha256:
         raise StewartPinError(f"law {name!r} names two different files in one run "
                               f"({entry.source.path}, {loaded.source.path})")
-    if entry is None:
-        entry = PLUGIN_ENTRIES[name] = plugin.plugin_law_entry(loaded)
+    if entry is None or entry.source is None or entry.source.path != loaded.source.path:
+        entry = PLUGIN_ENTRIES[name] = plugin.plugin_law_entry(loaded)  # (the same text elsewhere: its path)
     return entry
 
 

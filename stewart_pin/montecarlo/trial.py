@@ -162,7 +162,7 @@ def reference_case(study: MonteCarloStudy) -> Case:
 def _reference_of(templates: dict) -> Case:
     template = templates.get("eq9") or next(iter(templates.values()))
     return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
-                               params=None, gains=None, noise=SensorNoise(), seed=0)
+                               params=None, gains=None, noise=SensorNoise(), seed=0, law_options={})
 
 
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:

@@ -49,6 +49,12 @@ the reference as in step 3, and chosen as in step 4 (ties: the smaller ``rho``)
 when python-control confirms both verdicts; its table has :data:`RHO_COLUMNS` and its
 snippet sets ``[integral] rho`` (a study-level key: every ``eq10_integral`` and
 ``eq9_integral`` case of the file takes it).
+
+A law of one's own (:mod:`stewart_pin.control.plugin`) that declares ``tunable = {option:
+(low, high)}`` is tuned by the same rule on the grid of :data:`OPTION_GRID_POINTS` values per
+option over its range (every combination), admissible when the sampled loop is stable at the
+candidate and with each option doubled; its table has :func:`option_columns` and its snippet
+sets the case's ``[case.options]``.
 """
 
 from __future__ import annotations
@@ -65,6 +71,7 @@ from stewart_pin.analysis.linear_fast import fast_linear_verdict
 from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.control.laws import diag6
+from stewart_pin.control.registry import law_entry
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
@@ -87,7 +94,11 @@ RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
 INTEGRAL_LAWS = ("eq10_integral", "eq9_integral")
 """The laws whose one gain is ``[integral] rho``."""
 TUNABLE_LAWS = ("eq13",) + INTEGRAL_LAWS
-"""The laws :func:`tune` finds gains for."""
+"""The built-in laws :func:`tune` finds gains for (and any law of one's own that declares
+``tunable`` options)."""
+OPTION_GRID_POINTS = 5
+"""Values tried per tunable option of a law of one's own: equally spaced over its declared
+range, ends included."""
 
 
 @dataclass
@@ -101,6 +112,8 @@ class Tuning:
     """The chosen candidate's row, None where no candidate holds."""
     scale: float
     """The grid scale ``s`` of the reading (1 for ``rho``)."""
+    options: tuple[str, ...] = ()
+    """The tuned options of a law of one's own (``()`` for the built-in laws' gains)."""
 
     def snippet(self) -> str:
         """The study-file lines that set the chosen gains in the case's ``[[case]]`` table (or
@@ -109,6 +122,12 @@ class Tuning:
         if self.best is None:
             return (f"# stewart-pin tune: no candidate gains hold for case {self.case!r} "
                     "(see the table of candidates)\n")
+        if self.options:
+            values = {k: f"{self.best[k]:.10g}" for k in self.options}
+            return (f"# stewart-pin tune: the options of case {self.case!r}; in its [case.options] table:\n"
+                    + "".join(f"{k} = {v}\n" for k, v in values.items())
+                    + "# or on the command line: "
+                    + " ".join(f"--set case.{self.case}.options.{k}={v}" for k, v in values.items()) + "\n")
         if "rho" in self.best:
             rho = f"{self.best['rho']:.10g}"
             return (f"# stewart-pin tune: the integral gain of case {self.case!r}; in the [integral]\n"
@@ -209,7 +228,8 @@ def with_rho(case: Case, rho: float) -> Case:
 def reference_case(case: Case) -> Case:
     """Eq. 9 with the exact model on the case's own task: what the tuned law is held to."""
     return dataclasses.replace(case, name=f"{case.name}-reference", law="eq9", params=None,
-                               params_name="exact", gains=None, reference=None, integral=None)
+                               params_name="exact", gains=None, reference=None, integral=None,
+                               law_options={})
 
 
 def _final_to_reference_pct(run: CaseResult, reference: CaseResult) -> float:
@@ -301,6 +321,48 @@ def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
     return Tuning(case.name, _table(rows, RHO_COLUMNS), best, 1.0)
 
 
+def option_columns(options) -> tuple[str, ...]:
+    """The candidates table of a law of one's own: its options, then as :data:`RHO_COLUMNS`
+    with ``stable_with_twice`` (the verdict with each option doubled, the margin)."""
+    return (*options, "linear_stable", "linear_max_real_pole_per_s", "stable_with_twice", "admissible",
+            "status", "settled", "final_to_reference_pct", "rms_force_diff_to_reference_N", "holds",
+            "rank", "reason")
+
+
+def with_options(case: Case, values: dict) -> Case:
+    """A law of one's own's ``case`` with its options ``values`` over its own."""
+    return dataclasses.replace(case, law_options={**case.law_options, **values})
+
+
+def _tune_options(case: Case, sm: StewartModel, progress, tunable: dict) -> Tuning:
+    """The ``tunable`` options of a law of one's own (the module's rule on the grid of
+    :data:`OPTION_GRID_POINTS` values per option; the margin: stable with each option doubled)."""
+    names = tuple(tunable)
+    grids = [np.linspace(float(lo), float(hi), OPTION_GRID_POINTS) for lo, hi in tunable.values()]
+    candidates = [dict(zip(names, map(float, point))) for point in itertools.product(*grids)]
+    rows: list[dict] = []
+    total = (1 + len(names)) * len(candidates)
+    for k, values in enumerate(candidates):
+        stable, pole, why = _fast_verdict(with_options(case, values), sm)
+        doubled = [_fast_verdict(with_options(case, {**values, n: 2.0 * values[n]}), sm) for n in names]
+        twice = all(v[0] for v in doubled)
+        rows.append({**values, "linear_stable": stable, "linear_max_real_pole_per_s": pole,
+                     "stable_with_twice": twice, "admissible": stable and twice,
+                     "reason": why or next((v[2] for v in doubled if v[2]), "")})
+        if progress is not None:
+            progress((1 + len(names)) * (k + 1), total)
+    admissible = [r for r in rows if r["admissible"]]
+    _simulate(admissible, lambda r: with_options(case, {n: r[n] for n in names}), case, sm, progress, total)
+    best = None
+    for row in _in_order_of_choice([r for r in admissible if r["holds"]], names):
+        values = {n: row[n] for n in names}
+        variants = [values] + [{**values, n: 2.0 * values[n]} for n in names]
+        if all(_python_control_stable(with_options(case, v), sm) for v in variants):
+            best = row
+            break
+    return Tuning(case.name, _table(rows, option_columns(names)), best, 1.0, names)
+
+
 def tune(study: Study, case_name: str, sm: StewartModel,
          progress: Callable[[int, int], None] | None = None) -> Tuning:
     """Gains of Eq. 12 for one case of ``study`` by the module's rule.
@@ -328,6 +390,12 @@ def tune(study: Study, case_name: str, sm: StewartModel,
     except KeyError:
         names = ", ".join(c.name for c in study.cases)
         raise StudyError(f"{study.path or study.name}: no case {case_name!r} (cases: {names})") from None
+    entry = law_entry(case.law)
+    if entry.source is not None:  # a law of one's own: the options it declares tunable
+        if not entry.tunable:
+            raise StudyError(f"case {case_name!r} runs {case.law}: its class declares no tunable options "
+                             "(a class attribute tunable = {'option': (low, high)})")
+        return _tune_options(case, sm, progress, entry.tunable)
     if case.law not in TUNABLE_LAWS:
         raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
                          f"{', '.join(TUNABLE_LAWS)} only")
