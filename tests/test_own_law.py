@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import assert_one_line_error, run, run_in_process
 from scipy.optimize import linear_sum_assignment
 
-from helpers import assert_one_line_error, run, run_in_process
 from stewart_pin import columns
 from stewart_pin.control.laws import ImpedanceModel, LinearGains
 from stewart_pin.control.plugin import PluginLaw, load_plugin_class
@@ -296,6 +296,7 @@ def test_unshipped_law_equilibrium_holds_fd(sm, pd_folder):
 
 @pytest.mark.slow
 def test_unshipped_law_through_every_command(pd_folder):
+    (pd_folder / "pd.toml").write_text(STUDY.format(duration=1.0))  # its slowest mode: -6.5 1/s
     sim = run("simulate", pd_folder / "pd.toml", "--out", pd_folder / "sim", "--quiet", cwd=pd_folder)
     assert sim.returncode == 0, sim.stderr
     metrics = pd.read_csv(pd_folder / "sim" / "metrics.csv")
@@ -430,7 +431,8 @@ def test_montecarlo_row_says_why_a_plugin_failed(sm, tmp_path):
     for trial in range(2):
         assert table.loc[(trial, "eq10"), "status"] == "ok"
         row = table.loc[(trial, "bad.py:Raises")]
-        assert row["status"] == "error" and "bad.py:Raises: step at t = 0.003 s raised RuntimeError: boom" in row["reason"]
+        assert row["status"] == "error"
+        assert "bad.py:Raises: step at t = 0.003 s raised RuntimeError: boom" in row["reason"]
     PLUGIN_ENTRIES.pop("bad.py:Raises", None)
 
 
@@ -473,3 +475,22 @@ def test_adapter_state_round_trip(sm, pd_folder):
     np.testing.assert_array_equal(again, tau2)
     with pytest.raises(PluginError):
         law.step(np.full(6, np.nan), m)
+
+
+@pytest.mark.slow
+def test_tune_a_law_with_tunable_options(sm, pd_folder):
+    """tune screens the declared range of ki; its numpy verdicts are python-control's."""
+    from stewart_pin.analysis.stability import linear_verdict
+    from stewart_pin.studies.tuning import OPTION_GRID_POINTS, tune, with_options
+
+    (pd_folder / "pd.toml").write_text(STUDY.format(duration=0.05))
+    study = load_study(pd_folder / "pd.toml")
+    result = tune(study, "pd", sm)
+    table = result.table
+    assert list(table["ki"]) == list(np.linspace(5.0, 40.0, OPTION_GRID_POINTS))
+    row = table.iloc[2]
+    oracle = linear_verdict(with_options(study.case("pd"), {"ki": row["ki"]}), sm)
+    assert bool(row["linear_stable"]) == oracle.stable
+    assert abs(row["linear_max_real_pole_per_s"] - oracle.max_real_pole) <= 1e-6 * abs(oracle.max_real_pole)
+    snippet = result.snippet()
+    assert ("ki = " in snippet and "--set case.pd.options.ki=" in snippet) or "no candidate" in snippet

@@ -37,7 +37,9 @@ def register(sub) -> None:
                     "doubled as the margin.",
         epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
     p.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
-    p.add_argument("--case", required=True, help="the name of the Eq. 13 (or eq10_integral, eq9_integral) case to tune")
+    p.add_argument("--case", required=True,
+                   help="the name of the Eq. 13 (or eq10_integral, eq9_integral) case to tune, or of a "
+                        "case whose law of one's own declares tunable options")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -87,7 +89,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     if len(unreachable):
         print(f"{len(unreachable)} candidates without a verdict: {unreachable.reason.iloc[0]}")
     if not held.empty:
-        gains = ["rho"] if "rho" in table.columns else ["gp_times_fd", "gi_times_fd"]
+        gains = list(result.options) or (["rho"] if "rho" in table.columns else ["gp_times_fd", "gi_times_fd"])
         print("the candidates that hold, in the order of choice (those within "
               f"{TIE_PCT:g} % of the smallest RMS difference first, by their slowest mode):")
         print(held.head(10)[["rank", *gains, "linear_max_real_pole_per_s",
