@@ -43,7 +43,8 @@ def test_own_law_example_matches_the_builtin(tmp_path):
     apart = float(re.search(r"apart by at most (\S+) relative", proc.stdout).group(1))
     assert apart <= 1e-9
     poles = re.findall(r"pole (\S+) 1/s, stable: (\w+)", proc.stdout)
-    assert len(poles) == 2 and poles[0] == poles[1]
+    assert len(poles) == 2 and poles[0][1] == poles[1][1] == "True"
+    assert abs(float(poles[0][0]) - float(poles[1][0])) <= 1e-5 * abs(float(poles[0][0]))  # 6 decimals
     metrics = pd.read_csv(tmp_path / "own_law_metrics.csv")
     assert list(metrics["case"]) == ["eq10", "own_eq10"]
     a, b = metrics["final_force_z_N"]

@@ -494,3 +494,13 @@ def test_tune_a_law_with_tunable_options(sm, pd_folder):
     assert abs(row["linear_max_real_pole_per_s"] - oracle.max_real_pole) <= 1e-6 * abs(oracle.max_real_pole)
     snippet = result.snippet()
     assert ("ki = " in snippet and "--set case.pd.options.ki=" in snippet) or "no candidate" in snippet
+
+
+def test_a_sweep_reaches_the_options(tmp_path):
+    shutil.copy(LAW_FILE, tmp_path / LAW_FILE.name)
+    text = SHIPPED.read_text() + '\n[sweep]\n"case.eq10_plugin.options.stiffness_scale" = [1.0, 3.0]\n'
+    (tmp_path / "sweep.toml").write_text(text)
+    assert load_study(tmp_path / "sweep.toml", point=1).case("eq10_plugin").law_options == {"stiffness_scale": 3.0}
+    record = load_study(tmp_path / "sweep.toml", point=0).resolved["cases"][2]["plugin"]
+    assert record["sha256"] == hashlib.sha256(LAW_FILE.read_bytes()).hexdigest()
+    assert record["file"] == str((tmp_path / LAW_FILE.name).resolve()) and record["options"] == {"stiffness_scale": 1.0}

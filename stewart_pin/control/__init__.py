@@ -8,5 +8,6 @@ Eq. 9 and Eq. 10), :mod:`~stewart_pin.control.varying_stiffness` (Eq. 11-14),
 Eq. 11's error) ->
 :mod:`~stewart_pin.control.registry` (every law registered once: name, label, class, builder;
 what it builds from, the believed model and Eq. 3's linearization, made once per parameter
-set by :mod:`~stewart_pin.control.believed`).
+set by :mod:`~stewart_pin.control.believed`); :mod:`~stewart_pin.control.plugin` (a law of
+one's own: the protocol, its loader and the adapter that enters it in the registry).
 """
