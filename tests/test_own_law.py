@@ -25,8 +25,8 @@ from scipy.optimize import linear_sum_assignment
 
 from stewart_pin import columns
 from stewart_pin.control.laws import ImpedanceModel, LinearGains
-from stewart_pin.control.plugin import PluginLaw, load_plugin_class
-from stewart_pin.control.registry import PLUGIN_ENTRIES, law_entry
+from stewart_pin.control.plugin import PluginLaw, law_entry, load_plugin_class
+from stewart_pin.control.registry import PLUGIN_ENTRIES
 from stewart_pin.errors import PluginError, StudyError
 from stewart_pin.model.compiled import extension
 from stewart_pin.simulation.case import Case, build_controller

@@ -269,6 +269,43 @@ def load_plugin_class(spec: str, base: Path | str | None = None, group: str = LA
     return LoadedPlugin(cls, _source_of(cls, spec))
 
 
+def law_entry(name, base: Path | str | None = None):
+    """The :class:`~stewart_pin.control.registry.LawEntry` of law ``name``, loading a law of
+    one's own the first time it is named (see the module docstring): a registered name, a
+    class, ``FILE.py:CLASS`` (relative to ``base``, default the working directory),
+    ``package.module:CLASS`` or an installed entry point of ``stewart_pin.laws``. The entry is
+    kept in :data:`~stewart_pin.control.registry.PLUGIN_ENTRIES` under the name given (a
+    class: ``module:class``); the same name for another file's text is an error."""
+    from stewart_pin.control.registry import LAW_REGISTRY, PLUGIN_ENTRIES, class_key
+
+    if isinstance(name, type):
+        key = class_key(name)
+        if key not in PLUGIN_ENTRIES:
+            PLUGIN_ENTRIES[key] = plugin_law_entry(LoadedPlugin(name, _source_of(name, key)))
+        return PLUGIN_ENTRIES[key]
+    if not isinstance(name, str) or not name:
+        raise PluginError(f"a law is a name or a class, got {name!r}")
+    if name in LAW_REGISTRY:
+        return LAW_REGISTRY[name]
+    entry = PLUGIN_ENTRIES.get(name)
+    if entry is not None and base is None:
+        return entry
+    if not is_plugin_spec(name) and entry is None:
+        from importlib.metadata import entry_points
+
+        if not any(ep.name == name for ep in entry_points(group=LAW_GROUP)):
+            from stewart_pin.control.registry import law_entry as registered
+
+            registered(name)  # the one-line error listing the registered laws
+    loaded = load_plugin_class(name, base, LAW_GROUP)
+    if entry is not None and entry.source is not None and entry.source.sha256 != loaded.source.sha256:
+        raise PluginError(f"law {name!r} names two different files in one run "
+                          f"({entry.source.path}, {loaded.source.path})")
+    if entry is None or entry.source is None or entry.source.path != loaded.source.path:
+        entry = PLUGIN_ENTRIES[name] = plugin_law_entry(loaded)  # (the same text elsewhere: its path)
+    return entry
+
+
 def install_sources(sources) -> None:
     """Make the plug-ins ``sources`` (:func:`plugin_sources` of the main process) known in
     this process (a Monte Carlo worker) from their shipped text, without their files."""
@@ -282,12 +319,12 @@ def install_sources(sources) -> None:
             cls = _class_of(module, src.class_name, src.path)
             registry.PLUGIN_ENTRIES[src.spec] = plugin_law_entry(LoadedPlugin(cls, src))
         else:  # an importable module or an entry point: the worker's own installation
-            registry.law_entry(src.spec)
+            law_entry(src.spec)
 
 
 def plugin_sources(names) -> list[PluginSource]:
     """The provenance (with the text) of every plug-in among the law names ``names``."""
-    from stewart_pin.control.registry import LAW_REGISTRY, law_entry
+    from stewart_pin.control.registry import LAW_REGISTRY
 
     out = []
     for name in dict.fromkeys(names):
@@ -525,7 +562,7 @@ class PluginLaw:
 
 
 __all__ = ["LAW_GROUP", "LawContext", "LoadedPlugin", "MEASUREMENT_SIGNALS", "PluginLaw", "PluginSource",
-           "install_sources", "is_plugin_spec", "load_plugin_class", "plugin_law_entry",
+           "install_sources", "is_plugin_spec", "law_entry", "load_plugin_class", "plugin_law_entry",
            "plugin_sources", "refuse_plugins"]
 
 

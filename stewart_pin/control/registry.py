@@ -162,40 +162,16 @@ PLUGIN_ENTRIES: dict[str, LawEntry] = {}
 (:mod:`stewart_pin.control.plugin`): entered when first named, like the built-ins after."""
 
 
-def law_entry(name, base=None) -> LawEntry:
-    """The law ``name``: a registered one, or a law of one's own (a class, ``FILE.py:CLASS``
-    relative to ``base`` (default: the working directory), ``package.module:CLASS``, or an
-    installed entry point of ``stewart_pin.laws``), loaded once and entered in
-    :data:`PLUGIN_ENTRIES`. An unknown name is a one-line error listing the registered ones.
-    """
-    from stewart_pin.control import plugin
-
-    if isinstance(name, type):
-        key = class_key(name)
-        if key not in PLUGIN_ENTRIES:
-            PLUGIN_ENTRIES[key] = plugin.plugin_law_entry(
-                plugin.LoadedPlugin(name, plugin._source_of(name, key)))
-        return PLUGIN_ENTRIES[key]
-    entry = LAW_REGISTRY.get(name)
-    if entry is not None:
-        return entry
-    if not isinstance(name, str) or not name:
-        raise StewartPinError(f"a law is a name or a class, got {name!r}")
-    entry = PLUGIN_ENTRIES.get(name)
-    if entry is not None and base is None:
-        return entry
-    if not plugin.is_plugin_spec(name) and entry is None:
-        from importlib.metadata import entry_points
-
-        if not any(ep.name == name for ep in entry_points(group=plugin.LAW_GROUP)):
-            raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)}, "
-                                  "FILE.py:CLASS, package.module:CLASS or an installed plug-in)")
-    loaded = plugin.load_plugin_class(name, base, plugin.LAW_GROUP)
-    if entry is not None and entry.source is not None and entry.source.sha256 != loaded.source.sha256:
-        raise StewartPinError(f"law {name!r} names two different files in one run "
-                              f"({entry.source.path}, {loaded.source.path})")
-    if entry is None or entry.source is None or entry.source.path != loaded.source.path:
-        entry = PLUGIN_ENTRIES[name] = plugin.plugin_law_entry(loaded)  # (the same text elsewhere: its path)
+def law_entry(name) -> LawEntry:
+    """The law ``name``: a registered one, or a law of one's own already named in this
+    process (:data:`PLUGIN_ENTRIES`; :func:`stewart_pin.control.plugin.law_entry` loads one
+    the first time); an unknown name is a one-line error listing the registered ones."""
+    entry = LAW_REGISTRY.get(name) if isinstance(name, str) else None
+    if entry is None and isinstance(name, str):
+        entry = PLUGIN_ENTRIES.get(name)
+    if entry is None:
+        raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)}); a law of "
+                              "one's own is FILE.py:CLASS, package.module:CLASS or an installed plug-in's name")
     return entry
 
 

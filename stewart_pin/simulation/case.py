@@ -37,6 +37,7 @@ from stewart_pin import columns
 from stewart_pin.control.believed import believed_model
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel, Law, diag6
+from stewart_pin.control.plugin import law_entry as plugin_law_entry
 from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, class_key, law_entry
 from stewart_pin.control.sensing import SensorNoise, Sensors
 from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
@@ -198,7 +199,7 @@ class Case:
         if self.kernel not in KERNELS:
             raise StewartPinError(f"case {self.name}: unknown kernel {self.kernel!r} (one of {', '.join(KERNELS)})")
         try:
-            entry = law_entry(self.law)
+            entry = plugin_law_entry(self.law)  # a law of one's own is loaded when first named
         except StewartPinError as err:
             raise StewartPinError(f"case {self.name}: {err}") from None
         if isinstance(self.law, type):

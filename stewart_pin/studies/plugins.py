@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from stewart_pin.control.registry import LAW_REGISTRY, law_entry
+from stewart_pin.control.plugin import law_entry
+from stewart_pin.control.registry import LAW_REGISTRY
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.studies.validation import fail, show
 
