@@ -50,6 +50,7 @@ from stewart_pin.control.laws import (
     OperatingPoint,
     refuse_true_acceleration,
 )
+from stewart_pin.control.registry import needs_gains
 from stewart_pin.control.sensing import PoseMeasurement
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw
 from stewart_pin.errors import StewartPinError
@@ -571,7 +572,7 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
     """
     import pandas as pd
 
-    if case.law != "eq13":
+    if not needs_gains(case.law):
         raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
     plant_parameters(sm)
     gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]

@@ -139,7 +139,8 @@ def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
     return Eq9IntegralLaw(dyn, lin, imp, Fd, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
-__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUGIN_ENTRIES", "law_entry", "law_label"]
+__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUGIN_ENTRIES", "REFERENCE_LAW",
+           "law_entry", "law_label", "needs_gains"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
@@ -173,6 +174,18 @@ def law_entry(name) -> LawEntry:
         raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)}); a law of "
                               "one's own is FILE.py:CLASS, package.module:CLASS or an installed plug-in's name")
     return entry
+
+
+def needs_gains(name) -> bool:
+    """Whether law ``name`` is built with Eq. 12's gains (its entry's ``needs_gains``: Eq. 13,
+    the varying stiffness); ``False`` for a name that is not registered."""
+    entry = LAW_REGISTRY.get(name) if isinstance(name, str) else None
+    return entry is not None and entry.needs_gains
+
+
+REFERENCE_LAW = next(entry.name for entry in LAW_REGISTRY.values() if entry.default_reference)
+"""The law of a study's default reference with the exact model (the entry with
+``default_reference``: Eq. 9)."""
 
 
 def class_key(cls: type) -> str:

@@ -53,6 +53,7 @@ import pandas as pd
 from stewart_pin.analysis.sensitivity import sensitivity_table
 from stewart_pin.analysis.steady_state import steady_state_table
 from stewart_pin.columns import FORCE_Z, WRENCH
+from stewart_pin.control.registry import needs_gains
 from stewart_pin.errors import StudyError
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.outputs.claims import evaluate_claims
@@ -74,7 +75,7 @@ FORCES = WRENCH
 
 def law_name(case) -> str:
     """The case's law, Eq. 13 with its reading: ``eq13_leg``, ``eq13_normalized``, ..."""
-    return f"eq13_{case.gains.error_space}" if case.law == "eq13" else case.law
+    return f"eq13_{case.gains.error_space}" if needs_gains(case.law) else case.law
 
 
 @dataclasses.dataclass
@@ -136,10 +137,10 @@ def claim_rows(cond: ConditionRun) -> pd.DataFrame:
     groups = cond.study.groups
     results = {r.case.name: r for r in cond.run.results}
     main = [c for c in cond.study.cases if groups[c.name] == "main"]
-    eq13 = [c for c in main if c.law == "eq13" and c.params_name != "exact"]
+    eq13 = [c for c in main if needs_gains(c.law) and c.params_name != "exact"]
     rows = []
     for case in eq13:
-        keep = [n for n in metrics["case"] if results[n].case.law != "eq13" or n == case.name]
+        keep = [n for n in metrics["case"] if not needs_gains(results[n].case.law) or n == case.name]
         sub = metrics[metrics["case"].isin(keep)]
         for claim in evaluate_claims(sub, results, groups, float(case.Fd[2]))[:5]:
             rows.append({"condition": cond.study.name, "law": law_name(case), "claim": claim.label,

@@ -23,6 +23,7 @@ import pandas as pd
 
 from stewart_pin.analysis.metrics import METRIC_COLUMNS, case_metrics
 from stewart_pin.columns import FORCE_Z, TIME, WRENCH
+from stewart_pin.control.registry import REFERENCE_LAW
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StewartPinError
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
@@ -160,8 +161,8 @@ def reference_case(study: MonteCarloStudy) -> Case:
 
 
 def _reference_of(templates: dict) -> Case:
-    template = templates.get("eq9") or next(iter(templates.values()))
-    return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
+    template = templates.get(REFERENCE_LAW) or next(iter(templates.values()))
+    return dataclasses.replace(template, name="reference", law=REFERENCE_LAW, params_name="exact",
                                params=None, gains=None, noise=SensorNoise(), seed=0, law_options={})
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from stewart_pin import columns as col
 from stewart_pin.analysis.metrics import impedance_model_prediction
+from stewart_pin.control.registry import needs_gains
 from stewart_pin.outputs import claims as claims_mod
 from stewart_pin.outputs.export import write_csv, write_json, write_text
 from stewart_pin.simulation.case import CaseResult
@@ -67,7 +68,7 @@ def _lead(run: StudyRun) -> tuple[CaseResult, CaseResult | None]:
 def _eq13_case(run: StudyRun) -> CaseResult | None:
     """The first Eq. 13 case of the main group (Figs. 5 and 6), None if there is none or
     it has no time series."""
-    eq13 = next((r for r in _main_cases(run.study, run.results) if r.case.law == "eq13"), None)
+    eq13 = next((r for r in _main_cases(run.study, run.results) if needs_gains(r.case.law)), None)
     return eq13 if eq13 is not None and len(eq13.data) else None
 
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel
-from stewart_pin.control.registry import LAW_REGISTRY
+from stewart_pin.control.registry import LAW_REGISTRY, REFERENCE_LAW
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
@@ -331,8 +331,7 @@ class _Parser(TableReader):
             self.fail("[study]", f"reference {reference!r} names no case"
                                  f"{did_you_mean(reference, groups)}")
         if reference is None:
-            reference = next((c.name for c in cases if c.law in LAW_REGISTRY
-                              and LAW_REGISTRY[c.law].default_reference and c.params_name == EXACT),
+            reference = next((c.name for c in cases if c.law == REFERENCE_LAW and c.params_name == EXACT),
                              None)
         resolved = {"source": self.source, **settings.resolved,
                     "estimates": est_resolved, "cases": case_resolved}

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stewart_pin.control.registry import needs_gains
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_MAP_POINTS, MAX_SIMULATED_POINTS, MAX_STEPS_PER_RUN
 from stewart_pin.studies.reader import DEFAULT_GROUP
 from stewart_pin.studies.validation import at_most, did_you_mean, fail, integer, is_integer, is_number, show
@@ -174,7 +175,7 @@ def _grid(source: str, table: dict, key: str) -> tuple[float, ...]:
 
 
 def _case(source: str, table: dict, study):
-    eq13 = [c.name for c in study.cases if c.law == "eq13"]
+    eq13 = [c.name for c in study.cases if needs_gains(c.law)]
     if "case" in table:
         name = table["case"]
         if not isinstance(name, str) or not name.strip():
@@ -185,12 +186,12 @@ def _case(source: str, table: dict, study):
             _fail(source, "case", f"{name!r} names no case of the study{hint}; its eq13 cases: "
                                   f"{', '.join(eq13) or 'none'}")
         case = study.case(name)
-        if case.law != "eq13":
+        if not needs_gains(case.law):
             _fail(source, "case", f"{name!r} is an {case.law} case; the stability map sweeps "
                                   f"Eq. 13's gains, so the case must have law = \"eq13\" "
                                   f"(eq13 cases: {', '.join(eq13) or 'none'})")
     else:
-        main = [c for c in study.cases if c.law == "eq13"
+        main = [c for c in study.cases if needs_gains(c.law)
                 and study.groups.get(c.name, DEFAULT_GROUP) == DEFAULT_GROUP]
         if not main:
             _fail(source, "case", f"is not given and the study has no eq13 case in group "

@@ -71,7 +71,7 @@ from stewart_pin.analysis.linear_fast import fast_linear_verdict
 from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.control.laws import diag6
-from stewart_pin.control.registry import law_entry
+from stewart_pin.control.registry import REFERENCE_LAW, law_entry
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
@@ -227,7 +227,7 @@ def with_rho(case: Case, rho: float) -> Case:
 
 def reference_case(case: Case) -> Case:
     """Eq. 9 with the exact model on the case's own task: what the tuned law is held to."""
-    return dataclasses.replace(case, name=f"{case.name}-reference", law="eq9", params=None,
+    return dataclasses.replace(case, name=f"{case.name}-reference", law=REFERENCE_LAW, params=None,
                                params_name="exact", gains=None, reference=None, integral=None,
                                law_options={})
 
