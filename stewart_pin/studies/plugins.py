@@ -112,6 +112,8 @@ def plugin_lines(cases, stability: bool = False) -> list[str]:
                 f"`{src.path or 'an installed module'}` (sha256 `{src.sha256 or 'not known'}`)")
         if case.law_options:
             text += f", options {case.law_options}"
+        if getattr(entry.law_class, "needs_pose", False):
+            text += "; reads the tip pose and twist (a sensor the paper's linear laws do without)"
         if stability:
             own = callable(getattr(entry.law_class, "linear_form", None))
             text += ("; linear form: the law's own (`linear_form`)" if own else
