@@ -71,6 +71,7 @@ def shipped(*overrides):
     return load_study(SHIPPED, overrides=list(overrides))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_shipped_eq10_law_simulates_as_the_builtin(sm, kernel):
     study = shipped(f"study.kernel={kernel}", "study.duration=0.1")
@@ -83,6 +84,7 @@ def test_shipped_eq10_law_simulates_as_the_builtin(sm, kernel):
         assert_same_series(run_case(own, sm, kernel="python").data, b.data, 1e-9)
 
 
+@pytest.mark.slow
 def test_shipped_eq10_law_has_the_builtin_poles(sm):
     from stewart_pin.analysis.stability import linearize
 
@@ -94,6 +96,7 @@ def test_shipped_eq10_law_has_the_builtin_poles(sm):
     assert matched_poles(ct.poles(one.continuous), ct.poles(two.continuous)) <= RTOL
 
 
+@pytest.mark.slow
 def test_central_differences_equal_the_exact_linear_form(sm):
     """The route without ``linear_form``: central differences of step give the law's exact
     (linear) gain, and the loop's poles those of the built-in Eq. 10."""
@@ -165,6 +168,7 @@ def test_options_reach_the_law_from_set(sm):
         shipped("case.eq10.options.stiffness_scale=2.0")
 
 
+@pytest.mark.slow
 def test_a_class_from_python_and_the_builtin_agree(sm):
     cls = load_plugin_class(f"{LAW_FILE}:Eq10").cls
     Fd = [0, 0, -500, 0, 0, 0]
@@ -281,6 +285,7 @@ def pd_folder(tmp_path):
         del PLUGIN_ENTRIES[key]
 
 
+@pytest.mark.slow
 def test_unshipped_law_equilibrium_holds_fd(sm, pd_folder):
     """Its integral makes Fe = Fd at any rest: the equilibrium the analysis finds (by the
     continuous reading of the sampled law) has it, and the loop there is stable."""
@@ -385,8 +390,9 @@ params = "exact"
 
 
 @pytest.mark.parametrize("cls, words", [
-    ("Raises", ["t = 0.003 s", "RuntimeError: boom", "the 1 finished cases are written"]),
-    ("Shape", ["t = 0 s", "shape (5,)"]),
+    pytest.param("Raises", ["t = 0.003 s", "RuntimeError: boom", "the 1 finished cases are written"],
+                 marks=pytest.mark.slow),
+    pytest.param("Shape", ["t = 0 s", "shape (5,)"], marks=pytest.mark.slow),
     ("NotFinite", ["t = 0 s", "non-finite"]),
     ("NoStep", ["no method step"]),
     ("Ctor", ["Ctor(context) raised ValueError: bad gain"]),
@@ -394,10 +400,14 @@ params = "exact"
 ])
 def test_a_bad_plugin_is_one_line(capsys, tmp_path, cls, words):
     (tmp_path / "bad.py").write_text(BAD)
-    (tmp_path / "s.toml").write_text(BAD_STUDY.format(cls=cls))
+    kept = cls in ("Raises", "Shape")  # a built-in case before the bad one: its outputs are kept
+    text = BAD_STUDY.format(cls=cls)
+    if not kept:  # the bad case first (no case finishes: nothing to write but the error)
+        text = text.replace('name = "builtin"\nlaw = "eq10"', 'name = "own2"\nlaw = "bad.py:%s"' % cls)
+    (tmp_path / "s.toml").write_text(text)
     proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", tmp_path / "o", "--quiet")
     assert_one_line_error(proc, str(tmp_path / "bad.py"), cls, *words)
-    if cls in ("Raises", "Shape"):  # the case finished before the failing one is kept
+    if kept:
         assert list(pd.read_csv(tmp_path / "o" / "metrics.csv")["case"]) == ["builtin"]
     PLUGIN_ENTRIES.pop(f"bad.py:{cls}", None)
 
@@ -420,6 +430,7 @@ def test_plugins_refused(capsys, tmp_path, monkeypatch):
     assert law_entry("eq10").source is None  # the built-ins are not plug-ins: never refused
 
 
+@pytest.mark.slow
 def test_montecarlo_row_says_why_a_plugin_failed(sm, tmp_path):
     from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
 
