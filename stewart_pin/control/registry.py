@@ -19,6 +19,10 @@ its ``compiled_state(state)`` a state as ``_kernel.LawState`` fields
 
 How to add a law
 ----------------
+A law of one's own needs none of the steps below: one class in one file, named by a study
+(:mod:`stewart_pin.control.plugin`), enters :data:`PLUGIN_ENTRIES` when first named and is
+read through :func:`law_entry` like the built-in entries. A built-in law:
+
 1. Its class (in :mod:`stewart_pin.control`), implementing
    :class:`~stewart_pin.control.laws.Law`, with ``compiled_constants()`` and
    ``compiled_state(state)``.
