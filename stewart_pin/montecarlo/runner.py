@@ -142,7 +142,7 @@ def manifest(study: MonteCarloStudy, files: ModelFiles | None, created: str | No
         "chunk_size": study.chunk_size, "series_step_s": study.series_step,
         "resolved": study.resolved,
         "model": files.record() if files is not None else None,
-        "plugins": plugin_records(study.laws),
+        **({"plugins": plugin_records(study.laws)} if plugin_records(study.laws) else {}),
         "stewart_pin_version": __version__, "numpy_version": np.__version__,
         "created": created or now, "updated": now,
     }
