@@ -67,7 +67,9 @@ Output folder
     what made the folder (format :data:`FORMAT`): the sha256 of the study file's bytes,
     the trial count asked for (``trials``; ``trials_override`` is the ``--trials`` value,
     if any), the master seed, the laws, the resolved settings, and ``model``: the URDF and
-    closure sidecar the trials ran on, with their sha256.
+    closure sidecar the trials ran on, with their sha256; for a study naming a law of one's
+    own (:mod:`stewart_pin.control.plugin`), ``plugins``: each such law's file, class and
+    sha256 (``--resume`` refuses a changed file).
 ``chunks/chunk-NNNNN.parquet``
     finished trials, every row of a trial in one chunk, written atomically (temporary
     file + ``os.replace``) when ``chunk_size`` trials are done or :data:`FLUSH_SECONDS`
