@@ -19,7 +19,8 @@ A law is a class, built once per run and stepped once per control sample::
 ``context`` (:class:`LawContext`) is what a real controller may know, all of it the
 controller's own (believed) model, never the plant's: ``context.dynamics`` (the believed
 :class:`~stewart_pin.model.dynamics.TaskSpaceDynamics`: ``.kin.forward(l, x_guess)``,
-``.kin.jacobian(x)``, ``.kin.leg_lengths(x)``, ``.holding_forces(x)``, ``.terms(x, xd)``),
+``.kin.jacobian(x)``, ``.kin.leg_lengths(x)``, ``.holding_forces(x)``, ``.terms(x, xd)``,
+``.D(x)``: leg forces to tip wrench),
 ``context.linearization`` (Eq. 3 at ``x0``: ``Mbar``, ``Cbar``, ``Gbar``, ``Dbar``, ``tau0``,
 ``J``), ``context.impedance`` (Eq. 4's diagonals ``Mx``, ``Bx``, ``Kx``), ``context.Fd`` (the
 desired wrench), ``context.x0`` (the nominal pose), ``context.l0`` (the leg lengths there),
