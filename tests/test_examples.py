@@ -121,8 +121,24 @@ def _check_small_montecarlo(stdout: str, out: Path, sm) -> None:
     assert all((out / "montecarlo" / name).exists() for name in names)
 
 
+def _check_own_law(stdout: str, out: Path, sm) -> None:
+    """The law file's Eq. 10 beside the built-in one: the printed largest relative difference of
+    the two runs within 1e-9, both poles stable and equal to their six printed decimals, and the
+    metrics table read back: both cases, the same final force to 1e-9 relative."""
+    apart = _number(r"apart by at most (\S+) relative", stdout)
+    assert apart <= 1e-9
+    poles = re.findall(r"pole (\S+) 1/s, stable: (\w+)", stdout)
+    assert len(poles) == 2 and poles[0][1] == poles[1][1] == "True"
+    assert abs(float(poles[0][0]) - float(poles[1][0])) <= 1e-5 * abs(float(poles[0][0]))  # 6 decimals
+    metrics = pd.read_csv(out / "own_law_metrics.csv")
+    assert list(metrics["case"]) == ["eq10", "own_eq10"]
+    a, b = metrics["final_force_z_N"]
+    assert abs(a - b) <= 1e-9 * abs(a)
+
+
 CHECKS = {"01_one_case.py": _check_one_case, "02_study_tables.py": _check_study_tables,
-          "03_gain_sweep.py": _check_gain_sweep, "04_small_montecarlo.py": _check_small_montecarlo}
+          "03_gain_sweep.py": _check_gain_sweep, "04_small_montecarlo.py": _check_small_montecarlo,
+          "05_own_law.py": _check_own_law}
 
 
 def test_every_example_is_checked():

@@ -15,6 +15,7 @@ import numpy as np
 
 from stewart_pin import columns as col
 from stewart_pin.analysis.stability import ClosedLoop, GainSweep, stability_row
+from stewart_pin.control.registry import needs_gains
 from stewart_pin.control.varying_stiffness import Eq13VaryingStiffnessLaw
 from stewart_pin.errors import StewartPinError
 from stewart_pin.model.loading import StewartModel
@@ -82,7 +83,7 @@ def stability_map(case: Case, sm: StewartModel, platform_ratios, leg_ratios, gp_
     """
     import pandas as pd
 
-    if case.law != "eq13":
+    if not needs_gains(case.law):
         raise StewartPinError(f"case {case.name}: the stability map sweeps Eq. 13's gains")
     plant_parameters(sm)
     gains = [(gp, gi) for gp in gp_times_fd for gi in gi_times_fd]

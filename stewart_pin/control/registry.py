@@ -19,6 +19,10 @@ its ``compiled_state(state)`` a state as ``_kernel.LawState`` fields
 
 How to add a law
 ----------------
+A law of one's own needs none of the steps below: one class in one file, named by a study
+(:mod:`stewart_pin.control.plugin`), enters :data:`PLUGIN_ENTRIES` when first named and is
+read through :func:`law_entry` like the built-in entries. A built-in law:
+
 1. Its class (in :mod:`stewart_pin.control`), implementing
    :class:`~stewart_pin.control.laws.Law`, with ``compiled_constants()`` and
    ``compiled_state(state)``.
@@ -37,7 +41,7 @@ How to add a law
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -70,6 +74,8 @@ class LawSettings:
     period: float | None = None
     integral: IntegralGains | None = None
     contact: tuple[np.ndarray, np.ndarray] | None = None
+    options: dict | None = None
+    environment: Any = None
 
 
 @dataclass(frozen=True)
@@ -81,7 +87,12 @@ class LawEntry:
     environment's ``contact``); and whether it ``evaluates_dynamics``: its output calls
     the believed dynamics it is built with (Eq. 9's inverse dynamics, at every sample), so
     that a law built on other dynamics of the same model
-    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster."""
+    (:class:`~stewart_pin.model.compiled.CompiledTaskSpaceDynamics`) evaluates faster;
+    whether it is a study's ``default_reference`` (its exact-model case is the reference of
+    the RMS differences when the study names none: Eq. 9, the paper's reference). A
+    law of one's own (:mod:`~stewart_pin.control.plugin`) has its ``source`` (a
+    :class:`~stewart_pin.control.plugin.PluginSource`: file, sha256, text; ``None`` for a
+    built-in law) and the options ``tune`` may vary with their ranges (``tunable``)."""
 
     name: str
     label: str
@@ -91,6 +102,9 @@ class LawEntry:
     needs_period: bool = False
     needs_integral: bool = False
     evaluates_dynamics: bool = False
+    default_reference: bool = False
+    source: Any = None
+    tunable: dict = field(default_factory=dict)
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -129,11 +143,13 @@ def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
     return Eq9IntegralLaw(dyn, lin, imp, Fd, KI, s.period, s.integral.acceleration, s.integral.cutoff_hz)
 
 
-__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "law_entry"]
+__all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUGIN_ENTRIES", "REFERENCE_LAW",
+           "law_entry", "law_label", "needs_gains"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
-             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True),
+             lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True,
+             default_reference=True),
     LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
     LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
@@ -146,9 +162,42 @@ LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
 """Every law a case may name, in the order of tables and figures."""
 
 
-def law_entry(name: str) -> LawEntry:
-    """The registered law ``name``, or a one-line error listing the registered ones."""
-    entry = LAW_REGISTRY.get(name)
+PLUGIN_ENTRIES: dict[str, LawEntry] = {}
+"""The laws of one's own named so far in this process, by the name they were given
+(:mod:`stewart_pin.control.plugin`): entered when first named, like the built-ins after."""
+
+
+def law_entry(name) -> LawEntry:
+    """The law ``name``: a registered one, or a law of one's own already named in this
+    process (:data:`PLUGIN_ENTRIES`; :func:`stewart_pin.control.plugin.law_entry` loads one
+    the first time); an unknown name is a one-line error listing the registered ones."""
+    entry = LAW_REGISTRY.get(name) if isinstance(name, str) else None
+    if entry is None and isinstance(name, str):
+        entry = PLUGIN_ENTRIES.get(name)
     if entry is None:
-        raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)})")
+        raise StewartPinError(f"unknown law {name!r} (one of {', '.join(LAW_REGISTRY)}); a law of "
+                              "one's own is FILE.py:CLASS, package.module:CLASS or an installed plug-in's name")
     return entry
+
+
+def needs_gains(name) -> bool:
+    """Whether law ``name`` is built with Eq. 12's gains (its entry's ``needs_gains``: Eq. 13,
+    the varying stiffness); ``False`` for a name that is not registered."""
+    entry = LAW_REGISTRY.get(name) if isinstance(name, str) else None
+    return entry is not None and entry.needs_gains
+
+
+REFERENCE_LAW = next(entry.name for entry in LAW_REGISTRY.values() if entry.default_reference)
+"""The law of a study's default reference with the exact model (the entry with
+``default_reference``: Eq. 9)."""
+
+
+def class_key(cls: type) -> str:
+    """The name of a law class given from Python: ``module:qualified name``."""
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def law_label(name: str) -> str:
+    """The label of law ``name`` in tables and figures (the name itself if it is not known)."""
+    entry = LAW_REGISTRY.get(name) or PLUGIN_ENTRIES.get(name)
+    return name if entry is None else entry.label

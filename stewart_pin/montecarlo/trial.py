@@ -23,6 +23,7 @@ import pandas as pd
 
 from stewart_pin.analysis.metrics import METRIC_COLUMNS, case_metrics
 from stewart_pin.columns import FORCE_Z, TIME, WRENCH
+from stewart_pin.control.registry import REFERENCE_LAW
 from stewart_pin.control.sensing import SensorNoise
 from stewart_pin.errors import StewartPinError
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
@@ -119,7 +120,10 @@ class TrialRunner:
     """``runner(trial) -> outcome``: :func:`run_trial` on the study's model.
 
     In the process that made it, it uses the model given; pickled to a worker, it carries
-    the study and :class:`ModelFiles` only, and loads that model once per process.
+    the study and :class:`ModelFiles` only, and loads that model once per process, and the
+    source text of every law of one's own the study names
+    (:func:`~stewart_pin.control.plugin.plugin_sources`): a worker (a spawned process, a Dask
+    worker on another machine) installs them from that text, without the user's files.
     """
 
     def __init__(self, study: MonteCarloStudy, model, files: ModelFiles | None):
@@ -129,9 +133,14 @@ class TrialRunner:
         if self.files is None:
             raise StewartPinError("a model built without files (no urdf_path) can run the "
                                   "trials only in this process (workers = 1)")
-        return {"study": self.study, "files": self.files}
+        from stewart_pin.control.plugin import plugin_sources
+
+        return {"study": self.study, "files": self.files, "plugins": plugin_sources(self.study.laws)}
 
     def __setstate__(self, state: dict) -> None:
+        from stewart_pin.control.plugin import install_sources
+
+        install_sources(state.get("plugins", ()))
         self.study, self.files, self._model = state["study"], state["files"], None
 
     def model(self):
@@ -152,9 +161,9 @@ def reference_case(study: MonteCarloStudy) -> Case:
 
 
 def _reference_of(templates: dict) -> Case:
-    template = templates.get("eq9") or next(iter(templates.values()))
-    return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
-                               params=None, gains=None, noise=SensorNoise(), seed=0)
+    template = templates.get(REFERENCE_LAW) or next(iter(templates.values()))
+    return dataclasses.replace(template, name="reference", law=REFERENCE_LAW, params_name="exact",
+                               params=None, gains=None, noise=SensorNoise(), seed=0, law_options={})
 
 
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:

@@ -306,6 +306,8 @@ def report_markdown(result: StabilityResult) -> str:
                if result.overrides else []),
              f"- model (the plant, actual parameters): `{result.model_path}`",
              f"- cases: {len(result.table)}, by group: {groups}", ""]
+    if result.plugins:  # laws of one's own: what ran, and how their linear form was taken
+        lines += ["## Laws of one's own", "", *result.plugins, ""]
     lines += _analysed_lines(result) + _cases_lines(result)
     if result.settings is not None:
         lines += _map_lines(result)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from stewart_pin.studies.plugins import plugin_lines
 from stewart_pin.studies.reader import DEFAULT_GROUP
 from stewart_pin.studies.stability_settings import StabilitySettings, parse_stability_settings
 
@@ -114,6 +115,8 @@ class StabilityResult:
     """The settings applied over the file's (``--set``, then a sweep point's), as ``KEY=VALUE``."""
     sweep_point: dict | None = None
     """The sweep point read (``index``, ``folder``, ``settings``), None for an ordinary study."""
+    plugins: list = field(default_factory=list)
+    """One line per case whose law is one's own (:func:`~stewart_pin.studies.plugins.plugin_lines`)."""
 
 
 def _groups(study) -> dict:
@@ -163,7 +166,8 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
     return StabilityResult(study.name, _study_source(study), str(model_path), _groups(study),
                            table, poles, _modes(table, poles), equilibria=equilibria,
                            overrides=list(resolved.get("overrides", [])),
-                           sweep_point=resolved.get("sweep_point"))
+                           sweep_point=resolved.get("sweep_point"),
+                           plugins=plugin_lines(study.cases, stability=True))
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
