@@ -85,6 +85,16 @@ class Progress:
                         file=self.stream, dynamic_ncols=True, unit_scale=self.total > 10000,
                         smoothing=0.1)
 
+    def retotal(self, total: int) -> None:
+        """The stage under way has ``total`` units after all (a stage whose size is known
+        only as it runs): the count done so far is kept, nothing is said about resuming."""
+        self.total = int(total)
+        step = max(1, self.total // 10)
+        self.next_line = (self.done // step + 1) * step
+        if self.bar is not None:
+            self.bar.total = self.total
+            self.bar.refresh()
+
     def describe(self, text: str) -> None:
         """Name what is running now (shown on the bar)."""
         if self.bar is not None:

@@ -9,7 +9,8 @@ setting the run used, defaults included, the model, the versions). ``--out`` def
 whole at the end (:class:`~stewart_pin.outputs.export.OutputFolder`). Interrupted (Ctrl-C), a run
 writes the outputs of the cases it finished, marked as interrupted, before it stops.
 Exit codes: 0 every case ended ok; 1 bad input; 2 usage; 3 the run finished but a case
-(not marked ``may_fail`` in the study) did not end ok; 130 interrupted.
+(not marked ``may_fail`` in the study) did not end ok or ended ok with a linearly unstable
+loop; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -98,10 +99,11 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
     (``summary``: the metrics and claims; else the last line only).
 
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
-    when the run finished but a case not marked ``may_fail`` did not.
+    when the run finished but a case not marked ``may_fail`` did not end ok or ended ok
+    with a linearly unstable loop.
     """
     from stewart_pin.outputs.export import OutputFolder, safe_name
-    from stewart_pin.outputs.report import write_result_outputs, write_study_report
+    from stewart_pin.outputs.report import linearly_unstable, write_result_outputs, write_study_report
     from stewart_pin.studies.run import StudyInterrupted, run_study, total_samples
 
     from .main import EXIT_CASES_FAILED
@@ -136,9 +138,16 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
     if summary:
         print(text + "\n")
     failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]
+    unstable = set(linearly_unstable(run.metrics))
+    unstable_ok = [r.case.name for r in run.results
+                   if r.status == "ok" and r.case.name in unstable and not r.case.may_fail]
     print(f"{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
     if failed:
         print(f"stewart-pin: {len(failed)} case(s) did not end ok: {', '.join(failed)}",
               file=sys.stderr)
+    if unstable_ok:
+        print(f"stewart-pin: {len(unstable_ok)} case(s) ended ok but their linear loop is "
+              f"unstable: {', '.join(unstable_ok)}", file=sys.stderr)
+    if failed or unstable_ok:
         return EXIT_CASES_FAILED
     return 0

@@ -64,8 +64,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
     last = [0]
 
     def advance(done: int, total: int) -> None:
-        if progress.total != total:
-            progress.stage("tune", total, "step", initial=last[0])
+        if progress.total != total:  # the grid's size is known as the screen runs
+            progress.retotal(total)
         progress.update(done - last[0])
         last[0] = done
 

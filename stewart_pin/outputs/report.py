@@ -24,10 +24,60 @@ from stewart_pin.outputs.export import write_csv, write_json, write_text
 from stewart_pin.simulation.case import CaseResult
 from stewart_pin.studies.run import StudyRun, relative_path
 
-SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
+SUMMARY_COLUMNS = ["case", "law", "params", "status", "settled", "linear", "warning",
+                   "final_force_z_N", "force_overshoot_pct",
                    "settling_time_s", "ss_impedance_error_N", "rms_force_diff_to_reference_N"]
+"""The columns of the console summary: ``status`` (how the run ended), ``settled``,
+``linear`` (the linear verdict of the loop at its equilibrium: ``stable``, ``unstable``, or
+empty where there is none) side by side, and ``warning`` (:func:`case_warning`)."""
+NOT_SETTLED = "ok but not settled"
+LINEAR_UNSTABLE = "ok but linear loop unstable"
 INTERRUPTED_NOTE = ("**This run was interrupted**: only the cases listed in metrics.csv "
                     "finished; the claims below are judged on those alone.")
+
+
+def linearly_unstable(metrics) -> list[str]:
+    """The cases of a metrics table whose linearized loop is unstable (``linear_stable``
+    false; a case without a linear verdict is not one)."""
+    if "linear_stable" not in metrics.columns:
+        return []
+    unstable = metrics["linear_stable"].astype("boolean").eq(False).fillna(False).to_numpy(bool)
+    return [str(c) for c in metrics["case"][unstable]]
+
+
+def case_warning(row) -> str:
+    """What the console says beside a case that ended ``ok`` but is not a success:
+    :data:`LINEAR_UNSTABLE` (its linear loop has a pole in the right half-plane, whatever
+    its short run shows), else :data:`NOT_SETTLED` (its run ended before it settled); empty
+    otherwise (a case that did not end ok says so in its ``status``)."""
+    if row.get("status") != "ok":
+        return ""
+    stable = row.get("linear_stable")
+    if stable is not None and not _missing(stable) and not bool(stable):
+        return LINEAR_UNSTABLE
+    settled = row.get("settled")
+    if settled is not None and not _missing(settled) and not bool(settled):
+        return NOT_SETTLED
+    return ""
+
+
+def _missing(value) -> bool:
+    import pandas as pd
+
+    return bool(pd.isna(value))
+
+
+def console_table(metrics):
+    """The console summary of a metrics table: :data:`SUMMARY_COLUMNS`, ``settled`` as
+    ``yes``/``no``, ``linear`` from ``linear_stable`` (empty: no linear verdict)."""
+    table = metrics.copy()
+    table["warning"] = [case_warning(row) for row in table.to_dict("records")]
+    if "settled" in table.columns:
+        table["settled"] = ["" if _missing(v) else ("yes" if bool(v) else "no") for v in table["settled"]]
+    if "linear_stable" in table.columns:
+        table["linear"] = ["" if _missing(v) else ("stable" if bool(v) else "unstable")
+                           for v in table["linear_stable"]]
+    return table[[c for c in SUMMARY_COLUMNS if c in table.columns]]
 
 
 def _main_cases(study, results):
@@ -144,6 +194,6 @@ def write_study_report(run: StudyRun, out: str | Path, results_written: bool = F
         verdicts = "  ".join(f"({c.label}) {c.verdict}" for c in found)
     else:
         verdicts = "Fd_z = 0: claims not evaluated"
-    table = metrics[[c for c in SUMMARY_COLUMNS if c in metrics.columns]]
+    table = console_table(metrics)
     lines = [table.to_string(index=False, float_format=lambda v: f"{v:.4g}"), "", f"claims: {verdicts}"]
     return "\n".join(lines + notes)

@@ -1,0 +1,92 @@
+"""The console summaries never call a failure ok: ``simulate``'s table shows ``settled``, the
+linear verdict and the status side by side, and a linearly unstable case counts in the exit
+code as a failed one (unless marked ``may_fail``)."""
+
+import io
+
+import pandas as pd
+import pytest
+from helpers import run
+
+from stewart_pin.cli.progress import Progress
+
+# 250 N with the 500 N gains: the loop of Eq. 13 is unstable at its equilibrium (its pole in
+# the right half-plane), yet 0.05 s is too short for the run to leave the stroke: it ends "ok".
+UNSTABLE = """
+[study]
+name = "unstable_short"
+duration = 0.05
+kernel = "taskspace"
+
+[task]
+Fd = [0, 0, -250, 0, 0, 0]
+
+[varying_stiffness]
+Gp = 0.4
+GI = 4.0
+
+[estimates.table1]
+platform_mass = 10.0
+upper_leg_mass = 1.5
+lower_leg_mass = 5.0
+
+[[case]]
+name = "reference"
+law = "eq9"
+params = "exact"
+
+[[case]]
+name = "eq13_low_force"
+law = "eq13"
+params = "table1"
+"""
+
+
+def _console_row(stdout: str, case: str) -> list[str]:
+    lines = [line.split() for line in stdout.splitlines()]
+    header = next(words for words in lines if words[:1] == ["case"])
+    row = next(words for words in lines if words[:1] == [case])
+    return header, row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("may_fail", [False, True])
+def test_a_linearly_unstable_case_is_marked_and_fails_the_run(tmp_path, may_fail):
+    study = tmp_path / "unstable.toml"
+    text = UNSTABLE + ("may_fail = true\n" if may_fail else "")
+    study.write_text(text)
+    out = tmp_path / "out"
+    proc = run("simulate", study, "--out", out, "--quiet", cwd=tmp_path)
+    metrics = pd.read_csv(out / "metrics.csv").set_index("case")
+    row = metrics.loc["eq13_low_force"]
+    # the premise, from the written table: the run ended ok, its linear loop is unstable
+    assert row.status == "ok" and not bool(row.linear_stable) and row.max_real_pole_per_s > 0
+    header, words = _console_row(proc.stdout, "eq13_low_force")
+    assert header[:7] == ["case", "law", "params", "status", "settled", "linear", "warning"]
+    assert words[3:6] == ["ok", "no", "unstable"]
+    assert "ok but linear loop unstable" in proc.stdout
+    ref = metrics.loc["reference"]
+    _, ref_words = _console_row(proc.stdout, "reference")
+    assert ref_words[4:6] == ["yes" if ref.settled else "no", "stable" if ref.linear_stable else "unstable"]
+    if may_fail:  # may_fail keeps its meaning: an expected failure does not fail the run
+        assert proc.returncode == 0, proc.stderr
+    else:
+        assert proc.returncode == 3, proc.stderr
+        assert "linear loop is unstable: eq13_low_force" in proc.stderr
+
+
+def test_a_stage_that_grows_does_not_say_it_resumes():
+    stream = io.StringIO()
+    progress = Progress(stream=stream)
+    progress.stage("tune", 1, "step")
+    progress.update(1)
+    progress.retotal(40)  # the grid's size, known once the screen has run
+    for _ in range(39):
+        progress.update(1)
+    progress.close()
+    text = stream.getvalue()
+    assert "resuming" not in text and "already done" not in text
+    assert "tune: 40/40 steps (100 %)" in text
+    resumed = io.StringIO()
+    Progress(stream=resumed).stage("montecarlo", 10, "trial", initial=4)
+    assert "4/10 trials already done, resuming" in resumed.getvalue()
