@@ -6,7 +6,7 @@ import io
 
 import pandas as pd
 import pytest
-from helpers import run
+from helpers import mc_study_head, run, run_in_process
 
 from stewart_pin.cli.progress import Progress
 
@@ -90,3 +90,67 @@ def test_a_stage_that_grows_does_not_say_it_resumes():
     resumed = io.StringIO()
     Progress(stream=resumed).stage("montecarlo", 10, "trial", initial=4)
     assert "4/10 trials already done, resuming" in resumed.getvalue()
+
+
+MONTECARLO = mc_study_head("broken_law", 0.05) + """
+[varying_stiffness]
+gp_times_fd = 200.0
+gi_times_fd = 2000.0
+
+[montecarlo]
+trials = 3
+seed = 5
+laws = ["eq10", "eq9"]
+
+[montecarlo.errors.platform_mass]
+distribution = "uniform"
+low = -0.2
+high = 0.2
+"""
+
+
+def _cannot_build(dyn, settings):
+    raise RuntimeError("this law's builder is broken")
+
+
+def test_a_montecarlo_law_that_could_not_run_is_an_error_and_its_rows_are_kept(
+        tmp_path, capsys, monkeypatch):
+    """Every trial of eq10 ends in ``error`` (its builder raises: a software failure): one
+    error line naming it, exit 1, and both laws' rows written; eq9's rows are results."""
+    import dataclasses
+
+    from stewart_pin.control import registry
+
+    broken = dataclasses.replace(registry.LAW_REGISTRY["eq10"], build=_cannot_build)
+    monkeypatch.setitem(registry.LAW_REGISTRY, "eq10", broken)
+    study = tmp_path / "broken.toml"
+    study.write_text(MONTECARLO)
+    out = tmp_path / "out"
+    proc = run_in_process(capsys, "montecarlo", study, "--out", out, "--workers", "1", "--quiet")
+    assert proc.returncode == 1
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("stewart-pin: error:")]
+    assert len(errors) == 1 and "law eq10" in errors[0] and "all 3 of its trials" in errors[0]
+    assert "Traceback" not in proc.stderr
+    table = pd.read_parquet(out / "trials.parquet")
+    assert sorted(table.law.unique()) == ["eq10", "eq9"] and len(table) == 6
+    assert (table[table.law == "eq10"].status == "error").all()
+    eq9 = table[table.law == "eq9"]
+    assert (eq9.status == "ok").all()
+    # the terminal's shares: eq10 ended ok in none of its trials; the verdict share names its count
+    line = next(words.split() for words in proc.stdout.splitlines() if words.startswith("eq10 "))
+    assert line[1:3] == ["3", "0%"]
+    assert line[4] == "-" and line[5] == str(int(table[table.law == "eq10"].linear_stable.notna().sum()))
+    assert "eq10: 3 error" in proc.stdout and "eq9: 3 ok" in proc.stdout
+    assert "share of the trials with a linear verdict" in proc.stdout
+
+
+def test_physical_failures_are_counted_not_errors():
+    """A law whose trials diverge or leave the reach is a result: counted by status, not
+    reported as a law that could not run."""
+    from stewart_pin.montecarlo.summaries import laws_that_could_not_run, status_counts
+
+    table = pd.DataFrame({"law": ["eq13"] * 4 + ["eq9"] * 2,
+                          "status": ["ok", "diverged", "out_of_reach", "diverged", "error", "error"],
+                          "reason": ["", "x", "y", "x", "boom", "boom"]})
+    assert status_counts(table, "eq13") == "1 ok, 2 diverged, 1 out_of_reach"
+    assert laws_that_could_not_run(table, ["eq13", "eq9"]) == [("eq9", 2, "boom")]

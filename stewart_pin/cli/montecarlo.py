@@ -65,6 +65,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from stewart_pin.montecarlo import Store, check_scheduler_address, load_montecarlo
     from stewart_pin.studies.shipped import find_study
 
+    from .main import EXIT_ERROR
     from .sweep import is_sweep, print_table, run_sweep
 
     path = find_study(args.study)
@@ -72,8 +73,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         study = load_montecarlo(path, trials=args.trials, overrides=args.overrides, point=args.point)
         if args.scheduler is not None:
             check_scheduler_address(args.scheduler)  # at once, before the model loads
-        _run(study, args.out, study.plant.load(), args, args.resume)
-        return 0
+        return _run(study, args.out, study.plant.load(), args, args.resume)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
 
@@ -85,18 +85,23 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     def run(study, folder: Path) -> str:
         if study.plant not in plants:
             plants[study.plant] = study.plant.load()
-        _run(study, folder, plants[study.plant], args, Store(folder).holds_study(), summary=False)
-        return "ok"
+        code = _run(study, folder, plants[study.plant], args, Store(folder).holds_study(), summary=False)
+        return "ok" if code == 0 else "law_error"
 
-    run_sweep("montecarlo", path, args.overrides, args.out, load, run, resume=args.resume,
-              quiet=args.quiet, trials=args.trials)
+    statuses = run_sweep("montecarlo", path, args.overrides, args.out, load, run, resume=args.resume,
+                         quiet=args.quiet, trials=args.trials)
     print_table(args.out)
-    return 0
+    return EXIT_ERROR if "law_error" in statuses else 0
 
 
-def _run(study, out: Path, sm, args: argparse.Namespace, resume: bool, summary: bool = True) -> None:
-    """Run one Monte Carlo study into ``out`` and print what it did."""
+def _run(study, out: Path, sm, args: argparse.Namespace, resume: bool, summary: bool = True) -> int:
+    """Run one Monte Carlo study into ``out`` and print what it did; return the exit code:
+    :data:`~stewart_pin.cli.main.EXIT_ERROR` when a law could not run in any trial (every
+    one of its trials ended in ``error``; the outputs, its rows included, are written), else 0."""
     from stewart_pin.montecarlo import run_montecarlo, summary_text
+    from stewart_pin.montecarlo.summaries import laws_that_could_not_run
+
+    from .main import EXIT_ERROR
 
     try:
         run = run_montecarlo(study, out, model=sm, workers=args.workers,
@@ -114,3 +119,8 @@ def _run(study, out: Path, sm, args: argparse.Namespace, resume: bool, summary: 
         what += f", {run.resumed} already done"
     print(f"{study.name}: {run.trials} trials x {len(study.laws)} laws ({what}) in "
           f"{run.wall_time_s:.1f} s; outputs in {run.out}/")
+    broken = laws_that_could_not_run(run.table, study.laws)
+    for law, n, reason in broken:
+        print(f"stewart-pin: error: law {law} could not run: all {n} of its trials ended in "
+              f"error (first: {reason})", file=sys.stderr)
+    return EXIT_ERROR if broken else 0

@@ -107,21 +107,58 @@ def verdict_check_warning(table: pd.DataFrame) -> str | None:
             f"{VERDICT_CHECK} of trials.csv")
 
 
+def status_counts(table: pd.DataFrame, law: str) -> str:
+    """How a law's trials ended, counted: ``"18 ok, 2 diverged"`` (statuses by count, then
+    name). A physical failure (out of reach, diverged, ...) is a result and is counted here
+    like ``ok``; ``error`` (the law could not run) is too."""
+    counts = table.loc[table["law"] == law, "status"].astype(str).value_counts()
+    order = sorted(counts.items(), key=lambda kv: (kv[0] != "ok", -kv[1], kv[0]))
+    return ", ".join(f"{n} {status}" for status, n in order)
+
+
+def laws_that_could_not_run(table: pd.DataFrame, laws: Iterable[str]) -> list[tuple[str, int, str]]:
+    """The laws every one of whose trials ended in ``error`` (a software failure: the law
+    could not run, not a physical outcome), as ``(law, trials, first reason)``; a law
+    without a trial is not one."""
+    found = []
+    for law in laws:
+        d = table[table["law"] == law]
+        if len(d) and (d["status"].astype(str) == "error").all():
+            found.append((law, len(d), str(d["reason"].iloc[0])))
+    return found
+
+
 def summary_text(run, laws: Iterable[str]) -> str:
     """A short per-law summary for the terminal (``run``: a
-    :class:`~stewart_pin.montecarlo.runner.MonteCarloRun`, or anything with its ``summary``)."""
+    :class:`~stewart_pin.montecarlo.runner.MonteCarloRun`, or anything with its ``summary``
+    and ``table``).
+
+    ``ok`` and ``settled`` are shares of the law's trials, ``stable`` the share of its trials
+    that have a linear verdict, their number beside it (``of``; ``-``: no share, no trial
+    to take it over); under the table, per law, how its trials ended (:func:`status_counts`).
+    """
     s = run.summary.set_index(["law", "metric"])
-    lines = [f"{'law':<6} {'trials':>6} {'ok':>6} {'settled':>8} {'stable':>7}  "
+    table = getattr(run, "table", None)
+    lines = [f"{'law':<6} {'trials':>6} {'ok':>6} {'settled':>8} {'stable':>7} {'of':>5}  "
              f"{'final Fe_z [N] p50 (p5..p95)':<32} {'overshoot % p50':>15} "
              f"{'settling s p50':>14}"]
+    ended = []
     for law in laws:
         if (law, "final_force_z_N") not in s.index:
             continue
         f = s.loc[(law, "final_force_z_N")]
         o = s.loc[(law, "force_overshoot_pct")]
         st = s.loc[(law, "settling_time_s")]
-        lines.append(f"{law:<6} {int(f.trials):>6} {percent(f.share_ok):>6} "
-                     f"{percent(f.share_settled):>8} {percent(f.share_linear_stable):>7}  "
+        verdicts = "" if table is None else str(int(table.loc[table["law"] == law, "linear_stable"].notna().sum()))
+        lines.append(f"{law:<6} {int(f.trials):>6} {percent(f.share_ok) or '-':>6} "
+                     f"{percent(f.share_settled) or '-':>8} {percent(f.share_linear_stable) or '-':>7} "
+                     f"{verdicts:>5}  "
                      f"{f.p50:>9.1f} ({f.p5:.1f}..{f.p95:.1f}){'':<4} {o.p50:>15.1f} "
                      f"{st.p50:>14.3f}")
+        if table is not None:
+            ended.append(f"{law}: {status_counts(table, law)}")
+    lines.append("ok, settled: shares of the trials; stable: share of the trials with a linear "
+                 "verdict (of: their number)")
+    if ended:
+        lines.append("ended: " + "; ".join(ended))
     return "\n".join(lines)
