@@ -154,3 +154,25 @@ def test_physical_failures_are_counted_not_errors():
                           "reason": ["", "x", "y", "x", "boom", "boom"]})
     assert status_counts(table, "eq13") == "1 ok, 2 diverged, 1 out_of_reach"
     assert laws_that_could_not_run(table, ["eq13", "eq9"]) == [("eq9", 2, "boom")]
+
+
+@pytest.mark.slow
+def test_stability_prints_no_verdict_where_there_is_none(tmp_path):
+    """``stability``'s table: the linear verdict beside the status; a case without an
+    equilibrium in reach has an empty verdict (not "unstable") and its reason as status."""
+    study = tmp_path / "stability.toml"
+    study.write_text(UNSTABLE + '\n[[case]]\nname = "far"\nlaw = "eq9"\nparams = "exact"\n'
+                     'Fd = [0, 0, -1e6, 0, 0, 0]\n')
+    out = tmp_path / "out"
+    proc = run("stability", study, "--out", out, "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    table = pd.read_csv(out / "stability.csv").set_index("case")
+    header, ref = _console_row(proc.stdout, "reference")
+    column = header.index("linear")
+    assert header[column + 1] == "status"
+    _, unstable = _console_row(proc.stdout, "eq13_low_force")
+    assert ref[column] == ("stable" if table.loc["reference"].stable else "unstable")
+    assert unstable[column:column + 2] == ["unstable", "ok"] and not table.loc["eq13_low_force"].stable
+    far = next(line for line in proc.stdout.splitlines() if line.split()[:1] == ["far"])
+    assert str(table.loc["far"].reason) in far and "unstable" not in far and " stable" not in far
+    assert "settled: not simulated here" in proc.stdout

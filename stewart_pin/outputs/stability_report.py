@@ -61,7 +61,10 @@ __all__ = ["StabilityResult", "StabilitySettings", "analyse_cases", "analyse_map
            "stability_map_figure", "summary_text", "write_stability_report"]
 
 STABILITY_COLUMNS = ["case", "law", "params", "max_real_pole_per_s", "min_damping_ratio", "stable"]
-"""The columns of the terminal summary (``stability.csv`` has more)."""
+"""The columns of ``stability.csv`` the terminal summary shows (it has more), ``stable`` as
+``linear`` (:func:`console_cases`)."""
+NOT_SIMULATED = ("settled: not simulated here (the per-case verdicts are linear; "
+                 "`stewart-pin simulate` runs the cases)")
 SLOWEST_MODES = 3
 """How many of the slowest distinct modes of each case the report lists."""
 
@@ -477,10 +480,23 @@ def report_markdown(result: StabilityResult) -> str:
     return "\n".join(lines)
 
 
+def console_cases(table: pd.DataFrame) -> pd.DataFrame:
+    """The per-case table the command prints: :data:`STABILITY_COLUMNS` with ``stable`` as
+    ``linear`` (``stable``, ``unstable``, or empty where the case has no verdict: no
+    equilibrium or no linear model) beside ``status`` (``ok``, or why there is no verdict)."""
+    shown = table[STABILITY_COLUMNS].copy()
+    reasons = table["reason"].fillna("").astype(str) if "reason" in table.columns else pd.Series("", index=table.index)
+    shown["linear"] = ["" if reason else ("stable" if bool(stable) else "unstable")
+                       for stable, reason in zip(table["stable"], reasons)]
+    shown["status"] = [reason or "ok" for reason in reasons]
+    return shown.drop(columns="stable")
+
+
 def summary_text(result: StabilityResult) -> str:
     """The short summary the command prints."""
     table = result.table
-    lines = [table[STABILITY_COLUMNS].to_string(index=False, float_format=lambda v: f"{v:.4g}")]
+    lines = [console_cases(table).to_string(index=False, float_format=lambda v: f"{v:.4g}"),
+             NOT_SIMULATED]
     if result.settings is not None:
         s = result.settings
         n_stable, _, n_sim, n_agree = _map_counts(result)
