@@ -24,7 +24,7 @@ import sys
 
 PROG = "stewart-pin"
 
-COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness", "tune",
+COMMAND_MODULES: tuple[str, ...] = ("model", "simulate", "montecarlo", "stability", "robustness", "tune", "impedance",
                                    "studies")
 """Subcommand groups, each a module of this package with a ``register`` function."""
 
