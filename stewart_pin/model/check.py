@@ -15,6 +15,9 @@ the configuration of the tree there (the closed-form inverse kinematics):
   platform still at ``x0``) and the URDF's effort limits of the prismatic joints
   (``model.effortLimit`` at their velocity indices); :meth:`CheckReport.over_effort` names
   the legs whose holding force exceeds its limit (``stewart-pin model check`` warns);
+* each leg's length at home (universal centre to spherical centre), its stroke and the
+  margins to both ends of it (``length - stroke_min``, ``stroke_max - length``); each leg
+  under a label that tells it apart (:func:`~stewart_pin.model.legs.leg_labels`);
 * the condition number of the leg Jacobian ``J(x0)`` of Eq. 5;
 * the largest differences between Pinocchio's and yourdfpy's reading of the URDF
   (:func:`stewart_pin.model.crosscheck.compare_parsers`).
@@ -66,6 +69,10 @@ class CheckReport:
     condition: float
     crosscheck: CrossCheckReport | None = None
     effort_limits: np.ndarray | None = None
+    leg_lengths: np.ndarray | None = None
+    """Leg lengths at home (m), in the order of ``leg_names``."""
+    stroke: np.ndarray | None = None
+    """Each leg's stroke ``[min, max]`` (m, 6 x 2)."""
 
     def over_effort(self) -> list[tuple[str, float, float]]:
         """``(leg, |tau0|, limit)`` of every leg whose holding force exceeds its effort limit."""
@@ -134,6 +141,7 @@ def check_report(sm, n_configurations: int = 10) -> CheckReport:
     from stewart_pin.model.crosscheck import compare_parsers
     from stewart_pin.model.dynamics import TaskSpaceDynamics
     from stewart_pin.model.kinematics import Kinematics, condition_number
+    from stewart_pin.model.legs import leg_labels
     from stewart_pin.model.loading import closure_residuals
 
     model = sm.model
@@ -152,10 +160,11 @@ def check_report(sm, n_configurations: int = 10) -> CheckReport:
         urdf_path=sm.urdf_path, sidecar_path=sm.sidecar_path, nv=model.nv,
         closure_rows=rows, rank=rank, bodies=bodies, total_mass=sm.total_mass(),
         worst_residual=float(residuals[worst]), worst_closure=sm.closure_names[worst],
-        x0=kin.x0, leg_names=[leg.name.split("_")[0] for leg in sm.legs], tau0=tau0,
+        x0=kin.x0, leg_names=leg_labels([leg.name for leg in sm.legs]), tau0=tau0,
         condition=condition_number(kin.jacobian(kin.x0)),
         crosscheck=compare_parsers(sm.urdf_path, n_configurations=n_configurations),
-        effort_limits=np.array(model.effortLimit[sm.actuated_v], float))
+        effort_limits=np.array(model.effortLimit[sm.actuated_v], float),
+        leg_lengths=np.array(kin.leg_lengths(kin.x0), float), stroke=np.array(kin.stroke, float))
 
 
 def _g(value: float) -> str:
@@ -168,6 +177,20 @@ def _mass_lines(r: CheckReport) -> list[str]:
     lines = ["Masses", f"  {'body':<{width_body}}  {'joint':<{width_joint}}  {'mass':>10}"]
     lines += [f"  {b:<{width_body}}  {j:<{width_joint}}  {m:10.3f} kg" for b, j, m in r.bodies]
     lines.append(f"  {'total':<{width_body}}  {'':<{width_joint}}  {r.total_mass:10.3f} kg")
+    return lines
+
+
+def _leg_length_lines(r: CheckReport) -> list[str]:
+    """The legs at home: length, stroke and the margins to its two ends (m)."""
+    if r.leg_lengths is None or r.stroke is None:
+        return []
+    width = max(len("leg"), *(len(n) for n in r.leg_names))
+    lines = ["Leg lengths at home (m)",
+             f"  {'leg':<{width}}  {'length':>10}  {'stroke min':>10}  {'stroke max':>10}  "
+             f"{'margin to min':>13}  {'margin to max':>13}"]
+    for name, length, (lo, hi) in zip(r.leg_names, r.leg_lengths, r.stroke):
+        lines.append(f"  {name:<{width}}  {length:10.6f}  {lo:10.6f}  {hi:10.6f}  "
+                     f"{length - lo:13.6f}  {hi - length:13.6f}")
     return lines
 
 
@@ -196,6 +219,7 @@ def format_check_report(r: CheckReport) -> str:
     lines += [f"  {name:<{w}}{f:14.6f} N" for name, f in zip(r.leg_names, r.tau0)]
     if r.effort_limits is not None:
         lines.append(f"  {'smallest effort limit (URDF)':<{w}}{float(np.min(r.effort_limits)):14.6f} N")
+    lines += ["", *_leg_length_lines(r)]
     lines += [
         "",
         "Leg Jacobian J at home",

@@ -35,6 +35,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from stewart_pin.errors import ParameterError
 from stewart_pin.model.parameters import N_LEGS, StewartParameters
 
 URDF_NAME = "stewart.urdf"
@@ -223,10 +224,27 @@ def written_from(text: str) -> StewartParameters | None:
     return p if p is not None and urdf_body(urdf_text(p)) == urdf_body(text) else None
 
 
+def check_buildable(p: StewartParameters, a: Anchors | None = None) -> None:
+    """Raise a one-line :class:`~stewart_pin.errors.ParameterError` naming the first leg that
+    cannot be built as ``p`` states it: one whose lower and upper parts together
+    (``lower_leg_length + upper_leg_length``) are shorter than its length at the nominal pose
+    (the parts could not meet)."""
+    _, lengths = nominal_legs(p, a)
+    parts = p.lower_leg_length + p.upper_leg_length
+    for k, length in enumerate(lengths):
+        if parts < length:
+            raise ParameterError(
+                f"{leg_name(k)}: lower_leg_length + upper_leg_length = {parts:.6g} m is shorter "
+                f"than the leg's length at the nominal pose, {length:.6g} m (tip_height "
+                f"{p.tip_height:g} m): its parts cannot reach")
+
+
 def urdf_text(p: StewartParameters) -> str:
     """The URDF of the manipulator described by ``p`` (deterministic text); its header
-    carries ``p`` (module docstring)."""
+    carries ``p`` (module docstring). A leg that cannot be built is a
+    :class:`~stewart_pin.errors.ParameterError` (:func:`check_buildable`)."""
     a = anchors(p)
+    check_buildable(p, a)
     directions, lengths = nominal_legs(p, a)
     lo, up, pl = lower_leg_inertia(p), upper_leg_inertia(p), platform_inertia(p)
     ulim = p.universal_limit_rad

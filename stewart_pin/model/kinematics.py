@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_pin.errors import KinematicsError
+from stewart_pin.model.legs import leg_labels
 from stewart_pin.model.loading import StewartModel
 
 FK_TOLERANCE = 1e-12
@@ -191,7 +192,7 @@ class Kinematics:
 
     def check_reach(self, lengths, q1=None, q2=None) -> None:
         """Raise :class:`KinematicsError` naming the first leg out of stroke or limits."""
-        names = [g.name.split("_")[0] for g in self.sm.legs]
+        names = leg_labels([g.name for g in self.sm.legs])
         bad = (lengths < self.stroke[:, 0]) | (lengths > self.stroke[:, 1])
         if bad.any():
             k = int(np.argmax(bad))

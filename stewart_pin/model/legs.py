@@ -49,6 +49,19 @@ CENTRE_TOLERANCE = 1e-9
 """Largest distance (m) accepted between the two universal axes (they must intersect)."""
 
 
+def leg_labels(names) -> list[str]:
+    """Short labels that tell the legs apart, from their closures' names: the fewest
+    leading ``_``-separated words that are distinct for every leg (``leg1_spherical`` ..
+    ``leg6_spherical``: ``leg1`` .. ``leg6``; ``ball_1`` .. ``ball_6``: the whole names), the
+    same number of words for every leg; the whole names if no prefix tells them apart."""
+    words = [str(n).split("_") for n in names]
+    for count in range(1, max((len(w) for w in words), default=1) + 1):
+        labels = ["_".join(w[:count]) for w in words]
+        if len(set(labels)) == len(labels):
+            return labels
+    return [str(n) for n in names]
+
+
 @dataclass(frozen=True)
 class LegGeometry:
     """A leg's geometry at the zero configuration (world axes), from :func:`recognise_leg`."""

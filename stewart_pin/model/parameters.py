@@ -175,3 +175,68 @@ def with_anchor_errors(params: StewartParameters, std: float, seed: int = 0) -> 
                np.asarray(params.platform_anchor_offsets, float) + std * unit[1]]
     base, platform = (tuple(tuple(float(v) for v in row) for row in o) for o in offsets)
     return params.replace(base_anchor_offsets=base, platform_anchor_offsets=platform)
+
+
+BASE_PAIR_CENTRES_DEG = (0.0, 120.0, 240.0)
+"""The centres of the base's anchor pairs (deg): the layout of the module docstring."""
+PLATFORM_PAIR_CENTRES_DEG = (60.0, 180.0, 300.0)
+"""The centres of the platform's anchor pairs (deg)."""
+LAYOUT_KEYS = ("base_height", "base_anchor_spacing", "platform_anchor_spacing")
+"""Keys of a layout given as a user measures it, turned into :class:`StewartParameters`
+fields by :func:`layout_changes`: ``base_height`` (m, the height of the base's universal
+centres in the world frame, where the tip is at ``tip_height``), ``base_anchor_spacing`` and
+``platform_anchor_spacing`` (m, the distance between the two anchors of a pair, on the
+anchor circle)."""
+
+
+def pair_half_angle_deg(spacing: float, radius: float, key: str) -> float:
+    r"""The half-angle (deg) between the two anchors of a pair ``spacing`` apart on a circle
+    of ``radius``: the chord ``s = 2 r sin(delta)``, so ``delta = asin(s / (2 r))``; the
+    pairs of the layout do not overlap when ``delta < 60`` deg (``s < sqrt(3) r``)."""
+    if not (np.isfinite(spacing) and 0.0 < spacing < np.sqrt(3.0) * radius):
+        raise ParameterError(f"parameter {key} must be a distance in (0, sqrt(3) x radius = "
+                             f"{np.sqrt(3.0) * radius:.6g}) m (two anchors of a pair on the "
+                             f"circle of radius {radius:g} m, the pairs apart), got {spacing!r}")
+    return float(np.degrees(np.arcsin(spacing / (2.0 * radius))))
+
+
+def base_anchor_angles(half_angle_deg: float) -> tuple:
+    """The base anchors' angles (deg) of pairs ``+/- half_angle_deg`` about
+    :data:`BASE_PAIR_CENTRES_DEG`, in leg order: ``(-d, d, 120 - d, 120 + d, 240 - d, 240 + d)``."""
+    d = float(half_angle_deg)
+    return tuple(c + sign * d for c in BASE_PAIR_CENTRES_DEG for sign in (-1.0, 1.0))
+
+
+def platform_anchor_angles(half_angle_deg: float) -> tuple:
+    """The platform anchors' angles (deg) of pairs ``+/- half_angle_deg`` about
+    :data:`PLATFORM_PAIR_CENTRES_DEG`, in leg order (leg ``k`` of the base's pair ``j`` meets
+    the neighbouring platform pair: ``(-60 + d, 60 - d, 60 + d, 180 - d, 180 + d, 300 - d)``)."""
+    d = float(half_angle_deg)
+    c = PLATFORM_PAIR_CENTRES_DEG
+    return (c[2] - 360.0 + d, c[0] - d, c[0] + d, c[1] - d, c[1] + d, c[2] - d)
+
+
+def layout_changes(changes: dict) -> dict:
+    """``changes`` (:class:`StewartParameters` fields and :data:`LAYOUT_KEYS`) as fields only:
+    an anchor spacing becomes the anchor angles of its pairs (:func:`pair_half_angle_deg`,
+    on the given or default radius), ``base_height`` is added to the z of every
+    ``base_anchor_offsets`` (the universal centres at that height). A spacing and the angles
+    it sets are exclusive (a :class:`ParameterError` naming both)."""
+    out = {k: v for k, v in changes.items() if k not in LAYOUT_KEYS}
+    for side, make in (("base", base_anchor_angles), ("platform", platform_anchor_angles)):
+        key = f"{side}_anchor_spacing"
+        if key not in changes:
+            continue
+        angles = f"{side}_anchor_angles_deg"
+        if angles in changes:
+            raise ParameterError(f"parameters {key} and {angles} are exclusive: give the "
+                                 "anchors' spacing or their angles")
+        radius = float(changes.get(f"{side}_radius", getattr(ACTUAL, f"{side}_radius")))
+        out[angles] = make(pair_half_angle_deg(float(changes[key]), radius, key))
+    if "base_height" in changes:
+        h = float(changes["base_height"])
+        if not np.isfinite(h):
+            raise ParameterError(f"parameter base_height must be a finite height in m, got {h!r}")
+        offsets = changes.get("base_anchor_offsets", ACTUAL.base_anchor_offsets)
+        out["base_anchor_offsets"] = tuple((float(o[0]), float(o[1]), float(o[2]) + h) for o in offsets)
+    return out

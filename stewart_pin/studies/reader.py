@@ -54,7 +54,7 @@ from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
 from stewart_pin.model.groups import Estimates, plant_values
 from stewart_pin.model.loading import shipped_path
-from stewart_pin.model.parameters import ACTUAL, StewartParameters
+from stewart_pin.model.parameters import ACTUAL, LAYOUT_KEYS, StewartParameters, layout_changes
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
 from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
 from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
@@ -109,7 +109,7 @@ PLANT_PARAMETER_KEYS = tuple(k for k in _PARAM_DEFAULTS if k != "leg_length_offs
 """The ``[plant]`` keys: a URDF (and sidecar) or the parameters of the manipulator (every
 :class:`~stewart_pin.model.parameters.StewartParameters` field but ``leg_length_offsets``, an
 error of the controller's sensors, not of the manipulator), and its ``home``."""
-PLANT_KEYS = PLANT_FILE_KEYS + PLANT_PARAMETER_KEYS
+PLANT_KEYS = PLANT_FILE_KEYS + PLANT_PARAMETER_KEYS + LAYOUT_KEYS
 
 
 @dataclass(frozen=True)
@@ -411,7 +411,7 @@ class _Parser(TableReader):
         where = "[plant]"
         self.check_keys(t, PLANT_KEYS, where)
         home = tuple(float(v) for v in self.vector6(t, "home", where)) if "home" in t else None
-        given = [k for k in PLANT_PARAMETER_KEYS if k in t]
+        given = [k for k in PLANT_PARAMETER_KEYS + LAYOUT_KEYS if k in t]
         if "urdf" in t and given:
             self.fail(where, f"urdf and the parameter {given[0]} are exclusive: give a URDF "
                              "or the manipulator's parameters, not both")
@@ -420,7 +420,7 @@ class _Parser(TableReader):
         if given:
             changes = {k: self.parameter(t[k], k, where) for k in given}
             try:
-                params = ACTUAL.replace(**changes)
+                params = ACTUAL.replace(**layout_changes(changes))
             except ParameterError as err:
                 self.fail(where, str(err))
             source = PlantSource(parameters=params, changes=changes, home=home)
@@ -527,7 +527,7 @@ class _Parser(TableReader):
         return sets, resolved
 
     def parameter(self, value, key: str, where: str):
-        default = _PARAM_DEFAULTS[key]
+        default = _PARAM_DEFAULTS.get(key, 0.0)  # LAYOUT_KEYS: numbers
         if not isinstance(default, tuple):
             if not is_number(value):
                 self.fail(where, f"{key} must be a number, got {show(value)}")
