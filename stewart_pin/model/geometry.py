@@ -228,11 +228,12 @@ def check_buildable(p: StewartParameters, a: Anchors | None = None) -> None:
     """Raise a one-line :class:`~stewart_pin.errors.ParameterError` naming the first leg that
     cannot be built as ``p`` states it: one whose lower and upper parts together
     (``lower_leg_length + upper_leg_length``) are shorter than its length at the nominal pose
-    (the parts could not meet)."""
+    (the parts could not meet). A leg longer than its stroke there is left to the check of
+    the home's reach, which names it (:func:`stewart_pin.model.source.check_home`)."""
     _, lengths = nominal_legs(p, a)
     parts = p.lower_leg_length + p.upper_leg_length
     for k, length in enumerate(lengths):
-        if parts < length:
+        if parts < length <= p.stroke_max:
             raise ParameterError(
                 f"{leg_name(k)}: lower_leg_length + upper_leg_length = {parts:.6g} m is shorter "
                 f"than the leg's length at the nominal pose, {length:.6g} m (tip_height "

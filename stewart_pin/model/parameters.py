@@ -216,12 +216,15 @@ def platform_anchor_angles(half_angle_deg: float) -> tuple:
     return (c[2] - 360.0 + d, c[0] - d, c[0] + d, c[1] - d, c[1] + d, c[2] - d)
 
 
-def layout_changes(changes: dict) -> dict:
-    """``changes`` (:class:`StewartParameters` fields and :data:`LAYOUT_KEYS`) as fields only:
-    an anchor spacing becomes the anchor angles of its pairs (:func:`pair_half_angle_deg`,
-    on the given or default radius), ``base_height`` is added to the z of every
-    ``base_anchor_offsets`` (the universal centres at that height). A spacing and the angles
-    it sets are exclusive (a :class:`ParameterError` naming both)."""
+def layout_changes(changes: dict, base: StewartParameters | None = None) -> dict:
+    """``changes`` (:class:`StewartParameters` fields and :data:`LAYOUT_KEYS`) to be applied
+    to ``base`` (default :data:`ACTUAL`), as fields only: an anchor spacing becomes the
+    anchor angles of its pairs (:func:`pair_half_angle_deg`, on the radius of ``changes``,
+    else of ``base``); ``base_height`` (absolute, whatever ``base`` has) is added to the z of
+    every ``base_anchor_offsets`` of ``changes`` (else zero offsets): the universal centres
+    at that height. A spacing and the angles it sets are exclusive (a
+    :class:`ParameterError` naming both)."""
+    base = ACTUAL if base is None else base
     out = {k: v for k, v in changes.items() if k not in LAYOUT_KEYS}
     for side, make in (("base", base_anchor_angles), ("platform", platform_anchor_angles)):
         key = f"{side}_anchor_spacing"
@@ -231,7 +234,7 @@ def layout_changes(changes: dict) -> dict:
         if angles in changes:
             raise ParameterError(f"parameters {key} and {angles} are exclusive: give the "
                                  "anchors' spacing or their angles")
-        radius = float(changes.get(f"{side}_radius", getattr(ACTUAL, f"{side}_radius")))
+        radius = float(changes.get(f"{side}_radius", getattr(base, f"{side}_radius")))
         out[angles] = make(pair_half_angle_deg(float(changes[key]), radius, key))
     if "base_height" in changes:
         h = float(changes["base_height"])

@@ -515,10 +515,10 @@ class _Parser(TableReader):
             if not isinstance(fields, dict):
                 self.fail("[estimates]", f"{name} must be a table [estimates.{name}] of "
                           f"parameter fields, got {show(fields)}")
-            self.check_keys(fields, tuple(_PARAM_DEFAULTS), where)
+            self.check_keys(fields, tuple(_PARAM_DEFAULTS) + LAYOUT_KEYS, where)
             changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
             try:
-                params = cast(StewartParameters, plant).replace(**changes)
+                params = cast(StewartParameters, plant).replace(**layout_changes(changes, plant))
             except ParameterError as err:
                 self.fail(where, str(err))
             sets[name] = params
