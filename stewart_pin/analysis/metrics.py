@@ -121,6 +121,36 @@ def impedance_model_prediction(case, t) -> pd.DataFrame:
     return case.impedance.response_z(K[2], B[2], case.Fd, t)
 
 
+POSE_MATCH_M = 1e-9
+"""How close (m, rad) two poses must be to count as the same in :func:`exact_response_gap`."""
+
+
+def exact_response_gap(case, x0) -> str | None:
+    """Why :func:`impedance_model_prediction` is not this case's exact Eq. 4 response, or
+    None where it is.
+
+    The prediction solves ``Mx dz'' + (Bx + Be) dz' + (Kx + Ke) dz = -Fd_z`` from rest at
+    ``dz = 0`` (:meth:`~stewart_pin.control.laws.ImpedanceModel.response_z`): exact for a
+    two-sided spring-damper (``kind = "spring_damper"``) whose rest pose is the impedance's
+    ``x0`` (the plant's home, ``x0``) with the run starting at rest there. A one-sided surface
+    (contact may open), another environment, a spring at rest elsewhere or a start away
+    from ``x0`` make it describe another run.
+    """
+    from stewart_pin.simulation.environment import SpringDamper
+
+    env = case.environment
+    x0 = np.asarray(x0, float)
+    if not isinstance(env, SpringDamper):
+        kind = "one-sided" if type(env).__name__ == "UnilateralSurface" else type(env).__name__
+        return f"the environment is {kind}, not a two-sided spring-damper"
+    if not np.allclose(np.asarray(env.xe, float), x0, rtol=0.0, atol=POSE_MATCH_M):
+        return "the spring's rest pose is not the impedance's x0"
+    start = x0 if getattr(case, "x_start", None) is None else np.asarray(case.x_start, float)
+    if not np.allclose(start, x0, rtol=0.0, atol=POSE_MATCH_M):
+        return "the run does not start at the impedance's x0"
+    return None
+
+
 def impedance_model_steady_force(case) -> float:
     """The contact force along z at which that prediction settles (Fig. 4's steady line):
     ``Ke (Kx + Ke)^-1 Fd_z`` (:meth:`~stewart_pin.control.laws.ImpedanceModel.steady_force`)

@@ -91,12 +91,14 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from stewart_pin.studies.reader import load_study, study_path
 
     return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper"),
-                                     args.overrides), args.out, args.quiet)
+                                     args.overrides), args.out, args.quiet, paper=True)
 
 
-def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -> int:
+def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True,
+                   paper: bool = False) -> int:
     """Check the output folder, run every case, write the outputs whole, print a summary
-    (``summary``: the metrics and claims; else the last line only).
+    (``summary``: the metrics and claims; else the last line only). ``paper``: the figures
+    carry the paper's figure numbers (``stewart-pin paper``), else the study's name.
 
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
     when the run finished but a case not marked ``may_fail`` did not end ok or ended ok
@@ -120,10 +122,10 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
 
     try:  # the time series and figures are written while the reruns run
         run = run_study(study, study.plant.load(), progress=progress.update, on_case=finished,
-                        meanwhile=lambda run: write_result_outputs(run, folder.path))
+                        meanwhile=lambda run: write_result_outputs(run, folder.path, paper))
     except StudyInterrupted as stop:  # keep what finished, marked as interrupted
         progress.close()
-        write_study_report(stop.run, folder.path)
+        write_study_report(stop.run, folder.path, paper=paper)
         folder.commit()
         print(f"stewart-pin: interrupted; the {len(stop.run.results)} finished cases are "
               f"written to {out}/ (marked interrupted in study.json and claims.md)", file=sys.stderr)
@@ -133,7 +135,7 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
         raise
     finally:
         progress.close()
-    text = write_study_report(run, folder.path, results_written=True)
+    text = write_study_report(run, folder.path, results_written=True, paper=paper)
     folder.commit()
     if summary:
         print(text + "\n")

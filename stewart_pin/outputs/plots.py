@@ -16,6 +16,10 @@ global state, so importing it changes nothing in a notebook.
 * :func:`fig_claim_f`: claim (f), the RMS force difference to the reference against
   ``|Fd|`` for ``Gp`` scaled as ``1/|Fd|`` and for fixed gains.
 
+Titles: each function takes ``name``, the title's first words: by default the paper's
+figure number (``"Fig. 3"``: ``stewart-pin paper``); a study's own figures are titled by
+its name (:func:`stewart_pin.outputs.report.write_figures`).
+
 Forces are the environment's wrench on the tip (the simulator's sign convention): with the
 tip pushing up (``Fd_z = -500`` N) the curves are negative, where the paper plots +500 N.
 Curves that coincide are drawn with distinct line styles and markers, and the legend says
@@ -130,7 +134,8 @@ def _finish(ax, title: str, xlabel: str, ylabel: str, ncol: int = 1) -> None:
     ax.legend(loc="best", fontsize="small", ncol=ncol)
 
 
-def fig3_motion(results: Iterable | Mapping, z0: float | None = None, ax=None) -> Figure:
+def fig3_motion(results: Iterable | Mapping, z0: float | None = None, ax=None,
+                name: str = "Fig. 3") -> Figure:
     """Fig. 3: tip ``z - z0`` in mm against time for every case of ``results``.
 
     ``z0``: the operating point's height (m); by default each case's first sample (every run
@@ -142,7 +147,7 @@ def fig3_motion(results: Iterable | Mapping, z0: float | None = None, ax=None) -
         ref = _start_height(r) if z0 is None else z0
         curves.append((_label(r), r.data[col.TIME].to_numpy(), (r.data[col.Z].to_numpy() - ref) * 1e3))
     _plot_curves(ax, curves)
-    _finish(ax, "Fig. 3 -- tip motion in contact", "time t [s]", "tip z - z0 [mm]")
+    _finish(ax, f"{name} -- tip motion in contact", "time t [s]", "tip z - z0 [mm]")
     return fig
 
 
@@ -153,11 +158,13 @@ def steady_contact_force(case) -> float:
 
 
 def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
-               steady: float | None = None, ax=None) -> Figure:
+               steady: float | None = None, ax=None, name: str = "Fig. 4",
+               note: str | None = None) -> Figure:
     """Fig. 4: ``Fe_z`` of every case, ``Fd_z`` and the steady force ``steady`` (Eq. 4,
     :func:`steady_contact_force`) as horizontal lines, and the impedance-model response
     (a DataFrame with ``t_s`` and ``Fe_z_N``, or None) thin dashed on top. The legend sits
-    below the axes, off the curves (a new Figure is made :data:`FIG4_SIZE` for it)."""
+    below the axes, off the curves (a new Figure is made :data:`FIG4_SIZE` for it).
+    ``note``: a line written in the axes (why the exact response is not drawn)."""
     new = ax is None
     fig, (ax,) = _axes(ax)
     if new:
@@ -175,14 +182,17 @@ def fig4_force(results: Iterable | Mapping, prediction_df, Fd_z: float,
     if steady is not None:
         ax.axhline(steady, color="tab:green", ls="-.", lw=1.2,
                    label=f"steady force Ke (Kx + Ke)^-1 Fd = {steady:.1f} N")
-    _finish(ax, f"Fig. 4 -- contact force (Fd_z = {Fd_z:g} N)", "time t [s]",
+    if note:
+        ax.text(0.01, 0.02, note, transform=ax.transAxes, fontsize="small", va="bottom",
+                ha="left", wrap=True)
+    _finish(ax, f"{name} -- contact force (Fd_z = {Fd_z:g} N)", "time t [s]",
             "Fe_z [N]: the environment's force on the tip (paper: its magnitude)")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small")  # off the data
     return fig
 
 
 def fig5_leg_force(result, legs: Iterable[int] = range(1, 7), holding=None,
-                   reference=None, ax=None) -> Figure:
+                   reference=None, ax=None, name: str = "Fig. 5") -> Figure:
     """Fig. 5: the leg forces ``tau_k`` (N) under Eq. 13 against time, legs ``legs``
     (default all six; by symmetry of the paper's cases they coincide, which the legend
     says). ``holding``: the holding forces at x0 (a number or one per leg), dotted;
@@ -209,7 +219,7 @@ def fig5_leg_force(result, legs: Iterable[int] = range(1, 7), holding=None,
     elif values.size and np.nanmax(values) <= 0.0:
         ax.set_ylim(top=0.0)
     law = LAW_LABELS.get(result.case.law, result.case.law)
-    _finish(ax, f"Fig. 5 -- leg forces under {law} ({result.case.name})", "time t [s]",
+    _finish(ax, f"{name} -- leg forces under {law} ({result.case.name})", "time t [s]",
             "leg force tau_k [N]")
     return fig
 
@@ -244,7 +254,7 @@ def _negative_words(t: np.ndarray, spans: list[tuple[float, float]]) -> str:
     return f"Kx_z < 0 during {listed}{more} ({total:.3f} s of {t[-1] - t[0]:.3f} s)"
 
 
-def fig6_stiffness(result, ax=None) -> Figure:
+def fig6_stiffness(result, ax=None, name: str = "Fig. 6") -> Figure:
     """Fig. 6: the stiffness diagonal the law used (``Kx_hat`` of Eq. 12 under Eq. 13).
 
     Two linear panels (``ax``: two Axes, or a new Figure): the whole run, where a large
@@ -292,7 +302,7 @@ def fig6_stiffness(result, ax=None) -> Figure:
         axes[1].set_ylim(lo - pad, hi + pad)
         axes[1].set_title(f"the first {FIG6_ZOOM:.0%} of the run", fontsize="small")
     law = LAW_LABELS.get(result.case.law, result.case.law)
-    axes[0].set_title(f"Fig. 6 -- varying stiffness Kx_hat (Eq. 12) under {law}, whole run")
+    axes[0].set_title(f"{name} -- varying stiffness Kx_hat (Eq. 12) under {law}, whole run")
     for a in axes[:2]:
         a.set_xlabel("time t [s]")
     # below the top panel, off the curves, the words as its title

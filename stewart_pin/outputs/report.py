@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from stewart_pin import columns as col
-from stewart_pin.analysis.metrics import impedance_model_prediction
+from stewart_pin.analysis.metrics import exact_response_gap, impedance_model_prediction
 from stewart_pin.outputs import claims as claims_mod
 from stewart_pin.outputs.export import write_csv, write_json, write_text
 from stewart_pin.simulation.case import CaseResult
@@ -120,55 +120,88 @@ def _eq13_case(run: StudyRun) -> CaseResult | None:
     return eq13 if eq13 is not None and len(eq13.data) else None
 
 
+def _response_gap(run: StudyRun) -> str | None:
+    """Why Fig. 4's exact impedance-model response is not drawn for this run (None: drawn):
+    :func:`~stewart_pin.analysis.metrics.exact_response_gap` of the lead case at the
+    plant's home."""
+    from stewart_pin.model.kinematics import Kinematics
+
+    if not run.results:
+        return None
+    return exact_response_gap(_lead(run)[0].case, Kinematics(run.model).x0)
+
+
 def figure_notes(run: StudyRun) -> list[str]:
-    """Notes on the figures :func:`write_figures` does not draw for this run."""
-    return [] if _eq13_case(run) is not None else ["no Eq. 13 case in the main group: fig5 and fig6 not drawn"]
+    """Notes on the figures :func:`write_figures` does not draw, or draws in part, for this run."""
+    notes = [] if _eq13_case(run) is not None else ["no Eq. 13 case in the main group: fig5 and fig6 not drawn"]
+    gap = _response_gap(run)
+    if gap is not None:
+        notes.append(f"fig4: the impedance model's exact response (Eq. 4) is not drawn: {gap}")
+    return notes
 
 
-def write_figures(run: StudyRun, out: Path) -> list[str]:
-    """Figs. 3-6 and claim (f)'s into ``out``; returns notes on figures not drawn."""
+def figure_names(study, paper: bool) -> dict[str, str]:
+    """The first words of each figure's title: the paper's figure numbers (``paper``: the
+    ``stewart-pin paper`` command), else the study's name."""
+    if paper:
+        return {f"fig{k}": f"Fig. {k}" for k in (3, 4, 5, 6)}
+    return {f"fig{k}": str(study.name) for k in (3, 4, 5, 6)}
+
+
+def write_figures(run: StudyRun, out: Path, paper: bool = False) -> list[str]:
+    """Figs. 3-6 and claim (f)'s into ``out``, titled by :func:`figure_names`; returns notes
+    on figures not drawn (:func:`figure_notes`). Fig. 4's exact impedance-model response
+    is drawn only where it is exact (:func:`~stewart_pin.analysis.metrics.exact_response_gap`),
+    else the figure says why it is not."""
     from stewart_pin.outputs import plots  # Matplotlib, imported where used
     from stewart_pin.outputs.plots import save_figure
 
     by_name = {r.case.name: r for r in run.results}
     main = _main_cases(run.study, run.results)
     lead, reference = _lead(run)
+    names = figure_names(run.study, paper)
+    gap = _response_gap(run)
     t = np.asarray(lead.data[col.TIME].values if len(lead.data) else [0.0])
-    prediction = impedance_model_prediction(lead.case, t)
-    save_figure(plots.fig3_motion(main), out / "fig3_motion.png")
+    prediction = impedance_model_prediction(lead.case, t) if gap is None else None
+    note = None if gap is None else f"impedance model (Eq. 4) not drawn: {gap}"
+    save_figure(plots.fig3_motion(main, name=names["fig3"]), out / "fig3_motion.png")
     save_figure(plots.fig4_force(main, prediction, float(lead.case.Fd[2]),
-                                 plots.steady_contact_force(lead.case)), out / "fig4_force.png")
+                                 plots.steady_contact_force(lead.case), name=names["fig4"],
+                                 note=note), out / "fig4_force.png")
     eq13 = _eq13_case(run)
     if eq13 is not None:
-        save_figure(plots.fig5_leg_force(eq13, reference=reference),
+        save_figure(plots.fig5_leg_force(eq13, reference=reference, name=names["fig5"]),
                     out / "fig5_leg_force.png")
-        save_figure(plots.fig6_stiffness(eq13), out / "fig6_stiffness.png")
+        save_figure(plots.fig6_stiffness(eq13, name=names["fig6"]), out / "fig6_stiffness.png")
     points = claims_mod.claim_f_points(by_name)
     if points:
         save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
     return figure_notes(run)
 
 
-def write_result_outputs(run: StudyRun, out: str | Path) -> None:
+def write_result_outputs(run: StudyRun, out: str | Path, paper: bool = False) -> None:
     """The outputs that need the simulated cases alone (not their linear verdicts or
     reruns): ``timeseries.csv`` and the figures, into the folder ``out``.
 
     :func:`write_study_report` writes them unless told they are written (the command line
     writes them during :func:`~stewart_pin.studies.run.run_study`, while the reruns run).
+    ``paper``: the figures titled as the paper's (:func:`figure_names`).
     """
     if run.results:
         out = Path(out)
         write_csv(out / "timeseries.csv", run.timeseries)
-        write_figures(run, out)
+        write_figures(run, out, paper)
 
 
-def write_study_report(run: StudyRun, out: str | Path, results_written: bool = False) -> str:
+def write_study_report(run: StudyRun, out: str | Path, results_written: bool = False,
+                       paper: bool = False) -> str:
     """Write every output of a study run into the folder ``out``; return a summary text.
 
     ``out`` is written as it is (the command line gives the hidden folder of an
     :class:`~stewart_pin.outputs.export.OutputFolder`, swapped in whole afterwards).
     ``results_written``: :func:`write_result_outputs` has written this run's time series and
-    figures into ``out`` already.
+    figures into ``out`` already; ``paper``: the figures titled as the paper's
+    (``stewart-pin paper``; else by the study's name).
     """
     out = Path(out)
     if not run.results:
@@ -177,7 +210,7 @@ def write_study_report(run: StudyRun, out: str | Path, results_written: bool = F
     study, by_name = run.study, {r.case.name: r for r in run.results}
     metrics = run.metrics
     if not results_written:
-        write_result_outputs(run, out)
+        write_result_outputs(run, out, paper)
     write_csv(out / "metrics.csv", metrics)
     write_json(out / "study.json", provenance(run))
     notes = figure_notes(run)
