@@ -71,7 +71,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if args.resume:
             raise StudyError(f"{path}: --resume continues a sweep (a study file with [sweep]); "
                              "a study runs whole each time")
-        return run_and_report(load_study(path, args.overrides, args.point), args.out, args.quiet)
+        study = load_study(path, args.overrides, args.point)
+        if "montecarlo" in study.extensions:  # one file per study: its Monte Carlo runs apart
+            print(f"stewart-pin: [montecarlo] is not run by simulate (stewart-pin montecarlo "
+                  f"{args.study} --out DIR runs it)", file=sys.stderr)
+        return run_and_report(study, args.out, args.quiet)
 
     def load(index: int):
         return load_study(path, args.overrides, index)

@@ -161,6 +161,29 @@ def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = N
     return _parse(data, source, None, digest, trials)
 
 
+STUDY_FILE_ONLY = ("case", "estimates", "stability")
+"""The sections of a closed-loop study file that its Monte Carlo does not read
+(:func:`montecarlo_part`)."""
+
+
+def montecarlo_part(data):
+    """The Monte Carlo study in a study file: a file with ``[[case]]`` or ``[estimates]``
+    that also has ``[montecarlo]`` is one study, simulated by ``stewart-pin simulate`` (which
+    leaves ``[montecarlo]`` alone) and Monte-Carlo'd by ``stewart-pin montecarlo``, which
+    reads its shared sections (``[study]``, ``[plant]``, ``[impedance]``, ``[environment]``,
+    ``[task]``, ``[varying_stiffness]``, ``[integral]``, ``[sensing]``) and ``[montecarlo]``
+    and leaves out :data:`STUDY_FILE_ONLY` and ``[study]``'s ``reference`` and ``claims``
+    (its laws' reference is Eq. 9 on the exact model, its estimates drawn around the plant's
+    own parameters, not the ``[estimates]`` sets). Any other table is returned as it is."""
+    if (not isinstance(data, dict) or "montecarlo" not in data
+            or not any(k in data for k in ("case", "estimates"))):
+        return data
+    out = {k: v for k, v in data.items() if k not in STUDY_FILE_ONLY}
+    if isinstance(out.get("study"), dict):
+        out["study"] = {k: v for k, v in out["study"].items() if k not in ("reference", "claims")}
+    return out
+
+
 def _check_sections(data, source: str) -> None:
     if not isinstance(data, dict):
         raise StudyError(f"{source}: a study must be a table, got {show(data)}")
@@ -238,6 +261,7 @@ def _check_shared(source: str, data: dict, laws, errors: dict) -> None:
 
 
 def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -> MonteCarloStudy:
+    data = montecarlo_part(data)
     _check_sections(data, source)
     mc = table(source, data, "montecarlo", "[montecarlo]", required=True)
     check_keys(source, mc, MONTECARLO_KEYS, "[montecarlo]")
