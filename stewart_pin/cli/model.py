@@ -61,7 +61,8 @@ def register(subparsers) -> None:
         "check", help="load the model and print its degrees of freedom, masses and statics",
         description="Load the URDF and its closure sidecar and print: the degrees of freedom "
                     "(tree velocity dimension, closure rows, mobility), the body masses, the "
-                    "worst closure residual, the holding leg forces tau0 and the condition "
+                    "worst closure residual, the holding leg forces tau0, each leg's length, "
+                    "stroke and margins to both ends of it, and the condition "
                     "number of the leg Jacobian, all at the plant's home (its [plant] home with "
                     "--plant, else the URDF's zero configuration). A holding force above the "
                     "effort limit of its prismatic joint in the URDF is a warning on stderr (the "
