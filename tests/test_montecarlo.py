@@ -557,8 +557,9 @@ BAD = {
                          'distribution = "uniform"\nlow = 0.1\nhigh = -0.1\n',
                          ["[montecarlo.errors.platform_com]", "low must be below high"]),
     "no_montecarlo": ('', ["[montecarlo]", "required"]),
-    "case_given": (GOOD_MC + '[[case]]\nname = "a"\nlaw = "eq9"\nparams = "exact"\n',
-                   ["[[case]]", "Monte Carlo"]),
+    # a study file's [[case]] beside [montecarlo] is checked as simulate checks it
+    "bad_case_given": (GOOD_MC + '[[case]]\nname = "a"\nlaw = "eq99"\nparams = "exact"\n',
+                       ["[[case]]", "eq99"]),
     "sensing_seed": (GOOD_MC + '[sensing]\nseed = 4\n', ["[sensing]", "seed"]),
     "noise_twice": (GOOD_MC + '[sensing]\nnoise_l = 1e-6\n[montecarlo.errors.noise_l]\n'
                     'distribution = "fixed"\nvalue = 1e-6\n', ["noise_l", "[sensing]"]),

@@ -25,7 +25,14 @@ from stewart_pin.model.source import PAPER, PlantSource
 from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from stewart_pin.studies.overrides import apply_overrides, parse_overridden
-from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
+from stewart_pin.studies.reader import (
+    NOISE_KEYS,
+    STUDY_KEYS,
+    parse_settings,
+    parse_study,
+    read_toml,
+    settings_case,
+)
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import (
     at_most,
@@ -173,6 +180,7 @@ def montecarlo_part(data):
     reads its shared sections (``[study]``, ``[plant]``, ``[impedance]``, ``[environment]``,
     ``[task]``, ``[varying_stiffness]``, ``[integral]``, ``[sensing]``) and ``[montecarlo]``
     and leaves out :data:`STUDY_FILE_ONLY` and ``[study]``'s ``reference`` and ``claims``
+    (checked as ``simulate`` checks them, one line for a bad one)
     (its laws' reference is Eq. 9 on the exact model, its estimates drawn around the plant's
     own parameters, not the ``[estimates]`` sets). Any other table is returned as it is."""
     if (not isinstance(data, dict) or "montecarlo" not in data
@@ -261,7 +269,9 @@ def _check_shared(source: str, data: dict, laws, errors: dict) -> None:
 
 
 def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -> MonteCarloStudy:
-    data = montecarlo_part(data)
+    whole, data = data, montecarlo_part(data)
+    if data is not whole:  # a study file: its cases and estimates are checked as simulate does
+        parse_study(whole, source)
     _check_sections(data, source)
     mc = table(source, data, "montecarlo", "[montecarlo]", required=True)
     check_keys(source, mc, MONTECARLO_KEYS, "[montecarlo]")
