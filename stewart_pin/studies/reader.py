@@ -518,7 +518,8 @@ class _Parser(TableReader):
             self.check_keys(fields, tuple(_PARAM_DEFAULTS) + LAYOUT_KEYS, where)
             changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
             try:
-                params = cast(StewartParameters, plant).replace(**layout_changes(changes, plant))
+                layout = layout_changes(changes, plant if isinstance(plant, StewartParameters) else None)
+                params = cast(StewartParameters, plant).replace(**layout)
             except ParameterError as err:
                 self.fail(where, str(err))
             sets[name] = params
