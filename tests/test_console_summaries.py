@@ -113,6 +113,7 @@ def _cannot_build(dyn, settings):
     raise RuntimeError("this law's builder is broken")
 
 
+@pytest.mark.slow
 def test_a_montecarlo_law_that_could_not_run_is_an_error_and_its_rows_are_kept(
         tmp_path, capsys, monkeypatch):
     """Every trial of eq10 ends in ``error`` (its builder raises: a software failure): one
@@ -153,6 +154,9 @@ def test_physical_failures_are_counted_not_errors():
                           "status": ["ok", "diverged", "out_of_reach", "diverged", "error", "error"],
                           "reason": ["", "x", "y", "x", "boom", "boom"]})
     assert status_counts(table, "eq13") == "1 ok, 2 diverged, 1 out_of_reach"
+    marked = pd.DataFrame({"law": ["eq13"] * 3, "status": ["ok"] * 3, "reason": [""] * 3,
+                           "linear_stable": [True, False, None], "settled": [True, True, False]})
+    assert status_counts(marked, "eq13") == "3 ok (1 ok but linear loop unstable; 1 ok but not settled)"
     assert laws_that_could_not_run(table, ["eq13", "eq9"]) == [("eq9", 2, "boom")]
 
 

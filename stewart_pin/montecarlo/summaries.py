@@ -109,11 +109,25 @@ def verdict_check_warning(table: pd.DataFrame) -> str | None:
 
 def status_counts(table: pd.DataFrame, law: str) -> str:
     """How a law's trials ended, counted: ``"18 ok, 2 diverged"`` (statuses by count, then
-    name). A physical failure (out of reach, diverged, ...) is a result and is counted here
-    like ``ok``; ``error`` (the law could not run) is too."""
-    counts = table.loc[table["law"] == law, "status"].astype(str).value_counts()
+    name), and of the ``ok`` ones those whose linear loop is unstable or which have not
+    settled (``"(1 ok but linear loop unstable; 2 ok but not settled)"``). A physical failure
+    (out of reach, diverged, ...) is a result and is counted here like ``ok``; ``error`` (the
+    law could not run) is too."""
+    d = table[table["law"] == law]
+    counts = d["status"].astype(str).value_counts()
     order = sorted(counts.items(), key=lambda kv: (kv[0] != "ok", -kv[1], kv[0]))
-    return ", ".join(f"{n} {status}" for status, n in order)
+    text = ", ".join(f"{n} {status}" for status, n in order)
+    ok = d[d["status"].astype(str) == "ok"]
+    marks = []
+    if "linear_stable" in ok.columns:
+        unstable = int(ok["linear_stable"].astype("boolean").eq(False).fillna(False).sum())
+        if unstable:
+            marks.append(f"{unstable} ok but linear loop unstable")
+    if "settled" in ok.columns:
+        unsettled = int((ok["settled"].astype("boolean").eq(False).fillna(False)).sum())
+        if unsettled:
+            marks.append(f"{unsettled} ok but not settled")
+    return text + (f" ({'; '.join(marks)})" if marks else "")
 
 
 def laws_that_could_not_run(table: pd.DataFrame, laws: Iterable[str]) -> list[tuple[str, int, str]]:
