@@ -9,7 +9,8 @@ setting the run used, defaults included, the model, the versions). ``--out`` def
 whole at the end (:class:`~stewart_pin.outputs.export.OutputFolder`). Interrupted (Ctrl-C), a run
 writes the outputs of the cases it finished, marked as interrupted, before it stops.
 Exit codes: 0 every case ended ok; 1 bad input; 2 usage; 3 the run finished but a case
-(not marked ``may_fail`` in the study) did not end ok; 130 interrupted.
+(not marked ``may_fail`` in the study) did not end ok or ended ok with a linearly unstable
+loop; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -70,7 +71,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if args.resume:
             raise StudyError(f"{path}: --resume continues a sweep (a study file with [sweep]); "
                              "a study runs whole each time")
-        return run_and_report(load_study(path, args.overrides, args.point), args.out, args.quiet)
+        study = load_study(path, args.overrides, args.point)
+        if "montecarlo" in study.extensions:  # one file per study: its Monte Carlo runs apart
+            print(f"stewart-pin: [montecarlo] is not run by simulate (stewart-pin montecarlo "
+                  f"{args.study} --out DIR runs it)", file=sys.stderr)
+        return run_and_report(study, args.out, args.quiet)
 
     def load(index: int):
         return load_study(path, args.overrides, index)
@@ -90,19 +95,22 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from stewart_pin.studies.reader import load_study, study_path
 
     return run_and_report(load_study(study_path("paper_press_down" if args.press_down else "paper"),
-                                     args.overrides), args.out, args.quiet)
+                                     args.overrides), args.out, args.quiet, paper=True)
 
 
-def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -> int:
+def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True,
+                   paper: bool = False) -> int:
     """Check the output folder, run every case, write the outputs whole, print a summary
-    (``summary``: the metrics and claims; else the last line only).
+    (``summary``: the metrics and claims; else the last line only). ``paper``: the figures
+    carry the paper's figure numbers (``stewart-pin paper``), else the study's name.
 
     Returns 0 when every case ended ok, :data:`~stewart_pin.cli.main.EXIT_CASES_FAILED`
-    when the run finished but a case not marked ``may_fail`` did not.
+    when the run finished but a case not marked ``may_fail`` did not end ok or ended ok
+    with a linearly unstable loop.
     """
     from stewart_pin.errors import PluginError
     from stewart_pin.outputs.export import OutputFolder, safe_name
-    from stewart_pin.outputs.report import write_result_outputs, write_study_report
+    from stewart_pin.outputs.report import linearly_unstable, write_result_outputs, write_study_report
     from stewart_pin.studies.run import PluginStopped, StudyInterrupted, run_study, total_samples
 
     from .main import EXIT_CASES_FAILED
@@ -119,10 +127,10 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
 
     try:  # the time series and figures are written while the reruns run
         run = run_study(study, study.plant.load(), progress=progress.update, on_case=finished,
-                        meanwhile=lambda run: write_result_outputs(run, folder.path))
+                        meanwhile=lambda run: write_result_outputs(run, folder.path, paper))
     except StudyInterrupted as stop:  # keep what finished, marked as interrupted
         progress.close()
-        write_study_report(stop.run, folder.path)
+        write_study_report(stop.run, folder.path, paper=paper)
         folder.commit()
         print(f"stewart-pin: interrupted; the {len(stop.run.results)} finished cases are "
               f"written to {out}/ (marked interrupted in study.json and claims.md)", file=sys.stderr)
@@ -137,14 +145,21 @@ def run_and_report(study, out: Path | None, quiet: bool, summary: bool = True) -
         raise
     finally:
         progress.close()
-    text = write_study_report(run, folder.path, results_written=True)
+    text = write_study_report(run, folder.path, results_written=True, paper=paper)
     folder.commit()
     if summary:
         print(text + "\n")
     failed = [r.case.name for r in run.results if r.status != "ok" and not r.case.may_fail]
+    unstable = set(linearly_unstable(run.metrics))
+    unstable_ok = [r.case.name for r in run.results
+                   if r.status == "ok" and r.case.name in unstable and not r.case.may_fail]
     print(f"{len(run.results)} cases in {run.wall_time_s:.1f} s; outputs in {out}/")
     if failed:
         print(f"stewart-pin: {len(failed)} case(s) did not end ok: {', '.join(failed)}",
               file=sys.stderr)
+    if unstable_ok:
+        print(f"stewart-pin: {len(unstable_ok)} case(s) ended ok but their linear loop is "
+              f"unstable: {', '.join(unstable_ok)}", file=sys.stderr)
+    if failed or unstable_ok:
         return EXIT_CASES_FAILED
     return 0

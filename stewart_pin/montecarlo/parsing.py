@@ -27,7 +27,14 @@ from stewart_pin.simulation.case import LAWS, samples_per_period
 from stewart_pin.studies.limits import MAX_CHUNK_SIZE, MAX_TRIALS
 from stewart_pin.studies.overrides import apply_overrides, parse_overridden
 from stewart_pin.studies.plugins import montecarlo_law_options, resolve_law
-from stewart_pin.studies.reader import NOISE_KEYS, STUDY_KEYS, parse_settings, read_toml, settings_case
+from stewart_pin.studies.reader import (
+    NOISE_KEYS,
+    STUDY_KEYS,
+    parse_settings,
+    parse_study,
+    read_toml,
+    settings_case,
+)
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import (
     at_most,
@@ -165,6 +172,30 @@ def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = N
     return _parse(data, source, None, digest, trials)
 
 
+STUDY_FILE_ONLY = ("case", "estimates", "stability")
+"""The sections of a closed-loop study file that its Monte Carlo does not read
+(:func:`montecarlo_part`)."""
+
+
+def montecarlo_part(data):
+    """The Monte Carlo study in a study file: a file with ``[[case]]`` or ``[estimates]``
+    that also has ``[montecarlo]`` is one study, simulated by ``stewart-pin simulate`` (which
+    leaves ``[montecarlo]`` alone) and Monte-Carlo'd by ``stewart-pin montecarlo``, which
+    reads its shared sections (``[study]``, ``[plant]``, ``[impedance]``, ``[environment]``,
+    ``[task]``, ``[varying_stiffness]``, ``[integral]``, ``[sensing]``) and ``[montecarlo]``
+    and leaves out :data:`STUDY_FILE_ONLY` and ``[study]``'s ``reference`` and ``claims``
+    (checked as ``simulate`` checks them, one line for a bad one)
+    (its laws' reference is Eq. 9 on the exact model, its estimates drawn around the plant's
+    own parameters, not the ``[estimates]`` sets). Any other table is returned as it is."""
+    if (not isinstance(data, dict) or "montecarlo" not in data
+            or not any(k in data for k in ("case", "estimates"))):
+        return data
+    out = {k: v for k, v in data.items() if k not in STUDY_FILE_ONLY}
+    if isinstance(out.get("study"), dict):
+        out["study"] = {k: v for k, v in out["study"].items() if k not in ("reference", "claims")}
+    return out
+
+
 def _check_sections(data, source: str) -> None:
     if not isinstance(data, dict):
         raise StudyError(f"{source}: a study must be a table, got {show(data)}")
@@ -249,6 +280,9 @@ def _check_shared(source: str, data: dict, laws, errors: dict) -> None:
 
 
 def _parse(data, source: str, path: Path | None, sha256: str, trials_override) -> MonteCarloStudy:
+    whole, data = data, montecarlo_part(data)
+    if data is not whole:  # a study file: its cases and estimates are checked as simulate does
+        parse_study(whole, source)
     _check_sections(data, source)
     mc = table(source, data, "montecarlo", "[montecarlo]", required=True)
     check_keys(source, mc, MONTECARLO_KEYS, "[montecarlo]")
