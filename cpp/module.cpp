@@ -23,7 +23,8 @@ namespace {
 nb::tuple to_python(CaseOutput&& o) {
   const double residual = o.failure.code != LawFailureCode::none ? o.failure.residual : o.stop.residual;
   return nb::make_tuple(std::move(o.rows), o.k, o.stop.code, residual, o.stop.lengths,
-                        o.stop.q1, o.stop.q2, o.failure.code);
+                        o.stop.q1, o.stop.q2, o.failure.code,
+                        nb::make_tuple(std::move(o.force_filter), std::move(o.delay_line), std::move(o.lag)));
 }
 }  // namespace
 
@@ -53,7 +54,9 @@ NB_MODULE(_kernel, m) {
       {"time", column::time}, {"pose", column::pose}, {"twist", column::twist},
       {"leg_lengths", column::leg_lengths}, {"leg_rates", column::leg_rates},
       {"leg_forces", column::leg_forces}, {"wrench", column::wrench}, {"stiffness", column::stiffness},
-      {"impedance_error", column::impedance_error}});
+      {"impedance_error", column::impedance_error}, {"measured_wrench", column::measured_wrench},
+      {"applied_forces", column::applied_forces}});
+  m.attr("SIGNAL_COLUMNS") = kSignalColumns;
   m.attr("NOISE_COLUMNS") = kNoiseColumns;
   m.attr("SINGULAR_CONDITION") = kSingularCondition;
   m.attr("PROXIMAL_SETTINGS") = nb::make_tuple(kProximalAccuracy, kProximalMu, kProximalMaxIter);
@@ -114,6 +117,18 @@ NB_MODULE(_kernel, m) {
       .def_rw("kind", &Environment::kind).def_rw("Ke", &Environment::Ke).def_rw("Be", &Environment::Be)
       .def_rw("xe", &Environment::xe).def_rw("above", &Environment::above);
 
+  nb::class_<SensingSpec>(m, "SensingSpec")
+      .def(nb::init<>())
+      .def_rw("force_bias", &SensingSpec::force_bias).def_rw("force_pole", &SensingSpec::force_pole)
+      .def_rw("encoder_resolution", &SensingSpec::encoder_resolution)
+      .def_rw("force_filter0", &SensingSpec::force_filter0);
+  nb::class_<ActuationSpec>(m, "ActuationSpec")
+      .def(nb::init<>())
+      .def_rw("delay_samples", &ActuationSpec::delay_samples).def_rw("saturate", &ActuationSpec::saturate)
+      .def_rw("limits", &ActuationSpec::limits).def_rw("lag_pole", &ActuationSpec::lag_pole)
+      .def_rw("lagged", &ActuationSpec::lagged).def_rw("delay_line0", &ActuationSpec::delay_line0)
+      .def_rw("lag0", &ActuationSpec::lag0);
+
   nb::class_<CaseSpec>(m, "CaseSpec")
       .def(nb::init<>())
       .def_rw("plant", &CaseSpec::plant).def_rw("believed", &CaseSpec::believed)
@@ -123,7 +138,9 @@ NB_MODULE(_kernel, m) {
       .def_rw("y0", &CaseSpec::y0).def_rw("state0", &CaseSpec::state0)
       .def_rw("law", &CaseSpec::law).def_rw("env", &CaseSpec::env)
       .def_rw("Mx", &CaseSpec::Mx).def_rw("Bx", &CaseSpec::Bx).def_rw("Kx", &CaseSpec::Kx)
-      .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise);
+      .def_rw("Fd", &CaseSpec::Fd).def_rw("noise", &CaseSpec::noise)
+      .def_rw("sensing", &CaseSpec::sensing).def_rw("actuation", &CaseSpec::actuation)
+      .def_rw("signals", &CaseSpec::signals);
 
   m.def("run_case", [](const CaseSpec& spec) {
     CaseOutput o;

@@ -73,6 +73,20 @@ void validate(const CaseSpec& cs) {
   require(cs.noise.rows() == 0 || cs.noise.rows() == static_cast<Eigen::Index>(cs.n) + 1, "noise",
           std::to_string(cs.noise.rows()) + " rows, expected 0 or samples + 1 = " + std::to_string(cs.n + 1));
   require(finite(cs.noise), "noise", "a value is not finite");
+  require(finite(cs.sensing.force_bias), "sensing.force_bias", "not finite");
+  require(cs.sensing.force_pole >= 0.0 && cs.sensing.force_pole < 1.0, "sensing.force_pole", "must be in [0, 1)");
+  require(std::isfinite(cs.sensing.encoder_resolution) && cs.sensing.encoder_resolution >= 0.0,
+          "sensing.encoder_resolution", "must be >= 0");
+  require(cs.sensing.force_filter0.rows() <= 1 && finite(cs.sensing.force_filter0), "sensing.force_filter0",
+          "0 or 1 finite rows");
+  require(cs.actuation.delay_samples >= 0, "actuation.delay_samples", "must be >= 0");
+  require(!cs.actuation.saturate || (cs.actuation.limits.array() > 0.0).all(), "actuation.limits",
+          "must be positive");
+  require(cs.actuation.lag_pole >= 0.0 && cs.actuation.lag_pole < 1.0, "actuation.lag_pole", "must be in [0, 1)");
+  require((cs.actuation.delay_line0.rows() == 0 || cs.actuation.delay_line0.rows() == cs.actuation.delay_samples)
+              && finite(cs.actuation.delay_line0),
+          "actuation.delay_line0", "0 or delay_samples finite rows");
+  require(cs.actuation.lag0.rows() <= 1 && finite(cs.actuation.lag0), "actuation.lag0", "0 or 1 finite rows");
 }
 
 std::unique_ptr<Plant> make_plant(Kernel kernel, const RobotSpec& robot,
@@ -127,9 +141,11 @@ CaseOutput run_case(const CaseSpec& cs) {
   const Kinematics& kin = plant->kin;
   const KinematicsSpec& ks = kin.spec();
   const bool noisy = cs.noise.rows() > 0;
+  ForceSensor force_sensor(cs.sensing);  // sensing and actuation (off by default)
+  Actuators actuators(cs.actuation);
 
   CaseOutput out;
-  Rows rows(cs.n + 1, kColumns);
+  Rows rows(cs.n + 1, kColumns + (cs.signals ? kSignalColumns : 0));
   Vec12 y = cs.y0;
   Vec6 ldd_true = Vec6::Zero();  // the platform starts at rest
   int k = 0;
@@ -144,7 +160,7 @@ CaseOutput run_case(const CaseSpec& cs) {
       break;
     }
     const Vec6 l = g.length, ld = J * xd;
-    Measurement m{l, ld, Fe, x, xd};
+    Measurement m{quantize(l, cs.sensing.encoder_resolution), ld, Fe, x, xd};
     if (noisy) {
       const auto nz = cs.noise.row(k);
       m.l += nz.segment<6>(0).transpose();
@@ -153,20 +169,26 @@ CaseOutput run_case(const CaseSpec& cs) {
       m.x += nz.segment<6>(18).transpose();
       m.xd += nz.segment<6>(24).transpose();
     }
-    const Vec6 tau = law(m, ldd_true);
+    m.Fe = force_sensor.read(m.Fe);
+    const Vec6 tau_cmd = law(m, ldd_true);
     if (law.failure.code != LawFailureCode::none) {
       out.stop.code = StopCode::controller_failed;
       out.failure = law.failure;
       break;
     }
-    if (!tau.allFinite()) {
+    if (!tau_cmd.allFinite()) {
       out.stop.code = StopCode::tau_not_finite;
       break;
     }
+    const Vec6 tau = actuators.apply(tau_cmd);  // the applied forces
     const Vec12 k1 = plant->derivative(y, tau, Fe);  // its acceleration part is the true x_dd
     const Vec6 imp_err = (cs.Mx.array() * k1.tail<6>().array() + cs.Bx.array() * xd.array()
                           + cs.Kx.array() * (x - ks.x0).array() - (Fe - cs.Fd).array()).matrix();
-    log_row(rows, k, t, y, l, ld, tau, Fe, law.stiffness, imp_err);
+    log_row(rows, k, t, y, l, ld, tau_cmd, Fe, law.stiffness, imp_err);
+    if (cs.signals) {
+      rows.row(k).segment<6>(column::measured_wrench) = m.Fe.transpose();
+      rows.row(k).segment<6>(column::applied_forces) = tau.transpose();
+    }
     if (!rows.row(k).allFinite()) {  // the row is not kept
       out.stop.code = StopCode::row_not_finite;
       break;
@@ -192,6 +214,9 @@ CaseOutput run_case(const CaseSpec& cs) {
                           || code == StopCode::row_not_finite || code == StopCode::controller_failed;
   const int filled = code == StopCode::none ? cs.n + 1 : (before_row ? k : k + 1);
   out.rows = rows.topRows(filled);
+  out.force_filter = force_sensor.state();
+  out.delay_line = actuators.line();
+  out.lag = actuators.lag();
   return out;
 }
 

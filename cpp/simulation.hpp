@@ -6,8 +6,10 @@
 #include <memory>
 #include <vector>
 
+#include "actuation.hpp"
 #include "laws.hpp"
 #include "plant.hpp"
+#include "sensing.hpp"
 
 namespace stewart {
 
@@ -16,8 +18,11 @@ namespace stewart {
 namespace column {
 constexpr int time = 0, pose = 1, twist = 7, leg_lengths = 13, leg_rates = 19, leg_forces = 25,
               wrench = 31, stiffness = 37, impedance_error = 43;
+// appended when CaseSpec.signals: the measured wrench, the applied leg forces
+constexpr int measured_wrench = 49, applied_forces = 55;
 }  // namespace column
 constexpr int kColumns = 49;
+constexpr int kSignalColumns = 12;          // columns.py's SIGNAL_COLUMNS
 constexpr double kSingularCondition = 1e6;  // case.py's SINGULAR_CONDITION (checked at import)
 constexpr int kNoiseColumns = 30;           // the noise rows: l, ld, Fe, x, xd (6 each)
 
@@ -37,6 +42,11 @@ struct CaseSpec {
   Vec6 Mx = Vec6::Ones(), Bx = Vec6::Zero(), Kx = Vec6::Zero(), Fd = Vec6::Zero();  // Eq. 4
   // measurement noise, one row per sample: l, ld, Fe, x, xd (6 each; empty: none)
   Eigen::Matrix<double, Eigen::Dynamic, kNoiseColumns, Eigen::RowMajor> noise;
+  // the sensing and actuation models (sensing.hpp, actuation.hpp; off by default) and whether
+  // the log has their kSignalColumns
+  SensingSpec sensing;
+  ActuationSpec actuation;
+  bool signals = false;
 };
 
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -46,6 +56,7 @@ struct CaseOutput {
   int k = 0;      // the last sample index reached (the stop's time is k per dt)
   Stop stop;      // stop.code == StopCode::none: the run finished
   LawFailure failure;  // stop.code == StopCode::controller_failed: why
+  Rows6 force_filter, delay_line, lag;  // the sensing and actuation state after the last sample
 };
 
 // std::invalid_argument ("CaseSpec.<field>: ...", Python's ValueError) unless every field of

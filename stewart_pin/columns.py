@@ -46,6 +46,16 @@ COLUMNS = ([TIME] + POSE + TWIST + LEG_LENGTHS + LEG_RATES + LEG_FORCES + WRENCH
            + IMPEDANCE_ERROR)
 """Every column of a case's time series, in order."""
 
+MEASURED_WRENCH = _six("Fm_", "N", "Nm")
+"""``Fm_x_N`` .. ``Fm_rz_Nm``: the wrench the law received from the force sensor (with its
+noise, bias and low-pass), beside the true ``Fe_*``."""
+APPLIED_FORCES = [f"tau_applied{k}_N" for k in LEGS]
+"""``tau_applied1_N`` .. ``tau_applied6_N``: the leg forces the legs applied (the commanded
+``tau*`` delayed, saturated and lagged)."""
+SIGNAL_COLUMNS = MEASURED_WRENCH + APPLIED_FORCES
+"""The columns after :data:`COLUMNS` of a case with a sensing or actuation model on
+(``Case.signals_on``); a case without has none (its table is unchanged)."""
+
 Z = POSE[2]
 """``z_m``: the tip's height."""
 FORCE_Z = WRENCH[2]

@@ -64,6 +64,7 @@ from stewart_pin.analysis.stability import (
     StabilityVerdict,
     poles_verdict,
     sampled_period,
+    signal_states,
 )
 from stewart_pin.model.dynamics import FD_STEP, Linearization
 from stewart_pin.model.loading import StewartModel
@@ -100,6 +101,13 @@ def plant_matrices(loop: ClosedLoop, X: np.ndarray, tau: np.ndarray
     return loop.plant_from(Linearization(x, Mbar, np.zeros((6, 6)), Gbar, J.T, np.asarray(tau, float), J))
 
 
+def with_signal_states(case: Case, A, B, C, T: float | None):
+    """``(A, B, C)`` of the plant with the case's sensing and actuation states
+    (:func:`~stewart_pin.analysis.stability.signal_states`; the plant itself without any)."""
+    aug = signal_states(case, A, B, C, T)
+    return (A, B, C) if aug is None else aug[:3]
+
+
 def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: bool = True
                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(A_continuous, A_discrete)``: the state matrices of ``loop`` closed about its
@@ -115,11 +123,13 @@ def loop_matrices(loop: ClosedLoop, X: np.ndarray | None = None, continuous: boo
     cont = disc = None
     if continuous or T is None:
         k = loop.law.linear_form(op, None)
-        cont = closed_loop_matrix(A, B, C, k.A, k.B, k.C, k.D)
+        Ac, Bc, Cc = with_signal_states(loop.case, A, B, C, None)
+        cont = closed_loop_matrix(Ac, Bc, Cc, k.A, k.B, k.C, k.D)
     if T is not None:
         Ad, Bd = zero_order_hold(A, B, T)
         k = loop.law.linear_form(op, T)
-        disc = closed_loop_matrix(Ad, Bd, C, k.A, k.B, k.C, k.D)
+        Ad, Bd, Cd = with_signal_states(loop.case, Ad, Bd, C, T)
+        disc = closed_loop_matrix(Ad, Bd, Cd, k.A, k.B, k.C, k.D)
     return cont, disc
 
 

@@ -207,6 +207,8 @@ class ClosedLoop:
         l = self.kin.leg_lengths(x)
         if self.offsets is not None:
             l = l + self.offsets
+        if any(self.case.sensing.force_bias):  # the law reads Fe + bias (at rest, through the filter)
+            Fe = Fe + np.array(self.case.sensing.force_bias, float)
         return PoseMeasurement(0.0, l, self.kin.jacobian(x) @ v, Fe, x, v)
 
     def control(self, X) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -386,12 +388,78 @@ class ClosedLoop:
 
         def closed(T: float | None) -> ct.StateSpace:
             p = plant if T is None else ct.sample_system(plant, T, method="zoh", name="plant")
+            p = with_signal_states(self.case, p, T)
             return ct.interconnect([p, self.law.linearize(op, T)], inplist=[],
                                    outlist=list(p.output_labels), name=f"{self.case.name} closed loop")
 
         cont = closed(None) if continuous or period is None else None
         disc = closed(period) if period is not None else None
         return LinearLoop(self.case, X, tau, cont, disc, period)
+
+
+def signal_states(case: Case, A, B, C, T: float | None):
+    r"""``(A, B, C, names)``: the plant ``(A, B, C, 0)`` (continuous, or sampled at ``T``)
+    with the case's linear sensing and actuation states, or ``None`` when it has none.
+
+    The commands ``u`` reach the plant through the delay and the lag
+    (:func:`~stewart_pin.simulation.actuation.delay_lag_form`: ``6 N`` shift-register states
+    when sampled, 6 lag states), the plant's wrench outputs reach the law through the force
+    low-pass (:func:`~stewart_pin.control.sensing.force_filter_form`, 6 states). With the
+    chain ``(Aa, Ba, Ca, Da)`` and the filter ``(Af, Bf, Cf, Df)`` on the wrench rows
+    ``C_w`` of ``C``, the states ``[x, x_a, s]``:
+
+    .. math::
+        A' = \begin{bmatrix} A & B C_a & 0 \\ 0 & A_a & 0 \\ B_f C_w & 0 & A_f \end{bmatrix},\;
+        B' = \begin{bmatrix} B D_a \\ B_a \\ 0 \end{bmatrix},\;
+        C' = C \text{ with its wrench rows } [D_f C_w,\ 0,\ C_f]
+
+    (``D' = 0``: neither block feeds the command through to a measurement). Left out: the
+    encoder's quantization and the saturation (not linear: the verdict is local, about an
+    equilibrium inside the effort limits, between quantization steps); the force bias moves
+    the equilibrium (:meth:`ClosedLoop.measure`), not the linear loop.
+    """
+    from stewart_pin.control.sensing import force_filter_form
+    from stewart_pin.simulation.actuation import delay_lag_form, lag_pole
+
+    sens, act = case.sensing, case.actuation
+    chain = delay_lag_form(int(sens.delay_samples), lag_pole(act.lag_s, T or 0.0), act.lag_s > 0.0,
+                           T, act.lag_s)
+    filt = force_filter_form(sens.force_cutoff_hz, T)
+    if chain is None and filt is None:
+        return None
+    n = A.shape[0]
+    Aa, Ba, Ca, Da = chain if chain is not None else (np.zeros((0, 0)), np.zeros((0, 6)),
+                                                      np.zeros((6, 0)), np.eye(6))
+    Af, Bf, Cf, Df = filt if filt is not None else (np.zeros((0, 0)), np.zeros((0, 6)),
+                                                    np.zeros((6, 0)), np.eye(6))
+    na, nf = Aa.shape[0], Af.shape[0]
+    w = slice(C.shape[0] - 6, C.shape[0])  # the wrench rows, the last six outputs
+    Cw = C[w]
+    A2 = np.block([[A, B @ Ca, np.zeros((n, nf))],
+                   [np.zeros((na, n)), Aa, np.zeros((na, nf))],
+                   [Bf @ Cw, np.zeros((nf, na)), Af]])
+    B2 = np.vstack([B @ Da, Ba, np.zeros((nf, 6))])
+    C2 = np.hstack([C, np.zeros((C.shape[0], na + nf))])
+    C2[w] = np.hstack([Df @ Cw, np.zeros((6, na)), Cf])
+    N = na // 6 - (1 if act.lag_s > 0.0 else 0)
+    names = ([f"delay{j}_tau{i}" for j in range(1, N + 1) for i in range(1, 7)]
+             + ([f"lag_tau{i}" for i in range(1, 7)] if act.lag_s > 0.0 else [])
+             + [f"filter_Fe_{a}" for a in AX][:nf])
+    return A2, B2, C2, names
+
+
+def with_signal_states(case: Case, p: ct.StateSpace, T: float | None) -> ct.StateSpace:
+    """The plant system ``p`` with the case's sensing and actuation states
+    (:func:`signal_states`; ``p`` itself without any), the same signal names."""
+    import control as ct
+
+    aug = signal_states(case, p.A, p.B, p.C, T)
+    if aug is None:
+        return p
+    A, B, C, names = aug
+    return ct.ss(A, B, C, np.zeros(p.D.shape), p.dt,
+                 inputs=list(p.input_labels), outputs=list(p.output_labels),
+                 states=list(p.state_labels) + names, name=p.name)
 
 
 def linearize(case: Case, sm: StewartModel) -> LinearLoop:
@@ -437,8 +505,9 @@ class GainSweep:
         self.op = loop.operating_point(X)
         self.plant = loop.plant_ss(X, self.tau)
         self.period = sampled_period(loop.case)
-        self.plant_d = (ct.sample_system(self.plant, self.period, method="zoh")
-                        if self.period is not None else None)
+        self.plant_d = (with_signal_states(loop.case, ct.sample_system(self.plant, self.period, method="zoh"),
+                                           self.period) if self.period is not None else None)
+        self.plant = with_signal_states(loop.case, self.plant, None)
 
     def verdicts(self, Gp, GI) -> tuple[StabilityVerdict, StabilityVerdict | None]:
         """Continuous verdict and, if sampled, the discrete one, for gains ``Gp``, ``GI``."""

@@ -38,7 +38,7 @@ from stewart_pin.control.believed import believed_model
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel, Law, diag6
 from stewart_pin.control.registry import LAW_REGISTRY, LawSettings, law_entry
-from stewart_pin.control.sensing import SensorNoise, Sensors
+from stewart_pin.control.sensing import SensingSettings, SensorNoise, Sensors
 from stewart_pin.control.varying_stiffness import VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS
 from stewart_pin.errors import StewartPinError
@@ -47,6 +47,7 @@ from stewart_pin.model.groups import Estimates
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
 from stewart_pin.model.source import is_paper_model
+from stewart_pin.simulation.actuation import ActuationSettings, Actuators, SignalState, effort_limits
 from stewart_pin.simulation.environment import Environment, SpringDamper
 
 LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
@@ -122,6 +123,14 @@ class Case:
     reference: str | None = None
     kernel: str = DEFAULT_KERNEL
     integral: IntegralGains | None = None
+    sensing: SensingSettings = field(default_factory=SensingSettings)
+    actuation: ActuationSettings = field(default_factory=ActuationSettings)
+
+    @property
+    def signals_on(self) -> bool:
+        """True when a sensing or actuation model is on: the time series then has the
+        measured wrench and the applied leg forces (:data:`~stewart_pin.columns.SIGNAL_COLUMNS`)."""
+        return self.sensing.any or self.actuation.any
 
     @property
     def period(self) -> float:
@@ -193,6 +202,9 @@ class Case:
             object.__setattr__(self, "integral", IntegralGains())
         if not self.duration > 0 or not self.dt > 0:
             raise StewartPinError(f"case {self.name}: duration and dt must be positive")
+        problem = (self.sensing.problem(self.period) or self.actuation.problem()) if self.signals_on else None
+        if problem:
+            raise StewartPinError(f"case {self.name}: {problem}")
 
 
 @dataclass
@@ -204,6 +216,7 @@ class CaseResult:
     status: str = "ok"
     reason: str = ""
     wall_time_s: float = 0.0
+    signals: SignalState | None = None  # the sensing and actuation state after the last sample
 
 
 def samples_per_period(case: Case) -> int:
@@ -261,7 +274,8 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
 
 
 def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None, controller: Law | None = None) -> CaseResult:
+             y0: np.ndarray | None = None, state0=None, controller: Law | None = None,
+             signals0: SignalState | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm`` in Python (the reference of the compiled
     kernels); never raises for a diverging run.
 
@@ -271,6 +285,8 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     with an integral of the impedance error) start the run elsewhere than at rest at
     ``x_start`` with the law's initial state. ``controller``: the case's law already built by
     :func:`build_controller` (laws keep no state between calls, so it can be shared).
+    ``signals0``: the state of the sensing and actuation chain to start from (a run resumed
+    from ``CaseResult.signals``; :mod:`~stewart_pin.simulation.actuation`).
     """
     started = time.perf_counter()
     per = samples_per_period(case)
@@ -278,14 +294,20 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     kin = plant.kin
     law = build_controller(case, sm) if controller is None else controller
     state = law.initial_state() if state0 is None else state0
+    # sensing and actuation (off by default): the measured wrench, the applied leg forces
+    sig0 = SignalState() if signals0 is None else signals0
     sensors = Sensors(case.noise, case.seed, with_pose=law.needs_pose,
-                      leg_length_offsets=reading_offsets(case))
+                      leg_length_offsets=reading_offsets(case), sensing=case.sensing,
+                      period=case.period, force_filter0=sig0.force_filter)
+    actuators = Actuators(case.sensing, case.actuation, case.period,
+                          effort_limits(sm) if case.actuation.saturate else None, sig0)
+    width = len(COLUMNS) + (len(columns.SIGNAL_COLUMNS) if case.signals_on else 0)
     env = case.environment
     x0 = kin.x0
     Fd = diag6(case.Fd)
     imp = case.impedance
     n = int(round(case.duration / (case.dt * per)))
-    rows = np.full((n + 1, len(COLUMNS)), np.nan)
+    rows = np.full((n + 1, width), np.nan)
     y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     ldd_true = np.zeros(6)  # the platform starts at rest
     status, reason, k = "ok", "", 0
@@ -300,14 +322,17 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
                 raise PlantStop("singular", SINGULAR)
             l, ld = kin.leg_lengths(x), J @ xd
             try:
-                state, tau = law.step(state, sensors.measure(t, l, ld, Fe, x, xd), ldd_true)
+                m = sensors.measure(t, l, ld, Fe, x, xd)
+                state, tau = law.step(state, m, ldd_true)
             except (StewartPinError, np.linalg.LinAlgError, FloatingPointError, ValueError) as err:
                 raise PlantStop("controller_failed", controller_failed_text(err)) from None
             if not np.all(np.isfinite(tau)):
                 raise PlantStop("diverged", TAU_NOT_FINITE)
+            tau_cmd, tau = tau, actuators.apply(tau)  # the commanded, the applied forces
             k1 = plant.derivative(y, tau, Fe)  # its acceleration part is the true x_dd
-            row = np.concatenate([[t], x, xd, l, ld, tau, Fe, law.stiffness(state),
-                                  imp.residual(x - x0, xd, k1[6:], Fe - Fd)])
+            row = np.concatenate([[t], x, xd, l, ld, tau_cmd, Fe, law.stiffness(state),
+                                  imp.residual(x - x0, xd, k1[6:], Fe - Fd)]
+                                 + ([m.Fe, tau] if case.signals_on else []))
             if not np.all(np.isfinite(row)):
                 raise PlantStop("diverged", ROW_NOT_FINITE)
             rows[k] = row
@@ -325,17 +350,22 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     except PlantStop as stop:
         status, reason = stop.status, stop_reason(k * per * case.dt, str(stop))
     filled = rows[~np.isnan(rows[:, 0])]
-    return CaseResult(case, timeseries(filled), status, reason, time.perf_counter() - started)
+    signals = SignalState(sensors.force_filter, actuators.line, actuators.last)
+    return CaseResult(case, timeseries(filled), status, reason, time.perf_counter() - started, signals)
 
 
 _COLUMN_INDEX: pd.Index | None = None
 
 
 def timeseries(rows: np.ndarray) -> pd.DataFrame:
-    """A case's time series: ``rows`` (one per control sample) under :data:`COLUMNS`. The
+    """A case's time series: ``rows`` (one per control sample) under :data:`COLUMNS` (and
+    :data:`~stewart_pin.columns.SIGNAL_COLUMNS` when they are wider: a case with sensing or
+    actuation). The
     column labels are one ``pd.Index`` made once and shared (an ``Index`` is immutable; made
     anew it cost about a quarter of a millisecond, some 1 % of a one-second compiled case)."""
     global _COLUMN_INDEX
+    if rows.shape[1] != len(COLUMNS):
+        return pd.DataFrame(rows, columns=COLUMNS + columns.SIGNAL_COLUMNS)
     if _COLUMN_INDEX is None:
         _COLUMN_INDEX = pd.Index(COLUMNS)
     return pd.DataFrame(rows, columns=_COLUMN_INDEX)

@@ -52,7 +52,7 @@ import numpy as np
 
 from stewart_pin import columns
 from stewart_pin.control.laws import diag6
-from stewart_pin.control.sensing import NOISE_SIGNALS, noise_draws
+from stewart_pin.control.sensing import NOISE_SIGNALS, low_pass_pole, noise_draws
 from stewart_pin.errors import KinematicsError, StewartPinError
 from stewart_pin.model.compiled import extension, kept_robot_spec, robot_spec
 from stewart_pin.model.kinematics import FK_MAX_ITER, FK_SINGULAR, Kinematics, forward_not_converged
@@ -66,6 +66,7 @@ from stewart_pin.model.plant import (
     rest_state,
     stop_reason,
 )
+from stewart_pin.simulation.actuation import SignalState, effort_limits, lag_pole
 from stewart_pin.simulation.case import (
     COLUMNS,
     KERNELS,
@@ -105,8 +106,11 @@ _checked = False
 COLUMN_GROUPS = {"time": columns.TIME, "pose": columns.POSE[0], "twist": columns.TWIST[0],
                  "leg_lengths": columns.LEG_LENGTHS[0], "leg_rates": columns.LEG_RATES[0],
                  "leg_forces": columns.LEG_FORCES[0], "wrench": columns.WRENCH[0],
-                 "stiffness": columns.STIFFNESS[0], "impedance_error": columns.IMPEDANCE_ERROR[0]}
-"""The first column of each group of the log, by the names of ``_kernel.COLUMN_OFFSETS``."""
+                 "stiffness": columns.STIFFNESS[0], "impedance_error": columns.IMPEDANCE_ERROR[0],
+                 "measured_wrench": columns.MEASURED_WRENCH[0], "applied_forces": columns.APPLIED_FORCES[0]}
+"""The first column of each group of the log, by the names of ``_kernel.COLUMN_OFFSETS`` (the
+last two: of :data:`~stewart_pin.columns.SIGNAL_COLUMNS`, logged after :data:`COLUMNS` when a
+case has sensing or actuation)."""
 
 
 def check_contract(ext) -> None:
@@ -115,7 +119,9 @@ def check_contract(ext) -> None:
     columns, singular bound, proximal settings and enums must be this side's."""
     expected = {
         "COLUMNS": len(COLUMNS),
-        "COLUMN_OFFSETS": {group: COLUMNS.index(name) for group, name in COLUMN_GROUPS.items()},
+        "COLUMN_OFFSETS": {group: (COLUMNS + columns.SIGNAL_COLUMNS).index(name)
+                           for group, name in COLUMN_GROUPS.items()},
+        "SIGNAL_COLUMNS": len(columns.SIGNAL_COLUMNS),
         "NOISE_COLUMNS": 6 * len(NOISE_SIGNALS),
         "SINGULAR_CONDITION": SINGULAR_CONDITION,
         "PROXIMAL_SETTINGS": tuple(PROXIMAL_SETTINGS),
@@ -200,9 +206,36 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     return out
 
 
-def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, controller=None):
+def _rows6(a) -> np.ndarray:
+    """A state of the sensing and actuation chain as the kernel takes it: rows of 6 (none: 0 rows)."""
+    return np.zeros((0, 6)) if a is None else np.atleast_2d(np.asarray(a, float))
+
+
+def signal_specs(case: Case, sm: StewartModel, signals0: SignalState | None = None):
+    """``(SensingSpec, ActuationSpec)`` of the case's sensing and actuation (the poles of
+    :func:`~stewart_pin.control.sensing.low_pass_pole` and
+    :func:`~stewart_pin.simulation.actuation.lag_pole` at the control period), starting from
+    ``signals0`` if given."""
+    ext = _extension()
+    sens, act, T = case.sensing, case.actuation, case.period
+    st = SignalState() if signals0 is None else signals0
+    s = _fill(ext.SensingSpec(), {"force_bias": np.array(sens.force_bias, float),
+                                  "force_pole": low_pass_pole(sens.force_cutoff_hz, T),
+                                  "encoder_resolution": float(sens.encoder_resolution),
+                                  "force_filter0": _rows6(st.force_filter)})
+    a = _fill(ext.ActuationSpec(), {"delay_samples": int(sens.delay_samples), "saturate": bool(act.saturate),
+                                    "lag_pole": lag_pole(act.lag_s, T), "lagged": act.lag_s > 0.0,
+                                    "delay_line0": _rows6(st.delay_line), "lag0": _rows6(st.lag)})
+    if act.saturate:
+        a.limits = effort_limits(sm)
+    return s, a
+
+
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, controller=None,
+              signals0: SignalState | None = None):
     """The ``_kernel.CaseSpec`` of one case (``controller``: the case's law if already built;
-    the models' robot specs are kept, :func:`kept_robot_spec`)."""
+    the models' robot specs are kept, :func:`kept_robot_spec`; ``signals0``: the sensing and
+    actuation state to start from)."""
     ext = _extension()
     per = samples_per_period(case)
     n = int(round(case.duration / (case.dt * per)))
@@ -222,6 +255,9 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, c
     imp = case.impedance
     s.Mx, s.Bx, s.Kx, s.Fd = imp.Mx, imp.Bx, imp.Kx, diag6(case.Fd)
     s.noise = noise_array(case, n, law.needs_pose)
+    if case.signals_on:
+        s.sensing, s.actuation = signal_specs(case, sm, signals0)
+        s.signals = True
     return s
 
 
@@ -241,7 +277,7 @@ _FAILURES = {"fk_singular": lambda residual: FK_SINGULAR,
 def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
     """The CaseResult of one kernel output (rows, k, stop code, residual, lengths, q1, q2,
     law failure)."""
-    rows, k, code, residual, lengths, q1, q2, failure = out
+    rows, k, code, residual, lengths, q1, q2, failure, (filt, line, lag) = out
     status, reason = "ok", ""
     if code.name != "none":
         status = _STOPS[code.name]
@@ -259,18 +295,22 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
         else:
             text = _TEXTS[code.name]
         reason = stop_reason(k * samples_per_period(case) * case.dt, text)
-    return CaseResult(case, timeseries(rows), status, reason, wall)
+    signals = SignalState(*(None if a.shape[0] == 0 else (a[0] if name != "line" else np.array(a))
+                            for name, a in (("filter", filt), ("line", line), ("lag", lag))))
+    return CaseResult(case, timeseries(rows), status, reason, wall, signals)
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
-                      y0: np.ndarray | None = None, state0=None, controller=None) -> CaseResult:
+                      y0: np.ndarray | None = None, state0=None, controller=None,
+                      signals0: SignalState | None = None) -> CaseResult:
     """:func:`~stewart_pin.simulation.case.simulate` on a compiled kernel (:data:`COMPILED_KERNELS`).
 
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.case.CaseResult`; never raises for a diverging run.
     """
     started = time.perf_counter()
-    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller))
+    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller,
+                                          signals0=signals0))
     if progress is not None:
         progress(out[1])
     return _result(case, sm, out, time.perf_counter() - started)
