@@ -160,6 +160,11 @@ CaseOutput run_case(const CaseSpec& cs) {
       break;
     }
     const Vec6 l = g.length, ld = J * xd;
+    if (cs.signals) {  // the state before this sample (CaseOutput's: before the last one reached)
+      out.force_filter = force_sensor.state();
+      out.delay_line = actuators.line();
+      out.lag = actuators.lag();
+    }
     Measurement m{quantize(l, cs.sensing.encoder_resolution), ld, Fe, x, xd};
     if (noisy) {
       const auto nz = cs.noise.row(k);
@@ -214,9 +219,6 @@ CaseOutput run_case(const CaseSpec& cs) {
                           || code == StopCode::row_not_finite || code == StopCode::controller_failed;
   const int filled = code == StopCode::none ? cs.n + 1 : (before_row ? k : k + 1);
   out.rows = rows.topRows(filled);
-  out.force_filter = force_sensor.state();
-  out.delay_line = actuators.line();
-  out.lag = actuators.lag();
   return out;
 }
 

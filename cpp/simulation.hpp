@@ -56,7 +56,7 @@ struct CaseOutput {
   int k = 0;      // the last sample index reached (the stop's time is k per dt)
   Stop stop;      // stop.code == StopCode::none: the run finished
   LawFailure failure;  // stop.code == StopCode::controller_failed: why
-  Rows6 force_filter, delay_line, lag;  // the sensing and actuation state after the last sample
+  Rows6 force_filter, delay_line, lag;  // the sensing and actuation state before the last sample
 };
 
 // std::invalid_argument ("CaseSpec.<field>: ...", Python's ValueError) unless every field of

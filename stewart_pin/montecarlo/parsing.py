@@ -43,7 +43,7 @@ from .registry import DISTRIBUTIONS, ERROR_NAMES, ERROR_PARAMETERS, Distribution
 from .tasks import Vary, parse_vary, sample_tasks, trial_overrides
 
 SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",
-            "sensing", "montecarlo")
+            "sensing", "actuation", "montecarlo")
 MC_STUDY_KEYS = tuple(k for k in STUDY_KEYS if k not in ("reference", "claims"))
 MONTECARLO_KEYS = ("trials", "seed", "laws", "chunk_size", "check_every", "errors", "vary", "method",
                    "base_samples")

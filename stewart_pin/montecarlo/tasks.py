@@ -3,7 +3,9 @@ r"""Random tasks: ``[montecarlo.vary."KEY"]`` draws a study setting per trial.
 A Monte Carlo study draws the controller's model errors per trial
 (``[montecarlo.errors.NAME]``); a ``vary`` table draws the *task* too: any key that
 ``--set`` accepts in ``[impedance]``, ``[environment]``, ``[task]``, ``[varying_stiffness]``
-or ``[integral]`` (``"task.Fd"``, ``"environment.Ke"``, ``"task.start"``, ...), one
+or ``[integral]`` (``"task.Fd"``, ``"environment.Ke"``, ``"task.start"``, ...), the sensor and
+actuator models of ``[sensing]`` and ``[actuation]`` (``"sensing.force_cutoff_hz"``,
+``"sensing.delay_samples"``, ``"sensing.force_bias"``, ...; :data:`SIGNAL_DOMAINS`), one
 value per trial, from the trial's own stream. The trial's cases are then the study's with
 those settings (:func:`trial_overrides`, applied exactly as ``--set`` would), and so is its
 reference: Eq. 9 with the exact model on the trial's own task.
@@ -45,7 +47,7 @@ import numpy as np
 from stewart_pin.columns import AXES, WRENCH
 from stewart_pin.studies.validation import fail, is_number, show
 
-VARY_SECTIONS = ("impedance", "environment", "task", "varying_stiffness", "integral")
+VARY_SECTIONS = ("impedance", "environment", "task", "varying_stiffness", "integral", "sensing", "actuation")
 """The sections whose keys a trial may draw."""
 VARY_STREAMS = 1000
 """The first child index of a trial's stream that the vary tables take (module docstring)."""
@@ -63,9 +65,18 @@ UNITS = {
     "varying_stiffness.Gp": "per_N", "varying_stiffness.GI": "per_N_s",
     "varying_stiffness.cutoff_hz": "Hz", "varying_stiffness.acceleration": "",
     "varying_stiffness.error_space": "", "integral.rho": "",
+    "sensing.force_bias": ("N", "Nm"), "sensing.force_cutoff_hz": "Hz", "sensing.encoder_resolution": "m",
+    "sensing.delay_samples": "", "actuation.lag_s": "s",
 }
 """Every key a trial may draw, and the unit of its column(s): one unit for a scalar, a pair
 (translations, rotations) for a six-component key; ``""`` for a label or a ratio."""
+SIGNAL_DOMAINS = {"sensing.force_bias": ([0.0] * 6, None), "sensing.force_cutoff_hz": (0.0, "nyquist"),
+                  "sensing.encoder_resolution": (0.0, "non-negative"),
+                  "sensing.delay_samples": (0, "whole"), "actuation.lag_s": (0.0, "non-negative")}
+"""The sensing and actuation keys a trial may draw: their value when the file gives none (off)
+and their domain, checked when the file is read: every value a distribution can give lies
+in it (``"nyquist"``: from 0 to half the study's control rate; ``"whole"``: whole numbers
+>= 0, drawn by ``"choice"`` only; ``None``: any number)."""
 FINAL = [f"final_{c}" for c in WRENCH]
 REFERENCE_FINAL = [f"reference_final_{c}" for c in WRENCH]
 TASK_COLUMNS = tuple(FINAL + REFERENCE_FINAL + ["final_to_reference_pct"])
@@ -158,7 +169,9 @@ def trial_overrides(values: dict[str, object]) -> list[str]:
         if isinstance(v, list):
             return "[" + ", ".join(toml(x) for x in v) + "]"
         return repr(float(v))
-    return [f"{key}={toml(value)}" for key, value in values.items()]
+    # a whole-number key (sensing.delay_samples) stays whole
+    return [f"{key}={int(value) if SIGNAL_DOMAINS.get(key, (0, None))[1] == 'whole' else toml(value)}"
+            for key, value in values.items()]
 
 
 def vary_row(varies: tuple[Vary, ...], values: dict[str, object]) -> dict:
@@ -192,8 +205,44 @@ def parse_vary(source: str, tables: dict, resolved: dict) -> tuple[Vary, ...]:
             fail(source, where, f"must be a table with a distribution, got {show(t)}")
         section, name = key.split(".")
         value = resolved.get(section, {}).get(name)
-        out.append(_vary(source, where, key, t, value))
+        if value is None and key in SIGNAL_DOMAINS:
+            value = SIGNAL_DOMAINS[key][0]
+        vary = _vary(source, where, key, t, value)
+        if key in SIGNAL_DOMAINS:
+            _check_domain(source, where, vary, resolved)
+        out.append(vary)
     return tuple(out)
+
+
+def _check_domain(source: str, where: str, vary: Vary, resolved: dict) -> None:
+    """Refuse a distribution of a sensing or actuation key that can draw outside its domain
+    (:data:`SIGNAL_DOMAINS`): one line now, not a failed trial later."""
+    domain = SIGNAL_DOMAINS[vary.key][1]
+    if domain is None:
+        return
+    name = vary.key.split(".")[1]
+    if domain == "whole":
+        values = vary.params.get("values")
+        if vary.kind != "choice" or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                                            for v in values):
+            fail(source, where, f"{name} takes whole numbers >= 0: distribution = \"choice\" with "
+                                f"values such as [0, 1, 2]")
+        return
+    if vary.kind == "normal":
+        fail(source, where, f"{name} must stay >= 0: use uniform, loguniform or choice")
+    p = vary.params
+    values = p["values"] if vary.kind == "choice" else [p["low"], p["high"]]
+    if not all(is_number(v) for v in values):
+        fail(source, where, f"{name} takes numbers, got {show(values)}")
+    lo, hi = min(values), max(values)
+    if lo < 0:
+        fail(source, where, f"{name} must be >= 0, got {show(lo)}")
+    if domain == "nyquist":
+        rate = resolved.get("study", {}).get("control_rate")
+        bound = 0.5 * (rate if is_number(rate) else 1.0 / resolved["study"]["dt"])
+        if hi > bound:
+            fail(source, where, f"{name} must be at most the Nyquist rate {bound:g} Hz of the "
+                                f"control rate, got {show(hi)}")
 
 
 def _numbers(source, where, t, name, value_is_six: bool, positive=False) -> object:

@@ -23,8 +23,9 @@ import pandas as pd
 
 from stewart_pin.analysis.metrics import METRIC_COLUMNS, case_metrics
 from stewart_pin.columns import FORCE_Z, TIME, WRENCH
-from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.control.sensing import SensingSettings, SensorNoise
 from stewart_pin.errors import StewartPinError
+from stewart_pin.simulation.actuation import ActuationSettings
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
 from stewart_pin.studies.validation import one_line
 
@@ -147,14 +148,16 @@ class TrialRunner:
 # --- the reference and one trial -------------------------------------------------------
 
 def reference_case(study: MonteCarloStudy) -> Case:
-    """Eq. 9 with the exact parameters, no noise, the study's settings."""
+    """Eq. 9 with the exact parameters, exact sensing and actuation (no noise, no bias,
+    filter, quantization, delay, saturation or lag), the study's settings."""
     return _reference_of(study.cases)
 
 
 def _reference_of(templates: dict) -> Case:
     template = templates.get("eq9") or next(iter(templates.values()))
     return dataclasses.replace(template, name="reference", law="eq9", params_name="exact",
-                               params=None, gains=None, noise=SensorNoise(), seed=0)
+                               params=None, gains=None, noise=SensorNoise(), seed=0,
+                               sensing=SensingSettings(), actuation=ActuationSettings())
 
 
 def compute_reference(study: MonteCarloStudy, sm) -> pd.DataFrame:

@@ -202,7 +202,13 @@ class Case:
             object.__setattr__(self, "integral", IntegralGains())
         if not self.duration > 0 or not self.dt > 0:
             raise StewartPinError(f"case {self.name}: duration and dt must be positive")
-        problem = (self.sensing.problem(self.period) or self.actuation.problem()) if self.signals_on else None
+        problem = None
+        if self.signals_on:  # a control period that is not whole steps is refused by its readers
+            try:
+                period = self.period
+            except StewartPinError:
+                period = self.dt
+            problem = self.sensing.problem(period) or self.actuation.problem()
         if problem:
             raise StewartPinError(f"case {self.name}: {problem}")
 
@@ -216,7 +222,7 @@ class CaseResult:
     status: str = "ok"
     reason: str = ""
     wall_time_s: float = 0.0
-    signals: SignalState | None = None  # the sensing and actuation state after the last sample
+    signals: SignalState | None = None  # the sensing and actuation state before the last sample
 
 
 def samples_per_period(case: Case) -> int:
@@ -285,8 +291,10 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     with an integral of the impedance error) start the run elsewhere than at rest at
     ``x_start`` with the law's initial state. ``controller``: the case's law already built by
     :func:`build_controller` (laws keep no state between calls, so it can be shared).
-    ``signals0``: the state of the sensing and actuation chain to start from (a run resumed
-    from ``CaseResult.signals``; :mod:`~stewart_pin.simulation.actuation`).
+    ``signals0``: the state of the sensing and actuation chain to start from
+    (:mod:`~stewart_pin.simulation.actuation`); ``CaseResult.signals`` is the state before
+    its last sample, so a run from that sample's ``[x, x_dot]`` and the law's state there,
+    with these signals, continues the run exactly.
     """
     started = time.perf_counter()
     per = samples_per_period(case)
@@ -311,6 +319,7 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     ldd_true = np.zeros(6)  # the platform starts at rest
     status, reason, k = "ok", "", 0
+    signals = sig0
     wrench_of = lambda s: env.wrench(s[:6], s[6:])  # noqa: E731
     try:
         for k in range(n + 1):
@@ -321,6 +330,7 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             if np.linalg.cond(J) > SINGULAR_CONDITION:
                 raise PlantStop("singular", SINGULAR)
             l, ld = kin.leg_lengths(x), J @ xd
+            signals = SignalState(sensors.force_filter, actuators.line, actuators.last)
             try:
                 m = sensors.measure(t, l, ld, Fe, x, xd)
                 state, tau = law.step(state, m, ldd_true)
@@ -350,7 +360,6 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     except PlantStop as stop:
         status, reason = stop.status, stop_reason(k * per * case.dt, str(stop))
     filled = rows[~np.isnan(rows[:, 0])]
-    signals = SignalState(sensors.force_filter, actuators.line, actuators.last)
     return CaseResult(case, timeseries(filled), status, reason, time.perf_counter() - started, signals)
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from stewart_pin.control.integral import IntegralGains
 from stewart_pin.control.laws import ImpedanceModel
 from stewart_pin.control.registry import LAW_REGISTRY
-from stewart_pin.control.sensing import SensorNoise
+from stewart_pin.control.sensing import SensingSettings, SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
 from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
@@ -56,12 +56,21 @@ from stewart_pin.model.groups import Estimates, plant_values
 from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
+from stewart_pin.simulation.actuation import ActuationSettings
 from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
 from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import parse_overridden
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
-from stewart_pin.studies.validation import TableReader, at_most, did_you_mean, is_number, one_line, show
+from stewart_pin.studies.validation import (
+    TableReader,
+    at_most,
+    did_you_mean,
+    integer,
+    is_number,
+    one_line,
+    show,
+)
 
 X0 = NOMINAL_POSE
 """The nominal tip pose of the actual parameters (m, rad): the default location (and the
@@ -85,11 +94,13 @@ BOUND_KEYS = ("max_gain_ratio", "kx_min", "kx_max", "smooth_eps")
 GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space") + BOUND_KEYS
 ACCELERATIONS = ("filtered", "true")
 NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
-SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",)
+SIGNAL_KEYS = ("force_bias", "force_cutoff_hz", "encoder_resolution", "delay_samples")
+SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",) + SIGNAL_KEYS
+ACTUATION_KEYS = ("saturate", "lag_s")
 CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate") + GAIN_KEYS
 INTEGRAL_KEYS = ("rho",)
 SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",
-            "sensing", "estimates", "case", "stability", "montecarlo")
+            "sensing", "actuation", "estimates", "case", "stability", "montecarlo")
 EXTENSION_SECTIONS = ("stability", "montecarlo")
 """Sections kept raw in :attr:`Study.extensions` for the command that reads them
 (``stewart-pin stability``, ``stewart-pin montecarlo``), which validates them; the
@@ -166,6 +177,8 @@ class Settings:
     plant_parameters: Estimates | None = ACTUAL
     home: tuple = X0
     rho: float = DEFAULTS["integral"]["rho"]
+    sensing: SensingSettings = SensingSettings()
+    actuation: ActuationSettings = ActuationSettings()
 
 
 def study_path(name: str) -> Path:
@@ -385,6 +398,9 @@ class _Parser(TableReader):
         for key in BOUND_KEYS:
             vs.setdefault(key, DEFAULTS["varying_stiffness"][key])
         noise, seed = self.sensing(self.table(data, "sensing"))
+        sensing, actuation, signal_resolved = self.signals(self.table(data, "sensing"),
+                                                           self.table(data, "actuation"),
+                                                           dt if control_rate is None else 1.0 / control_rate)
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
@@ -401,9 +417,12 @@ class _Parser(TableReader):
             resolved = {"plant": plant.record(), **resolved}
         if "integral" in data:  # recorded when given (the studies without it resolve as before)
             resolved["integral"] = {"rho": rho}
+        for section, values in signal_resolved.items():  # recorded when given, as [integral]
+            resolved.setdefault(section, {}).update(values)
         return Settings(self.source, name, description, duration, dt, control_rate, reference, kernel,
                         ImpedanceModel.make(**imp), environment, env_resolved, Fd, x_start, vs,
-                        noise, seed, resolved, plant, plant_parameters, tuple(float(v) for v in home), rho)
+                        noise, seed, resolved, plant, plant_parameters, tuple(float(v) for v in home), rho,
+                        sensing, actuation)
 
     def plant(self, t: dict) -> tuple[PlantSource, Estimates | None, np.ndarray]:
         """``[plant]``: the manipulator, the parameters it is made of (None: not known) and its
@@ -502,6 +521,35 @@ class _Parser(TableReader):
         if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
             self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
         return SensorNoise(**levels), int(seed)
+
+    def signals(self, sens: dict, act: dict, period: float) -> tuple[SensingSettings, ActuationSettings, dict]:
+        """``[sensing]``'s sensor models and ``[actuation]`` (each off by default), and what
+        to record of them: the given keys' resolved values, ``{}`` when none is given (a study
+        without them resolves as before). The cut-off is bounded by the Nyquist rate of the
+        study's control ``period`` (a case's own control rate: by :class:`~stewart_pin.simulation.case.Case`)."""
+        self.check_keys(act, ACTUATION_KEYS, "[actuation]")
+        where = "[sensing]"
+        d = SensingSettings()
+        bias = self.vector6(sens, "force_bias", where, d.force_bias)
+        cutoff = self.number(sens, "force_cutoff_hz", where, d.force_cutoff_hz, "non-negative", "Hz")
+        resolution = self.number(sens, "encoder_resolution", where, d.encoder_resolution, "non-negative", "m")
+        delay = integer(self.source, sens, "delay_samples", where, d.delay_samples)
+        saturate = act.get("saturate", False)
+        if not isinstance(saturate, bool):
+            self.fail("[actuation]", f"saturate must be true or false, got {show(saturate)}")
+        lag = self.number(act, "lag_s", "[actuation]", 0.0, "non-negative", "s")
+        sensing = SensingSettings(tuple(bias), cutoff, resolution, delay)
+        actuation = ActuationSettings(saturate, lag)
+        problem = sensing.problem(period)
+        if problem:
+            self.fail(where, problem)
+        resolved: dict = {}
+        if any(k in sens for k in SIGNAL_KEYS):
+            resolved["sensing"] = {"force_bias": _list(bias), "force_cutoff_hz": cutoff,
+                                   "encoder_resolution": resolution, "delay_samples": delay}
+        if act:
+            resolved["actuation"] = {"saturate": saturate, "lag_s": lag}
+        return sensing, actuation, resolved
 
     def estimates(self, t: dict, plant: Estimates | None = ACTUAL):
         """``[estimates.NAME]``: each set is the plant's parameters with the set's fields
@@ -609,7 +657,7 @@ class _Parser(TableReader):
                         control_rate=control_rate, gains=gains, noise=settings.noise,
                         seed=settings.seed, x_start=settings.x_start, group=group,
                         may_fail=may_fail, reference=reference, kernel=settings.kernel,
-                        integral=integral)
+                        integral=integral, sensing=settings.sensing, actuation=settings.actuation)
         except StewartPinError as err:
             self.fail(label, str(err))
         try:
@@ -638,6 +686,10 @@ class _Parser(TableReader):
         if integral is not None:
             resolved["integral"] = {"rho": integral.rho, "acceleration": integral.acceleration,
                                     "cutoff_hz": integral.cutoff_hz}
+        for section, keys in (("sensing", SIGNAL_KEYS), ("actuation", ACTUATION_KEYS)):
+            given = {k: v for k, v in settings.resolved.get(section, {}).items() if k in keys}
+            if given:  # recorded when the file gives them (the studies without resolve as before)
+                resolved[section] = given
         return case, resolved
 
     def gains(self, label: str, own: dict, vs: dict, Fd: np.ndarray):
