@@ -295,3 +295,72 @@ def test_sensing_keys_are_recorded_only_when_given(paper):
     assert study.resolved["actuation"] == {"saturate": False, "lag_s": 1e-3}
     case = study.case("eq9")
     assert case.sensing.force_cutoff_hz == 100.0 and case.actuation.lag_s == 1e-3
+
+
+# --- Monte Carlo: the sensing keys drawn per trial ----------------------------------------
+def _mc(extra: str):
+    import tomllib
+
+    from helpers import mc_study_head
+
+    from stewart_pin.montecarlo import parse_montecarlo
+
+    base = mc_study_head("sensing_tasks", 0.05) + """
+[montecarlo]
+trials = 4
+seed = 5
+laws = ["eq9", "eq10"]
+"""
+    return parse_montecarlo(tomllib.loads(base + extra), "sensing_tasks.toml")
+
+
+SENSING_VARY = """
+[montecarlo.vary."sensing.force_cutoff_hz"]
+distribution = "loguniform"
+low = 50.0
+high = 500.0
+
+[montecarlo.vary."sensing.delay_samples"]
+distribution = "choice"
+values = [0, 1, 2]
+
+[montecarlo.vary."sensing.force_bias"]
+distribution = "uniform"
+low = [-5.0, -5.0, -5.0, 0.0, 0.0, 0.0]
+high = [5.0, 5.0, 5.0, 0.1, 0.1, 0.1]
+"""
+
+
+def test_a_trial_draws_the_sensing_keys_and_its_reference_senses_exactly():
+    from stewart_pin.montecarlo.parsing import trial_cases
+    from stewart_pin.montecarlo.tasks import sample_tasks
+    from stewart_pin.montecarlo.trial import _reference_of
+
+    s = _mc(SENSING_VARY)
+    for trial in range(4):
+        values = sample_tasks(s.varies, s.seed, trial)
+        assert 50.0 <= values["sensing.force_cutoff_hz"] <= 500.0 and values["sensing.delay_samples"] in (0, 1, 2)
+        cases = trial_cases(s, values)
+        for case in cases.values():
+            assert case.sensing.force_cutoff_hz == values["sensing.force_cutoff_hz"]
+            assert case.sensing.delay_samples == values["sensing.delay_samples"]
+            assert case.sensing.force_bias == tuple(values["sensing.force_bias"])
+        ref = _reference_of(cases)
+        assert not ref.signals_on and ref.law == "eq9" and ref.params is None
+
+
+@pytest.mark.parametrize("table, text", [
+    ('[montecarlo.vary."sensing.force_cutoff_hz"]\ndistribution = "uniform"\nlow = 10.0\nhigh = 600.0\n',
+     "force_cutoff_hz must be at most the Nyquist rate 500 Hz"),
+    ('[montecarlo.vary."sensing.delay_samples"]\ndistribution = "uniform"\nlow = 0.0\nhigh = 2.0\n',
+     "delay_samples takes whole numbers >= 0"),
+    ('[montecarlo.vary."sensing.delay_samples"]\ndistribution = "choice"\nvalues = [0, 1.5]\n',
+     "delay_samples takes whole numbers >= 0"),
+    ('[montecarlo.vary."actuation.lag_s"]\ndistribution = "normal"\nstd = 0.001\n', "lag_s must stay >= 0"),
+    ('[montecarlo.vary."sensing.encoder_resolution"]\ndistribution = "uniform"\nlow = -1e-6\nhigh = 1e-6\n',
+     "encoder_resolution must be >= 0"),
+])
+def test_a_sensing_draw_outside_its_domain_is_refused_when_the_file_is_read(table, text):
+    with pytest.raises(StudyError) as err:
+        _mc("\n" + table)
+    assert text in str(err.value) and "\n" not in str(err.value)

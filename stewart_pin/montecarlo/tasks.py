@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -170,7 +171,7 @@ def trial_overrides(values: dict[str, object]) -> list[str]:
             return "[" + ", ".join(toml(x) for x in v) + "]"
         return repr(float(v))
     # a whole-number key (sensing.delay_samples) stays whole
-    return [f"{key}={int(value) if SIGNAL_DOMAINS.get(key, (0, None))[1] == 'whole' else toml(value)}"
+    return [f"{key}={int(cast(int, value)) if SIGNAL_DOMAINS.get(key, (0, None))[1] == 'whole' else toml(value)}"
             for key, value in values.items()]
 
 
@@ -222,7 +223,7 @@ def _check_domain(source: str, where: str, vary: Vary, resolved: dict) -> None:
         return
     name = vary.key.split(".")[1]
     if domain == "whole":
-        values = vary.params.get("values")
+        values = vary.params.get("values") or []
         if vary.kind != "choice" or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
                                             for v in values):
             fail(source, where, f"{name} takes whole numbers >= 0: distribution = \"choice\" with "
