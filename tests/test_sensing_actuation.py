@@ -42,28 +42,41 @@ def _with(case, duration=None, **keys):
                                sensing=SensingSettings(**sens), actuation=ActuationSettings(**act))
 
 
-def _eq4_rest_force(case, sm, bias):
-    """The final wrench of a law that imposes Eq. 4 against a spring ``Fe = -Ke (x - xe)``
-    (the case's, diagonal) when it reads ``Fe + b``: at rest ``Kx (x - x0) = Fe + b - Fd``,
-    so per axis ``d = (Ke e + b - Fd) / (Kx + Ke)`` with ``e = xe - x0`` and ``Fe = -Ke (d - e)``."""
-    from stewart_pin.model.kinematics import Kinematics
+def _eq9_rest_force(case, sm, bias):
+    """The final wrench of Eq. 9 with the exact model against a spring ``Fe = -Ke (x - xe)``
+    (the case's, diagonal) when it reads ``Fe + b``, derived from the law and the plant at rest.
 
+    The law commands ``D tau = M a + G - (Fe + b)`` with ``Mx a = Fe + b - Fd - Kx d``
+    (Eq. 9 and Eq. 4, ``d = x - x0``); the plant at rest has ``D tau + Fe = G``. So ``M a =
+    b`` and ``(Kx + Ke) d = Ke e - Fd + (I - Mx M^-1) b`` with ``e = xe - x0``: the bias is
+    read as a force (``b``) and compensated as one (``-Mx M^-1 b``), ``M`` at the rest pose
+    (solved by fixed point, ``M`` changes little over ``d``); ``Fe = -Ke (d - e)``.
+    """
+    from stewart_pin.model.dynamics import TaskSpaceDynamics
+
+    dyn = TaskSpaceDynamics(sm)
     Ke, Kx = np.asarray(case.environment.Ke, float), np.asarray(case.impedance.Kx, float)
-    e = np.asarray(case.environment.xe, float) - Kinematics(sm).x0
-    d = (Ke * e + np.asarray(bias, float) - np.asarray(case.Fd, float)) / (Kx + Ke)
+    Mx = np.asarray(case.impedance.Mx, float)
+    x0 = dyn.kin.x0
+    e = np.asarray(case.environment.xe, float) - x0
+    b = np.asarray(bias, float)
+    d = np.zeros(6)
+    for _ in range(20):
+        rhs = Ke * e - np.asarray(case.Fd, float) + b - Mx * np.linalg.solve(dyn.mass_matrix(x0 + d), b)
+        d = rhs / (Kx + Ke)
     return -Ke * (d - e)
 
 
 # --- the steady state -----------------------------------------------------------------------
-def test_a_biased_reading_settles_where_eq4_sees_fe_plus_bias(sm, paper):
-    """Eq. 9 exact imposes Eq. 4 on what it reads: with a bias ``b`` the final contact
-    wrench is the hand-solved rest of Eq. 4 with ``Fe + b`` (all six axes), not the
+def test_a_biased_reading_settles_where_the_law_and_the_plant_rest(sm, paper):
+    """Eq. 9 exact with a bias ``b``: the final contact wrench is the rest derived by hand
+    from the law and the plant's statics (:func:`_eq9_rest_force`, all six axes), not the
     unbiased one; the measured column is the true wrench plus ``b``."""
-    case = paper.case("eq9")
+    case = paper.case("reference")  # Eq. 9 with the exact model
     biased = run_case(_with(case, 3.0, force_bias=BIAS), sm)
     plain = run_case(_with(case, 3.0), sm)
     assert biased.status == plain.status == "ok"
-    want, want0 = _eq4_rest_force(case, sm, BIAS), _eq4_rest_force(case, sm, np.zeros(6))
+    want, want0 = _eq9_rest_force(case, sm, BIAS), _eq9_rest_force(case, sm, np.zeros(6))
     got = biased.data[WRENCH].to_numpy()[-1]
     scale = np.abs(want).max()
     assert np.abs(got - want).max() <= 1e-6 * scale, got - want
@@ -77,14 +90,14 @@ def test_a_biased_reading_settles_where_eq4_sees_fe_plus_bias(sm, paper):
 def test_a_unity_gain_low_pass_leaves_the_final_force(sm, paper):
     """A first-order low-pass has unity gain at rest: the final force is the unfiltered
     run's (and Eq. 4's rest), while the transient differs."""
-    case = paper.case("eq9")
+    case = paper.case("reference")
     filtered = run_case(_with(case, 3.0, force_cutoff_hz=100.0), sm)
     plain = run_case(_with(case, 3.0), sm)
     assert filtered.status == "ok"
     a, b = (r.data[WRENCH].to_numpy() for r in (filtered, plain))
     scale = np.abs(b[-1]).max()
     assert np.abs(a[-1] - b[-1]).max() <= 1e-6 * scale
-    assert np.abs(a[-1] - _eq4_rest_force(case, sm, np.zeros(6))).max() <= 1e-6 * scale
+    assert np.abs(a[-1] - _eq9_rest_force(case, sm, np.zeros(6))).max() <= 1e-6 * scale
     assert np.abs(a - b).max() > 1e-3 * scale  # the filter changes the transient
 
 
@@ -158,10 +171,10 @@ def _independent_discrete_loop(loop, T, N, fc):
     legs = ct.append(*[ct.tf2ss(delay)] * 6)
     a = np.exp(-2 * np.pi * fc * T)
     filt = ct.tf2ss(ct.tf([1 - a, 0.0], [1.0, -a], T))
-    outs = ct.append(*([ct.ss([], [], [], np.eye(1), T)] * 24 + [filt] * 6))
+    through = ct.ss(np.zeros((0, 0)), np.zeros((0, 24)), np.zeros((24, 0)), np.eye(24), T)
+    outs = ct.append(through, *[filt] * 6)
     forward = ct.series(legs, plant, outs)
-    law = loop.law.linearize(loop.operating_point(X), T)
-    closed = ct.feedback(forward, ct.ss(law.A, law.B, law.C, law.D, T), sign=1)
+    closed = ct.feedback(forward, loop.law.linearize(loop.operating_point(X), T), sign=1)
     return np.linalg.eigvals(np.asarray(closed.A))
 
 
