@@ -158,8 +158,10 @@ def test_a_stale_build_is_a_one_line_error(ext):
     """The constants shared with the Python side are checked when the module is loaded."""
     kernel.check_contract(ext)  # this build matches
     names = ["COLUMNS", "COLUMN_OFFSETS", "NOISE_COLUMNS", "SINGULAR_CONDITION", "PROXIMAL_SETTINGS",
-             "Kernel", "EnvironmentKind", "StopCode", "LawFailureCode"]
+             "Kernel", "EnvironmentKind", "StopCode", "LawFailureCode", "SIGNAL_COLUMNS"]
     for name, wrong in [("COLUMNS", ext.COLUMNS + 1), ("SINGULAR_CONDITION", 1e7),
+                        ("SIGNAL_COLUMNS", ext.SIGNAL_COLUMNS - 6),
+                        ("COLUMN_OFFSETS", {**ext.COLUMN_OFFSETS, "applied_forces": 50}),
                         ("COLUMN_OFFSETS", {**ext.COLUMN_OFFSETS, "wrench": 30}),
                         ("PROXIMAL_SETTINGS", (1e-10, 0.0, 1)), ("StopCode", None)]:
         stale = types.SimpleNamespace(**{n: getattr(ext, n) for n in names})

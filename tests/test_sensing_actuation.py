@@ -377,3 +377,16 @@ def test_a_sensing_draw_outside_its_domain_is_refused_when_the_file_is_read(tabl
     with pytest.raises(StudyError) as err:
         _mc("\n" + table)
     assert text in str(err.value) and "\n" not in str(err.value)
+
+
+def test_outputs_page_lists_the_signal_columns_in_order():
+    """docs/outputs.md's second time-series table names :data:`SIGNAL_COLUMNS`, in order."""
+    import re
+    from pathlib import Path
+
+    from stewart_pin.columns import SIGNAL_COLUMNS
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text()
+    table = text.split("has twelve more\ncolumns after these")[1].split("\n\n")[1]
+    names = [n for line in table.splitlines()[2:] for n in re.findall(r"`([^`]+)`", line.split("|")[1])]
+    assert names == SIGNAL_COLUMNS
