@@ -448,6 +448,30 @@ def signal_states(case: Case, A, B, C, T: float | None):
     return A2, B2, C2, names
 
 
+def signal_states_text(case: Case) -> str:
+    """What the linear loop of ``case`` includes of its sensing and actuation and what it
+    leaves out (:func:`signal_states`), one sentence; ``""`` when none is on."""
+    if not case.signals_on:
+        return ""
+    sens, act = case.sensing, case.actuation
+    parts = []
+    if sens.force_cutoff_hz > 0:
+        parts.append(f"the force low-pass ({sens.force_cutoff_hz:g} Hz): 6 states")
+    if sens.delay_samples:
+        parts.append(f"the delay of {sens.delay_samples} sample(s): {6 * sens.delay_samples} states "
+                     "(in the sampled loop only: a delay has no finite continuous form)")
+    if act.lag_s > 0:
+        parts.append(f"the actuator lag ({act.lag_s:g} s): 6 states")
+    if any(sens.force_bias):
+        parts.append("the force bias moves the equilibrium (the law reads Fe + bias there)")
+    out = [p for p, on in (("the encoders' quantization", sens.encoder_resolution > 0),
+                           ("the saturation at the effort limits", act.saturate)) if on]
+    text = "Sensing and actuation in the linear loop: " + ("; ".join(parts) if parts else "no linear state")
+    if out:
+        text += "; left out, not linear (the verdict is local): " + " and ".join(out)
+    return text + "."
+
+
 def with_signal_states(case: Case, p: ct.StateSpace, T: float | None) -> ct.StateSpace:
     """The plant system ``p`` with the case's sensing and actuation states
     (:func:`signal_states`; ``p`` itself without any), the same signal names."""

@@ -201,6 +201,9 @@ class StabilityResult:
     """The settings applied over the file's (``--set``, then a sweep point's), as ``KEY=VALUE``."""
     sweep_point: dict | None = None
     """The sweep point read (``index``, ``folder``, ``settings``), None for an ordinary study."""
+    signals: str = ""
+    """What the linear loops include of the study's sensing and actuation and what they leave
+    out (:func:`~stewart_pin.analysis.stability.signal_states_text`); empty when none is on."""
 
 
 def _groups(study) -> dict:
@@ -233,7 +236,7 @@ def analyse_stability(study, sm, settings: StabilitySettings | None = None,
 
 def analyse_cases(study, sm, progress=None) -> StabilityResult:
     """The stability table, the poles and the slowest modes of every case."""
-    from stewart_pin.analysis.stability import stability_tables
+    from stewart_pin.analysis.stability import signal_states_text, stability_tables
     from stewart_pin.model.loading import default_urdf_path
 
     update = _update(progress)
@@ -250,7 +253,8 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
     return StabilityResult(study.name, _study_source(study), str(model_path), _groups(study),
                            table, poles, _modes(table, poles), equilibria=equilibria,
                            overrides=list(resolved.get("overrides", [])),
-                           sweep_point=resolved.get("sweep_point"))
+                           sweep_point=resolved.get("sweep_point"),
+                           signals=next((t for t in map(signal_states_text, study.cases) if t), ""))
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
@@ -305,7 +309,7 @@ def _analysed_lines(result: StabilityResult) -> list[str]:
         f"Rule: a loop is **stable** when every pole has a real part below zero "
         f"(below -{STABLE_MARGIN:g} 1/s). `max_real_pole_per_s` is the largest real part (1/s), "
         "`min_damping_ratio` the smallest damping ratio of the poles (-1 for a real "
-        "unstable pole).", ""]
+        "unstable pole).", ""] + ([result.signals, ""] if result.signals else [])
 
 
 def _cases_lines(result: StabilityResult) -> list[str]:
