@@ -124,7 +124,8 @@ def mc_known(section: str) -> list[str]:
 
 CLOSED_LOOP = {"[study]": "study", "[impedance]": "impedance", "[environment]": "environment",
                "[task]": "task", "[varying_stiffness]": "varying_stiffness", "[integral]": "integral",
-               "[sensing]": "sensing", "[estimates.NAME]": "estimates", "[[case]]": "case"}
+               "[sensing]": "sensing", "[actuation]": "actuation", "[estimates.NAME]": "estimates",
+               "[[case]]": "case"}
 
 
 @pytest.mark.parametrize("heading, section", CLOSED_LOOP.items())

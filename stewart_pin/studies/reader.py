@@ -400,7 +400,8 @@ class _Parser(TableReader):
         noise, seed = self.sensing(self.table(data, "sensing"))
         sensing, actuation, signal_resolved = self.signals(self.table(data, "sensing"),
                                                            self.table(data, "actuation"),
-                                                           dt if control_rate is None else 1.0 / control_rate)
+                                                           dt if control_rate is None else 1.0 / control_rate,
+                                                           "actuation" in data)
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
@@ -522,10 +523,12 @@ class _Parser(TableReader):
             self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
         return SensorNoise(**levels), int(seed)
 
-    def signals(self, sens: dict, act: dict, period: float) -> tuple[SensingSettings, ActuationSettings, dict]:
+    def signals(self, sens: dict, act: dict, period: float,
+                act_given: bool = False) -> tuple[SensingSettings, ActuationSettings, dict]:
         """``[sensing]``'s sensor models and ``[actuation]`` (each off by default), and what
-        to record of them: the given keys' resolved values, ``{}`` when none is given (a study
-        without them resolves as before). The cut-off is bounded by the Nyquist rate of the
+        to record of them: the given keys' resolved values (``[actuation]`` whole when the
+        file has the section, ``act_given``), ``{}`` when none is given (a study without them
+        resolves as before). The cut-off is bounded by the Nyquist rate of the
         study's control ``period`` (a case's own control rate: by :class:`~stewart_pin.simulation.case.Case`)."""
         self.check_keys(act, ACTUATION_KEYS, "[actuation]")
         where = "[sensing]"
@@ -547,7 +550,7 @@ class _Parser(TableReader):
         if any(k in sens for k in SIGNAL_KEYS):
             resolved["sensing"] = {"force_bias": _list(bias), "force_cutoff_hz": cutoff,
                                    "encoder_resolution": resolution, "delay_samples": delay}
-        if act:
+        if act_given:
             resolved["actuation"] = {"saturate": saturate, "lag_s": lag}
         return sensing, actuation, resolved
 
