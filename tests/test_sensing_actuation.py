@@ -390,3 +390,13 @@ def test_outputs_page_lists_the_signal_columns_in_order():
     table = text.split("has twelve more\ncolumns after these")[1].split("\n\n")[1]
     names = [n for line in table.splitlines()[2:] for n in re.findall(r"`([^`]+)`", line.split("|")[1])]
     assert names == SIGNAL_COLUMNS
+
+
+@pytest.mark.parametrize("command", ["simulate", "stability"])
+def test_a_bad_sensing_key_on_the_command_line_is_one_line_exit_1(capsys, tmp_path, command):
+    from helpers import assert_one_line_error, run_in_process
+
+    proc = run_in_process(capsys, command, study_path("contact/sensing"), "--out", tmp_path / "out",
+                          "--set", "sensing.delay_samples=0.5")
+    assert_one_line_error(proc, "[sensing]", "delay_samples")
+    assert not (tmp_path / "out").exists()
