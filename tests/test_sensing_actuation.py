@@ -298,6 +298,11 @@ def test_a_case_refuses_a_cutoff_above_the_nyquist_rate(paper):
         _with(paper.case("eq9"), force_cutoff_hz=501.0)
 
 
+def test_a_delay_needs_a_sampled_control(paper):
+    with pytest.raises(StewartPinError, match="delay_samples needs a sampled control"):
+        dataclasses.replace(_with(paper.case("eq9"), delay_samples=1), control_rate=None)
+
+
 def test_sensing_keys_are_recorded_only_when_given(paper):
     assert "force_bias" not in paper.resolved["sensing"] and "actuation" not in paper.resolved
     data, _ = read_toml(study_path("paper"))

@@ -209,6 +209,9 @@ class Case:
             except StewartPinError:
                 period = self.dt
             problem = self.sensing.problem(period) or self.actuation.problem()
+            if not problem and self.sensing.delay_samples and self.control_rate is None:
+                problem = ("delay_samples needs a sampled control (control_rate in Hz): a delay of "
+                           "integrator steps has no linear model in the continuous loop")
         if problem:
             raise StewartPinError(f"case {self.name}: {problem}")
 
