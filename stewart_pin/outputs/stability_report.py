@@ -146,7 +146,7 @@ def _analysed_lines(result: StabilityResult) -> list[str]:
         f"Rule: a loop is **stable** when every pole has a real part below zero "
         f"(below -{STABLE_MARGIN:g} 1/s). `max_real_pole_per_s` is the largest real part (1/s), "
         "`min_damping_ratio` the smallest damping ratio of the poles (-1 for a real "
-        "unstable pole).", ""]
+        "unstable pole).", ""] + ([result.signals, ""] if result.signals else [])
 
 
 def _cases_lines(result: StabilityResult) -> list[str]:

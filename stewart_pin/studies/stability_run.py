@@ -117,6 +117,9 @@ class StabilityResult:
     """The sweep point read (``index``, ``folder``, ``settings``), None for an ordinary study."""
     plugins: list = field(default_factory=list)
     """One line per case whose law is one's own (:func:`~stewart_pin.studies.plugins.plugin_lines`)."""
+    signals: str = ""
+    """What the linear loops include of the study's sensing and actuation and what they leave
+    out (:func:`~stewart_pin.analysis.stability.signal_states_text`); empty when none is on."""
 
 
 def _groups(study) -> dict:
@@ -149,7 +152,7 @@ def analyse_stability(study, sm, settings: StabilitySettings | None = None,
 
 def analyse_cases(study, sm, progress=None) -> StabilityResult:
     """The stability table, the poles and the slowest modes of every case."""
-    from stewart_pin.analysis.stability import stability_tables
+    from stewart_pin.analysis.stability import signal_states_text, stability_tables
     from stewart_pin.model.loading import default_urdf_path
 
     update = _update(progress)
@@ -167,7 +170,8 @@ def analyse_cases(study, sm, progress=None) -> StabilityResult:
                            table, poles, _modes(table, poles), equilibria=equilibria,
                            overrides=list(resolved.get("overrides", [])),
                            sweep_point=resolved.get("sweep_point"),
-                           plugins=plugin_lines(study.cases, stability=True))
+                           plugins=plugin_lines(study.cases, stability=True),
+                           signals=next((t for t in map(signal_states_text, study.cases) if t), ""))
 
 
 def analyse_map(result: StabilityResult, study, sm, settings: StabilitySettings,
