@@ -2,13 +2,16 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include "types.hpp"
 
 namespace stewart {
 
 // The contact models (bound as _kernel.EnvironmentKind; environment.py's classes).
-enum class EnvironmentKind { spring_damper, unilateral };
+enum class EnvironmentKind { spring_damper, unilateral, plane };
+
+using Vec4 = Eigen::Matrix<double, 4, 1>;
 
 struct Environment {
   EnvironmentKind kind = EnvironmentKind::spring_damper;
@@ -16,15 +19,60 @@ struct Environment {
   Vec6 Be = Vec6::Zero();
   Vec6 xe = Vec6::Zero();
   bool above = true;  // unilateral surface above the tip (pushes down only)
+  // plane (environment.py's Plane): unit normal (its force's direction), a point of it, the
+  // normal spring-damper, Coulomb's coefficient, the stick spring-damper
+  Vec3 normal = Vec3(0.0, 0.0, -1.0), point = Vec3::Zero();
+  double kn = 0.0, bn = 0.0, mu = 0.0, kt = 0.0, bt = 0.0;
+  // the plane's state [stuck, anchor (3)]: set by the loop, once per integrator step (advance)
+  Vec4 state = Vec4::Zero();
 
-  // Fe = -Ke (x - xe) - Be xd; the unilateral surface keeps only its clipped z component.
+  // Fn = max(0, kn n.(point - p) - bn n.pd) (Plane.normal_force)
+  double normal_force(const Vec6& x, const Vec6& xd) const {
+    return std::max(0.0, kn * normal.dot(point - x.head<3>()) - bn * normal.dot(xd.head<3>()));
+  }
+
+  // Fe = -Ke (x - xe) - Be xd; the unilateral surface keeps only its clipped z component; the
+  // plane Fn n plus the stick spring's force clipped at mu Fn (Plane.wrench)
   Vec6 wrench(const Vec6& x, const Vec6& xd) const {
     if (kind == EnvironmentKind::spring_damper) return (-Ke.array() * (x - xe).array() - Be.array() * xd.array()).matrix();
+    Vec6 f = Vec6::Zero();
+    if (kind == EnvironmentKind::plane) {
+      const double fn = normal_force(x, xd);
+      Vec3 force = fn * normal;
+      if (fn > 0.0 && mu > 0.0 && state[0] > 0.0) {
+        const Vec3 e = x.head<3>() - state.tail<3>();
+        const Vec3 v = xd.head<3>();
+        const Vec3 spring = kt * (e - normal * normal.dot(e)) + bt * (v - normal * normal.dot(v));
+        const double size = spring.norm(), limit = mu * fn;
+        force -= size <= limit ? spring : Vec3(spring * (limit / size));
+      }
+      f.head<3>() = force;
+      return f;
+    }
     double fz = -Ke[2] * (x[2] - xe[2]) - Be[2] * xd[2];
     fz = above ? std::min(0.0, fz) : std::max(0.0, fz);
-    Vec6 f = Vec6::Zero();
     f[2] = fz;
     return f;
+  }
+
+  // the plane's state after an integrator step ending at (x, xd) (Plane.advance); the others
+  // have none
+  void advance(const Vec6& x, const Vec6& xd) {
+    if (kind != EnvironmentKind::plane) return;
+    const double fn = normal_force(x, xd);
+    const Vec3 p = x.head<3>();
+    if (fn <= 0.0) {
+      state.setZero();
+      return;
+    }
+    if (state[0] <= 0.0) {
+      state << 1.0, p;
+      return;
+    }
+    Vec3 e = p - state.tail<3>();
+    e -= normal * normal.dot(e);
+    const double size = kt * e.norm(), limit = mu * fn;
+    if (size > limit) state.tail<3>() = p - e * (limit / size);
   }
 };
 

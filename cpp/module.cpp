@@ -38,7 +38,8 @@ NB_MODULE(_kernel, m) {
       .value("eq9_integral", LawKind::eq9_integral);
   nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
   nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
-      .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral);
+      .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral)
+      .value("plane", EnvironmentKind::plane);
   nb::enum_<StopCode>(m, "StopCode")
       .value("none", StopCode::none).value("state_not_finite", StopCode::state_not_finite)
       .value("tau_not_finite", StopCode::tau_not_finite).value("out_of_reach", StopCode::out_of_reach)
@@ -112,7 +113,10 @@ NB_MODULE(_kernel, m) {
   nb::class_<Environment>(m, "Environment")
       .def(nb::init<>())
       .def_rw("kind", &Environment::kind).def_rw("Ke", &Environment::Ke).def_rw("Be", &Environment::Be)
-      .def_rw("xe", &Environment::xe).def_rw("above", &Environment::above);
+      .def_rw("xe", &Environment::xe).def_rw("above", &Environment::above)
+      .def_rw("normal", &Environment::normal).def_rw("point", &Environment::point)
+      .def_rw("kn", &Environment::kn).def_rw("bn", &Environment::bn).def_rw("mu", &Environment::mu)
+      .def_rw("kt", &Environment::kt).def_rw("bt", &Environment::bt).def_rw("state", &Environment::state);
 
   nb::class_<CaseSpec>(m, "CaseSpec")
       .def(nb::init<>())

@@ -51,11 +51,16 @@ void validate(const CaseSpec& cs) {
           "kernel", "not a kernel of Kernel (" + std::to_string(kernel) + ")");
   const int env = static_cast<int>(cs.env.kind);
   require(env >= static_cast<int>(EnvironmentKind::spring_damper)
-              && env <= static_cast<int>(EnvironmentKind::unilateral),
+              && env <= static_cast<int>(EnvironmentKind::plane),
           "env.kind", "not an environment of EnvironmentKind (" + std::to_string(env) + ")");
   require(finite(cs.env.Ke), "env.Ke", "not finite");
   require(finite(cs.env.Be), "env.Be", "not finite");
   require(finite(cs.env.xe), "env.xe", "not finite");
+  require(cs.env.kind != EnvironmentKind::plane || std::abs(cs.env.normal.norm() - 1.0) < 1e-9, "env.normal",
+          "must be a unit vector");
+  require(finite(cs.env.point) && finite(cs.env.state) && std::isfinite(cs.env.kn) && std::isfinite(cs.env.bn)
+              && std::isfinite(cs.env.mu) && cs.env.mu >= 0.0 && std::isfinite(cs.env.kt) && std::isfinite(cs.env.bt),
+          "env", "the plane's point, state and coefficients must be finite (friction >= 0)");
   require(std::isfinite(cs.dt) && cs.dt > 0.0, "dt", "the integration step must be positive");
   require(cs.drift_bound > 0.0, "drift_bound", "must be positive");
   require(cs.per >= 1, "per", "steps per sample must be at least 1");
@@ -132,11 +137,12 @@ CaseOutput run_case(const CaseSpec& cs) {
   Rows rows(cs.n + 1, kColumns);
   Vec12 y = cs.y0;
   Vec6 ldd_true = Vec6::Zero();  // the platform starts at rest
+  Environment env = cs.env;      // its state (a plane's anchor) advances once per step
   int k = 0;
   for (k = 0; k <= cs.n; ++k) {
     const double t = static_cast<double>(k * cs.per) * cs.dt;
     const Vec6 x = y.head<6>(), xd = y.tail<6>();
-    const Vec6 Fe = cs.env.wrench(x, xd);
+    const Vec6 Fe = env.wrench(x, xd);
     const Legs g = kin.legs(x);
     const Mat6 J = kin.jacobian(x, g);
     if (singular(J)) {
@@ -174,13 +180,14 @@ CaseOutput run_case(const CaseSpec& cs) {
     if (k == cs.n) break;
     bool ok = true;
     for (int j = 0; j < cs.per && ok; ++j) {
-      y = plant->step(y, tau, cs.env, j == 0 ? &k1 : nullptr);
+      y = plant->step(y, tau, env, j == 0 ? &k1 : nullptr);
       ok = plant->check(y, (k * cs.per + j) % cs.closure_check_every == 0, out.stop);
+      if (ok) env.advance(y.head<6>(), y.tail<6>());
     }
     if (!ok) break;
     if (cs.law.true_acceleration) {
       const Vec6 xn = y.head<6>(), xdn = y.tail<6>();
-      const Vec6 acc = plant->tip_acceleration(xn, xdn, tau, cs.env.wrench(xn, xdn));
+      const Vec6 acc = plant->tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn));
       const Motion mn = kin.motion(xn, xdn, &acc, kin.legs(xn));
       for (int i = 0; i < 6; ++i) ldd_true[i] = mn.a[ks.iv[i][2]];
     }

@@ -47,7 +47,14 @@ from stewart_pin.model.groups import Estimates
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.model.plant import Plant, PlantStop, rest_state, stop_reason
 from stewart_pin.model.source import is_paper_model
-from stewart_pin.simulation.environment import Environment, SpringDamper
+from stewart_pin.simulation.environment import (
+    Environment,
+    SpringDamper,
+    advance_environment,
+    believed_environment,
+    environment_wrench,
+    initial_environment_state,
+)
 
 LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
 """The laws a case may name (:data:`~stewart_pin.control.registry.LAW_REGISTRY`), and how tables
@@ -255,13 +262,15 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
                            case.period if entry.needs_period else None)
     if entry.needs_integral:
-        K, B = case.environment.linearize(case.environment.xe, np.zeros(6))
+        env = believed_environment(case.environment)  # the design reads what it believes
+        K, B = env.linearize(env.xe, np.zeros(6))
         settings = dataclasses.replace(settings, integral=case.integral, contact=(np.diag(K), np.diag(B)))
     return entry.build(dyn, settings)
 
 
 def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
-             y0: np.ndarray | None = None, state0=None, controller: Law | None = None) -> CaseResult:
+             y0: np.ndarray | None = None, state0=None, controller: Law | None = None,
+             env_state0: np.ndarray | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm`` in Python (the reference of the compiled
     kernels); never raises for a diverging run.
 
@@ -271,6 +280,9 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     with an integral of the impedance error) start the run elsewhere than at rest at
     ``x_start`` with the law's initial state. ``controller``: the case's law already built by
     :func:`build_controller` (laws keep no state between calls, so it can be shared).
+    ``env_state0``: the environment's state to start from (a plane's friction anchor,
+    :class:`~stewart_pin.simulation.environment.Plane`; default its ``initial_state()``),
+    advanced once per integrator step and held over its Runge-Kutta stages.
     """
     started = time.perf_counter()
     per = samples_per_period(case)
@@ -289,12 +301,13 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     ldd_true = np.zeros(6)  # the platform starts at rest
     status, reason, k = "ok", "", 0
-    wrench_of = lambda s: env.wrench(s[:6], s[6:])  # noqa: E731
+    env_state = initial_environment_state(env) if env_state0 is None else np.array(env_state0, float)
+    wrench_of = lambda s: environment_wrench(env, s[:6], s[6:], env_state)  # noqa: E731
     try:
         for k in range(n + 1):
             t = k * per * case.dt
             x, xd = y[:6], y[6:]
-            Fe = env.wrench(x, xd)
+            Fe = wrench_of(y)
             J = kin.jacobian(x)
             if np.linalg.cond(J) > SINGULAR_CONDITION:
                 raise PlantStop("singular", SINGULAR)
@@ -316,9 +329,10 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             for j in range(per):
                 y = plant.step(y, tau, wrench_of, k1=k1 if j == 0 else None)
                 plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
+                env_state = advance_environment(env, env_state, y[:6], y[6:])
             if law.needs_true_acceleration:
                 xn, xdn = y[:6], y[6:]
-                acc = plant.tip_acceleration(xn, xdn, tau, env.wrench(xn, xdn))
+                acc = plant.tip_acceleration(xn, xdn, tau, wrench_of(y))
                 ldd_true = cast(np.ndarray, kin.motion(xn, xdn, acc).a)[plant.iv_legs]
             if progress is not None:
                 progress(1)

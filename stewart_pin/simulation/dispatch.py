@@ -21,7 +21,7 @@ from stewart_pin.simulation.kernel import run_case_compiled, run_cases_compiled
 
 def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=None,
              y0: np.ndarray | None = None, state0=None, kernel: str | None = None,
-             controller: Law | None = None) -> CaseResult:
+             controller: Law | None = None, env_state0: np.ndarray | None = None) -> CaseResult:
     """Simulate one case on the actual model ``sm``; never raises for a diverging run.
 
     ``progress``, if given, is called with the number of samples done (since its last
@@ -34,15 +34,16 @@ def run_case(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     a compiled kernel. ``controller``: the case's law already built by
     :func:`~stewart_pin.simulation.case.build_controller` (a Monte Carlo trial builds it once
     for the simulation and the linear verdict); laws keep no state between calls, so it can
-    be shared.
+    be shared. ``env_state0``: the environment's state to start from (a plane's friction
+    anchor; default its initial state).
     """
     kernel = case.kernel if kernel is None else kernel
     # overflow is detected (non-finite values end the run as diverged), not warned about
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         if kernel == "python":
-            return simulate(case, sm, plant, progress, y0, state0, controller)
+            return simulate(case, sm, plant, progress, y0, state0, controller, env_state0)
         return run_case_compiled(case, sm, kernel, progress=progress, y0=y0, state0=state0,
-                                 controller=controller)
+                                 controller=controller, env_state0=env_state0)
 
 
 def run_cases(cases: list[Case], sm: StewartModel, threads: int = 2,

@@ -82,6 +82,7 @@ from stewart_pin.simulation.case import (
     samples_per_period,
     timeseries,
 )
+from stewart_pin.simulation.environment import initial_environment_state
 
 COMPILED_KERNELS = KERNELS[1:]
 """The kernels of this module (``_kernel.Kernel``'s names)."""
@@ -120,7 +121,7 @@ def check_contract(ext) -> None:
         "SINGULAR_CONDITION": SINGULAR_CONDITION,
         "PROXIMAL_SETTINGS": tuple(PROXIMAL_SETTINGS),
         "Kernel": set(COMPILED_KERNELS),
-        "EnvironmentKind": {"spring_damper", "unilateral"},
+        "EnvironmentKind": {"spring_damper", "unilateral", "plane"},
         "StopCode": set(_STOPS) | {"none"},
         "LawFailureCode": set(_FAILURES) | {"none"},
     }
@@ -168,12 +169,16 @@ def law_state(law, state):
     return _fill(_extension().LawState(), law.compiled_state(state))
 
 
-def environment_spec(env):
-    """The environment as the kernel takes it (``_kernel.Environment``)."""
+def environment_spec(env, state=None):
+    """The environment as the kernel takes it (``_kernel.Environment``), starting from
+    ``state`` (a plane's: default its ``initial_state()``)."""
     ext = _extension()
     kind, values = env.compiled_constants()
     e = _fill(ext.Environment(), values)
     e.kind = getattr(ext.EnvironmentKind, kind)
+    start = initial_environment_state(env) if state is None else np.asarray(state, float)
+    if start.size:
+        e.state = start
     return e
 
 
@@ -200,7 +205,8 @@ def noise_array(case: Case, n: int, with_pose: bool) -> np.ndarray:
     return out
 
 
-def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, controller=None):
+def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, controller=None,
+              env_state0=None):
     """The ``_kernel.CaseSpec`` of one case (``controller``: the case's law if already built;
     the models' robot specs are kept, :func:`kept_robot_spec`)."""
     ext = _extension()
@@ -213,7 +219,7 @@ def case_spec(case: Case, sm: StewartModel, kernel: str, y0=None, state0=None, c
     s.law, believed = law_constants(law)
     if believed is not None:
         s.believed = kept_robot_spec(believed)
-    s.env = environment_spec(case.environment)
+    s.env = environment_spec(case.environment, env_state0)
     s.dt, s.per, s.n = float(case.dt), int(per), int(n)
     s.drift_bound, s.closure_check_every = DRIFT_BOUND, CLOSURE_CHECK_EVERY
     x0 = np.array(s.plant.kin.x0, float)  # the kept spec's: Kinematics(sm).x0
@@ -263,14 +269,16 @@ def _result(case: Case, sm: StewartModel, out, wall: float) -> CaseResult:
 
 
 def run_case_compiled(case: Case, sm: StewartModel, kernel: str = "pinocchio", progress=None,
-                      y0: np.ndarray | None = None, state0=None, controller=None) -> CaseResult:
+                      y0: np.ndarray | None = None, state0=None, controller=None,
+                      env_state0: np.ndarray | None = None) -> CaseResult:
     """:func:`~stewart_pin.simulation.case.simulate` on a compiled kernel (:data:`COMPILED_KERNELS`).
 
     Same arguments (``progress`` is called once, at the end, with the samples done), same
     :class:`~stewart_pin.simulation.case.CaseResult`; never raises for a diverging run.
     """
     started = time.perf_counter()
-    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller))
+    out = _extension().run_case(case_spec(case, sm, kernel, y0, state0, controller=controller,
+                                          env_state0=env_state0))
     if progress is not None:
         progress(out[1])
     return _result(case, sm, out, time.perf_counter() - started)

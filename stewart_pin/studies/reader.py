@@ -57,7 +57,15 @@ from stewart_pin.model.loading import shipped_path
 from stewart_pin.model.parameters import ACTUAL, StewartParameters
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
 from stewart_pin.simulation.case import KERNELS, LAWS, Case, samples_per_period
-from stewart_pin.simulation.environment import NOMINAL_POSE, Environment, SpringDamper, UnilateralSurface
+from stewart_pin.simulation.environment import (
+    MAX_CONTACT_STEP,
+    NOMINAL_POSE,
+    Environment,
+    Plane,
+    SpringDamper,
+    UnilateralSurface,
+    with_believed,
+)
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import parse_overridden
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
@@ -77,8 +85,10 @@ CLAIMS = ("paper", "none")
 """``[study] claims``: ``"paper"``, the study reproduces the paper's Section 4 and its
 ``claims.md`` rates claims (a)-(f); ``"none"`` (the default), no claims are rated."""
 IMPEDANCE_DEFAULTS = CASE_DEFAULTS["impedance"]
-ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side")
-ENVIRONMENT_KINDS = ("spring_damper", "unilateral")
+ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side", "believed")
+PLANE_KEYS = ("kind", "Ke", "Be", "normal", "point", "friction", "Kt", "Bt", "believed")
+BELIEVED_KEYS = ("Ke", "Be")
+ENVIRONMENT_KINDS = ("spring_damper", "unilateral", "plane")
 SIDES = ("above", "below")
 TASK_KEYS = ("Fd", "start")
 BOUND_KEYS = ("max_gain_ratio", "kx_min", "kx_max", "smooth_eps")
@@ -368,6 +378,7 @@ class _Parser(TableReader):
                                      "Mx, Bx and Kx (the paper's 50, 1000, 5000 suit its 68 kg platform)")
         imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
         environment, env_resolved = self.environment(self.table(data, "environment"), home)
+        self.contact_step(environment, dt, plant_parameters)
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
         Fd = self.vector6(task, "Fd", "[task]")
@@ -450,10 +461,65 @@ class _Parser(TableReader):
                     "MAX_STEPS_PER_RUN", "integrator steps")
 
     def environment(self, t: dict, home=X0):
+        env, resolved = self.true_environment(t, home)
+        if "believed" not in t:
+            return env, resolved
+        where = "[environment.believed]"
+        b = t["believed"]
+        if not isinstance(b, dict):
+            self.fail("[environment]", f"believed must be a table, got {show(b)}")
+        self.check_keys(b, BELIEVED_KEYS, where)
+        plane = isinstance(env, Plane)
+        read = (lambda k, rng: self.number(b, k, where, rng=rng)) if plane else (
+            lambda k, rng: self.diagonal(b, k, where, rng=rng))
+        believed = {k: read(k, rng) for k, rng in (("Ke", "positive"), ("Be", "non-negative")) if k in b}
+        env = with_believed(env, believed)
+        return env, {**resolved, "believed": {k: (v if plane else _list(v)) for k, v in believed.items()}}
+
+    def contact_step(self, env, dt: float, parameters) -> None:
+        """A one-line error where the step ``dt`` is too coarse for a plane's stiffness:
+        ``sqrt(K / m) dt`` above :data:`~stewart_pin.simulation.environment.MAX_CONTACT_STEP`
+        with ``m`` the platform's mass (the lightest mass the contact can move; skipped when
+        the plant's parameters are not known)."""
+        mass = getattr(parameters, "platform_mass", None)
+        if not isinstance(env, Plane) or mass is None:
+            return
+        w = env.contact_frequency(float(mass))
+        if w * dt > MAX_CONTACT_STEP:
+            self.fail("[study]", f"dt = {dt:.6g} s is too coarse for the plane's stiffness: "
+                                 f"sqrt(Ke / m) dt = {w * dt:.3g} with m = {float(mass):g} kg "
+                                 f"(the platform), above {MAX_CONTACT_STEP:g}; use dt <= "
+                                 f"{MAX_CONTACT_STEP / w:.3g} s")
+
+    def plane(self, t: dict, home) -> tuple[Plane, dict]:
+        """``kind = "plane"``: its keys, validated (one-line errors)."""
         where = "[environment]"
-        self.check_keys(t, ENVIRONMENT_KEYS, where)
+        self.check_keys(t, PLANE_KEYS, where)
+        d = DEFAULTS["environment"]
+        Ke = self.number(t, "Ke", where, d["Ke"], "positive", "N/m")
+        Be = self.number(t, "Be", where, d["Be"], "non-negative", "N s/m")
+        friction = self.number(t, "friction", where, 0.0, "non-negative")
+        Kt = self.number(t, "Kt", where, Ke, "positive", "N/m")
+        Bt = self.number(t, "Bt", where, Be, "non-negative", "N s/m")
+        vectors = {}
+        for key, default in (("normal", [0.0, 0.0, -1.0]), ("point", list(home)[:3])):
+            value = t.get(key, default)
+            if not (isinstance(value, list) and len(value) == 3 and all(is_number(v) for v in value)):
+                self.fail(where, f"{key} must be 3 numbers, got {show(value)}")
+            vectors[key] = [float(v) for v in value]
+        if not np.linalg.norm(vectors["normal"]) > 1e-12:
+            self.fail(where, "normal must not be zero (the direction of the plane's force on the tip)")
+        env = Plane.make(vectors["normal"], vectors["point"], Ke, Be, friction, Kt, Bt)
+        return env, {"kind": "plane", "Ke": Ke, "Be": Be, "normal": _list(env.normal),
+                     "point": vectors["point"], "friction": friction, "Kt": Kt, "Bt": Bt}
+
+    def true_environment(self, t: dict, home=X0):
+        where = "[environment]"
         d = DEFAULTS["environment"]
         kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
+        if kind == "plane":
+            return self.plane(t, home)
+        self.check_keys(t, ENVIRONMENT_KEYS, where)
         Ke = self.diagonal(t, "Ke", where, d["Ke"], "positive")
         Be = self.diagonal(t, "Be", where, d["Be"], "non-negative")
         xe = self.vector6(t, "location", where, list(home))

@@ -1,0 +1,201 @@
+"""The plane (:class:`~stewart_pin.simulation.environment.Plane`): the unilateral surface is
+one, its impact transient against an independent integration (scipy's ``solve_ivp`` of the
+one-axis equation), its stiction and sliding against Coulomb's law, its study keys' one-line
+errors, and what the controller believes."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from stewart_pin.errors import StudyError
+from stewart_pin.simulation.case import Case, build_controller
+from stewart_pin.simulation.environment import (
+    Plane,
+    SpringDamper,
+    UnilateralSurface,
+    advance_environment,
+    believed_environment,
+    environment_wrench,
+    initial_environment_state,
+)
+from stewart_pin.studies.reader import load_study
+
+TILT = math.radians(20.0)
+NORMAL = (math.sin(TILT), 0.0, -math.cos(TILT))
+
+
+@pytest.mark.parametrize("side, normal", [("above", (0, 0, -1)), ("below", (0, 0, 1))])
+def test_unilateral_is_a_plane(side, normal):
+    """The same wrench at random states, in and out of contact, approaching and leaving."""
+    rng = np.random.default_rng(4)
+    surface = UnilateralSurface.make(Ke=3e4, Be=70.0, xe=(0.1, 0.2, 0.5, 0, 0, 0), side=side)
+    plane = Plane.make(normal, (0.3, -0.1, 0.5), Ke=3e4, Be=70.0)
+    contacts = 0
+    for _ in range(500):
+        x = np.r_[rng.normal(0, 0.01, 2), 0.5 + rng.normal(0, 0.002), rng.normal(0, 0.1, 3)]
+        xd = rng.normal(0, 0.2, 6)
+        want = surface.wrench(x, xd)
+        np.testing.assert_array_equal(plane.wrench(x, xd, plane.initial_state()), want)
+        contacts += want[2] != 0.0
+    assert 100 < contacts < 400  # both regimes were drawn
+    np.testing.assert_array_equal(plane.linearize(np.zeros(6), np.zeros(6))[0],
+                                  surface.linearize(np.zeros(6), np.zeros(6))[0])
+
+
+def _rk4_point_mass(env, mass, force, p0, v0, dt, steps):
+    """A point mass under a ``force`` (3, or a function of time) and the environment, RK4,
+    the environment's state advanced once per step (as the closed loops do); its positions
+    per step."""
+    y = np.r_[p0, v0].astype(float)
+    s = initial_environment_state(env)
+    force_at = force if callable(force) else (lambda t: force)
+
+    def f(t, y):
+        x, xd = np.r_[y[:3], np.zeros(3)], np.r_[y[3:], np.zeros(3)]
+        return np.r_[y[3:], (force_at(t) + environment_wrench(env, x, xd, s)[:3]) / mass]
+
+    out = [y[:3].copy()]
+    for k in range(steps):
+        t = k * dt
+        k1 = f(t, y)
+        k2 = f(t + 0.5 * dt, y + 0.5 * dt * k1)
+        k3 = f(t + 0.5 * dt, y + 0.5 * dt * k2)
+        k4 = f(t + dt, y + dt * k3)
+        y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        s = advance_environment(env, s, np.r_[y[:3], np.zeros(3)], np.r_[y[3:], np.zeros(3)])
+        out.append(y[:3].copy())
+    return np.array(out)
+
+
+def test_impact_transient_against_solve_ivp():
+    """A 5 kg mass 2 mm from a tilted plane, thrown at it at 0.3 m/s and pushed by 100 N
+    along -normal: its distance to the plane against the one-axis equation
+    ``m s'' = max(0, -Ke s - Be s') - F`` integrated by solve_ivp (rtol 1e-11): the impact,
+    the bounce and the settling on ``s = -F / Ke``."""
+    Ke, Be, m, F, gap, v0 = 2e5, 400.0, 5.0, 100.0, 0.002, 0.3
+    n = np.array(NORMAL)
+    point = np.array([0.01, -0.02, 0.5])
+    plane = Plane.make(n, point, Ke=Ke, Be=Be, friction=0.3)
+    dt, steps = 5e-5, 6000
+    p = _rk4_point_mass(plane, m, -F * n, point + gap * n, -v0 * n, dt, steps)
+    s_rk4 = (p - point) @ n
+    tangential = p - point - np.outer(s_rk4, n)
+    assert np.abs(tangential).max() < 1e-12  # a normal motion raises no friction
+
+    def rhs(t, y):
+        return [y[1], (max(0.0, -Ke * y[0] - Be * y[1]) - F) / m]
+
+    t = dt * np.arange(steps + 1)
+    ref = solve_ivp(rhs, (0, t[-1]), [gap, -v0], t_eval=t, rtol=1e-11, atol=1e-14, max_step=1e-4)
+    assert ref.success
+    assert s_rk4.min() < -0.5 * F / Ke and (s_rk4 > 0).sum() > 10  # it hit, then flew free
+    np.testing.assert_allclose(s_rk4, ref.y[0], rtol=0, atol=1e-7)  # RK4 at the kinks of max()
+    assert abs(s_rk4[-1] + F / Ke) < 1e-7
+
+
+@pytest.mark.parametrize("ratio", [0.5, 0.9])
+def test_stiction_holds_below_the_cone(ratio):
+    """Pressed with 200 N and pulled sideways by a load ramped in 0.2 s to ``ratio`` mu Fn:
+    it deflects the stick spring by ``ratio mu Fn / Kt`` and no more (no creep over the
+    last 0.2 s of 0.6 s)."""
+    mu, Fn, m = 0.4, 200.0, 5.0
+    n = np.array(NORMAL)
+    t_dir = np.array([math.cos(TILT), 0.0, math.sin(TILT)])  # in the plane
+    plane = Plane.make(n, np.zeros(3), Ke=1e5, Be=400.0, friction=mu, Kt=5e4, Bt=400.0)
+    p0 = -Fn / 1e5 * n  # at rest on its normal equilibrium
+    load = lambda t: -Fn * n + ratio * mu * Fn * min(1.0, t / 0.2) * t_dir  # noqa: E731
+    p = _rk4_point_mass(plane, m, load, p0, np.zeros(3), 1e-4, 6000)
+    slip = (p - p0) @ t_dir
+    # the anchor is set at the end of the first step in contact (frictionless before)
+    np.testing.assert_allclose(slip[-1] - slip[1], ratio * mu * Fn / 5e4, rtol=1e-6)
+    assert abs(slip[-1] - slip[5000]) < 1e-9  # the ramp's ringing gone, no drift
+
+
+def test_sliding_beyond_the_cone():
+    """Pulled by 1.5 mu Fn the mass slides with Coulomb's law: ``a = (F_t - mu Fn) / m``."""
+    mu, Fn, m, dt = 0.4, 200.0, 5.0, 1e-4
+    n = np.array(NORMAL)
+    t_dir = np.array([math.cos(TILT), 0.0, math.sin(TILT)])
+    plane = Plane.make(n, np.zeros(3), Ke=1e5, Be=400.0, friction=mu, Kt=5e4, Bt=400.0)
+    p0 = -Fn / 1e5 * n
+    p = _rk4_point_mass(plane, m, -Fn * n + 1.5 * mu * Fn * t_dir, p0, np.zeros(3), dt, 5000)
+    slip = (p - p0) @ t_dir
+    a = 0.5 * mu * Fn / m
+    # once sliding, its speed grows at a: the second difference of the slip over 0.1 s
+    v1 = (slip[3001] - slip[2999]) / (2 * dt)
+    v2 = (slip[4001] - slip[3999]) / (2 * dt)
+    np.testing.assert_allclose((v2 - v1) / 0.1, a, rtol=1e-4)
+
+
+def test_anchor_is_released_out_of_contact():
+    plane = Plane.make((0, 0, -1), (0, 0, 0.5), friction=0.5)
+    s = plane.advance(plane.initial_state(), np.r_[0.1, 0, 0.5001, 0, 0, 0], np.zeros(6))
+    np.testing.assert_array_equal(s, [1.0, 0.1, 0.0, 0.5001])  # set at the tip on contact
+    s = plane.advance(s, np.r_[0.1, 0, 0.4999, 0, 0, 0], np.zeros(6))
+    np.testing.assert_array_equal(s, np.zeros(4))
+
+
+PLANE_STUDY = """
+[study]
+name = "plane"
+[task]
+Fd = [0, 0, -100, 0, 0, 0]
+[[case]]
+name = "reference"
+law = "eq9"
+params = "exact"
+[environment]
+kind = "plane"
+KEYS
+"""
+
+
+@pytest.mark.parametrize("keys, pattern", [
+    ("normal = [0, 0, 0]", r"\[environment\] normal must not be zero"),
+    ("friction = -0.1", r"\[environment\] friction must be a non-negative number"),
+    ("normal = [0, 1]", r"\[environment\] normal must be 3 numbers"),
+    ("Ke = [1e5, 1e5, 1e5, 1e5, 1e5, 1e5]", r"\[environment\] Ke must be a positive number"),
+    ("location = [0, 0, 0.5, 0, 0, 0]", r"\[environment\]: unknown key 'location'"),
+    ("Ke = 1e9", r"\[study\] dt = 0.001 s is too coarse for the plane's stiffness"),
+    ("side = 'above'", r"\[environment\]: unknown key 'side'"),
+    ("[environment.believed]\nKe = -1", r"\[environment.believed\] Ke must be a positive number"),
+])
+def test_bad_plane_keys(tmp_path, keys, pattern):
+    path = tmp_path / "x.toml"
+    path.write_text(PLANE_STUDY.replace("KEYS", keys))
+    with pytest.raises(StudyError, match=pattern) as info:
+        load_study(path)
+    assert "\n" not in str(info.value)
+
+
+def test_plane_study_keys(tmp_path):
+    """The keys read as given (the normal made unit), believed values recorded."""
+    path = tmp_path / "x.toml"
+    path.write_text(PLANE_STUDY.replace("KEYS", "normal = [0, 0, -2]\nfriction = 0.3\n"
+                                                "[environment.believed]\nKe = 5e4"))
+    study = load_study(path)
+    env = study.cases[0].environment
+    assert isinstance(env, Plane) and env.friction == 0.3 and env.Ke == 1e5
+    np.testing.assert_array_equal(env.normal, [0, 0, -1])
+    assert believed_environment(env).Ke == 5e4 and believed_environment(env).Kt == env.Kt
+    assert study.resolved["environment"]["believed"] == {"Ke": 5e4}
+
+
+def test_believed_environment_feeds_the_design_rule(sm):
+    """The integral laws' gain rule reads the believed Ke, the plant the true one; without
+    ``believed`` the design reads the true values (existing studies unchanged)."""
+    true = SpringDamper.make(Ke=1e6, Be=2000.0)  # its rule's rate (Bx + Be) / 2 Mx differs
+    believed = dataclasses.replace(true, believed={"Ke": np.full(6, 1e5), "Be": np.full(6, 50.0)})
+    assert believed_environment(true) is true
+    np.testing.assert_array_equal(believed_environment(believed).Ke, np.full(6, 1e5))
+    np.testing.assert_allclose(believed.wrench(np.r_[0, 0, 0.501, 0, 0, 0], np.zeros(6))[2], -1e3)  # true Ke
+    base = Case.make("eq10_integral", [0, 0, -500, 0, 0, 0], environment=SpringDamper.make(Ke=1e5))
+    want = build_controller(base, sm).compiled_constants().values
+    got = build_controller(dataclasses.replace(base, environment=believed), sm).compiled_constants().values
+    other = build_controller(dataclasses.replace(base, environment=true), sm).compiled_constants().values
+    for key in want:
+        np.testing.assert_array_equal(np.asarray(got[key]), np.asarray(want[key]))
+    assert any(not np.array_equal(np.asarray(other[k]), np.asarray(want[k])) for k in want)
