@@ -271,3 +271,85 @@ def metrics_table(results: Iterable | Mapping, reference_name: str | None) -> pd
         ref = by_name.get(r.case.reference or reference_name or "")
         rows.append(case_metrics(r, None if ref is r else ref))
     return pd.DataFrame(rows, columns=list(METRIC_COLUMNS))
+
+
+CONTACT_COLUMNS = ("case", "law", "status", "first_contact_s", "contact_losses",
+                   "peak_contact_force_N", "final_normal_force_N", "final_tangential_force_N",
+                   "slip_m", "time_in_contact_s")
+"""Columns of :func:`contact_table` (``contact.csv``), in order (:func:`contact_metrics`)."""
+
+
+def contact_normal(env) -> np.ndarray | None:
+    """The unit normal of an environment with a notion of contact (the direction of its
+    force on the tip: a :class:`~stewart_pin.simulation.environment.Plane`'s ``normal``,
+    ``-z`` or ``+z`` for a unilateral surface above or below), else ``None``."""
+    normal = getattr(env, "normal", None)
+    if normal is not None:
+        return np.asarray(normal, float)
+    side = getattr(env, "side", None)
+    return None if side is None else np.array([0.0, 0.0, -1.0 if side == "above" else 1.0])
+
+
+def contact_forces(data: pd.DataFrame, normal) -> tuple[np.ndarray, np.ndarray]:
+    """``(Fn, Ft)`` per sample: the contact force along ``normal``, ``Fn = n^T f``, and the
+    size of its tangential part ``|f - Fn n|`` (N), ``f`` the force of the ``Fe_*`` columns."""
+    n = np.asarray(normal, float)
+    f = data[list(col.WRENCH[:3])].to_numpy(float)
+    fn = f @ n
+    return fn, np.linalg.norm(f - np.outer(fn, n), axis=1)
+
+
+def contact_metrics(result) -> dict:
+    r"""The contact figures of one case, from its time series and its environment's normal
+    :math:`n` (:func:`contact_normal`); the tip is in contact at a sample where
+    :math:`F_n = n^T f > 0`.
+
+    ``first_contact_s``
+        The time of the first sample in contact (empty: never).
+    ``contact_losses``
+        How many times contact is lost after the first contact (a sample in contact followed
+        by one out of it; empty: never in contact).
+    ``peak_contact_force_N``
+        ``max Fn`` over the run (N).
+    ``final_normal_force_N``, ``final_tangential_force_N``
+        ``Fn`` and ``|f - Fn n|`` at the last sample (N; empty unless the run ended ``ok``).
+    ``slip_m``
+        The tip's tangential travel while in contact, ``sum |P (p_{k+1} - p_k)|`` over the
+        sample intervals in contact at both ends, ``P = I - n n^T`` (m).
+    ``time_in_contact_s``
+        The time spent in contact, each sample's state held to the next (s).
+
+    Every figure is empty (NaN) where the environment has no notion of contact (the
+    six-axis spring) or the run kept no sample.
+    """
+    case, d = result.case, result.data
+    nan = float("nan")
+    row: dict[str, object] = {k: nan for k in CONTACT_COLUMNS}
+    row.update(case=case.name, law=case.law, status=result.status)
+    n = contact_normal(case.environment)
+    if n is None or len(d) == 0:
+        return row
+    t = d[col.TIME].to_numpy(float)
+    fn, ft = contact_forces(d, n)
+    touching = fn > 0.0
+    if touching.any():
+        row["first_contact_s"] = float(t[np.argmax(touching)])
+        row["contact_losses"] = int(np.sum(touching[:-1] & ~touching[1:]))
+    else:
+        row["contact_losses"] = 0
+    row["peak_contact_force_N"] = float(max(0.0, fn.max()))
+    if result.status == "ok":
+        row["final_normal_force_N"], row["final_tangential_force_N"] = float(fn[-1]), float(ft[-1])
+    p = d[list(col.POSE[:3])].to_numpy(float)
+    step = np.diff(p, axis=0)
+    step = step - np.outer(step @ n, n)
+    both = touching[:-1] & touching[1:]
+    row["slip_m"] = float(np.linalg.norm(step[both], axis=1).sum())
+    row["time_in_contact_s"] = float(np.sum(np.diff(t)[touching[:-1]]))
+    return row
+
+
+def contact_table(results: Iterable | Mapping) -> pd.DataFrame:
+    """One row of :func:`contact_metrics` per case."""
+    items = list(results.values()) if isinstance(results, Mapping) else list(results)
+    return pd.DataFrame([contact_metrics(r) for r in items], columns=list(CONTACT_COLUMNS))

@@ -70,6 +70,10 @@ NO_EQUILIBRIUM_IN_REACH = "no equilibrium within reach"
 """The start of the reason of a case whose equilibrium lies out of the stroke or joint limits:
 such a loop has no verdict (never stable), wherever it is linearized (:meth:`ClosedLoop.linearize`,
 :class:`GainSweep`, :func:`stewart_pin.analysis.linear_fast.loop_matrices`)."""
+NO_CONTACT_AT_EQUILIBRIUM = "no contact at the equilibrium"
+"""The reason a loop against an environment with contact (a plane, ``in_contact``) has no
+verdict: at its equilibrium the tip does not touch, and the linearization in contact says
+nothing of it."""
 
 
 @dataclass(frozen=True)
@@ -294,6 +298,9 @@ class ClosedLoop:
             self.kin.inverse(X[:6], check=True)
         except StewartPinError as err:
             raise StewartPinError(f"{NO_EQUILIBRIUM_IN_REACH}: {err}") from None
+        touches = getattr(self.env, "in_contact", None)
+        if touches is not None and not touches(X[:6], np.zeros(6)):
+            raise StewartPinError(NO_CONTACT_AT_EQUILIBRIUM)
         return X
 
     def _zero_error_pose(self, x_guess) -> np.ndarray:

@@ -18,10 +18,15 @@ Distributions (``distribution = ...``), for a number, a diagonal or a six-vector
     ``truncate`` std is drawn again.
 ``"choice"`` (``values``: a list of values the key takes)
     one of the values, each equally likely.
-``"cone"`` (``task.Fd`` only: ``axis`` (3), ``cone_deg``, ``magnitude_low``, ``magnitude_high``, ``torque_std``)
+``"cone"`` (``task.Fd``: ``axis`` (3), ``cone_deg``, ``magnitude_low``, ``magnitude_high``, ``torque_std``)
     the force's direction uniform over the spherical cap within ``cone_deg`` of ``axis``,
     its size uniform in ``[magnitude_low, magnitude_high]`` N, each torque component
-    ``N(0, torque_std)`` N m.
+    ``N(0, torque_std)`` N m. For ``environment.normal`` (a plane's, three numbers) only
+    ``axis`` and ``cone_deg``: a unit direction uniform over that cap.
+
+A plane's ``environment.point`` (three numbers) draws like a six-vector key, per component
+with three ``low`` / ``high`` (or one draw for all with scalars). What the controller
+believes (``[environment.believed]``) is not drawn: it stays the file's in every trial.
 
 Streams. The vary table at position ``j`` (file order) draws from the trial's child
 ``SeedSequence(seed, spawn_key=(trial, VARY_STREAMS + j))``: apart from every child the
@@ -58,7 +63,9 @@ UNITS = {
     "impedance.Kx": ("N_per_m", "Nm_per_rad"),
     "environment.Ke": ("N_per_m", "Nm_per_rad"), "environment.Be": ("N_s_per_m", "Nm_s_per_rad"),
     "environment.location": ("m", "rad"), "environment.kind": "", "environment.side": "",
-    "task.Fd": ("N", "Nm"), "task.start": ("m", "rad"),
+    "environment.point": ("m", "m"), "environment.normal": ("", ""), "environment.friction": "",
+    "environment.Kt": "N_per_m", "environment.Bt": "N_s_per_m",
+    "task.Fd": ("N", "Nm"), "task.start": ("m", "rad"), "task.press": "N",
     "varying_stiffness.gp_times_fd": "", "varying_stiffness.gi_times_fd": "per_s",
     "varying_stiffness.Gp": "per_N", "varying_stiffness.GI": "per_N_s",
     "varying_stiffness.cutoff_hz": "Hz", "varying_stiffness.acceleration": "",
@@ -86,14 +93,22 @@ class Vary:
 
     @property
     def six(self) -> bool:
+        """Whether the key is a vector (six numbers, or three for a plane's point and normal)."""
         return isinstance(self.value, list)
+
+    @property
+    def size(self) -> int:
+        """Its number of components."""
+        return len(self.value) if isinstance(self.value, list) else 1
 
     def columns(self) -> list[str]:
         stem = "vary_" + self.key.replace(".", "_")
         unit = UNITS[self.key]
         if not self.six:
+            unit = unit[0] if isinstance(unit, tuple) else unit  # a plane's Ke: one number
             return [stem + (f"_{unit}" if unit else "")]
-        return [f"{stem}_{a}_{unit[0] if k < 3 else unit[1]}" for k, a in enumerate(AXES)]
+        return [f"{stem}_{a}" + (f"_{unit[0] if k < 3 else unit[1]}" if unit[0] else "")
+                for k, a in enumerate(AXES[:self.size])]
 
     def sample(self, rng: np.random.Generator):
         """One draw: a number, a string, or a list of six numbers."""
@@ -101,8 +116,8 @@ class Vary:
         if kind == "choice":
             return p["values"][int(rng.integers(len(p["values"])))]
         if kind == "cone":
-            return _cone(rng, p)
-        size = 6 if self.six else 1
+            return _cone(rng, p)[:self.size]
+        size = self.size
         if kind in ("uniform", "loguniform"):
             lo, hi = np.broadcast_to(p["low"], (size,)), np.broadcast_to(p["high"], (size,))
             per_component = np.ndim(p["low"]) > 0
@@ -196,15 +211,16 @@ def parse_vary(source: str, tables: dict, resolved: dict) -> tuple[Vary, ...]:
     return tuple(out)
 
 
-def _numbers(source, where, t, name, value_is_six: bool, positive=False) -> object:
+def _numbers(source, where, t, name, value_is_six: bool, positive=False, size: int = 6) -> object:
     v = t.get(name)
-    ok = (is_number(v) or (value_is_six and isinstance(v, list) and len(v) == 6
+    ok = (is_number(v) or (value_is_six and isinstance(v, list) and len(v) == size
                            and all(is_number(x) for x in v)))
     if ok and positive:
         ok = all(x > 0 for x in np.atleast_1d(v))
     if not ok:
         what = "a positive number" if positive else "a number"
-        fail(source, where, f"{name} must be {what}" + (" or six" if value_is_six else "") + f", got {show(v)}")
+        many = {3: " or three", 6: " or six"}.get(size, f" or {size}")
+        fail(source, where, f"{name} must be {what}" + (many if value_is_six else "") + f", got {show(v)}")
     return [float(x) for x in v] if isinstance(v, list) else float(v)
 
 
@@ -218,19 +234,20 @@ def _vary(source: str, where: str, key: str, t: dict, value) -> Vary:
         if k not in allowed:
             fail(source, where, f"unknown key {k!r} for a {kind} distribution; known: {', '.join(allowed)}")
     six = isinstance(value, list)
+    size = len(value) if six else 1
     if isinstance(value, str) and kind != "choice":
         fail(source, where, f"{key} is a label: only distribution = \"choice\" applies")
     params: dict = {}
     if kind in ("uniform", "loguniform"):
-        params["low"] = _numbers(source, where, t, "low", six, positive=kind == "loguniform")
-        params["high"] = _numbers(source, where, t, "high", six, positive=kind == "loguniform")
+        params["low"] = _numbers(source, where, t, "low", six, kind == "loguniform", size)
+        params["high"] = _numbers(source, where, t, "high", six, kind == "loguniform", size)
         if np.ndim(params["low"]) != np.ndim(params["high"]):
             fail(source, where, "low and high must both be numbers or both six numbers")
         if not np.all(np.asarray(params["low"]) < np.asarray(params["high"])):
             fail(source, where, f"low must be below high, got low = {show(params['low'])}, "
                                 f"high = {show(params['high'])}")
     elif kind == "normal":
-        params["std"] = _numbers(source, where, t, "std", six, positive=True)
+        params["std"] = _numbers(source, where, t, "std", six, True, size)
         if "truncate" in t:
             params["truncate"] = _numbers(source, where, t, "truncate", False, positive=True)
     elif kind == "choice":
@@ -239,8 +256,13 @@ def _vary(source: str, where: str, key: str, t: dict, value) -> Vary:
             fail(source, where, f"values must be a non-empty list, got {show(values)}")
         params["values"] = values
     else:  # cone
-        if key != "task.Fd":
-            fail(source, where, "distribution \"cone\" applies to \"task.Fd\" only")
+        if key not in ("task.Fd", "environment.normal"):
+            fail(source, where, "distribution \"cone\" applies to \"task.Fd\" and \"environment.normal\" only")
+        if key == "environment.normal":  # a unit direction: no size, no torques
+            for name in ("magnitude_low", "magnitude_high", "torque_std"):
+                if name in t:
+                    fail(source, where, f"{name} does not apply to a plane's normal (a unit direction)")
+            t = {**t, "magnitude_low": 1.0, "magnitude_high": 1.0, "torque_std": 0.0}
         axis = t.get("axis")
         if not (isinstance(axis, list) and len(axis) == 3 and all(is_number(x) for x in axis)
                 and any(x != 0 for x in axis)):

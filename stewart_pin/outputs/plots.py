@@ -14,7 +14,9 @@ global state, so importing it changes nothing in a notebook.
 * :func:`fig6_stiffness`: the varying stiffness diagonal ``Kx_hat`` of Eq. 12, on two
   linear panels (the whole range, and a band about ``Kx0``), its sign changes marked;
 * :func:`fig_claim_f`: claim (f), the RMS force difference to the reference against
-  ``|Fd|`` for ``Gp`` scaled as ``1/|Fd|`` and for fixed gains.
+  ``|Fd|`` for ``Gp`` scaled as ``1/|Fd|`` and for fixed gains;
+* :func:`fig_contact`: the normal and tangential contact force, and contact, against time,
+  every case whose environment has a notion of contact (a plane, a unilateral surface).
 
 Forces are the environment's wrench on the tip (the simulator's sign convention): with the
 tip pushing up (``Fd_z = -500`` N) the curves are negative, where the paper plots +500 N.
@@ -32,7 +34,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from stewart_pin import columns as col
-from stewart_pin.analysis.metrics import impedance_model_steady_force
+from stewart_pin.analysis.metrics import contact_forces, contact_normal, impedance_model_steady_force
 from stewart_pin.columns import AXES
 from stewart_pin.outputs.export import atomic_write
 from stewart_pin.simulation.case import LAW_LABELS
@@ -349,4 +351,34 @@ def fig_claim_f(points, ax=None) -> Figure:
         ax.set_yscale("log")
     _finish(ax, "Claim (f) -- RMS force difference to the reference of the same force",
             "|Fd| [N]", "rms(Fe_z - Fe_z,ref) / |Fd| [%]")
+    return fig
+
+
+def fig_contact(results: Iterable | Mapping, ax=None) -> Figure:
+    """The contact of every case of ``results`` whose environment has a normal
+    (:func:`~stewart_pin.analysis.metrics.contact_normal`), on three panels: the normal
+    force ``Fn = n^T f``, the tangential force ``|f - Fn n|`` (N), and contact (1 where
+    ``Fn > 0``) against time (:func:`~stewart_pin.analysis.metrics.contact_forces`)."""
+    fig, axes = _axes(ax, 3)
+    normal, tangential, touching = [], [], []
+    for r in _as_list(results):
+        n = contact_normal(r.case.environment)
+        if n is None or len(r.data) == 0:
+            continue
+        t = r.data[col.TIME].to_numpy()
+        fn, ft = contact_forces(r.data, n)
+        normal.append((_label(r), t, fn))
+        tangential.append((_label(r), t, ft))
+        touching.append((_label(r), t, (fn > 0.0).astype(float)))
+    for a, curves, title, ylabel in (
+            (axes[0], normal, "contact: normal force", "Fn = n.f [N]"),
+            (axes[1], tangential, "contact: tangential force", "|f - Fn n| [N]"),
+            (axes[2], touching, "contact (1: Fn > 0)", "in contact")):
+        _plot_curves(a, curves)
+        a.set_title(title)
+        a.set_ylabel(ylabel)
+        a.grid(True, alpha=0.4)
+    axes[-1].set_xlabel("time t [s]")
+    if normal:
+        axes[0].legend(loc="best", fontsize="small")
     return fig

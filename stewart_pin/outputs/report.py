@@ -5,7 +5,9 @@ tables and plots). Into the output folder it writes ``timeseries.csv``, ``metric
 ``fig3_motion.png`` (tip z of every main case), ``fig4_force.png`` (Fe_z of every main case,
 Fd, the steady force of Eq. 4 and the impedance-model response), ``fig5_leg_force.png``
 (the six legs under Eq. 13), ``fig6_stiffness.png`` (the varying stiffness of Eq. 13),
-``fig_claim_f.png`` (when the study has the claim (f) cases), ``claims.md`` and
+``fig_claim_f.png`` (when the study has the claim (f) cases), ``contact.csv`` and
+``fig_contact.png`` (when a case is against a plane: the contact figures of
+:func:`~stewart_pin.analysis.metrics.contact_metrics`), ``claims.md`` and
 ``study.json``, every file atomically. Figures 5 and 6 need an Eq. 13 case in the main group; without one
 they are not drawn (the summary says so).
 """
@@ -18,10 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from stewart_pin import columns as col
-from stewart_pin.analysis.metrics import impedance_model_prediction
+from stewart_pin.analysis.metrics import contact_table, impedance_model_prediction
 from stewart_pin.outputs import claims as claims_mod
 from stewart_pin.outputs.export import write_csv, write_json, write_text
 from stewart_pin.simulation.case import CaseResult
+from stewart_pin.simulation.environment import Plane
 from stewart_pin.studies.run import StudyRun, relative_path
 
 SUMMARY_COLUMNS = ["case", "law", "params", "status", "final_force_z_N", "force_overshoot_pct",
@@ -96,7 +99,16 @@ def write_figures(run: StudyRun, out: Path) -> list[str]:
     points = claims_mod.claim_f_points(by_name)
     if points:
         save_figure(plots.fig_claim_f(points), out / "fig_claim_f.png")
+    if _has_plane(run):  # contact figures and table: only where a case runs against a plane
+        save_figure(plots.fig_contact(run.results), out / "fig_contact.png")
     return figure_notes(run)
+
+
+def _has_plane(run: StudyRun) -> bool:
+    """Whether a case of the run is against a :class:`~stewart_pin.simulation.environment.Plane`
+    (``contact.csv`` and ``fig_contact.png`` are written for it; the other studies' outputs
+    stay as they are)."""
+    return any(isinstance(r.case.environment, Plane) for r in run.results)
 
 
 def write_result_outputs(run: StudyRun, out: str | Path) -> None:
@@ -129,6 +141,8 @@ def write_study_report(run: StudyRun, out: str | Path, results_written: bool = F
     if not results_written:
         write_result_outputs(run, out)
     write_csv(out / "metrics.csv", metrics)
+    if _has_plane(run):
+        write_csv(out / "contact.csv", contact_table(run.results))
     write_json(out / "study.json", provenance(run))
     notes = figure_notes(run)
     Fd_z = float(_lead(run)[0].case.Fd[2])

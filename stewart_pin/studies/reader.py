@@ -90,7 +90,7 @@ PLANE_KEYS = ("kind", "Ke", "Be", "normal", "point", "friction", "Kt", "Bt", "be
 BELIEVED_KEYS = ("Ke", "Be")
 ENVIRONMENT_KINDS = ("spring_damper", "unilateral", "plane")
 SIDES = ("above", "below")
-TASK_KEYS = ("Fd", "start")
+TASK_KEYS = ("Fd", "start", "press")
 BOUND_KEYS = ("max_gain_ratio", "kx_min", "kx_max", "smooth_eps")
 GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space") + BOUND_KEYS
 ACCELERATIONS = ("filtered", "true")
@@ -381,7 +381,7 @@ class _Parser(TableReader):
         self.contact_step(environment, dt, plant_parameters)
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
-        Fd = self.vector6(task, "Fd", "[task]")
+        Fd = self.press(task, environment) if "press" in task else self.vector6(task, "Fd", "[task]")
         # no start: at rest at the loaded model's nominal pose, as a Case without x_start
         x_start = self.vector6(task, "start", "[task]") if "start" in task else None
         vs_t = self.table(data, "varying_stiffness")
@@ -403,7 +403,8 @@ class _Parser(TableReader):
                       **({"claims": claims} if "claims" in study_keys else {})},
             "impedance": {k: _list(v) for k, v in imp.items()},
             "environment": env_resolved,
-            "task": {"Fd": _list(Fd), "start": _start(x_start, home)},
+            "task": {"Fd": _list(Fd), "start": _start(x_start, home),
+                     **({"press": float(task["press"])} if "press" in task else {})},
             "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
@@ -475,6 +476,16 @@ class _Parser(TableReader):
         believed = {k: read(k, rng) for k, rng in (("Ke", "positive"), ("Be", "non-negative")) if k in b}
         env = with_believed(env, believed)
         return env, {**resolved, "believed": {k: (v if plane else _list(v)) for k, v in believed.items()}}
+
+    def press(self, task: dict, env) -> np.ndarray:
+        """``[task] press`` (N, > 0): the desired wrench ``press n`` along a plane's normal
+        (its force on the tip), instead of ``Fd``: so a drawn normal carries the task's force."""
+        if "Fd" in task:
+            self.fail("[task]", "press and Fd are exclusive: give the force along the plane's normal "
+                                "(press) or the wrench (Fd), not both")
+        if not isinstance(env, Plane):
+            self.fail("[task]", "press applies only to [environment] kind = \"plane\" (a force along its normal)")
+        return np.r_[self.number(task, "press", "[task]", unit="N") * env.normal, np.zeros(3)]
 
     def contact_step(self, env, dt: float, parameters) -> None:
         """A one-line error where the step ``dt`` is too coarse for a plane's stiffness:
