@@ -199,3 +199,32 @@ def test_believed_environment_feeds_the_design_rule(sm):
     for key in want:
         np.testing.assert_array_equal(np.asarray(got[key]), np.asarray(want[key]))
     assert any(not np.array_equal(np.asarray(other[k]), np.asarray(want[k])) for k in want)
+
+
+def _approach_case(gap, duration=0.12, **options):
+    """Eq. 9 with the exact model approaching a tilted plane with friction ``gap`` m ahead,
+    pressing 300 N with a tangential pull beyond the cone."""
+    n = np.array(NORMAL)
+    plane = Plane.make(n, np.array([0, 0, 0.5]) - gap * n, Ke=2e5, Be=50.0, friction=0.2)
+    Fd = np.r_[300.0 * n + 80.0 * np.array([math.cos(TILT), 0.0, math.sin(TILT)]), np.zeros(3)]
+    return Case.make("eq9", Fd, duration, environment=plane, **options)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kernel", ["pinocchio", "taskspace"])
+def test_compiled_plane_agrees_with_python(sm, kernel):
+    """Impact, sticking and sliding on a tilted plane: the compiled loop's time series is the
+    Python loop's (the oracle) to 1e-9 of each column group's range; and from a given
+    friction anchor (``env_state0``, a resumed run) as well."""
+    from stewart_pin.simulation.dispatch import run_case
+
+    anchor = np.r_[1.0, 0.0005, 0.0, 0.5]  # stuck 0.5 mm along x of the start
+    for case, state in ((_approach_case(0.001), None), (_approach_case(0.0), anchor)):
+        a = run_case(case, sm, kernel="python", env_state0=state)
+        b = run_case(case, sm, kernel=kernel, env_state0=state)
+        assert a.status == b.status == "ok" and len(a.data) == len(b.data)
+        fe = a.data[["Fe_x_N", "Fe_y_N", "Fe_z_N"]].to_numpy()
+        assert (fe @ np.array(NORMAL) > 0).any()  # it touched
+        for cols in (["x_m", "y_m", "z_m"], ["Fe_x_N", "Fe_y_N", "Fe_z_N"]):
+            x, y = a.data[cols].to_numpy(), b.data[cols].to_numpy()
+            assert np.abs(x - y).max() <= 1e-9 * max(np.ptp(x), 1e-12), cols

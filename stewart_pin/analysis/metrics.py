@@ -335,8 +335,6 @@ def contact_metrics(result) -> dict:
     if touching.any():
         row["first_contact_s"] = float(t[np.argmax(touching)])
         row["contact_losses"] = int(np.sum(touching[:-1] & ~touching[1:]))
-    else:
-        row["contact_losses"] = 0
     row["peak_contact_force_N"] = float(max(0.0, fn.max()))
     if result.status == "ok":
         row["final_normal_force_N"], row["final_tangential_force_N"] = float(fn[-1]), float(ft[-1])
