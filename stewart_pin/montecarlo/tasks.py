@@ -76,6 +76,13 @@ UNITS = {
 FINAL = [f"final_{c}" for c in WRENCH]
 REFERENCE_FINAL = [f"reference_final_{c}" for c in WRENCH]
 TASK_COLUMNS = tuple(FINAL + REFERENCE_FINAL + ["final_to_reference_pct"])
+CONTACT_TASK_COLUMNS = ("final_normal_force_N", "reference_final_normal_force_N",
+                        "final_normal_to_reference_pct", "first_contact_s", "contact_losses")
+"""The columns a study with ``vary`` against a plane adds besides: the run's final normal
+force ``n^T f`` (the trial's own normal), its reference's, ``100 |Fn - Fn_ref| / Fn_ref``,
+and the run's first contact and contact losses
+(:func:`~stewart_pin.analysis.metrics.contact_metrics`). With friction the tangential force
+at rest depends on where the tip stuck, so the normal force is the figure to compare."""
 """The columns a study with ``vary`` adds: the run's final wrench (``final_Fe_x_N`` ..),
 its reference's (``reference_final_Fe_x_N`` ..), and ``100 |Fe(end) - Fe_ref(end)| /
 |Fe_ref(end)|`` over the six components."""

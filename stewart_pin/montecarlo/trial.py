@@ -31,7 +31,15 @@ from stewart_pin.studies.validation import one_line
 from .parsing import MonteCarloStudy, trial_cases
 from .registry import error_columns
 from .streams import sample_trial
-from .tasks import FINAL, REFERENCE_FINAL, TASK_COLUMNS, sample_tasks, vary_columns, vary_row
+from .tasks import (
+    CONTACT_TASK_COLUMNS,
+    FINAL,
+    REFERENCE_FINAL,
+    TASK_COLUMNS,
+    sample_tasks,
+    vary_columns,
+    vary_row,
+)
 
 RUN_OK = ("ok", "verdict_failed")
 """Statuses of a simulation that ended ok (``verdict_failed``: only the linear verdict failed)."""
@@ -55,7 +63,16 @@ def trial_columns(study: MonteCarloStudy | None = None) -> list[str]:
     """Every column of ``trials.parquet``, in order: with ``study``, its drawn settings and
     :data:`~stewart_pin.montecarlo.tasks.TASK_COLUMNS` where it has ``vary`` tables."""
     extra = vary_columns(study.varies) + list(TASK_COLUMNS) if study is not None and study.varies else []
+    if extra and _against_plane(study):
+        extra += list(CONTACT_TASK_COLUMNS)
     return list(TRIAL_COLUMNS) + error_columns() + extra
+
+
+def _against_plane(study: MonteCarloStudy) -> bool:
+    """Whether the study's cases press on a plane (its trials get the contact columns)."""
+    from stewart_pin.simulation.environment import Plane
+
+    return any(isinstance(c.environment, Plane) for c in study.cases.values())
 
 
 # --- the model a trial runs on ---------------------------------------------------------
@@ -191,6 +208,8 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
         row[SERIES_COLUMN] = result.data[FORCE_Z].to_numpy(float)[::study.series_every].copy()
         if study.varies and result.status == "ok" and reference is not None:
             row.update(_final_wrenches(result, reference))
+        if study.varies and reference is not None and _against_plane(study):
+            row.update(_contact_figures(result, reference))
     except Exception as err:
         row.update({"status": "error", "reason": error_text(err)})
     if case is not None:
@@ -218,6 +237,21 @@ def _final_wrenches(result: CaseResult, reference: CaseResult) -> dict:
     norm = float(np.linalg.norm(ref))
     return {**dict(zip(FINAL, map(float, final))), **dict(zip(REFERENCE_FINAL, map(float, ref))),
             "final_to_reference_pct": 100.0 * float(np.linalg.norm(final - ref)) / norm if norm > 0 else np.nan}
+
+
+def _contact_figures(result: CaseResult, reference: CaseResult) -> dict:
+    """:data:`~stewart_pin.montecarlo.tasks.CONTACT_TASK_COLUMNS` of a run on a plane (the
+    final normal forces only for a run that ended ok)."""
+    from stewart_pin.analysis.metrics import contact_forces, contact_metrics
+
+    figures = contact_metrics(result)
+    out = {"first_contact_s": figures["first_contact_s"], "contact_losses": figures["contact_losses"]}
+    if result.status == "ok" and len(result.data) and len(reference.data):
+        n = result.case.environment.normal
+        fn, fn_ref = contact_forces(result.data, n)[0][-1], contact_forces(reference.data, n)[0][-1]
+        out.update(final_normal_force_N=float(fn), reference_final_normal_force_N=float(fn_ref),
+                   final_normal_to_reference_pct=100.0 * abs(fn - fn_ref) / fn_ref if fn_ref > 0 else np.nan)
+    return out
 
 
 def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
