@@ -264,7 +264,8 @@ def _vary(source: str, where: str, key: str, t: dict, value) -> Vary:
         params["values"] = values
     else:  # cone
         if key not in ("task.Fd", "environment.normal"):
-            fail(source, where, "distribution \"cone\" applies to \"task.Fd\" only (and a plane's \"environment.normal\")")
+            fail(source, where,
+                 "distribution \"cone\" applies to \"task.Fd\" only (and a plane's \"environment.normal\")")
         if key == "environment.normal":  # a unit direction: no size, no torques
             for name in ("magnitude_low", "magnitude_high", "torque_std"):
                 if name in t:

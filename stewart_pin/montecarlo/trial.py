@@ -63,7 +63,7 @@ def trial_columns(study: MonteCarloStudy | None = None) -> list[str]:
     """Every column of ``trials.parquet``, in order: with ``study``, its drawn settings and
     :data:`~stewart_pin.montecarlo.tasks.TASK_COLUMNS` where it has ``vary`` tables."""
     extra = vary_columns(study.varies) + list(TASK_COLUMNS) if study is not None and study.varies else []
-    if extra and _against_plane(study):
+    if extra and study is not None and _against_plane(study):
         extra += list(CONTACT_TASK_COLUMNS)
     return list(TRIAL_COLUMNS) + error_columns() + extra
 
@@ -242,12 +242,12 @@ def _final_wrenches(result: CaseResult, reference: CaseResult) -> dict:
 def _contact_figures(result: CaseResult, reference: CaseResult) -> dict:
     """:data:`~stewart_pin.montecarlo.tasks.CONTACT_TASK_COLUMNS` of a run on a plane (the
     final normal forces only for a run that ended ok)."""
-    from stewart_pin.analysis.metrics import contact_forces, contact_metrics
+    from stewart_pin.analysis.metrics import contact_forces, contact_metrics, contact_normal
 
     figures = contact_metrics(result)
     out = {"first_contact_s": figures["first_contact_s"], "contact_losses": figures["contact_losses"]}
     if result.status == "ok" and len(result.data) and len(reference.data):
-        n = result.case.environment.normal
+        n = contact_normal(result.case.environment)
         fn, fn_ref = contact_forces(result.data, n)[0][-1], contact_forces(reference.data, n)[0][-1]
         out.update(final_normal_force_N=float(fn), reference_final_normal_force_N=float(fn_ref),
                    final_normal_to_reference_pct=100.0 * abs(fn - fn_ref) / fn_ref if fn_ref > 0 else np.nan)
