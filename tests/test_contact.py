@@ -228,3 +228,37 @@ def test_compiled_plane_agrees_with_python(sm, kernel):
         for cols in (["x_m", "y_m", "z_m"], ["Fe_x_N", "Fe_y_N", "Fe_z_N"]):
             x, y = a.data[cols].to_numpy(), b.data[cols].to_numpy()
             assert np.abs(x - y).max() <= 1e-9 * max(np.ptp(x), 1e-12), cols
+
+
+def test_contact_metrics_of_a_known_path():
+    """A path made by hand: the tip slides along x at 0.1 m/s on a tilted plane, pressed in
+    over 0.2-0.4 s and 0.6-1.0 s (1 kHz): first contact at 0.2 s, one loss, 0.6 s in
+    contact, a tangential travel of 0.1 m/s times the intervals in contact at both ends
+    (0.199 s + 0.4 s), the peak and final normal force those of the path's deepest and
+    last samples; every cell empty for the six-axis spring."""
+    import pandas as pd
+
+    from stewart_pin.analysis.metrics import contact_metrics
+    from stewart_pin.columns import COLUMNS
+    from stewart_pin.simulation.case import CaseResult
+
+    n = np.array(NORMAL)
+    tangent = np.array([math.cos(TILT), 0.0, math.sin(TILT)])
+    plane = Plane.make(n, np.zeros(3), Ke=1e5, Be=0.0)
+    t = np.round(np.arange(1001) * 1e-3, 12)
+    depth = np.where(((t >= 0.2) & (t < 0.4)) | (t >= 0.6), 1e-3 * (1.0 + t), -1e-3)
+    p = np.outer(0.1 * t, tangent) - np.outer(depth, n)
+    data = pd.DataFrame(np.zeros((len(t), len(COLUMNS))), columns=COLUMNS)
+    data["t_s"] = t
+    data[["x_m", "y_m", "z_m"]] = p
+    data[["Fe_x_N", "Fe_y_N", "Fe_z_N"]] = [plane.wrench(np.r_[q, 0, 0, 0], np.zeros(6))[:3] for q in p]
+    case = Case.make("eq9", [0, 0, -100, 0, 0, 0], environment=plane)
+    row = contact_metrics(CaseResult(case, data))
+    assert row["first_contact_s"] == 0.2 and row["contact_losses"] == 1
+    np.testing.assert_allclose(row["time_in_contact_s"], 0.6, rtol=1e-9)
+    np.testing.assert_allclose(row["slip_m"], 0.1 * (0.199 + 0.4), rtol=1e-9)
+    np.testing.assert_allclose(row["peak_contact_force_N"], 1e5 * 2e-3, rtol=1e-9)
+    np.testing.assert_allclose(row["final_normal_force_N"], 1e5 * 2e-3, rtol=1e-9)
+    assert row["final_tangential_force_N"] < 1e-9
+    spring = contact_metrics(CaseResult(dataclasses.replace(case, environment=SpringDamper.make()), data))
+    assert all(np.isnan(spring[k]) for k in ("first_contact_s", "contact_losses", "slip_m"))
