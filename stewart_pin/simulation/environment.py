@@ -1,9 +1,16 @@
-"""The environment the tip touches: the paper's 6-axis spring-damper, and a unilateral surface.
+"""The environment the tip touches: the paper's 6-axis spring-damper, a unilateral surface,
+and a plane of any orientation with friction.
 
-Both give the wrench ``Fe`` the environment exerts on the tip, in world axes at the tip,
-``Fe = -Ke (x - xe) - Be x_dot``, with ``x`` the tip pose (rotation vector for the angular
-part) and ``x_dot`` the tip twist, and its linear form ``dFe = -K dx - B dx_dot``
-(:meth:`linearize`, 6 x 6 matrices), which the stability analysis uses.
+Each gives the wrench ``Fe`` the environment exerts on the tip, in world axes at the tip
+(the spring-damper's ``Fe = -Ke (x - xe) - Be x_dot``), with ``x`` the tip pose (rotation
+vector for the angular part) and ``x_dot`` the tip twist, and its linear form
+``dFe = -K dx - B dx_dot`` (:meth:`linearize`, 6 x 6 matrices), which the stability analysis
+uses. An environment with state (:class:`Plane`: its friction anchor) also has
+``initial_state()``, ``wrench(x, xd, state)`` and ``advance(state, x, xd)``, the state after
+an integrator step; the loops carry it (:func:`initial_environment_state`,
+:func:`environment_wrench`, :func:`advance_environment`, which treat one without state
+alike). What the controller believes of ``Ke`` and ``Be`` rides along
+(:func:`believed_environment`).
 """
 
 from __future__ import annotations
