@@ -70,6 +70,7 @@ def _rk4_point_mass(env, mass, force, p0, v0, dt, steps):
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_impact_transient_against_solve_ivp():
     """A 5 kg mass 2 mm from a tilted plane, thrown at it at 0.3 m/s and pushed by 100 N
     along -normal: its distance to the plane against the one-axis equation
@@ -96,6 +97,7 @@ def test_impact_transient_against_solve_ivp():
     assert abs(s_rk4[-1] + F / Ke) < 1e-7
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ratio", [0.5, 0.9])
 def test_stiction_holds_below_the_cone(ratio):
     """Pressed with 200 N and pulled sideways by a load ramped in 0.2 s to ``ratio`` mu Fn:
@@ -114,6 +116,7 @@ def test_stiction_holds_below_the_cone(ratio):
     assert abs(slip[-1] - slip[5000]) < 1e-9  # the ramp's ringing gone, no drift
 
 
+@pytest.mark.slow
 def test_sliding_beyond_the_cone():
     """Pulled by 1.5 mu Fn the mass slides with Coulomb's law: ``a = (F_t - mu Fn) / m``."""
     mu, Fn, m, dt = 0.4, 200.0, 5.0, 1e-4
