@@ -32,7 +32,8 @@ Random tasks (:func:`task_trials`, a folder whose study has ``[montecarlo.vary]`
 every trial has its own task and its own reference, so a trial *holds* for a law when its
 linearized loop is stable, its run ended ok and its final wrench is within
 :data:`FORCE_TOLERANCE` of its own reference's (``final_to_reference_pct <= 1``, six
-components). Per law, the share of trials that hold and the worst failures
+components; against a plane its final normal force, ``final_normal_to_reference_pct <= 1``).
+Per law, the share of trials that hold and the worst failures
 (:func:`task_summary`); the share against the force's size ``|Fd|``, the angle of ``Fd``
 from the axis of its cone, the environment's stiffness and the size of each drawn model
 error, and where each law fails over the drawn values (:func:`task_figure`). Beside them,
@@ -237,7 +238,10 @@ def task_trials(folder) -> pd.DataFrame:
     t = t[t["trial"] < manifest["trials"]].drop(columns=["Fe_z_series"], errors="ignore").copy()
     t["law"] = [law_name(study.cases[law]) for law in t["law"]]
     stable = t["linear_stable"].astype("boolean").fillna(False).to_numpy(bool)
-    within = t["final_to_reference_pct"].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
+    # against a plane the normal force (with friction the tangential force at rest depends on
+    # where the tip stuck: stewart_pin.montecarlo.tasks.CONTACT_TASK_COLUMNS)
+    gap = "final_normal_to_reference_pct" if "final_normal_to_reference_pct" in t else "final_to_reference_pct"
+    within = t[gap].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
     t["holds"] = stable & within & (t["status"] == "ok").to_numpy()
     t.insert(0, "study", study_label(study))
     floors = trial_floors(study, sorted(set(t["trial"])))
