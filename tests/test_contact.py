@@ -265,3 +265,26 @@ def test_contact_metrics_of_a_known_path():
     assert row["final_tangential_force_N"] < 1e-9
     spring = contact_metrics(CaseResult(dataclasses.replace(case, environment=SpringDamper.make()), data))
     assert all(np.isnan(spring[k]) for k in ("first_contact_s", "contact_losses", "slip_m"))
+
+
+def test_random_contact_tasks_draw_planes_within_their_ranges():
+    """The shipped random contact tasks: each drawn normal a unit vector within 30 deg of -z,
+    each point within its box, each Ke within 5e3..1e7; the believed Ke stays the file's."""
+    from stewart_pin.montecarlo.parsing import load_montecarlo, trial_cases
+    from stewart_pin.montecarlo.tasks import sample_tasks
+    from stewart_pin.studies.reader import study_path
+
+    mc = load_montecarlo(study_path("contact/random_tasks"))
+    angles = []
+    for trial in range(200):
+        v = sample_tasks(mc.varies, mc.seed, trial)
+        n = np.array(v["environment.normal"])
+        assert abs(np.linalg.norm(n) - 1.0) < 1e-12
+        angles.append(math.degrees(math.acos(-n[2])))
+        assert np.all(np.array(v["environment.point"]) >= [-0.005, -0.005, 0.5])
+        assert np.all(np.array(v["environment.point"]) <= [0.005, 0.005, 0.51])
+        assert 5e3 <= v["environment.Ke"] <= 1e7
+    assert max(angles) <= 30.0 and max(angles) > 25.0
+    env = trial_cases(mc, v)["eq9_integral"].environment
+    assert env.Ke == v["environment.Ke"] and believed_environment(env).Ke == 1e5
+    np.testing.assert_allclose(trial_cases(mc, v)["eq9_integral"].Fd[:3], v["task.press"] * env.normal)
