@@ -35,13 +35,12 @@ when the file has ``[plant]``, ``plant`` (:meth:`~stewart_pin.model.source.Plant
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -50,89 +49,53 @@ from stewart_pin.control.laws import ImpedanceModel
 from stewart_pin.control.registry import LAW_REGISTRY, REFERENCE_LAW
 from stewart_pin.control.sensing import SensingSettings, SensorNoise
 from stewart_pin.control.varying_stiffness import ERROR_SPACES, VaryingStiffnessGains
-from stewart_pin.defaults import DEFAULTS as CASE_DEFAULTS
 from stewart_pin.errors import ParameterError, StewartPinError, StudyError
 from stewart_pin.model.groups import Estimates, plant_values
 from stewart_pin.model.loading import shipped_path
-from stewart_pin.model.parameters import ACTUAL, LAYOUT_KEYS, StewartParameters, layout_changes
+from stewart_pin.model.parameters import ACTUAL, LAYOUT_KEYS, layout_changes
 from stewart_pin.model.source import PAPER, PlantSource, home_pose
 from stewart_pin.simulation.actuation import ActuationSettings
 from stewart_pin.simulation.case import KERNELS, Case, samples_per_period
 from stewart_pin.simulation.environment import (
-    MAX_CONTACT_STEP,
-    NOMINAL_POSE,
     Environment,
-    Plane,
-    SpringDamper,
-    UnilateralSurface,
-    with_believed,
+)
+from stewart_pin.studies.keys import (
+    ACCELERATIONS,
+    ACTUATION_KEYS,
+    BOUND_KEYS,
+    CASE_KEYS,
+    CLAIMS,
+    CONTINUOUS,
+    DEFAULT_GROUP,
+    DEFAULTS,
+    EXACT,
+    EXTENSION_SECTIONS,
+    GAIN_KEYS,
+    IMPEDANCE_DEFAULTS,
+    INTEGRAL_KEYS,
+    NOISE_KEYS,
+    PLANT_KEYS,
+    PLANT_PARAMETER_KEYS,
+    SECTIONS,
+    SIGNAL_KEYS,
+    STUDY_KEYS,
+    TASK_KEYS,
+    X0,
+    as_list,
+    start_record,
 )
 from stewart_pin.studies.limits import MAX_DURATION_S, MAX_STEPS_PER_RUN, MIN_DT_S
 from stewart_pin.studies.overrides import parse_overridden
 from stewart_pin.studies.plugins import law_options, plugin_record, resolve_law
+from stewart_pin.studies.section_readers import SectionReader
 from stewart_pin.studies.sweep import point_record, refuse_sweep, select_point
 from stewart_pin.studies.validation import (
-    TableReader,
     at_most,
     did_you_mean,
-    integer,
     is_number,
     one_line,
     show,
 )
-
-X0 = NOMINAL_POSE
-"""The nominal tip pose of the actual parameters (m, rad): the default location (and the
-recorded default start: a case without ``start`` starts at the loaded model's own
-nominal pose, this one for the shipped model)."""
-
-DEFAULT_GROUP: str = CASE_DEFAULTS["case"]["group"]
-EXACT = "exact"
-CONTINUOUS = "continuous"
-
-STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel", "claims")
-CLAIMS = ("paper", "none")
-"""``[study] claims``: ``"paper"``, the study reproduces the paper's Section 4 and its
-``claims.md`` rates claims (a)-(f); ``"none"`` (the default), no claims are rated."""
-IMPEDANCE_DEFAULTS = CASE_DEFAULTS["impedance"]
-ENVIRONMENT_KEYS = ("kind", "Ke", "Be", "location", "side", "believed")
-PLANE_KEYS = ("kind", "Ke", "Be", "normal", "point", "friction", "Kt", "Bt", "believed")
-BELIEVED_KEYS = ("Ke", "Be")
-ENVIRONMENT_KINDS = ("spring_damper", "unilateral", "plane")
-SIDES = ("above", "below")
-TASK_KEYS = ("Fd", "start", "press")
-BOUND_KEYS = ("max_gain_ratio", "kx_min", "kx_max", "smooth_eps")
-GAIN_KEYS = ("gp_times_fd", "gi_times_fd", "Gp", "GI", "acceleration", "cutoff_hz", "error_space") + BOUND_KEYS
-ACCELERATIONS = ("filtered", "true")
-NOISE_KEYS = {"noise_l": "l", "noise_ld": "ld", "noise_Fe": "Fe", "noise_x": "x", "noise_xd": "xd"}
-SIGNAL_KEYS = ("force_bias", "force_cutoff_hz", "encoder_resolution", "delay_samples")
-SENSING_KEYS = tuple(NOISE_KEYS) + ("seed",) + SIGNAL_KEYS
-ACTUATION_KEYS = ("saturate", "lag_s")
-CASE_KEYS = ("name", "law", "params", "group", "reference", "may_fail", "Fd", "duration", "control_rate",
-             "options") + GAIN_KEYS
-INTEGRAL_KEYS = ("rho",)
-SECTIONS = ("study", "plant", "impedance", "environment", "task", "varying_stiffness", "integral",
-            "sensing", "actuation", "estimates", "case", "stability", "montecarlo")
-EXTENSION_SECTIONS = ("stability", "montecarlo")
-"""Sections kept raw in :attr:`Study.extensions` for the command that reads them
-(``stewart-pin stability``, ``stewart-pin montecarlo``), which validates them; the
-other commands ignore them."""
-
-DEFAULTS: dict[str, dict[str, Any]] = {
-    **CASE_DEFAULTS,
-    "environment": {**CASE_DEFAULTS["environment"], "location": list(X0)},
-    "task": {"start": list(X0)},
-}
-"""Every default of the study format: :data:`stewart_pin.defaults.DEFAULTS` and the default
-poses (``docs/study-files.md`` is the reference)."""
-
-_PARAM_DEFAULTS = {f.name: getattr(ACTUAL, f.name) for f in dataclasses.fields(StewartParameters)}
-PLANT_FILE_KEYS = ("urdf", "sidecar", "home")
-PLANT_PARAMETER_KEYS = tuple(k for k in _PARAM_DEFAULTS if k != "leg_length_offsets")
-"""The ``[plant]`` keys: a URDF (and sidecar) or the parameters of the manipulator (every
-:class:`~stewart_pin.model.parameters.StewartParameters` field but ``leg_length_offsets``, an
-error of the controller's sensors, not of the manipulator), and its ``home``."""
-PLANT_KEYS = PLANT_FILE_KEYS + PLANT_PARAMETER_KEYS + LAYOUT_KEYS
 
 
 @dataclass(frozen=True)
@@ -276,15 +239,6 @@ def settings_case(settings: Settings, name: str, law: str, label: str,
 
 # --- helpers -----------------------------------------------------------------------------
 
-def _list(arr) -> list[float]:
-    return [float(v) for v in np.asarray(arr, float).ravel()]
-
-
-def _start(x_start, home=X0) -> list[float]:
-    """A start as recorded: the plant's home when the file gives none."""
-    return _list(home if x_start is None else x_start)
-
-
 _PLANT_FACTS: dict = {}
 
 
@@ -302,7 +256,7 @@ def _plant_facts(source: PlantSource) -> tuple[Estimates, np.ndarray]:
     return parameters, home.copy()
 
 
-class _Parser(TableReader):
+class _Parser(SectionReader):
     """Validation with messages that name the source file, the section and the key."""
 
     def rate(self, table: dict, key: str, where: str, default) -> float | None:
@@ -420,11 +374,11 @@ class _Parser(TableReader):
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
                       "reference": reference, "kernel": kernel,
                       **({"claims": claims} if "claims" in study_keys else {})},
-            "impedance": {k: _list(v) for k, v in imp.items()},
+            "impedance": {k: as_list(v) for k, v in imp.items()},
             "environment": env_resolved,
-            "task": {"Fd": _list(Fd), "start": _start(x_start, home),
+            "task": {"Fd": as_list(Fd), "start": start_record(x_start, home),
                      **({"press": float(task["press"])} if "press" in task else {})},
-            "varying_stiffness": {k: (_list(v) if isinstance(v, np.ndarray) else v)
+            "varying_stiffness": {k: (as_list(v) if isinstance(v, np.ndarray) else v)
                                   for k, v in vs.items()},
             "sensing": {**{k: getattr(noise, NOISE_KEYS[k]) for k in NOISE_KEYS}, "seed": seed},
         }
@@ -483,88 +437,6 @@ class _Parser(TableReader):
             at_most(self.source, where, "duration / dt", duration / dt, MAX_STEPS_PER_RUN,
                     "MAX_STEPS_PER_RUN", "integrator steps")
 
-    def environment(self, t: dict, home=X0):
-        env, resolved = self.true_environment(t, home)
-        if "believed" not in t:
-            return env, resolved
-        where = "[environment.believed]"
-        b = t["believed"]
-        if not isinstance(b, dict):
-            self.fail("[environment]", f"believed must be a table, got {show(b)}")
-        self.check_keys(b, BELIEVED_KEYS, where)
-        plane = isinstance(env, Plane)
-        read = (lambda k, rng: self.number(b, k, where, rng=rng)) if plane else (
-            lambda k, rng: self.diagonal(b, k, where, rng=rng))
-        believed = {k: read(k, rng) for k, rng in (("Ke", "positive"), ("Be", "non-negative")) if k in b}
-        env = with_believed(env, believed)
-        return env, {**resolved, "believed": {k: (v if plane else _list(v)) for k, v in believed.items()}}
-
-    def press(self, task: dict, env) -> np.ndarray:
-        """``[task] press`` (N, > 0): the desired wrench ``press n`` along a plane's normal
-        (its force on the tip), instead of ``Fd``: so a drawn normal carries the task's force."""
-        if "Fd" in task:
-            self.fail("[task]", "press and Fd are exclusive: give the force along the plane's normal "
-                                "(press) or the wrench (Fd), not both")
-        if not isinstance(env, Plane):
-            self.fail("[task]", "press applies only to [environment] kind = \"plane\" (a force along its normal)")
-        return np.r_[self.number(task, "press", "[task]", unit="N") * env.normal, np.zeros(3)]
-
-    def contact_step(self, env, dt: float, parameters) -> None:
-        """A one-line error where the step ``dt`` is too coarse for a plane's stiffness:
-        ``sqrt(K / m) dt`` above :data:`~stewart_pin.simulation.environment.MAX_CONTACT_STEP`
-        with ``m`` the platform's mass (the lightest mass the contact can move; skipped when
-        the plant's parameters are not known)."""
-        mass = getattr(parameters, "platform_mass", None)
-        if not isinstance(env, Plane) or mass is None:
-            return
-        w = env.contact_frequency(float(mass))
-        if w * dt > MAX_CONTACT_STEP:
-            self.fail("[study]", f"dt = {dt:.6g} s is too coarse for the plane's stiffness: "
-                                 f"sqrt(Ke / m) dt = {w * dt:.3g} with m = {float(mass):g} kg "
-                                 f"(the platform), above {MAX_CONTACT_STEP:g}; use dt <= "
-                                 f"{MAX_CONTACT_STEP / w:.3g} s")
-
-    def plane(self, t: dict, home) -> tuple[Plane, dict]:
-        """``kind = "plane"``: its keys, validated (one-line errors)."""
-        where = "[environment]"
-        self.check_keys(t, PLANE_KEYS, where)
-        d = DEFAULTS["environment"]
-        Ke = self.number(t, "Ke", where, d["Ke"], "positive", "N/m")
-        Be = self.number(t, "Be", where, d["Be"], "non-negative", "N s/m")
-        friction = self.number(t, "friction", where, 0.0, "non-negative")
-        Kt = self.number(t, "Kt", where, Ke, "positive", "N/m")
-        Bt = self.number(t, "Bt", where, Be, "non-negative", "N s/m")
-        vectors = {}
-        for key, default in (("normal", [0.0, 0.0, -1.0]), ("point", list(home)[:3])):
-            value = t.get(key, default)
-            if not (isinstance(value, list) and len(value) == 3 and all(is_number(v) for v in value)):
-                self.fail(where, f"{key} must be 3 numbers, got {show(value)}")
-            vectors[key] = [float(v) for v in value]
-        if not np.linalg.norm(vectors["normal"]) > 1e-12:
-            self.fail(where, "normal must not be zero (the direction of the plane's force on the tip)")
-        env = Plane.make(vectors["normal"], vectors["point"], Ke, Be, friction, Kt, Bt)
-        return env, {"kind": "plane", "Ke": Ke, "Be": Be, "normal": _list(env.normal),
-                     "point": vectors["point"], "friction": friction, "Kt": Kt, "Bt": Bt}
-
-    def true_environment(self, t: dict, home=X0):
-        where = "[environment]"
-        d = DEFAULTS["environment"]
-        kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
-        if kind == "plane":
-            return self.plane(t, home)
-        self.check_keys(t, ENVIRONMENT_KEYS, where)
-        Ke = self.diagonal(t, "Ke", where, d["Ke"], "positive")
-        Be = self.diagonal(t, "Be", where, d["Be"], "non-negative")
-        xe = self.vector6(t, "location", where, list(home))
-        if kind == "spring_damper":
-            if "side" in t:
-                self.fail(where, "side applies only to kind = \"unilateral\"")
-            env = SpringDamper.make(Ke, Be, xe)
-            return env, {"kind": kind, "Ke": _list(Ke), "Be": _list(Be), "location": _list(xe)}
-        side = self.string(t, "side", where, d["side"], SIDES)
-        env = UnilateralSurface.make(Ke, Be, xe, side)
-        return env, {"kind": kind, "Ke": env.Ke, "Be": env.Be, "location": _list(xe), "side": side}
-
     def gain_table(self, t: dict, where: str) -> dict:
         """The gain keys of a table (the section or a case), validated; only those given."""
         out: dict[str, Any] = {}
@@ -591,94 +463,6 @@ class _Parser(TableReader):
         if low is not None and high is not None and not low < high:
             self.fail(where, f"kx_min must be below kx_max, got {show(low)} and {show(high)}")
         return out
-
-    def sensing(self, t: dict):
-        where = "[sensing]"
-        self.check_keys(t, SENSING_KEYS, where)
-        levels = {field: self.number(t, key, where, DEFAULTS["sensing"][key], "non-negative")
-                  for key, field in NOISE_KEYS.items()}
-        seed = t.get("seed", DEFAULTS["sensing"]["seed"])
-        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-            self.fail(where, f"seed must be an integer >= 0, got {show(seed)}")
-        return SensorNoise(**levels), int(seed)
-
-    def signals(self, sens: dict, act: dict, period: float,
-                act_given: bool = False) -> tuple[SensingSettings, ActuationSettings, dict]:
-        """``[sensing]``'s sensor models and ``[actuation]`` (each off by default), and what
-        to record of them: the given keys' resolved values (``[actuation]`` whole when the
-        file has the section, ``act_given``), ``{}`` when none is given (a study without them
-        resolves as before). The cut-off is bounded by the Nyquist rate of the
-        study's control ``period`` (a case's own control rate: by :class:`~stewart_pin.simulation.case.Case`)."""
-        self.check_keys(act, ACTUATION_KEYS, "[actuation]")
-        where = "[sensing]"
-        d = SensingSettings()
-        bias = self.vector6(sens, "force_bias", where, d.force_bias)
-        cutoff = self.number(sens, "force_cutoff_hz", where, d.force_cutoff_hz, "non-negative", "Hz")
-        resolution = self.number(sens, "encoder_resolution", where, d.encoder_resolution, "non-negative", "m")
-        delay = integer(self.source, sens, "delay_samples", where, d.delay_samples)
-        saturate = act.get("saturate", False)
-        if not isinstance(saturate, bool):
-            self.fail("[actuation]", f"saturate must be true or false, got {show(saturate)}")
-        lag = self.number(act, "lag_s", "[actuation]", 0.0, "non-negative", "s")
-        sensing = SensingSettings(tuple(bias), cutoff, resolution, delay)
-        actuation = ActuationSettings(saturate, lag)
-        problem = sensing.problem(period)
-        if problem:
-            self.fail(where, problem)
-        resolved: dict = {}
-        if any(k in sens for k in SIGNAL_KEYS):
-            resolved["sensing"] = {"force_bias": _list(bias), "force_cutoff_hz": cutoff,
-                                   "encoder_resolution": resolution, "delay_samples": delay}
-        if act_given:
-            resolved["actuation"] = {"saturate": saturate, "lag_s": lag}
-        return sensing, actuation, resolved
-
-    def estimates(self, t: dict, plant: Estimates | None = ACTUAL):
-        """``[estimates.NAME]``: each set is the plant's parameters with the set's fields
-        changed; a plant whose parameters are not known takes none."""
-        sets: dict[str, Estimates | None] = {EXACT: None}
-        resolved = {}
-        for name, fields in t.items():
-            where = f"[estimates.{name}]"
-            if name == EXACT:
-                self.fail(where, f"the name {EXACT!r} is reserved for the actual parameters")
-            if not isinstance(fields, dict):
-                self.fail("[estimates]", f"{name} must be a table [estimates.{name}] of "
-                          f"parameter fields, got {show(fields)}")
-            self.check_keys(fields, tuple(_PARAM_DEFAULTS) + LAYOUT_KEYS, where)
-            changes = {key: self.parameter(value, key, where) for key, value in fields.items()}
-            try:
-                layout = layout_changes(changes, plant if isinstance(plant, StewartParameters) else None)
-                params = cast(StewartParameters, plant).replace(**layout)
-            except ParameterError as err:
-                self.fail(where, str(err))
-            sets[name] = params
-            resolved[name] = {key: (json.loads(json.dumps(v)) if isinstance(v, tuple) else v)
-                              for key, v in changes.items()}
-        return sets, resolved
-
-    def parameter(self, value, key: str, where: str):
-        default = _PARAM_DEFAULTS.get(key, 0.0)  # LAYOUT_KEYS: numbers
-        if not isinstance(default, tuple):
-            if not is_number(value):
-                self.fail(where, f"{key} must be a number, got {show(value)}")
-            return float(value)
-        shape = np.shape(default)
-
-        def nested(v, shp):
-            if not shp:
-                if not is_number(v):
-                    raise ValueError
-                return float(v)
-            if not isinstance(v, list) or len(v) != shp[0]:
-                raise ValueError
-            return tuple(nested(e, shp[1:]) for e in v)
-
-        try:
-            return nested(value, shape)
-        except ValueError:
-            dims = " x ".join(str(n) for n in shape)
-            self.fail(where, f"{key} must be an array of {dims} numbers, got {show(value)}")
 
     # --- cases ---
 
@@ -761,10 +545,10 @@ class _Parser(TableReader):
         resolved = {
             "name": name, "law": law, "params": params_name, "group": group, "may_fail": may_fail,
             "reference": reference,
-            "Fd": _list(Fd), "duration": duration, "dt": dt,
+            "Fd": as_list(Fd), "duration": duration, "dt": dt,
             "control_rate": CONTINUOUS if control_rate is None else control_rate,
-            "x_start": _start(settings.x_start, settings.home),
-            "impedance": {"Mx": _list(imp.Mx), "Bx": _list(imp.Bx), "Kx": _list(imp.Kx)},
+            "x_start": start_record(settings.x_start, settings.home),
+            "impedance": {"Mx": as_list(imp.Mx), "Bx": as_list(imp.Bx), "Kx": as_list(imp.Kx)},
             "environment": settings.env_resolved,
             "gains": gains_resolved,
             "noise": {k: getattr(settings.noise, f) for k, f in NOISE_KEYS.items()},
@@ -793,9 +577,9 @@ class _Parser(TableReader):
             elif scaled in source:
                 if force == 0.0:
                     self.fail(label, f"{scaled} needs a non-zero desired force |Fd[0:3]| "
-                                     f"(Fd = {show(_list(Fd))})")
+                                     f"(Fd = {show(as_list(Fd))})")
                 out[direct] = source[scaled] / force
-                record[scaled] = _list(source[scaled])
+                record[scaled] = as_list(source[scaled])
             else:
                 self.fail(label, f"eq13 needs {direct}: give {direct} or {scaled} in "
                                  f"[varying_stiffness] or in the case")
@@ -807,7 +591,7 @@ class _Parser(TableReader):
             gains = VaryingStiffnessGains(out["Gp"], out["GI"], acceleration, cutoff, space, **bounds)
         except StewartPinError as exc:  # kx_min >= kx_max across the section and the case
             self.fail(label, str(exc))
-        record = {"Gp": _list(out["Gp"]), "GI": _list(out["GI"]), **record,
+        record = {"Gp": as_list(out["Gp"]), "GI": as_list(out["GI"]), **record,
                   "Fd_norm": force, "acceleration": acceleration, "cutoff_hz": cutoff,
                   "error_space": space, **bounds}
         return gains, record
