@@ -92,7 +92,8 @@ class LawEntry:
     the RMS differences when the study names none: Eq. 9, the paper's reference). A
     law of one's own (:mod:`~stewart_pin.control.plugin`) has its ``source`` (a
     :class:`~stewart_pin.control.plugin.PluginSource`: file, sha256, text; ``None`` for a
-    built-in law) and the options ``tune`` may vary with their ranges (``tunable``)."""
+    built-in law) and the options ``tune`` may vary with their ranges (``tunable``); ``color``
+    is its colour in the Monte Carlo figures."""
 
     name: str
     label: str
@@ -105,6 +106,7 @@ class LawEntry:
     default_reference: bool = False
     source: Any = None
     tunable: dict = field(default_factory=dict)
+    color: str = "tab:gray"
 
 
 def _linear_terms(dyn: TaskSpaceDynamics, s: LawSettings) -> tuple[Linearization, ImpedanceModel,
@@ -144,14 +146,16 @@ def _eq9_integral(dyn: TaskSpaceDynamics, s: LawSettings) -> Eq9IntegralLaw:
 
 
 __all__ = ["CompiledConstants", "LAW_REGISTRY", "LawEntry", "LawSettings", "PLUGIN_ENTRIES", "REFERENCE_LAW",
-           "law_entry", "law_label", "needs_gains"]
+           "law_color", "law_entry", "law_label", "needs_gains"]
 
 LAW_REGISTRY: dict[str, LawEntry] = {entry.name: entry for entry in (
     LawEntry("eq9", "Eq. 9", Eq9NonlinearLaw,
              lambda dyn, s: Eq9NonlinearLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True,
-             default_reference=True),
-    LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s))),
-    LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True),
+             default_reference=True, color="tab:orange"),
+    LawEntry("eq10", "Eq. 10", Eq10LinearLaw, lambda dyn, s: Eq10LinearLaw(*_linear_terms(dyn, s)),
+             color="tab:green"),
+    LawEntry("eq13", "Eq. 13", Eq13VaryingStiffnessLaw, _eq13, needs_gains=True, needs_period=True,
+             color="tab:blue"),
     LawEntry("eq9_fk", "Eq. 9 (FK)", Eq9ForwardKinematicsLaw,
              lambda dyn, s: Eq9ForwardKinematicsLaw(dyn, s.impedance, s.Fd, dyn.kin.x0), evaluates_dynamics=True),
     LawEntry("eq10_integral", "Eq. 10 + integral", Eq10IntegralLaw, _eq10_integral, needs_period=True,
@@ -195,6 +199,12 @@ REFERENCE_LAW = next(entry.name for entry in LAW_REGISTRY.values() if entry.defa
 def class_key(cls: type) -> str:
     """The name of a law class given from Python: ``module:qualified name``."""
     return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def law_color(name: str) -> str:
+    """The colour of law ``name`` in the Monte Carlo figures (its entry's, grey if it is not known)."""
+    entry = LAW_REGISTRY.get(name) or PLUGIN_ENTRIES.get(name)
+    return "tab:gray" if entry is None else entry.color
 
 
 def law_label(name: str) -> str:

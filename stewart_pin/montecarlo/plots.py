@@ -25,13 +25,12 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from stewart_pin.columns import FORCE_Z, TIME
-from stewart_pin.control.registry import law_label
+from stewart_pin.control.registry import law_color, law_label
 from stewart_pin.outputs.plots import DPI, save_figure  # noqa: F401 -- DPI: the resolution of these figures too
 
 from .summaries import ENVELOPE
 from .trial import RUN_OK
 
-LAW_COLOR = {"eq9": "tab:orange", "eq10": "tab:green", "eq13": "tab:blue"}
 FEW_TRIALS = 20
 """Below this many values of a law, a box plot also draws every value as a point."""
 BOX_METRICS = (
@@ -67,7 +66,7 @@ def boxplot_figure(table: pd.DataFrame, laws: Iterable[str], title: str = "") ->
                          medianprops={"color": "black"},
                          flierprops={"markersize": 2, "alpha": 0.5})
         for patch, law in zip(box["boxes"], laws):
-            patch.set_facecolor(LAW_COLOR.get(law, "tab:gray"))
+            patch.set_facecolor(law_color(law))
             patch.set_alpha(0.5)
         _few_points(ax, data, laws, box)
         ax.set_xticks(range(1, len(laws) + 1), names)
@@ -89,7 +88,7 @@ def _few_points(ax, data: list[np.ndarray], laws, box: dict) -> None:
         if 0 < values.size < FEW_TRIALS:
             box["fliers"][k - 1].set_visible(False)
             spread = np.linspace(-0.12, 0.12, values.size) if values.size > 1 else np.zeros(1)
-            ax.plot(k + spread, values, "o", color=LAW_COLOR.get(law, "tab:gray"),
+            ax.plot(k + spread, values, "o", color=law_color(law),
                     markeredgecolor="black", markersize=4, zorder=3, linestyle="none",
                     gid="trial-points")
 
@@ -107,7 +106,7 @@ def force_envelope(envelope: pd.DataFrame, laws: Iterable[str], path, reference=
     axes = fig.subplots(1, len(laws), sharey=True, squeeze=False)
     for ax, law in zip(axes[0], laws):
         e = envelope[envelope["law"] == law]
-        color = LAW_COLOR.get(law, "tab:gray")
+        color = law_color(law)
         n = int(e["n"].max()) if len(e) else 0
         if n:
             ax.fill_between(e[TIME], e[ENVELOPE[0]], e[ENVELOPE[2]], color=color, alpha=0.3,

@@ -71,7 +71,7 @@ from stewart_pin.analysis.linear_fast import fast_linear_verdict
 from stewart_pin.analysis.metrics import metrics_table
 from stewart_pin.analysis.stability import NO_EQUILIBRIUM_IN_REACH, ClosedLoop, GainSweep, linear_verdict
 from stewart_pin.control.laws import diag6
-from stewart_pin.control.registry import REFERENCE_LAW, law_entry
+from stewart_pin.control.registry import LAW_REGISTRY, REFERENCE_LAW, law_entry
 from stewart_pin.errors import StewartPinError, StudyError
 from stewart_pin.model.groups import apply_estimates
 from stewart_pin.model.kinematics import Kinematics
@@ -91,11 +91,15 @@ TIE_PCT = 1.0
 decided by the sampled loop's slowest mode (step 4)."""
 RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
 """Values of ``[integral] rho`` tried for the integral laws."""
-INTEGRAL_LAWS = ("eq10_integral", "eq9_integral")
-"""The laws whose one gain is ``[integral] rho``."""
-TUNABLE_LAWS = ("eq13",) + INTEGRAL_LAWS
-"""The built-in laws :func:`tune` finds gains for (and any law of one's own that declares
-``tunable`` options)."""
+
+
+def tunable_laws() -> list[str]:
+    """The registered laws :func:`tune` finds gains for: those that need Eq. 12's gains (its
+    grid of ``Gp |Fd|``, ``GI |Fd|``) or the integral baseline's settings (its ``rho``), as their
+    entries declare; and any law of one's own that declares ``tunable`` options."""
+    return [name for name, e in LAW_REGISTRY.items() if e.needs_gains or e.needs_integral]
+
+
 OPTION_GRID_POINTS = 5
 """Values tried per tunable option of a law of one's own: equally spaced over its declared
 range, ends included."""
@@ -396,10 +400,10 @@ def tune(study: Study, case_name: str, sm: StewartModel,
             raise StudyError(f"case {case_name!r} runs {case.law}: its class declares no tunable options "
                              "(a class attribute tunable = {'option': (low, high)})")
         return _tune_options(case, sm, progress, entry.tunable)
-    if case.law not in TUNABLE_LAWS:
+    if not (entry.needs_gains or entry.needs_integral):
         raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
-                         f"{', '.join(TUNABLE_LAWS)} only")
-    if case.law in INTEGRAL_LAWS:
+                         f"{', '.join(tunable_laws())} only")
+    if entry.needs_integral:
         return _tune_rho(case, sm, progress)
     if force_norm(case.Fd) == 0.0:
         raise StudyError(f"case {case_name!r}: tuning Gp |Fd| needs a non-zero desired force")
