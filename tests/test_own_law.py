@@ -35,7 +35,7 @@ from stewart_pin.studies.reader import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "studies" / "own_law" / "eq10_plugin.toml"
-SHIPPED_MC = ROOT / "studies" / "own_law" / "eq10_plugin_montecarlo.toml"
+SHIPPED_MC = ROOT / "studies" / "own_law" / "eq10_plugin.toml"  # its [montecarlo] section
 LAW_FILE = ROOT / "studies" / "own_law" / "eq10_law.py"
 RTOL = 1e-9
 
