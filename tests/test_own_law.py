@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import json
 import shutil
+import sys
 import textwrap
 from pathlib import Path
 
@@ -28,7 +29,6 @@ from stewart_pin.control.laws import ImpedanceModel, LinearGains
 from stewart_pin.control.plugin import PluginLaw, law_entry, load_plugin_class
 from stewart_pin.control.registry import PLUGIN_ENTRIES
 from stewart_pin.errors import PluginError, StudyError
-from stewart_pin.model.compiled import extension
 from stewart_pin.simulation.case import Case, build_controller
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.studies.reader import load_study
@@ -39,10 +39,7 @@ SHIPPED_MC = ROOT / "studies" / "own_law" / "eq10_plugin.toml"  # its [montecarl
 LAW_FILE = ROOT / "studies" / "own_law" / "eq10_law.py"
 RTOL = 1e-9
 
-NO_BRIDGE = getattr(extension().LawKind, "python", None) is None
-compiled = pytest.mark.skipif(NO_BRIDGE, reason="this build's compiled kernels have no bridge to a "
-                                                "Python law (no _kernel.LawKind.python)")
-KERNELS = ["python", pytest.param("pinocchio", marks=compiled), pytest.param("taskspace", marks=compiled)]
+KERNELS = ["python", "pinocchio", "taskspace"]
 GROUPS = {"pose": columns.POSE, "twist": columns.TWIST, "leg_lengths": columns.LEG_LENGTHS,
           "leg_rates": columns.LEG_RATES, "leg_forces": columns.LEG_FORCES, "wrench": columns.WRENCH,
           "stiffness": columns.STIFFNESS, "impedance_error": columns.IMPEDANCE_ERROR}
@@ -515,3 +512,39 @@ def test_a_sweep_reaches_the_options(tmp_path):
     record = load_study(tmp_path / "sweep.toml", point=0).resolved["cases"][2]["plugin"]
     assert record["sha256"] == hashlib.sha256(LAW_FILE.read_bytes()).hexdigest()
     assert record["file"] == str((tmp_path / LAW_FILE.name).resolve()) and record["options"] == {"stiffness_scale": 1.0}
+
+
+@pytest.mark.slow
+def test_montecarlo_takes_a_law_class_from_python(sm, tmp_path):
+    """``load_montecarlo(laws=[cls, ...])``: a law class given from Python (its module loaded
+    from a file that is gone before the spawned workers start) runs in every trial on the
+    compiled kernel, each trial equal to the built-in Eq. 10's."""
+    import importlib.util
+
+    from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
+
+    module_file = tmp_path / "my_laws_for_mc.py"
+    module_file.write_bytes(LAW_FILE.read_bytes())
+    spec = importlib.util.spec_from_file_location("my_laws_for_mc", module_file)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["my_laws_for_mc"] = module
+    spec.loader.exec_module(module)
+    try:
+        folder = tmp_path / "study"
+        folder.mkdir()
+        shutil.copy(SHIPPED_MC, folder / SHIPPED_MC.name)
+        study = load_montecarlo(folder / SHIPPED_MC.name, trials=2, overrides=["study.duration=0.1"],
+                                laws=["eq10", module.Eq10])
+        name = "my_laws_for_mc:Eq10"
+        assert study.laws == ("eq10", name)
+        module_file.unlink()  # the workers get the module's text with the task
+        run = run_montecarlo(study, tmp_path / "mc", model=sm, workers=2)
+        table = run.table.set_index(["trial", "law"])
+        assert set(table["status"]) == {"ok"}
+        for trial in range(2):
+            a, b = table.loc[(trial, "eq10")], table.loc[(trial, name)]
+            for col in ("final_force_z_N", "rms_force_diff_to_reference_N"):
+                assert abs(a[col] - b[col]) <= RTOL * max(500.0, abs(a[col])), (trial, col)
+    finally:
+        sys.modules.pop("my_laws_for_mc", None)
+        PLUGIN_ENTRIES.pop("my_laws_for_mc:Eq10", None)

@@ -289,7 +289,7 @@ def law_entry(name, base: Path | str | None = None):
     if name in LAW_REGISTRY:
         return LAW_REGISTRY[name]
     entry = PLUGIN_ENTRIES.get(name)
-    if entry is not None and base is None:
+    if entry is not None and (base is None or not _is_file_spec(name)):  # base: for a file only
         return entry
     if not is_plugin_spec(name) and entry is None:
         from importlib.metadata import entry_points
@@ -305,6 +305,13 @@ def law_entry(name, base: Path | str | None = None):
     if entry is None or entry.source is None or entry.source.path != loaded.source.path:
         entry = PLUGIN_ENTRIES[name] = plugin_law_entry(loaded)  # (the same text elsewhere: its path)
     return entry
+
+
+def _is_file_spec(name: str) -> bool:
+    """Whether ``name`` is ``FILE.py:CLASS`` (a file, relative to a study's folder), not an
+    importable module's class or an entry point (the same whatever the folder)."""
+    left = name.rpartition(":")[0]
+    return left.endswith(".py") or "/" in left or os.sep in left
 
 
 def install_sources(sources) -> None:

@@ -141,8 +141,15 @@ class MonteCarloStudy:
         return case.dt * samples_per_period(case) * self.series_every
 
 
-def load_montecarlo(path, trials: int | None = None, overrides=(), point: int | None = None) -> MonteCarloStudy:
+def load_montecarlo(path, trials: int | None = None, overrides=(), point: int | None = None,
+                    laws=None) -> MonteCarloStudy:
     """Read and validate a Monte Carlo study file; ``trials`` overrides ``[montecarlo] trials``.
+
+    ``laws``: the laws to compare instead of ``[montecarlo] laws``, each a registered name, a
+    ``FILE.py:CLASS`` or ``package.module:CLASS`` name, or a law class of one's own given
+    from Python (its module's text is shipped to the workers, as a law file's; keep the
+    module's own commands under ``if __name__ == "__main__":``). They enter the study's hash
+    like ``overrides``.
 
     ``overrides``: ``SECTION.KEY=VALUE`` settings (the command line's ``--set``) applied to
     the file's table before validation; they enter the study's hash, so ``--resume``
@@ -155,6 +162,10 @@ def load_montecarlo(path, trials: int | None = None, overrides=(), point: int | 
     data, raw = read_toml(path)
     data, settings, labels, chosen = select_point(data, str(path), overrides, point)
     digest = hashlib.sha256(raw + (json.dumps(settings).encode() if settings else b""))
+    if laws is not None:
+        names = [law if isinstance(law, str) else _class_law_name(law) for law in laws]
+        data = {**data, "montecarlo": {**data.get("montecarlo", {}), "laws": names}}
+        digest.update(json.dumps({"laws": names}).encode())
     study = parse_overridden(data, settings, str(path),
                              lambda d: _parse(d, str(path), path, digest.hexdigest(), trials), labels)
     if settings:
@@ -162,6 +173,16 @@ def load_montecarlo(path, trials: int | None = None, overrides=(), point: int | 
     if chosen is not None:
         study.resolved["sweep_point"] = point_record(chosen)
     return study
+
+
+def _class_law_name(cls) -> str:
+    """The name a law class given from Python runs under (``module:qualified name``), its
+    entry made (:func:`~stewart_pin.control.plugin.law_entry`)."""
+    from stewart_pin.control.plugin import law_entry
+
+    if not isinstance(cls, type):
+        raise StudyError(f"laws: a law is a name or a class, got {cls!r}")
+    return law_entry(cls).name
 
 
 def parse_montecarlo(data: dict, source: str = "<study>", trials: int | None = None) -> MonteCarloStudy:
