@@ -250,11 +250,13 @@ def test_a_simulate_sweep_point_is_the_study_run_by_hand_and_resumes(tmp_path, c
 
     path = write(tmp_path, "s.toml", SIMULATE + SIM_SWEEP)
     whole = tmp_path / "whole"
-    assert main(["simulate", str(path), "--out", str(whole), "--quiet", "--set", "study.duration=0.01"]) == 0
+    # the readings "normalized" at these gains have an unstable linear loop: their points end
+    # "cases_failed" (simulate's exit code 3 for them), and so does the sweep
+    assert main(["simulate", str(path), "--out", str(whole), "--quiet", "--set", "study.duration=0.01"]) == 3
     table = pd.read_csv(whole / "sweep.csv")
     assert list(table.columns) == ["index", "folder", "varying_stiffness.gp_times_fd",
                                    "varying_stiffness.error_space", "status", "wall_time_s"]
-    assert table["status"].tolist() == ["ok"] * 4
+    assert table["status"].tolist() == ["ok", "cases_failed", "ok", "cases_failed"]
     assert table["folder"].tolist() == ["00-gp_times_fd=150-error_space=leg",
                                         "01-gp_times_fd=150-error_space=normalized",
                                         "02-gp_times_fd=250-error_space=leg",
@@ -263,7 +265,7 @@ def test_a_simulate_sweep_point_is_the_study_run_by_hand_and_resumes(tmp_path, c
     for i in (1, 2):
         settings = ["study.duration=0.01", *settings_of(whole, i)]
         assert main(["simulate", str(by_hand), "--out", str(tmp_path / f"hand{i}"), "--quiet",
-                     *[a for s in settings for a in ("--set", s)]]) == 0
+                     *[a for s in settings for a in ("--set", s)]]) == (3 if i == 1 else 0)
         pd.testing.assert_frame_equal(metrics(folder_of(whole, i)), metrics(tmp_path / f"hand{i}"))
         recorded = json.loads((folder_of(whole, i) / "study.json").read_text())["study"]["overrides"]
         assert recorded == settings
@@ -284,13 +286,13 @@ def test_a_simulate_sweep_point_is_the_study_run_by_hand_and_resumes(tmp_path, c
     resumed = tmp_path / "resumed"
     args = ["simulate", str(path), "--out", str(resumed), "--set", "study.duration=0.01"]
     assert main(args) == 130
-    assert pd.read_csv(resumed / "sweep.csv")["status"].tolist() == ["ok", "ok", "interrupted", "pending"]
+    assert pd.read_csv(resumed / "sweep.csv")["status"].tolist() == ["ok", "cases_failed", "interrupted", "pending"]
     assert "continue with --resume" in capsys.readouterr().err
     monkeypatch.setattr(simulate, "run_and_report", real)
     kept = (folder_of(resumed, 0) / "study.json").read_bytes()
-    assert main(args + ["--resume"]) == 0
+    assert main(args + ["--resume"]) == 3
     err = capsys.readouterr().err
-    assert err.count("ok already, not run again") == 2
+    assert err.count("already, not run again") == 2
     assert (folder_of(resumed, 0) / "study.json").read_bytes() == kept
     for i in range(4):
         pd.testing.assert_frame_equal(metrics(folder_of(resumed, i)), metrics(folder_of(whole, i)))

@@ -16,7 +16,7 @@ from helpers import mc_study_head
 
 from stewart_pin.errors import StudyError
 from stewart_pin.montecarlo import parse_montecarlo
-from stewart_pin.montecarlo.tasks import DOMAINS, UNITS, Vary, sample_tasks
+from stewart_pin.montecarlo.tasks import DOMAINS, SIGNAL_DOMAINS, UNITS, Vary, sample_tasks
 from stewart_pin.studies.overrides import apply_overrides
 from stewart_pin.studies.reader import parse_settings
 
@@ -32,24 +32,43 @@ laws = ["eq10"]
 NUMERIC = [k for k, unit in UNITS.items() if unit != "" or k.startswith("varying_stiffness.g")
            or k == "integral.rho"]
 """The keys a trial may draw that take numbers (the others are labels)."""
-SIX = ("task.Fd", "task.start", "environment.location")
+SIX = ("task.Fd", "task.start", "environment.location", "sensing.force_bias")
+THREE = ("environment.point",)
+PLANE = ("environment.point", "environment.Kt", "environment.Bt", "environment.friction", "task.press")
+"""The keys of a plane (and of its task's force along the normal): read against a plane."""
+PLANE_BASE = BASE.replace("[environment]\n", '[environment]\nkind = "plane"\nnormal = [0.0, 0.0, -1.0]\n'
+                          'point = [0.0, 0.0, 0.5]\n').replace("location = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]\n", "")
+PLANE_BASE = PLANE_BASE.replace("Fd = [0.0, 0.0, -500.0, 0.0, 0.0, 0.0]", "press = 500.0")
+DIRECTIONS = ("environment.normal",)
+"""Drawn as a cone about an axis, not as numbers (its zero is refused by the plane's reader)."""
 
 
 def _reads(key: str, value: float) -> bool:
-    """Whether the sections' reader takes ``key = value`` (six of it for a six-vector key)."""
-    text = f"[{', '.join([repr(value)] * 6)}]" if key in SIX else repr(value)
+    """Whether the sections' reader takes ``key = value`` (six, or three, of it for a vector key)."""
+    size = 6 if key in SIX else 3 if key in THREE else 1
+    text = f"[{', '.join([repr(value)] * size)}]" if size > 1 else repr(value)
+    base = PLANE_BASE if key in PLANE else BASE
     try:
-        parse_settings(apply_overrides(tomllib.loads(BASE), [f"{key}={text}"]), "x.toml")
+        parse_settings(apply_overrides(tomllib.loads(base), [f"{key}={text}"]), "x.toml")
     except StudyError:
         return False
     return True
 
 
-@pytest.mark.parametrize("key", NUMERIC)
+def _domain(key: str) -> str | None:
+    """The key's domain as the Monte Carlo tables state it: :data:`DOMAINS`, or for a sensing
+    or actuation key :data:`SIGNAL_DOMAINS` (its Nyquist bound is far above the values tried)."""
+    if key in SIGNAL_DOMAINS:
+        domain = SIGNAL_DOMAINS[key][1]
+        return "non-negative" if domain in ("nyquist", "non-negative", "whole") else domain
+    return DOMAINS.get(key)
+
+
+@pytest.mark.parametrize("key", [k for k in NUMERIC if k not in DIRECTIONS])
 def test_each_keys_domain_is_the_one_its_section_reads(key):
     """``positive``: 0 refused, a small positive value taken; ``non-negative``: -1 refused, 0
     taken; unbounded: -1 and 0 taken."""
-    domain = DOMAINS.get(key)
+    domain = _domain(key)
     assert _reads(key, 0.5)
     assert _reads(key, 0.0) == (domain in (None, "non-negative"))
     assert _reads(key, -1.0) == (domain is None)

@@ -81,7 +81,9 @@ UNITS = {
 (translations, rotations) for a six-component key; ``""`` for a label or a ratio."""
 DOMAINS = {"impedance.Mx": "positive", "impedance.Bx": "positive", "impedance.Kx": "positive",
            "environment.Ke": "positive", "environment.Be": "non-negative",
-           "varying_stiffness.cutoff_hz": "positive", "integral.rho": "positive"}
+           "varying_stiffness.cutoff_hz": "positive", "integral.rho": "positive",
+           "environment.Kt": "positive", "environment.Bt": "non-negative",
+           "environment.friction": "non-negative", "task.press": "positive"}
 """The keys a trial may draw whose values are bounded, as their sections read them
 (:mod:`stewart_pin.studies.reader`); every other key takes any number (or one of its labels).
 A vary table whose distribution can draw outside the key's domain is refused when the file is
