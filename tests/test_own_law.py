@@ -533,6 +533,7 @@ def test_montecarlo_takes_a_law_class_from_python(sm, tmp_path):
         folder = tmp_path / "study"
         folder.mkdir()
         shutil.copy(SHIPPED_MC, folder / SHIPPED_MC.name)
+        shutil.copy(LAW_FILE, folder / LAW_FILE.name)  # the file's [[case]] names it
         study = load_montecarlo(folder / SHIPPED_MC.name, trials=2, overrides=["study.duration=0.1"],
                                 laws=["eq10", module.Eq10])
         name = "my_laws_for_mc:Eq10"
