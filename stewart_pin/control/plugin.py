@@ -98,6 +98,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import inspect
+import math
 import os
 import sys
 import types
@@ -364,16 +365,24 @@ def _check_class(cls: type, where: str) -> None:
 
 
 def _tau(value, where: str, t: float, what: str = "step") -> np.ndarray:
-    try:
-        tau = np.array(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise PluginError(f"{where}: {what} at t = {t:.6g} s returned {type(value).__name__}, "
-                          f"not six numbers ({err})") from None
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (6,):
+        tau = value.copy()  # the common case, once per control sample: no conversion
+    else:
+        try:
+            tau = np.array(value, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise PluginError(f"{where}: {what} at t = {t:.6g} s returned {type(value).__name__}, "
+                              f"not six numbers ({err})") from None
     if tau.shape != (6,):
         raise PluginError(f"{where}: {what} at t = {t:.6g} s returned shape {tau.shape}, not (6,)")
-    if not np.all(np.isfinite(tau)):
+    if not np.isfinite(tau).all():
         raise PluginError(f"{where}: {what} at t = {t:.6g} s returned a non-finite value {tau.tolist()}")
     return tau
+
+
+_NO_STATE = np.zeros(0)
+_NO_STATE.flags.writeable = False
+"""The state of a law without memory (shared: it is never written)."""
 
 
 class PluginLaw:
@@ -407,7 +416,7 @@ class PluginLaw:
 
     def _read_state(self, obj, t: float) -> np.ndarray:
         if not self.has_state:
-            return np.zeros(0)
+            return _NO_STATE
         s = np.array(obj.state, dtype=float).ravel()
         if not np.all(np.isfinite(s)):
             raise PluginError(f"{self.where}: its state at t = {t:.6g} s is not finite")
@@ -558,13 +567,27 @@ class PluginLaw:
         s = [self.initial_state() if state is None else np.array(state, float)]
         pose = self.needs_pose
 
-        def f(t, l, ld, Fe, x, xd):
-            l, ld, Fe = np.array(l, float), np.array(ld, float), np.array(Fe, float)
-            m = (PoseMeasurement(float(t), l, ld, Fe, np.array(x, float), np.array(xd, float)) if pose
-                 else LegMeasurement(float(t), l, ld, Fe))
-            tau, s[0] = self.evaluate(obj, s[0], m)
+        Kx, where, stateful, step = self.Kx, self.where, self.has_state, obj.step
+
+        def f(t, l, ld, Fe, x, xd):  # the kernel passes new float64 arrays: no copies here
+            m = PoseMeasurement(t, l, ld, Fe, x, xd) if pose else LegMeasurement(t, l, ld, Fe)
+            if stateful:
+                tau, s[0] = self.evaluate(obj, s[0], m)
+            else:  # a law without memory, once per control sample: the checks of _tau, inline
+                try:
+                    tau = step(m)
+                except PluginError:
+                    raise
+                except Exception as err:
+                    raise PluginError(f"{where}: step at t = {t:.6g} s raised {type(err).__name__}: {err}") from None
+                if not (type(tau) is np.ndarray and tau.dtype == np.float64 and tau.shape == (6,)
+                        and math.isfinite(tau.sum())):  # (a sum that overflows: checked again)
+                    tau = _tau(tau, where, t)
+            out = np.empty(12)
+            out[:6] = tau
             k = getattr(obj, "stiffness", None)
-            return np.concatenate([tau, self.Kx if k is None else np.asarray(k, float)])
+            out[6:] = Kx if k is None else k
+            return out
 
         return f
 
