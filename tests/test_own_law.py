@@ -549,3 +549,22 @@ def test_montecarlo_takes_a_law_class_from_python(sm, tmp_path):
     finally:
         sys.modules.pop("my_laws_for_mc", None)
         PLUGIN_ENTRIES.pop("my_laws_for_mc:Eq10", None)
+
+
+def test_a_laws_context_holds_the_environment_it_believes(sm):
+    """``[environment.believed]``: the law's context has the believed stiffness and damping; the
+    case (the plant's side) keeps the true ones."""
+    from stewart_pin.simulation.environment import SpringDamper, with_believed
+
+    true = SpringDamper.make(1e6, 80.0, sm_home(sm))
+    case = Case.make(load_plugin_class(f"{LAW_FILE}:Eq10").cls, [0, 0, -500, 0, 0, 0], 0.01,
+                     environment=with_believed(true, {"Ke": np.full(6, 1e5), "Be": np.full(6, 50.0)}))
+    law = build_controller(case, sm)
+    assert np.all(law.context.environment.Ke == 1e5) and np.all(law.context.environment.Be == 50.0)
+    assert np.all(case.environment.Ke == 1e6) and np.all(case.environment.Be == 80.0)
+
+
+def sm_home(sm):
+    from stewart_pin.model.kinematics import Kinematics
+
+    return Kinematics(sm).x0

@@ -305,7 +305,8 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
                            case.period if entry.needs_period else None)
     if entry.source is not None:  # a law of one's own: its options and the believed environment
-        settings = dataclasses.replace(settings, options=case.law_options, environment=case.environment)
+        settings = dataclasses.replace(settings, options=case.law_options,
+                                       environment=believed_environment(case.environment))
     if entry.needs_integral:
         env = believed_environment(case.environment)  # the design reads what it believes
         K, B = env.linearize(env.xe, np.zeros(6))
