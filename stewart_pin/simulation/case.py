@@ -57,6 +57,7 @@ from stewart_pin.simulation.environment import (
     environment_wrench,
     initial_environment_state,
 )
+from stewart_pin.simulation.environment_plugin import EnvironmentPluginError
 
 LAW_LABELS = {name: entry.label for name, entry in LAW_REGISTRY.items()}
 """The laws a case may name (:data:`~stewart_pin.control.registry.LAW_REGISTRY`), and how tables
@@ -305,7 +306,8 @@ def build_controller(case: Case, sm: StewartModel, believed: TaskSpaceDynamics |
     settings = LawSettings(case.impedance, case.Fd, case.gains if entry.needs_gains else None,
                            case.period if entry.needs_period else None)
     if entry.source is not None:  # a law of one's own: its options and the believed environment
-        settings = dataclasses.replace(settings, options=case.law_options, environment=case.environment)
+        settings = dataclasses.replace(settings, options=case.law_options,
+                                       environment=believed_environment(case.environment))
     if entry.needs_integral:
         env = believed_environment(case.environment)  # the design reads what it believes
         K, B = env.linearize(env.xe, np.zeros(6))
@@ -355,13 +357,13 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
     rows = np.full((n + 1, width), np.nan)
     y = rest_state(x0 if case.x_start is None else case.x_start) if y0 is None else np.array(y0, float)
     ldd_true = np.zeros(6)  # the platform starts at rest
-    status, reason, k = "ok", "", 0
+    status, reason, k, now = "ok", "", 0, 0.0
     signals = sig0
     env_state = initial_environment_state(env) if env_state0 is None else np.array(env_state0, float)
     wrench_of = lambda s: environment_wrench(env, s[:6], s[6:], env_state)  # noqa: E731
     try:
         for k in range(n + 1):
-            t = k * per * case.dt
+            t = now = k * per * case.dt
             x, xd = y[:6], y[6:]
             Fe = wrench_of(y)
             J = kin.jacobian(x)
@@ -389,6 +391,7 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
             if k == n:
                 break
             for j in range(per):
+                now = t + j * case.dt  # (an environment of one's own that fails: named with it)
                 y = plant.step(y, tau, wrench_of, k1=k1 if j == 0 else None)
                 plant.check(y, closures=(k * per + j) % plant.closure_check_every == 0)
                 env_state = advance_environment(env, env_state, y[:6], y[6:])
@@ -398,6 +401,8 @@ def simulate(case: Case, sm: StewartModel, plant: Plant | None = None, progress=
                 ldd_true = cast(np.ndarray, kin.motion(xn, xdn, acc).a)[plant.iv_legs]
             if progress is not None:
                 progress(1)
+    except EnvironmentPluginError as err:
+        raise err.at(now) from None
     except PlantStop as stop:
         status, reason = stop.status, stop_reason(k * per * case.dt, str(stop))
     filled = rows[~np.isnan(rows[:, 0])]

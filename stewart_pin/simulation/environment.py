@@ -335,4 +335,7 @@ def believed_environment(env):
     ``tune``, a law's context): ``env`` with its believed ``Ke`` and ``Be``
     (``[environment.believed]``), itself without them; the plant always feels ``env``."""
     values = getattr(env, "believed", None)
-    return dataclasses.replace(env, believed=None, **values) if values else env
+    if not values:
+        return env
+    rebuild = getattr(env, "with_values", None)  # an environment of one's own: its options
+    return rebuild(**values) if rebuild is not None else dataclasses.replace(env, believed=None, **values)

@@ -18,7 +18,7 @@ from typing import cast
 import numpy as np
 
 from stewart_pin.control.sensing import SensingSettings, SensorNoise
-from stewart_pin.errors import ParameterError
+from stewart_pin.errors import ParameterError, StewartPinError
 from stewart_pin.model.groups import Estimates
 from stewart_pin.model.parameters import ACTUAL, LAYOUT_KEYS, StewartParameters, layout_changes
 from stewart_pin.simulation.actuation import ActuationSettings
@@ -28,6 +28,12 @@ from stewart_pin.simulation.environment import (
     SpringDamper,
     UnilateralSurface,
     with_believed,
+)
+from stewart_pin.simulation.environment_plugin import (
+    ENVIRONMENT_GROUP,
+    PluginEnvironment,
+    environment_record,
+    load_environment,
 )
 from stewart_pin.studies.keys import (
     ACTUATION_KEYS,
@@ -45,6 +51,7 @@ from stewart_pin.studies.keys import (
     X0,
     as_list,
 )
+from stewart_pin.studies.plugins import study_folder
 from stewart_pin.studies.validation import TableReader, integer, is_number, show
 
 
@@ -60,6 +67,13 @@ class SectionReader(TableReader):
         if not isinstance(b, dict):
             self.fail("[environment]", f"believed must be a table, got {show(b)}")
         self.check_keys(b, BELIEVED_KEYS, where)
+        if isinstance(env, PluginEnvironment):  # its constructor's options, as given
+            try:
+                believed_env = env.with_values(**b)
+                believed_env.linearize(believed_env.xe, np.zeros(6))
+            except StewartPinError as err:
+                self.fail(where, str(err))
+            return with_believed(env, b), {**resolved, "believed": dict(b)}
         plane = isinstance(env, Plane)
         read = (lambda k, rng: self.number(b, k, where, rng=rng)) if plane else (
             lambda k, rng: self.diagonal(b, k, where, rng=rng))
@@ -114,9 +128,28 @@ class SectionReader(TableReader):
         return env, {"kind": "plane", "Ke": Ke, "Be": Be, "normal": as_list(env.normal),
                      "point": vectors["point"], "friction": friction, "Kt": Kt, "Bt": Bt}
 
+    def own_environment(self, t: dict) -> tuple[PluginEnvironment, dict]:
+        """``kind = "FILE.py:CLASS"``, ``"package.module:CLASS"`` or an entry point of
+        ``stewart_pin.environments``: the class built with the other keys as keyword options
+        (:mod:`stewart_pin.simulation.environment_plugin`)."""
+        kind = t["kind"]
+        options = {k: v for k, v in t.items() if k not in ("kind", "believed")}
+        try:
+            env = load_environment(kind, options, study_folder(self.source))
+        except StewartPinError as err:
+            if ":" not in kind and "neither a registered name" in str(err):
+                self.fail("[environment]", f"kind must be one of {' | '.join(map(repr, ENVIRONMENT_KINDS))}, "
+                                           f"FILE.py:CLASS, package.module:CLASS or an installed "
+                                           f"environment's name (entry-point group {ENVIRONMENT_GROUP}), "
+                                           f"got {show(kind)}")
+            self.fail("[environment]", str(err))
+        return env, {"kind": kind, **options, "plugin": environment_record(env)}
+
     def true_environment(self, t: dict, home=X0):
         where = "[environment]"
         d = DEFAULTS["environment"]
+        if isinstance(t.get("kind"), str) and t["kind"] not in ENVIRONMENT_KINDS:
+            return self.own_environment(t)
         kind = self.string(t, "kind", where, d["kind"], ENVIRONMENT_KINDS)
         if kind == "plane":
             return self.plane(t, home)
