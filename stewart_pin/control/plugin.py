@@ -255,7 +255,8 @@ def load_plugin_class(spec: str, base: Path | str | None = None, group: str = LA
         try:
             raw = path.read_bytes()
         except OSError as err:
-            raise PluginError(f"{path}: cannot read the law file ({err.strerror or err}) "
+            what = "law" if group == LAW_GROUP else "environment"
+            raise PluginError(f"{path}: cannot read the {what} file ({err.strerror or err}) "
                               f"(named {spec!r})") from None
         sha = _sha(raw)
         text = raw.decode("utf-8", "replace")

@@ -143,9 +143,18 @@ def manifest(study: MonteCarloStudy, files: ModelFiles | None, created: str | No
         "resolved": study.resolved,
         "model": files.record() if files is not None else None,
         **({"plugins": plugin_records(study.laws)} if plugin_records(study.laws) else {}),
+        **({"environment_plugin": environment_plugin(study)} if environment_plugin(study) else {}),
         "stewart_pin_version": __version__, "numpy_version": np.__version__,
         "created": created or now, "updated": now,
     }
+
+
+def environment_plugin(study: MonteCarloStudy) -> dict | None:
+    """The provenance of the study's environment of one's own (``file``, ``class``,
+    ``sha256``; the manifest's ``environment_plugin``), ``None`` for a built-in one."""
+    from stewart_pin.simulation.environment_plugin import environment_record
+
+    return next((r for c in study.cases.values() if (r := environment_record(c.environment))), None)
 
 
 def _check_resume(store: Store, study: MonteCarloStudy):
@@ -160,6 +169,10 @@ def _check_resume(store: Store, study: MonteCarloStudy):
             f"{str(m.get('study_sha256'))[:12]}... of {m.get('study_file')}, "
             f"{study.source} has {study.sha256[:12]}...); refusing to resume")
     check_plugins(store.out, m.get("plugins"), study.laws)
+    was, now = m.get("environment_plugin"), environment_plugin(study)
+    if isinstance(was, dict) and now is not None and was.get("sha256") != now["sha256"]:
+        raise StudyError(f"{store.out}: made with another environment file ({was.get('file')}, now "
+                         f"{now['file']}); refusing to resume")
     if study.trials_override is None and isinstance(m.get("trials"), int):
         # resuming without --trials: the count the study was started with
         study = dataclasses.replace(study, trials=m["trials"],
