@@ -26,7 +26,9 @@ Optional members
     (a 1-D float array) from ``initial_state()``; ``wrench`` is then called
     ``wrench(x, xd, state)``, and ``advance(state, x, xd)`` returns the state after each
     integrator step ending at ``(x, xd)`` (once per step: the state is held over the four
-    Runge-Kutta stages), as :class:`~stewart_pin.simulation.environment.Plane` does.
+    Runge-Kutta stages), as :class:`~stewart_pin.simulation.environment.Plane` does. Where
+    no run carries a state (the stability analysis' equilibrium), ``wrench`` gets
+    ``initial_state()``.
 ``linearize(x, xd)``
     ``(K, B)``, two 6 x 6 matrices with ``dFe = -K dx - B dxd`` about ``(x, xd)``, for the
     stability analysis and the design rules. Without it: central differences of ``wrench``
@@ -171,7 +173,10 @@ class PluginEnvironment:
         return s
 
     def wrench(self, x: np.ndarray, xd: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
-        """The user's ``wrench`` (with ``state`` if it has one), checked: six finite values."""
+        """The user's ``wrench`` (with ``state`` if it has one; ``None``: its
+        ``initial_state()``, as the stability analysis asks), checked: six finite values."""
+        if self.has_state and state is None:
+            state = self.initial_state()
         try:
             out = self.obj.wrench(x, xd, state) if self.has_state else self.obj.wrench(x, xd)
         except PluginError:
