@@ -40,6 +40,15 @@ def register(sub) -> None:
     p.add_argument("--case", required=True,
                    help="the name of the Eq. 13 (or eq10_integral, eq9_integral) case to tune, or of a "
                         "case whose law of one's own declares tunable options")
+    p.add_argument("--believed-ke", nargs=2, type=float, metavar=("LOW", "HIGH"), default=None,
+                   help="design for a believed range of the environment's stiffness (N/m): each candidate "
+                        "is judged on the plant at --points stiffnesses log-spaced from LOW to HIGH (every "
+                        "stiffness of the environment scaled alike), the controller's design staying at its "
+                        "believed value; its verdict is the worst case over them (stable at every point, "
+                        "holding at every point, its distance and RMS difference to the reference the "
+                        "largest)")
+    p.add_argument("--points", type=int, default=5, metavar="N",
+                   help="the stiffnesses of --believed-ke's range, ends included (default: 5)")
     p.add_argument("--out", type=Path, default=None,
                    help=f"output folder (default: ./{DEFAULT_OUT}/STUDY_NAME-tune-CASE)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -72,7 +81,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
         last[0] = done
 
     try:
-        result = tune(study, args.case, study.plant.load(), progress=advance)
+        result = tune(study, args.case, study.plant.load(), progress=advance,
+                      believed_ke=None if args.believed_ke is None else tuple(args.believed_ke),
+                      points=args.points)
         write_csv(folder.path / "tuning.csv", result.table)
         write_text(folder.path / "snippet.toml", result.snippet())
     except BaseException:
@@ -85,6 +96,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
     held = table[table["rank"].notna()].sort_values("rank")
     print(f"{len(table)} candidates, {int(table.admissible.sum())} admissible on the linear loop, "
           f"{len(held)} hold (grid scale {result.scale:.6g})")
+    if result.plant_ke:
+        print("each candidate judged on the plant's stiffness Ke = "
+              + ", ".join(f"{k:.4g}" for k in result.plant_ke) + " N/m (the worst case; the controller's "
+              "design at its believed value)")
     unreachable = table[table.reason.fillna("").astype(str).str.startswith(NO_EQUILIBRIUM_IN_REACH)]
     if len(unreachable):
         print(f"{len(unreachable)} candidates without a verdict: {unreachable.reason.iloc[0]}")

@@ -41,6 +41,25 @@ them for a study's own plant, task, impedance and environment by a stated rule:
 The result is a table of every candidate (:data:`COLUMNS`) and a study-file snippet that
 sets the chosen gains for the case.
 
+What the controller believes, what the plant feels. The design rules of the laws (the
+integral laws' ``rho`` rule, a law's context) read the believed environment
+(``[environment.believed]``, default the true one:
+:func:`~stewart_pin.simulation.environment.believed_environment`); the linear screens and the
+simulations are of the plant, which feels the true one.
+
+**A believed range** (``believed_ke = (low, high)``, ``--believed-ke LOW HIGH``): a controller
+rarely knows the stiffness to a factor of ten, so each candidate can be judged over a range
+of the PLANT's stiffness, the controller's design staying at its believed value. The plant's
+environment is taken at ``points`` stiffnesses log-spaced over ``[low, high]`` (ends
+included; :func:`with_plant_stiffness`: every stiffness of the environment scaled by
+``Ke / Ke_0``, ``Ke_0`` a plane's or surface's ``Ke``, a spring-damper's largest
+translational one, an environment of one's own's option ``Ke``), and the candidate's verdict
+is the worst case over them: admissible when every screen is stable at every point, its
+largest real pole the largest over the points, its run ``ok`` and settled at every point,
+each against the reference on that point's plant, its distance to the reference and RMS
+difference the largest over the points; it holds when it holds at every point, and
+python-control confirms its verdicts at every point.
+
 The integral laws (``eq10_integral``, ``eq9_integral``, :mod:`stewart_pin.control.integral`) have one gain,
 ``rho`` (``K_I = rho sigma A_hat^-1``), tuned by the same rule on a one-dimensional grid:
 ``rho`` in :data:`RHO_GRID`, admissible when the sampled loop is stable at ``rho`` and at
@@ -78,6 +97,8 @@ from stewart_pin.model.kinematics import Kinematics
 from stewart_pin.model.loading import StewartModel
 from stewart_pin.simulation.case import Case, CaseResult
 from stewart_pin.simulation.dispatch import run_case
+from stewart_pin.simulation.environment import Plane, SpringDamper, UnilateralSurface, believed_environment
+from stewart_pin.simulation.environment_plugin import PluginEnvironment
 from stewart_pin.studies.reader import Study
 
 GP_GRID = (10.0, 20.0, 50.0, 100.0, 200.0, 400.0, 800.0)
@@ -91,6 +112,8 @@ TIE_PCT = 1.0
 decided by the sampled loop's slowest mode (step 4)."""
 RHO_GRID = (0.25, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0)
 """Values of ``[integral] rho`` tried for the integral laws."""
+RANGE_POINTS = 5
+"""Plant stiffnesses a believed range is judged at by default (log-spaced, ends included)."""
 
 
 def tunable_laws() -> list[str]:
@@ -118,6 +141,9 @@ class Tuning:
     """The grid scale ``s`` of the reading (1 for ``rho``)."""
     options: tuple[str, ...] = ()
     """The tuned options of a law of one's own (``()`` for the built-in laws' gains)."""
+    plant_ke: tuple[float, ...] = ()
+    """The plant's stiffnesses each candidate was judged at (a believed range; ``()``: the
+    study's own environment)."""
 
     def snippet(self) -> str:
         """The study-file lines that set the chosen gains in the case's ``[[case]]`` table (or
@@ -236,6 +262,60 @@ def reference_case(case: Case) -> Case:
                                law_options={})
 
 
+def environment_stiffness(env) -> float:
+    """``Ke_0``, the stiffness a believed range is of: a plane's or a surface's ``Ke``, a
+    spring-damper's largest translational one, an environment of one's own's option ``Ke``."""
+    if isinstance(env, PluginEnvironment):
+        value = env.options.get("Ke")
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0):
+            raise StudyError(f"{env.where}: a believed range needs its option Ke (a positive number), "
+                             f"got {value!r}")
+        return float(value)
+    if isinstance(env, SpringDamper):
+        return float(np.max(env.Ke[:3]))
+    if isinstance(env, (Plane, UnilateralSurface)):
+        return float(env.Ke)
+    raise StudyError(f"a believed range needs a known environment stiffness, not {type(env).__name__}")
+
+
+def with_plant_stiffness(case: Case, Ke: float) -> Case:
+    """``case`` whose plant feels the stiffness ``Ke`` (every stiffness of its environment
+    scaled by ``Ke / Ke_0``, :func:`environment_stiffness`), the controller believing what it
+    believed (its believed environment unchanged)."""
+    env = case.environment
+    was = believed_environment(env)
+    factor = Ke / environment_stiffness(env)
+    if isinstance(env, PluginEnvironment):
+        believed = {**(env.believed or {}), "Ke": (env.believed or {}).get("Ke", env.options["Ke"])}
+        new = dataclasses.replace(env, options={**env.options, "Ke": float(Ke)}, believed=believed)
+    else:
+        stiff = ("Ke", "Kt") if isinstance(env, Plane) else ("Ke",)
+        values = {k: getattr(env, k) * factor for k in stiff}
+        believed = {k: getattr(was, k) for k in stiff + (("Be", "Bt") if isinstance(env, Plane) else ("Be",))}
+        new = dataclasses.replace(env, **values, believed=believed)
+    return dataclasses.replace(case, environment=new)
+
+
+def plant_cases(case: Case, believed_ke: tuple[float, float] | None, points: int) -> list[Case]:
+    """The plants a candidate is judged on: the case itself, or over a believed range
+    ``points`` log-spaced stiffnesses (:func:`with_plant_stiffness`)."""
+    if believed_ke is None:
+        return [case]
+    low, high = (float(v) for v in believed_ke)
+    if not (0.0 < low < high and np.isfinite(high)):
+        raise StudyError(f"--believed-ke: LOW and HIGH must be positive with LOW < HIGH, got {low:g} {high:g}")
+    if not (isinstance(points, int) and points >= 2):
+        raise StudyError(f"--points: at least 2 stiffnesses over the range, got {points!r}")
+    return [with_plant_stiffness(case, float(k)) for k in np.geomspace(low, high, points)]
+
+
+def _worst(verdicts: list[tuple[bool, float, str]]) -> tuple[bool, float, str]:
+    """The worst case of verdicts ``(stable, largest real pole, reason)`` over the plants."""
+    poles = [p for _, p, _ in verdicts]
+    return (all(v for v, _, _ in verdicts), float("nan") if np.isnan(poles).any() else max(poles),
+            next((r for _, _, r in verdicts if r), ""))
+
+
 def _final_to_reference_pct(run: CaseResult, reference: CaseResult) -> float:
     from stewart_pin.columns import WRENCH
 
@@ -261,18 +341,25 @@ def _fast_verdict(case: Case, sm: StewartModel) -> tuple[bool, float, str]:
     return bool(v.stable), float(v.max_real_pole), ""
 
 
-def _simulate(rows: list[dict], make: Callable[[dict], Case], case: Case, sm: StewartModel,
+def _simulate(rows: list[dict], make: Callable[[dict, Case], Case], plants: list[Case], sm: StewartModel,
               progress, done: int) -> None:
-    """Step 3 of the rule on the candidate ``rows`` (each run is ``make(row)``)."""
-    reference = run_case(reference_case(case), sm)
+    """Step 3 of the rule on the candidate ``rows`` (each run is ``make(row, plant)``), on
+    every plant of ``plants`` against its own reference: the worst case."""
+    references = [run_case(reference_case(c), sm) for c in plants]
     total = done + len(rows)
     for row in rows:
-        run = run_case(make(row), sm)
-        m = metrics_table([reference, run], reference.case.name).iloc[1]
-        row["status"], row["settled"] = run.status, bool(m["settled"]) if run.status == "ok" else False
-        if run.status == "ok":
-            row["final_to_reference_pct"] = _final_to_reference_pct(run, reference)
-            row["rms_force_diff_to_reference_N"] = float(m["rms_force_diff_to_reference_N"])
+        row["settled"], pct, rms = True, [], []
+        for plant, reference in zip(plants, references):
+            run = run_case(make(row, plant), sm)
+            m = metrics_table([reference, run], reference.case.name).iloc[1]
+            if row.get("status", "ok") == "ok":
+                row["status"] = run.status
+            row["settled"] = row["settled"] and run.status == "ok" and bool(m["settled"])
+            if run.status == "ok":
+                pct.append(_final_to_reference_pct(run, reference))
+                rms.append(float(m["rms_force_diff_to_reference_N"]))
+        if row["status"] == "ok":
+            row["final_to_reference_pct"], row["rms_force_diff_to_reference_N"] = max(pct), max(rms)
         row["holds"] = bool(row["settled"] and row.get("final_to_reference_pct", np.inf) <= WITHIN_PCT)
         done += 1
         if progress is not None:
@@ -304,22 +391,22 @@ def _in_order_of_choice(held: list[dict], gains: tuple[str, ...]) -> list[dict]:
     return ordered
 
 
-def _tune_rho(case: Case, sm: StewartModel, progress) -> Tuning:
+def _tune_rho(case: Case, sm: StewartModel, progress, plants: list[Case]) -> Tuning:
     """``[integral] rho`` of an ``eq10_integral`` or ``eq9_integral`` case (the module's rule, one dimension)."""
     rows: list[dict] = []
     for k, rho in enumerate(RHO_GRID):
-        (stable, pole, why), (twice, _, why2) = (_fast_verdict(with_rho(case, rho), sm),
-                                                  _fast_verdict(with_rho(case, 2 * rho), sm))
+        (stable, pole, why), (twice, _, why2) = (_worst([_fast_verdict(with_rho(c, rho), sm) for c in plants]),
+                                                  _worst([_fast_verdict(with_rho(c, 2 * rho), sm) for c in plants]))
         rows.append({"rho": rho, "linear_stable": stable, "linear_max_real_pole_per_s": pole,
                      "stable_with_twice_rho": twice, "admissible": stable and twice,
                      "reason": why or why2})
         if progress is not None:
             progress(2 * (k + 1), 2 * len(RHO_GRID))
     admissible = [r for r in rows if r["admissible"]]
-    _simulate(admissible, lambda r: with_rho(case, r["rho"]), case, sm, progress, 2 * len(RHO_GRID))
+    _simulate(admissible, lambda r, c: with_rho(c, r["rho"]), plants, sm, progress, 2 * len(RHO_GRID))
     best = None
     for row in _in_order_of_choice([r for r in admissible if r["holds"]], ("rho",)):
-        if all(_python_control_stable(with_rho(case, f * row["rho"]), sm) for f in (1.0, 2.0)):
+        if all(_python_control_stable(with_rho(c, f * row["rho"]), sm) for f in (1.0, 2.0) for c in plants):
             best = row
             break
     return Tuning(case.name, _table(rows, RHO_COLUMNS), best, 1.0)
@@ -338,7 +425,7 @@ def with_options(case: Case, values: dict) -> Case:
     return dataclasses.replace(case, law_options={**case.law_options, **values})
 
 
-def _tune_options(case: Case, sm: StewartModel, progress, tunable: dict) -> Tuning:
+def _tune_options(case: Case, sm: StewartModel, progress, tunable: dict, plants: list[Case]) -> Tuning:
     """The ``tunable`` options of a law of one's own (the module's rule on the grid of
     :data:`OPTION_GRID_POINTS` values per option; the margin: stable with each option doubled)."""
     names = tuple(tunable)
@@ -347,8 +434,9 @@ def _tune_options(case: Case, sm: StewartModel, progress, tunable: dict) -> Tuni
     rows: list[dict] = []
     total = (1 + len(names)) * len(candidates)
     for k, values in enumerate(candidates):
-        stable, pole, why = _fast_verdict(with_options(case, values), sm)
-        doubled = [_fast_verdict(with_options(case, {**values, n: 2.0 * values[n]}), sm) for n in names]
+        stable, pole, why = _worst([_fast_verdict(with_options(c, values), sm) for c in plants])
+        doubled = [_worst([_fast_verdict(with_options(c, {**values, n: 2.0 * values[n]}), sm) for c in plants])
+                   for n in names]
         twice = all(v[0] for v in doubled)
         rows.append({**values, "linear_stable": stable, "linear_max_real_pole_per_s": pole,
                      "stable_with_twice": twice, "admissible": stable and twice,
@@ -356,19 +444,20 @@ def _tune_options(case: Case, sm: StewartModel, progress, tunable: dict) -> Tuni
         if progress is not None:
             progress((1 + len(names)) * (k + 1), total)
     admissible = [r for r in rows if r["admissible"]]
-    _simulate(admissible, lambda r: with_options(case, {n: r[n] for n in names}), case, sm, progress, total)
+    _simulate(admissible, lambda r, c: with_options(c, {n: r[n] for n in names}), plants, sm, progress, total)
     best = None
     for row in _in_order_of_choice([r for r in admissible if r["holds"]], names):
         values = {n: row[n] for n in names}
         variants = [values] + [{**values, n: 2.0 * values[n]} for n in names]
-        if all(_python_control_stable(with_options(case, v), sm) for v in variants):
+        if all(_python_control_stable(with_options(c, v), sm) for v in variants for c in plants):
             best = row
             break
     return Tuning(case.name, _table(rows, option_columns(names)), best, 1.0, names)
 
 
 def tune(study: Study, case_name: str, sm: StewartModel,
-         progress: Callable[[int, int], None] | None = None) -> Tuning:
+         progress: Callable[[int, int], None] | None = None,
+         believed_ke: tuple[float, float] | None = None, points: int = RANGE_POINTS) -> Tuning:
     """Gains of Eq. 12 for one case of ``study`` by the module's rule.
 
     Parameters
@@ -383,6 +472,12 @@ def tune(study: Study, case_name: str, sm: StewartModel,
         The actual plant.
     progress : callable, optional
         Called as ``progress(done, total)`` after each linear screen and each simulation.
+    believed_ke : (float, float), optional
+        A believed range ``(low, high)`` of the plant's stiffness (N/m): each candidate
+        judged at ``points`` log-spaced stiffnesses over it, the worst case (the module's
+        rule); default: the study's environment alone.
+    points : int
+        The stiffnesses of the range (ends included, at least 2).
 
     Returns
     -------
@@ -395,23 +490,37 @@ def tune(study: Study, case_name: str, sm: StewartModel,
         names = ", ".join(c.name for c in study.cases)
         raise StudyError(f"{study.path or study.name}: no case {case_name!r} (cases: {names})") from None
     entry = law_entry(case.law)
+    plants = plant_cases(case, believed_ke, points)
+    result = _tune(case, entry, sm, progress, plants)
+    if believed_ke is not None:
+        result.plant_ke = tuple(environment_stiffness(c.environment) for c in plants)
+    return result
+
+
+def _tune(case: Case, entry, sm: StewartModel, progress, plants: list[Case]) -> Tuning:
+    """:func:`tune` of ``case`` (its law's ``entry``) judged on ``plants`` (the worst case)."""
+    case_name = case.name
     if entry.source is not None:  # a law of one's own: the options it declares tunable
         if not entry.tunable:
             raise StudyError(f"case {case_name!r} runs {case.law}: its class declares no tunable options "
                              "(a class attribute tunable = {'option': (low, high)})")
-        return _tune_options(case, sm, progress, entry.tunable)
+        return _tune_options(case, sm, progress, entry.tunable, plants)
     if not (entry.needs_gains or entry.needs_integral):
         raise StudyError(f"case {case_name!r} runs {case.law}: tune finds gains for "
                          f"{', '.join(tunable_laws())} only")
     if entry.needs_integral:
-        return _tune_rho(case, sm, progress)
+        return _tune_rho(case, sm, progress, plants)
     if force_norm(case.Fd) == 0.0:
         raise StudyError(f"case {case_name!r}: tuning Gp |Fd| needs a non-zero desired force")
     scale = grid_scale(case, sm)
     signed_p = [sign * g for g in GP_GRID for sign in (1.0, -1.0)]
     signed_i = [sign * g for g in GI_GRID for sign in (1.0, -1.0)]
     pairs = [(scale * p, scale * i) for p, i in itertools.product(signed_p, signed_i)]
-    screen = _Screen(case, sm)
+    screens = [_Screen(c, sm) for c in plants]
+
+    def screen(cp: float, ci: float) -> tuple[bool, float, str]:
+        return _worst([one(cp, ci) for one in screens])
+
     total = 3 * len(pairs)
     rows: list[dict] = []
     done = 0
@@ -426,12 +535,13 @@ def tune(study: Study, case_name: str, sm: StewartModel,
                      "stable_with_twice_gi": twice_i, "admissible": stable and twice_p and twice_i,
                      "reason": why or why_p or why_i})
     admissible = [r for r in rows if r["admissible"]]
-    _simulate(admissible, lambda r: with_gains(case, r["gp_times_fd"], r["gi_times_fd"]), case, sm, progress, done)
+    _simulate(admissible, lambda r, c: with_gains(c, r["gp_times_fd"], r["gi_times_fd"]), plants, sm, progress,
+              done)
     best = None
     for row in _in_order_of_choice([r for r in admissible if r["holds"]], ("gp_times_fd", "gi_times_fd")):
         cp, ci = row["gp_times_fd"], row["gi_times_fd"]
         doubled = ((cp, ci), (2.0 * cp, ci), (cp, 2.0 * ci))
-        if all(_python_control_stable(with_gains(case, p, i), sm) for p, i in doubled):
+        if all(_python_control_stable(with_gains(c, p, i), sm) for p, i in doubled for c in plants):
             best = row
             break
     return Tuning(case_name, _table(rows, COLUMNS), best, scale)
