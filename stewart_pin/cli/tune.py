@@ -34,7 +34,10 @@ def register(sub) -> None:
                     "difference to the reference are ties, and of them the one whose linear loop's "
                     "slowest mode decays fastest is chosen. For an eq10_integral or eq9_integral case "
                     "(the integral laws) the same rule tunes its one gain, [integral] rho, with rho "
-                    "doubled as the margin.",
+                    "doubled as the margin. The design rules read the environment the controller "
+                    "believes ([environment.believed]); the screens and the simulations are of the "
+                    "plant, which feels the true one; --believed-ke judges every candidate over a "
+                    "range of the plant's stiffness (the worst case).",
         epilog="The rule: the docstring of stewart_pin.studies.tuning. " + study_files_epilog())
     p.add_argument("study", help=STUDY_ARGUMENT.format(example="paper"))
     p.add_argument("--case", required=True,
