@@ -81,7 +81,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -282,9 +282,10 @@ def with_plant_stiffness(case: Case, Ke: float) -> Case:
     """``case`` whose plant feels the stiffness ``Ke`` (every stiffness of its environment
     scaled by ``Ke / Ke_0``, :func:`environment_stiffness`), the controller believing what it
     believed (its believed environment unchanged)."""
-    env = case.environment
+    env: Any = case.environment
     was = believed_environment(env)
     factor = Ke / environment_stiffness(env)
+    new: Any
     if isinstance(env, PluginEnvironment):
         believed = {**(env.believed or {}), "Ke": (env.believed or {}).get("Ke", env.options["Ke"])}
         new = dataclasses.replace(env, options={**env.options, "Ke": float(Ke)}, believed=believed)
