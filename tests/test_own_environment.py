@@ -25,6 +25,7 @@ import pytest
 from helpers import assert_one_line_error, run_in_process
 
 from stewart_pin import columns
+from stewart_pin.analysis.metrics import contact_metrics
 from stewart_pin.errors import PluginError
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.environment import Plane, SpringDamper, believed_environment
@@ -63,6 +64,10 @@ def test_shipped_own_plane_simulates_as_the_builtin_plane(sm):
         a, b = run_case(builtin_twin(own), sm), run_case(own, sm)
         assert a.status == b.status == "ok"
         assert_same_series(a.data, b.data)
+        ca, cb = contact_metrics(a), contact_metrics(b)  # its normal: the contact figures of a plane
+        for key in ("first_contact_s", "contact_losses", "peak_contact_force_N", "final_normal_force_N",
+                    "final_tangential_force_N", "slip_m", "time_in_contact_s"):
+            assert np.isfinite(cb[key]) and abs(ca[key] - cb[key]) <= RTOL * max(abs(ca[key]), 1.0), key
     # the friction acted: the tip is stuck early on (tangential force below mu Fn, no slip)
     fe = a.data[list(columns.WRENCH)].to_numpy()
     assert np.abs(fe[:, 0]).max() > 1.0

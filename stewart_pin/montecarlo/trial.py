@@ -71,10 +71,12 @@ def trial_columns(study: MonteCarloStudy | None = None) -> list[str]:
 
 
 def _against_plane(study: MonteCarloStudy) -> bool:
-    """Whether the study's cases press on a plane (its trials get the contact columns)."""
+    """Whether the study's cases press on a plane, or an environment of one's own with a
+    ``normal`` (``has_contact``): its trials get the contact columns."""
     from stewart_pin.simulation.environment import Plane
 
-    return any(isinstance(c.environment, Plane) for c in study.cases.values())
+    return any(isinstance(c.environment, Plane) or getattr(c.environment, "has_contact", False)
+               for c in study.cases.values())
 
 
 # --- the model a trial runs on ---------------------------------------------------------

@@ -188,9 +188,10 @@ def write_figures(run: StudyRun, out: Path, paper: bool = False) -> list[str]:
 
 def _has_plane(run: StudyRun) -> bool:
     """Whether a case of the run is against a :class:`~stewart_pin.simulation.environment.Plane`
-    (``contact.csv`` and ``fig_contact.png`` are written for it; the other studies' outputs
-    stay as they are)."""
-    return any(isinstance(r.case.environment, Plane) for r in run.results)
+    or an environment of one's own with a ``normal`` (``has_contact``): ``contact.csv`` and
+    ``fig_contact.png`` are written for it; the other studies' outputs stay as they are."""
+    return any(isinstance(r.case.environment, Plane) or getattr(r.case.environment, "has_contact", False)
+               for r in run.results)
 
 
 def write_result_outputs(run: StudyRun, out: str | Path, paper: bool = False) -> None:

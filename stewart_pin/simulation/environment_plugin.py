@@ -33,6 +33,12 @@ Optional members
     ``(K, B)``, two 6 x 6 matrices with ``dFe = -K dx - B dxd`` about ``(x, xd)``, for the
     stability analysis and the design rules. Without it: central differences of ``wrench``
     (steps :data:`FD_STEP`, with the state ``initial_state()``).
+``normal``, ``in_contact(x, xd)``
+    An environment with a notion of contact: ``normal`` (three values, the direction of its
+    force on the tip, world axes) gives the contact figures and table (``contact.csv``,
+    ``fig_contact.png``, the Monte Carlo contact columns) as a plane does;
+    ``in_contact`` whether it touches the tip at ``(x, xd)`` (the stability analysis gives
+    no verdict where it does not, at the equilibrium).
 ``believed``
     What the controller believes: ``[environment.believed]``'s keys (``Ke``, ``Be``) are
     constructor options; the environment the design rules read is the class built with
@@ -144,6 +150,41 @@ class PluginEnvironment:
     def where(self) -> str:
         """``FILE:CLASS`` for messages."""
         return self.source.where
+
+    @property
+    def normal(self) -> np.ndarray | None:
+        """Its ``normal`` (three values, made unit: the direction of its force on the tip),
+        ``None`` without one: an environment with a notion of contact gets the contact
+        figures (:func:`~stewart_pin.analysis.metrics.contact_metrics`) as a plane does."""
+        value = getattr(self.obj, "normal", None)
+        if value is None:
+            return None
+        try:
+            n = _values(value, (3,), self.where, "normal")
+        except EnvironmentPluginError as err:
+            raise PluginError(str(err)) from None
+        size = float(np.linalg.norm(n))
+        if not size > 1e-12:
+            raise PluginError(f"{self.where}: normal must not be zero")
+        return n / size
+
+    @property
+    def has_contact(self) -> bool:
+        """Whether it has a ``normal`` (its runs get the contact table and figure)."""
+        return self.normal is not None
+
+    def __getattr__(self, name: str):
+        """``in_contact(x, xd)`` where the user's object has it (the stability analysis
+        then says "no contact at the equilibrium" where it does not touch)."""
+        obj = self.__dict__.get("obj")
+        if name == "in_contact" and obj is not None and callable(getattr(obj, "in_contact", None)):
+            def in_contact(x, xd) -> bool:
+                try:
+                    return bool(obj.in_contact(x, xd))
+                except Exception as err:
+                    raise PluginError(f"{self.where}: in_contact raised {type(err).__name__}: {err}") from None
+            return in_contact
+        raise AttributeError(name)
 
     @property
     def has_state(self) -> bool:

@@ -1,19 +1,23 @@
 """A plane with Coulomb friction written as an environment of one's own: the protocol of
 stewart_pin.simulation.environment_plugin (wrench, initial_state, advance, xe, linearize) in
 a few lines, the same model as the built-in kind = "plane" (a clipped Kelvin-Voigt normal
-force, a stick-point anchor dragged to the friction cone's edge)."""
+force, a stick-point anchor dragged to the friction cone's edge); its normal and in_contact
+give it the contact figures and verdicts a plane has."""
 
 import numpy as np
 
 
 class OwnPlane:
     def __init__(self, normal=(0.0, 0.0, -1.0), point=(0.0, 0.0, 0.5), Ke=1e5, Be=50.0, friction=0.0):
-        self.n = np.asarray(normal, float) / np.linalg.norm(normal)
+        self.normal = self.n = np.asarray(normal, float) / np.linalg.norm(normal)
         self.p0, self.Ke, self.Be, self.mu = np.asarray(point, float), float(Ke), float(Be), float(friction)
         self.xe = np.r_[self.p0, np.zeros(3)]
 
     def normal_force(self, x, xd):
         return max(0.0, self.Ke * self.n @ (self.p0 - x[:3]) - self.Be * self.n @ xd[:3])
+
+    def in_contact(self, x, xd):
+        return self.normal_force(x, xd) > 0
 
     def initial_state(self):
         return np.zeros(4)                                  # [stuck, anchor x, y, z]
