@@ -253,3 +253,24 @@ def test_montecarlo_ships_the_environment_file_and_equals_the_builtin(sm, tmp_pa
     manifest = json.loads((tmp_path / "own" / "manifest.json").read_text())
     record = manifest["environment_plugin"]
     assert record["sha256"] == hashlib.sha256(raw).hexdigest() and record["class"] == "OwnPlane"
+
+
+def test_own_plane_stability_verdict_equals_the_builtin(sm):
+    """The linear verdict about the equilibrium in contact: the same poles as the built-in
+    plane's (its linearize against Plane.linearize, through ClosedLoop); a plane out of reach
+    ("no contact at the equilibrium", through in_contact) alike."""
+    from stewart_pin.analysis.stability import linear_verdict
+
+    case = load_study(SHIPPED).case("eq9_integral")
+    a, b = linear_verdict(builtin_twin(case), sm), linear_verdict(case, sm)
+    assert a.stable == b.stable
+    pa, pb = np.sort_complex(np.asarray(a.poles)), np.sort_complex(np.asarray(b.poles))
+    assert pa.size == pb.size > 0
+    np.testing.assert_allclose(pb, pa, rtol=1e-6)
+    far = dataclasses.replace(case, environment=dataclasses.replace(
+        case.environment, options={**case.environment.options, "point": [0.0, 0.0, 0.6]}))
+    with pytest.raises(Exception, match="no contact at the equilibrium") as own:
+        linear_verdict(far, sm)
+    with pytest.raises(Exception, match="no contact at the equilibrium") as builtin:
+        linear_verdict(builtin_twin(far), sm)
+    assert type(own.value) is type(builtin.value)
