@@ -274,3 +274,29 @@ def test_own_plane_stability_verdict_equals_the_builtin(sm):
     with pytest.raises(Exception, match="no contact at the equilibrium") as builtin:
         linear_verdict(builtin_twin(far), sm)
     assert type(own.value) is type(builtin.value)
+
+
+@pytest.mark.slow
+def test_montecarlo_drawing_an_own_environments_key_in_workers_without_the_file(sm, tmp_path):
+    """[montecarlo.vary] environment.Ke: each trial re-reads the study, naming the file again;
+    the spawned workers read its shipped text (the file is gone) and every trial equals the
+    built-in plane's with the same draw."""
+    from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
+
+    vary = MC + '\n[montecarlo.vary."environment.Ke"]\ndistribution = "loguniform"\nlow = 5e4\nhigh = 2e5\n'
+    folder = tmp_path / "study"
+    folder.mkdir()
+    text = SHIPPED.read_text() + vary
+    (folder / "own.toml").write_text(text)
+    (folder / "plane.toml").write_text(text.replace('kind = "own_environment.py:OwnPlane"', 'kind = "plane"'))
+    shutil.copy(ENV_FILE, folder / ENV_FILE.name)
+    sets = ["study.duration=0.05"]
+    own = load_montecarlo(folder / "own.toml", overrides=sets)
+    plane = load_montecarlo(folder / "plane.toml", overrides=sets)
+    (folder / ENV_FILE.name).unlink()
+    a = run_montecarlo(own, tmp_path / "own", model=sm, workers=2).table.set_index(["trial", "law"])
+    b = run_montecarlo(plane, tmp_path / "plane", model=sm, workers=1).table.set_index(["trial", "law"])
+    assert set(a["status"]) <= {"ok", "verdict_failed"} and list(a.index) == list(b.index)
+    assert a.filter(like="Ke").nunique().max() == 2  # two trials, two drawn stiffnesses
+    for col in ("final_force_z_N", "rms_force_diff_to_reference_N"):
+        np.testing.assert_allclose(a[col].to_numpy(), b[col].to_numpy(), rtol=0, atol=RTOL * 300.0)

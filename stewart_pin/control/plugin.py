@@ -252,14 +252,17 @@ def load_plugin_class(spec: str, base: Path | str | None = None, group: str = LA
         if not path.is_absolute():
             path = Path(base if base is not None else Path.cwd()) / path
         path = path.resolve()
+        shipped = SHIPPED_FILES.get(str(path))
         try:
             raw = path.read_bytes()
         except OSError as err:
-            what = "law" if group == LAW_GROUP else "environment"
-            raise PluginError(f"{path}: cannot read the {what} file ({err.strerror or err}) "
-                              f"(named {spec!r})") from None
-        sha = _sha(raw)
-        text = raw.decode("utf-8", "replace")
+            if shipped is None:
+                what = "law" if group == LAW_GROUP else "environment"
+                raise PluginError(f"{path}: cannot read the {what} file ({err.strerror or err}) "
+                                  f"(named {spec!r})") from None
+            raw = None
+        sha = shipped.sha256 if raw is None and shipped is not None else _sha(raw or b"")
+        text = shipped.text if raw is None and shipped is not None else (raw or b"").decode("utf-8", "replace")
         module = exec_source(text, sha, str(path))
         return LoadedPlugin(_class_of(module, class_name, str(path)),
                             PluginSource(spec, class_name, str(path), sha, text))
@@ -313,6 +316,20 @@ def _is_file_spec(name: str) -> bool:
     importable module's class or an entry point (the same whatever the folder)."""
     left = name.rpartition(":")[0]
     return left.endswith(".py") or "/" in left or os.sep in left
+
+
+SHIPPED_FILES: dict[str, PluginSource] = {}
+"""Plug-in files shipped to this process (a Monte Carlo worker) by their path: read in place
+of a file the worker does not have (:func:`install_files`)."""
+
+
+def install_files(sources) -> None:
+    """Make the files of ``sources`` readable by :func:`load_plugin_class` in this process
+    from their shipped text (a Monte Carlo worker re-reading a study whose trials draw an
+    environment's keys names its environment file again)."""
+    for src in sources:
+        if src.text and src.path:
+            SHIPPED_FILES.setdefault(src.path, src)
 
 
 def install_sources(sources) -> None:
@@ -571,7 +588,7 @@ class PluginLaw:
 
 
 __all__ = ["LAW_GROUP", "LawContext", "LoadedPlugin", "MEASUREMENT_SIGNALS", "PluginLaw", "PluginSource",
-           "install_sources", "is_plugin_spec", "law_entry", "load_plugin_class", "plugin_law_entry",
+           "install_files", "install_sources", "is_plugin_spec", "law_entry", "load_plugin_class", "plugin_law_entry",
            "plugin_sources", "refuse_plugins"]
 
 

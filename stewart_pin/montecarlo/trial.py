@@ -136,14 +136,22 @@ def _loaded(files: ModelFiles):
         return _LOADED[files]
 
 
+def environment_sources(study: MonteCarloStudy) -> list:
+    """The provenance (with the text) of the study's environment of one's own, if any: shipped
+    to the workers, which re-read it where a trial draws its keys (``[montecarlo.vary]``)."""
+    return list({id(s): s for c in study.cases.values()
+                 if (s := getattr(c.environment, "source", None)) is not None}.values())
+
+
 class TrialRunner:
     """``runner(trial) -> outcome``: :func:`run_trial` on the study's model.
 
     In the process that made it, it uses the model given; pickled to a worker, it carries
     the study and :class:`ModelFiles` only, and loads that model once per process, and the
     source text of every law of one's own the study names
-    (:func:`~stewart_pin.control.plugin.plugin_sources`): a worker (a spawned process, a Dask
-    worker on another machine) installs them from that text, without the user's files.
+    (:func:`~stewart_pin.control.plugin.plugin_sources`) and of its environment of one's own
+    (:func:`environment_sources`): a worker (a spawned process, a Dask worker on another
+    machine) installs them from that text, without the user's files.
     """
 
     def __init__(self, study: MonteCarloStudy, model, files: ModelFiles | None):
@@ -155,11 +163,13 @@ class TrialRunner:
                                   "trials only in this process (workers = 1)")
         from stewart_pin.control.plugin import plugin_sources
 
-        return {"study": self.study, "files": self.files, "plugins": plugin_sources(self.study.laws)}
+        return {"study": self.study, "files": self.files, "plugins": plugin_sources(self.study.laws),
+                "environments": environment_sources(self.study)}
 
     def __setstate__(self, state: dict) -> None:
-        from stewart_pin.control.plugin import install_sources
+        from stewart_pin.control.plugin import install_files, install_sources
 
+        install_files(state.get("environments", ()))
         install_sources(state.get("plugins", ()))
         self.study, self.files, self._model = state["study"], state["files"], None
 
