@@ -65,8 +65,10 @@ Monte Carlo workers
 -------------------
 The adapter pickles as its provenance (:class:`~stewart_pin.control.plugin.PluginSource`,
 with the file's text) and its options: a worker (a spawned process, a Dask worker on
-another machine) rebuilds the class from that text, without the user's file; the
-manifest records its file and sha256 (:func:`environment_record`).
+another machine) rebuilds the class from that text, without the user's file, and a trial
+that re-reads the study (``[montecarlo.vary]`` over its keys) reads the shipped text too
+(:func:`~stewart_pin.control.plugin.install_files`); the manifest records its file and
+sha256 (:func:`environment_record`).
 
 Errors
 ------
