@@ -300,3 +300,9 @@ def test_montecarlo_drawing_an_own_environments_key_in_workers_without_the_file(
     assert a.filter(like="Ke").nunique().max() == 2  # two trials, two drawn stiffnesses
     for col in ("final_force_z_N", "rms_force_diff_to_reference_N"):
         np.testing.assert_allclose(a[col].to_numpy(), b[col].to_numpy(), rtol=0, atol=RTOL * 300.0)
+
+
+def test_a_compiled_kernel_from_the_api_is_one_line(sm):
+    case = load_study(SHIPPED, ["study.duration=0.01"]).case("reference")
+    with pytest.raises(PluginError, match=r'OwnPlane: an environment of one\'s own runs on kernel = "python" only'):
+        run_case(case, sm, kernel="pinocchio")
