@@ -4,7 +4,7 @@ it does for the same sections written as a Monte Carlo file alone."""
 
 import pandas as pd
 import pytest
-from helpers import run, two_case_study
+from helpers import run_in_process, two_case_study
 
 from stewart_pin.montecarlo import load_montecarlo
 from stewart_pin.studies.reader import load_study
@@ -49,15 +49,15 @@ def test_a_study_file_with_montecarlo_reads_as_the_montecarlo_file_alone(tmp_pat
 
 
 @pytest.mark.slow
-def test_montecarlo_of_a_study_file_runs_the_same_trials(tmp_path):
+def test_montecarlo_of_a_study_file_runs_the_same_trials(tmp_path, capsys):
     study, mc = _files(tmp_path)
     tables = []
     for path, out in ((study, tmp_path / "whole"), (mc, tmp_path / "alone")):
-        proc = run("montecarlo", path, "--out", out, "--workers", "1", "--quiet", cwd=tmp_path)
+        proc = run_in_process(capsys, "montecarlo", path, "--out", out, "--workers", "1", "--quiet")
         assert proc.returncode == 0, proc.stderr
         tables.append(pd.read_parquet(out / "trials.parquet").drop(columns="wall_time_s"))
     pd.testing.assert_frame_equal(tables[0], tables[1])
-    proc = run("simulate", study, "--out", tmp_path / "sim", "--quiet", cwd=tmp_path)
+    proc = run_in_process(capsys, "simulate", study, "--out", tmp_path / "sim", "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert "[montecarlo] is not run by simulate" in proc.stderr
     assert set(pd.read_csv(tmp_path / "sim" / "metrics.csv").case) == {"reference", "eq13"}

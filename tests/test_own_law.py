@@ -230,7 +230,6 @@ STUDY = '''
 [study]
 name = "own_pd"
 duration = {duration}
-kernel = "python"
 
 [task]
 Fd = [0.0, 0.0, -200.0, 0.0, 0.0, 0.0]
@@ -253,7 +252,6 @@ MC_STUDY = '''
 [study]
 name = "own_pd_mc"
 duration = {duration}
-kernel = "python"
 
 [task]
 Fd = [0.0, 0.0, -200.0, 0.0, 0.0, 0.0]
@@ -297,16 +295,16 @@ def test_unshipped_law_equilibrium_holds_fd(sm, pd_folder):
 
 
 @pytest.mark.slow
-def test_unshipped_law_through_every_command(pd_folder):
+def test_unshipped_law_through_every_command(pd_folder, capsys):
     (pd_folder / "pd.toml").write_text(STUDY.format(duration=1.0))  # its slowest mode: -6.5 1/s
-    sim = run("simulate", pd_folder / "pd.toml", "--out", pd_folder / "sim", "--quiet", cwd=pd_folder)
+    sim = run_in_process(capsys, "simulate", pd_folder / "pd.toml", "--out", pd_folder / "sim", "--quiet")
     assert sim.returncode == 0, sim.stderr
     metrics = pd.read_csv(pd_folder / "sim" / "metrics.csv")
     assert metrics.loc[0, "status"] == "ok"
     assert abs(metrics.loc[0, "final_force_z_N"] - (-200.0)) <= 0.01 * 200.0  # the integral: Fe -> Fd
     sha = hashlib.sha256((pd_folder / "pd_law.py").read_bytes()).hexdigest()
     assert sha in sim.stdout and "PDForceIntegral" in sim.stdout
-    stab = run("stability", pd_folder / "pd.toml", "--out", pd_folder / "stab", "--quiet", cwd=pd_folder)
+    stab = run_in_process(capsys, "stability", pd_folder / "pd.toml", "--out", pd_folder / "stab", "--quiet")
     assert stab.returncode == 0, stab.stderr
     report = (pd_folder / "stab" / "report.md").read_text()
     assert "central differences of its `step`" in report and sha in report
