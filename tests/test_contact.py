@@ -263,6 +263,10 @@ def test_contact_metrics_of_a_known_path():
     np.testing.assert_allclose(row["peak_contact_force_N"], 1e5 * 2e-3, rtol=1e-9)
     np.testing.assert_allclose(row["final_normal_force_N"], 1e5 * 2e-3, rtol=1e-9)
     assert row["final_tangential_force_N"] < 1e-9
+    stopped = contact_metrics(CaseResult(case, data, status="out_of_reach", reason="stopped"))
+    assert stopped["first_contact_s"] == 0.2 and stopped["status"] == "out_of_reach"
+    assert all(np.isnan(stopped[k]) for k in ("contact_losses", "peak_contact_force_N", "final_normal_force_N",
+                                              "final_tangential_force_N", "slip_m", "time_in_contact_s"))
     spring = contact_metrics(CaseResult(dataclasses.replace(case, environment=SpringDamper.make()), data))
     assert all(np.isnan(spring[k]) for k in ("first_contact_s", "contact_losses", "slip_m"))
 

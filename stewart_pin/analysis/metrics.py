@@ -340,7 +340,7 @@ def contact_metrics(result) -> dict:
         How many times contact is lost after the first contact (a sample in contact followed
         by one out of it; empty: never in contact).
     ``peak_contact_force_N``
-        ``max Fn`` over the run (N).
+        ``max Fn`` over the run (N; empty unless the run ended ``ok``).
     ``final_normal_force_N``, ``final_tangential_force_N``
         ``Fn`` and ``|f - Fn n|`` at the last sample (N; empty unless the run ended ``ok``).
     ``slip_m``
@@ -350,7 +350,9 @@ def contact_metrics(result) -> dict:
         The time spent in contact, each sample's state held to the next (s).
 
     Every figure is empty (NaN) where the environment has no notion of contact (the
-    six-axis spring) or the run kept no sample.
+    six-axis spring) or the run kept no sample; all but ``first_contact_s`` (a time that was
+    reached) are empty for a run that did not end ``ok`` (its status says why), as in
+    :func:`case_metrics`.
     """
     case, d = result.case, result.data
     nan = float("nan")
@@ -364,10 +366,12 @@ def contact_metrics(result) -> dict:
     touching = fn > 0.0
     if touching.any():
         row["first_contact_s"] = float(t[np.argmax(touching)])
+    if result.status != "ok":  # the figures of the whole run: empty for a run that stopped early
+        return row
+    if touching.any():
         row["contact_losses"] = int(np.sum(touching[:-1] & ~touching[1:]))
     row["peak_contact_force_N"] = float(max(0.0, fn.max()))
-    if result.status == "ok":
-        row["final_normal_force_N"], row["final_tangential_force_N"] = float(fn[-1]), float(ft[-1])
+    row["final_normal_force_N"], row["final_tangential_force_N"] = float(fn[-1]), float(ft[-1])
     p = d[list(col.POSE[:3])].to_numpy(float)
     step = np.diff(p, axis=0)
     step = step - np.outer(step @ n, n)
