@@ -288,6 +288,7 @@ def test_random_contact_tasks_draw_planes_within_their_ranges():
         assert np.all(np.array(v["environment.point"]) >= [-0.005, -0.005, 0.5])
         assert np.all(np.array(v["environment.point"]) <= [0.005, 0.005, 0.51])
         assert 5e3 <= v["environment.Ke"] <= 1e7
+        assert 50.0 <= v["sensing.force_cutoff_hz"] <= 500.0 and v["sensing.delay_samples"] in (0, 1, 2)
     assert max(angles) <= 30.0 and max(angles) > 25.0
     env = trial_cases(mc, v)["eq9_integral"].environment
     assert env.Ke == v["environment.Ke"] and believed_environment(env).Ke == 1e5

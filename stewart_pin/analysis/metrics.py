@@ -320,11 +320,17 @@ def contact_normal(env) -> np.ndarray | None:
     return None if side is None else np.array([0.0, 0.0, -1.0 if side == "above" else 1.0])
 
 
+def columns_array(data: pd.DataFrame, names) -> np.ndarray:
+    """The columns ``names`` of ``data`` as one float array, one column each (a column at a
+    time: pandas' selection of a column list is slow in a Monte Carlo trial's loop)."""
+    return np.column_stack([data[c].to_numpy(float) for c in names])
+
+
 def contact_forces(data: pd.DataFrame, normal) -> tuple[np.ndarray, np.ndarray]:
     """``(Fn, Ft)`` per sample: the contact force along ``normal``, ``Fn = n^T f``, and the
     size of its tangential part ``|f - Fn n|`` (N), ``f`` the force of the ``Fe_*`` columns."""
     n = np.asarray(normal, float)
-    f = data[list(col.WRENCH[:3])].to_numpy(float)
+    f = columns_array(data, col.WRENCH[:3])
     fn = f @ n
     return fn, np.linalg.norm(f - np.outer(fn, n), axis=1)
 
@@ -372,7 +378,7 @@ def contact_metrics(result) -> dict:
         row["contact_losses"] = int(np.sum(touching[:-1] & ~touching[1:]))
     row["peak_contact_force_N"] = float(max(0.0, fn.max()))
     row["final_normal_force_N"], row["final_tangential_force_N"] = float(fn[-1]), float(ft[-1])
-    p = d[list(col.POSE[:3])].to_numpy(float)
+    p = columns_array(d, col.POSE[:3])
     step = np.diff(p, axis=0)
     step = step - np.outer(step @ n, n)
     both = touching[:-1] & touching[1:]

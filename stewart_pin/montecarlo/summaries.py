@@ -11,7 +11,7 @@ import pandas as pd
 
 from stewart_pin.columns import TIME
 
-from .trial import RUN_OK, SERIES_COLUMN, VERDICT_CHECK
+from .trial import NO_REFERENCE, RUN_OK, SERIES_COLUMN, VERDICT_CHECK
 
 SUMMARY_METRICS = ("final_force_z_N", "force_overshoot_pct", "settling_time_s", "final_z_m",
                    "ss_impedance_error_N", "ss_impedance_error_Nm", "peak_leg_force_N",
@@ -27,7 +27,7 @@ def summary_table(table: pd.DataFrame, laws: Iterable[str]) -> pd.DataFrame:
     """``summary.csv``: per law and metric, the statistics (see the module docstring)."""
     records = []
     for law in laws:
-        d = table[table["law"] == law]
+        d = table[(table["law"] == law) & (table["status"] != NO_REFERENCE)]  # judged trials only
         ok = d[d["status"].isin(RUN_OK)]
         verdicts = d["linear_stable"].dropna()
         n = len(d)
@@ -175,4 +175,8 @@ def summary_text(run, laws: Iterable[str]) -> str:
                  "verdict (of: their number)")
     if ended:
         lines.append("ended: " + "; ".join(ended))
+    if table is not None and (table["status"] == NO_REFERENCE).any():
+        n = int(table.loc[table["status"] == NO_REFERENCE, "trial"].nunique())
+        lines.append(f"{n} trials without a reference (their own exact-model reference did not end ok: "
+                     f"the task is beyond the platform) are left out of the shares")
     return "\n".join(lines)

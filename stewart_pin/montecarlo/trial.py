@@ -28,6 +28,7 @@ from stewart_pin.control.sensing import SensingSettings, SensorNoise
 from stewart_pin.errors import StewartPinError
 from stewart_pin.simulation.actuation import ActuationSettings
 from stewart_pin.simulation.case import LAWS, Case, CaseResult
+from stewart_pin.studies.keys import AUTO_DT
 from stewart_pin.studies.validation import one_line
 
 from .error_parameters import error_columns
@@ -65,12 +66,24 @@ def trial_columns(study: MonteCarloStudy | None = None) -> list[str]:
     """Every column of ``trials.parquet``, in order: with ``study``, its drawn settings and
     :data:`~stewart_pin.montecarlo.tasks.TASK_COLUMNS` where it has ``vary`` tables."""
     extra = vary_columns(study.varies) + list(TASK_COLUMNS) if study is not None and study.varies else []
-    if extra and study is not None and _against_plane(study):
+    if extra and study is not None and against_plane(study):
         extra += list(CONTACT_TASK_COLUMNS)
+    if study is not None and _auto_step(study):
+        extra.append(STEP_COLUMN)
     return list(TRIAL_COLUMNS) + error_columns() + extra
 
 
-def _against_plane(study: MonteCarloStudy) -> bool:
+STEP_COLUMN = "dt_s"
+"""The integrator step of a trial's runs (s), in a study with ``dt = "auto"``: each trial's
+step follows its own plane's stiffness (the trial's reference and laws share it)."""
+
+
+def _auto_step(study: MonteCarloStudy) -> bool:
+    """Whether the study's step is ``dt = "auto"`` (each trial's from its own plane)."""
+    return study.resolved.get("study", {}).get("dt_rule") == AUTO_DT
+
+
+def against_plane(study: MonteCarloStudy) -> bool:
     """Whether the study's cases press on a plane, or an environment of one's own with a
     ``normal`` (``has_contact``): its trials get the contact columns."""
     from stewart_pin.simulation.environment import Plane
@@ -226,13 +239,15 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
         if believed.get("dyn") is None:  # the trial's one parameter set, for every law
             believed["dyn"] = believed_dynamics(case, sm)
         controller = build_controller(case, sm, believed["dyn"])  # for the run and the verdict
+        if _auto_step(study):
+            row[STEP_COLUMN] = float(case.dt)
         result = run_case(case, sm, controller=controller)
         metrics = case_metrics(result, reference)
         row.update({k: v for k, v in metrics.items() if k not in ("case", "law", "params")})
         row[SERIES_COLUMN] = result.data[FORCE_Z].to_numpy(float)[::study.series_every].copy()
         if study.varies and result.status == "ok" and reference is not None:
             row.update(_final_wrenches(result, reference))
-        if study.varies and reference is not None and _against_plane(study):
+        if study.varies and reference is not None and against_plane(study):
             row.update(_contact_figures(result, reference))
     except Exception as err:
         row.update({"status": "error", "reason": error_text(err)})
@@ -256,8 +271,8 @@ def _law_row(study: MonteCarloStudy, trial: int, law: str, draw, sm, reference, 
 
 def _final_wrenches(result: CaseResult, reference: CaseResult) -> dict:
     """The run's and its reference's final wrench, and their distance (%, six components)."""
-    final = result.data[list(WRENCH)].to_numpy(float)[-1]
-    ref = reference.data[list(WRENCH)].to_numpy(float)[-1]
+    final = np.array([result.data[c].iat[-1] for c in WRENCH], float)
+    ref = np.array([reference.data[c].iat[-1] for c in WRENCH], float)
     norm = float(np.linalg.norm(ref))
     return {**dict(zip(FINAL, map(float, final))), **dict(zip(REFERENCE_FINAL, map(float, ref))),
             "final_to_reference_pct": 100.0 * float(np.linalg.norm(final - ref)) / norm if norm > 0 else np.nan}
@@ -293,9 +308,21 @@ def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
     templates = trial_cases(study, values)
     reference = run_case(_reference_of(templates), sm)
     if reference.status != "ok":
-        raise StewartPinError(f"the trial's reference (Eq. 9, exact model) ended {reference.status}: "
-                              f"{reference.reason}")
+        raise NoReference(f"the trial's reference (Eq. 9, exact model) ended {reference.status}: "
+                          f"{reference.reason}")
     return templates, reference
+
+
+class NoReference(StewartPinError):
+    """A trial whose own reference (Eq. 9 with the exact model and sensing, on the trial's
+    task) did not end ok: the task is beyond what the platform and the impedance can do
+    (a leg past its stroke, a joint past its range), so no law is run or judged on it."""
+
+
+NO_REFERENCE = "no_reference"
+"""The status of every row of a trial whose reference did not end ok (:class:`NoReference`):
+its cells are empty, its reason the reference's; the shares of holding trials are over the
+other trials (:func:`stewart_pin.robustness.findings.task_summary`)."""
 
 
 def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
@@ -317,6 +344,10 @@ def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:
         return {"trial": int(trial), "rows": [complete_row(r, study) for r in rows]}
     try:
         templates, reference = _trial_task(study, trial, base, sm)
+    except NoReference as err:  # a task beyond the platform: no law is judged on it
+        rows = [{**base, "law": law, "status": NO_REFERENCE, "reason": one_line(str(err))[:500]}
+                for law in study.laws]
+        return {"trial": int(trial), "rows": [complete_row(r, study) for r in rows]}
     except Exception as err:  # the trial's drawn task cannot run: every law fails
         rows = [{**base, "law": law, "status": "error", "reason": f"the trial's task: {error_text(err)}"}
                 for law in study.laws]

@@ -57,6 +57,7 @@ from stewart_pin.columns import FORCE_Z, WRENCH
 from stewart_pin.control.registry import needs_gains
 from stewart_pin.errors import StudyError
 from stewart_pin.model.loading import StewartModel
+from stewart_pin.montecarlo.trial import NO_REFERENCE, against_plane
 from stewart_pin.montecarlo.trial_floors import FLOOR, floor_figure, trial_floors
 from stewart_pin.outputs.claims import evaluate_claims
 from stewart_pin.outputs.stamp import RunStamp, run_stamp
@@ -244,8 +245,8 @@ def task_trials(folder) -> pd.DataFrame:
     within = t[gap].to_numpy(float) <= 100.0 * FORCE_TOLERANCE
     t["holds"] = stable & within & (t["status"] == "ok").to_numpy()
     t.insert(0, "study", study_label(study))
-    floors = trial_floors(study, sorted(set(t["trial"])))
-    t = t.merge(floors, on="trial", how="left")
+    if not against_plane(study):  # the floor is the spring-damper's (NaN against a plane)
+        t = t.merge(trial_floors(study, sorted(set(t["trial"]))), on="trial", how="left")
     varies = {v.key: v for v in study.varies}
     force_columns = [c for c in t.columns if c.startswith("vary_task_Fd_") and c.endswith("_N")]
     if len(force_columns) == 3:
@@ -272,7 +273,9 @@ TASK_FEATURES = ("Fd_N", "angle_deg", "Ke_N_per_m")
 def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
     """Per study and law: trials, the shares stable, ended ok and holding, and the ``worst``
     failures (the trials furthest from their reference's final wrench, or that did not end
-    ok, with their drawn force and stiffness).
+    ok, with their drawn force and stiffness). The trials without a reference (status
+    ``no_reference``: the task is beyond the platform, its exact-model reference did not end
+    ok) are counted in ``trials_no_reference`` and left out of ``trials`` and every share.
 
     With the trials' ``floor_pct``, also: ``share_floor_above_1pct``, the share of trials
     whose floor of leg sensing exceeds :data:`FORCE_TOLERANCE` (no law that senses only leg
@@ -282,6 +285,8 @@ def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
     is above 1 %)."""
     rows = []
     for (study, law), g in trials.groupby(["study", "law"], sort=False):
+        unjudged = int((g["status"] == NO_REFERENCE).sum())
+        g = g[g["status"] != NO_REFERENCE]  # a task beyond the platform: no law is judged on it
         failed = g[~g["holds"]].copy()
         failed["_key"] = failed["final_to_reference_pct"].fillna(np.inf)
         failed = failed.sort_values("_key", ascending=False).head(worst)
@@ -291,7 +296,7 @@ def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
             what = f"{off:.3g} % off" if r.status == "ok" and np.isfinite(off) else str(r.status)
             task = ", ".join(f"{k} {getattr(r, k):.4g}" for k in TASK_FEATURES if k in g)
             notes.append(f"trial {r.trial}: {what}" + (f" ({task})" if task else ""))
-        rows.append({"study": study, "law": law, "trials": len(g),
+        rows.append({"study": study, "law": law, "trials": len(g), "trials_no_reference": unjudged,
                      "share_stable": g["linear_stable"].astype("boolean").fillna(False).mean(),
                      "share_ok": (g["status"] == "ok").mean(), "share_holds": g["holds"].mean(),
                      **_floor_shares(g), "worst_failures": "; ".join(notes)})

@@ -24,6 +24,9 @@ nominal pose, this one for the shipped model)."""
 DEFAULT_GROUP: str = CASE_DEFAULTS["case"]["group"]
 EXACT = "exact"
 CONTINUOUS = "continuous"
+AUTO_DT = "auto"
+"""``[study] dt = "auto"``: the step from a plane's stiffness
+(:meth:`~stewart_pin.studies.section_readers.SectionReader.auto_step`)."""
 
 STUDY_KEYS = ("name", "description", "duration", "dt", "control_rate", "reference", "kernel", "claims")
 CLAIMS = ("paper", "none")

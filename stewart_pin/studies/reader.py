@@ -63,6 +63,7 @@ from stewart_pin.simulation.environment_plugin import PluginEnvironment, compile
 from stewart_pin.studies.keys import (
     ACCELERATIONS,
     ACTUATION_KEYS,
+    AUTO_DT,
     BOUND_KEYS,
     CASE_KEYS,
     CLAIMS,
@@ -333,8 +334,10 @@ class _Parser(SectionReader):
         if not isinstance(description, str):
             self.fail("[study]", f"description must be a string, got {show(description)}")
         duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
-        dt = self.number(st, "dt", "[study]", d["dt"], unit="s")
-        self.within_limits("[study]", duration, dt)
+        auto_dt = st.get("dt") == AUTO_DT
+        dt = 1.0 if auto_dt else self.number(st, "dt", "[study]", d["dt"], unit="s")
+        if not auto_dt:
+            self.within_limits("[study]", duration, dt)
         control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
         reference = self.string(st, "reference", "[study]") if "reference" in st else None
         kernel = self.string(st, "kernel", "[study]", d["kernel"], choices=KERNELS)
@@ -350,6 +353,9 @@ class _Parser(SectionReader):
         environment, env_resolved = self.environment(self.table(data, "environment"), home)
         if isinstance(environment, PluginEnvironment) and kernel != "python":
             self.fail("[study]", compiled_kernel_text(environment.where))
+        if auto_dt:
+            dt = self.auto_step(environment, control_rate, plant_parameters)
+            self.within_limits("[study]", duration, dt)
         self.contact_step(environment, dt, plant_parameters)
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
@@ -374,6 +380,7 @@ class _Parser(SectionReader):
                                                            "actuation" in data)
         resolved = {
             "study": {"name": name, "description": description, "duration": duration, "dt": dt,
+                      **({"dt_rule": AUTO_DT} if auto_dt else {}),
                       "control_rate": CONTINUOUS if control_rate is None else control_rate,
                       "reference": reference, "kernel": kernel,
                       **({"claims": claims} if "claims" in study_keys else {})},

@@ -13,6 +13,7 @@ and defaults are :mod:`stewart_pin.studies.keys`.
 from __future__ import annotations
 
 import json
+import math
 from typing import cast
 
 import numpy as np
@@ -90,6 +91,25 @@ class SectionReader(TableReader):
         if not isinstance(env, Plane):
             self.fail("[task]", "press applies only to [environment] kind = \"plane\" (a force along its normal)")
         return np.r_[self.number(task, "press", "[task]", unit="N") * env.normal, np.zeros(3)]
+
+    def auto_step(self, env, control_rate, parameters) -> float:
+        """``dt = "auto"``: the control period divided by the smallest whole number ``k`` that
+        keeps a plane's ``sqrt(K / m) dt`` within
+        :data:`~stewart_pin.simulation.environment.MAX_CONTACT_STEP` (``m`` the platform's
+        mass, as :meth:`contact_step`); one-line errors where there is no plane, no control
+        rate or no known platform mass."""
+        mass = getattr(parameters, "platform_mass", None)
+        if not isinstance(env, Plane):
+            self.fail("[study]", 'dt = "auto" sets the step from a plane\'s stiffness: it needs '
+                                 '[environment] kind = "plane"')
+        if control_rate is None:
+            self.fail("[study]", 'dt = "auto" divides the control period: it needs a control_rate')
+        if mass is None:
+            self.fail("[study]", 'dt = "auto" needs the platform\'s mass (a plant from parameters); '
+                                 "give dt in seconds")
+        period = 1.0 / float(control_rate)
+        k = max(1, math.ceil(env.contact_frequency(float(mass)) * period / MAX_CONTACT_STEP - 1e-12))
+        return period / k
 
     def contact_step(self, env, dt: float, parameters) -> None:
         """A one-line error where the step ``dt`` is too coarse for a plane's stiffness:

@@ -1,0 +1,195 @@
+"""Random contact tasks: the step that follows each trial's plane (``dt = "auto"``), the trials
+whose own reference cannot do the task (``no_reference``), and the shipped studies on the three
+plants (their ranges the paper platform's scaled as their headers say, one trial of each run)."""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from stewart_pin.errors import StudyError
+from stewart_pin.simulation.environment import MAX_CONTACT_STEP
+from stewart_pin.studies.reader import load_study, study_path
+
+AUTO = """
+[study]
+name = "auto"
+duration = 0.01
+dt = "auto"
+control_rate = {rate}
+[environment]
+kind = "{kind}"
+Ke = {Ke}
+{extra}
+[task]
+{task}
+[[case]]
+name = "eq9"
+law = "eq9"
+params = "exact"
+"""
+
+
+def auto_study(tmp_path, Ke, rate=1000.0, kind="plane", extra="normal = [0.0, 0.0, -1.0]\npoint = [0.0, 0.0, 0.51]",
+               task="press = 100.0"):
+    path = tmp_path / "auto.toml"
+    path.write_text(AUTO.format(rate=rate, kind=kind, Ke=Ke, extra=extra, task=task))
+    return load_study(path)
+
+
+@pytest.mark.parametrize("Ke", [5e3, 4.9e6, 5.1e6, 1e7, 8e7])
+def test_auto_step_is_the_largest_divisor_of_the_period_within_the_rule(tmp_path, Ke):
+    """``dt = "auto"``: ``T / k`` with the smallest whole ``k`` keeping ``sqrt(Ke / m) dt`` within
+    the rule, ``m`` the paper platform's 20 kg (computed here from the rule's statement)."""
+    study = auto_study(tmp_path, Ke)
+    dt = study.cases[0].dt
+    w, T = math.sqrt(Ke / 20.0), 1e-3
+    k = round(T / dt)
+    assert math.isclose(dt * k, T, rel_tol=1e-12)
+    assert w * dt <= MAX_CONTACT_STEP * (1 + 1e-12)
+    assert k == 1 or w * T / (k - 1) > MAX_CONTACT_STEP
+    assert study.resolved["study"]["dt"] == dt and study.resolved["study"]["dt_rule"] == "auto"
+
+
+@pytest.mark.parametrize("kind, extra, rate, task, pattern", [
+    ("spring_damper", "", 1000.0, 'Fd = [0.0, 0.0, -100.0, 0.0, 0.0, 0.0]', r'dt = "auto".*kind = "plane"'),
+    ("plane", "normal = [0.0, 0.0, -1.0]\npoint = [0.0, 0.0, 0.51]", '"continuous"', "press = 100.0",
+     r'dt = "auto".*control_rate'),
+])
+def test_auto_step_errors(tmp_path, kind, extra, rate, task, pattern):
+    with pytest.raises(StudyError, match=pattern) as err:
+        auto_study(tmp_path, 1e5, rate=rate, kind=kind, extra=extra, task=task)
+    assert "\n" not in str(err.value)
+
+
+NO_REFERENCE_STUDY = """
+[study]
+name = "beyond"
+duration = 0.4
+dt = 0.001
+control_rate = 1000.0
+kernel = "taskspace"
+[environment]
+kind = "plane"
+normal = [0.0, 0.0, -1.0]
+point = [0.0, 0.0, 0.5]
+Ke = 5e3
+Be = 50.0
+[task]
+press = 300.0
+start = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+[montecarlo]
+trials = 2
+seed = 1
+laws = ["eq9", "eq9_integral"]
+[montecarlo.vary."task.press"]
+distribution = "choice"
+values = [300.0, 4000.0]
+[montecarlo.errors.platform_mass]
+distribution = "uniform"
+low = -0.1
+high = 0.1
+"""
+
+
+def test_a_task_beyond_the_platform_has_no_reference_and_is_left_out(tmp_path, sm):
+    """A trial pressing 4000 N into a 5e3 N/m plane: its reference leaves the legs' stroke, so its
+    rows say ``no_reference`` with the reference's reason and no figure; the other trial's rows are
+    judged, and the summaries count only them."""
+    import pandas as pd
+
+    from stewart_pin.montecarlo.parsing import load_montecarlo
+    from stewart_pin.montecarlo.summaries import summary_table
+    from stewart_pin.montecarlo.tasks import sample_tasks
+    from stewart_pin.montecarlo.trial import NO_REFERENCE, rows_frame, run_trial
+    from stewart_pin.robustness.findings import task_summary
+
+    path = tmp_path / "beyond.toml"
+    path.write_text(NO_REFERENCE_STUDY)
+    mc = load_montecarlo(path)
+    presses = {t: sample_tasks(mc.varies, mc.seed, t)["task.press"] for t in range(40)}
+    far = next(t for t, p in presses.items() if p == 4000.0)
+    near = next(t for t, p in presses.items() if p == 300.0)
+    rows = run_trial(mc, far, sm)["rows"] + run_trial(mc, near, sm)["rows"]
+    table = rows_frame(rows)
+    beyond = table[table["trial"] == far]
+    assert (beyond["status"] == NO_REFERENCE).all()
+    assert beyond["reason"].str.contains("reference .*out_of_reach.*stroke", regex=True).all()
+    assert beyond["final_force_z_N"].isna().all() and beyond["linear_stable"].isna().all()
+    judged = table[table["trial"] == near]
+    assert (judged["status"] == "ok").all()
+    summary = summary_table(table, mc.laws)
+    assert (summary["trials"] == 1).all()
+    t = table.assign(study="beyond", holds=table["status"] == "ok")
+    tasks = task_summary(pd.DataFrame(t))
+    assert (tasks["trials"] == 1).all() and (tasks["trials_no_reference"] == 1).all()
+
+
+PLANTS = {"random_tasks": None, "random_tasks_motion_platform": "hexapods/motion_platform",
+          "random_tasks_precision_hexapod": "hexapods/precision_hexapod"}
+
+
+def _stroke(sm) -> float:
+    """The model's mean leg stroke (m), from its prismatic joints' limits."""
+    from stewart_pin.model.kinematics import Kinematics
+
+    stroke = Kinematics(sm).stroke
+    return float(np.mean(stroke[:, 1] - stroke[:, 0]))
+
+
+def _vary(data: dict, key: str) -> dict:
+    return data["montecarlo"]["vary"][key]
+
+
+def test_hexapod_tasks_are_the_paper_platforms_scaled():
+    """The hexapods' random contact tasks are the paper platform's with the forces scaled by the
+    plant's impedance stiffness and stroke over the paper's (the stroke's factor capped at 1)
+    and the stiffnesses by the impedance stiffness, as their headers say: the factors computed
+    here from the plants' own study files and models; the rest of the draws the same."""
+    from stewart_pin.montecarlo.parsing import load_montecarlo
+
+    files = {name: tomllib.loads(study_path(f"contact/{name}").read_text()) for name in PLANTS}
+    paper = files["random_tasks"]
+    paper_study = load_montecarlo(study_path("contact/random_tasks"))
+    kx0 = float(paper_study.cases["eq9"].impedance.Kx[0])
+    stroke0 = _stroke(paper_study.plant.load())
+    for name in ("random_tasks_motion_platform", "random_tasks_precision_hexapod"):
+        data = files[name]
+        study = load_montecarlo(study_path(f"contact/{name}"))
+        kx = float(study.cases["eq9"].impedance.Kx[0])
+        stiffness = kx / kx0
+        length = min(1.0, _stroke(study.plant.load()) / stroke0)
+        for key, factor in (("environment.Ke", stiffness), ("task.press", stiffness * length)):
+            for end in ("low", "high"):
+                assert math.isclose(_vary(data, key)[end], factor * _vary(paper, key)[end], rel_tol=1e-9), (name, key)
+        assert math.isclose(data["environment"]["believed"]["Ke"], stiffness * paper["environment"]["believed"]["Ke"])
+        for key in ("environment.normal", "environment.friction", "sensing.force_cutoff_hz", "sensing.delay_samples"):
+            assert _vary(data, key) == _vary(paper, key), (name, key)
+        assert data["montecarlo"]["errors"] == paper["montecarlo"]["errors"]
+        assert data["montecarlo"]["laws"] == paper["montecarlo"]["laws"]
+
+
+@pytest.mark.parametrize("name", list(PLANTS))
+def test_one_random_contact_trial_on_each_plant(name):
+    """One trial of each shipped study (the plant's model loaded, its step from the drawn
+    plane): every law runs; Eq. 9 + integral ends within 1 % of the trial's own reference's
+    normal force with a stable linear loop; the trial's step obeys the rule."""
+    from stewart_pin.montecarlo.parsing import load_montecarlo
+    from stewart_pin.montecarlo.trial import rows_frame, run_trial
+
+    mc = load_montecarlo(study_path(f"contact/{name}"))
+    sm = mc.plant.load()
+    table = rows_frame(run_trial(mc, 0, sm)["rows"]).set_index("law")
+    assert set(table.index) == set(mc.laws)
+    best = table.loc["eq9_integral"]
+    assert best["status"] == "ok" and bool(best["linear_stable"])
+    assert best["final_normal_to_reference_pct"] <= 1.0
+    from stewart_pin.model.groups import plant_values
+
+    mass = plant_values(sm).platform_mass
+    dt, T = float(best["dt_s"]), 1.0 / float(mc.cases["eq9"].control_rate)
+    k = round(T / dt)
+    assert math.isclose(k * dt, T, rel_tol=1e-9)
+    w = math.sqrt(best["vary_environment_Ke_N_per_m"] / mass)
+    assert w * dt <= MAX_CONTACT_STEP * (1 + 1e-12) and (k == 1 or w * T / (k - 1) > MAX_CONTACT_STEP)
