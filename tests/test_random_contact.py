@@ -73,7 +73,7 @@ kernel = "taskspace"
 [environment]
 kind = "plane"
 normal = [0.0, 0.0, -1.0]
-point = [0.0, 0.0, 0.5]
+point = [0.0, 0.0, 0.502]
 Ke = 5e3
 Be = 50.0
 [task]
@@ -85,7 +85,7 @@ seed = 1
 laws = ["eq9", "eq9_integral"]
 [montecarlo.vary."task.press"]
 distribution = "choice"
-values = [300.0, 4000.0]
+values = [300.0, 4000.0, 5.0]
 [montecarlo.errors.platform_mass]
 distribution = "uniform"
 low = -0.1
@@ -94,9 +94,10 @@ high = 0.1
 
 
 def test_a_task_beyond_the_platform_has_no_reference_and_is_left_out(tmp_path, sm):
-    """A trial pressing 4000 N into a 5e3 N/m plane: its reference leaves the legs' stroke, so its
-    rows say ``no_reference`` with the reference's reason and no figure; the other trial's rows are
-    judged, and the summaries count only them."""
+    """A trial pressing 4000 N into a 5e3 N/m plane 2 mm ahead: its reference leaves the legs'
+    stroke, so its rows say ``no_reference`` with the reference's reason and no figure; one
+    pressing 5 N, less than Kx times the gap (10 N): its reference never touches, no_reference
+    too; the 300 N trial's rows are judged, and the summaries count only them."""
     import pandas as pd
 
     from stewart_pin.montecarlo.parsing import load_montecarlo
@@ -111,8 +112,12 @@ def test_a_task_beyond_the_platform_has_no_reference_and_is_left_out(tmp_path, s
     presses = {t: sample_tasks(mc.varies, mc.seed, t)["task.press"] for t in range(40)}
     far = next(t for t, p in presses.items() if p == 4000.0)
     near = next(t for t, p in presses.items() if p == 300.0)
-    rows = run_trial(mc, far, sm)["rows"] + run_trial(mc, near, sm)["rows"]
+    light = next(t for t, p in presses.items() if p == 5.0)
+    rows = run_trial(mc, far, sm)["rows"] + run_trial(mc, near, sm)["rows"] + run_trial(mc, light, sm)["rows"]
     table = rows_frame(rows)
+    free = table[table["trial"] == light]
+    assert (free["status"] == NO_REFERENCE).all() and free["reason"].str.contains("out of contact").all()
+    table = table[table["trial"] != light]
     beyond = table[table["trial"] == far]
     assert (beyond["status"] == NO_REFERENCE).all()
     assert beyond["reason"].str.contains("reference .*out_of_reach.*stroke", regex=True).all()

@@ -310,13 +310,23 @@ def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
     if reference.status != "ok":
         raise NoReference(f"the trial's reference (Eq. 9, exact model) ended {reference.status}: "
                           f"{reference.reason}")
+    if against_plane(study):
+        from stewart_pin.analysis.metrics import contact_normal
+
+        n = contact_normal(reference.case.environment)
+        final = np.array([reference.data[c].iat[-1] for c in WRENCH[:3]], float)
+        if n is not None and not float(final @ n) > 0.0:
+            raise NoReference("the trial's reference (Eq. 9, exact model) ends out of contact: the "
+                              "impedance's equilibrium lies in free space (the force too small for the gap)")
     return templates, reference
 
 
 class NoReference(StewartPinError):
     """A trial whose own reference (Eq. 9 with the exact model and sensing, on the trial's
-    task) did not end ok: the task is beyond what the platform and the impedance can do
-    (a leg past its stroke, a joint past its range), so no law is run or judged on it."""
+    task) did not end ok, or, against a plane, ends out of contact: the task is beyond what
+    the platform and the impedance can do (a leg past its stroke, a joint past its range),
+    or no contact task at all (the desired force smaller than the impedance's stiffness
+    times the gap: Eq. 4's equilibrium in free space), so no law is run or judged on it."""
 
 
 NO_REFERENCE = "no_reference"
