@@ -147,28 +147,45 @@ def _vary(data: dict, key: str) -> dict:
     return data["montecarlo"]["vary"][key]
 
 
-def test_hexapod_tasks_are_the_paper_platforms_scaled():
-    """The hexapods' random contact tasks are the paper platform's with the forces scaled by the
-    plant's impedance stiffness and stroke over the paper's (the stroke's factor capped at 1)
-    and the stiffnesses by the impedance stiffness, as their headers say: the factors computed
-    here from the plants' own study files and models; the rest of the draws the same."""
+def test_hexapod_tasks_are_the_paper_platforms_made_similar():
+    """The hexapods' random contact tasks are the paper platform's made dynamically similar, as
+    their headers say: lengths scaled by ``L``, the stroke over the paper's (capped at 1), times
+    by ``sqrt(L)``; Mx the paper's multiple of each plant's task-space mass per axis
+    (Pinocchio's, at home; to the files' rounding, 3 %), ``Kx / Mx`` the paper's over ``L``,
+    ``Bx / Mx`` over ``sqrt(L)``; the stiffnesses scaled by Kx over the paper's, the forces by
+    that times ``L``, the dampings by the force over the speed; duration and control rate by
+    the time; the other draws the same."""
+    from stewart_pin.model.dynamics import TaskSpaceDynamics
     from stewart_pin.montecarlo.parsing import load_montecarlo
+
+    def loaded(name):
+        study = load_montecarlo(study_path(f"contact/{name}"))
+        sm = study.plant.load()
+        dyn = TaskSpaceDynamics(sm)
+        return study, sm, np.diag(dyn.mass_matrix(dyn.kin.x0)), study.cases["eq9"].impedance
 
     files = {name: tomllib.loads(study_path(f"contact/{name}").read_text()) for name in PLANTS}
     paper = files["random_tasks"]
-    paper_study = load_montecarlo(study_path("contact/random_tasks"))
-    kx0 = float(paper_study.cases["eq9"].impedance.Kx[0])
-    stroke0 = _stroke(paper_study.plant.load())
+    _, sm0, M0, imp0 = loaded("random_tasks")
     for name in ("random_tasks_motion_platform", "random_tasks_precision_hexapod"):
         data = files[name]
-        study = load_montecarlo(study_path(f"contact/{name}"))
-        kx = float(study.cases["eq9"].impedance.Kx[0])
-        stiffness = kx / kx0
-        length = min(1.0, _stroke(study.plant.load()) / stroke0)
+        study, sm, M, imp = loaded(name)
+        length = min(1.0, _stroke(sm) / _stroke(sm0))
+        time = math.sqrt(length)
+        np.testing.assert_allclose(imp.Mx / M, imp0.Mx / M0, rtol=0.03)
+        np.testing.assert_allclose(imp.Kx / imp.Mx, imp0.Kx / imp0.Mx / length, rtol=1e-9)
+        np.testing.assert_allclose(imp.Bx / imp.Mx, imp0.Bx / imp0.Mx / time, rtol=1e-3)  # 4 digits
+        stiffness = float(imp.Kx[0] / imp0.Kx[0])
         for key, factor in (("environment.Ke", stiffness), ("task.press", stiffness * length)):
             for end in ("low", "high"):
                 assert math.isclose(_vary(data, key)[end], factor * _vary(paper, key)[end], rel_tol=1e-9), (name, key)
-        assert math.isclose(data["environment"]["believed"]["Ke"], stiffness * paper["environment"]["believed"]["Ke"])
+        believed, believed0 = data["environment"]["believed"], paper["environment"]["believed"]
+        assert math.isclose(believed["Ke"], stiffness * believed0["Ke"], rel_tol=1e-9)
+        assert math.isclose(believed["Be"], stiffness * time * believed0["Be"], rel_tol=1e-3)
+        # the same number of control samples, at a period rounded to 0.01 ms (1.2 % off the scaled one)
+        assert math.isclose(data["study"]["duration"] * data["study"]["control_rate"],
+                            paper["study"]["duration"] * paper["study"]["control_rate"], rel_tol=1e-12)
+        assert math.isclose(data["study"]["control_rate"], paper["study"]["control_rate"] / time, rel_tol=0.015)
         for key in ("environment.normal", "environment.friction", "sensing.force_cutoff_hz", "sensing.delay_samples"):
             assert _vary(data, key) == _vary(paper, key), (name, key)
         assert data["montecarlo"]["errors"] == paper["montecarlo"]["errors"]
