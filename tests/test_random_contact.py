@@ -192,26 +192,34 @@ def test_hexapod_tasks_are_the_paper_platforms_made_similar():
         assert data["montecarlo"]["laws"] == paper["montecarlo"]["laws"]
 
 
-@pytest.mark.parametrize("name", list(PLANTS))
-def test_one_random_contact_trial_on_each_plant(name):
-    """One trial of each shipped study (the plant's model loaded, its step from the drawn
-    plane): every law runs; Eq. 9 + integral ends within 1 % of the trial's own reference's
-    normal force with a stable linear loop; the trial's step obeys the rule."""
+def test_one_random_contact_trial_on_each_plant():
+    """Trial 0 of each shipped study (the plant's model loaded, its step from the drawn plane):
+    every law runs; Eq. 9 + integral ends within 1 % of the trial's own reference's normal
+    force with a stable linear loop; the trial's step obeys the rule. The three trials draw
+    the same task made similar (the same seed and scaled ranges): their references' final
+    normal forces are the paper platform's times each file's force scale, to 1 % (the
+    geometries differ; the similarity is in Mx / M, the frequencies and the weights)."""
+    from stewart_pin.model.groups import plant_values
     from stewart_pin.montecarlo.parsing import load_montecarlo
     from stewart_pin.montecarlo.trial import rows_frame, run_trial
 
-    mc = load_montecarlo(study_path(f"contact/{name}"))
-    sm = mc.plant.load()
-    table = rows_frame(run_trial(mc, 0, sm)["rows"]).set_index("law")
-    assert set(table.index) == set(mc.laws)
-    best = table.loc["eq9_integral"]
-    assert best["status"] == "ok" and bool(best["linear_stable"])
-    assert best["final_normal_to_reference_pct"] <= 1.0
-    from stewart_pin.model.groups import plant_values
-
-    mass = plant_values(sm).platform_mass
-    dt, T = float(best["dt_s"]), 1.0 / float(mc.cases["eq9"].control_rate)
-    k = round(T / dt)
-    assert math.isclose(k * dt, T, rel_tol=1e-9)
-    w = math.sqrt(best["vary_environment_Ke_N_per_m"] / mass)
-    assert w * dt <= MAX_CONTACT_STEP * (1 + 1e-12) and (k == 1 or w * T / (k - 1) > MAX_CONTACT_STEP)
+    finals = {}
+    for name in PLANTS:
+        mc = load_montecarlo(study_path(f"contact/{name}"))
+        sm = mc.plant.load()
+        table = rows_frame(run_trial(mc, 0, sm)["rows"]).set_index("law")
+        assert set(table.index) == set(mc.laws)
+        best = table.loc["eq9_integral"]
+        assert best["status"] == "ok" and bool(best["linear_stable"])
+        assert best["final_normal_to_reference_pct"] <= 1.0
+        mass = plant_values(sm).platform_mass
+        dt, T = float(best["dt_s"]), 1.0 / float(mc.cases["eq9"].control_rate)
+        k = round(T / dt)
+        assert math.isclose(k * dt, T, rel_tol=1e-9)
+        w = math.sqrt(best["vary_environment_Ke_N_per_m"] / mass)
+        assert w * dt <= MAX_CONTACT_STEP * (1 + 1e-12) and (k == 1 or w * T / (k - 1) > MAX_CONTACT_STEP)
+        press = tomllib.loads(study_path(f"contact/{name}").read_text())["montecarlo"]["vary"]["task.press"]
+        finals[name] = (best["reference_final_normal_force_N"], press["high"])
+    paper, paper_scale = finals["random_tasks"]
+    for name, (final, scale) in finals.items():
+        assert math.isclose(final / paper, scale / paper_scale, rel_tol=0.01), name
