@@ -52,6 +52,14 @@ def test_auto_step_is_the_largest_divisor_of_the_period_within_the_rule(tmp_path
     assert study.resolved["study"]["dt"] == dt and study.resolved["study"]["dt_rule"] == "auto"
 
 
+def test_a_step_that_is_neither_a_number_nor_auto(tmp_path):
+    path = tmp_path / "auto.toml"
+    path.write_text(AUTO.format(rate=1000.0, kind="plane", Ke=1e5, extra="", task="press = 100.0")
+                    .replace('dt = "auto"', 'dt = "fast"'))
+    with pytest.raises(StudyError, match=r'\[study\] dt must be a positive number \(s\) or "auto", got .fast.'):
+        load_study(path)
+
+
 @pytest.mark.parametrize("kind, extra, rate, task, pattern", [
     ("spring_damper", "", 1000.0, 'Fd = [0.0, 0.0, -100.0, 0.0, 0.0, 0.0]', r'dt = "auto".*kind = "plane"'),
     ("plane", "normal = [0.0, 0.0, -1.0]\npoint = [0.0, 0.0, 0.51]", '"continuous"', "press = 100.0",

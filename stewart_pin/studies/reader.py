@@ -335,6 +335,8 @@ class _Parser(SectionReader):
             self.fail("[study]", f"description must be a string, got {show(description)}")
         duration = self.number(st, "duration", "[study]", d["duration"], unit="s")
         auto_dt = st.get("dt") == AUTO_DT
+        if isinstance(st.get("dt"), str) and not auto_dt:
+            self.fail("[study]", f'dt must be a positive number (s) or "{AUTO_DT}", got {show(st["dt"])}')
         dt = 1.0 if auto_dt else self.number(st, "dt", "[study]", d["dt"], unit="s")
         if not auto_dt:
             self.within_limits("[study]", duration, dt)
