@@ -52,13 +52,13 @@ def main() -> None:
         start = time.perf_counter()
         run_montecarlo(study, out, workers=args.workers)
         wall = time.perf_counter() - start
+        per = wall / args.trials
+        projected = per * GOAL_TRIALS
+        print(f"{study.name}: {args.trials} trials x {len(study.laws)} laws on {args.workers} workers")
+        print(f"wall time {wall:.1f} s, {1e3 * per:.1f} ms per trial; {GOAL_TRIALS} trials: "
+              f"{projected / 60:.1f} min, {projected / GOAL_S:.2f}x the goal of {GOAL_S / 60:.0f} min "
+              f"({'met' if projected <= GOAL_S else 'not met'})", flush=True)
         summary = task_summary(task_trials(out))
-    per = wall / args.trials
-    projected = per * GOAL_TRIALS
-    print(f"{study.name}: {args.trials} trials x {len(study.laws)} laws on {args.workers} workers")
-    print(f"wall time {wall:.1f} s, {1e3 * per:.1f} ms per trial; {GOAL_TRIALS} trials: "
-          f"{projected / 60:.1f} min, {projected / GOAL_S:.2f}x the goal of {GOAL_S / 60:.0f} min "
-          f"({'met' if projected <= GOAL_S else 'not met'})")
     for r in summary.itertuples():
         held = round(r.share_holds * r.trials)
         print(f"  {r.law:<20} holds {held}/{r.trials} = {100 * r.share_holds:.2f} % "
