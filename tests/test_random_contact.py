@@ -231,3 +231,23 @@ def test_one_random_contact_trial_on_each_plant():
     paper, paper_scale = finals["random_tasks"]
     for name, (final, scale) in finals.items():
         assert math.isclose(final / paper, scale / paper_scale, rel_tol=0.01), name
+
+
+def test_random_contact_tasks_through_montecarlo_and_robustness(tmp_path, capsys):
+    """The command line on a folder of random contact tasks: ``montecarlo`` prints how many
+    trials have no reference, ``robustness --montecarlo`` judges the others (``tasks.csv``:
+    ``trials`` and ``trials_no_reference`` per law, summing to the trials run)."""
+    import pandas as pd
+
+    from helpers import run_in_process
+
+    path = tmp_path / "beyond.toml"
+    path.write_text(NO_REFERENCE_STUDY.replace("trials = 2", "trials = 6"))
+    proc = run_in_process(capsys, "montecarlo", path, "--out", tmp_path / "mc", "--workers", "1", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert "trials without a reference" in proc.stdout
+    proc = run_in_process(capsys, "robustness", "--montecarlo", tmp_path / "mc", "--out", tmp_path / "rob", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    tasks = pd.read_csv(tmp_path / "rob" / "tasks.csv")
+    assert ((tasks["trials"] + tasks["trials_no_reference"]) == 6).all()
+    assert (tasks["trials_no_reference"] > 0).all() and (tasks["trials"] > 0).all()

@@ -503,7 +503,7 @@ def write_findings(studies, folders, out: Path, sm: StewartModel, sensitivity: b
     if len(tasks):
         task_figure(tasks, out / "tasks.png")
         figures.append("tasks.png")
-        if tasks[FLOOR].notna().any():
+        if FLOOR in tasks and tasks[FLOOR].notna().any():
             floor_figure(tasks, out / "floor.png", 100.0 * FORCE_TOLERANCE)
             figures.append("floor.png")
         tasks.to_csv(out / "task_trials.csv", index=False)
