@@ -238,7 +238,6 @@ def test_random_contact_tasks_through_montecarlo_and_robustness(tmp_path, capsys
     trials have no reference, ``robustness --montecarlo`` judges the others (``tasks.csv``:
     ``trials`` and ``trials_no_reference`` per law, summing to the trials run)."""
     import pandas as pd
-
     from helpers import run_in_process
 
     path = tmp_path / "beyond.toml"
