@@ -58,7 +58,7 @@ find_package(nanobind CONFIG REQUIRED)
 # Pinocchio code 3-8x slower.
 nanobind_add_module(_kernel NOMINSIZE NB_DOMAIN stewart_pin
   cpp/module.cpp cpp/kinematics.cpp cpp/model.cpp cpp/plant.cpp cpp/dynamics.cpp
-  cpp/laws.cpp cpp/python_law.cpp cpp/simulation.cpp cpp/export.cpp cpp/sensing.cpp cpp/actuation.cpp)
+  cpp/laws.cpp cpp/python_law.cpp cpp/python_environment.cpp cpp/simulation.cpp cpp/export.cpp cpp/sensing.cpp cpp/actuation.cpp)
 target_include_directories(_kernel SYSTEM PRIVATE
   "${CMEEL_PREFIX}/include" "${EIGEN_INCLUDE_DIR}")
 target_compile_definitions(_kernel PRIVATE

@@ -3,15 +3,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "types.hpp"
 
 namespace stewart {
 
-// The contact models (bound as _kernel.EnvironmentKind; environment.py's classes).
-enum class EnvironmentKind { spring_damper, unilateral, plane };
+// The contact models (bound as _kernel.EnvironmentKind; environment.py's classes); python: an
+// environment of one's own, evaluated by Python callables (cpp/python_environment.hpp), no twin.
+enum class EnvironmentKind { spring_damper, unilateral, plane, python };
 
 using Vec4 = Eigen::Matrix<double, 4, 1>;
+
+// An environment computed outside this file (EnvironmentKind::python: PythonEnvironment of
+// cpp/python_environment.hpp): its wrench at (x, xd) with the state held over the step, and the
+// state after a step ending at (x, xd); t is the time the loop is at (its errors name it). Either
+// may throw: the run stops and the exception leaves run_case as it is.
+class ExternalEnvironment {
+ public:
+  virtual ~ExternalEnvironment() = default;
+  virtual Vec6 wrench(double t, const Vec6& x, const Vec6& xd, const VecX& state) = 0;
+  virtual VecX advance(double t, const VecX& state, const Vec6& x, const Vec6& xd) = 0;
+};
 
 struct Environment {
   EnvironmentKind kind = EnvironmentKind::spring_damper;
@@ -25,6 +38,11 @@ struct Environment {
   double kn = 0.0, bn = 0.0, mu = 0.0, kt = 0.0, bt = 0.0;
   // the plane's state [stuck, anchor (3)]: set by the loop, once per integrator step (advance)
   Vec4 state = Vec4::Zero();
+  // python: the callables (shared by the copies), its state (a value: each run its own copy),
+  // and the time the loop is at (set by the loop before each evaluation)
+  std::shared_ptr<ExternalEnvironment> external;
+  VecX external_state;
+  double now = 0.0;
 
   // Fn = max(0, kn n.(point - p) - bn n.pd) (Plane.normal_force)
   double normal_force(const Vec6& x, const Vec6& xd) const {
@@ -34,6 +52,7 @@ struct Environment {
   // Fe = -Ke (x - xe) - Be xd; the unilateral surface keeps only its clipped z component; the
   // plane Fn n plus the stick spring's force clipped at mu Fn (Plane.wrench)
   Vec6 wrench(const Vec6& x, const Vec6& xd) const {
+    if (kind == EnvironmentKind::python) return external->wrench(now, x, xd, external_state);
     if (kind == EnvironmentKind::spring_damper) return (-Ke.array() * (x - xe).array() - Be.array() * xd.array()).matrix();
     Vec6 f = Vec6::Zero();
     if (kind == EnvironmentKind::plane) {
@@ -56,8 +75,10 @@ struct Environment {
   }
 
   // the plane's state after an integrator step ending at (x, xd) (Plane.advance); the others
-  // have none
+  // have none (python: its advance, if it has a state)
   void advance(const Vec6& x, const Vec6& xd) {
+    if (kind == EnvironmentKind::python && external_state.size() > 0)
+      external_state = external->advance(now, external_state, x, xd);
     if (kind != EnvironmentKind::plane) return;
     const double fn = normal_force(x, xd);
     const Vec3 p = x.head<3>();

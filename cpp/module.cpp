@@ -14,6 +14,7 @@
 
 #include "dynamics.hpp"
 #include "export.hpp"
+#include "python_environment.hpp"
 #include "python_law.hpp"
 #include "simulation.hpp"
 
@@ -41,7 +42,7 @@ NB_MODULE(_kernel, m) {
   nb::enum_<Kernel>(m, "Kernel").value("pinocchio", Kernel::pinocchio).value("taskspace", Kernel::taskspace);
   nb::enum_<EnvironmentKind>(m, "EnvironmentKind")
       .value("spring_damper", EnvironmentKind::spring_damper).value("unilateral", EnvironmentKind::unilateral)
-      .value("plane", EnvironmentKind::plane);
+      .value("plane", EnvironmentKind::plane).value("python", EnvironmentKind::python);
   nb::enum_<StopCode>(m, "StopCode")
       .value("none", StopCode::none).value("state_not_finite", StopCode::state_not_finite)
       .value("tau_not_finite", StopCode::tau_not_finite).value("out_of_reach", StopCode::out_of_reach)
@@ -120,7 +121,26 @@ NB_MODULE(_kernel, m) {
       .def_rw("xe", &Environment::xe).def_rw("above", &Environment::above)
       .def_rw("normal", &Environment::normal).def_rw("point", &Environment::point)
       .def_rw("kn", &Environment::kn).def_rw("bn", &Environment::bn).def_rw("mu", &Environment::mu)
-      .def_rw("kt", &Environment::kt).def_rw("bt", &Environment::bt).def_rw("state", &Environment::state);
+      .def_rw("kt", &Environment::kt).def_rw("bt", &Environment::bt).def_rw("state", &Environment::state)
+      .def_rw("external_state", &Environment::external_state)
+      .def_prop_rw("python",
+                   [](const Environment& e) -> nb::object {
+                     auto* p = dynamic_cast<const PythonEnvironment*>(e.external.get());
+                     return p ? nb::object(nb::make_tuple(p->wrench_callable(), p->advance_callable())) : nb::none();
+                   },
+                   [](Environment& e, nb::object f) {
+                     if (f.is_none()) {
+                       e.external.reset();
+                       return;
+                     }
+                     nb::tuple pair;
+                     if (!nb::try_cast(f, pair) || pair.size() != 2 || !PyCallable_Check(pair[0].ptr())
+                         || !(pair[1].is_none() || PyCallable_Check(pair[1].ptr())))
+                       throw nb::type_error("Environment.python: not a pair (wrench, advance or None) of callables");
+                     e.external = std::make_shared<PythonEnvironment>(nb::borrow(pair[0]), nb::borrow(pair[1]));
+                   }, nb::for_setter(nb::arg("f").none()),
+                   "EnvironmentKind.python: (wrench(t, x, xd, state) -> 6 floats, "
+                   "advance(t, state, x, xd) -> state or None) (None: none).");
 
   nb::class_<SensingSpec>(m, "SensingSpec")
       .def(nb::init<>())

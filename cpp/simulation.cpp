@@ -33,7 +33,7 @@ void validate(const CaseSpec& cs) {
           "kernel", "not a kernel of Kernel (" + std::to_string(kernel) + ")");
   const int env = static_cast<int>(cs.env.kind);
   require(env >= static_cast<int>(EnvironmentKind::spring_damper)
-              && env <= static_cast<int>(EnvironmentKind::plane),
+              && env <= static_cast<int>(EnvironmentKind::python),
           "env.kind", "not an environment of EnvironmentKind (" + std::to_string(env) + ")");
   require(finite(cs.env.Ke), "env.Ke", "not finite");
   require(finite(cs.env.Be), "env.Be", "not finite");
@@ -43,6 +43,9 @@ void validate(const CaseSpec& cs) {
   require(finite(cs.env.point) && finite(cs.env.state) && std::isfinite(cs.env.kn) && std::isfinite(cs.env.bn)
               && std::isfinite(cs.env.mu) && cs.env.mu >= 0.0 && std::isfinite(cs.env.kt) && std::isfinite(cs.env.bt),
           "env", "the plane's point, state and coefficients must be finite (friction >= 0)");
+  require(cs.env.kind != EnvironmentKind::python || cs.env.external, "env.python",
+          "a Python environment needs its callables");
+  require(finite(cs.env.external_state), "env.external_state", "not finite");
   require(std::isfinite(cs.dt) && cs.dt > 0.0, "dt", "the integration step must be positive");
   require(cs.drift_bound > 0.0, "drift_bound", "must be positive");
   require(cs.per >= 1, "per", "steps per sample must be at least 1");
@@ -141,6 +144,7 @@ CaseOutput run_case(const CaseSpec& cs) {
   for (k = 0; k <= cs.n; ++k) {
     const double t = static_cast<double>(k * cs.per) * cs.dt;
     const Vec6 x = y.head<6>(), xd = y.tail<6>();
+    env.now = t;
     const Vec6 Fe = env.wrench(x, xd);
     const Legs g = kin.legs(x);
     const Mat6 J = kin.jacobian(x, g);
@@ -190,6 +194,7 @@ CaseOutput run_case(const CaseSpec& cs) {
     if (k == cs.n) break;
     bool ok = true;
     for (int j = 0; j < cs.per && ok; ++j) {
+      env.now = t + j * cs.dt;  // (a Python environment's errors name the step's start)
       y = plant->step(y, tau, env, j == 0 ? &k1 : nullptr);
       ok = plant->check(y, (k * cs.per + j) % cs.closure_check_every == 0, out.stop);
       if (ok) env.advance(y.head<6>(), y.tail<6>());

@@ -55,11 +55,16 @@ group :data:`ENVIRONMENT_GROUP` of an installed package.
 
 Kernels
 -------
-An environment of one's own runs on kernel ``"python"`` only: the compiled kernels
-evaluate their built-in twins (``cpp/environment.hpp``) at every Runge-Kutta stage without
-the interpreter, and calling back into Python there (four times per integrator step) would
-make them no faster than the Python loop. A study naming one on a compiled kernel is a
-one-line error saying so.
+An environment of one's own runs on every kernel, through the same door as the built-in
+ones. On the compiled kernels (``"pinocchio"``, ``"taskspace"``: ``EnvironmentKind.python``
+of ``cpp/python_environment.hpp``) the C++ integrator calls back into Python for it, the GIL
+taken for each call only: :meth:`PluginEnvironment.wrench` at every Runge-Kutta stage (four
+calls per integrator step, and one per control sample for the measured wrench) and
+:meth:`PluginEnvironment.advance` once per step (an environment with state; the state is
+held in C++ between the calls, each run its own copy). Each call costs a few microseconds
+of interpreter on top of what the user's code costs (``benchmarks/bench_environment.py``).
+The answers are checked, and the errors worded, by the same code as on kernel
+``"python"``: a study gives the same results and the same one-line errors on every kernel.
 
 Monte Carlo workers
 -------------------
@@ -83,7 +88,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -267,14 +272,32 @@ class PluginEnvironment:
         return dataclasses.replace(self, options={**self.options, **values}, believed=None)
 
     def compiled_constants(self) -> tuple[str, dict]:
-        """None: an environment of one's own runs on kernel ``"python"`` only."""
-        raise PluginError(compiled_kernel_text(self.where))
+        """``("python", {"python": (wrench, advance)})``: the kind and the fields of the
+        compiled kernel's environment (``_kernel.Environment``), its two callables those of
+        :meth:`compiled_callables`."""
+        return "python", {"python": self.compiled_callables()}
 
+    def compiled_callables(self) -> tuple[Callable, Callable | None]:
+        """``(wrench, advance)`` as the compiled kernel calls them: ``wrench(t, x, xd, state)``
+        (:meth:`wrench`, the state ignored without one) at every Runge-Kutta stage and
+        ``advance(t, state, x, xd)`` (:meth:`advance`; ``None`` for an environment without
+        state) once per integrator step; ``t`` the time of the step (of the sample), which a
+        failure names, as on kernel ``"python"``."""
+        stateful = self.has_state
 
-def compiled_kernel_text(where: str) -> str:
-    """The one line refusing a compiled kernel for an environment of one's own."""
-    return (f"{where}: an environment of one's own runs on kernel = \"python\" only "
-            "(set [study] kernel = \"python\" or --kernel python)")
+        def wrench(t: float, x: np.ndarray, xd: np.ndarray, state: np.ndarray) -> np.ndarray:
+            try:
+                return self.wrench(x, xd, state if stateful else None)
+            except EnvironmentPluginError as err:
+                raise err.at(t) from None
+
+        def advance(t: float, state: np.ndarray, x: np.ndarray, xd: np.ndarray) -> np.ndarray:
+            try:
+                return self.advance(state, x, xd)
+            except EnvironmentPluginError as err:
+                raise err.at(t) from None
+
+        return wrench, advance if stateful else None
 
 
 def _rebuild(source: PluginSource, options: dict, believed: dict | None) -> PluginEnvironment:
@@ -304,4 +327,4 @@ def environment_record(env) -> dict | None:
 
 
 __all__ = ["ENVIRONMENT_GROUP", "EnvironmentPluginError", "FD_STEP", "PluginEnvironment",
-           "compiled_kernel_text", "environment_record", "load_environment"]
+           "environment_record", "load_environment"]

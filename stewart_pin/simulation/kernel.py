@@ -150,7 +150,7 @@ def check_contract(ext) -> None:
         "SINGULAR_CONDITION": SINGULAR_CONDITION,
         "PROXIMAL_SETTINGS": tuple(PROXIMAL_SETTINGS),
         "Kernel": set(COMPILED_KERNELS),
-        "EnvironmentKind": {"spring_damper", "unilateral", "plane"},
+        "EnvironmentKind": {"spring_damper", "unilateral", "plane", PYTHON_KIND},
         "StopCode": set(_STOPS) | {"none"},
         "LawFailureCode": set(_FAILURES) | {"none"},
     }
@@ -211,13 +211,17 @@ def law_state(law, state):
 
 def environment_spec(env, state=None):
     """The environment as the kernel takes it (``_kernel.Environment``), starting from
-    ``state`` (a plane's: default its ``initial_state()``)."""
+    ``state`` (a plane's: default its ``initial_state()``). One of kind :data:`PYTHON_KIND`
+    (an environment of one's own) gives its callables (``compiled_constants()``' field
+    ``python``), its state held by the kernel in ``external_state``."""
     ext = _extension()
     kind, values = env.compiled_constants()
     e = _fill(ext.Environment(), values)
     e.kind = getattr(ext.EnvironmentKind, kind)
     start = initial_environment_state(env) if state is None else np.asarray(state, float)
-    if start.size:
+    if kind == PYTHON_KIND:
+        e.external_state = start.ravel()
+    elif start.size:
         e.state = start
     return e
 

@@ -59,7 +59,6 @@ from stewart_pin.simulation.case import KERNELS, Case, samples_per_period
 from stewart_pin.simulation.environment import (
     Environment,
 )
-from stewart_pin.simulation.environment_plugin import PluginEnvironment, compiled_kernel_text
 from stewart_pin.studies.keys import (
     ACCELERATIONS,
     ACTUATION_KEYS,
@@ -348,8 +347,6 @@ class _Parser(SectionReader):
                                      "Mx, Bx and Kx (the paper's 50, 1000, 5000 suit its 68 kg platform)")
         imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
         environment, env_resolved = self.environment(self.table(data, "environment"), home)
-        if isinstance(environment, PluginEnvironment) and kernel != "python":
-            self.fail("[study]", compiled_kernel_text(environment.where))
         self.contact_step(environment, dt, plant_parameters)
         task = self.table(data, "task", required=True)
         self.check_keys(task, TASK_KEYS, "[task]")
