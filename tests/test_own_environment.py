@@ -6,7 +6,11 @@ friction from its equations; it must equal the built-in Plane (stewart_pin.simul
 environment, a separate implementation) to 1e-9 relative in simulate and in every Monte Carlo
 trial (spawned workers, the file gone: the text shipped). The central differences of a
 plug-in's wrench are checked against the built-in spring-damper's exact linear form; a bad
-plug-in is a one-line error naming its file, class and the time.
+plug-in is a one-line error naming its file, class and the time. On the compiled kernels
+(the C++ calling the plug-in back at every Runge-Kutta stage) the same study gives the Python
+kernel's time series (the oracle) and the built-in plane's on that kernel to the kernels'
+agreement tolerance (1e-9 of each column group's range, as tests/test_contact.py), and a bad
+plug-in the very line the Python kernel prints.
 """
 
 from __future__ import annotations
@@ -167,7 +171,7 @@ def test_a_bad_environment_is_one_line_naming_file_class_and_time(capsys, tmp_pa
     assert_one_line_error(proc, f"{tmp_path / 'bad.py'}:{cls}", what, "at t = 0 s")
 
 
-def test_missing_file_class_compiled_kernel_and_refused_are_one_line(capsys, tmp_path, monkeypatch):
+def test_missing_file_class_and_refused_are_one_line(capsys, tmp_path, monkeypatch):
     (tmp_path / "bad.py").write_text(BAD)
     for kind, names in (("gone.py:Shape", (str(tmp_path / "gone.py"), "cannot read the environment file")),
                         ("bad.py:Nothing", (str(tmp_path / "bad.py"), "no class 'Nothing'")),
@@ -175,9 +179,6 @@ def test_missing_file_class_compiled_kernel_and_refused_are_one_line(capsys, tmp
         (tmp_path / "s.toml").write_text(STUDY.format(kind=kind))
         proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", tmp_path / "o")
         assert_one_line_error(proc, "[environment]", *names)
-    (tmp_path / "s.toml").write_text(STUDY.format(kind="bad.py:Shape").replace('kernel = "python"', ""))
-    proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", tmp_path / "o")
-    assert_one_line_error(proc, "bad.py:Shape", 'runs on kernel = "python" only')
     monkeypatch.setenv("STEWART_PIN_NO_PLUGINS", "1")
     (tmp_path / "s.toml").write_text(STUDY.format(kind="bad.py:Shape"))
     proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", tmp_path / "o")
@@ -225,7 +226,7 @@ MC = textwrap.dedent("""
 
 
 @pytest.mark.slow
-def test_montecarlo_ships_the_environment_file_and_equals_the_builtin(sm, tmp_path):
+def test_montecarlo_ships_the_environment_file_and_on_a_compiled_kernel_equals_the_builtin(sm, tmp_path):
     from stewart_pin.montecarlo import load_montecarlo, run_montecarlo
 
     folder = tmp_path / "study"
@@ -234,9 +235,10 @@ def test_montecarlo_ships_the_environment_file_and_equals_the_builtin(sm, tmp_pa
     (folder / "own.toml").write_text(text)
     (folder / "plane.toml").write_text(text.replace('kind = "own_environment.py:OwnPlane"', 'kind = "plane"'))
     shutil.copy(ENV_FILE, folder / ENV_FILE.name)
-    sets = ["study.duration=0.1"]
-    own = load_montecarlo(folder / "own.toml", overrides=sets)
+    sets = ["study.duration=0.1"]  # the plug-in on a compiled kernel, the built-in plane on Python's
+    own = load_montecarlo(folder / "own.toml", overrides=sets + ['study.kernel="pinocchio"'])
     plane = load_montecarlo(folder / "plane.toml", overrides=sets)
+    assert {c.kernel for c in own.cases.values()} == {"pinocchio"} != {c.kernel for c in plane.cases.values()}
     raw = (folder / ENV_FILE.name).read_bytes()
     (folder / ENV_FILE.name).unlink()  # the spawned workers must use the text shipped with the task
     a = run_montecarlo(own, tmp_path / "own", model=sm, workers=2).table.set_index(["trial", "law"])
@@ -302,7 +304,100 @@ def test_montecarlo_drawing_an_own_environments_key_in_workers_without_the_file(
         np.testing.assert_allclose(a[col].to_numpy(), b[col].to_numpy(), rtol=0, atol=RTOL * 300.0)
 
 
-def test_a_compiled_kernel_from_the_api_is_one_line(sm):
-    case = load_study(SHIPPED, ["study.duration=0.01"]).case("reference")
-    with pytest.raises(PluginError, match=r'OwnPlane: an environment of one\'s own runs on kernel = "python" only'):
-        run_case(case, sm, kernel="pinocchio")
+def assert_kernels_agree(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    """Two kernels' time series: every column group to 1e-9 of its range (tests/test_contact.py);
+    the impedance error (a residual of wrenches, zero to rounding for an exact law) to 1e-9 of
+    the wrench's range."""
+    assert list(a.columns) == list(b.columns) and len(a) == len(b) > 1
+    wrench = np.ptp(a[list(columns.WRENCH)].to_numpy())
+    for name, cols in GROUPS.items():
+        x, y = a[list(cols)].to_numpy(), b[list(cols)].to_numpy()
+        scale = max(wrench, 1.0) if name == "impedance_error" else max(np.ptp(x), 1e-12)
+        assert np.abs(x - y).max() <= 1e-9 * scale, name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kernel", ["pinocchio", "taskspace"])
+def test_shipped_own_plane_on_a_compiled_kernel_equals_python_and_the_builtin(sm, kernel):
+    """The plane with friction (its state: the stick anchor, advanced once per step) on a
+    compiled kernel: the Python kernel's series and the built-in plane's on the same kernel,
+    from rest and from a given anchor (env_state0: a resumed run); the contact figures alike."""
+    case = load_study(SHIPPED, ["study.duration=0.1"]).case("eq9_integral")
+    anchor = np.r_[1.0, 0.0002, 0.0, 0.5]  # stuck 0.2 mm along x of the start
+    for state in (None, anchor):
+        own = run_case(case, sm, kernel=kernel, env_state0=state)
+        oracle = run_case(case, sm, kernel="python", env_state0=state)
+        builtin = run_case(builtin_twin(case), sm, kernel=kernel, env_state0=state)
+        assert own.status == oracle.status == builtin.status == "ok"
+        assert_kernels_agree(oracle.data, own.data)
+        assert_kernels_agree(builtin.data, own.data)
+    fe = own.data[list(columns.WRENCH)].to_numpy()
+    assert np.abs(fe[:, 0]).max() > 1.0 and fe[:, 2].min() < -100.0  # pressed, friction acting
+    ca, cb = contact_metrics(builtin), contact_metrics(own)
+    for key in ("first_contact_s", "peak_contact_force_N", "final_tangential_force_N", "slip_m"):
+        assert np.isfinite(cb[key]) and abs(ca[key] - cb[key]) <= 1e-9 * max(abs(ca[key]), 1.0), key
+
+
+@pytest.mark.parametrize("kernel", ["pinocchio", "taskspace"])
+def test_a_stateless_own_environment_on_a_compiled_kernel_equals_python(sm, tmp_path, kernel):
+    """A plug-in without state (no advance called) on a compiled kernel: the Python kernel's
+    series, and the built-in spring-damper's of the same stiffnesses on that kernel."""
+    (tmp_path / "spring.py").write_text(SPRING)
+    env = load_environment("spring.py:Spring", {"Ke": 3e4}, tmp_path)
+    twin = SpringDamper.make([3e4, 6e4, 9e4, 10.0, 20.0, 30.0], 50.0, [0, 0, 0.5, 0, 0, 0])
+    case = dataclasses.replace(load_study(SHIPPED, ["study.duration=0.05"]).case("reference"), environment=env)
+    own, oracle = run_case(case, sm, kernel=kernel), run_case(case, sm, kernel="python")
+    builtin = run_case(dataclasses.replace(case, environment=twin), sm, kernel=kernel)
+    assert own.status == oracle.status == builtin.status == "ok"
+    assert_kernels_agree(oracle.data, own.data)
+    assert_kernels_agree(builtin.data, own.data)
+
+
+LIMIT = textwrap.dedent("""
+    import numpy as np
+
+    class Limit:                        # a plane that gives way beyond 2 mm of penetration
+        xe = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+        def wrench(self, x, xd):
+            depth = x[2] - 0.5
+            if depth > 2e-3:
+                raise RuntimeError(f"worn through at {depth * 1e3:.1f} mm")
+            return np.r_[0.0, 0.0, min(0.0, -1e5 * depth - 50.0 * xd[2]), 0.0, 0.0, 0.0]
+""")
+
+
+@pytest.mark.parametrize("cls", ["Shape", "NotFinite", "Raises"])
+def test_a_bad_environment_on_a_compiled_kernel_is_the_python_kernels_line(capsys, tmp_path, cls):
+    """A plug-in that raises, returns another shape or a non-finite value, on a compiled
+    kernel: the one line the Python kernel prints (file, class, what, time), exit 1."""
+    (tmp_path / "bad.py").write_text(BAD)
+    lines = {}
+    for kernel in ("python", "pinocchio"):
+        (tmp_path / "s.toml").write_text(STUDY.format(kind=f"bad.py:{cls}").replace("python", kernel))
+        proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", tmp_path / "o")
+        lines[kernel] = assert_one_line_error(proc, f"{tmp_path / 'bad.py'}:{cls}", "at t = 0 s")
+    assert lines["pinocchio"] == lines["python"]
+
+
+@pytest.mark.slow
+def test_a_failing_environment_keeps_the_finished_case_on_a_compiled_kernel(capsys, tmp_path):
+    """Two cases on a compiled kernel, the second pressing deeper than the plug-in allows: the
+    Python kernel's line (the time of the failing step), the first case's outputs written."""
+    (tmp_path / "limit.py").write_text(LIMIT)
+    text = STUDY.format(kind="limit.py:Limit").replace("duration = 0.02", "duration = 0.1") + textwrap.dedent("""
+        [[case]]
+        name = "deep"
+        law = "eq9"
+        params = "exact"
+        Fd = [0.0, 0.0, -400.0, 0.0, 0.0, 0.0]
+    """)
+    text = text.replace("[task]\n", "[task]\nstart = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]\n")
+    lines = {}
+    for kernel in ("python", "taskspace"):
+        (tmp_path / "s.toml").write_text(text.replace('kernel = "python"', f'kernel = "{kernel}"'))
+        out = tmp_path / kernel
+        proc = run_in_process(capsys, "simulate", tmp_path / "s.toml", "--out", out, "--quiet")
+        lines[kernel] = assert_one_line_error(proc, f"{tmp_path / 'limit.py'}:Limit", "worn through",
+                                              "the 1 finished cases are written")
+        assert list(pd.read_csv(out / "metrics.csv")["case"]) == ["a"]
+    assert lines["taskspace"] == lines["python"].replace(str(tmp_path / "python"), str(tmp_path / "taskspace"))
