@@ -86,6 +86,7 @@ naming the file, the class and, in a run, the time.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -120,7 +121,7 @@ def _values(value, shape: tuple, where: str, what: str) -> np.ndarray:
         raise EnvironmentPluginError(where, f"{what} returned {type(value).__name__}, not numbers ({err})") from None
     if arr.shape != shape:
         raise EnvironmentPluginError(where, f"{what} returned shape {arr.shape}, not {shape}")
-    if not np.all(np.isfinite(arr)):
+    if not all(map(math.isfinite, arr.ravel().tolist())):  # (a few times faster than np.isfinite on 6 values)
         raise EnvironmentPluginError(where, f"{what} returned a non-finite value {arr.tolist()}")
     return arr
 
