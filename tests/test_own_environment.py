@@ -401,3 +401,47 @@ def test_a_failing_environment_keeps_the_finished_case_on_a_compiled_kernel(caps
                                               "the 1 finished cases are written")
         assert list(pd.read_csv(out / "metrics.csv")["case"]) == ["a"]
     assert lines["taskspace"] == lines["python"].replace(str(tmp_path / "python"), str(tmp_path / "taskspace"))
+
+
+def test_the_kernels_bridge_checks_what_it_is_given(sm, tmp_path):
+    """The bridge itself (a spec's callables replaced): a result of another shape or dtype is
+    a TypeError naming what it was, a spec of kind python without callables is refused naming
+    the field, a setting that is not a pair of callables too."""
+    from stewart_pin.simulation import kernel
+
+    ext = kernel._extension()
+    (tmp_path / "spring.py").write_text(SPRING)
+    env = load_environment("spring.py:Spring", {}, tmp_path)
+    case = dataclasses.replace(load_study(SHIPPED, ["study.duration=0.01"]).case("reference"), environment=env)
+    spec = kernel.case_spec(case, sm, "pinocchio")
+    assert spec.env.kind == ext.EnvironmentKind.python and spec.env.python[1] is None  # no state: no advance
+    e = spec.env
+    for result, text in ((np.zeros(3), r"shape \(3,\) and dtype float64"),
+                         (np.zeros(6, np.float32), r"shape \(6,\) and dtype float32"), ([0.0] * 6, "<class 'list'>")):
+        e.python = (lambda t, x, xd, state, r=result: r, None)
+        spec.env = e
+        with pytest.raises(TypeError, match=rf"^the Python environment's wrench returned .*{text}, not a float64 "
+                                            "array of 6 values$"):
+            ext.run_case(spec)
+    e.python = None
+    spec.env = e
+    with pytest.raises(ValueError, match=r"^CaseSpec\.env\.python: "):
+        ext.run_case(spec)
+    with pytest.raises(TypeError, match=r"not a pair \(wrench, advance or None\) of callables"):
+        e.python = (1.0, None)
+
+
+def test_a_spec_run_twice_and_two_threads_give_the_run_alone(sm):
+    """The state lives in each run's copy of the environment: the same spec run twice, and two
+    cases on two threads (calling Python in turns), give the run alone, bit for bit."""
+    from stewart_pin.simulation import kernel
+
+    case = load_study(SHIPPED, ["study.duration=0.05"]).case("eq9_integral")
+    spec = kernel.case_spec(case, sm, "taskspace")
+    first, again = kernel._extension().run_case(spec)[0], kernel._extension().run_case(spec)[0]
+    np.testing.assert_array_equal(first, again)
+    alone = kernel.run_case_compiled(case, sm, "taskspace")
+    np.testing.assert_array_equal(alone.data.to_numpy(), first)
+    for r in kernel.run_cases_compiled([case, case], sm, "taskspace", threads=2):
+        assert r.status == "ok"
+        np.testing.assert_array_equal(r.data.to_numpy(), first)

@@ -34,7 +34,11 @@ returning 12 float64 values, the six leg forces and the stiffness diagonal logge
 ``Kx_*`` columns, bound to a fresh copy of the law started at the case's start state (each
 spec its own: the cases of a batch run on threads). An exception it raises leaves
 :func:`run_case_compiled` and :func:`run_cases_compiled` as it is (same type and message), a
-result of another shape is a ``TypeError``. Sensor noise is
+result of another shape is a ``TypeError``. An environment of one's own (kind
+``"python"`` of ``_kernel.EnvironmentKind``) sends its two callables likewise, through its
+``compiled_constants()`` (:meth:`~stewart_pin.simulation.environment_plugin.PluginEnvironment.compiled_callables`:
+``wrench`` at every Runge-Kutta stage, ``advance`` once per step), its state held in C++
+(``Environment.external_state``); the one-line errors are the Python loop's. Sensor noise is
 drawn here beforehand from the case's own seeded generator by
 :func:`~stewart_pin.control.sensing.noise_draws`, the function
 :class:`~stewart_pin.control.sensing.Sensors` draws with, so a noisy run sees the same noise.
