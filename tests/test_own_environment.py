@@ -158,6 +158,14 @@ BAD = textwrap.dedent("""
     class Raises(Base):
         def bad(self, x):
             raise RuntimeError("surface gone")
+
+    class AdvanceRaises(Base):
+        def initial_state(self):
+            return np.zeros(2)
+        def wrench(self, x, xd, state):
+            return np.zeros(6)
+        def advance(self, state, x, xd):
+            raise RuntimeError("anchor lost")
 """)
 
 
@@ -366,10 +374,11 @@ LIMIT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("cls", ["Shape", "NotFinite", "Raises"])
+@pytest.mark.parametrize("cls", ["Shape", "NotFinite", "Raises", "AdvanceRaises"])
 def test_a_bad_environment_on_a_compiled_kernel_is_the_python_kernels_line(capsys, tmp_path, cls):
-    """A plug-in that raises, returns another shape or a non-finite value, on a compiled
-    kernel: the one line the Python kernel prints (file, class, what, time), exit 1."""
+    """A plug-in whose wrench raises, returns another shape or a non-finite value, or whose
+    advance raises, on a compiled kernel: the one line the Python kernel prints (file, class,
+    what, time), exit 1."""
     (tmp_path / "bad.py").write_text(BAD)
     lines = {}
     for kernel in ("python", "pinocchio"):
