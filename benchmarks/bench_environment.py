@@ -24,38 +24,15 @@ Run: ``python benchmarks/bench_environment.py [--repeat N] [--duration S]``.
 import argparse
 import dataclasses
 import os
-import time
 import timeit
 
 import numpy as np
+from timing import spread, timed
 
 from stewart_pin.model.loading import load_model
 from stewart_pin.simulation.dispatch import run_case
 from stewart_pin.simulation.environment import Plane
 from stewart_pin.studies.reader import load_study, study_path
-
-
-def timed(fns, repeat):
-    """Best wall time of each function (s), run in turns."""
-    wall = {k: [] for k in fns}
-    for _ in range(repeat):
-        for k, fn in fns.items():
-            t0 = time.perf_counter()
-            fn()
-            wall[k].append(time.perf_counter() - t0)
-    return {k: min(v) for k, v in wall.items()}
-
-
-def spread(a, b) -> float:
-    """Worst over the column groups (six columns each, time left out) of max |a - b| over
-    the group's largest magnitude in ``a``."""
-    A, B = a.data.to_numpy(), b.data.to_numpy()
-    worst = 0.0
-    for g in range(1, A.shape[1], 6):
-        scale = np.abs(A[:, g:g + 6]).max()
-        if scale > 0:
-            worst = max(worst, np.abs(A[:, g:g + 6] - B[:, g:g + 6]).max() / scale)
-    return worst
 
 
 def main():
