@@ -178,5 +178,5 @@ def summary_text(run, laws: Iterable[str]) -> str:
     if table is not None and (table["status"] == NO_REFERENCE).any():
         n = int(table.loc[table["status"] == NO_REFERENCE, "trial"].nunique())
         lines.append(f"{n} trials without a reference (their own exact-model reference did not end ok, or "
-                     f"ends out of contact: the task is beyond the platform) are left out of the shares")
+                     f"ends out of contact: no task to judge a law on) are left out of the shares")
     return "\n".join(lines)

@@ -330,9 +330,10 @@ class NoReference(StewartPinError):
 
 
 NO_REFERENCE = "no_reference"
-"""The status of every row of a trial whose reference did not end ok (:class:`NoReference`):
-its cells are empty, its reason the reference's; the shares of holding trials are over the
-other trials (:func:`stewart_pin.robustness.findings.task_summary`)."""
+"""The status of every row of a trial whose reference did not end ok or, against a plane,
+ends out of contact (:class:`NoReference`): its cells are empty, its reason the reference's;
+the summaries' shares are over the other trials (:func:`~.summaries.summary_table`,
+:func:`stewart_pin.robustness.findings.task_summary`)."""
 
 
 def run_trial(study: MonteCarloStudy, trial: int, sm) -> dict:

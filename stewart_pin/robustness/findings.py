@@ -274,8 +274,8 @@ def task_summary(trials: pd.DataFrame, worst: int = 3) -> pd.DataFrame:
     """Per study and law: trials, the shares stable, ended ok and holding, and the ``worst``
     failures (the trials furthest from their reference's final wrench, or that did not end
     ok, with their drawn force and stiffness). The trials without a reference (status
-    ``no_reference``: the task is beyond the platform, its exact-model reference did not end
-    ok) are counted in ``trials_no_reference`` and left out of ``trials`` and every share.
+    ``no_reference``: their exact-model reference did not end ok, or ends out of contact)
+    are counted in ``trials_no_reference`` and left out of ``trials`` and every share.
 
     With the trials' ``floor_pct``, also: ``share_floor_above_1pct``, the share of trials
     whose floor of leg sensing exceeds :data:`FORCE_TOLERANCE` (no law that senses only leg

@@ -336,8 +336,8 @@ class _Parser(SectionReader):
         auto_dt = st.get("dt") == AUTO_DT
         if isinstance(st.get("dt"), str) and not auto_dt:
             self.fail("[study]", f'dt must be a positive number (s) or "{AUTO_DT}", got {show(st["dt"])}')
-        dt = 1.0 if auto_dt else self.number(st, "dt", "[study]", d["dt"], unit="s")
-        if not auto_dt:
+        dt = None if auto_dt else self.number(st, "dt", "[study]", d["dt"], unit="s")
+        if dt is not None:
             self.within_limits("[study]", duration, dt)
         control_rate = self.rate(st, "control_rate", "[study]", d["control_rate"])
         reference = self.string(st, "reference", "[study]") if "reference" in st else None
@@ -352,7 +352,7 @@ class _Parser(SectionReader):
                                      "Mx, Bx and Kx (the paper's 50, 1000, 5000 suit its 68 kg platform)")
         imp = {k: self.diagonal(imp_t, k, "[impedance]", v) for k, v in IMPEDANCE_DEFAULTS.items()}
         environment, env_resolved = self.environment(self.table(data, "environment"), home)
-        if auto_dt:
+        if dt is None:  # dt = "auto": from the plane
             dt = self.auto_step(environment, control_rate, plant_parameters)
             self.within_limits("[study]", duration, dt)
         self.contact_step(environment, dt, plant_parameters)
