@@ -335,6 +335,12 @@ def contact_forces(data: pd.DataFrame, normal) -> tuple[np.ndarray, np.ndarray]:
     return fn, np.linalg.norm(f - np.outer(fn, n), axis=1)
 
 
+def final_normal_force(data: pd.DataFrame, normal) -> float:
+    """``Fn = n^T f`` at the last sample (N): :func:`contact_forces`' last normal force,
+    from the last row alone."""
+    return float(np.array([data[c].iat[-1] for c in col.WRENCH[:3]], float) @ np.asarray(normal, float))
+
+
 def contact_metrics(result) -> dict:
     r"""The contact figures of one case, from its time series and its environment's normal
     :math:`n` (:func:`contact_normal`); the tip is in contact at a sample where

@@ -281,13 +281,13 @@ def _final_wrenches(result: CaseResult, reference: CaseResult) -> dict:
 def _contact_figures(result: CaseResult, reference: CaseResult) -> dict:
     """:data:`~stewart_pin.montecarlo.tasks.CONTACT_TASK_COLUMNS` of a run on a plane (the
     final normal forces only for a run that ended ok)."""
-    from stewart_pin.analysis.metrics import contact_forces, contact_metrics, contact_normal
+    from stewart_pin.analysis.metrics import contact_metrics, contact_normal, final_normal_force
 
     figures = contact_metrics(result)
     out = {"first_contact_s": figures["first_contact_s"], "contact_losses": figures["contact_losses"]}
     if result.status == "ok" and len(result.data) and len(reference.data):
         n = contact_normal(result.case.environment)
-        fn, fn_ref = contact_forces(result.data, n)[0][-1], contact_forces(reference.data, n)[0][-1]
+        fn, fn_ref = final_normal_force(result.data, n), final_normal_force(reference.data, n)
         out.update(final_normal_force_N=float(fn), reference_final_normal_force_N=float(fn_ref),
                    final_normal_to_reference_pct=100.0 * abs(fn - fn_ref) / fn_ref if fn_ref > 0 else np.nan)
     return out
@@ -311,11 +311,10 @@ def _trial_task(study: MonteCarloStudy, trial: int, base: dict, sm):
         raise NoReference(f"the trial's reference (Eq. 9, exact model) ended {reference.status}: "
                           f"{reference.reason}")
     if against_plane(study):
-        from stewart_pin.analysis.metrics import contact_normal
+        from stewart_pin.analysis.metrics import contact_normal, final_normal_force
 
         n = contact_normal(reference.case.environment)
-        final = np.array([reference.data[c].iat[-1] for c in WRENCH[:3]], float)
-        if n is not None and not float(final @ n) > 0.0:
+        if n is not None and not final_normal_force(reference.data, n) > 0.0:
             raise NoReference("the trial's reference (Eq. 9, exact model) ends out of contact: the "
                               "impedance's equilibrium lies in free space (the force too small for the gap)")
     return templates, reference

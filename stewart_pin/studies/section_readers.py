@@ -105,7 +105,7 @@ class SectionReader(TableReader):
         if control_rate is None:
             self.fail("[study]", 'dt = "auto" divides the control period: it needs a control_rate')
         if mass is None:
-            self.fail("[study]", 'dt = "auto" needs the platform\'s mass (a plant from parameters); '
+            self.fail("[study]", 'dt = "auto" needs the platform\'s mass, not known for this plant; '
                                  "give dt in seconds")
         period = 1.0 / float(control_rate)
         k = max(1, math.ceil(env.contact_frequency(float(mass)) * period / MAX_CONTACT_STEP - 1e-12))
